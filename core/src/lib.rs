@@ -1,0 +1,24 @@
+//! PumpWatch's pure computation: the 7-state model of a pressure-compensated load-sensing axial
+//! piston pump and its test circuit, its steady states and step tests, and (in later modules) the
+//! signal processing and the leakage estimator.
+//!
+//! No I/O, no async, no globals: bytes and numbers in, typed values or typed errors out. All
+//! quantities are SI (pressures gauge, tank at 0 Pa); names carry units where it helps.
+//!
+//! | module | room |
+//! |---|---|
+//! | [`params`] | parameters and their defaults (`MODEL.md`), validation |
+//! | [`model`] | right-hand side, analytic Jacobian, flows |
+//! | [`steady`] | equilibria |
+//! | [`solve`] | stiff integrators behind one trait (feature `solver`) |
+//! | [`scenario`] | the load step test (feature `solver`) |
+//! | [`features`] | overshoot and rise time |
+
+pub mod features;
+pub mod model;
+pub mod params;
+#[cfg(feature = "solver")]
+pub mod scenario;
+#[cfg(feature = "solver")]
+pub mod solve;
+pub mod steady;

@@ -1,0 +1,258 @@
+//! The step test (thesis Ch. 4, `MODEL.md`): start at the exact steady state for `K_load_before`,
+//! switch the load orifice to `K_load_after` at `t_step`, and record the response on a uniform
+//! grid over `[0, t_end]`.
+//!
+//! The discontinuity is handled exactly: the integrator starts at `t_step` from the steady state
+//! with the new orifice; grid samples at or before `t_step` are that steady state.
+
+use crate::model::{N_STATES, P_CP, P_L, P_S, PumpModel, State, V_CP, V_LS, X_CP, X_LS};
+use crate::params::{ParamsError, PumpParams};
+use crate::solve::{SolveError, SolverConfig, SolverStats, StiffSolver};
+use crate::steady::{SteadyState, SteadyStateError, steady_state};
+use serde::{Deserialize, Serialize};
+
+/// A load step test: orifice settings, timing and output grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StepTest {
+    /// Load orifice constant before the step, m² (Table C.3 median; ≈ 3.5 MPa load).
+    pub k_load_before_m2: f64,
+    /// Load orifice constant after the step, m² (Table C.3 median; ≈ 16 MPa).
+    pub k_load_after_m2: f64,
+    /// Time of the step, s.
+    pub t_step_s: f64,
+    /// End of the window `[0, t_end]`, s.
+    pub t_end_s: f64,
+    /// Number of uniform output points over the window (including both ends).
+    pub points: usize,
+    /// The integrator and its tolerances.
+    pub solver: SolverConfig,
+}
+
+impl Default for StepTest {
+    fn default() -> Self {
+        Self {
+            k_load_before_m2: 3.939e-6,
+            k_load_after_m2: 1.598e-6,
+            t_step_s: 0.05,
+            t_end_s: 0.4,
+            points: 300,
+            solver: SolverConfig::default(),
+        }
+    }
+}
+
+impl StepTest {
+    /// The output grid, s.
+    pub fn grid_s(&self) -> Vec<f64> {
+        let n = self.points;
+        (0..n)
+            .map(|i| self.t_end_s * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+
+    /// Check the scenario itself (not the pump parameters).
+    pub fn validate(&self) -> Result<(), SimulationError> {
+        let bad = |field: &'static str, reason: String| {
+            Err(SimulationError::BadScenario { field, reason })
+        };
+        for (field, v) in [
+            ("k_load_before_m2", self.k_load_before_m2),
+            ("k_load_after_m2", self.k_load_after_m2),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(
+                    field,
+                    format!("must be a positive orifice constant in m² (got {v})"),
+                );
+            }
+        }
+        if !(self.t_step_s.is_finite() && self.t_step_s >= 0.0) {
+            return bad("t_step_s", format!("must be ≥ 0 s (got {})", self.t_step_s));
+        }
+        if !(self.t_end_s.is_finite() && self.t_end_s > self.t_step_s) {
+            return bad(
+                "t_end_s",
+                format!(
+                    "must be after the step at {} s (got {})",
+                    self.t_step_s, self.t_end_s
+                ),
+            );
+        }
+        if !(2..=1_000_000).contains(&self.points) {
+            return bad(
+                "points",
+                format!("must be between 2 and 1000000 (got {})", self.points),
+            );
+        }
+        if !(self.solver.rtol.is_finite() && self.solver.rtol > 0.0 && self.solver.rtol < 1.0) {
+            return bad(
+                "solver.rtol",
+                format!("must be in (0, 1) (got {})", self.solver.rtol),
+            );
+        }
+        if !(self.solver.atol_relative_to_scale.is_finite()
+            && self.solver.atol_relative_to_scale > 0.0)
+        {
+            return bad(
+                "solver.atol_relative_to_scale",
+                format!("must be > 0 (got {})", self.solver.atol_relative_to_scale),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// A simulated step response on the test's grid. SI units; one vector per signal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Transient {
+    /// Time, s.
+    pub t_s: Vec<f64>,
+    /// Pump outlet pressure P_s, Pa.
+    pub ps_pa: Vec<f64>,
+    /// Control-piston pressure P_cp, Pa.
+    pub pcp_pa: Vec<f64>,
+    /// Swash angle φ, rad.
+    pub phi_rad: Vec<f64>,
+    /// Spool position x_ls, m.
+    pub x_ls_m: Vec<f64>,
+    /// Spool velocity v_ls, m/s.
+    pub v_ls_m_s: Vec<f64>,
+    /// Control-piston position x_cp, m.
+    pub x_cp_m: Vec<f64>,
+    /// Control-piston velocity v_cp, m/s.
+    pub v_cp_m_s: Vec<f64>,
+    /// Load pressure P_L, Pa.
+    pub pload_pa: Vec<f64>,
+    /// Time of the step, s.
+    pub t_step_s: f64,
+    /// The steady state before the step (the initial condition).
+    pub before: SteadyState,
+    /// The steady state the response settles to.
+    pub after: SteadyState,
+    /// Integrator counters.
+    pub stats: SolverStats,
+}
+
+impl Transient {
+    /// Column names of [`Transient::rows`], with units.
+    pub const COLUMNS: [&'static str; 9] = [
+        "t_s", "ps_pa", "pcp_pa", "phi_rad", "x_ls_m", "v_ls_m_s", "x_cp_m", "v_cp_m_s", "pload_pa",
+    ];
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    /// One row per sample, in the order of [`Transient::COLUMNS`].
+    pub fn rows(&self) -> impl Iterator<Item = [f64; 9]> + '_ {
+        (0..self.len()).map(|i| {
+            [
+                self.t_s[i],
+                self.ps_pa[i],
+                self.pcp_pa[i],
+                self.phi_rad[i],
+                self.x_ls_m[i],
+                self.v_ls_m_s[i],
+                self.x_cp_m[i],
+                self.v_cp_m_s[i],
+                self.pload_pa[i],
+            ]
+        })
+    }
+
+    /// The state vector at sample `i`.
+    pub fn state(&self, i: usize) -> State {
+        let mut x = [0.0; N_STATES];
+        x[X_LS] = self.x_ls_m[i];
+        x[V_LS] = self.v_ls_m_s[i];
+        x[P_CP] = self.pcp_pa[i];
+        x[X_CP] = self.x_cp_m[i];
+        x[V_CP] = self.v_cp_m_s[i];
+        x[P_L] = self.pload_pa[i];
+        x[P_S] = self.ps_pa[i];
+        x
+    }
+}
+
+/// A step test could not be simulated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimulationError {
+    /// The pump parameters are not physical.
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    /// The scenario is malformed.
+    #[error("step test field `{field}` {reason}")]
+    BadScenario { field: &'static str, reason: String },
+    /// No steady state before or after the step.
+    #[error("steady state {which} the step: {source}")]
+    SteadyState {
+        which: &'static str,
+        source: SteadyStateError,
+    },
+    /// The integrator failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+}
+
+/// Simulate the step test with the solver named in `test.solver`.
+pub fn simulate(params: &PumpParams, test: &StepTest) -> Result<Transient, SimulationError> {
+    simulate_with(params, test, &test.solver)
+}
+
+/// Simulate the step test with any [`StiffSolver`].
+pub fn simulate_with(
+    params: &PumpParams,
+    test: &StepTest,
+    solver: &dyn StiffSolver,
+) -> Result<Transient, SimulationError> {
+    params.validate()?;
+    test.validate()?;
+    let model_before = PumpModel::new(params, test.k_load_before_m2);
+    let before = steady_state(&model_before).map_err(|source| SimulationError::SteadyState {
+        which: "before",
+        source,
+    })?;
+    let model_after = model_before.with_k_load(test.k_load_after_m2);
+    let after = steady_state(&model_after).map_err(|source| SimulationError::SteadyState {
+        which: "after",
+        source,
+    })?;
+
+    let grid = test.grid_s();
+    let n_before = grid.iter().take_while(|&&t| t <= test.t_step_s).count();
+    let mut states: Vec<State> = Vec::with_capacity(grid.len());
+    states.extend(std::iter::repeat_n(before.state, n_before));
+    let stats = solver.integrate(
+        &model_after,
+        &before.state,
+        test.t_step_s,
+        &grid[n_before..],
+        &mut states,
+    )?;
+
+    let column = |i: usize| states.iter().map(|x| x[i]).collect::<Vec<f64>>();
+    let x_cp = column(X_CP);
+    Ok(Transient {
+        phi_rad: x_cp.iter().map(|&x| params.swash_angle_rad(x)).collect(),
+        ps_pa: column(P_S),
+        pcp_pa: column(P_CP),
+        x_ls_m: column(X_LS),
+        v_ls_m_s: column(V_LS),
+        x_cp_m: x_cp,
+        v_cp_m_s: column(V_CP),
+        pload_pa: column(P_L),
+        t_s: grid,
+        t_step_s: test.t_step_s,
+        before,
+        after,
+        stats,
+    })
+}
