@@ -1,0 +1,151 @@
+//! `POST /api/simulate`: run one step-test transient of the pump model and record the run.
+//!
+//! The body is parsed once, here, into the core's types (`Factors`, `StepTest`, validated
+//! `PumpParams`); nothing past [`SimulateRequest::into_spec`] sees raw numbers from the client.
+
+use anyhow::Context as _;
+use axum::{Json, extract::State, extract::rejection::JsonRejection};
+use pumpwatch_core::{
+    params::{Factors, PumpParams},
+    scenario::{self, SimulationError, StepTest, Transient},
+};
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    db::simulations::{self, NewSimulation},
+    error::ApiError,
+    state::AppState,
+};
+
+/// Largest grid a client may ask for.
+pub const MAX_POINTS: usize = 20_000;
+/// Longest window a client may ask for, in seconds (the cost grows with it).
+pub const MAX_T_END_S: f64 = 5.0;
+/// Largest multiplicative factor on a default parameter (Table 4.2's box spans 0.01–1.99).
+pub const MAX_FACTOR: f64 = 10.0;
+
+/// The request body; every member is optional.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateRequest {
+    /// Multiplicative factors on the default parameters (1 = nominal; missing members are 1).
+    #[serde(default)]
+    pub factors: Factors,
+    /// Number of output points on the uniform grid.
+    #[serde(default = "default_points")]
+    pub points: usize,
+    /// End of the window, in seconds.
+    #[serde(default = "default_t_end_s")]
+    pub t_end_s: f64,
+}
+
+fn default_points() -> usize {
+    StepTest::default().points
+}
+
+fn default_t_end_s() -> f64 {
+    StepTest::default().t_end_s
+}
+
+/// A request checked and turned into what the core simulates.
+#[derive(Debug, Clone)]
+pub struct SimulationSpec {
+    pub params: PumpParams,
+    pub test: StepTest,
+}
+
+impl SimulateRequest {
+    /// Check every value and build the model inputs; errors name the field at fault.
+    pub fn into_spec(&self) -> Result<SimulationSpec, ApiError> {
+        let f = &self.factors;
+        for (name, value) in [
+            ("factors.r_slope", f.r_slope),
+            ("factors.beta_ps", f.beta_ps),
+            ("factors.beta_l", f.beta_l),
+            ("factors.beta_cp", f.beta_cp),
+        ] {
+            if !(value.is_finite() && value > 0.0 && value <= MAX_FACTOR) {
+                return Err(ApiError::validation(
+                    name,
+                    format!("must be greater than 0 and at most {MAX_FACTOR}, got {value}"),
+                ));
+            }
+        }
+        if !(2..=MAX_POINTS).contains(&self.points) {
+            return Err(ApiError::validation(
+                "points",
+                format!("must be from 2 to {MAX_POINTS}, got {}", self.points),
+            ));
+        }
+        let defaults = StepTest::default();
+        if !(self.t_end_s.is_finite()
+            && self.t_end_s > defaults.t_step_s
+            && self.t_end_s <= MAX_T_END_S)
+        {
+            return Err(ApiError::validation(
+                "t_end_s",
+                format!(
+                    "must be after the step at {} s and at most {MAX_T_END_S} s, got {}",
+                    defaults.t_step_s, self.t_end_s
+                ),
+            ));
+        }
+        // Only the factors move the parameters off their (valid) defaults.
+        let params = PumpParams::default().with_factors(f);
+        params
+            .validate()
+            .map_err(|err| ApiError::validation("factors", err.to_string()))?;
+        let test = StepTest {
+            t_end_s: self.t_end_s,
+            points: self.points,
+            ..defaults
+        };
+        test.validate().map_err(simulation_error)?;
+        Ok(SimulationSpec { params, test })
+    }
+}
+
+/// Inputs at fault name their field; a model that cannot be solved is a 422 of its own.
+fn simulation_error(err: SimulationError) -> ApiError {
+    match err {
+        SimulationError::BadScenario { field, .. } => ApiError::validation(field, err.to_string()),
+        SimulationError::Params(_) => ApiError::validation("factors", err.to_string()),
+        _ => ApiError::Simulation(err.to_string()),
+    }
+}
+
+/// The transient, and the id under which the run was recorded.
+#[derive(Debug, Serialize)]
+pub struct SimulateResponse {
+    pub id: i64,
+    #[serde(flatten)]
+    pub transient: Transient,
+}
+
+pub async fn simulate(
+    State(state): State<AppState>,
+    body: Result<Json<SimulateRequest>, JsonRejection>,
+) -> Result<Json<SimulateResponse>, ApiError> {
+    let Json(request) = body?;
+    let spec = request.into_spec()?;
+
+    let permit = state.cpu.acquire().await.context("CPU semaphore closed")?;
+    let result = tokio::task::spawn_blocking(move || scenario::simulate(&spec.params, &spec.test))
+        .await
+        .context("simulation task panicked")?;
+    drop(permit);
+    let transient = result.map_err(simulation_error)?;
+
+    let request_json = serde_json::to_string(&request).context("serialising the request")?;
+    let stats_json = serde_json::to_string(&transient.stats).context("serialising the stats")?;
+    let id = simulations::insert(
+        &state.db,
+        &NewSimulation {
+            request_json: &request_json,
+            stats_json: &stats_json,
+        },
+    )
+    .await?;
+    tracing::info!(id, "simulation recorded");
+    Ok(Json(SimulateResponse { id, transient }))
+}
