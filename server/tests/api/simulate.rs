@@ -1,0 +1,142 @@
+use serde_json::{Value, json};
+
+use crate::helpers::{problem, spawn_app};
+
+fn series(body: &Value, name: &str) -> Vec<f64> {
+    body[name]
+        .as_array()
+        .unwrap_or_else(|| panic!("`{name}` is not an array"))
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn default_step_test_returns_300_points_and_pressure_rises_after_the_step() {
+    let app = spawn_app().await;
+
+    let response = app.post_simulate(&json!({})).await;
+
+    assert_eq!(response.status().as_u16(), 200);
+    let body: Value = response.json().await.unwrap();
+    for name in [
+        "t_s", "ps_pa", "pcp_pa", "phi_rad", "x_ls_m", "v_ls_m_s", "x_cp_m", "v_cp_m_s", "pload_pa",
+    ] {
+        assert_eq!(series(&body, name).len(), 300, "{name}");
+    }
+    let t = series(&body, "t_s");
+    assert!(
+        t.windows(2).all(|w| w[1] > w[0]),
+        "time grid not increasing"
+    );
+    assert!((t[299] - 0.4).abs() < 1e-9, "window ends at {} s", t[299]);
+    let ps = series(&body, "ps_pa");
+    // The load pressure steps from about 3.5 to 16 MPa: the pump pressure follows it up.
+    assert!(ps[299] > ps[0] + 5e6, "Ps {} -> {} Pa", ps[0], ps[299]);
+    assert!(body["stats"].is_object(), "{}", body["stats"]);
+    assert!(body["id"].as_i64().unwrap() > 0);
+}
+
+#[tokio::test]
+async fn factors_and_grid_are_applied() {
+    let app = spawn_app().await;
+
+    let nominal: Value = app
+        .post_simulate(&json!({ "points": 50, "t_end_s": 0.3 }))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let leaky: Value = app
+        .post_simulate(&json!({ "points": 50, "t_end_s": 0.3, "factors": { "r_slope": 1.5 } }))
+        .await
+        .json()
+        .await
+        .unwrap();
+
+    assert_eq!(series(&nominal, "t_s").len(), 50);
+    assert!((series(&nominal, "t_s")[49] - 0.3).abs() < 1e-9);
+    // More leakage needs a larger swash angle to deliver the same load flow.
+    let phi_nominal = *series(&nominal, "phi_rad").last().unwrap();
+    let phi_leaky = *series(&leaky, "phi_rad").last().unwrap();
+    assert!(phi_leaky > phi_nominal, "{phi_leaky} <= {phi_nominal}");
+}
+
+#[tokio::test]
+async fn each_run_is_recorded() {
+    let app = spawn_app().await;
+
+    let body: Value = app
+        .post_simulate(&json!({ "points": 20, "factors": { "beta_l": 0.8 } }))
+        .await
+        .json()
+        .await
+        .unwrap();
+    let id = body["id"].as_i64().unwrap();
+
+    let row = sqlx::query!(
+        "SELECT request_json, stats_json, created_at FROM simulations WHERE id = ?1",
+        id
+    )
+    .fetch_one(&app.db)
+    .await
+    .expect("the run was stored");
+    let request: Value = serde_json::from_str(&row.request_json).unwrap();
+    assert_eq!(request["points"], 20);
+    assert_eq!(request["t_end_s"], 0.4, "defaults are stored filled in");
+    assert_eq!(request["factors"]["beta_l"], 0.8);
+    assert_eq!(request["factors"]["r_slope"], 1.0);
+    let stats: Value = serde_json::from_str(&row.stats_json).unwrap();
+    assert_eq!(stats, body["stats"]);
+    assert!(row.created_at.ends_with('Z'), "{}", row.created_at);
+}
+
+#[tokio::test]
+async fn out_of_range_values_are_422_naming_the_field() {
+    let app = spawn_app().await;
+
+    for (body, field) in [
+        (json!({ "factors": { "r_slope": -1.0 } }), "factors.r_slope"),
+        (json!({ "factors": { "beta_cp": 0.0 } }), "factors.beta_cp"),
+        (json!({ "points": 1 }), "points"),
+        (json!({ "t_end_s": 0.0 }), "t_end_s"),
+    ] {
+        let problem = problem(app.post_simulate(&body).await, 422).await;
+        assert_eq!(problem["field"], field, "{body}");
+        assert!(
+            problem["detail"].as_str().unwrap().contains("got"),
+            "{problem}"
+        );
+    }
+    let stored: i64 = sqlx::query_scalar("SELECT count(*) FROM simulations")
+        .fetch_one(&app.db)
+        .await
+        .unwrap();
+    assert_eq!(stored, 0, "rejected requests are not recorded");
+}
+
+#[tokio::test]
+async fn wrong_shapes_are_422_and_broken_json_is_400() {
+    let app = spawn_app().await;
+
+    for (body, mentions) in [
+        (json!({ "points": "many" }), "points"),
+        (json!({ "factors": { "r_slop": 1.0 } }), "r_slop"),
+    ] {
+        let problem = problem(app.post_simulate(&body).await, 422).await;
+        assert!(
+            problem["detail"].as_str().unwrap().contains(mentions),
+            "{problem}"
+        );
+    }
+
+    let response = app
+        .client
+        .post(format!("{}/api/simulate", app.address))
+        .header("content-type", "application/json")
+        .body("{\"points\": ")
+        .send()
+        .await
+        .unwrap();
+    problem(response, 400).await;
+}
