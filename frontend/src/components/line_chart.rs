@@ -1,0 +1,84 @@
+//! One signal against time, drawn by plotters as an SVG string and placed in the page.
+
+use leptos::prelude::*;
+use plotters::prelude::*;
+
+use crate::chart::{self, Quantity};
+
+const WIDTH: u32 = 720;
+const HEIGHT: u32 = 260;
+
+#[component]
+pub fn LineChart(
+    /// `data-chart` attribute, for tests and styling.
+    id: &'static str,
+    /// Heading, e.g. "Pump pressure".
+    title: &'static str,
+    /// Symbol on the value axis, e.g. "Ps".
+    symbol: &'static str,
+    quantity: Quantity,
+    /// Time in seconds.
+    t_s: Vec<f64>,
+    /// The signal in SI units.
+    values_si: Vec<f64>,
+) -> impl IntoView {
+    let t_ms = Quantity::Time.display_all(&t_s);
+    let values = quantity.display_all(&values_si);
+    let y_desc = format!("{symbol} ({})", quantity.unit());
+    let svg = render_svg(&t_ms, &values, &y_desc).unwrap_or_else(|e| {
+        leptos::logging::error!("chart {id}: {e}");
+        String::new()
+    });
+    let numbers = chart::summary(&values).map(|s| {
+        format!(
+            "start {} · end {} · peak {}",
+            quantity.format(s.start),
+            quantity.format(s.end),
+            quantity.format(s.peak)
+        )
+    });
+
+    view! {
+        <figure class="chart" data-chart=id>
+            <figcaption>
+                <strong>{title}</strong>
+                " "
+                <span class="numbers">{numbers}</span>
+            </figcaption>
+            <div class="plot" inner_html=svg></div>
+        </figure>
+    }
+}
+
+fn render_svg(t_ms: &[f64], values: &[f64], y_desc: &str) -> Result<String, String> {
+    let (x0, x1) = chart::time_range(t_ms);
+    let (y0, y1) = chart::padded_range(values, 0.06);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .margin(12)
+            .x_label_area_size(42)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(format!("t ({})", Quantity::Time.unit()))
+            .y_desc(y_desc)
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14))
+            .light_line_style(RGBColor(236, 239, 243))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(LineSeries::new(
+                chart::points(t_ms, values),
+                RGBColor(23, 92, 170).stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
+}
