@@ -5,7 +5,7 @@
 //   PUMPWATCH_STATIC  the static folder with the built bundle (static/pkg/)
 //   CHROMIUM          the browser executable
 //   PUMPWATCH_SCREENSHOT  (optional) where to save a PNG of the page with its charts
-// Each test starts its own server on a random port with a fresh SQLite file.
+// The tests share one server, started on a random port with a fresh SQLite file.
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";

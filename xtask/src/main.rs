@@ -1,0 +1,525 @@
+//! `cargo xtask <command>`: the project's build and test automation, in plain Rust (std only).
+//!
+//! - `setup`        check, and install where missing, everything the other commands need
+//! - `frontend`     build the WebAssembly bundle into `static/pkg/`
+//! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve ARGS`
+//! - `test`         setup + every check and test: the one command CI runs
+//! - `sqlx-prepare [--check]`  regenerate (or verify) the committed sqlx offline data in `.sqlx/`
+//!
+//! Every cargo command it runs sets `SQLX_OFFLINE=true`, so the build never needs a database,
+//! except `sqlx-prepare`, which builds against a scratch database made from `migrations/`.
+
+use std::{
+    env, fs,
+    io::Write as _,
+    path::{Path, PathBuf},
+    process::{Command, ExitCode, Stdio},
+    time::{Instant, SystemTime},
+};
+
+type Result<T = ()> = std::result::Result<T, String>;
+
+const WASM_TARGET: &str = "wasm32-unknown-unknown";
+const WASM_PROFILE: &str = "wasm-release";
+const FRONTEND_CRATE: &str = "pumpwatch-frontend";
+const BROWSER_TESTS: &str = "tests/browser";
+
+const HELP: &str = "\
+usage: cargo xtask <command>
+
+commands:
+  setup                  check and install what the other commands need (wasm target,
+                         wasm-bindgen CLI, Chromium, Node packages for the browser test)
+  frontend               build the frontend bundle into static/pkg/
+  serve [ARGS...]        build everything and run `pumpwatch serve ARGS...` (release)
+  test                   run every check and test (what .ci/run does)
+  sqlx-prepare [--check] regenerate .sqlx/ (or fail if it is stale); needs the sqlite3 CLI
+";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = env::args().skip(1).collect();
+    let (command, rest) = match args.split_first() {
+        Some((command, rest)) => (command.as_str(), rest),
+        None => ("help", &[][..]),
+    };
+    let result = match command {
+        "setup" => setup(Needs::Everything),
+        "frontend" => setup(Needs::Wasm).and_then(|()| frontend()),
+        "serve" => serve(rest),
+        "test" => test(),
+        "sqlx-prepare" => sqlx_prepare(rest.iter().any(|a| a == "--check")),
+        "help" | "-h" | "--help" => {
+            print!("{HELP}");
+            Ok(())
+        }
+        other => Err(format!("unknown command `{other}`\n\n{HELP}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("\nxtask: error: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Commands
+
+fn serve(args: &[String]) -> Result {
+    setup(Needs::Wasm)?;
+    frontend()?;
+    let mut cmd = cargo();
+    cmd.args(["run", "--release", "-p", "pumpwatch-server", "--", "serve"]);
+    cmd.args(args);
+    run(&mut cmd)
+}
+
+fn test() -> Result {
+    let mut timer = Timer::default();
+    timer.step("setup", || setup(Needs::Everything))?;
+    timer.step("fmt", || {
+        run(cargo().args(["fmt", "--all", "--", "--check"]))
+    })?;
+    timer.step("sqlx offline data", || sqlx_prepare(true))?;
+    timer.step("clippy (native)", || {
+        run(cargo().args([
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ]))
+    })?;
+    timer.step("clippy (wasm)", || {
+        run(cargo()
+            .args([
+                "clippy",
+                "-p",
+                FRONTEND_CRATE,
+                "--target",
+                WASM_TARGET,
+                "--",
+            ])
+            .args(["-D", "warnings"]))
+    })?;
+    timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
+    timer.step("frontend bundle", frontend)?;
+    timer.step("browser test", browser_test)?;
+    timer.report();
+    Ok(())
+}
+
+/// Build the frontend crate for wasm32 and generate the JS glue into `static/pkg/`.
+fn frontend() -> Result {
+    run(cargo().args([
+        "build",
+        "-p",
+        FRONTEND_CRATE,
+        "--target",
+        WASM_TARGET,
+        "--profile",
+        WASM_PROFILE,
+    ]))?;
+    let wasm = target_dir()
+        .join(WASM_TARGET)
+        .join(WASM_PROFILE)
+        .join("pumpwatch_frontend.wasm");
+    let out_dir = root().join("static/pkg");
+    run(Command::new("wasm-bindgen")
+        .args([
+            "--target",
+            "web",
+            "--no-typescript",
+            "--out-name",
+            "frontend",
+            "--out-dir",
+        ])
+        .arg(&out_dir)
+        .arg(&wasm))?;
+    let size = fs::metadata(out_dir.join("frontend_bg.wasm")).map_or(0, |m| m.len());
+    println!(
+        "xtask: frontend bundle in static/pkg/ ({} KiB of wasm)",
+        size / 1024
+    );
+    Ok(())
+}
+
+/// The browser test: Node's test runner drives headless Chromium (playwright-core) against the
+/// real `pumpwatch serve`, started by the test on a random port with a scratch database.
+fn browser_test() -> Result {
+    // `cargo test` has built it already; this is a no-op then, and makes the step standalone.
+    run(cargo().args(["build", "-p", "pumpwatch-server", "--bin", "pumpwatch"]))?;
+    let chromium = find_chromium().ok_or("Chromium not found (run `cargo xtask setup`)")?;
+    let bin = target_dir().join("debug/pumpwatch");
+    run(Command::new("node")
+        .args(["--test", "--test-reporter=spec"])
+        .arg(root().join(BROWSER_TESTS).join("simulate.test.mjs"))
+        .env("PUMPWATCH_BIN", &bin)
+        .env("PUMPWATCH_STATIC", root().join("static"))
+        .env("CHROMIUM", &chromium))
+}
+
+/// Regenerate `.sqlx/` (or, with `check`, regenerate into a scratch folder and compare).
+///
+/// The `query!` macros describe each query against a live database when `DATABASE_URL` is set
+/// and write their data to `SQLX_OFFLINE_DIR`. On stable Rust cargo does not notice a changed
+/// `DATABASE_URL`, so the files that hold queries are touched first to make them recompile.
+fn sqlx_prepare(check: bool) -> Result {
+    let root = root();
+    let scratch = target_dir().join("sqlx-prepare");
+    let _ = fs::remove_dir_all(&scratch);
+    let out_dir = if check {
+        scratch.join("offline")
+    } else {
+        root.join(".sqlx")
+    };
+    for dir in [&scratch, &out_dir] {
+        fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+    }
+    if !check {
+        for entry in read_dir(&out_dir)? {
+            if entry.extension().is_some_and(|e| e == "json") {
+                fs::remove_file(&entry)
+                    .map_err(|e| format!("removing {}: {e}", entry.display()))?;
+            }
+        }
+    }
+
+    // A scratch database with the schema of migrations/.
+    let db = scratch.join("schema.db");
+    let mut sql = String::new();
+    let mut migrations = read_dir(&root.join("migrations"))?;
+    migrations.sort();
+    for path in migrations
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "sql"))
+    {
+        sql += &fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+        sql.push('\n');
+    }
+    let mut sqlite = Command::new("sqlite3")
+        .arg(&db)
+        .stdin(Stdio::piped())
+        .spawn()
+        .map_err(|e| {
+            format!("`sqlite3` is needed to build the schema (apt-get install sqlite3): {e}")
+        })?;
+    sqlite
+        .stdin
+        .take()
+        .expect("piped stdin")
+        .write_all(sql.as_bytes())
+        .map_err(|e| format!("feeding sqlite3: {e}"))?;
+    let status = sqlite.wait().map_err(|e| e.to_string())?;
+    if !status.success() {
+        return Err("sqlite3 failed to apply migrations/".into());
+    }
+
+    let mut touched = 0;
+    for file in rust_files(&root.join("server"))? {
+        let text = fs::read_to_string(&file).unwrap_or_default();
+        if ["query!(", "query_as!(", "query_scalar!("]
+            .iter()
+            .any(|m| text.contains(m))
+        {
+            touch(&file)?;
+            touched += 1;
+        }
+    }
+    println!(
+        "xtask: describing the queries of {touched} files against {}",
+        db.display()
+    );
+    run(Command::new(cargo_bin())
+        .args(["build", "-p", "pumpwatch-server", "--all-targets"])
+        .env("DATABASE_URL", format!("sqlite:{}", db.display()))
+        .env("SQLX_OFFLINE", "false")
+        .env("SQLX_OFFLINE_DIR", &out_dir))?;
+
+    if check {
+        let committed = json_files(&root.join(".sqlx"))?;
+        let fresh = json_files(&out_dir)?;
+        if committed != fresh {
+            return Err(".sqlx/ is stale: run `cargo xtask sqlx-prepare` and commit .sqlx/".into());
+        }
+        println!("xtask: .sqlx/ is up to date ({} queries)", fresh.len());
+    } else {
+        println!("xtask: wrote {}", out_dir.display());
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Setup
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Needs {
+    /// What building the frontend needs.
+    Wasm,
+    /// That, and what the browser test needs.
+    Everything,
+}
+
+fn setup(needs: Needs) -> Result {
+    // The wasm32 standard library.
+    let installed = capture(Command::new("rustup").args(["target", "list", "--installed"]))
+        .ok_or("`rustup` not found: install Rust with rustup (https://rustup.rs)")?;
+    if !installed.lines().any(|l| l.trim() == WASM_TARGET) {
+        run(Command::new("rustup").args(["target", "add", WASM_TARGET]))
+            .map_err(|e| format!("{e}\nthe frontend needs the {WASM_TARGET} target"))?;
+    }
+
+    // A wasm-bindgen CLI of exactly the version in Cargo.lock.
+    let wanted = locked_version("wasm-bindgen")?;
+    let have = capture(Command::new("wasm-bindgen").arg("--version"));
+    let have = have.as_deref().and_then(|v| v.split_whitespace().nth(1));
+    if have != Some(wanted.as_str()) {
+        println!(
+            "xtask: wasm-bindgen {} found, {wanted} needed: installing wasm-bindgen-cli {wanted} (about 3 min)",
+            have.unwrap_or("not")
+        );
+        run(Command::new(cargo_bin()).args(["install", "wasm-bindgen-cli", "--version", &wanted]))
+            .map_err(|e| {
+                format!(
+                    "{e}\ninstall it by hand: cargo install wasm-bindgen-cli --version {wanted}"
+                )
+            })?;
+    }
+
+    if needs == Needs::Everything {
+        if find_chromium().is_none() {
+            apt_install(&["chromium"], "Chromium (for the browser test)")?;
+            find_chromium().ok_or(
+                "Chromium still not found after installing it; set CHROMIUM=/path/to/chromium",
+            )?;
+        }
+        if capture(Command::new("sqlite3").arg("--version")).is_none() {
+            apt_install(&["sqlite3"], "the sqlite3 CLI (to check .sqlx/)")?;
+        }
+        if capture(Command::new("npm").arg("--version")).is_none() {
+            apt_install(&["nodejs", "npm"], "Node.js and npm (for the browser test)")?;
+        }
+        npm_ci()?;
+    }
+    Ok(())
+}
+
+/// `npm ci` in the browser-test folder, when its packages are missing or older than the lock file.
+fn npm_ci() -> Result {
+    let dir = root().join(BROWSER_TESTS);
+    let lock = modified(&dir.join("package-lock.json"));
+    let installed = modified(&dir.join("node_modules/.package-lock.json"));
+    if installed.is_some() && installed >= lock {
+        return Ok(());
+    }
+    run(Command::new("npm")
+        .args(["ci", "--no-audit", "--no-fund", "--loglevel=error"])
+        .current_dir(&dir))
+    .map_err(|e| {
+        format!("{e}\nthe browser test needs the packages of {BROWSER_TESTS}/package.json")
+    })
+}
+
+fn apt_install(packages: &[&str], what: &str) -> Result {
+    let uid = capture(Command::new("id").arg("-u")).unwrap_or_default();
+    let has_apt = capture(Command::new("apt-get").arg("--version")).is_some();
+    if uid.trim() != "0" || !has_apt {
+        return Err(format!(
+            "{what} is missing: install it (Debian: apt-get install -y {})",
+            packages.join(" ")
+        ));
+    }
+    println!("xtask: installing {what}");
+    let install = || {
+        run(Command::new("apt-get")
+            .args(["install", "-y", "--no-install-recommends"])
+            .args(packages)
+            .env("DEBIAN_FRONTEND", "noninteractive"))
+    };
+    install()
+        .or_else(|_| {
+            run(Command::new("apt-get").args(["update", "-q"]))?;
+            install()
+        })
+        .map_err(|e| format!("{e}\ncould not install {what} ({})", packages.join(" ")))
+}
+
+fn find_chromium() -> Option<PathBuf> {
+    let candidates = env::var_os("CHROMIUM")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain(["chromium", "chromium-browser", "google-chrome"].map(PathBuf::from));
+    for candidate in candidates {
+        let path = if candidate.components().count() > 1 {
+            candidate
+        } else {
+            match which(&candidate) {
+                Some(path) => path,
+                None => continue,
+            }
+        };
+        if path.is_file() {
+            return Some(path);
+        }
+    }
+    None
+}
+
+fn which(name: &Path) -> Option<PathBuf> {
+    env::split_paths(&env::var_os("PATH")?)
+        .map(|dir| dir.join(name))
+        .find(|p| p.is_file())
+}
+
+/// The version of `package` in Cargo.lock.
+fn locked_version(package: &str) -> Result<String> {
+    let lock = fs::read_to_string(root().join("Cargo.lock"))
+        .map_err(|e| format!("reading Cargo.lock: {e}"))?;
+    let name_line = format!("name = \"{package}\"");
+    let mut lines = lock.lines();
+    while let Some(line) = lines.next() {
+        if line == name_line
+            && let Some(version) = lines.next().and_then(|l| l.strip_prefix("version = \""))
+        {
+            return Ok(version.trim_end_matches('"').to_owned());
+        }
+    }
+    Err(format!("{package} is not in Cargo.lock"))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Helpers
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask/ sits in the workspace root")
+        .to_path_buf()
+}
+
+fn target_dir() -> PathBuf {
+    env::var_os("CARGO_TARGET_DIR").map_or_else(|| root().join("target"), PathBuf::from)
+}
+
+fn cargo_bin() -> String {
+    env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+/// `cargo` at the workspace root, offline for sqlx.
+fn cargo() -> Command {
+    let mut cmd = Command::new(cargo_bin());
+    cmd.current_dir(root()).env("SQLX_OFFLINE", "true");
+    cmd
+}
+
+/// Run a command, inheriting stdio; an error names it and its exit status.
+fn run(cmd: &mut Command) -> Result {
+    let shown = show(cmd);
+    println!("$ {shown}");
+    let status = cmd
+        .status()
+        .map_err(|e| format!("could not start `{shown}`: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("`{shown}` failed ({status})"))
+    }
+}
+
+/// A command's stdout, if it ran and succeeded.
+fn capture(cmd: &mut Command) -> Option<String> {
+    let output = cmd.stderr(Stdio::null()).output().ok()?;
+    output
+        .status
+        .success()
+        .then(|| String::from_utf8_lossy(&output.stdout).into_owned())
+}
+
+fn show(cmd: &Command) -> String {
+    let mut shown = cmd.get_program().to_string_lossy().into_owned();
+    for arg in cmd.get_args() {
+        shown.push(' ');
+        shown.push_str(&arg.to_string_lossy());
+    }
+    shown
+}
+
+fn read_dir(dir: &Path) -> Result<Vec<PathBuf>> {
+    let entries = fs::read_dir(dir).map_err(|e| format!("reading {}: {e}", dir.display()))?;
+    Ok(entries.filter_map(|e| e.ok().map(|e| e.path())).collect())
+}
+
+fn rust_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for path in read_dir(dir)? {
+        if path.is_dir() {
+            files.extend(rust_files(&path)?);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            files.push(path);
+        }
+    }
+    Ok(files)
+}
+
+/// The `*.json` files of `dir` as (name, contents), sorted.
+fn json_files(dir: &Path) -> Result<Vec<(String, String)>> {
+    let mut files = Vec::new();
+    if dir.is_dir() {
+        for path in read_dir(dir)? {
+            if path.extension().is_some_and(|e| e == "json") {
+                let name = path
+                    .file_name()
+                    .unwrap_or_default()
+                    .to_string_lossy()
+                    .into_owned();
+                let text = fs::read_to_string(&path)
+                    .map_err(|e| format!("reading {}: {e}", path.display()))?;
+                files.push((name, text));
+            }
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+fn touch(path: &Path) -> Result {
+    fs::File::options()
+        .append(true)
+        .open(path)
+        .and_then(|f| f.set_modified(SystemTime::now()))
+        .map_err(|e| format!("touching {}: {e}", path.display()))
+}
+
+fn modified(path: &Path) -> Option<SystemTime> {
+    fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+/// Times each step of `test` and prints them at the end.
+#[derive(Debug, Default)]
+struct Timer {
+    steps: Vec<(&'static str, f64)>,
+    start: Option<Instant>,
+}
+
+impl Timer {
+    fn step(&mut self, name: &'static str, f: impl FnOnce() -> Result) -> Result {
+        let start = Instant::now();
+        self.start.get_or_insert(start);
+        println!("\nxtask: == {name}");
+        let result = f();
+        self.steps.push((name, start.elapsed().as_secs_f64()));
+        result.map_err(|e| format!("{name}: {e}"))
+    }
+
+    fn report(&self) {
+        println!("\nxtask: all checks passed");
+        for (name, secs) in &self.steps {
+            println!("  {name:<20} {secs:>7.1} s");
+        }
+        if let Some(start) = self.start {
+            println!("  {:<20} {:>7.1} s", "total", start.elapsed().as_secs_f64());
+        }
+    }
+}
