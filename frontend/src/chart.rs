@@ -95,6 +95,30 @@ pub fn time_range(t: &[f64]) -> (f64, f64) {
     }
 }
 
+/// The tick step of an axis over `[lo, hi]` with at most `ticks` labels: the smallest 1, 2 or 5
+/// times a power of ten that fits (as plotters chooses its key points). `None` for an empty span.
+pub fn tick_step(lo: f64, hi: f64, ticks: usize) -> Option<f64> {
+    let span = (hi - lo).abs();
+    if !span.is_finite() || span <= 0.0 {
+        return None;
+    }
+    let rough = span / ticks.max(1) as f64;
+    let power = 10f64.powf(rough.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * power)
+        .find(|&step| step >= rough * (1.0 - 1e-9))
+}
+
+/// Decimals for the tick labels of such an axis: enough that neighbouring labels differ
+/// (a step of 50 → 0, of 0.5 → 1, of 0.02 → 2), at most 6.
+pub fn tick_decimals(lo: f64, hi: f64, ticks: usize) -> usize {
+    match tick_step(lo, hi, ticks) {
+        Some(step) => (-step.log10().floor()).clamp(0.0, 6.0) as usize,
+        None => 0,
+    }
+}
+
 /// What the numbers beside a chart say: the value at the start and end of the window and the peak.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Summary {
@@ -175,6 +199,27 @@ mod tests {
         assert_eq!(time_range(&[0.0, 200.0, 400.0]), (0.0, 400.0));
         assert_eq!(time_range(&[5.0]), (0.0, 1.0));
         assert_eq!(time_range(&[]), (0.0, 1.0));
+    }
+
+    #[test]
+    fn tick_steps_are_one_two_or_five_times_a_power_of_ten() {
+        assert_eq!(tick_step(0.0, 400.0, 8), Some(50.0));
+        assert_eq!(tick_step(3.0, 17.0, 10), Some(2.0));
+        assert_eq!(tick_step(10.0, 18.0, 20), Some(0.5));
+        assert_eq!(tick_step(0.0, 10.0, 10), Some(1.0));
+        assert_eq!(tick_step(18.0, 10.0, 8), Some(1.0));
+        assert_eq!(tick_step(1.0, 1.0, 8), None);
+    }
+
+    #[test]
+    fn tick_decimals_follow_the_tick_step() {
+        assert_eq!(tick_decimals(0.0, 400.0, 8), 0);
+        assert_eq!(tick_decimals(3.0, 17.0, 10), 0);
+        assert_eq!(tick_decimals(10.0, 18.0, 20), 1);
+        assert_eq!(tick_decimals(0.0, 0.2, 10), 2);
+        assert_eq!(tick_decimals(5.0, 5.0, 10), 0);
+        assert_eq!(tick_decimals(0.0, 1e-12, 10), 6);
+        assert_eq!(tick_decimals(0.0, f64::NAN, 10), 0);
     }
 
     #[test]

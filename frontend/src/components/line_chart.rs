@@ -6,7 +6,10 @@ use plotters::prelude::*;
 use crate::chart::{self, Quantity};
 
 const WIDTH: u32 = 720;
-const HEIGHT: u32 = 260;
+const HEIGHT: u32 = 280;
+/// Tick labels per axis (plotters' own default is 10).
+const X_TICKS: usize = 8;
+const Y_TICKS: usize = 6;
 
 #[component]
 pub fn LineChart(
@@ -59,16 +62,22 @@ fn render_svg(t_ms: &[f64], values: &[f64], y_desc: &str) -> Result<String, Stri
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let mut chart = ChartBuilder::on(&root)
             .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(64)
+            .x_label_area_size(46)
+            .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| e.to_string())?;
+        let x_decimals = chart::tick_decimals(x0, x1, X_TICKS);
+        let y_decimals = chart::tick_decimals(y0, y1, Y_TICKS);
         chart
             .configure_mesh()
+            .x_labels(X_TICKS)
+            .y_labels(Y_TICKS)
+            .x_label_formatter(&|v| format!("{v:.x_decimals$}"))
+            .y_label_formatter(&|v| format!("{v:.y_decimals$}"))
             .x_desc(format!("t ({})", Quantity::Time.unit()))
             .y_desc(y_desc)
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 14))
+            .label_style(("sans-serif", 16))
+            .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(236, 239, 243))
             .draw()
             .map_err(|e| e.to_string())?;
