@@ -10,13 +10,18 @@
 //! | [`params`] | parameters and their defaults (`MODEL.md`), validation |
 //! | [`model`] | right-hand side, analytic Jacobian, flows |
 //! | [`steady`] | equilibria |
+//! | [`operating_point`] | orifice settings for target pressures and flows |
 //! | [`solve`] | stiff integrators behind one trait (feature `solver`) |
 //! | [`scenario`] | the load step test (feature `solver`) |
 //! | [`features`] | overshoot and rise time |
+//! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
 
 pub mod features;
 pub mod model;
+pub mod operating_point;
 pub mod params;
+#[cfg(feature = "solver")]
+pub mod reproduction;
 #[cfg(feature = "solver")]
 pub mod scenario;
 #[cfg(feature = "solver")]
