@@ -10,6 +10,7 @@
 //! | [`params`] | parameters and their defaults (`MODEL.md`), validation |
 //! | [`model`] | right-hand side, analytic Jacobian, flows |
 //! | [`steady`] | equilibria |
+//! | [`linear`] | linearisation and poles |
 //! | [`operating_point`] | orifice settings for target pressures and flows |
 //! | [`solve`] | stiff integrators behind one trait (feature `solver`) |
 //! | [`scenario`] | the load step test (feature `solver`) |
@@ -17,6 +18,7 @@
 //! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
 
 pub mod features;
+pub mod linear;
 pub mod model;
 pub mod operating_point;
 pub mod params;

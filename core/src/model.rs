@@ -416,7 +416,7 @@ pub fn finite_difference_jacobian(model: &PumpModel, x: &State) -> Jacobian {
 
 /// A typical magnitude of each state, SI: used for absolute tolerances and difference steps.
 pub fn typical_scale(index: usize) -> f64 {
-    [1e-6, 1e-3, 1e6, 1e-3, 1e-2, 1e6, 1e6][index]
+    [1e-5, 2e-2, 1e6, 1e-2, 0.2, 1e7, 1e7][index]
 }
 
 #[cfg(test)]

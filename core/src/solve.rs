@@ -134,7 +134,9 @@ pub struct SolverConfig {
     /// Relative tolerance.
     pub rtol: f64,
     /// Absolute tolerance per state, as a fraction of the state's typical magnitude
-    /// (1 µm, 1 mm/s, 1 MPa, 1 mm, 1 cm/s, 1 MPa, 1 MPa).
+    /// ([`typical_scale`]: 10 µm, 2 cm/s, 1 MPa, 10 mm, 0.2 m/s, 10 MPa, 10 MPa). The default
+    /// 1e-5 was chosen by measurement (`pumpwatch bench simulate --rtol … --atol …`): it keeps
+    /// the transient within 4e-5 of the step height of a 10⁴× tighter run at the fewest steps.
     pub atol_relative_to_scale: f64,
     /// Step limit per integration.
     pub max_steps: usize,

@@ -1,0 +1,123 @@
+//! `pumpwatch bench …`: wall-time medians of the core computations on one thread.
+
+use clap::{Args, Subcommand};
+use pumpwatch_core::params::PumpParams;
+use pumpwatch_core::scenario::{StepTest, simulate};
+use pumpwatch_core::solve::Method;
+use std::time::{Duration, Instant};
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub what: BenchTarget,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchTarget {
+    /// One standard step transient (MODEL.md window, 300 points, rtol 1e-6).
+    Simulate {
+        /// Method to time; `all` compares every method.
+        #[arg(long, default_value = "bdf")]
+        method: String,
+        /// Timed runs per method (after 10 warm-up runs).
+        #[arg(long, default_value_t = 200)]
+        runs: usize,
+        /// Relative tolerance (the absolute tolerances scale with it).
+        #[arg(long, default_value_t = 1e-6)]
+        rtol: f64,
+        /// Absolute tolerance as a fraction of each state's typical magnitude.
+        #[arg(long, default_value_t = 1e-5)]
+        atol: f64,
+    },
+}
+
+/// Median, min and max of `runs` calls of `f`.
+fn time_runs(runs: usize, mut f: impl FnMut()) -> (Duration, Duration, Duration) {
+    for _ in 0..10 {
+        f();
+    }
+    let mut times: Vec<Duration> = (0..runs.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed()
+        })
+        .collect();
+    times.sort();
+    (times[times.len() / 2], times[0], times[times.len() - 1])
+}
+
+pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    match args.what {
+        BenchTarget::Simulate {
+            method,
+            runs,
+            rtol,
+            atol,
+        } => {
+            let methods: Vec<Method> = if method == "all" {
+                Method::ALL.to_vec()
+            } else {
+                vec![method.parse().map_err(anyhow::Error::msg)?]
+            };
+            let params = PumpParams::default();
+            println!(
+                "one standard step transient (0.05 → 0.4 s, 300 points, rtol {rtol:e}, atol {atol:e} × typical scale), one thread, {runs} runs"
+            );
+            println!(
+                "error: largest deviation from a BDF run at 1e-4 × the tolerance, in Ps / Pcp (fraction of the step height) and phi (rad)"
+            );
+            let defaults = StepTest::default().solver;
+            let base = pumpwatch_core::solve::SolverConfig {
+                rtol,
+                atol_relative_to_scale: atol,
+                ..defaults
+            };
+            let reference = simulate(
+                &params,
+                &StepTest {
+                    solver: base.tightened(1e-4),
+                    ..StepTest::default()
+                },
+            )?;
+            let height = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v[0];
+            let dev = |x: &[f64], y: &[f64]| {
+                x.iter()
+                    .zip(y)
+                    .map(|(p, q)| (p - q).abs())
+                    .fold(0.0, f64::max)
+            };
+            println!(
+                "{:<10} {:>10} {:>10} {:>10} {:>7} {:>6} {:>6} {:>6} {:>6}  error Ps / Pcp / phi",
+                "method", "median", "min", "max", "steps", "rej", "rhs", "jac", "lu"
+            );
+            for m in methods {
+                let test = StepTest {
+                    solver: base.with_method(m),
+                    ..StepTest::default()
+                };
+                let tr = simulate(&params, &test)?;
+                let stats = tr.stats;
+                let (median, min, max) = time_runs(runs, || {
+                    std::hint::black_box(simulate(&params, &test).expect("ran once already"));
+                });
+                println!(
+                    "{:<10} {:>8.3} ms {:>7.3} ms {:>7.3} ms {:>7} {:>6} {:>6} {:>6} {:>6}  {:.1e} / {:.1e} / {:.1e}",
+                    m.name(),
+                    median.as_secs_f64() * 1e3,
+                    min.as_secs_f64() * 1e3,
+                    max.as_secs_f64() * 1e3,
+                    stats.steps,
+                    stats.rejected_steps,
+                    stats.rhs_evals,
+                    stats.jacobian_evals,
+                    stats.lu_factorisations,
+                    dev(&tr.ps_pa, &reference.ps_pa) / height(&reference.ps_pa),
+                    dev(&tr.pcp_pa, &reference.pcp_pa) / height(&reference.pcp_pa),
+                    dev(&tr.phi_rad, &reference.phi_rad),
+                );
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,67 @@
+//! `pumpwatch simulate`: one step-test transient as CSV or JSON.
+
+use super::params_file::ModelArgs;
+use clap::{Args, ValueEnum};
+use pumpwatch_core::scenario::{StepTest, Transient, simulate};
+use pumpwatch_core::solve::Method;
+use std::io::Write;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum Format {
+    Csv,
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// End of the window, s (the step is at 0.05 s).
+    #[arg(long, default_value_t = 0.4)]
+    pub t_end: f64,
+    /// Uniform output points over [0, t_end].
+    #[arg(long, default_value_t = 300)]
+    pub points: usize,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: Format,
+    /// Integration method (bdf, tr-bdf2, esdirk34, radau5).
+    #[arg(long, default_value = "bdf")]
+    pub method: Method,
+    /// Relative tolerance of the integrator.
+    #[arg(long, default_value_t = 1e-6)]
+    pub rtol: f64,
+}
+
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let params = args.model.params()?;
+    let defaults = StepTest::default();
+    let solver = defaults
+        .solver
+        .with_method(args.method)
+        .tightened(args.rtol / defaults.solver.rtol);
+    let test = StepTest {
+        t_end_s: args.t_end,
+        points: args.points,
+        solver,
+        ..defaults
+    };
+    let transient = simulate(&params, &test)?;
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    match args.format {
+        Format::Json => serde_json::to_writer_pretty(&mut out, &transient)?,
+        Format::Csv => write_csv(&mut out, &transient)?,
+    }
+    writeln!(out)?;
+    Ok(())
+}
+
+fn write_csv(out: &mut impl Write, transient: &Transient) -> std::io::Result<()> {
+    writeln!(out, "{}", Transient::COLUMNS.join(","))?;
+    for row in transient.rows() {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:.10e}")).collect();
+        writeln!(out, "{}", cells.join(","))?;
+    }
+    Ok(())
+}
