@@ -15,9 +15,14 @@
 //! | [`solve`] | stiff integrators behind one trait (feature `solver`) |
 //! | [`scenario`] | the load step test (feature `solver`) |
 //! | [`features`] | overshoot and rise time |
+//! | [`grid`] | the estimator's signals and grid |
+//! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
 //! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
 
+#[cfg(feature = "solver")]
+pub mod dataset;
 pub mod features;
+pub mod grid;
 pub mod linear;
 pub mod model;
 pub mod operating_point;

@@ -1,0 +1,401 @@
+//! Monte Carlo training sets (thesis 4.2, Table 4.2): random leakage and bulk-modulus factors,
+//! one simulated step test per sample, the signals stored on the estimator's grid.
+//!
+//! Generation is parallel (rayon) and deterministic for a seed whatever the thread count: each
+//! sample draws its factors from its own generator, seeded from `(seed, index)`. Progress is
+//! reported through a callback and a shared flag cancels between samples.
+
+use crate::grid::{Grid, Signal};
+use crate::params::{Factors, PumpParams};
+use crate::scenario::{StepTest, simulate};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// A closed interval of a factor, dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FactorRange {
+    /// Lower end.
+    pub min: f64,
+    /// Upper end.
+    pub max: f64,
+}
+
+/// Uniform ranges of the four factors (Table 4.2 by default).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FactorRanges {
+    /// Leakage factor Y_rslope.
+    pub r_slope: FactorRange,
+    /// Y_bps.
+    pub beta_ps: FactorRange,
+    /// Y_bl.
+    pub beta_l: FactorRange,
+    /// Y_bcp.
+    pub beta_cp: FactorRange,
+}
+
+impl Default for FactorRanges {
+    fn default() -> Self {
+        let b = Factors::TABLE_4_2_BOX;
+        let r = |i: usize| FactorRange {
+            min: b[i].0,
+            max: b[i].1,
+        };
+        Self {
+            r_slope: r(0),
+            beta_ps: r(1),
+            beta_l: r(2),
+            beta_cp: r(3),
+        }
+    }
+}
+
+/// What to generate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DatasetConfig {
+    /// Number of samples.
+    pub samples: usize,
+    /// Seed of the factor draws.
+    pub seed: u64,
+    /// Factor ranges.
+    pub ranges: FactorRanges,
+    /// The nominal pump (factors multiply its medians).
+    pub params: PumpParams,
+    /// Orifices and solver of the step test (its window and points come from `grid`).
+    pub test: StepTest,
+    /// The estimator's grid.
+    pub grid: Grid,
+}
+
+impl Default for DatasetConfig {
+    fn default() -> Self {
+        Self {
+            samples: 1000,
+            seed: 1,
+            ranges: FactorRanges::default(),
+            params: PumpParams::default(),
+            test: StepTest::default(),
+            grid: Grid::default(),
+        }
+    }
+}
+
+/// A sample whose simulation failed: reported, never silently dropped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SampleFailure {
+    /// Sample index.
+    pub index: usize,
+    /// Its factors.
+    pub factors: Factors,
+    /// What went wrong.
+    pub error: String,
+}
+
+/// A training set: factors and signals of every successful sample, and the failures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Dataset {
+    /// How it was made.
+    pub config: DatasetConfig,
+    /// Factors per successful sample.
+    pub factors: Vec<Factors>,
+    /// Signals, row-major: per sample Ps (Pa), then Pcp (Pa), then φ (rad), `grid.len()` each.
+    pub signals: Vec<f64>,
+    /// Samples that failed (by index in the draw order).
+    pub failures: Vec<SampleFailure>,
+}
+
+/// Progress of a long computation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Units done.
+    pub done: usize,
+    /// Units in all.
+    pub total: usize,
+}
+
+impl Progress {
+    /// Fraction done, 0–1.
+    pub fn fraction(&self) -> f64 {
+        if self.total == 0 {
+            1.0
+        } else {
+            self.done as f64 / self.total as f64
+        }
+    }
+}
+
+/// Generation stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DatasetError {
+    /// The cancellation flag was raised.
+    #[error("dataset generation cancelled after {done} of {total} samples")]
+    Cancelled { done: usize, total: usize },
+    /// The configuration is unusable.
+    #[error("dataset config field `{field}` {reason}")]
+    InvalidConfig { field: &'static str, reason: String },
+}
+
+/// The factors of sample `index` for `seed` (independent of thread count and of other samples).
+pub fn draw_factors(ranges: &FactorRanges, seed: u64, index: usize) -> Factors {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    let mut u = |r: FactorRange| {
+        if r.max > r.min {
+            rng.random_range(r.min..=r.max)
+        } else {
+            r.min
+        }
+    };
+    Factors {
+        r_slope: u(ranges.r_slope),
+        beta_ps: u(ranges.beta_ps),
+        beta_l: u(ranges.beta_l),
+        beta_cp: u(ranges.beta_cp),
+    }
+}
+
+impl DatasetConfig {
+    fn validate(&self) -> Result<(), DatasetError> {
+        let bad = |field, reason: String| Err(DatasetError::InvalidConfig { field, reason });
+        if self.samples == 0 {
+            return bad("samples", "must be at least 1".into());
+        }
+        if self.grid.points < 3 || !(self.grid.t_end_s > self.grid.t_step_s) {
+            return bad(
+                "grid",
+                format!(
+                    "needs ≥ 3 points and t_end after the step (got {:?})",
+                    self.grid
+                ),
+            );
+        }
+        for (field, r) in [
+            ("ranges.r_slope", self.ranges.r_slope),
+            ("ranges.beta_ps", self.ranges.beta_ps),
+            ("ranges.beta_l", self.ranges.beta_l),
+            ("ranges.beta_cp", self.ranges.beta_cp),
+        ] {
+            if !(r.min.is_finite() && r.max.is_finite() && r.min > 0.0 && r.max >= r.min) {
+                return bad(
+                    field,
+                    format!("must satisfy 0 < min ≤ max (got {} … {})", r.min, r.max),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The step test of one sample: the configured orifices and solver on this grid's window.
+    pub fn step_test(&self) -> StepTest {
+        StepTest {
+            t_end_s: self.grid.t_end_s,
+            t_step_s: self.grid.t_step_s,
+            points: self.grid.points,
+            ..self.test
+        }
+    }
+}
+
+/// Simulate one sample's signals on the grid (first point dropped), concatenated Ps, Pcp, φ.
+pub fn simulate_sample(config: &DatasetConfig, factors: &Factors) -> Result<Vec<f64>, String> {
+    let tr = simulate(&config.params.with_factors(factors), &config.step_test())
+        .map_err(|e| e.to_string())?;
+    let mut row = Vec::with_capacity(3 * config.grid.len());
+    for s in [&tr.ps_pa, &tr.pcp_pa, &tr.phi_rad] {
+        row.extend_from_slice(&s[1..]);
+    }
+    Ok(row)
+}
+
+/// Generate the dataset on the current rayon pool.
+pub fn generate(
+    config: &DatasetConfig,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Dataset, DatasetError> {
+    config.validate()?;
+    let total = config.samples;
+    let done = AtomicUsize::new(0);
+    let results: Vec<Option<(Factors, Result<Vec<f64>, String>)>> = (0..total)
+        .into_par_iter()
+        .map(|index| {
+            if cancel.load(Ordering::Relaxed) {
+                return None;
+            }
+            let factors = draw_factors(&config.ranges, config.seed, index);
+            let row = simulate_sample(config, &factors);
+            progress(Progress {
+                done: done.fetch_add(1, Ordering::Relaxed) + 1,
+                total,
+            });
+            Some((factors, row))
+        })
+        .collect();
+    if cancel.load(Ordering::Relaxed) {
+        return Err(DatasetError::Cancelled {
+            done: done.load(Ordering::Relaxed),
+            total,
+        });
+    }
+    let mut ds = Dataset {
+        config: config.clone(),
+        factors: Vec::with_capacity(total),
+        signals: Vec::with_capacity(total * 3 * config.grid.len()),
+        failures: Vec::new(),
+    };
+    for (index, r) in results.into_iter().enumerate() {
+        let Some((factors, row)) = r else {
+            return Err(DatasetError::Cancelled {
+                done: done.load(Ordering::Relaxed),
+                total,
+            });
+        };
+        match row {
+            Ok(row) => {
+                ds.factors.push(factors);
+                ds.signals.extend_from_slice(&row);
+            }
+            Err(error) => ds.failures.push(SampleFailure {
+                index,
+                factors,
+                error,
+            }),
+        }
+    }
+    Ok(ds)
+}
+
+impl Dataset {
+    /// Number of successful samples.
+    pub fn len(&self) -> usize {
+        self.factors.len()
+    }
+
+    /// True when no sample succeeded.
+    pub fn is_empty(&self) -> bool {
+        self.factors.is_empty()
+    }
+
+    /// Columns per sample (3 × grid length).
+    pub fn row_len(&self) -> usize {
+        3 * self.config.grid.len()
+    }
+
+    /// All signals of sample `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let w = self.row_len();
+        &self.signals[i * w..(i + 1) * w]
+    }
+
+    /// One signal of sample `i` on the grid.
+    pub fn signal(&self, i: usize, signal: Signal) -> &[f64] {
+        let m = self.config.grid.len();
+        &self.row(i)[signal.index() * m..(signal.index() + 1) * m]
+    }
+
+    /// Column names: `ps_pa@0.001338s`, … (signal, unit and time).
+    pub fn column_names(&self) -> Vec<String> {
+        let times = self.config.grid.times_s();
+        Signal::ALL
+            .iter()
+            .flat_map(|s| {
+                times
+                    .iter()
+                    .map(move |t| format!("{}_{}@{:.6}s", s.name(), s.unit().to_lowercase(), t))
+            })
+            .collect()
+    }
+
+    /// The first `n` samples (for learning-curve studies).
+    pub fn truncated(&self, n: usize) -> Dataset {
+        let n = n.min(self.len());
+        Dataset {
+            config: DatasetConfig {
+                samples: n,
+                ..self.config.clone()
+            },
+            factors: self.factors[..n].to_vec(),
+            signals: self.signals[..n * self.row_len()].to_vec(),
+            failures: self.failures.clone(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_are_deterministic_per_index_and_inside_the_ranges() {
+        let r = FactorRanges::default();
+        assert_eq!(draw_factors(&r, 7, 3), draw_factors(&r, 7, 3));
+        assert_ne!(draw_factors(&r, 7, 3), draw_factors(&r, 7, 4));
+        assert_ne!(draw_factors(&r, 7, 3), draw_factors(&r, 8, 3));
+        for i in 0..200 {
+            let f = draw_factors(&r, 1, i);
+            assert!((0.01..=1.99).contains(&f.r_slope) && (0.8..=1.2).contains(&f.beta_cp));
+        }
+    }
+
+    #[test]
+    fn generation_is_the_same_on_one_thread_and_on_many_and_can_be_cancelled() {
+        let config = DatasetConfig {
+            samples: 12,
+            ..Default::default()
+        };
+        let no_cancel = AtomicBool::new(false);
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let a = one
+            .install(|| generate(&config, &|_| {}, &no_cancel))
+            .unwrap();
+        let calls = AtomicUsize::new(0);
+        let b = generate(
+            &config,
+            &|_| {
+                calls.fetch_add(1, Ordering::Relaxed);
+            },
+            &no_cancel,
+        )
+        .unwrap();
+        assert_eq!(a, b);
+        assert_eq!(calls.load(Ordering::Relaxed), 12);
+        assert_eq!(a.len(), 12);
+        assert_eq!(a.row_len(), 897);
+        assert_eq!(a.column_names().len(), 897);
+        let cancel = AtomicBool::new(true);
+        assert!(matches!(
+            generate(&config, &|_| {}, &cancel),
+            Err(DatasetError::Cancelled { .. })
+        ));
+    }
+
+    #[test]
+    fn a_failing_sample_is_reported_with_its_factors() {
+        // A leakage range so large that the pump cannot deliver the load flow at some draws.
+        let ranges = FactorRanges {
+            r_slope: FactorRange {
+                min: 1.0,
+                max: 400.0,
+            },
+            ..Default::default()
+        };
+        let config = DatasetConfig {
+            samples: 8,
+            ranges,
+            ..Default::default()
+        };
+        let ds = generate(&config, &|_| {}, &AtomicBool::new(false)).unwrap();
+        assert!(!ds.failures.is_empty(), "expected failures");
+        assert_eq!(ds.len() + ds.failures.len(), 8);
+        let f = &ds.failures[0];
+        assert!(f.factors.r_slope > 1.0 && !f.error.is_empty());
+    }
+}
