@@ -16,17 +16,22 @@
 //! | [`scenario`] | the load step test (feature `solver`) |
 //! | [`features`] | overshoot and rise time |
 //! | [`grid`] | the estimator's signals and grid |
+//! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
+//! | [`estimator`] | PCA + correlation-ranked regression, CV, intervals, the artifact |
 //! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
 
 #[cfg(feature = "solver")]
 pub mod dataset;
+#[cfg(feature = "solver")]
+pub mod estimator;
 pub mod features;
 pub mod grid;
 pub mod linear;
 pub mod model;
 pub mod operating_point;
 pub mod params;
+pub mod pca;
 #[cfg(feature = "solver")]
 pub mod reproduction;
 #[cfg(feature = "solver")]

@@ -1,0 +1,842 @@
+//! The leakage estimator (thesis Ch. 4): z-scored signals, PCA, components ranked by their
+//! correlation with the target factor, least squares on the top k, K-fold cross-validation over
+//! k, noise augmentation, and a split-conformal prediction interval.
+//!
+//! Because principal-component scores are uncorrelated and centred on the training data, the
+//! least-squares fit on any subset of them decouples: each weight is `tᵀy / tᵀt`. One PCA per
+//! fold therefore gives the fit for every k at once.
+//!
+//! The trained [`Estimator`] is a value: everything prediction needs (grid, signals,
+//! normalisation, the used part of the basis, weights, interval) plus the training config and CV
+//! metrics, serialised as JSON with a SHA-256 content hash.
+
+use crate::dataset::{Dataset, Progress};
+use crate::grid::{Grid, Signal};
+use crate::params::{Factors, R_SLOPE_MEDIAN_M3_S_PA};
+use crate::pca::{Pca, PcaError, Standardiser, pearson};
+use faer::Mat;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use realfft::RealFftPlanner;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Version of the serialised [`Estimator`]; bumped on any incompatible change.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// How signals become features.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Domain {
+    /// The grid samples themselves.
+    #[default]
+    Time,
+    /// The magnitude of the real FFT of each Hann-windowed signal (thesis Fig. 4.15).
+    Frequency,
+}
+
+/// How principal components are ordered before taking the top k.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Ranking {
+    /// By |Pearson correlation| of the scores with the target (thesis 4.4).
+    #[default]
+    Correlation,
+    /// By explained variance (plain PCA regression), for comparison.
+    Variance,
+}
+
+/// The factor to estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Target {
+    /// Leakage factor Y_rslope.
+    #[default]
+    RSlope,
+    /// Y_bps.
+    BetaPs,
+    /// Y_bl.
+    BetaL,
+    /// Y_bcp.
+    BetaCp,
+}
+
+impl Target {
+    /// The target's value in a factor set.
+    pub fn of(self, f: &Factors) -> f64 {
+        match self {
+            Target::RSlope => f.r_slope,
+            Target::BetaPs => f.beta_ps,
+            Target::BetaL => f.beta_l,
+            Target::BetaCp => f.beta_cp,
+        }
+    }
+}
+
+/// One value per signal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PerSignal {
+    /// For P_s (Pa, or dimensionless for gains).
+    pub ps: f64,
+    /// For P_cp (Pa, or dimensionless).
+    pub pcp: f64,
+    /// For φ (rad, or dimensionless).
+    pub phi: f64,
+}
+
+impl PerSignal {
+    /// The value for `s`.
+    pub fn get(&self, s: Signal) -> f64 {
+        match s {
+            Signal::Ps => self.ps,
+            Signal::Pcp => self.pcp,
+            Signal::Phi => self.phi,
+        }
+    }
+
+    /// The same value for all three.
+    pub fn all(v: f64) -> Self {
+        Self {
+            ps: v,
+            pcp: v,
+            phi: v,
+        }
+    }
+}
+
+/// Noise added to training samples (thesis 4.8.3, 5.5): per sample and signal a gain
+/// ~ N(1, σ_gain) and a bias ~ U(±half-width), and per point white noise ~ N(0, σ).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NoiseConfig {
+    /// Standard deviation of the gain, dimensionless.
+    pub gain_sigma: PerSignal,
+    /// Half-width of the uniform bias, in each signal's unit (Pa, Pa, rad).
+    pub bias_half_width: PerSignal,
+    /// Standard deviation of the white noise, in each signal's unit.
+    pub noise_sigma: PerSignal,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for NoiseConfig {
+    /// `MODEL.md`'s defaults: gain σ 0.05; bias ±0.2 MPa / ±0.2°; noise σ 0.05 MPa / 0.05°.
+    fn default() -> Self {
+        Self {
+            gain_sigma: PerSignal::all(0.05),
+            bias_half_width: PerSignal {
+                ps: 0.2e6,
+                pcp: 0.2e6,
+                phi: 0.2f64.to_radians(),
+            },
+            noise_sigma: PerSignal {
+                ps: 0.05e6,
+                pcp: 0.05e6,
+                phi: 0.05f64.to_radians(),
+            },
+            seed: 17,
+        }
+    }
+}
+
+impl NoiseConfig {
+    /// Add this noise to one sample's signal (in place), drawing from `rng`.
+    pub fn apply(&self, signal: Signal, values: &mut [f64], rng: &mut ChaCha8Rng) {
+        let gain = 1.0 + self.gain_sigma.get(signal) * standard_normal(rng);
+        let hw = self.bias_half_width.get(signal);
+        let bias = if hw > 0.0 {
+            rng.random_range(-hw..=hw)
+        } else {
+            0.0
+        };
+        let sigma = self.noise_sigma.get(signal);
+        for v in values.iter_mut() {
+            *v = gain * *v
+                + bias
+                + if sigma > 0.0 {
+                    sigma * standard_normal(rng)
+                } else {
+                    0.0
+                };
+        }
+    }
+}
+
+fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    Normal::new(0.0, 1.0).expect("unit normal").sample(rng)
+}
+
+/// How to train.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Signals used, any non-empty subset of {Ps, Pcp, φ}.
+    pub signals: Vec<Signal>,
+    /// Time or frequency features.
+    pub domain: Domain,
+    /// The factor to estimate.
+    pub target: Target,
+    /// Component ordering.
+    pub ranking: Ranking,
+    /// Folds of the cross-validation.
+    pub folds: usize,
+    /// Largest k tried.
+    pub max_pcs: usize,
+    /// Noise augmentation of the training samples (None: clean).
+    pub noise: Option<NoiseConfig>,
+    /// Nominal coverage of the prediction interval, 0–1.
+    pub interval_level: f64,
+    /// Seed of the fold assignment.
+    pub seed: u64,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            signals: Signal::ALL.to_vec(),
+            domain: Domain::Time,
+            target: Target::RSlope,
+            ranking: Ranking::Correlation,
+            folds: 10,
+            max_pcs: 100,
+            noise: None,
+            interval_level: 0.9,
+            seed: 1,
+        }
+    }
+}
+
+/// Cross-validation result for one k.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CvPoint {
+    /// Number of ranked components used.
+    pub k: usize,
+    /// Root-mean-square error of the target factor over all held-out samples.
+    pub rmse: f64,
+    /// Standard error of the per-fold RMSE.
+    pub rmse_se: f64,
+    /// Split-conformal half-width at the configured level from all out-of-fold residuals.
+    pub interval_half_width: f64,
+    /// Fraction of held-out samples inside an interval calibrated on the other folds.
+    pub interval_coverage: f64,
+}
+
+/// The cross-validation curve and the choice of k.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CvReport {
+    /// One point per k = 1 … max.
+    pub points: Vec<CvPoint>,
+    /// k with the lowest RMSE.
+    pub best_k: usize,
+    /// The chosen k: the smallest whose RMSE is within one standard error of the best.
+    pub chosen_k: usize,
+    /// The rule that chose it.
+    pub rule: String,
+    /// Fraction of variance per component of the final PCA (up to max_pcs).
+    pub explained_variance_ratio: Vec<f64>,
+    /// |correlation| with the target of each component of the final PCA, in variance order.
+    pub correlations: Vec<f64>,
+    /// Samples used.
+    pub samples: usize,
+}
+
+impl CvReport {
+    /// The CV point for `k`.
+    pub fn at(&self, k: usize) -> Option<&CvPoint> {
+        self.points.get(k.checked_sub(1)?)
+    }
+}
+
+/// Training or loading failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum EstimatorError {
+    /// Too few samples for the folds.
+    #[error("training needs at least {needed} samples for {folds}-fold CV (got {got})")]
+    TooFewSamples {
+        needed: usize,
+        got: usize,
+        folds: usize,
+    },
+    /// A config field is unusable.
+    #[error("train config field `{field}` {reason}")]
+    InvalidConfig { field: &'static str, reason: String },
+    /// PCA failed.
+    #[error(transparent)]
+    Pca(#[from] PcaError),
+    /// The cancellation flag was raised.
+    #[error("training cancelled")]
+    Cancelled,
+}
+
+/// The signals of one test on the estimator's grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridSample {
+    /// The grid the signals are on.
+    pub grid: Grid,
+    /// P_s on the grid, Pa.
+    pub ps_pa: Option<Vec<f64>>,
+    /// P_cp on the grid, Pa.
+    pub pcp_pa: Option<Vec<f64>>,
+    /// φ on the grid, rad.
+    pub phi_rad: Option<Vec<f64>>,
+}
+
+impl GridSample {
+    /// Sample `i` of a dataset.
+    pub fn from_dataset(ds: &Dataset, i: usize) -> Self {
+        Self {
+            grid: ds.config.grid,
+            ps_pa: Some(ds.signal(i, Signal::Ps).to_vec()),
+            pcp_pa: Some(ds.signal(i, Signal::Pcp).to_vec()),
+            phi_rad: Some(ds.signal(i, Signal::Phi).to_vec()),
+        }
+    }
+
+    /// The values of one signal, if present.
+    pub fn get(&self, s: Signal) -> Option<&[f64]> {
+        match s {
+            Signal::Ps => self.ps_pa.as_deref(),
+            Signal::Pcp => self.pcp_pa.as_deref(),
+            Signal::Phi => self.phi_rad.as_deref(),
+        }
+    }
+}
+
+/// A sample does not fit the estimator, or an artifact is unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PredictError {
+    /// Different grid.
+    #[error("sample grid {got:?} differs from the estimator's {expected:?}")]
+    GridMismatch { expected: Grid, got: Grid },
+    /// A signal the estimator needs is missing.
+    #[error("sample lacks signal `{}` which the estimator uses", .0.name())]
+    MissingSignal(Signal),
+    /// Wrong number of points.
+    #[error("signal `{}` has {got} points, the estimator's grid has {expected}", .signal.name())]
+    LengthMismatch {
+        signal: Signal,
+        expected: usize,
+        got: usize,
+    },
+    /// NaN or infinity.
+    #[error("signal `{}` is not finite at point {index}", .signal.name())]
+    NonFinite { signal: Signal, index: usize },
+}
+
+/// Loading a serialised estimator failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ArtifactError {
+    /// Not JSON of the expected shape.
+    #[error("not a PumpWatch estimator: {0}")]
+    Malformed(String),
+    /// Written by an incompatible version.
+    #[error("estimator format version {got} is not supported (this build reads {expected})")]
+    Version { expected: u32, got: u32 },
+    /// The content does not match its hash: corrupted or edited.
+    #[error(
+        "estimator content hash mismatch (stored {stored}, computed {computed}): the file is corrupted or was edited"
+    )]
+    HashMismatch { stored: String, computed: String },
+    /// Internally inconsistent sizes.
+    #[error("estimator is inconsistent: {0}")]
+    Inconsistent(String),
+}
+
+/// One estimate with its interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prediction {
+    /// The target factor (for leakage: Y_rslope, dimensionless).
+    pub value: f64,
+    /// Lower end of the prediction interval.
+    pub lower: f64,
+    /// Upper end.
+    pub upper: f64,
+    /// Nominal coverage of the interval.
+    pub level: f64,
+}
+
+impl Prediction {
+    /// For a leakage estimator: R_slope, m³/(s·Pa).
+    pub fn r_slope_m3_s_pa(&self) -> f64 {
+        self.value * R_SLOPE_MEDIAN_M3_S_PA
+    }
+}
+
+/// A trained estimator (the artifact the server stores).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Estimator {
+    /// [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// The grid samples must be on.
+    pub grid: Grid,
+    /// Signals, in concatenation order.
+    pub signals: Vec<Signal>,
+    /// Feature domain.
+    pub domain: Domain,
+    /// Estimated factor.
+    pub target: Target,
+    /// Normalisation of the feature columns.
+    pub standardiser: Standardiser,
+    /// The used components, ranked: `k` directions of `n_features` values each, direction-major.
+    pub basis: Vec<f64>,
+    /// Regression weight per used component.
+    pub weights: Vec<f64>,
+    /// Regression intercept (mean target of the training set).
+    pub intercept: f64,
+    /// Components used.
+    pub k: usize,
+    /// Prediction-interval half-width (target units) at `training.interval_level`.
+    pub interval_half_width: f64,
+    /// How it was trained.
+    pub training: TrainConfig,
+    /// Cross-validation metrics.
+    pub cv: CvReport,
+    /// SHA-256 of the JSON of everything else (hex).
+    pub content_hash: String,
+}
+
+/// Feature vector of one sample: its signals in order, as samples or spectra.
+pub fn features(
+    mut get: impl FnMut(Signal) -> Vec<f64>,
+    signals: &[Signal],
+    domain: Domain,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    for &s in signals {
+        let v = get(s);
+        match domain {
+            Domain::Time => out.extend_from_slice(&v),
+            Domain::Frequency => out.extend(windowed_magnitude(&v)),
+        }
+    }
+    out
+}
+
+/// One-sided magnitude of the real FFT of the Hann-windowed, mean-removed signal.
+fn windowed_magnitude(v: &[f64]) -> Vec<f64> {
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let mut planner = RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(n);
+    let mut input: Vec<f64> = v
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            (x - mean) * (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos())
+        })
+        .collect();
+    let mut spectrum = fft.make_output_vec();
+    fft.process(&mut input, &mut spectrum)
+        .expect("buffer sizes come from the plan");
+    spectrum.iter().map(|c| c.norm() / n as f64).collect()
+}
+
+/// Feature matrix and target of a dataset, with optional noise (seeded per sample).
+pub fn design_matrix(ds: &Dataset, config: &TrainConfig) -> (Mat<f64>, Vec<f64>) {
+    let rows: Vec<Vec<f64>> = (0..ds.len())
+        .map(|i| {
+            let mut rng = config.noise.map(|n| {
+                let mut r = ChaCha8Rng::seed_from_u64(n.seed);
+                r.set_stream(i as u64);
+                r
+            });
+            features(
+                |s| {
+                    let mut v = ds.signal(i, s).to_vec();
+                    if let (Some(noise), Some(rng)) = (config.noise.as_ref(), rng.as_mut()) {
+                        noise.apply(s, &mut v, rng);
+                    }
+                    v
+                },
+                &config.signals,
+                config.domain,
+            )
+        })
+        .collect();
+    let p = rows.first().map_or(0, Vec::len);
+    let x = Mat::from_fn(rows.len(), p, |i, j| rows[i][j]);
+    let y = ds.factors.iter().map(|f| config.target.of(f)).collect();
+    (x, y)
+}
+
+/// A fitted pipeline for all k at once: normalisation, PCA, ranking, decoupled weights.
+struct Fit {
+    standardiser: Standardiser,
+    pca: Pca,
+    /// Component indices in ranked order.
+    order: Vec<usize>,
+    /// Weight of each component (variance order).
+    weights: Vec<f64>,
+    intercept: f64,
+    correlations: Vec<f64>,
+}
+
+fn fit_all(
+    x: &Mat<f64>,
+    y: &[f64],
+    ranking: Ranking,
+    max_pcs: usize,
+) -> Result<Fit, EstimatorError> {
+    let standardiser = Standardiser::fit(x.as_ref());
+    let z = standardiser.transform(x.as_ref());
+    let pca = Pca::fit(z.as_ref())?;
+    let r = pca.singular_values.len();
+    let n = y.len();
+    let intercept = y.iter().sum::<f64>() / n as f64;
+    let mut correlations = Vec::with_capacity(r);
+    let mut weights = Vec::with_capacity(r);
+    for j in 0..r {
+        let t: Vec<f64> = (0..n).map(|i| pca.scores[(i, j)]).collect();
+        correlations.push(pearson(&t, y).abs());
+        let s2 = pca.singular_values[j].powi(2);
+        weights.push(
+            t.iter()
+                .zip(y)
+                .map(|(a, b)| a * (b - intercept))
+                .sum::<f64>()
+                / s2,
+        );
+    }
+    let mut order: Vec<usize> = (0..r).collect();
+    if ranking == Ranking::Correlation {
+        order.sort_by(|&a, &b| correlations[b].total_cmp(&correlations[a]));
+    }
+    order.truncate(max_pcs.min(r));
+    Ok(Fit {
+        standardiser,
+        pca,
+        order,
+        weights,
+        intercept,
+        correlations,
+    })
+}
+
+impl Fit {
+    /// Predictions of one feature row for every k = 1 … order.len().
+    fn predict_all_k(&self, row: &[f64]) -> Vec<f64> {
+        let z: Vec<f64> = row
+            .iter()
+            .enumerate()
+            .map(|(j, v)| self.standardiser.apply(j, *v))
+            .collect();
+        let mut acc = self.intercept;
+        self.order
+            .iter()
+            .map(|&c| {
+                let score: f64 = z
+                    .iter()
+                    .enumerate()
+                    .map(|(i, zi)| zi * self.pca.directions[(i, c)])
+                    .sum();
+                acc += self.weights[c] * score;
+                acc
+            })
+            .collect()
+    }
+}
+
+/// Split-conformal half-width: the ⌈(n+1)·level⌉-th smallest absolute residual (the largest
+/// when there are too few residuals for the level; training requires ≥ 2 per fold anyway).
+fn conformal_half_width(abs_residuals: &mut [f64], level: f64) -> f64 {
+    abs_residuals.sort_by(f64::total_cmp);
+    let n = abs_residuals.len();
+    let rank = (((n + 1) as f64) * level).ceil() as usize;
+    abs_residuals
+        .get(rank.clamp(1, n.max(1)) - 1)
+        .copied()
+        .unwrap_or(0.0)
+}
+
+/// Train with K-fold CV over k, then refit on all samples at the chosen k.
+pub fn train(
+    ds: &Dataset,
+    config: &TrainConfig,
+    progress: &dyn Fn(Progress),
+    cancel: &AtomicBool,
+) -> Result<Estimator, EstimatorError> {
+    let bad = |field, reason: String| Err(EstimatorError::InvalidConfig { field, reason });
+    if config.signals.is_empty() {
+        return bad("signals", "must name at least one signal".into());
+    }
+    if config.folds < 2 {
+        return bad(
+            "folds",
+            format!("must be at least 2 (got {})", config.folds),
+        );
+    }
+    if config.max_pcs == 0 {
+        return bad("max_pcs", "must be at least 1".into());
+    }
+    if !(config.interval_level > 0.0 && config.interval_level < 1.0) {
+        return bad(
+            "interval_level",
+            format!("must be in (0, 1) (got {})", config.interval_level),
+        );
+    }
+    let needed = 2 * config.folds;
+    if ds.len() < needed {
+        return Err(EstimatorError::TooFewSamples {
+            needed,
+            got: ds.len(),
+            folds: config.folds,
+        });
+    }
+    let (x, y) = design_matrix(ds, config);
+    let n = y.len();
+    let total = config.folds + 1;
+
+    let mut perm: Vec<usize> = (0..n).collect();
+    perm.shuffle(&mut ChaCha8Rng::seed_from_u64(config.seed));
+    let mut fold_of = vec![0usize; n];
+    for (pos, &i) in perm.iter().enumerate() {
+        fold_of[i] = pos % config.folds;
+    }
+
+    // Out-of-fold residuals per sample and k (k limited by the smallest fold's rank).
+    let mut residuals: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for f in 0..config.folds {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(EstimatorError::Cancelled);
+        }
+        let train_idx: Vec<usize> = (0..n).filter(|&i| fold_of[i] != f).collect();
+        let xt = Mat::from_fn(train_idx.len(), x.ncols(), |i, j| x[(train_idx[i], j)]);
+        let yt: Vec<f64> = train_idx.iter().map(|&i| y[i]).collect();
+        let fit = fit_all(&xt, &yt, config.ranking, config.max_pcs)?;
+        for i in (0..n).filter(|&i| fold_of[i] == f) {
+            let row: Vec<f64> = (0..x.ncols()).map(|j| x[(i, j)]).collect();
+            residuals[i] = fit
+                .predict_all_k(&row)
+                .into_iter()
+                .map(|p| p - y[i])
+                .collect();
+        }
+        progress(Progress { done: f + 1, total });
+    }
+    let k_max = residuals.iter().map(Vec::len).min().unwrap_or(0);
+    let mut points = Vec::with_capacity(k_max);
+    for k in 0..k_max {
+        let mut fold_sq = vec![(0.0, 0usize); config.folds];
+        for i in 0..n {
+            let e = &mut fold_sq[fold_of[i]];
+            e.0 += residuals[i][k].powi(2);
+            e.1 += 1;
+        }
+        let total_sq: f64 = fold_sq.iter().map(|e| e.0).sum();
+        let rmse = (total_sq / n as f64).sqrt();
+        let fold_rmse: Vec<f64> = fold_sq
+            .iter()
+            .map(|(s, c)| (s / *c as f64).sqrt())
+            .collect();
+        let mean = fold_rmse.iter().sum::<f64>() / config.folds as f64;
+        let var =
+            fold_rmse.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (config.folds - 1) as f64;
+        let mut all_abs: Vec<f64> = residuals.iter().map(|r| r[k].abs()).collect();
+        let half_width = conformal_half_width(&mut all_abs, config.interval_level);
+        let mut covered = 0usize;
+        for f in 0..config.folds {
+            let mut others: Vec<f64> = (0..n)
+                .filter(|&i| fold_of[i] != f)
+                .map(|i| residuals[i][k].abs())
+                .collect();
+            let q = conformal_half_width(&mut others, config.interval_level);
+            covered += (0..n)
+                .filter(|&i| fold_of[i] == f && residuals[i][k].abs() <= q)
+                .count();
+        }
+        points.push(CvPoint {
+            k: k + 1,
+            rmse,
+            rmse_se: (var / config.folds as f64).sqrt(),
+            interval_half_width: half_width,
+            interval_coverage: covered as f64 / n as f64,
+        });
+    }
+    let best = points
+        .iter()
+        .min_by(|a, b| a.rmse.total_cmp(&b.rmse))
+        .copied()
+        .ok_or(EstimatorError::TooFewSamples {
+            needed,
+            got: n,
+            folds: config.folds,
+        })?;
+    let chosen = points
+        .iter()
+        .find(|p| p.rmse <= best.rmse + best.rmse_se)
+        .copied()
+        .unwrap_or(best);
+
+    if cancel.load(Ordering::Relaxed) {
+        return Err(EstimatorError::Cancelled);
+    }
+    let fit = fit_all(&x, &y, config.ranking, config.max_pcs)?;
+    progress(Progress { done: total, total });
+    let k = chosen.k.min(fit.order.len());
+    let p = x.ncols();
+    let used = &fit.order[..k];
+    let mut basis = Vec::with_capacity(k * p);
+    for &c in used {
+        basis.extend((0..p).map(|i| fit.pca.directions[(i, c)]));
+    }
+    let ratio = fit.pca.explained_variance_ratio();
+    let mut est = Estimator {
+        format_version: FORMAT_VERSION,
+        grid: ds.config.grid,
+        signals: config.signals.clone(),
+        domain: config.domain,
+        target: config.target,
+        standardiser: fit.standardiser.clone(),
+        basis,
+        weights: used.iter().map(|&c| fit.weights[c]).collect(),
+        intercept: fit.intercept,
+        k,
+        interval_half_width: chosen.interval_half_width,
+        training: config.clone(),
+        cv: CvReport {
+            points,
+            best_k: best.k,
+            chosen_k: k,
+            rule: "smallest k whose CV RMSE is within one standard error of the minimum".into(),
+            explained_variance_ratio: ratio.into_iter().take(config.max_pcs).collect(),
+            correlations: fit
+                .correlations
+                .iter()
+                .copied()
+                .take(config.max_pcs)
+                .collect(),
+            samples: n,
+        },
+        content_hash: String::new(),
+    };
+    est.content_hash = est.compute_hash();
+    Ok(est)
+}
+
+impl Estimator {
+    fn compute_hash(&self) -> String {
+        let unhashed = Estimator {
+            content_hash: String::new(),
+            ..self.clone()
+        };
+        let bytes = serde_json::to_vec(&unhashed).expect("an estimator always serialises");
+        Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
+    /// Features per sample.
+    pub fn n_features(&self) -> usize {
+        self.standardiser.mean.len()
+    }
+
+    /// Serialise as JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("an estimator always serialises")
+    }
+
+    /// Load from JSON, checking version, hash and internal consistency.
+    pub fn from_json(text: &str) -> Result<Self, ArtifactError> {
+        #[derive(Deserialize)]
+        struct Header {
+            format_version: u32,
+        }
+        let header: Header =
+            serde_json::from_str(text).map_err(|e| ArtifactError::Malformed(e.to_string()))?;
+        if header.format_version != FORMAT_VERSION {
+            return Err(ArtifactError::Version {
+                expected: FORMAT_VERSION,
+                got: header.format_version,
+            });
+        }
+        let est: Estimator =
+            serde_json::from_str(text).map_err(|e| ArtifactError::Malformed(e.to_string()))?;
+        let computed = est.compute_hash();
+        if computed != est.content_hash {
+            return Err(ArtifactError::HashMismatch {
+                stored: est.content_hash.clone(),
+                computed,
+            });
+        }
+        let p = est.n_features();
+        if est.standardiser.scale.len() != p
+            || est.basis.len() != est.k * p
+            || est.weights.len() != est.k
+        {
+            return Err(ArtifactError::Inconsistent(format!(
+                "{} features, basis of {} values for k = {}, {} weights",
+                p,
+                est.basis.len(),
+                est.k,
+                est.weights.len()
+            )));
+        }
+        Ok(est)
+    }
+
+    /// Estimate the target of one sample.
+    pub fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
+        if sample.grid != self.grid {
+            return Err(PredictError::GridMismatch {
+                expected: self.grid,
+                got: sample.grid,
+            });
+        }
+        let m = self.grid.len();
+        for &s in &self.signals {
+            let v = sample.get(s).ok_or(PredictError::MissingSignal(s))?;
+            if v.len() != m {
+                return Err(PredictError::LengthMismatch {
+                    signal: s,
+                    expected: m,
+                    got: v.len(),
+                });
+            }
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(PredictError::NonFinite { signal: s, index });
+            }
+        }
+        let row = features(
+            |s| sample.get(s).map(<[f64]>::to_vec).unwrap_or_default(),
+            &self.signals,
+            self.domain,
+        );
+        Ok(self.predict_features(&row))
+    }
+
+    /// Estimate from a feature row already built by [`features`].
+    pub fn predict_features(&self, row: &[f64]) -> Prediction {
+        let p = self.n_features();
+        let mut value = self.intercept;
+        for (c, w) in self.weights.iter().enumerate() {
+            let dir = &self.basis[c * p..(c + 1) * p];
+            let score: f64 = row
+                .iter()
+                .zip(dir)
+                .enumerate()
+                .map(|(j, (v, d))| self.standardiser.apply(j, *v) * d)
+                .sum();
+            value += w * score;
+        }
+        let h = self.interval_half_width;
+        Prediction {
+            value,
+            lower: value - h,
+            upper: value + h,
+            level: self.training.interval_level,
+        }
+    }
+
+    /// Estimate a batch.
+    pub fn predict_batch(&self, samples: &[GridSample]) -> Vec<Result<Prediction, PredictError>> {
+        samples.iter().map(|s| self.predict(s)).collect()
+    }
+}

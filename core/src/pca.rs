@@ -1,0 +1,216 @@
+//! Column standardisation and principal components analysis (thin SVD with faer).
+
+use faer::{Mat, MatRef};
+use serde::{Deserialize, Serialize};
+
+/// Per-column centring and scaling learnt from training data (z-score).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Standardiser {
+    /// Column means, in the column's unit.
+    pub mean: Vec<f64>,
+    /// Column standard deviations (n − 1); 1 for a constant column, which then centres to zero
+    /// and contributes nothing.
+    pub scale: Vec<f64>,
+}
+
+impl Standardiser {
+    /// Learn means and standard deviations of the columns of `x` (rows are samples).
+    pub fn fit(x: MatRef<'_, f64>) -> Self {
+        let (n, p) = (x.nrows(), x.ncols());
+        let mut mean = vec![0.0; p];
+        let mut scale = vec![1.0; p];
+        for j in 0..p {
+            let m = (0..n).map(|i| x[(i, j)]).sum::<f64>() / n as f64;
+            let var = (0..n).map(|i| (x[(i, j)] - m).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
+            mean[j] = m;
+            // A column whose spread is at rounding level of its mean is constant: dividing by
+            // its spread would only amplify rounding noise.
+            let sd = var.sqrt();
+            scale[j] = if sd > 1e-12 * m.abs().max(f64::MIN_POSITIVE) && sd > 0.0 {
+                sd
+            } else {
+                1.0
+            };
+        }
+        Self { mean, scale }
+    }
+
+    /// Standardise one value of column `j`.
+    #[inline]
+    pub fn apply(&self, j: usize, v: f64) -> f64 {
+        (v - self.mean[j]) / self.scale[j]
+    }
+
+    /// Standardise the rows of `x`.
+    pub fn transform(&self, x: MatRef<'_, f64>) -> Mat<f64> {
+        Mat::from_fn(x.nrows(), x.ncols(), |i, j| self.apply(j, x[(i, j)]))
+    }
+}
+
+/// Principal components of a centred data matrix.
+#[derive(Debug, Clone)]
+pub struct Pca {
+    /// Principal directions as columns (p × r), orthonormal, by decreasing variance.
+    pub directions: Mat<f64>,
+    /// Singular values of the centred matrix (r), non-increasing.
+    pub singular_values: Vec<f64>,
+    /// Scores of the training rows (n × r): `X·directions`.
+    pub scores: Mat<f64>,
+    /// Number of samples.
+    pub n_samples: usize,
+}
+
+/// PCA failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PcaError {
+    /// The SVD did not converge.
+    #[error("the singular value decomposition did not converge")]
+    NoConvergence,
+    /// Fewer than two samples.
+    #[error("PCA needs at least 2 samples (got {0})")]
+    TooFewSamples(usize),
+}
+
+impl Pca {
+    /// PCA of `x`, whose columns must already be centred (e.g. by a [`Standardiser`]). Keeps the
+    /// components with a singular value above `1e-10 ×` the largest (the numerical rank).
+    pub fn fit(x: MatRef<'_, f64>) -> Result<Self, PcaError> {
+        let n = x.nrows();
+        if n < 2 {
+            return Err(PcaError::TooFewSamples(n));
+        }
+        let svd = x.thin_svd().map_err(|_| PcaError::NoConvergence)?;
+        let s = svd.S().column_vector();
+        let s_max = if s.nrows() > 0 { s[0] } else { 0.0 };
+        let rank = (0..s.nrows())
+            .take_while(|&j| s[j] > 1e-10 * s_max && s[j] > 0.0)
+            .count();
+        let u = svd.U();
+        let v = svd.V();
+        let directions = Mat::from_fn(x.ncols(), rank, |i, j| v[(i, j)]);
+        let scores = Mat::from_fn(n, rank, |i, j| u[(i, j)] * s[j]);
+        Ok(Self {
+            directions,
+            singular_values: (0..rank).map(|j| s[j]).collect(),
+            scores,
+            n_samples: n,
+        })
+    }
+
+    /// Variance along each component (s²/(n − 1)), in the data's units squared.
+    pub fn explained_variance(&self) -> Vec<f64> {
+        let d = (self.n_samples - 1) as f64;
+        self.singular_values.iter().map(|s| s * s / d).collect()
+    }
+
+    /// Fraction of the total variance along each component.
+    pub fn explained_variance_ratio(&self) -> Vec<f64> {
+        let v = self.explained_variance();
+        let total: f64 = v.iter().sum();
+        v.iter().map(|x| x / total).collect()
+    }
+}
+
+/// Pearson correlation of two equally long slices (0 when either is constant).
+pub fn pearson(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma).powi(2);
+        sbb += (y - mb).powi(2);
+    }
+    if saa == 0.0 || sbb == 0.0 {
+        0.0
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn centred(x: &Mat<f64>) -> Mat<f64> {
+        let st = Standardiser {
+            mean: Standardiser::fit(x.as_ref()).mean,
+            scale: vec![1.0; x.ncols()],
+        };
+        st.transform(x.as_ref())
+    }
+
+    #[test]
+    fn appendix_e_two_variable_example() {
+        // X1 = 3y, X2 = 2y: one direction ±(3, 2)/√13 = (0.8321, 0.5547), the other variance ≈ 0.
+        let y: Vec<f64> = (0..50).map(|i| (i as f64 * 0.37).sin() * 0.05).collect();
+        let x = Mat::from_fn(50, 2, |i, j| if j == 0 { 3.0 * y[i] } else { 2.0 * y[i] });
+        let pca = Pca::fit(centred(&x).as_ref()).unwrap();
+        assert_eq!(pca.singular_values.len(), 1, "rank one");
+        let d = (pca.directions[(0, 0)], pca.directions[(1, 0)]);
+        assert!(
+            (d.0.abs() - 0.8321).abs() < 1e-4
+                && (d.1.abs() - 0.5547).abs() < 1e-4
+                && d.0 * d.1 > 0.0,
+            "{d:?}"
+        );
+        let scores: Vec<f64> = (0..50).map(|i| pca.scores[(i, 0)]).collect();
+        assert!(pearson(&scores, &y).abs() > 0.999999);
+    }
+
+    #[test]
+    fn identities_orthonormality_reconstruction_and_variance() {
+        // A deterministic, full-rank but strongly correlated 40 × 6 matrix.
+        let x = Mat::from_fn(40, 6, |i, j| {
+            let t = i as f64 * 0.1;
+            (t * (j + 1) as f64).sin()
+                + 0.3 * (t * 7.0).cos() * j as f64
+                + 0.01 * ((i * 31 + j * 17) % 13) as f64
+        });
+        let xc = centred(&x);
+        let pca = Pca::fit(xc.as_ref()).unwrap();
+        let r = pca.singular_values.len();
+        assert_eq!(r, 6);
+        let vtv = pca.directions.transpose() * &pca.directions;
+        for i in 0..r {
+            for j in 0..r {
+                let expect = if i == j { 1.0 } else { 0.0 };
+                assert!((vtv[(i, j)] - expect).abs() < 1e-12);
+            }
+        }
+        let total_sq: f64 = (0..40)
+            .flat_map(|i| (0..6).map(move |j| (i, j)))
+            .map(|(i, j)| xc[(i, j)].powi(2))
+            .sum();
+        for k in 0..=r {
+            // ‖X − T_k V_kᵀ‖²_F equals the discarded spectrum Σ_{j ≥ k} s_j².
+            let mut err = 0.0;
+            for i in 0..40 {
+                for c in 0..6 {
+                    let approx: f64 = (0..k)
+                        .map(|j| pca.scores[(i, j)] * pca.directions[(c, j)])
+                        .sum();
+                    err += (xc[(i, c)] - approx).powi(2);
+                }
+            }
+            let discarded: f64 = pca.singular_values[k..].iter().map(|s| s * s).sum();
+            assert!(
+                (err - discarded).abs() < 1e-9 * total_sq,
+                "k = {k}: {err} vs {discarded}"
+            );
+        }
+        let var_sum: f64 = pca.explained_variance().iter().sum();
+        assert!((var_sum - total_sq / 39.0).abs() < 1e-10 * var_sum);
+        assert!((pca.explained_variance_ratio().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn constant_columns_are_not_divided_by_zero() {
+        let x = Mat::from_fn(5, 2, |i, j| if j == 0 { 7.5 } else { i as f64 });
+        let st = Standardiser::fit(x.as_ref());
+        assert_eq!(st.scale[0], 1.0);
+        let z = st.transform(x.as_ref());
+        assert!((0..5).all(|i| z[(i, 0)] == 0.0 && z[(i, 1)].is_finite()));
+    }
+}
