@@ -486,7 +486,7 @@ fn fit_all(
 ) -> Result<Fit, EstimatorError> {
     let standardiser = Standardiser::fit(x.as_ref());
     let z = standardiser.transform(x.as_ref());
-    let pca = Pca::fit(z.as_ref())?;
+    let pca = Pca::fit_leading(z.as_ref(), max_pcs, 0x5eed)?;
     let r = pca.singular_values.len();
     let n = y.len();
     let intercept = y.iter().sum::<f64>() / n as f64;

@@ -1,6 +1,9 @@
 //! Column standardisation and principal components analysis (thin SVD with faer).
 
 use faer::{Mat, MatRef};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 /// Per-column centring and scaling learnt from training data (z-score).
@@ -58,7 +61,15 @@ pub struct Pca {
     pub scores: Mat<f64>,
     /// Number of samples.
     pub n_samples: usize,
+    /// Total variance of the data (sum over columns), for explained-variance ratios.
+    pub total_variance: f64,
 }
+
+/// Oversampling and power iterations of the randomised range finder (Halko, Martinsson & Tropp
+/// 2011, Alg. 4.4): with the fast-decaying spectra of step responses, 20 extra columns and three
+/// power iterations give the leading components to rounding accuracy.
+const OVERSAMPLING: usize = 20;
+const POWER_ITERATIONS: usize = 3;
 
 /// PCA failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -95,7 +106,57 @@ impl Pca {
             singular_values: (0..rank).map(|j| s[j]).collect(),
             scores,
             n_samples: n,
+            total_variance: frobenius_sq(x) / (n - 1) as f64,
         })
+    }
+
+    /// The leading `components` principal components of the centred `x` only, by a randomised
+    /// range finder and an exact SVD of the projected matrix (seeded, so deterministic). Falls
+    /// back to [`Pca::fit`] when the matrix is not much larger than the request.
+    pub fn fit_leading(x: MatRef<'_, f64>, components: usize, seed: u64) -> Result<Self, PcaError> {
+        let (n, p) = (x.nrows(), x.ncols());
+        if n < 2 {
+            return Err(PcaError::TooFewSamples(n));
+        }
+        let l = components + OVERSAMPLING;
+        if 2 * l >= n.min(p) {
+            let mut full = Self::fit(x)?;
+            full.truncate(components);
+            return Ok(full);
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let normal = Normal::new(0.0, 1.0).expect("unit normal");
+        let omega = Mat::from_fn(p, l, |_, _| normal.sample(&mut rng));
+        let mut q = (x * &omega).qr().compute_thin_Q();
+        for _ in 0..POWER_ITERATIONS {
+            let w = (x.transpose() * &q).qr().compute_thin_Q();
+            q = (x * &w).qr().compute_thin_Q();
+        }
+        let b = q.transpose() * x;
+        let svd = b.thin_svd().map_err(|_| PcaError::NoConvergence)?;
+        let s = svd.S().column_vector();
+        let s_max = if s.nrows() > 0 { s[0] } else { 0.0 };
+        let rank = (0..s.nrows().min(components))
+            .take_while(|&j| s[j] > 1e-10 * s_max && s[j] > 0.0)
+            .count();
+        let v = svd.V();
+        let directions = Mat::from_fn(p, rank, |i, j| v[(i, j)]);
+        let scores = x * &directions;
+        Ok(Self {
+            directions,
+            singular_values: (0..rank).map(|j| s[j]).collect(),
+            scores,
+            n_samples: n,
+            total_variance: frobenius_sq(x) / (n - 1) as f64,
+        })
+    }
+
+    /// Keep only the leading `components`.
+    pub fn truncate(&mut self, components: usize) {
+        let r = components.min(self.singular_values.len());
+        self.singular_values.truncate(r);
+        self.directions = Mat::from_fn(self.directions.nrows(), r, |i, j| self.directions[(i, j)]);
+        self.scores = Mat::from_fn(self.scores.nrows(), r, |i, j| self.scores[(i, j)]);
     }
 
     /// Variance along each component (s²/(n − 1)), in the data's units squared.
@@ -104,12 +165,19 @@ impl Pca {
         self.singular_values.iter().map(|s| s * s / d).collect()
     }
 
-    /// Fraction of the total variance along each component.
+    /// Fraction of the data's total variance along each component.
     pub fn explained_variance_ratio(&self) -> Vec<f64> {
-        let v = self.explained_variance();
-        let total: f64 = v.iter().sum();
-        v.iter().map(|x| x / total).collect()
+        self.explained_variance()
+            .iter()
+            .map(|x| x / self.total_variance)
+            .collect()
     }
+}
+
+fn frobenius_sq(x: MatRef<'_, f64>) -> f64 {
+    (0..x.ncols())
+        .map(|j| (0..x.nrows()).map(|i| x[(i, j)].powi(2)).sum::<f64>())
+        .sum()
 }
 
 /// Pearson correlation of two equally long slices (0 when either is constant).
@@ -203,6 +271,41 @@ mod tests {
         let var_sum: f64 = pca.explained_variance().iter().sum();
         assert!((var_sum - total_sq / 39.0).abs() < 1e-10 * var_sum);
         assert!((pca.explained_variance_ratio().iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn leading_components_match_the_full_decomposition() {
+        // 300 × 200 with a geometrically decaying spectrum, like the step-response data.
+        let (n, p) = (300, 200);
+        let x = Mat::from_fn(n, p, |i, j| {
+            (1..=40usize)
+                .map(|m| {
+                    0.6f64.powi(m as i32)
+                        * ((i * m) as f64 * 0.013 + m as f64).sin()
+                        * ((j * m) as f64 * 0.029).cos()
+                })
+                .sum::<f64>()
+        });
+        let xc = centred(&x);
+        let full = Pca::fit(xc.as_ref()).unwrap();
+        let lead = Pca::fit_leading(xc.as_ref(), 30, 5).unwrap();
+        assert_eq!(lead.singular_values.len(), 30);
+        for j in 0..20 {
+            let (a, b) = (full.singular_values[j], lead.singular_values[j]);
+            assert!(
+                (a - b).abs() < 1e-8 * full.singular_values[0],
+                "σ_{j}: {a} vs {b}"
+            );
+            let dot: f64 = (0..p)
+                .map(|i| full.directions[(i, j)] * lead.directions[(i, j)])
+                .sum();
+            assert!(
+                dot.abs() > 1.0 - 1e-8,
+                "direction {j}: |cos| = {}",
+                dot.abs()
+            );
+        }
+        assert!((full.total_variance - lead.total_variance).abs() < 1e-12 * full.total_variance);
     }
 
     #[test]
