@@ -77,6 +77,12 @@ fn serve(args: &[String]) -> Result {
 
 fn test() -> Result {
     let mut timer = Timer::default();
+    let result = test_steps(&mut timer);
+    timer.report(result.is_ok());
+    result
+}
+
+fn test_steps(timer: &mut Timer) -> Result {
     timer.step("setup", || setup(Needs::Everything))?;
     timer.step("fmt", || {
         run(cargo().args(["fmt", "--all", "--", "--check"]))
@@ -106,9 +112,7 @@ fn test() -> Result {
     })?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
     timer.step("frontend bundle", frontend)?;
-    timer.step("browser test", browser_test)?;
-    timer.report();
-    Ok(())
+    timer.step("browser test", browser_test)
 }
 
 /// Build the frontend crate for wasm32 and generate the JS glue into `static/pkg/`.
@@ -513,8 +517,12 @@ impl Timer {
         result.map_err(|e| format!("{name}: {e}"))
     }
 
-    fn report(&self) {
-        println!("\nxtask: all checks passed");
+    fn report(&self, passed: bool) {
+        if passed {
+            println!("\nxtask: all checks passed");
+        } else {
+            println!("\nxtask: stopped at the first failure; time per step:");
+        }
         for (name, secs) in &self.steps {
             println!("  {name:<20} {secs:>7.1} s");
         }

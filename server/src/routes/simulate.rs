@@ -1,7 +1,7 @@
 //! `POST /api/simulate`: run one step-test transient of the pump model and record the run.
 //!
 //! The body is parsed once, here, into the core's types (`Factors`, `StepTest`, validated
-//! `PumpParams`); nothing past [`SimulateRequest::into_spec`] sees raw numbers from the client.
+//! `PumpParams`); nothing past [`SimulateRequest::to_spec`] sees raw numbers from the client.
 
 use anyhow::Context as _;
 use axum::{Json, extract::State, extract::rejection::JsonRejection};
@@ -56,7 +56,7 @@ pub struct SimulationSpec {
 
 impl SimulateRequest {
     /// Check every value and build the model inputs; errors name the field at fault.
-    pub fn into_spec(&self) -> Result<SimulationSpec, ApiError> {
+    pub fn to_spec(&self) -> Result<SimulationSpec, ApiError> {
         let f = &self.factors;
         for (name, value) in [
             ("factors.r_slope", f.r_slope),
@@ -127,7 +127,7 @@ pub async fn simulate(
     body: Result<Json<SimulateRequest>, JsonRejection>,
 ) -> Result<Json<SimulateResponse>, ApiError> {
     let Json(request) = body?;
-    let spec = request.into_spec()?;
+    let spec = request.to_spec()?;
 
     let permit = state.cpu.acquire().await.context("CPU semaphore closed")?;
     let result = tokio::task::spawn_blocking(move || scenario::simulate(&spec.params, &spec.test))
