@@ -29,6 +29,13 @@ pub enum BenchTarget {
         #[arg(long, default_value_t = 1e-5)]
         atol: f64,
     },
+    /// The estimator: a 1000-sample dataset on all cores, one PCA fit, 10-fold CV over k = 1…100,
+    /// one prediction.
+    Estimator {
+        /// Timed runs of the dataset and the CV (the PCA and the prediction run 20× / 10000× more).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+    },
 }
 
 /// Median, min and max of `runs` calls of `f`.
@@ -47,8 +54,92 @@ fn time_runs(runs: usize, mut f: impl FnMut()) -> (Duration, Duration, Duration)
     (times[times.len() / 2], times[0], times[times.len() - 1])
 }
 
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn bench_estimator(runs: usize) -> anyhow::Result<()> {
+    use pumpwatch_core::dataset::{DatasetConfig, generate};
+    use pumpwatch_core::estimator::{GridSample, TrainConfig, design_matrix, train};
+    use pumpwatch_core::pca::{Pca, Standardiser};
+    use std::sync::atomic::AtomicBool;
+    let no = AtomicBool::new(false);
+    let config = DatasetConfig {
+        samples: 1000,
+        seed: 1,
+        ..Default::default()
+    };
+    println!(
+        "estimator benchmarks ({} rayon threads)",
+        rayon::current_num_threads()
+    );
+    let mut ds = None;
+    let (med, min, max) = time_runs_n(runs, 1, || {
+        ds = Some(generate(&config, &|_| {}, &no).expect("dataset"))
+    });
+    let ds = ds.expect("ran");
+    println!(
+        "dataset 1000 samples, all cores   median {:>9.3} ms  min {:>9.3}  max {:>9.3}",
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    let tc = TrainConfig::default();
+    let (x, _) = design_matrix(&ds, &tc);
+    let (med, min, max) = time_runs_n(runs * 4, 1, || {
+        let z = Standardiser::fit(x.as_ref()).transform(x.as_ref());
+        std::hint::black_box(Pca::fit(z.as_ref()).expect("pca"));
+    });
+    println!(
+        "PCA fit 1000 × 897                median {:>9.3} ms  min {:>9.3}  max {:>9.3}",
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    let mut est = None;
+    let (med, min, max) = time_runs_n(runs, 1, || {
+        est = Some(train(&ds, &tc, &|_| {}, &no).expect("train"))
+    });
+    println!(
+        "10-fold CV k = 1…100 + final fit   median {:>9.3} ms  min {:>9.3}  max {:>9.3}",
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    let est = est.expect("ran");
+    let sample = GridSample::from_dataset(&ds, 0);
+    let (med, min, max) = time_runs(10_000, || {
+        std::hint::black_box(est.predict(&sample).expect("predict"));
+    });
+    println!(
+        "one prediction (k = {:>3})           median {:>9.4} ms  min {:>9.4}  max {:>9.4}",
+        est.k,
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    Ok(())
+}
+
+/// Like [`time_runs`] with a custom number of warm-up runs.
+fn time_runs_n(runs: usize, warmup: usize, mut f: impl FnMut()) -> (Duration, Duration, Duration) {
+    for _ in 0..warmup {
+        f();
+    }
+    let mut times: Vec<Duration> = (0..runs.max(1))
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed()
+        })
+        .collect();
+    times.sort();
+    (times[times.len() / 2], times[0], times[times.len() - 1])
+}
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
+        BenchTarget::Estimator { runs } => bench_estimator(runs)?,
         BenchTarget::Simulate {
             method,
             runs,

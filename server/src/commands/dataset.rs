@@ -1,0 +1,70 @@
+//! `pumpwatch dataset`: generate a Monte Carlo training set with a progress bar.
+
+use super::dataset_file;
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use pumpwatch_core::dataset::{DatasetConfig, FactorRanges, generate};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+#[derive(Debug, Args)]
+pub struct DatasetArgs {
+    /// Number of samples.
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    /// Seed of the factor draws.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Factor ranges as JSON (`{"r_slope": {"min": 0.01, "max": 1.99}, …}`; default Table 4.2).
+    #[arg(long, value_name = "FILE")]
+    pub ranges: Option<PathBuf>,
+    /// Output file: .json (native, read by `train`), .npz (NumPy, read by `train`) or .csv.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
+    let ranges = match &args.ranges {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            serde_json::from_str::<FactorRanges>(&text)
+                .with_context(|| format!("{}: factor ranges", path.display()))?
+        }
+        None => FactorRanges::default(),
+    };
+    let config = DatasetConfig {
+        samples: args.samples,
+        seed: args.seed,
+        ranges,
+        ..Default::default()
+    };
+    let bar = ProgressBar::new(args.samples as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} samples  {elapsed} (eta {eta})")
+            .expect("static template"),
+    );
+    let started = std::time::Instant::now();
+    let ds = generate(
+        &config,
+        &|p| bar.set_position(p.done as u64),
+        &AtomicBool::new(false),
+    )?;
+    bar.finish_and_clear();
+    dataset_file::write(&args.out, &ds)?;
+    eprintln!(
+        "{} samples in {:.2} s → {} ({} failed)",
+        ds.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display(),
+        ds.failures.len()
+    );
+    for f in &ds.failures {
+        eprintln!(
+            "  sample {} failed at factors {:?}: {}",
+            f.index, f.factors, f.error
+        );
+    }
+    Ok(())
+}

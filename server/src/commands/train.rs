@@ -1,0 +1,91 @@
+//! `pumpwatch train`: fit the estimator on a dataset, print the CV table, write the artifact.
+
+use super::dataset_file;
+use anyhow::Context;
+use clap::Args;
+use pumpwatch_core::estimator::{Domain, NoiseConfig, TrainConfig, train};
+use pumpwatch_core::grid::parse_signal_set;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Dataset file (.json or .npz from `pumpwatch dataset`).
+    #[arg(long)]
+    pub dataset: PathBuf,
+    /// Signals to use, comma-separated: ps, pcp, phi.
+    #[arg(long, default_value = "ps,pcp,phi")]
+    pub signals: String,
+    /// Use FFT magnitudes instead of time samples.
+    #[arg(long)]
+    pub freq: bool,
+    /// Folds of the cross-validation.
+    #[arg(long, default_value_t = 10)]
+    pub folds: usize,
+    /// Largest number of components tried.
+    #[arg(long, default_value_t = 100)]
+    pub max_pcs: usize,
+    /// Noise augmentation as JSON (fields of NoiseConfig; `default` for MODEL.md's defaults).
+    #[arg(long, value_name = "FILE|default")]
+    pub noise: Option<String>,
+    /// Where to write the estimator (JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(args: TrainArgs) -> anyhow::Result<()> {
+    let ds = dataset_file::read(&args.dataset)?;
+    let noise = match args.noise.as_deref() {
+        None => None,
+        Some("default") => Some(NoiseConfig::default()),
+        Some(path) => {
+            let text =
+                std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))?;
+            Some(
+                serde_json::from_str::<NoiseConfig>(&text)
+                    .with_context(|| format!("{path}: noise config"))?,
+            )
+        }
+    };
+    let config = TrainConfig {
+        signals: parse_signal_set(&args.signals).map_err(anyhow::Error::msg)?,
+        domain: if args.freq {
+            Domain::Frequency
+        } else {
+            Domain::Time
+        },
+        folds: args.folds,
+        max_pcs: args.max_pcs,
+        noise,
+        ..TrainConfig::default()
+    };
+    let started = std::time::Instant::now();
+    let est = train(&ds, &config, &|_| {}, &AtomicBool::new(false))?;
+    std::fs::write(&args.out, est.to_json())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let table: Vec<_> = est
+        .cv
+        .points
+        .iter()
+        .map(|p| serde_json::json!({"k": p.k, "rmse": p.rmse, "rmse_se": p.rmse_se, "interval_half_width": p.interval_half_width, "interval_coverage": p.interval_coverage}))
+        .collect();
+    println!("{}", serde_json::to_string_pretty(&table)?);
+    let chosen = est.cv.at(est.k).context("chosen k is on the curve")?;
+    eprintln!(
+        "trained on {} samples ({}) in {:.2} s: k = {} ({}), CV RMSE of Y_rslope {:.4}, {:.0} % interval ± {:.4} (CV coverage {:.1} %); best k {} with RMSE {:.4}. Wrote {} (hash {}).",
+        est.cv.samples,
+        args.signals,
+        started.elapsed().as_secs_f64(),
+        est.k,
+        est.cv.rule,
+        chosen.rmse,
+        est.training.interval_level * 100.0,
+        chosen.interval_half_width,
+        chosen.interval_coverage * 100.0,
+        est.cv.best_k,
+        est.cv.at(est.cv.best_k).map_or(f64::NAN, |p| p.rmse),
+        args.out.display(),
+        &est.content_hash[..12]
+    );
+    Ok(())
+}
