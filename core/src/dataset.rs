@@ -311,6 +311,22 @@ impl Dataset {
             .collect()
     }
 
+    /// The first `n` samples and the rest (a hold-out split in draw order).
+    pub fn split_at(&self, n: usize) -> (Dataset, Dataset) {
+        let n = n.min(self.len());
+        let w = self.row_len();
+        let tail = Dataset {
+            config: DatasetConfig {
+                samples: self.len() - n,
+                ..self.config.clone()
+            },
+            factors: self.factors[n..].to_vec(),
+            signals: self.signals[n * w..].to_vec(),
+            failures: Vec::new(),
+        };
+        (self.truncated(n), tail)
+    }
+
     /// The first `n` samples (for learning-curve studies).
     pub fn truncated(&self, n: usize) -> Dataset {
         let n = n.min(self.len());

@@ -466,6 +466,29 @@ pub fn design_matrix(ds: &Dataset, config: &TrainConfig) -> (Mat<f64>, Vec<f64>)
     (x, y)
 }
 
+/// RMSE of an estimator's target on every sample of `ds`, each with `noise` added (seeded per
+/// sample) — for scoring on held-out data.
+pub fn evaluate(est: &Estimator, ds: &Dataset, noise: Option<NoiseConfig>) -> f64 {
+    let config = TrainConfig {
+        signals: est.signals.clone(),
+        domain: est.domain,
+        target: est.target,
+        noise,
+        ..TrainConfig::default()
+    };
+    let (x, y) = design_matrix(ds, &config);
+    let mut row = vec![0.0; x.ncols()];
+    let se: f64 = (0..y.len())
+        .map(|i| {
+            for (j, r) in row.iter_mut().enumerate() {
+                *r = x[(i, j)];
+            }
+            (est.predict_features(&row).value - y[i]).powi(2)
+        })
+        .sum();
+    (se / y.len().max(1) as f64).sqrt()
+}
+
 /// A fitted pipeline for all k at once: normalisation, PCA, ranking, decoupled weights.
 struct Fit {
     standardiser: Standardiser,

@@ -176,12 +176,7 @@ fn more_training_data_helps_up_to_several_hundred_samples() {
 #[test]
 fn noise_trained_estimator_beats_clean_trained_on_noisy_samples() {
     let ds = dataset();
-    let (train_ds, test_ds) = (ds.truncated(800), {
-        let mut t = ds.clone();
-        t.factors.drain(..800);
-        t.signals.drain(..800 * ds.row_len());
-        t
-    });
+    let (train_ds, test_ds) = ds.split_at(800);
     let clean = fit(&train_ds, TrainConfig::default());
     let noisy = fit(
         &train_ds,
@@ -190,24 +185,12 @@ fn noise_trained_estimator_beats_clean_trained_on_noisy_samples() {
             ..TrainConfig::default()
         },
     );
-    // Held-out samples with the same kind of noise, other seed.
-    let test_cfg = TrainConfig {
-        noise: Some(NoiseConfig {
-            seed: 999,
-            ..NoiseConfig::default()
-        }),
-        ..TrainConfig::default()
-    };
-    let (x, y) = design_matrix(&test_ds, &test_cfg);
-    let rmse = |e: &Estimator| {
-        let se: f64 = (0..y.len())
-            .map(|i| {
-                let row: Vec<f64> = (0..x.ncols()).map(|j| x[(i, j)]).collect();
-                (e.predict_features(&row).value - y[i]).powi(2)
-            })
-            .sum();
-        (se / y.len() as f64).sqrt()
-    };
+    // Held-out samples with the same kind of noise, another seed.
+    let test_noise = Some(NoiseConfig {
+        seed: 999,
+        ..NoiseConfig::default()
+    });
+    let rmse = |e: &Estimator| evaluate(e, &test_ds, test_noise);
     let (rc, rn) = (rmse(&clean), rmse(&noisy));
     println!(
         "on noisy held-out samples: clean-trained {rc:.4}, noise-trained {rn:.4} (k {} / {})",
