@@ -4,7 +4,7 @@
 use pumpwatch_core::dataset::{Dataset, DatasetConfig, generate};
 use pumpwatch_core::estimator::{
     ArtifactError, Domain, Estimator, GridSample, NoiseConfig, PredictError, Ranking, TrainConfig,
-    design_matrix, train,
+    evaluate, train,
 };
 use pumpwatch_core::grid::Signal;
 use std::sync::OnceLock;
