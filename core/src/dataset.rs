@@ -221,7 +221,9 @@ pub fn generate(
     config.validate()?;
     let total = config.samples;
     let done = AtomicUsize::new(0);
-    let results: Vec<Option<(Factors, Result<Vec<f64>, String>)>> = (0..total)
+    // None: skipped after cancellation.
+    type Outcome = Option<(Factors, Result<Vec<f64>, String>)>;
+    let results: Vec<Outcome> = (0..total)
         .into_par_iter()
         .map(|index| {
             if cancel.load(Ordering::Relaxed) {

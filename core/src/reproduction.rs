@@ -186,10 +186,10 @@ mod tests {
         // MODEL.md: 1 % on P_cp, x_cp, P_s, P_L; 2 % on x_ls.
         for point in table_3_1(&PumpParams::default()).unwrap() {
             let tol = [0.02, 0.01, 0.01, 0.01, 0.01];
-            for i in 0..5 {
+            for (i, tol) in tol.iter().enumerate() {
                 let rel = (point.model[i] / point.thesis[i] - 1.0).abs();
                 assert!(
-                    rel < tol[i],
+                    rel < *tol,
                     "{} column {i}: model {} thesis {}",
                     point.name,
                     point.model[i],

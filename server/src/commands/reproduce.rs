@@ -66,7 +66,7 @@ fn write_section(path: &Path, name: &str, body: &str) -> anyhow::Result<()> {
             section,
             &old[b + end.len()..].trim_start_matches('\n')
         ),
-        _ => format!("{}\n{}", old.trim_end(), format!("\n{section}")),
+        _ => format!("{}\n\n{section}", old.trim_end()),
     };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
@@ -280,35 +280,97 @@ fn effect_table(
 
 fn estimator_tables() -> anyhow::Result<String> {
     use pumpwatch_core::dataset::{DatasetConfig, generate};
-    use pumpwatch_core::estimator::{Domain, Estimator, NoiseConfig, Ranking, TrainConfig, evaluate, train};
+    use pumpwatch_core::estimator::{
+        Domain, Estimator, NoiseConfig, Ranking, TrainConfig, evaluate, train,
+    };
     use pumpwatch_core::grid::Signal;
     use std::sync::atomic::AtomicBool;
     let no = AtomicBool::new(false);
-    let fit = |ds: &pumpwatch_core::dataset::Dataset, c: TrainConfig| -> anyhow::Result<Estimator> { Ok(train(ds, &c, &|_| {}, &no)?) };
-    let ds = generate(&DatasetConfig { samples: 1000, seed: 1, ..Default::default() }, &|_| {}, &no)?;
+    let fit = |ds: &pumpwatch_core::dataset::Dataset,
+               c: TrainConfig|
+     -> anyhow::Result<Estimator> { Ok(train(ds, &c, &|_| {}, &no)?) };
+    let ds = generate(
+        &DatasetConfig {
+            samples: 1000,
+            seed: 1,
+            ..Default::default()
+        },
+        &|_| {},
+        &no,
+    )?;
     let mut md = String::new();
     writeln!(md, "## The estimator\n")?;
-    writeln!(md, "Made by `pumpwatch reproduce estimator`: 1000 clean samples (seed 1, Table 4.2 box), 10-fold CV (seed 1), RMSE of Y_rslope; k chosen by the one-standard-error rule; noise = `MODEL.md`'s defaults (gain σ 0.05, bias ±0.2 MPa / ±0.2°, white noise σ 0.05 MPa / 0.05°). {} failed samples.\n", ds.failures.len())?;
+    writeln!(
+        md,
+        "Made by `pumpwatch reproduce estimator`: 1000 clean samples (seed 1, Table 4.2 box), 10-fold CV (seed 1), RMSE of Y_rslope; k chosen by the one-standard-error rule; noise = `MODEL.md`'s defaults (gain σ 0.05, bias ±0.2 MPa / ±0.2°, white noise σ 0.05 MPa / 0.05°). {} failed samples.\n",
+        ds.failures.len()
+    )?;
 
     let base = fit(&ds, TrainConfig::default())?;
-    writeln!(md, "### Fig. 4.9: variance per principal component (all three signals, z-scored)\n")?;
-    writeln!(md, "| PC | variance (%) | cumulative (%) | abs. correlation with Y_rslope |\n|---|---|---|---|")?;
+    writeln!(
+        md,
+        "### Fig. 4.9: variance per principal component (all three signals, z-scored)\n"
+    )?;
+    writeln!(
+        md,
+        "| PC | variance (%) | cumulative (%) | abs. correlation with Y_rslope |\n|---|---|---|---|"
+    )?;
     let mut cum = 0.0;
-    for (j, (v, r)) in base.cv.explained_variance_ratio.iter().zip(&base.cv.correlations).take(10).enumerate() {
+    for (j, (v, r)) in base
+        .cv
+        .explained_variance_ratio
+        .iter()
+        .zip(&base.cv.correlations)
+        .take(10)
+        .enumerate()
+    {
         cum += v;
-        writeln!(md, "| {} | {:.3} | {:.3} | {:.3} |", j + 1, v * 100.0, cum * 100.0, r)?;
+        writeln!(
+            md,
+            "| {} | {:.3} | {:.3} | {:.3} |",
+            j + 1,
+            v * 100.0,
+            cum * 100.0,
+            r
+        )?;
     }
-    writeln!(md, "\nIndependent implementation: PC 1 carries ~70 % of the variance and is the most leakage-correlated (|r| ≈ 0.99).\n")?;
+    writeln!(
+        md,
+        "\nIndependent implementation: PC 1 carries ~70 % of the variance and is the most leakage-correlated (|r| ≈ 0.99).\n"
+    )?;
 
-    let var = fit(&ds, TrainConfig { ranking: Ranking::Variance, ..TrainConfig::default() })?;
-    writeln!(md, "### Fig. 4.13: correlation-ranked vs variance-ranked components\n")?;
-    writeln!(md, "| k | RMSE, correlation-ranked | RMSE, variance-ranked |\n|---|---|---|")?;
+    let var = fit(
+        &ds,
+        TrainConfig {
+            ranking: Ranking::Variance,
+            ..TrainConfig::default()
+        },
+    )?;
+    writeln!(
+        md,
+        "### Fig. 4.13: correlation-ranked vs variance-ranked components\n"
+    )?;
+    writeln!(
+        md,
+        "| k | RMSE, correlation-ranked | RMSE, variance-ranked |\n|---|---|---|"
+    )?;
     for k in [1, 2, 3, 4, 5, 6, 8, 10, 15, 20] {
-        writeln!(md, "| {k} | {:.4} | {:.4} |", base.cv.at(k).map_or(f64::NAN, |p| p.rmse), var.cv.at(k).map_or(f64::NAN, |p| p.rmse))?;
+        writeln!(
+            md,
+            "| {k} | {:.4} | {:.4} |",
+            base.cv.at(k).map_or(f64::NAN, |p| p.rmse),
+            var.cv.at(k).map_or(f64::NAN, |p| p.rmse)
+        )?;
     }
-    writeln!(md, "\nIndependent implementation: 0.064 at k = 1, 0.0013 at k = 10, below 0.01 from k = 4.\n")?;
+    writeln!(
+        md,
+        "\nIndependent implementation: 0.064 at k = 1, 0.0013 at k = 10, below 0.01 from k = 4.\n"
+    )?;
 
-    writeln!(md, "### Fig. 4.15: RMSE vs k per signal set, time and frequency domain (clean)\n")?;
+    writeln!(
+        md,
+        "### Fig. 4.15: RMSE vs k per signal set, time and frequency domain (clean)\n"
+    )?;
     let sets: Vec<(&str, Vec<Signal>)> = vec![
         ("Ps, Pcp, phi", Signal::ALL.to_vec()),
         ("Ps, Pcp", vec![Signal::Ps, Signal::Pcp]),
@@ -316,36 +378,104 @@ fn estimator_tables() -> anyhow::Result<String> {
         ("Ps", vec![Signal::Ps]),
     ];
     let ks = [1, 2, 3, 4, 5, 7, 10, 20, 50];
-    writeln!(md, "| signals | domain | {} | first k < 0.01 |", ks.map(|k| format!("k={k}")).join(" | "))?;
+    writeln!(
+        md,
+        "| signals | domain | {} | first k < 0.01 |",
+        ks.map(|k| format!("k={k}")).join(" | ")
+    )?;
     writeln!(md, "|---|---|{}---|", "---|".repeat(ks.len()))?;
     for (name, set) in &sets {
         for domain in [Domain::Time, Domain::Frequency] {
-            let e = fit(&ds, TrainConfig { signals: set.clone(), domain, ..TrainConfig::default() })?;
-            let cells: Vec<String> = ks.iter().map(|&k| e.cv.at(k).map_or("—".into(), |p| format!("{:.4}", p.rmse))).collect();
-            let first = e.cv.points.iter().find(|p| p.rmse < 0.01).map_or("—".into(), |p| p.k.to_string());
-            writeln!(md, "| {name} | {domain:?} | {} | {first} |", cells.join(" | "))?;
+            let e = fit(
+                &ds,
+                TrainConfig {
+                    signals: set.clone(),
+                    domain,
+                    ..TrainConfig::default()
+                },
+            )?;
+            let cells: Vec<String> = ks
+                .iter()
+                .map(|&k| e.cv.at(k).map_or("—".into(), |p| format!("{:.4}", p.rmse)))
+                .collect();
+            let first =
+                e.cv.points
+                    .iter()
+                    .find(|p| p.rmse < 0.01)
+                    .map_or("—".into(), |p| p.k.to_string());
+            writeln!(
+                md,
+                "| {name} | {domain:?} | {} | {first} |",
+                cells.join(" | ")
+            )?;
         }
     }
-    writeln!(md, "\nIndependent implementation (time domain): {{Ps, Pcp}} below 0.01 from k = 5, {{phi}} from 2, {{Ps}} from 7. On clean data phi alone is as informative as all three; the advantage of all three appears with noise (below).\n")?;
+    writeln!(
+        md,
+        "\nIndependent implementation (time domain): {{Ps, Pcp}} below 0.01 from k = 5, {{phi}} from 2, {{Ps}} from 7. On clean data phi alone is as informative as all three; the advantage of all three appears with noise (below).\n"
+    )?;
 
-    writeln!(md, "### Fig. 4.16: RMSE vs training-set size (clean, all three signals)\n")?;
-    writeln!(md, "| samples | k=2 | k=5 | k=10 | k=20 | best |\n|---|---|---|---|---|---|")?;
+    writeln!(
+        md,
+        "### Fig. 4.16: RMSE vs training-set size (clean, all three signals)\n"
+    )?;
+    writeln!(
+        md,
+        "| samples | k=2 | k=5 | k=10 | k=20 | best |\n|---|---|---|---|---|---|"
+    )?;
     for n in [100, 200, 300, 500, 700, 1000] {
         let e = fit(&ds.truncated(n), TrainConfig::default())?;
         let at = |k: usize| e.cv.at(k).map_or("—".into(), |p| format!("{:.4}", p.rmse));
-        let best = e.cv.points.iter().map(|p| p.rmse).fold(f64::INFINITY, f64::min);
-        writeln!(md, "| {n} | {} | {} | {} | {} | {:.2e} |", at(2), at(5), at(10), at(20), best)?;
+        let best =
+            e.cv.points
+                .iter()
+                .map(|p| p.rmse)
+                .fold(f64::INFINITY, f64::min);
+        writeln!(
+            md,
+            "| {n} | {} | {} | {} | {} | {:.2e} |",
+            at(2),
+            at(5),
+            at(10),
+            at(20),
+            best
+        )?;
     }
     writeln!(md)?;
 
-    writeln!(md, "### Fig. 4.21: clean-trained vs noise-trained estimators on noisy held-out samples\n")?;
-    writeln!(md, "Trained on the first 800 samples, scored on the last 200 with noise of another seed.\n")?;
-    writeln!(md, "| signals | clean-trained (k) | noise-trained (k) | noise-trained CV RMSE | 90 % interval ± | CV coverage |\n|---|---|---|---|---|---|")?;
+    writeln!(
+        md,
+        "### Fig. 4.21: clean-trained vs noise-trained estimators on noisy held-out samples\n"
+    )?;
+    writeln!(
+        md,
+        "Trained on the first 800 samples, scored on the last 200 with noise of another seed.\n"
+    )?;
+    writeln!(
+        md,
+        "| signals | clean-trained (k) | noise-trained (k) | noise-trained CV RMSE | 90 % interval ± | CV coverage |\n|---|---|---|---|---|---|"
+    )?;
     let (train_ds, test_ds) = ds.split_at(800);
-    let test_noise = Some(NoiseConfig { seed: 999, ..NoiseConfig::default() });
+    let test_noise = Some(NoiseConfig {
+        seed: 999,
+        ..NoiseConfig::default()
+    });
     for (name, set) in &sets {
-        let clean = fit(&train_ds, TrainConfig { signals: set.clone(), ..TrainConfig::default() })?;
-        let noisy = fit(&train_ds, TrainConfig { signals: set.clone(), noise: Some(NoiseConfig::default()), ..TrainConfig::default() })?;
+        let clean = fit(
+            &train_ds,
+            TrainConfig {
+                signals: set.clone(),
+                ..TrainConfig::default()
+            },
+        )?;
+        let noisy = fit(
+            &train_ds,
+            TrainConfig {
+                signals: set.clone(),
+                noise: Some(NoiseConfig::default()),
+                ..TrainConfig::default()
+            },
+        )?;
         let p = noisy.cv.at(noisy.k).expect("chosen k is on the curve");
         writeln!(
             md,
@@ -359,6 +489,9 @@ fn estimator_tables() -> anyhow::Result<String> {
             p.interval_coverage * 100.0
         )?;
     }
-    writeln!(md, "\nIndependent implementation: best RMSE ≈ 0.03 for all three signals and ≈ 0.08 for {{Ps, Pcp}} with noise; clean-trained models fail on noisy samples (0.3 and far worse).\n")?;
+    writeln!(
+        md,
+        "\nIndependent implementation: best RMSE ≈ 0.03 for all three signals and ≈ 0.08 for {{Ps, Pcp}} with noise; clean-trained models fail on noisy samples (0.3 and far worse).\n"
+    )?;
     Ok(md)
 }
