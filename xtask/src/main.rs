@@ -4,6 +4,7 @@
 //! - `frontend`     build the WebAssembly bundle into `static/pkg/`
 //! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve ARGS`
 //! - `test`         setup + every check and test: the one command CI runs
+//! - `lint`         fmt + clippy, native and for wasm32 (the frontend's UI code)
 //! - `sqlx-prepare [--check]`  regenerate (or verify) the committed sqlx offline data in `.sqlx/`
 //!
 //! Every cargo command it runs sets `SQLX_OFFLINE=true`, so the build never needs a database,
@@ -33,6 +34,7 @@ commands:
   frontend               build the frontend bundle into static/pkg/
   serve [ARGS...]        build everything and run `pumpwatch serve ARGS...` (release)
   test                   run every check and test (what .ci/run does)
+  lint                   cargo fmt --check, clippy (native and wasm32)
   sqlx-prepare [--check] regenerate .sqlx/ (or fail if it is stale); needs the sqlite3 CLI
 ";
 
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
         "frontend" => setup(Needs::Wasm).and_then(|()| frontend()),
         "serve" => serve(rest),
         "test" => test(),
+        "lint" => lint(),
         "sqlx-prepare" => sqlx_prepare(rest.iter().any(|a| a == "--check")),
         "help" | "-h" | "--help" => {
             print!("{HELP}");
@@ -82,50 +85,69 @@ fn test() -> Result {
     result
 }
 
+/// Clippy's arguments: every warning is an error.
+const CLIPPY_NATIVE: [&str; 6] = [
+    "clippy",
+    "--workspace",
+    "--all-targets",
+    "--",
+    "-D",
+    "warnings",
+];
+const CLIPPY_WASM: [&str; 8] = [
+    "clippy",
+    "-p",
+    FRONTEND_CRATE,
+    "--target",
+    WASM_TARGET,
+    "--",
+    "-D",
+    "warnings",
+];
+const FMT_CHECK: [&str; 4] = ["fmt", "--all", "--", "--check"];
+
 fn test_steps(timer: &mut Timer) -> Result {
     timer.step("setup", || setup(Needs::Everything))?;
-    timer.step("fmt", || {
-        run(cargo().args(["fmt", "--all", "--", "--check"]))
-    })?;
+    timer.step("fmt", || run(cargo().args(FMT_CHECK)))?;
     timer.step("sqlx offline data", || sqlx_prepare(true))?;
-    timer.step("clippy (native)", || {
-        run(cargo().args([
-            "clippy",
-            "--workspace",
-            "--all-targets",
-            "--",
-            "-D",
-            "warnings",
-        ]))
-    })?;
-    timer.step("clippy (wasm)", || {
-        run(cargo()
-            .args([
-                "clippy",
-                "-p",
-                FRONTEND_CRATE,
-                "--target",
-                WASM_TARGET,
-                "--",
-            ])
-            .args(["-D", "warnings"]))
-    })?;
+    timer.step("clippy (native)", || run(cargo().args(CLIPPY_NATIVE)))?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
-    timer.step("frontend bundle", frontend)?;
+    // Clippy on wasm32 would compile Leptos' proc macros once more (4–8 min cold), so here the UI
+    // code gets rustc's lints from the bundle build; `cargo xtask lint` runs clippy on it.
+    timer.step("frontend bundle", || build_frontend(Warnings::Deny))?;
     timer.step("browser test", browser_test)
 }
 
-/// Build the frontend crate for wasm32 and generate the JS glue into `static/pkg/`.
+/// fmt and clippy, native and wasm32.
+fn lint() -> Result {
+    setup(Needs::Wasm)?;
+    run(cargo().args(FMT_CHECK))?;
+    run(cargo().args(CLIPPY_NATIVE))?;
+    run(cargo().args(CLIPPY_WASM))
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Warnings {
+    Allow,
+    /// Fail when rustc warns about the frontend crate itself.
+    Deny,
+}
+
 fn frontend() -> Result {
-    run(cargo().args([
-        "build",
-        "-p",
-        FRONTEND_CRATE,
-        "--target",
-        WASM_TARGET,
-        "--profile",
-        WASM_PROFILE,
-    ]))?;
+    build_frontend(Warnings::Allow)
+}
+
+/// Build the frontend crate for wasm32 and generate the JS glue into `static/pkg/`.
+fn build_frontend(warnings: Warnings) -> Result {
+    let mut build = cargo();
+    build.args(["build", "-p", FRONTEND_CRATE, "--target", WASM_TARGET]);
+    build.args(["--profile", WASM_PROFILE]);
+    let stderr = run_teeing_stderr(&mut build)?;
+    // Cargo repeats a crate's cached warnings on a no-op build, so this holds on warm builds too.
+    let ours = format!("warning: `{FRONTEND_CRATE}`");
+    if warnings == Warnings::Deny && stderr.lines().any(|l| l.starts_with(&ours)) {
+        return Err(format!("rustc warned about {FRONTEND_CRATE} (see above)"));
+    }
     let wasm = target_dir()
         .join(WASM_TARGET)
         .join(WASM_PROFILE)
@@ -427,6 +449,31 @@ fn run(cmd: &mut Command) -> Result {
         .map_err(|e| format!("could not start `{shown}`: {e}"))?;
     if status.success() {
         Ok(())
+    } else {
+        Err(format!("`{shown}` failed ({status})"))
+    }
+}
+
+/// Like [`run`], but also return what the command wrote to stderr (still shown as it comes).
+fn run_teeing_stderr(cmd: &mut Command) -> Result<String> {
+    use std::io::BufRead as _;
+
+    let shown = show(cmd);
+    println!("$ {shown}");
+    let mut child = cmd
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("could not start `{shown}`: {e}"))?;
+    let mut captured = String::new();
+    for line in std::io::BufReader::new(child.stderr.take().expect("piped stderr")).lines() {
+        let line = line.map_err(|e| format!("reading the output of `{shown}`: {e}"))?;
+        eprintln!("{line}");
+        captured.push_str(&line);
+        captured.push('\n');
+    }
+    let status = child.wait().map_err(|e| e.to_string())?;
+    if status.success() {
+        Ok(captured)
     } else {
         Err(format!("`{shown}` failed ({status})"))
     }
