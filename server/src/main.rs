@@ -26,7 +26,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Serve(args) => {
-            telemetry::init("info,sqlx=warn");
+            telemetry::init("info,sqlx=warn,diffsol=warn");
             tokio::runtime::Runtime::new()?.block_on(startup::serve(args))
         }
         Command::Model(command) => commands::run(command),

@@ -34,7 +34,7 @@ function startServer(dir) {
   const child = spawn(
     BIN,
     ["serve", "--addr", "127.0.0.1:0", "--database", `sqlite:${join(dir, "pumpwatch.db")}`, "--static-dir", STATIC],
-    { stdio: ["ignore", "inherit", "pipe"], env: { ...process.env, RUST_LOG: "info,tower_http=warn" } },
+    { stdio: ["ignore", "inherit", "pipe"], env: { ...process.env, RUST_LOG: "info,tower_http=warn,diffsol=warn" } },
   );
   let log = "";
   const address = new Promise((resolve, reject) => {

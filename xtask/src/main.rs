@@ -70,6 +70,8 @@ fn main() -> ExitCode {
 // Commands
 
 fn serve(args: &[String]) -> Result {
+    // `cargo xtask serve -- --addr …` and `cargo xtask serve --addr …` both work.
+    let args = args.strip_prefix(&["--".to_owned()]).unwrap_or(args);
     setup(Needs::Wasm)?;
     frontend()?;
     let mut cmd = cargo();
