@@ -177,10 +177,16 @@ fn build_frontend(warnings: Warnings) -> Result {
 /// The browser test: Node's test runner drives headless Chromium (playwright-core) against the
 /// real `pumpwatch serve`, started by the test on a random port with a scratch database.
 fn browser_test() -> Result {
-    // `cargo test` has built it already; this is a no-op then, and makes the step standalone.
-    run(cargo().args(["build", "-p", "pumpwatch-server", "--bin", "pumpwatch"]))?;
-    let chromium = find_chromium().ok_or("Chromium not found (run `cargo xtask setup`)")?;
+    // The binary `cargo test` just built (and uplifted to target/debug/). A separate `cargo build
+    // --bin` would rebuild half the tree: without dev-dependencies, tokio and hyper get other features.
     let bin = target_dir().join("debug/pumpwatch");
+    if !bin.is_file() {
+        return Err(format!(
+            "{} is missing: run `cargo test -p pumpwatch-server` first",
+            bin.display()
+        ));
+    }
+    let chromium = find_chromium().ok_or("Chromium not found (run `cargo xtask setup`)")?;
     run(Command::new("node")
         .args(["--test", "--test-reporter=spec"])
         .arg(root().join(BROWSER_TESTS).join("simulate.test.mjs"))
