@@ -400,6 +400,9 @@ pub struct Estimator {
     pub cv: CvReport,
     /// SHA-256 of the JSON of everything else (hex).
     pub content_hash: String,
+    /// The pipeline folded into one linear form `offset + coefficients·x` (derived, not stored).
+    #[serde(skip)]
+    folded: std::sync::OnceLock<(f64, Vec<f64>)>,
 }
 
 /// Feature vector of one sample: its signals in order, as samples or spectra.
@@ -554,11 +557,8 @@ impl Fit {
         self.order
             .iter()
             .map(|&c| {
-                let score: f64 = z
-                    .iter()
-                    .enumerate()
-                    .map(|(i, zi)| zi * self.pca.directions[(i, c)])
-                    .sum();
+                let dir = self.pca.directions.col(c);
+                let score: f64 = z.iter().zip(dir.iter()).map(|(zi, d)| zi * d).sum();
                 acc += self.weights[c] * score;
                 acc
             })
@@ -738,6 +738,7 @@ pub fn train(
             samples: n,
         },
         content_hash: String::new(),
+        folded: Default::default(),
     };
     est.content_hash = est.compute_hash();
     Ok(est)
@@ -837,18 +838,13 @@ impl Estimator {
 
     /// Estimate from a feature row already built by [`features`].
     pub fn predict_features(&self, row: &[f64]) -> Prediction {
-        let p = self.n_features();
-        let mut value = self.intercept;
-        for (c, w) in self.weights.iter().enumerate() {
-            let dir = &self.basis[c * p..(c + 1) * p];
-            let score: f64 = row
+        let (offset, coefficients) = self.folded();
+        let value = offset
+            + row
                 .iter()
-                .zip(dir)
-                .enumerate()
-                .map(|(j, (v, d))| self.standardiser.apply(j, *v) * d)
-                .sum();
-            value += w * score;
-        }
+                .zip(coefficients)
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
         let h = self.interval_half_width;
         Prediction {
             value,
@@ -856,6 +852,26 @@ impl Estimator {
             upper: value + h,
             level: self.training.interval_level,
         }
+    }
+
+    /// Standardisation, projection and weights are all linear: fold them once into
+    /// `offset + Σ_j β_j·x_j` with `β_j = Σ_c w_c·d_cj / σ_j`.
+    fn folded(&self) -> &(f64, Vec<f64>) {
+        self.folded.get_or_init(|| {
+            let p = self.n_features();
+            let mut beta = vec![0.0; p];
+            for (dir, w) in self.basis.chunks_exact(p).zip(&self.weights) {
+                for (b, d) in beta.iter_mut().zip(dir) {
+                    *b += w * d;
+                }
+            }
+            let mut offset = self.intercept;
+            for (j, b) in beta.iter_mut().enumerate() {
+                *b /= self.standardiser.scale[j];
+                offset -= *b * self.standardiser.mean[j];
+            }
+            (offset, beta)
+        })
     }
 
     /// Estimate a batch.

@@ -23,8 +23,9 @@ impl Standardiser {
         let mut mean = vec![0.0; p];
         let mut scale = vec![1.0; p];
         for j in 0..p {
-            let m = (0..n).map(|i| x[(i, j)]).sum::<f64>() / n as f64;
-            let var = (0..n).map(|i| (x[(i, j)] - m).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
+            let col = x.col(j);
+            let m = col.iter().sum::<f64>() / n as f64;
+            let var = col.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
             mean[j] = m;
             // A column whose spread is at rounding level of its mean is constant: dividing by
             // its spread would only amplify rounding noise.
@@ -66,10 +67,10 @@ pub struct Pca {
 }
 
 /// Oversampling and power iterations of the randomised range finder (Halko, Martinsson & Tropp
-/// 2011, Alg. 4.4): with the fast-decaying spectra of step responses, 20 extra columns and three
+/// 2011, Alg. 4.4): with the fast-decaying spectra of step responses, 10 extra columns and two
 /// power iterations give the leading components to rounding accuracy.
-const OVERSAMPLING: usize = 20;
-const POWER_ITERATIONS: usize = 3;
+const OVERSAMPLING: usize = 10;
+const POWER_ITERATIONS: usize = 2;
 
 /// PCA failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -315,5 +316,39 @@ mod tests {
         assert_eq!(st.scale[0], 1.0);
         let z = st.transform(x.as_ref());
         assert!((0..5).all(|i| z[(i, 0)] == 0.0 && z[(i, 1)].is_finite()));
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    #[test]
+    #[ignore = "manual timing"]
+    fn time_pieces() {
+        let (n, p) = (900, 897);
+        let x = Mat::from_fn(n, p, |i, j| {
+            ((i * 7 + j * 3) as f64 * 0.001).sin()
+                + (j as f64 * 0.01).cos() * (i as f64 * 0.002).sin()
+        });
+        let t = std::time::Instant::now();
+        let st = Standardiser::fit(x.as_ref());
+        let z = st.transform(x.as_ref());
+        eprintln!("standardise {:?}", t.elapsed());
+        let omega = Mat::from_fn(p, 120, |i, j| ((i + j) as f64).sin());
+        let t = std::time::Instant::now();
+        let y = &z * &omega;
+        eprintln!("gemm {:?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let q = y.qr().compute_thin_Q();
+        eprintln!("qr {:?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let b = q.transpose() * &z;
+        eprintln!("gemm2 {:?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let _svd = b.thin_svd().unwrap();
+        eprintln!("svd small {:?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let _ = Pca::fit_leading(z.as_ref(), 100, 1).unwrap();
+        eprintln!("fit_leading {:?}", t.elapsed());
     }
 }
