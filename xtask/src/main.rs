@@ -368,7 +368,7 @@ fn apt_install(packages: &[&str], what: &str) -> Result {
     println!("xtask: installing {what}");
     let install = || {
         run(Command::new("apt-get")
-            .args(["install", "-y", "--no-install-recommends"])
+            .args(["install", "-y"])
             .args(packages)
             .env("DEBIAN_FRONTEND", "noninteractive"))
     };
