@@ -397,23 +397,19 @@ mod tests {
 
     #[test]
     fn a_failing_sample_is_reported_with_its_factors() {
-        // A leakage range so large that the pump cannot deliver the load flow at some draws.
-        let ranges = FactorRanges {
-            r_slope: FactorRange {
-                min: 1.0,
-                max: 400.0,
-            },
+        // A step limit no transient can meet: every sample fails, and each is reported.
+        let mut config = DatasetConfig {
+            samples: 4,
             ..Default::default()
         };
-        let config = DatasetConfig {
-            samples: 8,
-            ranges,
-            ..Default::default()
-        };
+        config.test.solver.max_steps = 20;
         let ds = generate(&config, &|_| {}, &AtomicBool::new(false)).unwrap();
-        assert!(!ds.failures.is_empty(), "expected failures");
-        assert_eq!(ds.len() + ds.failures.len(), 8);
-        let f = &ds.failures[0];
-        assert!(f.factors.r_slope > 1.0 && !f.error.is_empty());
+        assert_eq!(ds.len(), 0);
+        assert_eq!(ds.failures.len(), 4);
+        for (i, f) in ds.failures.iter().enumerate() {
+            assert_eq!(f.index, i);
+            assert_eq!(f.factors, draw_factors(&config.ranges, config.seed, i));
+            assert!(!f.error.is_empty());
+        }
     }
 }

@@ -18,9 +18,12 @@
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
+//! | [`analysis`] | sensitivities, linearity, pole movement (feature `solver`) |
 //! | [`estimator`] | PCA + correlation-ranked regression, CV, intervals, the artifact |
 //! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
 
+#[cfg(feature = "solver")]
+pub mod analysis;
 #[cfg(feature = "solver")]
 pub mod dataset;
 #[cfg(feature = "solver")]

@@ -281,6 +281,15 @@ impl PumpModel {
         }
     }
 
+    /// `∂f/∂K_load` at `x`: how a change of the load orifice drives the states (only P_L moves).
+    pub fn load_orifice_input(&self, x: &State) -> State {
+        let p = &self.params;
+        let mut b = [0.0; N_STATES];
+        b[P_L] =
+            -p.beta_l_pa / p.vb_load_m3 * self.s * signed_sqrt(x[P_L], p.sqrt_regularisation_pa).0;
+        b
+    }
+
     fn eval(&self, x: &State, dx: &mut State, jac: Option<&mut Jacobian>) {
         let p = &self.params;
         let d = p.sqrt_regularisation_pa;

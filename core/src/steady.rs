@@ -47,11 +47,6 @@ pub enum SteadyStateError {
     /// The Newton matrix was singular.
     #[error("steady state Jacobian is singular at iteration {iteration}")]
     Singular { iteration: usize },
-    /// No equilibrium exists with the swash off its stop for this orifice setting.
-    #[error(
-        "no steady state: the demanded flow {demanded_m3_s:.3e} m³/s exceeds what the pump can deliver"
-    )]
-    Infeasible { demanded_m3_s: f64 },
 }
 
 /// Per-row scales that turn residuals into relative ones: accelerations become forces over a
@@ -84,12 +79,10 @@ pub fn initial_guess(model: &PumpModel) -> Result<State, SteadyStateError> {
     let ps = pl + p.p_margin_pa;
     let demanded = q + p.case_drain_flow_m3_s(ps);
     let phi_max = p.swash_angle_rad(0.0);
-    if demanded > p.f_gain_m3_s_rad * phi_max * 1.5 {
-        return Err(SteadyStateError::Infeasible {
-            demanded_m3_s: demanded,
-        });
+    if demanded >= p.f_gain_m3_s_rad * phi_max {
+        return Ok(saturated_guess(model));
     }
-    let phi = (demanded / p.f_gain_m3_s_rad).min(phi_max);
+    let phi = demanded / p.f_gain_m3_s_rad;
     let x_cp = p.x_cp_for_swash_angle_m(phi);
     let pcp = (ps * p.b_m2 + p.k_bias_n_m * x_cp + p.f_bias_n + p.c1_nm_rad / p.lever_m * phi)
         / p.a_cp_m2;
@@ -109,6 +102,26 @@ pub fn initial_guess(model: &PumpModel) -> Result<State, SteadyStateError> {
     }
     x[X_LS] = 0.5 * (lo + hi);
     Ok(x)
+}
+
+/// First guess when the pump cannot hold its margin: swash on its full-stroke stop, the
+/// control volume drained (spool on the discharging side), P_s from the flow balance at full
+/// displacement.
+fn saturated_guess(model: &PumpModel) -> State {
+    let p = model.params();
+    let s = model.orifice_factor();
+    let phi = p.swash_angle_rad(0.0);
+    let q_pump = p.f_gain_m3_s_rad * phi;
+    // Fixed point on the load flow: what the pump delivers minus the leakage at that pressure.
+    let (mut pl, mut ps) = (0.0, 0.0);
+    for _ in 0..50 {
+        let q = (q_pump - p.case_drain_flow_m3_s(ps)).max(1e-9);
+        pl = (q / (model.k_load_m2() * s)).powi(2);
+        ps = pl + (q / (p.k_ls_orifice_m2 * s)).powi(2);
+    }
+    let x_ls = p.a_ls_m2() * (ps - pl - p.p_margin_pa) / p.k_ls_n_m;
+    let x_cp = -(ps * p.b_m2 + p.f_bias_n + p.c1_nm_rad / p.lever_m * phi) / p.stop_stiffness_n_m;
+    [x_ls, 0.0, 0.0, x_cp, 0.0, pl, ps]
 }
 
 /// The steady state of `model` (its K_load), from [`initial_guess`].
@@ -181,6 +194,20 @@ fn finish(model: &PumpModel, x: State, iterations: usize, relative_residual: f64
 mod tests {
     use super::*;
     use crate::params::PumpParams;
+
+    #[test]
+    fn a_pump_that_cannot_hold_its_margin_settles_on_its_stop() {
+        // Twice the maximum leakage at 26 MPa: more flow than full displacement gives.
+        let p = PumpParams {
+            r_slope_m3_s_pa: 2.0 * 1.187e-11,
+            ..PumpParams::default()
+        };
+        let model = PumpModel::new(&p, 1.2175e-6);
+        let ss = steady_state(&model).unwrap();
+        assert!(ss.state[X_CP] <= 0.0, "x_cp {}", ss.state[X_CP]);
+        assert!(ss.margin_pa < p.p_margin_pa, "margin {}", ss.margin_pa);
+        assert!(ss.flows.pump_volume_net_m3_s.abs() / ss.flows.pump_m3_s < 1e-9);
+    }
 
     #[test]
     fn median_steady_state_matches_the_reference_implementation() {
