@@ -29,6 +29,13 @@ pub enum BenchTarget {
         #[arg(long, default_value_t = 1e-5)]
         atol: f64,
     },
+    /// The analysis: the whole Table 2.3 sensitivity table (19 parameters × 6 features) and the
+    /// Table 3.1 pole study.
+    Analysis {
+        /// Timed runs of each.
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+    },
     /// The estimator: a 1000-sample dataset on all cores, one PCA fit, 10-fold CV over k = 1…100,
     /// one prediction.
     Estimator {
@@ -121,6 +128,44 @@ fn bench_estimator(runs: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn bench_analysis(runs: usize) -> anyhow::Result<()> {
+    use pumpwatch_core::analysis::{
+        Feature, Parameter, SensitivitySetup, pole_study, sensitivity_table, table_3_1_points,
+    };
+    use pumpwatch_core::reproduction::table_3_1_params;
+    use std::sync::atomic::AtomicBool;
+    let no = AtomicBool::new(false);
+    let setup = SensitivitySetup::table_2_1()?;
+    println!(
+        "analysis benchmarks ({} rayon threads)",
+        rayon::current_num_threads()
+    );
+    let (med, min, max) = time_runs_n(runs, 1, || {
+        std::hint::black_box(
+            sensitivity_table(&setup, &Parameter::TABLE_2_3, &Feature::ALL, &|_| {}, &no)
+                .expect("sensitivity"),
+        );
+    });
+    println!(
+        "sensitivity table 19 × 6 (39 transients)  median {:>8.2} ms  min {:>8.2}  max {:>8.2}",
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    let params = table_3_1_params(&PumpParams::default());
+    let points = table_3_1_points();
+    let (med, min, max) = time_runs_n(runs, 1, || {
+        std::hint::black_box(pole_study(&params, &points, &no).expect("poles"));
+    });
+    println!(
+        "pole study IC1–IC5 × (5 leakages + 3 β_ps)  median {:>8.2} ms  min {:>8.2}  max {:>8.2}",
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    Ok(())
+}
+
 /// Like [`time_runs`] with a custom number of warm-up runs.
 fn time_runs_n(runs: usize, warmup: usize, mut f: impl FnMut()) -> (Duration, Duration, Duration) {
     for _ in 0..warmup {
@@ -140,6 +185,7 @@ fn time_runs_n(runs: usize, warmup: usize, mut f: impl FnMut()) -> (Duration, Du
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
         BenchTarget::Estimator { runs } => bench_estimator(runs)?,
+        BenchTarget::Analysis { runs } => bench_analysis(runs)?,
         BenchTarget::Simulate {
             method,
             runs,

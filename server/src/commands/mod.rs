@@ -1,7 +1,9 @@
-//! The model's command line: `simulate`, `steady`, `dataset`, `train`, `reproduce`, `bench`.
+//! The model's command line: `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
+//! `reproduce`, `bench`.
 //!
 //! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments, call the core, print.
 
+mod analysis;
 mod bench;
 mod dataset;
 mod dataset_file;
@@ -26,6 +28,10 @@ pub enum ModelCommand {
     Dataset(dataset::DatasetArgs),
     /// Train the leakage estimator on a dataset; prints the CV table as JSON.
     Train(train::TrainArgs),
+    /// Relative sensitivities of response features to parameters (Tables 2.2, 2.3).
+    Sensitivity(analysis::SensitivityArgs),
+    /// Linearised poles at operating points as leakage and β_ps vary (Figs. 3.2–3.5).
+    Poles(analysis::PolesArgs),
     /// Time the computations (medians over repeated runs).
     Bench(bench::BenchArgs),
 }
@@ -38,6 +44,8 @@ pub fn run(command: ModelCommand) -> anyhow::Result<()> {
         ModelCommand::Reproduce(args) => reproduce::run(args),
         ModelCommand::Dataset(args) => dataset::run(args),
         ModelCommand::Train(args) => train::run(args),
+        ModelCommand::Sensitivity(args) => analysis::sensitivity(args),
+        ModelCommand::Poles(args) => analysis::poles(args),
         ModelCommand::Bench(args) => bench::run(args),
     }
 }

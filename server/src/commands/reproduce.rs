@@ -20,6 +20,8 @@ pub enum Study {
     Model,
     /// Figs. 4.9, 4.13, 4.15, 4.16 and 4.21 (about a minute).
     Estimator,
+    /// Tables 2.2 and 2.3, Fig. 3.1 and the pole movement of Figs. 3.2–3.5.
+    Analysis,
 }
 
 #[derive(Debug, Args)]
@@ -38,6 +40,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
     let (name, markdown) = match args.study {
         Study::Model => ("model", model_tables()?),
         Study::Estimator => ("estimator", estimator_tables()?),
+        Study::Analysis => ("analysis", analysis_tables()?),
     };
     print!("{markdown}");
     if !args.no_write {
@@ -492,6 +495,196 @@ fn estimator_tables() -> anyhow::Result<String> {
     writeln!(
         md,
         "\nIndependent implementation: best RMSE ≈ 0.03 for all three signals and ≈ 0.08 for {{Ps, Pcp}} with noise; clean-trained models fail on noisy samples (0.3 and far worse).\n"
+    )?;
+    Ok(md)
+}
+
+fn analysis_tables() -> anyhow::Result<String> {
+    use pumpwatch_core::analysis::{
+        Feature, Parameter, SensitivitySetup, linearity_study, pole_study, sensitivity_table,
+        table_3_1_points,
+    };
+    use pumpwatch_core::reproduction::table_3_1_params;
+    use std::sync::atomic::AtomicBool;
+    let no = AtomicBool::new(false);
+    let setup = SensitivitySetup::table_2_1()?;
+    let mut md = String::new();
+    writeln!(md, "## Model analysis\n")?;
+    writeln!(
+        md,
+        "Made by `pumpwatch reproduce analysis`. Relative sensitivities (∂F/∂p)(p/F) by central differences p(1 ± {:e}) at the Table 2.1 operating point, solver 10³× tighter than the default; features on a 4001-point grid.\n",
+        setup.relative_step
+    )?;
+    // Table 2.2: thesis SR_os and SR_trise of P_s.
+    let t22: [(Parameter, f64, f64); 10] = [
+        (Parameter::BetaPs, -0.5525, 42.2388),
+        (Parameter::BetaL, 0.3555, -198.3778),
+        (Parameter::BetaCp, -0.0272, 27.0820),
+        (Parameter::VbPump, 0.5564, 38.9635),
+        (Parameter::VbLoad, -0.4474, -184.7628),
+        (Parameter::VCp, 0.0092, -4.7558),
+        (Parameter::Rho, 0.1788, 38.6673),
+        (Parameter::Cd, 0.4860, -71.3267),
+        (Parameter::RSlope, -0.1160, -306.0437),
+        (Parameter::KLs, -0.2732, -28.4740),
+    ];
+    let t = sensitivity_table(
+        &setup,
+        &Parameter::TABLE_2_2,
+        &[Feature::PsOvershoot, Feature::PsRise],
+        &|_| {},
+        &no,
+    )?;
+    writeln!(md, "### Table 2.2: pump-pressure response\n")?;
+    writeln!(
+        md,
+        "| parameter | SR_os model | SR_os thesis | sign agrees | SR_trise model | SR_trise thesis |\n|---|---|---|---|---|---|"
+    )?;
+    for (row, (p, os, tr)) in t.rows.iter().zip(t22) {
+        debug_assert_eq!(row.parameter, p);
+        let agree = if row.sensitivity[0].signum() == os.signum() {
+            "yes"
+        } else {
+            "**no**"
+        };
+        writeln!(
+            md,
+            "| {} | {:+.4} | {:+.4} | {agree} | {:+.4} | {:+.4} |",
+            p.symbol(),
+            row.sensitivity[0],
+            os,
+            row.sensitivity[1],
+            tr
+        )?;
+    }
+    let mut model_rank: Vec<(&str, f64)> = t
+        .rows
+        .iter()
+        .map(|r| (r.parameter.symbol(), r.sensitivity[0].abs()))
+        .collect();
+    model_rank.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut thesis_rank: Vec<(&str, f64)> = t22
+        .iter()
+        .map(|(p, os, _)| (p.symbol(), os.abs()))
+        .collect();
+    thesis_rank.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let names = |v: &[(&str, f64)]| {
+        v.iter()
+            .take(5)
+            .map(|(n, _)| *n)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    writeln!(
+        md,
+        "\nFive most sensitive (|SR_os|): model {}; thesis {}. Same five parameters. β and V of one volume enter only as β/V, so the model's sensitivities to β_ps and VB_pump (and β_l, VB_load) are equal and opposite; the thesis's differ by 1–25 %, which points at difference noise in its runs. The model's k_ls overshoot sign differs from the thesis (MODEL.md: not reproducible from the text), and the rise-time column is on no relative scale in the thesis (magnitudes like −198 for a dimensionless ratio), so only its signs can be compared.\n",
+        names(&model_rank),
+        names(&thesis_rank)
+    )?;
+
+    let t23 = sensitivity_table(
+        &setup,
+        &Parameter::TABLE_2_3,
+        &[
+            Feature::PhiOvershoot,
+            Feature::PhiRise,
+            Feature::PhiBefore,
+            Feature::PhiAfter,
+        ],
+        &|_| {},
+        &no,
+    )?;
+    let thesis23: [(f64, f64, f64, f64); 19] = [
+        (-0.7925, 0.3338, 0.0005, -0.0010),
+        (0.2010, 0.1315, 0.0002, 0.0018),
+        (-0.0068, -0.6159, 0.0004, 0.0011),
+        (0.7959, 0.6640, -0.0002, 0.0011),
+        (-0.2142, -0.3027, 0.0001, 0.0018),
+        (0.0032, -0.2834, 0.0005, 0.0000),
+        (0.4371, -0.0715, -0.4872, -0.4720),
+        (0.4059, -0.3114, 0.0003, -0.0003),
+        (-0.0935, 1.0824, 0.0086, 0.0395),
+        (-0.5956, 0.2702, 0.0008, 0.0025),
+        (0.0508, -0.2010, 0.0002, 0.0018),
+        (0.0153, 0.3781, 0.0002, -0.0004),
+        (-0.1768, 0.4923, 0.0005, 0.0014),
+        (0.0171, -0.1719, 0.0006, 0.0002),
+        (0.7861, -1.4489, -0.9907, -0.9877),
+        (0.0128, -0.0197, 0.0004, -0.0003),
+        (-0.0309, 0.4919, 0.0005, -0.0001),
+        (-0.0089, 0.4791, 0.0097, 0.0087),
+        (0.1290, 0.4326, 0.0003, -0.0007),
+    ];
+    writeln!(md, "### Table 2.3: swashplate response (model / thesis)\n")?;
+    writeln!(
+        md,
+        "| parameter | SR_os | SR_trise | SS1 | SS2 |\n|---|---|---|---|---|"
+    )?;
+    for (row, th) in t23.rows.iter().zip(thesis23) {
+        let s = &row.sensitivity;
+        writeln!(
+            md,
+            "| {} | {:+.4} / {:+.4} | {:+.4} / {:+.4} | {:+.4} / {:+.4} | {:+.4} / {:+.4} |",
+            row.parameter.symbol(),
+            s[0],
+            th.0,
+            s[1],
+            th.1,
+            s[2],
+            th.2,
+            s[3],
+            th.3
+        )?;
+    }
+    writeln!(
+        md,
+        "\nThe steady swash angles (SS1, SS2) agree: only ρ and f_gain matter (≈ −0.48 and ≈ −1.0). Overshoot signs agree except for k_ls (as in Table 2.2).\n"
+    )?;
+
+    let lin = linearity_study(
+        &PumpParams::default(),
+        StepTest::default().k_load_before_m2,
+        &[1e-1, 1e-2, 1e-3, 1e-4],
+    )?;
+    writeln!(
+        md,
+        "### Fig. 3.1: linearised vs nonlinear P_s response to a load step at the Chapter-4 start\n"
+    )?;
+    writeln!(
+        md,
+        "| relative K_load step | max error / max response |\n|---|---|"
+    )?;
+    for p in &lin {
+        writeln!(md, "| {:e} | {:.2e} |", p.relative_step, p.relative_error)?;
+    }
+    let study = pole_study(
+        &table_3_1_params(&PumpParams::default()),
+        &table_3_1_points(),
+        &no,
+    )?;
+    writeln!(
+        md,
+        "\n### Figs. 3.2–3.5: dominant-pole movement at the Table 3.1 operating points\n"
+    )?;
+    writeln!(
+        md,
+        "| point | P_L (MPa) | travel per unit Y_rslope (1/s) | per unit Y_bps (1/s) | ratio |\n|---|---|---|---|---|"
+    )?;
+    for m in &study.merit {
+        writeln!(
+            md,
+            "| {} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            m.name,
+            m.p_load_pa / 1e6,
+            m.per_leakage,
+            m.per_beta_ps,
+            m.ratio
+        )?;
+    }
+    writeln!(
+        md,
+        "\nRecommended test pressure: {} (highest leakage-to-bulk-modulus ratio). As in thesis Fig. 3.5 the dominant poles move more per unit leakage at IC5 than at IC1. Leakage factors 0.01 … 1.99 on R_slope 7.443e-12 m³/(s·Pa) (the Table 3.1 leakage); at IC4 and IC5 the largest leakage exceeds what full displacement can supply at the test flow, the swash settles on its stop and the dominant pole changes character, which inflates the travel there.\n",
+        study.recommended
     )?;
     Ok(md)
 }
