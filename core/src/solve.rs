@@ -245,6 +245,7 @@ mod diffsol_glue {
     ) -> Result<SolverStats, SolveError> {
         let rhs_calls = Cell::new(0usize);
         let jv_calls = Cell::new(0usize);
+        let jacobian_cache = std::cell::RefCell::new(([f64::NAN; N_STATES], [[0.0; N_STATES]; N_STATES]));
         let fail = |time_s: f64, e: diffsol::DiffsolError| SolveError::Failed {
             method,
             time_s,
@@ -263,9 +264,17 @@ mod diffsol_glue {
                 },
                 |x: &[f64], _p: &[f64], _t: f64, v: &[f64], y: &mut [f64]| {
                     jv_calls.set(jv_calls.get() + 1);
-                    let mut jv = [0.0; N_STATES];
-                    model.jacobian_times(&to_state(x), &to_state(v), &mut jv);
-                    y.copy_from_slice(&jv);
+                    // diffsol assembles the Jacobian from N_STATES products at one state:
+                    // evaluate the analytic Jacobian once per state, not once per product.
+                    let mut cache = jacobian_cache.borrow_mut();
+                    let x = to_state(x);
+                    if cache.0 != x {
+                        model.jacobian(&x, &mut cache.1);
+                        cache.0 = x;
+                    }
+                    for (yi, row) in y.iter_mut().zip(cache.1.iter()) {
+                        *yi = row.iter().zip(v).map(|(a, b)| a * b).sum();
+                    }
                 },
             )
             .init(
