@@ -107,6 +107,15 @@ const CLIPPY_WASM: [&str; 8] = [
     "warnings",
 ];
 const FMT_CHECK: [&str; 4] = ["fmt", "--all", "--", "--check"];
+/// The core without its native solvers must build for the browser (DESIGN: core compiles to wasm32).
+const CORE_WASM_CHECK: [&str; 6] = [
+    "check",
+    "-p",
+    "pumpwatch-core",
+    "--no-default-features",
+    "--target",
+    WASM_TARGET,
+];
 
 fn test_steps(timer: &mut Timer) -> Result {
     timer.step("setup", || setup(Needs::Everything))?;
@@ -114,6 +123,7 @@ fn test_steps(timer: &mut Timer) -> Result {
     timer.step("sqlx offline data", || sqlx_prepare(true))?;
     timer.step("clippy (native)", || run(cargo().args(CLIPPY_NATIVE)))?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
+    timer.step("core for wasm32", || run(cargo().args(CORE_WASM_CHECK)))?;
     // Clippy on wasm32 would compile Leptos' proc macros once more (4–8 min cold), so here the UI
     // code gets rustc's lints from the bundle build; `cargo xtask lint` runs clippy on it.
     timer.step("frontend bundle", || build_frontend(Warnings::Deny))?;
