@@ -275,10 +275,11 @@ pub struct SensitivitySetup {
     pub relative_step: f64,
 }
 
-/// Default relative step, from the step-size study (`pumpwatch sensitivity --step-study`): the
-/// sensitivities sit on a plateau from about 1e-4 to 1e-2; below, solver noise dominates the
-/// difference, above, nonlinearity does.
-pub const DEFAULT_RELATIVE_STEP: f64 = 1e-3;
+/// Default relative step, from the step-size study (`pumpwatch sensitivity --step-study`; see
+/// `docs/reproduction.md`): at the Table 2.1 point the overshoot sensitivities are flat to four
+/// digits from 1e-6 to 1e-3; at 1e-7 solver noise shows in the third digit (β_cp, ρ, k_ls), from
+/// 1e-2 on the nonlinearity does. 1e-4 sits in the middle of the plateau.
+pub const DEFAULT_RELATIVE_STEP: f64 = 1e-4;
 
 impl SensitivitySetup {
     /// The Table 2.1 operating point (R_slope 1e-12, y_int 4e-6, orifices for 17.4 L/min and
@@ -616,6 +617,7 @@ pub const BETA_PS_FACTORS: [f64; 3] = [0.8, 1.0, 1.2];
 pub fn pole_study(
     params: &PumpParams,
     points: &[OperatingPoint],
+    progress: &dyn Fn(Progress),
     cancel: &AtomicBool,
 ) -> Result<PoleStudy, AnalysisError> {
     let mut leakage = Vec::new();
@@ -645,6 +647,10 @@ pub fn pole_study(
         });
         leakage.push(l);
         beta_ps.push(b);
+        progress(Progress {
+            done: merit.len(),
+            total: points.len(),
+        });
     }
     let recommended = merit
         .iter()

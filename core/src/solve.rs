@@ -245,7 +245,8 @@ mod diffsol_glue {
     ) -> Result<SolverStats, SolveError> {
         let rhs_calls = Cell::new(0usize);
         let jv_calls = Cell::new(0usize);
-        let jacobian_cache = std::cell::RefCell::new(([f64::NAN; N_STATES], [[0.0; N_STATES]; N_STATES]));
+        let jacobian_cache =
+            std::cell::RefCell::new(([f64::NAN; N_STATES], [[0.0; N_STATES]; N_STATES]));
         let fail = |time_s: f64, e: diffsol::DiffsolError| SolveError::Failed {
             method,
             time_s,

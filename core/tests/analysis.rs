@@ -102,7 +102,13 @@ fn linear_model_error_falls_monotonically_as_the_step_shrinks() {
 #[test]
 fn dominant_poles_move_more_per_unit_leakage_at_ic5_than_at_ic1() {
     let params = table_3_1_params(&PumpParams::default());
-    let study = pole_study(&params, &table_3_1_points(), &AtomicBool::new(false)).unwrap();
+    let study = pole_study(
+        &params,
+        &table_3_1_points(),
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
     for m in &study.merit {
         println!(
             "{}: {:.2} 1/s per unit Y_rslope, {:.2} per unit Y_bps, ratio {:.2}",

@@ -129,6 +129,7 @@ pub fn poles(args: PolesArgs) -> anyhow::Result<()> {
     let study = pole_study(
         &table_3_1_params(&PumpParams::default()),
         &points,
+        &|_| {},
         &AtomicBool::new(false),
     )?;
     if args.json {

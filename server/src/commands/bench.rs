@@ -45,20 +45,9 @@ pub enum BenchTarget {
     },
 }
 
-/// Median, min and max of `runs` calls of `f`.
-fn time_runs(runs: usize, mut f: impl FnMut()) -> (Duration, Duration, Duration) {
-    for _ in 0..10 {
-        f();
-    }
-    let mut times: Vec<Duration> = (0..runs.max(1))
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed()
-        })
-        .collect();
-    times.sort();
-    (times[times.len() / 2], times[0], times[times.len() - 1])
+/// Median, min and max of `runs` calls of `f`, after 10 warm-up calls.
+fn time_runs(runs: usize, f: impl FnMut()) -> (Duration, Duration, Duration) {
+    time_runs_n(runs, 10, f)
 }
 
 fn ms(d: Duration) -> f64 {
@@ -155,7 +144,7 @@ fn bench_analysis(runs: usize) -> anyhow::Result<()> {
     let params = table_3_1_params(&PumpParams::default());
     let points = table_3_1_points();
     let (med, min, max) = time_runs_n(runs, 1, || {
-        std::hint::black_box(pole_study(&params, &points, &no).expect("poles"));
+        std::hint::black_box(pole_study(&params, &points, &|_| {}, &no).expect("poles"));
     });
     println!(
         "pole study IC1–IC5 × (5 leakages + 3 β_ps)  median {:>8.2} ms  min {:>8.2}  max {:>8.2}",
@@ -166,7 +155,7 @@ fn bench_analysis(runs: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Like [`time_runs`] with a custom number of warm-up runs.
+/// Median, min and max of `runs` calls of `f`, after `warmup` calls.
 fn time_runs_n(runs: usize, warmup: usize, mut f: impl FnMut()) -> (Duration, Duration, Duration) {
     for _ in 0..warmup {
         f();

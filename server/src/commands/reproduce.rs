@@ -660,6 +660,7 @@ fn analysis_tables() -> anyhow::Result<String> {
     let study = pole_study(
         &table_3_1_params(&PumpParams::default()),
         &table_3_1_points(),
+        &|_| {},
         &no,
     )?;
     writeln!(
