@@ -15,6 +15,7 @@
 //! | [`solve`] | stiff integrators behind one trait (feature `solver`) |
 //! | [`scenario`] | the load step test (feature `solver`) |
 //! | [`features`] | overshoot and rise time |
+//! | [`signal`] | Butterworth filters, zero-phase filtering, spectra |
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
@@ -39,6 +40,7 @@ pub mod pca;
 pub mod reproduction;
 #[cfg(feature = "solver")]
 pub mod scenario;
+pub mod signal;
 #[cfg(feature = "solver")]
 pub mod solve;
 pub mod steady;

@@ -1,0 +1,390 @@
+//! Signal processing for test logs (thesis 5.2): Butterworth low-pass filters as second-order
+//! sections, zero-phase forward-backward filtering, and windowed magnitude spectra.
+
+use realfft::RealFftPlanner;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// One second-order section `(b0 + b1 z⁻¹ + b2 z⁻²) / (1 + a1 z⁻¹ + a2 z⁻²)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sos {
+    /// Numerator b0, b1, b2.
+    pub b: [f64; 3],
+    /// Denominator 1, a1, a2.
+    pub a: [f64; 3],
+}
+
+/// A filter or spectrum request that cannot be met.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SignalError {
+    /// The cutoff must lie strictly between 0 and the Nyquist frequency.
+    #[error(
+        "cutoff {cutoff_hz} Hz must lie between 0 and the Nyquist frequency {nyquist_hz} Hz (sample rate {sample_rate_hz} Hz)"
+    )]
+    BadCutoff {
+        cutoff_hz: f64,
+        nyquist_hz: f64,
+        sample_rate_hz: f64,
+    },
+    /// Filter order 0 or absurdly high.
+    #[error("filter order must be 1 to 20 (got {0})")]
+    BadOrder(usize),
+    /// Too few samples for the filter's start-up padding.
+    #[error("zero-phase filtering needs more than {needed} samples (got {got})")]
+    TooShort { needed: usize, got: usize },
+}
+
+/// Digital Butterworth low-pass of `order` with −3 dB at `cutoff_hz`, by the bilinear transform
+/// with pre-warping, as second-order sections ordered like SciPy's `butter(…, output='sos')` for
+/// even orders: poles farthest from the unit circle first, the overall gain in the first section.
+pub fn butterworth_lowpass(
+    order: usize,
+    cutoff_hz: f64,
+    sample_rate_hz: f64,
+) -> Result<Vec<Sos>, SignalError> {
+    if order == 0 || order > 20 {
+        return Err(SignalError::BadOrder(order));
+    }
+    let nyquist_hz = sample_rate_hz / 2.0;
+    if !(cutoff_hz > 0.0 && cutoff_hz < nyquist_hz) {
+        return Err(SignalError::BadCutoff {
+            cutoff_hz,
+            nyquist_hz,
+            sample_rate_hz,
+        });
+    }
+    let fs2 = 2.0 * sample_rate_hz;
+    let wc = fs2 * (PI * cutoff_hz / sample_rate_hz).tan();
+    // Analog prototype poles in the upper half plane (and the real pole for odd orders), mapped by
+    // z = (2fs + s)/(2fs − s).
+    let bilinear = |re: f64, im: f64| {
+        let (nr, ni) = (fs2 + re, im);
+        let (dr, di) = (fs2 - re, -im);
+        let d = dr * dr + di * di;
+        ((nr * dr + ni * di) / d, (ni * dr - nr * di) / d)
+    };
+    let mut sections: Vec<(f64, Sos)> = Vec::new();
+    for k in 0..order / 2 {
+        let theta = PI * (2 * k + order + 1) as f64 / (2 * order) as f64;
+        let (pr, pi) = bilinear(wc * theta.cos(), wc * theta.sin());
+        let a = [1.0, -2.0 * pr, pr * pr + pi * pi];
+        let g = (1.0 + a[1] + a[2]) / 4.0;
+        sections.push((
+            pr * pr + pi * pi,
+            Sos {
+                b: [g, 2.0 * g, g],
+                a,
+            },
+        ));
+    }
+    if order % 2 == 1 {
+        let (pr, _) = bilinear(-wc, 0.0);
+        let g = (1.0 - pr) / 2.0;
+        sections.push((
+            pr * pr,
+            Sos {
+                b: [g, g, 0.0],
+                a: [1.0, -pr, 0.0],
+            },
+        ));
+    }
+    sections.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let gain: f64 = sections.iter().map(|(_, s)| s.b[0]).product();
+    let mut out: Vec<Sos> = sections
+        .into_iter()
+        .map(|(_, s)| {
+            let unit = if s.a[2] == 0.0 && s.b[2] == 0.0 {
+                [1.0, 1.0, 0.0]
+            } else {
+                [1.0, 2.0, 1.0]
+            };
+            Sos { b: unit, a: s.a }
+        })
+        .collect();
+    for b in out[0].b.iter_mut() {
+        *b *= gain;
+    }
+    Ok(out)
+}
+
+/// Complex frequency response of a cascade at `freq_hz`: (magnitude, phase rad).
+pub fn frequency_response(sos: &[Sos], freq_hz: f64, sample_rate_hz: f64) -> (f64, f64) {
+    let w = 2.0 * PI * freq_hz / sample_rate_hz;
+    let (mut re, mut im) = (1.0, 0.0);
+    for s in sos {
+        let poly = |c: &[f64; 3]| {
+            (
+                c[0] + c[1] * w.cos() + c[2] * (2.0 * w).cos(),
+                -c[1] * w.sin() - c[2] * (2.0 * w).sin(),
+            )
+        };
+        let (nr, ni) = poly(&s.b);
+        let (dr, di) = poly(&s.a);
+        let d = dr * dr + di * di;
+        let (hr, hi) = ((nr * dr + ni * di) / d, (ni * dr - nr * di) / d);
+        (re, im) = (re * hr - im * hi, re * hi + im * hr);
+    }
+    ((re * re + im * im).sqrt(), im.atan2(re))
+}
+
+/// Run the cascade over `x` in place (direct form II transposed) from state `zi` (per section).
+fn sosfilt(sos: &[Sos], x: &mut [f64], zi: &mut [[f64; 2]]) {
+    for (s, z) in sos.iter().zip(zi.iter_mut()) {
+        for v in x.iter_mut() {
+            let y = s.b[0] * *v + z[0];
+            z[0] = s.b[1] * *v - s.a[1] * y + z[1];
+            z[1] = s.b[2] * *v - s.a[2] * y;
+            *v = y;
+        }
+    }
+}
+
+/// Steady-state section states for a constant input of 1 (like SciPy's `sosfilt_zi`).
+fn steady_states(sos: &[Sos]) -> Vec<[f64; 2]> {
+    let mut input = 1.0;
+    sos.iter()
+        .map(|s| {
+            let g = (s.b[0] + s.b[1] + s.b[2]) / (1.0 + s.a[1] + s.a[2]);
+            let z1 = (s.b[2] - s.a[2] * g) * input;
+            let z0 = (s.b[1] - s.a[1] * g) * input + z1;
+            input *= g;
+            [z0, z1]
+        })
+        .collect()
+}
+
+/// Zero-phase filtering: forward then backward through the cascade, with odd-extension padding
+/// of `3·(2·sections + 1)` samples at both ends and steady-state initial conditions (the method of
+/// SciPy's `sosfiltfilt`). The magnitude response is squared (−6 dB at the design cutoff); the
+/// phase is zero.
+pub fn filtfilt(sos: &[Sos], x: &[f64]) -> Result<Vec<f64>, SignalError> {
+    let pad = 3 * (2 * sos.len() + 1);
+    if x.len() <= pad {
+        return Err(SignalError::TooShort {
+            needed: pad,
+            got: x.len(),
+        });
+    }
+    let n = x.len();
+    let mut ext = Vec::with_capacity(n + 2 * pad);
+    ext.extend((1..=pad).rev().map(|i| 2.0 * x[0] - x[i]));
+    ext.extend_from_slice(x);
+    ext.extend((1..=pad).map(|i| 2.0 * x[n - 1] - x[n - 1 - i]));
+    let zi = steady_states(sos);
+    let mut z: Vec<[f64; 2]> = zi.iter().map(|s| [s[0] * ext[0], s[1] * ext[0]]).collect();
+    sosfilt(sos, &mut ext, &mut z);
+    ext.reverse();
+    let mut z: Vec<[f64; 2]> = zi.iter().map(|s| [s[0] * ext[0], s[1] * ext[0]]).collect();
+    sosfilt(sos, &mut ext, &mut z);
+    ext.reverse();
+    Ok(ext[pad..pad + n].to_vec())
+}
+
+/// A one-sided amplitude spectrum.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Spectrum {
+    /// Bin frequencies, Hz.
+    pub freq_hz: Vec<f64>,
+    /// Amplitude per bin, in the signal's unit (a sinusoid of amplitude A on a bin reads A).
+    pub amplitude: Vec<f64>,
+}
+
+/// Hann-windowed, mean-removed, one-sided amplitude spectrum of `x` sampled at `sample_rate_hz`.
+pub fn amplitude_spectrum(x: &[f64], sample_rate_hz: f64) -> Spectrum {
+    let n = x.len();
+    if n < 2 {
+        return Spectrum {
+            freq_hz: vec![0.0; n],
+            amplitude: vec![0.0; n],
+        };
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let window: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos())
+        .collect();
+    let coherent_gain: f64 = window.iter().sum();
+    let mut input: Vec<f64> = x.iter().zip(&window).map(|(v, w)| (v - mean) * w).collect();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut out = fft.make_output_vec();
+    fft.process(&mut input, &mut out)
+        .expect("buffer sizes come from the plan");
+    let amplitude = out
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            c.norm()
+                * if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                    1.0
+                } else {
+                    2.0
+                }
+                / coherent_gain
+        })
+        .collect();
+    let freq_hz = (0..out.len())
+        .map(|k| k as f64 * sample_rate_hz / n as f64)
+        .collect();
+    Spectrum { freq_hz, amplitude }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1e-300))
+    }
+
+    #[test]
+    fn even_order_coefficients_equal_scipy() {
+        // scipy.signal.butter(N, fc, fs=fs, output='sos'), SciPy 1.x.
+        let s2 = butterworth_lowpass(2, 234.9, 10_000.0).unwrap();
+        assert_eq!(s2.len(), 1);
+        assert!(
+            close(
+                &s2[0].b,
+                &[
+                    0.004923955966531839,
+                    0.009847911933063678,
+                    0.004923955966531839
+                ],
+                1e-10
+            ),
+            "{s2:?}"
+        );
+        assert!(
+            close(
+                &s2[0].a[1..],
+                &[-1.7919232648276975, 0.8116190886938248],
+                1e-12
+            ),
+            "{s2:?}"
+        );
+        let s4 = butterworth_lowpass(4, 234.9, 10_000.0).unwrap();
+        let expected = [
+            (
+                [
+                    2.4629250503688025e-05,
+                    4.925850100737605e-05,
+                    2.4629250503688025e-05,
+                ],
+                [-1.7416330778990676, 0.7607761400016849],
+            ),
+            ([1.0, 2.0, 1.0], [-1.8728587594450987, 0.8934441812520484]),
+        ];
+        for (s, (b, a)) in s4.iter().zip(expected) {
+            assert!(
+                close(&s.b, &b, 1e-10) && close(&s.a[1..], &a, 1e-12),
+                "{s4:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn odd_order_response_equals_scipy() {
+        // SciPy pairs the odd order's sections differently; the cascade's response is the same.
+        let scipy = [
+            Sos {
+                b: [
+                    0.001282581078960685,
+                    0.00256516215792137,
+                    0.001282581078960685,
+                ],
+                a: [1.0, -0.5095254494944288, 0.0],
+            },
+            Sos {
+                b: [1.0, 2.0, 1.0],
+                a: [1.0, -1.0965794655679617, 0.3554467621723905],
+            },
+            Sos {
+                b: [1.0, 1.0, 0.0],
+                a: [1.0, -1.3693171946832927, 0.6925691353878634],
+            },
+        ];
+        let ours = butterworth_lowpass(5, 100.0, 1000.0).unwrap();
+        for f in [1.0, 50.0, 100.0, 150.0, 300.0, 499.0] {
+            let (a, b) = (
+                frequency_response(&ours, f, 1000.0).0,
+                frequency_response(&scipy, f, 1000.0).0,
+            );
+            assert!((a - b).abs() < 1e-10 * b.max(1e-12), "{f} Hz: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn minus_3_db_at_the_cutoff_and_unity_at_dc() {
+        for order in [1, 2, 3, 4, 6, 8] {
+            let sos = butterworth_lowpass(order, 234.9, 10_000.0).unwrap();
+            assert!(
+                (frequency_response(&sos, 234.9, 10_000.0).0 - 0.5f64.sqrt()).abs() < 1e-9,
+                "order {order}"
+            );
+            assert!((frequency_response(&sos, 0.0, 10_000.0).0 - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn forward_backward_filtering_has_zero_phase_and_squared_magnitude() {
+        let fs = 10_000.0;
+        let sos = butterworth_lowpass(4, 234.9, fs).unwrap();
+        let n = 20_000;
+        for (f, expect) in [
+            (20.0, frequency_response(&sos, 20.0, fs).0.powi(2)),
+            (234.9, 0.5),
+        ] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| (2.0 * PI * f * i as f64 / fs).sin())
+                .collect();
+            let y = filtfilt(&sos, &x).unwrap();
+            // Middle of the record: y = expect·x exactly in phase.
+            for i in n / 4..3 * n / 4 {
+                assert!(
+                    (y[i] - expect * x[i]).abs() < 1e-6,
+                    "{f} Hz at {i}: {} vs {}",
+                    y[i],
+                    expect * x[i]
+                );
+            }
+        }
+        // A constant passes unchanged from the first sample (steady-state start-up).
+        let y = filtfilt(&sos, &vec![3.5; 500]).unwrap();
+        assert!(y.iter().all(|v| (v - 3.5).abs() < 1e-9));
+        assert!(matches!(
+            filtfilt(&sos, &[1.0; 10]),
+            Err(SignalError::TooShort { .. })
+        ));
+    }
+
+    #[test]
+    fn bad_designs_are_rejected() {
+        assert!(matches!(
+            butterworth_lowpass(4, 6000.0, 10_000.0),
+            Err(SignalError::BadCutoff { .. })
+        ));
+        assert!(matches!(
+            butterworth_lowpass(0, 100.0, 10_000.0),
+            Err(SignalError::BadOrder(0))
+        ));
+    }
+
+    #[test]
+    fn a_sinusoid_on_a_bin_reads_its_amplitude() {
+        let (fs, n) = (1000.0, 1000);
+        let x: Vec<f64> = (0..n)
+            .map(|i| 2.5 * (2.0 * PI * 261.0 * i as f64 / fs).sin() + 7.0)
+            .collect();
+        let s = amplitude_spectrum(&x, fs);
+        let k = s
+            .amplitude
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .unwrap()
+            .0;
+        assert_eq!(s.freq_hz[k], 261.0);
+        assert!((s.amplitude[k] - 2.5).abs() < 1e-9, "{}", s.amplitude[k]);
+    }
+}
