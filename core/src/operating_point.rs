@@ -39,7 +39,7 @@ fn solve_log<T>(
     let (v0, _) = eval(x0.exp())?;
     let (mut r0, mut closest) = (rel(v0), v0);
     let mut bracket: Option<((f64, f64), (f64, f64))> = None;
-    for iteration in 0..MAX_ITERATIONS {
+    for _ in 0..MAX_ITERATIONS {
         let (v1, payload) = eval(x1.exp())?;
         let r1 = rel(v1);
         if r1.abs() < rel(closest).abs() {
@@ -72,7 +72,6 @@ fn solve_log<T>(
             next = next.clamp(x1 - 1.0, x1 + 1.0);
         }
         (x0, r0, x1) = (x1, r1, next);
-        let _ = iteration;
     }
     Err(OperatingPointError::NotReached {
         quantity,

@@ -1,6 +1,6 @@
 //! The model's behaviour against the thesis and `MODEL.md` (issue "the pump model", acceptance).
 
-use pumpwatch_core::model::{N_STATES, P_CP, P_L, P_S, PumpModel, X_CP};
+use pumpwatch_core::model::{P_CP, P_L, P_S, PumpModel, X_CP};
 use pumpwatch_core::params::{Factors, PumpParams};
 use pumpwatch_core::reproduction::{effects, response};
 use pumpwatch_core::scenario::{StepTest, Transient, simulate};
@@ -217,5 +217,4 @@ fn table_a1_bulk_moduli_put_the_swash_on_its_stop() {
         tr.x_cp_m.iter().all(|&x| x > 0.0),
         "Table 4.2 reading touches the stop"
     );
-    let _ = N_STATES;
 }

@@ -4,7 +4,7 @@
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use pumpwatch_core::linear::poles;
-use pumpwatch_core::model::{P_CP, P_S, PumpModel};
+use pumpwatch_core::model::PumpModel;
 use pumpwatch_core::params::{Factors, PumpParams};
 use pumpwatch_core::reproduction::{
     EffectRow, ResponseSummary, effects, response, table_2_1, table_3_1,
@@ -252,7 +252,6 @@ fn model_tables() -> anyhow::Result<String> {
         "### Bulk-modulus effect, β_l (independent: overshoot 11.8 % → 14.7 % for Y_bl 0.8 → 1.2)\n"
     )?;
     effect_table(&mut md, "Y_bl", &effects(&base, &bl)?, |f| f.beta_l)?;
-    let _ = (P_S, P_CP);
     Ok(md)
 }
 
