@@ -167,6 +167,23 @@ impl Transient {
         })
     }
 
+    /// Largest deviation from `reference` on the same grid: P_s and P_cp as fractions of the
+    /// reference's step height (peak − initial), φ in rad.
+    pub fn deviation_from(&self, reference: &Transient) -> Deviation {
+        let height = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v[0];
+        let dev = |x: &[f64], y: &[f64]| {
+            x.iter()
+                .zip(y)
+                .map(|(p, q)| (p - q).abs())
+                .fold(0.0, f64::max)
+        };
+        Deviation {
+            ps_of_step: dev(&self.ps_pa, &reference.ps_pa) / height(&reference.ps_pa),
+            pcp_of_step: dev(&self.pcp_pa, &reference.pcp_pa) / height(&reference.pcp_pa),
+            phi_rad: dev(&self.phi_rad, &reference.phi_rad),
+        }
+    }
+
     /// The state vector at sample `i`.
     pub fn state(&self, i: usize) -> State {
         let mut x = [0.0; N_STATES];
@@ -179,6 +196,17 @@ impl Transient {
         x[P_S] = self.ps_pa[i];
         x
     }
+}
+
+/// How far one transient is from another (see [`Transient::deviation_from`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Deviation {
+    /// Largest |ΔP_s| over the reference's step height, –.
+    pub ps_of_step: f64,
+    /// Largest |ΔP_cp| over the reference's step height, –.
+    pub pcp_of_step: f64,
+    /// Largest |Δφ|, rad.
+    pub phi_rad: f64,
 }
 
 /// A step test could not be simulated.

@@ -3,7 +3,7 @@
 use pumpwatch_core::model::{P_CP, P_L, P_S, PumpModel, X_CP};
 use pumpwatch_core::params::{Factors, PumpParams};
 use pumpwatch_core::reproduction::{effects, response};
-use pumpwatch_core::scenario::{StepTest, Transient, simulate};
+use pumpwatch_core::scenario::{StepTest, simulate};
 use pumpwatch_core::solve::Method;
 use pumpwatch_core::steady::steady_state;
 
@@ -96,21 +96,6 @@ fn no_state_leaves_its_physical_range_over_the_factor_box() {
     }
 }
 
-fn max_deviation(a: &Transient, b: &Transient) -> (f64, f64, f64) {
-    let height = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v[0];
-    let dev = |x: &[f64], y: &[f64]| {
-        x.iter()
-            .zip(y)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max)
-    };
-    (
-        dev(&a.ps_pa, &b.ps_pa) / height(&b.ps_pa),
-        dev(&a.pcp_pa, &b.pcp_pa) / height(&b.pcp_pa),
-        dev(&a.phi_rad, &b.phi_rad),
-    )
-}
-
 #[test]
 fn default_tolerance_is_within_1e_4_of_a_run_10_000_times_tighter() {
     for f in [
@@ -128,7 +113,8 @@ fn default_tolerance_is_within_1e_4_of_a_run_10_000_times_tighter() {
         };
         let a = simulate(&at(f), &test).unwrap();
         let b = simulate(&at(f), &tight).unwrap();
-        let (ps, pcp, phi) = max_deviation(&a, &b);
+        let d = a.deviation_from(&b);
+        let (ps, pcp, phi) = (d.ps_of_step, d.pcp_of_step, d.phi_rad);
         assert!(
             ps < 1e-4 && pcp < 1e-4 && phi < 1e-4,
             "{f:?}: Ps {ps:.2e}, Pcp {pcp:.2e} of step, phi {phi:.2e} rad"
@@ -153,7 +139,8 @@ fn two_diffsol_methods_and_radau5_agree_within_1e_4() {
             ..test
         };
         let tr = simulate(&PumpParams::default(), &t).unwrap();
-        let (ps, pcp, phi) = max_deviation(&tr, &reference);
+        let d = tr.deviation_from(&reference);
+        let (ps, pcp, phi) = (d.ps_of_step, d.pcp_of_step, d.phi_rad);
         assert!(
             ps < 1e-4 && pcp < 1e-4 && phi < 1e-4,
             "{method}: Ps {ps:.2e}, Pcp {pcp:.2e}, phi {phi:.2e}"

@@ -206,13 +206,6 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     ..StepTest::default()
                 },
             )?;
-            let height = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v[0];
-            let dev = |x: &[f64], y: &[f64]| {
-                x.iter()
-                    .zip(y)
-                    .map(|(p, q)| (p - q).abs())
-                    .fold(0.0, f64::max)
-            };
             println!(
                 "{:<10} {:>10} {:>10} {:>10} {:>7} {:>6} {:>6} {:>6} {:>6}  error Ps / Pcp / phi",
                 "method", "median", "min", "max", "steps", "rej", "rhs", "jac", "lu"
@@ -224,6 +217,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 };
                 let tr = simulate(&params, &test)?;
                 let stats = tr.stats;
+                let error = tr.deviation_from(&reference);
                 let (median, min, max) = time_runs(runs, || {
                     std::hint::black_box(simulate(&params, &test).expect("ran once already"));
                 });
@@ -238,9 +232,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     stats.rhs_evals,
                     stats.jacobian_evals,
                     stats.lu_factorisations,
-                    dev(&tr.ps_pa, &reference.ps_pa) / height(&reference.ps_pa),
-                    dev(&tr.pcp_pa, &reference.pcp_pa) / height(&reference.pcp_pa),
-                    dev(&tr.phi_rad, &reference.phi_rad),
+                    error.ps_of_step,
+                    error.pcp_of_step,
+                    error.phi_rad,
                 );
             }
         }
