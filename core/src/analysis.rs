@@ -81,19 +81,6 @@ pub enum Parameter {
 }
 
 impl Parameter {
-    /// Table 2.2's list (pump-pressure response).
-    pub const TABLE_2_2: [Parameter; 10] = [
-        Parameter::BetaPs,
-        Parameter::BetaL,
-        Parameter::BetaCp,
-        Parameter::VbPump,
-        Parameter::VbLoad,
-        Parameter::VCp,
-        Parameter::Rho,
-        Parameter::Cd,
-        Parameter::RSlope,
-        Parameter::KLs,
-    ];
     /// Table 2.3's list (swashplate response).
     pub const TABLE_2_3: [Parameter; 19] = [
         Parameter::BetaPs,
@@ -116,6 +103,9 @@ impl Parameter {
         Parameter::YInt,
         Parameter::YMax,
     ];
+
+    /// Table 2.2's list (pump-pressure response): the first ten of Table 2.3's.
+    pub const TABLE_2_2: &'static [Parameter] = Parameter::TABLE_2_3.split_at(10).0;
 
     /// The thesis's symbol.
     pub fn symbol(self) -> &'static str {

@@ -1,6 +1,6 @@
 //! Column standardisation and principal components analysis (thin SVD with faer).
 
-use faer::{Mat, MatRef};
+use faer::{ColRef, Mat, MatRef};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -94,21 +94,28 @@ impl Pca {
         }
         let svd = x.thin_svd().map_err(|_| PcaError::NoConvergence)?;
         let s = svd.S().column_vector();
-        let s_max = if s.nrows() > 0 { s[0] } else { 0.0 };
-        let rank = (0..s.nrows())
-            .take_while(|&j| s[j] > 1e-10 * s_max && s[j] > 0.0)
-            .count();
+        let rank = numerical_rank(s, s.nrows());
         let u = svd.U();
         let v = svd.V();
         let directions = Mat::from_fn(x.ncols(), rank, |i, j| v[(i, j)]);
         let scores = Mat::from_fn(n, rank, |i, j| u[(i, j)] * s[j]);
-        Ok(Self {
+        Ok(Self::assemble(x, directions, s, scores))
+    }
+
+    fn assemble(
+        x: MatRef<'_, f64>,
+        directions: Mat<f64>,
+        s: ColRef<'_, f64>,
+        scores: Mat<f64>,
+    ) -> Self {
+        let n = x.nrows();
+        Self {
+            singular_values: (0..directions.ncols()).map(|j| s[j]).collect(),
             directions,
-            singular_values: (0..rank).map(|j| s[j]).collect(),
             scores,
             n_samples: n,
             total_variance: frobenius_sq(x) / (n - 1) as f64,
-        })
+        }
     }
 
     /// The leading `components` principal components of the centred `x` only, by a randomised
@@ -136,20 +143,11 @@ impl Pca {
         let b = q.transpose() * x;
         let svd = b.thin_svd().map_err(|_| PcaError::NoConvergence)?;
         let s = svd.S().column_vector();
-        let s_max = if s.nrows() > 0 { s[0] } else { 0.0 };
-        let rank = (0..s.nrows().min(components))
-            .take_while(|&j| s[j] > 1e-10 * s_max && s[j] > 0.0)
-            .count();
+        let rank = numerical_rank(s, components);
         let v = svd.V();
         let directions = Mat::from_fn(p, rank, |i, j| v[(i, j)]);
         let scores = x * &directions;
-        Ok(Self {
-            directions,
-            singular_values: (0..rank).map(|j| s[j]).collect(),
-            scores,
-            n_samples: n,
-            total_variance: frobenius_sq(x) / (n - 1) as f64,
-        })
+        Ok(Self::assemble(x, directions, s, scores))
     }
 
     /// Keep only the leading `components`.
@@ -173,6 +171,14 @@ impl Pca {
             .map(|x| x / self.total_variance)
             .collect()
     }
+}
+
+/// Leading singular values (at most `limit`) above `1e-10 ×` the largest: the numerical rank.
+fn numerical_rank(s: ColRef<'_, f64>, limit: usize) -> usize {
+    let s_max = if s.nrows() > 0 { s[0] } else { 0.0 };
+    (0..s.nrows().min(limit))
+        .take_while(|&j| s[j] > 1e-10 * s_max && s[j] > 0.0)
+        .count()
 }
 
 fn frobenius_sq(x: MatRef<'_, f64>) -> f64 {
@@ -316,39 +322,5 @@ mod tests {
         assert_eq!(st.scale[0], 1.0);
         let z = st.transform(x.as_ref());
         assert!((0..5).all(|i| z[(i, 0)] == 0.0 && z[(i, 1)].is_finite()));
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-    #[test]
-    #[ignore = "manual timing"]
-    fn time_pieces() {
-        let (n, p) = (900, 897);
-        let x = Mat::from_fn(n, p, |i, j| {
-            ((i * 7 + j * 3) as f64 * 0.001).sin()
-                + (j as f64 * 0.01).cos() * (i as f64 * 0.002).sin()
-        });
-        let t = std::time::Instant::now();
-        let st = Standardiser::fit(x.as_ref());
-        let z = st.transform(x.as_ref());
-        eprintln!("standardise {:?}", t.elapsed());
-        let omega = Mat::from_fn(p, 120, |i, j| ((i + j) as f64).sin());
-        let t = std::time::Instant::now();
-        let y = &z * &omega;
-        eprintln!("gemm {:?}", t.elapsed());
-        let t = std::time::Instant::now();
-        let q = y.qr().compute_thin_Q();
-        eprintln!("qr {:?}", t.elapsed());
-        let t = std::time::Instant::now();
-        let b = q.transpose() * &z;
-        eprintln!("gemm2 {:?}", t.elapsed());
-        let t = std::time::Instant::now();
-        let _svd = b.thin_svd().unwrap();
-        eprintln!("svd small {:?}", t.elapsed());
-        let t = std::time::Instant::now();
-        let _ = Pca::fit_leading(z.as_ref(), 100, 1).unwrap();
-        eprintln!("fit_leading {:?}", t.elapsed());
     }
 }

@@ -285,28 +285,22 @@ mod diffsol_glue {
             .build()
             .map_err(|e| fail(t0_s, e))?;
         let t_end = *t_out_s.last().expect("caller passes a non-empty slice");
+        // The three diffsol methods are distinct solver types: one call site per type.
+        macro_rules! run_method {
+            ($solver:expr) => {
+                run(
+                    $solver.map_err(|e| fail(t0_s, e))?,
+                    config,
+                    t_end,
+                    t_out_s,
+                    out,
+                )
+            };
+        }
         let mut stats = match method {
-            Method::Bdf => run(
-                problem.bdf::<LS>().map_err(|e| fail(t0_s, e))?,
-                config,
-                t_end,
-                t_out_s,
-                out,
-            ),
-            Method::TrBdf2 => run(
-                problem.tr_bdf2::<LS>().map_err(|e| fail(t0_s, e))?,
-                config,
-                t_end,
-                t_out_s,
-                out,
-            ),
-            Method::Esdirk34 => run(
-                problem.esdirk34::<LS>().map_err(|e| fail(t0_s, e))?,
-                config,
-                t_end,
-                t_out_s,
-                out,
-            ),
+            Method::Bdf => run_method!(problem.bdf::<LS>()),
+            Method::TrBdf2 => run_method!(problem.tr_bdf2::<LS>()),
+            Method::Esdirk34 => run_method!(problem.esdirk34::<LS>()),
             Method::Radau5 => unreachable!("Radau5 is not a diffsol method"),
         }
         .map_err(|(t, e)| fail(t, e))?;

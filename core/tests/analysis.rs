@@ -16,7 +16,7 @@ fn overshoot_sensitivity_signs_agree_with_table_2_2() {
     let setup = SensitivitySetup::table_2_1().unwrap();
     let t = sensitivity_table(
         &setup,
-        &Parameter::TABLE_2_2,
+        Parameter::TABLE_2_2,
         &[Feature::PsOvershoot, Feature::PsRise],
         &|_| {},
         &AtomicBool::new(false),

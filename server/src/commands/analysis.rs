@@ -37,7 +37,7 @@ pub fn sensitivity(args: SensitivityArgs) -> anyhow::Result<()> {
     let parameters: &[Parameter] = if args.all_parameters {
         &Parameter::TABLE_2_3
     } else {
-        &Parameter::TABLE_2_2
+        Parameter::TABLE_2_2
     };
     let setup = SensitivitySetup::table_2_1()?;
     let table = sensitivity_table(

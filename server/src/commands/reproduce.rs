@@ -529,7 +529,7 @@ fn analysis_tables() -> anyhow::Result<String> {
     ];
     let t = sensitivity_table(
         &setup,
-        &Parameter::TABLE_2_2,
+        Parameter::TABLE_2_2,
         &[Feature::PsOvershoot, Feature::PsRise],
         &|_| {},
         &no,
