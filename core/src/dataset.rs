@@ -5,9 +5,9 @@
 //! sample draws its factors from its own generator, seeded from `(seed, index)`. Progress is
 //! reported through a callback and a shared flag cancels between samples.
 
-use crate::grid::{Grid, Signal};
+use crate::grid::{Alignment, Grid, Signal};
 use crate::params::{Factors, PumpParams};
-use crate::scenario::{StepTest, simulate};
+use crate::scenario::{StepTest, simulate, simulate_onset_aligned};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -201,10 +201,18 @@ impl DatasetConfig {
     }
 }
 
-/// Simulate one sample's signals on the grid (first point dropped), concatenated Ps, Pcp, φ.
+/// Simulate one sample's signals on the grid (first point dropped), concatenated Ps, Pcp, φ,
+/// with the window placed by the grid's alignment rule.
 pub fn simulate_sample(config: &DatasetConfig, factors: &Factors) -> Result<Vec<f64>, String> {
-    let tr = simulate(&config.params.with_factors(factors), &config.step_test())
-        .map_err(|e| e.to_string())?;
+    let params = config.params.with_factors(factors);
+    let test = config.step_test();
+    let tr = match config.grid.alignment {
+        Alignment::StepTime => simulate(&params, &test),
+        Alignment::Onset { fraction } => {
+            simulate_onset_aligned(&params, &test, fraction).map(|(tr, _delay)| tr)
+        }
+    }
+    .map_err(|e| e.to_string())?;
     let mut row = Vec::with_capacity(3 * config.grid.len());
     for s in [&tr.ps_pa, &tr.pcp_pa, &tr.phi_rad] {
         row.extend_from_slice(&s[1..]);

@@ -67,6 +67,32 @@ pub fn parse_signal_set(text: &str) -> Result<Vec<Signal>, String> {
     Ok(set)
 }
 
+/// How a window is placed on a step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Alignment {
+    /// The instant the load orifice switched is at `t_step_s`. Simulation only: a log does not
+    /// record when the valve moved, so estimators trained this way are not used on logs.
+    StepTime,
+    /// The onset rule of [`crate::steps`]: the pump pressure passes `fraction` of its step at
+    /// `t_step_s`, on simulated and measured data alike.
+    Onset {
+        /// Fraction of the step height, – (0.1).
+        fraction: f64,
+    },
+}
+
+impl Alignment {
+    /// The onset rule at its default fraction (10 %).
+    pub const ONSET: Alignment = Alignment::Onset {
+        fraction: crate::steps::DEFAULT_ONSET_FRACTION,
+    };
+
+    fn step_time() -> Self {
+        Alignment::StepTime
+    }
+}
+
 /// A uniform grid over the step-test window.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -77,6 +103,9 @@ pub struct Grid {
     pub t_step_s: f64,
     /// Uniform points over the window including both ends, before dropping the first.
     pub points: usize,
+    /// How the window sits on the step (artifacts without the field were step-time aligned).
+    #[serde(default = "Alignment::step_time")]
+    pub alignment: Alignment,
 }
 
 impl Default for Grid {
@@ -85,6 +114,7 @@ impl Default for Grid {
             t_end_s: 0.4,
             t_step_s: 0.05,
             points: 300,
+            alignment: Alignment::ONSET,
         }
     }
 }

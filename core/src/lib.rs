@@ -17,6 +17,7 @@
 //! | [`features`] | overshoot and rise time |
 //! | [`signal`] | Butterworth filters, zero-phase filtering, spectra |
 //! | [`grid`] | the estimator's signals and grid |
+//! | [`steps`] | load steps in a log: detection, the onset rule, windows |
 //! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
 //! | [`analysis`] | sensitivities, linearity, pole movement (feature `solver`) |
@@ -44,3 +45,4 @@ pub mod signal;
 #[cfg(feature = "solver")]
 pub mod solve;
 pub mod steady;
+pub mod steps;

@@ -228,6 +228,9 @@ pub enum SimulationError {
     /// The integrator failed.
     #[error(transparent)]
     Solve(#[from] SolveError),
+    /// The pump pressure did not pass half its step within the onset probe.
+    #[error("no step onset: P_s did not pass half its step within {probe_s} s of the step")]
+    NoOnset { probe_s: f64 },
 }
 
 /// Simulate the step test with the solver named in `test.solver`.
@@ -241,6 +244,110 @@ pub fn simulate_with(
     test: &StepTest,
     solver: &dyn StiffSolver,
 ) -> Result<Transient, SimulationError> {
+    let (model_after, before, after) = steady_states(params, test)?;
+    let grid = test.grid_s();
+    let n_before = grid.iter().take_while(|&&t| t <= test.t_step_s).count();
+    let mut states: Vec<State> = Vec::with_capacity(grid.len());
+    states.extend(std::iter::repeat_n(before.state, n_before));
+    let stats = solver.integrate(
+        &model_after,
+        &before.state,
+        test.t_step_s,
+        &grid[n_before..],
+        &mut states,
+    )?;
+    Ok(Transient::from_states(
+        params,
+        grid,
+        &states,
+        test.t_step_s,
+        before,
+        after,
+        stats,
+    ))
+}
+
+/// Spacing of the probe that locates the onset of a simulated step, s.
+const ONSET_PROBE_SPACING_S: f64 = 5e-5;
+/// Length of that probe after the step, s (the half-height crossing comes within ~15 ms over
+/// the whole factor box).
+const ONSET_PROBE_S: f64 = 0.04;
+
+/// Simulate the step test with its window placed by the onset rule of [`crate::steps`]: the
+/// returned transient's grid time `t_step_s` is where P_s passes `fraction` of the way from the
+/// steady state before the step to the one after. Also returns the delay of that onset after the
+/// instant the orifice switched, s.
+///
+/// The first [`ONSET_PROBE_S`] after the step are integrated with output every
+/// [`ONSET_PROBE_SPACING_S`] to find the onset (and to interpolate the window's samples there);
+/// the rest of the window is integrated on from the probe's end at the shifted times.
+pub fn simulate_onset_aligned(
+    params: &PumpParams,
+    test: &StepTest,
+    fraction: f64,
+) -> Result<(Transient, f64), SimulationError> {
+    let solver = &test.solver;
+    let (model_after, before, after) = steady_states(params, test)?;
+    let t0 = test.t_step_s;
+    let probe_n = (ONSET_PROBE_S / ONSET_PROBE_SPACING_S).round() as usize;
+    let probe_t: Vec<f64> = (1..=probe_n)
+        .map(|i| t0 + i as f64 * ONSET_PROBE_SPACING_S)
+        .collect();
+    let mut probe: Vec<State> = Vec::with_capacity(probe_n + 1);
+    probe.push(before.state);
+    let mut stats = solver.integrate(&model_after, &before.state, t0, &probe_t, &mut probe)?;
+    let ps_probe: Vec<f64> = probe.iter().map(|x| x[P_S]).collect();
+    let levels = crate::steps::Levels {
+        before: before.state[P_S],
+        after: after.state[P_S],
+    };
+    let onset = crate::steps::onset_time_s(&ps_probe, t0, ONSET_PROBE_SPACING_S, levels, fraction)
+        .ok_or(SimulationError::NoOnset {
+            probe_s: ONSET_PROBE_S,
+        })?;
+    let delay = onset - t0;
+
+    let grid = test.grid_s();
+    let probe_end = t0 + probe_n as f64 * ONSET_PROBE_SPACING_S;
+    let mut states: Vec<State> = Vec::with_capacity(grid.len());
+    let mut later: Vec<f64> = Vec::new();
+    for &g in &grid {
+        let t = g + delay;
+        if t <= t0 {
+            states.push(before.state);
+        } else if t <= probe_end {
+            let pos = (t - t0) / ONSET_PROBE_SPACING_S;
+            let i = (pos.floor() as usize).min(probe_n - 1);
+            let u = pos - i as f64;
+            let mut x = [0.0; N_STATES];
+            for (k, v) in x.iter_mut().enumerate() {
+                *v = probe[i][k] + u * (probe[i + 1][k] - probe[i][k]);
+            }
+            states.push(x);
+        } else {
+            later.push(t);
+        }
+    }
+    if !later.is_empty() {
+        let rest = solver.integrate(
+            &model_after,
+            &probe[probe_n],
+            probe_end,
+            &later,
+            &mut states,
+        )?;
+        stats += rest;
+    }
+    Ok((
+        Transient::from_states(params, grid, &states, t0, before, after, stats),
+        delay,
+    ))
+}
+
+fn steady_states(
+    params: &PumpParams,
+    test: &StepTest,
+) -> Result<(PumpModel, SteadyState, SteadyState), SimulationError> {
     params.validate()?;
     test.validate()?;
     let model_before = PumpModel::new(params, test.k_load_before_m2);
@@ -253,34 +360,35 @@ pub fn simulate_with(
         which: "after",
         source,
     })?;
+    Ok((model_after, before, after))
+}
 
-    let grid = test.grid_s();
-    let n_before = grid.iter().take_while(|&&t| t <= test.t_step_s).count();
-    let mut states: Vec<State> = Vec::with_capacity(grid.len());
-    states.extend(std::iter::repeat_n(before.state, n_before));
-    let stats = solver.integrate(
-        &model_after,
-        &before.state,
-        test.t_step_s,
-        &grid[n_before..],
-        &mut states,
-    )?;
-
-    let column = |i: usize| states.iter().map(|x| x[i]).collect::<Vec<f64>>();
-    let x_cp = column(X_CP);
-    Ok(Transient {
-        phi_rad: x_cp.iter().map(|&x| params.swash_angle_rad(x)).collect(),
-        ps_pa: column(P_S),
-        pcp_pa: column(P_CP),
-        x_ls_m: column(X_LS),
-        v_ls_m_s: column(V_LS),
-        x_cp_m: x_cp,
-        v_cp_m_s: column(V_CP),
-        pload_pa: column(P_L),
-        t_s: grid,
-        t_step_s: test.t_step_s,
-        before,
-        after,
-        stats,
-    })
+impl Transient {
+    fn from_states(
+        params: &PumpParams,
+        t_s: Vec<f64>,
+        states: &[State],
+        t_step_s: f64,
+        before: SteadyState,
+        after: SteadyState,
+        stats: SolverStats,
+    ) -> Self {
+        let column = |i: usize| states.iter().map(|x| x[i]).collect::<Vec<f64>>();
+        let x_cp = column(X_CP);
+        Transient {
+            phi_rad: x_cp.iter().map(|&x| params.swash_angle_rad(x)).collect(),
+            ps_pa: column(P_S),
+            pcp_pa: column(P_CP),
+            x_ls_m: column(X_LS),
+            v_ls_m_s: column(V_LS),
+            x_cp_m: x_cp,
+            v_cp_m_s: column(V_CP),
+            pload_pa: column(P_L),
+            t_s,
+            t_step_s,
+            before,
+            after,
+            stats,
+        }
+    }
 }

@@ -228,6 +228,161 @@ pub fn amplitude_spectrum(x: &[f64], sample_rate_hz: f64) -> Spectrum {
     Spectrum { freq_hz, amplitude }
 }
 
+/// Welch's averaged amplitude spectrum: Hann-windowed segments of `segment_len` samples with
+/// 50 % overlap, each mean-removed, their power averaged, reported as amplitude in the signal's
+/// unit (a sinusoid of amplitude A on a bin reads A). Smoother and far smaller than one FFT of a
+/// long log; `segment_len` is clamped to the signal's length.
+pub fn welch_spectrum(x: &[f64], sample_rate_hz: f64, segment_len: usize) -> Spectrum {
+    let n = segment_len.min(x.len());
+    if n < 2 {
+        return amplitude_spectrum(x, sample_rate_hz);
+    }
+    let window: Vec<f64> = (0..n)
+        .map(|i| 0.5 - 0.5 * (2.0 * PI * i as f64 / n as f64).cos())
+        .collect();
+    let coherent_gain: f64 = window.iter().sum();
+    let fft = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let mut input = fft.make_input_vec();
+    let mut out = fft.make_output_vec();
+    let mut power = vec![0.0; out.len()];
+    let hop = (n / 2).max(1);
+    let mut segments = 0usize;
+    let mut start = 0;
+    while start + n <= x.len() {
+        let seg = &x[start..start + n];
+        let mean = seg.iter().sum::<f64>() / n as f64;
+        for ((dst, v), w) in input.iter_mut().zip(seg).zip(&window) {
+            *dst = (v - mean) * w;
+        }
+        fft.process(&mut input, &mut out)
+            .expect("buffer sizes come from the plan");
+        for (p, c) in power.iter_mut().zip(&out) {
+            *p += c.norm_sqr();
+        }
+        segments += 1;
+        start += hop;
+    }
+    let amplitude = power
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let one_sided = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                1.0
+            } else {
+                2.0
+            };
+            (p / segments as f64).sqrt() * one_sided / coherent_gain
+        })
+        .collect();
+    let freq_hz = (0..out.len())
+        .map(|k| k as f64 * sample_rate_hz / n as f64)
+        .collect();
+    Spectrum { freq_hz, amplitude }
+}
+
+impl Spectrum {
+    /// The `count` largest local maxima at or above `min_hz`, strongest first, as
+    /// `(frequency Hz, amplitude)`.
+    pub fn peaks(&self, min_hz: f64, count: usize) -> Vec<(f64, f64)> {
+        let a = &self.amplitude;
+        let mut peaks: Vec<(f64, f64)> = (1..a.len().saturating_sub(1))
+            .filter(|&k| self.freq_hz[k] >= min_hz && a[k] > a[k - 1] && a[k] >= a[k + 1])
+            .map(|k| (self.freq_hz[k], a[k]))
+            .collect();
+        peaks.sort_by(|p, q| q.1.total_cmp(&p.1));
+        peaks.truncate(count);
+        peaks
+    }
+
+    /// At most `bins` points for plotting: each output bin keeps the largest amplitude of the
+    /// input bins it covers (peaks survive) at that bin's frequency.
+    pub fn decimated(&self, bins: usize) -> Spectrum {
+        let n = self.amplitude.len();
+        if bins == 0 || n <= bins {
+            return self.clone();
+        }
+        let per = n.div_ceil(bins);
+        let mut freq_hz = Vec::with_capacity(bins);
+        let mut amplitude = Vec::with_capacity(bins);
+        for start in (0..n).step_by(per) {
+            let k = (start..(start + per).min(n))
+                .max_by(|&i, &j| self.amplitude[i].total_cmp(&self.amplitude[j]))
+                .expect("chunks are non-empty");
+            freq_hz.push(self.freq_hz[k]);
+            amplitude.push(self.amplitude[k]);
+        }
+        Spectrum { freq_hz, amplitude }
+    }
+}
+
+/// Where the pump's shaft and piston frequencies came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrequencySource {
+    /// From a measured or stated shaft speed.
+    Speed,
+    /// From the strongest ripple line of the pump-pressure spectrum.
+    Spectrum,
+    /// The parameter set's nominal speed (no speed given and no clear ripple line).
+    Nominal,
+}
+
+/// The pump's ripple frequencies (thesis 5.2: shaft ≈ 30 Hz, piston = N × shaft ≈ 270 Hz).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PumpFrequencies {
+    /// Shaft (rotational) frequency, Hz.
+    pub shaft_hz: f64,
+    /// Piston (pumping) frequency N·rpm/60, Hz.
+    pub piston_hz: f64,
+    /// How they were found.
+    pub source: FrequencySource,
+}
+
+impl PumpFrequencies {
+    /// From the shaft speed in rev/min and the number of pistons.
+    pub fn from_speed_rpm(speed_rpm: f64, n_pistons: u32) -> Self {
+        let shaft_hz = speed_rpm / 60.0;
+        Self {
+            shaft_hz,
+            piston_hz: shaft_hz * f64::from(n_pistons),
+            source: FrequencySource::Speed,
+        }
+    }
+
+    /// From the pump-pressure spectrum: the strongest line between `band_hz.0` and `band_hz.1` is
+    /// taken as the piston frequency when it stands at least `min_prominence` times above the
+    /// median amplitude of the band; the shaft frequency is that over `n_pistons`. `None` when no
+    /// line is clear.
+    pub fn from_spectrum(
+        spectrum: &Spectrum,
+        n_pistons: u32,
+        band_hz: (f64, f64),
+        min_prominence: f64,
+    ) -> Option<Self> {
+        let mut band: Vec<(f64, f64)> = spectrum
+            .freq_hz
+            .iter()
+            .zip(&spectrum.amplitude)
+            .filter(|(f, _)| **f >= band_hz.0 && **f <= band_hz.1)
+            .map(|(f, a)| (*f, *a))
+            .collect();
+        if band.len() < 8 || n_pistons == 0 {
+            return None;
+        }
+        let (piston_hz, peak) = band.iter().copied().max_by(|p, q| p.1.total_cmp(&q.1))?;
+        band.sort_by(|p, q| p.1.total_cmp(&q.1));
+        let median = band[band.len() / 2].1;
+        if !(peak > min_prominence * median) {
+            return None;
+        }
+        Some(Self {
+            shaft_hz: piston_hz / f64::from(n_pistons),
+            piston_hz,
+            source: FrequencySource::Spectrum,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -386,5 +541,39 @@ mod tests {
             .0;
         assert_eq!(s.freq_hz[k], 261.0);
         assert!((s.amplitude[k] - 2.5).abs() < 1e-9, "{}", s.amplitude[k]);
+    }
+
+    #[test]
+    fn welch_reads_a_sinusoid_and_finds_the_piston_line() {
+        let fs = 10_000.0;
+        // 9 pistons at 1800 rpm: shaft 30 Hz, piston 270 Hz; a load step underneath.
+        let x: Vec<f64> = (0..60_000)
+            .map(|i| {
+                let t = i as f64 / fs;
+                let step = if t > 2.0 { 12e6 } else { 3.5e6 };
+                step + 0.1e6 * (2.0 * PI * 270.0 * t).sin() + 0.02e6 * (2.0 * PI * 30.0 * t).sin()
+            })
+            .collect();
+        let s = welch_spectrum(&x, fs, 10_000);
+        assert_eq!(s.amplitude.len(), 5001);
+        let (f, a) = s.peaks(100.0, 1)[0];
+        assert_eq!(f, 270.0);
+        // Welch segments straddling the step leak a little power into every bin.
+        assert!((a - 0.1e6).abs() < 0.01e6, "{a}");
+        let found = PumpFrequencies::from_spectrum(&s, 9, (60.0, 2000.0), 10.0).unwrap();
+        assert_eq!(found.piston_hz, 270.0);
+        assert!((found.shaft_hz - 30.0).abs() < 1e-9);
+        assert_eq!(found.source, FrequencySource::Spectrum);
+        let by_speed = PumpFrequencies::from_speed_rpm(1800.0, 9);
+        assert!((by_speed.piston_hz - 270.0).abs() < 1e-9);
+        // A flat spectrum has no clear line.
+        let flat = Spectrum {
+            freq_hz: (0..100).map(f64::from).collect(),
+            amplitude: vec![1.0; 100],
+        };
+        assert!(PumpFrequencies::from_spectrum(&flat, 9, (10.0, 90.0), 10.0).is_none());
+        let d = s.decimated(500);
+        assert!(d.amplitude.len() <= 500);
+        assert_eq!(d.peaks(100.0, 1)[0].0, 270.0);
     }
 }
