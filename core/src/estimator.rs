@@ -398,11 +398,52 @@ pub struct Estimator {
     pub training: TrainConfig,
     /// Cross-validation metrics.
     pub cv: CvReport,
+    /// The interval of a whole test's estimate, calibrated on labelled logs (absent until
+    /// [`Estimator::with_log_calibration`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_calibration: Option<LogCalibration>,
     /// SHA-256 of the JSON of everything else (hex).
     pub content_hash: String,
     /// The pipeline folded into one linear form `offset + coefficients·x` (derived, not stored).
     #[serde(skip)]
     folded: std::sync::OnceLock<(f64, Vec<f64>)>,
+}
+
+/// How a test's estimate (the median over its steps) errs on labelled logs, and the
+/// split-conformal half-width that follows. The interval from cross-validation covers the
+/// simulated training noise only; a real rig adds model mismatch (a bias shared by all steps of
+/// one pump), so the interval of a test is calibrated on logs whose leakage is known.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LogCalibration {
+    /// Half-width of the test's interval at `level`, target units.
+    pub half_width: f64,
+    /// Nominal coverage, 0–1.
+    pub level: f64,
+    /// Labelled logs used.
+    pub logs: usize,
+    /// Mean error (estimate − truth) on them, reported, not corrected.
+    pub bias: f64,
+    /// RMSE on them.
+    pub rmse: f64,
+    /// What the logs were (e.g. "40 rig logs, mismatch typical, seeds 20000–20039").
+    pub description: String,
+}
+
+impl LogCalibration {
+    /// From the errors (estimate − truth) of labelled tests.
+    pub fn from_errors(errors: &[f64], level: f64, description: String) -> Self {
+        let n = errors.len().max(1) as f64;
+        let mut abs: Vec<f64> = errors.iter().map(|e| e.abs()).collect();
+        Self {
+            half_width: conformal_half_width(&mut abs, level),
+            level,
+            logs: errors.len(),
+            bias: errors.iter().sum::<f64>() / n,
+            rmse: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+            description,
+        }
+    }
 }
 
 /// Feature vector of one sample: its signals in order, as samples or spectra.
@@ -568,7 +609,7 @@ impl Fit {
 
 /// Split-conformal half-width: the ⌈(n+1)·level⌉-th smallest absolute residual (the largest
 /// when there are too few residuals for the level; training requires ≥ 2 per fold anyway).
-fn conformal_half_width(abs_residuals: &mut [f64], level: f64) -> f64 {
+pub fn conformal_half_width(abs_residuals: &mut [f64], level: f64) -> f64 {
     abs_residuals.sort_by(f64::total_cmp);
     let n = abs_residuals.len();
     let rank = (((n + 1) as f64) * level).ceil() as usize;
@@ -737,6 +778,7 @@ pub fn train(
                 .collect(),
             samples: n,
         },
+        log_calibration: None,
         content_hash: String::new(),
         folded: Default::default(),
     };
@@ -755,6 +797,13 @@ impl Estimator {
             .iter()
             .map(|b| format!("{b:02x}"))
             .collect()
+    }
+
+    /// This estimator with a test-level interval calibrated on labelled logs (re-hashed).
+    pub fn with_log_calibration(mut self, calibration: LogCalibration) -> Self {
+        self.log_calibration = Some(calibration);
+        self.content_hash = self.compute_hash();
+        self
     }
 
     /// Features per sample.

@@ -18,6 +18,7 @@
 //! | [`signal`] | Butterworth filters, zero-phase filtering, spectra |
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`steps`] | load steps in a log: detection, the onset rule, windows |
+//! | [`rig`] | the virtual test rig: labelled logs (feature `solver`) |
 //! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
 //! | [`analysis`] | sensitivities, linearity, pole movement (feature `solver`) |
@@ -39,6 +40,8 @@ pub mod params;
 pub mod pca;
 #[cfg(feature = "solver")]
 pub mod reproduction;
+#[cfg(feature = "solver")]
+pub mod rig;
 #[cfg(feature = "solver")]
 pub mod scenario;
 pub mod signal;

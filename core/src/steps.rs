@@ -90,11 +90,13 @@ pub enum StepDirection {
 pub enum StepRejection {
     /// Falling steps are reported but not used (the training set holds rising steps).
     Falling,
-    /// The swash angle reached its full-stroke stop inside the window: the pump saturated.
+    /// The swash angle rested on its full-stroke stop: the pump saturated (lost its margin).
     Saturated {
+        /// Time the angle spent at the stop inside the window, s.
+        contact_s: f64,
         /// Largest swash angle in the window, rad.
         peak_phi_rad: f64,
-        /// The angle counted as the stop, rad.
+        /// The full-stroke angle, rad.
         limit_rad: f64,
     },
     /// The window would begin before the log does.
@@ -141,13 +143,15 @@ impl std::fmt::Display for StepRejection {
         match *self {
             Self::Falling => write!(f, "falling step (reported, not used)"),
             Self::Saturated {
+                contact_s,
                 peak_phi_rad,
                 limit_rad,
             } => write!(
                 f,
-                "swash angle reached {:.2}° (full-stroke stop at {:.2}°): the pump saturated",
+                "swash angle at its full-stroke stop ({:.2}°, peak {:.2}°) for {:.0} ms: the pump saturated",
+                limit_rad.to_degrees(),
                 peak_phi_rad.to_degrees(),
-                limit_rad.to_degrees()
+                contact_s * 1e3
             ),
             Self::CutOffAtStart {
                 window_start_s,
@@ -196,8 +200,13 @@ pub struct StepDetectionConfig {
     /// Quiet time required between the previous step and this window's start, s (the slowest
     /// corner of the factor box settles to 2 % in 0.29 s).
     pub min_quiet_s: f64,
-    /// A window whose swash angle comes within this of the full-stroke stop is saturated, rad.
+    /// A swash angle within this of the full-stroke angle counts as at the stop, rad.
     pub saturation_margin_rad: f64,
+    /// Longest stop contact still accepted, s. A brief touch at the overshoot peak is kept: the
+    /// model's penalty stop reproduces it and the training set holds such responses (at the
+    /// standard test, pumps with Y_rslope ≳ 1.6 touch the stop for 15–35 ms). Longer contact, or
+    /// a settled angle at the stop, means the pump could not hold its margin.
+    pub max_stop_contact_s: f64,
     /// Use falling steps too (off: the training set holds rising steps).
     pub use_falling: bool,
 }
@@ -209,6 +218,7 @@ impl Default for StepDetectionConfig {
             min_step_pa: 2.0e6,
             min_quiet_s: 0.3,
             saturation_margin_rad: 0.2f64.to_radians(),
+            max_stop_contact_s: 0.05,
             use_falling: false,
         }
     }
@@ -229,6 +239,8 @@ pub struct DetectedStep {
     pub window_start_s: f64,
     /// End of the window, s.
     pub window_end_s: f64,
+    /// Time the swash angle spent at its full-stroke stop inside the window, s (0 without φ).
+    pub stop_contact_s: f64,
     /// `None` when the step is used; otherwise why not.
     pub rejection: Option<StepRejection>,
 }
@@ -285,6 +297,17 @@ impl Sampled<'_> {
             .iter()
             .copied()
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    fn time_above(&self, from_s: f64, to_s: f64, level: f64) -> f64 {
+        let n = self.values.len();
+        let a = self.index_at(from_s).ceil().max(0.0) as usize;
+        let b = (self.index_at(to_s).floor().max(-1.0) + 1.0).min(n as f64) as usize;
+        let count = self.values[a.min(b)..b]
+            .iter()
+            .filter(|&&v| v >= level)
+            .count();
+        count as f64 / self.rate_hz
     }
 
     /// The value at `t_s` by cubic (Catmull–Rom) interpolation; clamped at the ends.
@@ -370,6 +393,7 @@ pub fn detect_steps(
                 },
                 window_start_s: t_cross - pre_s,
                 window_end_s: t_cross - pre_s + window_s,
+                stop_contact_s: 0.0,
                 rejection: None,
             };
             // Rough levels around the crossing, then the onset; then the levels over the
@@ -428,6 +452,13 @@ pub fn detect_steps(
             step.levels = levels;
             step.window_start_s = onset_s - pre_s;
             step.window_end_s = onset_s - pre_s + window_s;
+            if let Some(phi) = phi {
+                step.stop_contact_s = phi.time_above(
+                    step.window_start_s,
+                    step.window_end_s,
+                    full_stroke_rad - config.saturation_margin_rad,
+                );
+            }
             step.rejection = judge(
                 &step,
                 k,
@@ -489,11 +520,14 @@ fn judge(
         });
     }
     if let Some(phi) = phi {
-        let peak_phi_rad = phi.max_over(step.window_start_s, step.window_end_s);
-        let limit_rad = full_stroke_rad - config.saturation_margin_rad;
-        if peak_phi_rad >= limit_rad {
+        let at_stop = full_stroke_rad - config.saturation_margin_rad;
+        let settled = phi
+            .median_over(step.window_end_s - 0.05, step.window_end_s)
+            .unwrap_or(f64::NEG_INFINITY);
+        if step.stop_contact_s > config.max_stop_contact_s || settled >= at_stop {
             return Some(StepRejection::Saturated {
-                peak_phi_rad,
+                contact_s: step.stop_contact_s,
+                peak_phi_rad: phi.max_over(step.window_start_s, step.window_end_s),
                 limit_rad: full_stroke_rad,
             });
         }

@@ -161,8 +161,12 @@ fn steps_are_found_and_judged() {
 fn a_saturated_step_is_rejected() {
     let rate = 2_000.0;
     let x = synthetic(&[(1.0, true)], rate, 2.0);
+    // At the stop (0.3 rad) for 60 ms, beyond the 50 ms accepted.
     let phi: Vec<f64> = (0..x.len())
-        .map(|i| if i as f64 / rate > 1.01 { 0.30 } else { 0.15 })
+        .map(|i| {
+            let t = i as f64 / rate;
+            if t > 1.01 && t < 1.07 { 0.30 } else { 0.15 }
+        })
         .collect();
     fn sampled(values: &[f64]) -> Sampled<'_> {
         Sampled {
@@ -182,4 +186,30 @@ fn a_saturated_step_is_rejected() {
     let r = found[0].rejection.expect("rejected");
     assert!(matches!(r, StepRejection::Saturated { .. }), "{r:?}");
     assert!(r.to_string().contains("saturated"), "{r}");
+    assert!(
+        (found[0].stop_contact_s - 0.06).abs() < 1.5e-3,
+        "{:?}",
+        found[0]
+    );
+
+    // A 30 ms touch at the overshoot peak is kept, and reported.
+    let phi: Vec<f64> = (0..x.len())
+        .map(|i| {
+            let t = i as f64 / rate;
+            if t > 1.01 && t < 1.04 { 0.30 } else { 0.15 }
+        })
+        .collect();
+    let found = detect_steps(
+        sampled(&x),
+        Some(sampled(&phi)),
+        0.3,
+        &Grid::default(),
+        &StepDetectionConfig::default(),
+    );
+    assert!(found[0].is_usable(), "{:?}", found[0]);
+    assert!(
+        (found[0].stop_contact_s - 0.03).abs() < 1.5e-3,
+        "{:?}",
+        found[0]
+    );
 }

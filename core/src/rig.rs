@@ -1,0 +1,743 @@
+//! The virtual test rig: labelled step-test logs as a DAQ would record them, since no recorded
+//! logs come with the thesis (`DESIGN.md`, "Truth we can measure against").
+//!
+//! The rig runs the 7-state model of a pump whose true (hidden) leakage, bulk moduli and other
+//! parameters it knows, through a sequence of alternating load steps, and adds what a real rig
+//! adds. Each effect and its defaults (per [`Mismatch`] level where it scales):
+//!
+//! | effect | `none` | `typical` | `harsh` |
+//! |---|---|---|---|
+//! | bulk-modulus factors Y_bps, Y_bl, Y_bcp | 1 | U(0.9, 1.1) | U(0.8, 1.2) |
+//! | other pump parameters (see [`PERTURBED`]), relative σ | 0 | 2 % | 5 % |
+//! | load-sense orifice K_ls (the flow setting), relative, uniform | 0 | ±3 % | ±6 % |
+//! | load-orifice positions K_load of this rig (Table C.3 spread), uniform | 0 | ±2 % | ±4 % |
+//! | valve landing per step (K_load per step), relative σ | 0 | 0.5 % | 1 % |
+//! | margin at high pressure vs low (Appendix C.5), relative, uniform | 0 | −4 … 0 % | −8 … +2 % |
+//! | transducer gain error per channel, σ | 0 | 1 % | 3 % |
+//! | transducer offset per channel, uniform, of full scale | 0 | ±0.3 % | ±1 % |
+//!
+//! Always present (see [`SensorSpec`], [`RippleSpec`]): pump ripple at the shaft and piston
+//! frequencies and harmonics (P_s 1 % of its level at the piston frequency, 0.4 % and 0.15 % at
+//! its 2nd and 3rd harmonics, 0.2 % at the shaft frequency; P_cp 0.5 %; φ 0.02°), white sensor
+//! noise (σ 0.02 MPa, 0.02°), and quantisation of a 14-bit DAQ over the transducers' ranges
+//! (0–5000 psi, 0–25°). The shaft speed wanders ±0.5 % around the nominal from log to log.
+//!
+//! Steps alternate up and down: the first rising step at about 0.8 s, one step every
+//! `half_period_s` (1 s) with ±0.1 s jitter; the valve switches instantly.
+
+use crate::model::{P_CP, P_S, PumpModel, State, X_CP};
+use crate::params::{Factors, PumpParams};
+use crate::scenario::StepTest;
+use crate::solve::StiffSolver;
+use crate::steady::steady_state;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+/// How far the rig's pump and instruments are from the nominal model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mismatch {
+    /// The pump is the nominal model (but for its leakage); exact valve and instruments.
+    None,
+    /// What a careful real rig shows.
+    Typical,
+    /// A sloppy rig or an unusual pump.
+    Harsh,
+}
+
+impl std::str::FromStr for Mismatch {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "none" => Ok(Self::None),
+            "typical" => Ok(Self::Typical),
+            "harsh" => Ok(Self::Harsh),
+            other => Err(format!(
+                "unknown mismatch level `{other}` (expected none, typical or harsh)"
+            )),
+        }
+    }
+}
+
+/// The sizes of the deviations a mismatch level draws (see the module table).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MismatchSpec {
+    /// Half-width of the uniform bulk-modulus factors around 1.
+    pub bulk_modulus_half_width: f64,
+    /// Relative σ of the other parameters.
+    pub parameter_sigma: f64,
+    /// Half-width of the relative K_ls deviation.
+    pub k_ls_half_width: f64,
+    /// Half-width of the relative deviation of this rig's K_load positions.
+    pub k_load_half_width: f64,
+    /// Relative σ of K_load per step.
+    pub k_load_step_sigma: f64,
+    /// Range of the relative margin change at high pressure.
+    pub margin_shift: (f64, f64),
+    /// σ of the transducer gains around 1.
+    pub gain_sigma: f64,
+    /// Half-width of the transducer offsets, fraction of full scale.
+    pub offset_half_width_fs: f64,
+}
+
+impl Mismatch {
+    /// The deviations of this level.
+    pub fn spec(self) -> MismatchSpec {
+        match self {
+            Mismatch::None => MismatchSpec {
+                bulk_modulus_half_width: 0.0,
+                parameter_sigma: 0.0,
+                k_ls_half_width: 0.0,
+                k_load_half_width: 0.0,
+                k_load_step_sigma: 0.0,
+                margin_shift: (0.0, 0.0),
+                gain_sigma: 0.0,
+                offset_half_width_fs: 0.0,
+            },
+            Mismatch::Typical => MismatchSpec {
+                bulk_modulus_half_width: 0.1,
+                parameter_sigma: 0.02,
+                k_ls_half_width: 0.03,
+                k_load_half_width: 0.02,
+                k_load_step_sigma: 0.005,
+                margin_shift: (-0.04, 0.0),
+                gain_sigma: 0.01,
+                offset_half_width_fs: 0.003,
+            },
+            Mismatch::Harsh => MismatchSpec {
+                bulk_modulus_half_width: 0.2,
+                parameter_sigma: 0.05,
+                k_ls_half_width: 0.06,
+                k_load_half_width: 0.04,
+                k_load_step_sigma: 0.01,
+                margin_shift: (-0.08, 0.02),
+                gain_sigma: 0.03,
+                offset_half_width_fs: 0.01,
+            },
+        }
+    }
+}
+
+/// The pump parameters a real pump of the type differs in (lumped constants and test-circuit
+/// volumes; machined geometry — radii, overlaps, lever, travel, areas — is held).
+pub const PERTURBED: [&str; 17] = [
+    "cd",
+    "m_ls_kg",
+    "k_ls_n_m",
+    "d_ls_n_s_m",
+    "m_cp_kg",
+    "m_bias_kg",
+    "c1_nm_rad",
+    "k_bias_n_m",
+    "f_bias_n",
+    "k_ag_n_s_m",
+    "f_gain_m3_s_rad",
+    "c_cp_m4_pa_s",
+    "vb_pump_m3",
+    "vb_load_m3",
+    "v_cp_m3",
+    "rho_kg_m3",
+    "nu_m2_s",
+];
+
+fn perturbed_field<'a>(p: &'a mut PumpParams, name: &str) -> &'a mut f64 {
+    match name {
+        "cd" => &mut p.cd,
+        "m_ls_kg" => &mut p.m_ls_kg,
+        "k_ls_n_m" => &mut p.k_ls_n_m,
+        "d_ls_n_s_m" => &mut p.d_ls_n_s_m,
+        "m_cp_kg" => &mut p.m_cp_kg,
+        "m_bias_kg" => &mut p.m_bias_kg,
+        "c1_nm_rad" => &mut p.c1_nm_rad,
+        "k_bias_n_m" => &mut p.k_bias_n_m,
+        "f_bias_n" => &mut p.f_bias_n,
+        "k_ag_n_s_m" => &mut p.k_ag_n_s_m,
+        "f_gain_m3_s_rad" => &mut p.f_gain_m3_s_rad,
+        "c_cp_m4_pa_s" => &mut p.c_cp_m4_pa_s,
+        "vb_pump_m3" => &mut p.vb_pump_m3,
+        "vb_load_m3" => &mut p.vb_load_m3,
+        "v_cp_m3" => &mut p.v_cp_m3,
+        "rho_kg_m3" => &mut p.rho_kg_m3,
+        "nu_m2_s" => &mut p.nu_m2_s,
+        _ => unreachable!("PERTURBED lists only these"),
+    }
+}
+
+/// A transducer channel's range and noise.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Transducer {
+    /// Lower end of the range, SI unit.
+    pub min: f64,
+    /// Upper end of the range, SI unit.
+    pub max: f64,
+    /// White-noise σ, SI unit.
+    pub noise_sigma: f64,
+}
+
+/// The instruments.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Pump-pressure transducer, Pa (0–5000 psi, σ 0.02 MPa).
+    pub ps: Transducer,
+    /// Control-piston pressure transducer, Pa (0–5000 psi, σ 0.02 MPa).
+    pub pcp: Transducer,
+    /// Swash-angle sensor, rad (0–25°, σ 0.02°).
+    pub phi: Transducer,
+    /// DAQ resolution over each range, bits (14).
+    pub bits: u32,
+}
+
+impl Default for SensorSpec {
+    fn default() -> Self {
+        let psi = 6894.757293168;
+        let pressure = Transducer {
+            min: 0.0,
+            max: 5000.0 * psi,
+            noise_sigma: 0.02e6,
+        };
+        Self {
+            ps: pressure,
+            pcp: pressure,
+            phi: Transducer {
+                min: 0.0,
+                max: 25f64.to_radians(),
+                noise_sigma: 0.02f64.to_radians(),
+            },
+            bits: 14,
+        }
+    }
+}
+
+/// Pump ripple amplitudes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RippleSpec {
+    /// P_s ripple at 1×, 2×, 3× the piston frequency, fraction of P_s.
+    pub ps_piston: [f64; 3],
+    /// P_s ripple at the shaft frequency, fraction of P_s.
+    pub ps_shaft: f64,
+    /// P_cp ripple at the piston frequency, fraction of P_cp.
+    pub pcp_piston: f64,
+    /// φ ripple at the piston frequency, rad.
+    pub phi_piston_rad: f64,
+}
+
+impl Default for RippleSpec {
+    fn default() -> Self {
+        Self {
+            ps_piston: [0.01, 0.004, 0.0015],
+            ps_shaft: 0.002,
+            pcp_piston: 0.005,
+            phi_piston_rad: 0.02f64.to_radians(),
+        }
+    }
+}
+
+/// What the rig writes: the pressure unit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureUnit {
+    /// Pounds per square inch.
+    Psi,
+    /// Bar.
+    Bar,
+    /// Megapascal.
+    Mpa,
+}
+
+impl std::str::FromStr for PressureUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "psi" => Ok(Self::Psi),
+            "bar" => Ok(Self::Bar),
+            "mpa" => Ok(Self::Mpa),
+            other => Err(format!(
+                "unknown pressure unit `{other}` (expected psi, bar or mpa)"
+            )),
+        }
+    }
+}
+
+impl PressureUnit {
+    fn per_pa(self) -> f64 {
+        match self {
+            Self::Psi => 1.0 / 6894.757293168,
+            Self::Bar => 1e-5,
+            Self::Mpa => 1e-6,
+        }
+    }
+
+    fn decimals(self) -> usize {
+        match self {
+            Self::Psi => 2,
+            Self::Bar => 3,
+            Self::Mpa => 4,
+        }
+    }
+}
+
+/// How the DAQ writes its CSV.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DaqDialect {
+    /// `,` between fields, `.` in numbers.
+    Comma,
+    /// `;` between fields, `,` in numbers (European spreadsheets).
+    SemicolonDecimalComma,
+    /// Tab between fields.
+    Tab,
+}
+
+impl std::str::FromStr for DaqDialect {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "comma" => Ok(Self::Comma),
+            "semicolon-decimal-comma" => Ok(Self::SemicolonDecimalComma),
+            "tab" => Ok(Self::Tab),
+            other => Err(format!(
+                "unknown dialect `{other}` (expected comma, semicolon-decimal-comma or tab)"
+            )),
+        }
+    }
+}
+
+/// One rig run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RigConfig {
+    /// The pump's true leakage factor Y_rslope, – (R_slope = Y · 5.965e-12 m³/(s·Pa)).
+    pub r_slope_factor: f64,
+    /// Serial number written into the log.
+    pub serial: String,
+    /// Seed of every random draw.
+    pub seed: u64,
+    /// Rising steps (each followed by a falling one).
+    pub steps: usize,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Log length, s (default: long enough for the steps, 0.8 s after the last).
+    pub duration_s: Option<f64>,
+    /// Time between consecutive (opposite) steps, s.
+    pub half_period_s: f64,
+    /// Deviations from the nominal model and instruments.
+    pub mismatch: Mismatch,
+    /// The nominal pump (its leakage is replaced by `r_slope_factor`).
+    pub nominal: PumpParams,
+    /// The nominal orifices and the solver.
+    pub test: StepTest,
+    /// Instruments.
+    pub sensors: SensorSpec,
+    /// Ripple.
+    pub ripple: RippleSpec,
+}
+
+impl Default for RigConfig {
+    fn default() -> Self {
+        Self {
+            r_slope_factor: 1.0,
+            serial: "RIG-0001".into(),
+            seed: 1,
+            steps: 5,
+            sample_rate_hz: 10_000.0,
+            duration_s: None,
+            half_period_s: 1.0,
+            mismatch: Mismatch::Typical,
+            nominal: PumpParams::default(),
+            test: StepTest::default(),
+            sensors: SensorSpec::default(),
+            ripple: RippleSpec::default(),
+        }
+    }
+}
+
+/// A load step the rig made.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RigStep {
+    /// When the valve switched, s.
+    pub t_s: f64,
+    /// True for a rising (load-up) step.
+    pub rising: bool,
+    /// Load orifice after the switch, m².
+    pub k_load_m2: f64,
+}
+
+/// Per-channel calibration error.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// Gain, –.
+    pub gain: f64,
+    /// Offset, SI unit.
+    pub offset: f64,
+}
+
+/// Everything the rig knows and the estimator must not: written beside the log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RigTruth {
+    /// Serial number.
+    pub serial: String,
+    /// Seed.
+    pub seed: u64,
+    /// Mismatch level.
+    pub mismatch: Mismatch,
+    /// The true factors (leakage and bulk moduli).
+    pub factors: Factors,
+    /// The true R_slope, m³/(s·Pa).
+    pub r_slope_m3_s_pa: f64,
+    /// The true pump at low load pressure.
+    pub params_low: PumpParams,
+    /// The true pump at high load pressure (margin shifted).
+    pub params_high: PumpParams,
+    /// Relative margin change at high pressure, –.
+    pub margin_shift: f64,
+    /// This rig's load orifice before / after a rising step (nominal positions), m².
+    pub k_load_m2: (f64, f64),
+    /// The steps, in time order.
+    pub steps: Vec<RigStep>,
+    /// Shaft speed of this run, rev/min.
+    pub shaft_speed_rpm: f64,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Calibration errors of P_s, P_cp, φ.
+    pub calibration: [Calibration; 3],
+    /// Instruments.
+    pub sensors: SensorSpec,
+    /// Ripple.
+    pub ripple: RippleSpec,
+}
+
+/// A recorded log: the measured signals (SI) and the truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigLog {
+    /// What the rig knows.
+    pub truth: RigTruth,
+    /// Sample times, s (uniform from 0).
+    pub time_s: Vec<f64>,
+    /// Measured P_s, Pa.
+    pub ps_pa: Vec<f64>,
+    /// Measured P_cp, Pa.
+    pub pcp_pa: Vec<f64>,
+    /// Measured φ, rad.
+    pub phi_rad: Vec<f64>,
+}
+
+/// The rig could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RigError {
+    /// A config field is unusable.
+    #[error("rig config field `{field}` {reason}")]
+    InvalidConfig { field: &'static str, reason: String },
+    /// The drawn pump has no steady state or the integrator failed.
+    #[error("rig simulation failed: {0}")]
+    Simulation(String),
+}
+
+impl RigConfig {
+    fn validate(&self) -> Result<(), RigError> {
+        let bad = |field, reason: String| Err(RigError::InvalidConfig { field, reason });
+        if !(self.r_slope_factor.is_finite() && self.r_slope_factor > 0.0) {
+            return bad(
+                "r_slope_factor",
+                format!("must be a positive factor (got {})", self.r_slope_factor),
+            );
+        }
+        if !(self.sample_rate_hz.is_finite() && (100.0..=100_000.0).contains(&self.sample_rate_hz))
+        {
+            return bad(
+                "sample_rate_hz",
+                format!("must be 100 Hz to 100 kHz (got {} Hz)", self.sample_rate_hz),
+            );
+        }
+        if self.steps == 0 && self.duration_s.is_none() {
+            return bad("steps", "must be at least 1 (or give a duration)".into());
+        }
+        if !(self.half_period_s.is_finite() && self.half_period_s >= 0.5) {
+            return bad(
+                "half_period_s",
+                format!("must be at least 0.5 s (got {} s)", self.half_period_s),
+            );
+        }
+        if let Some(d) = self.duration_s {
+            if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
+                return bad("duration_s", format!("must be 0–3600 s (got {d} s)"));
+            }
+            if d * self.sample_rate_hz > 50e6 {
+                return bad(
+                    "duration_s",
+                    format!(
+                        "{d} s at {} Hz is more than 50 million samples",
+                        self.sample_rate_hz
+                    ),
+                );
+            }
+        }
+        if !(1..=24).contains(&self.sensors.bits) {
+            return bad(
+                "sensors.bits",
+                format!("must be 1–24 (got {})", self.sensors.bits),
+            );
+        }
+        self.nominal
+            .validate()
+            .map_err(|e| RigError::Simulation(e.to_string()))
+    }
+}
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    Normal::new(0.0, 1.0).expect("unit normal").sample(rng)
+}
+
+fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    if hi > lo {
+        rng.random_range(lo..=hi)
+    } else {
+        lo
+    }
+}
+
+/// Run the rig: draw the pump and the instruments, simulate the step sequence, record.
+pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
+    config.validate()?;
+    let spec = config.mismatch.spec();
+    let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+
+    // The pump.
+    let b = spec.bulk_modulus_half_width;
+    let factors = Factors {
+        r_slope: config.r_slope_factor,
+        beta_ps: uniform(&mut rng, 1.0 - b, 1.0 + b),
+        beta_l: uniform(&mut rng, 1.0 - b, 1.0 + b),
+        beta_cp: uniform(&mut rng, 1.0 - b, 1.0 + b),
+    };
+    let mut params = config.nominal.with_factors(&factors);
+    for name in PERTURBED {
+        let f = perturbed_field(&mut params, name);
+        *f *= (1.0 + spec.parameter_sigma * normal(&mut rng)).max(0.5);
+    }
+    params.k_ls_orifice_m2 *= uniform(
+        &mut rng,
+        1.0 - spec.k_ls_half_width,
+        1.0 + spec.k_ls_half_width,
+    );
+    let margin_shift = uniform(&mut rng, spec.margin_shift.0, spec.margin_shift.1);
+    let params_low = params.clone();
+    let mut params_high = params;
+    params_high.p_margin_pa *= 1.0 + margin_shift;
+    let kh = spec.k_load_half_width;
+    let k_load = (
+        config.test.k_load_before_m2 * uniform(&mut rng, 1.0 - kh, 1.0 + kh),
+        config.test.k_load_after_m2 * uniform(&mut rng, 1.0 - kh, 1.0 + kh),
+    );
+
+    // The instruments.
+    let calibration =
+        [config.sensors.ps, config.sensors.pcp, config.sensors.phi].map(|t| Calibration {
+            gain: 1.0 + spec.gain_sigma * normal(&mut rng),
+            offset: uniform(
+                &mut rng,
+                -spec.offset_half_width_fs,
+                spec.offset_half_width_fs,
+            ) * (t.max - t.min),
+        });
+    let shaft_speed_rpm = config.nominal.shaft_speed_rpm * uniform(&mut rng, 0.995, 1.005);
+
+    // The steps.
+    let first_s = 0.8;
+    let tail_s = 0.8;
+    let jitter = 0.1 * config.half_period_s;
+    let n_events = match config.duration_s {
+        Some(d) if config.steps == 0 => {
+            (((d - first_s - tail_s) / config.half_period_s).floor() as isize + 1).max(0) as usize
+        }
+        _ => 2 * config.steps,
+    };
+    let mut steps = Vec::with_capacity(n_events);
+    for i in 0..n_events {
+        let rising = i % 2 == 0;
+        let t_s = first_s + i as f64 * config.half_period_s + uniform(&mut rng, -jitter, jitter);
+        let nominal = if rising { k_load.1 } else { k_load.0 };
+        let k_load_m2 = nominal * (1.0 + spec.k_load_step_sigma * normal(&mut rng)).max(0.5);
+        steps.push(RigStep {
+            t_s,
+            rising,
+            k_load_m2,
+        });
+    }
+    let needed_s = steps.last().map_or(first_s, |s| s.t_s + tail_s);
+    let duration_s = match config.duration_s {
+        Some(d) if d + 1e-9 < needed_s => {
+            return Err(RigError::InvalidConfig {
+                field: "duration_s",
+                reason: format!(
+                    "{d} s is too short for {} steps every {} s (needs {needed_s:.2} s)",
+                    config.steps, config.half_period_s
+                ),
+            });
+        }
+        Some(d) => d,
+        None => needed_s,
+    };
+
+    // Simulate segment by segment from the steady state at the low load.
+    let fs = config.sample_rate_hz;
+    let n = (duration_s * fs).floor() as usize + 1;
+    let time_s: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+    let sim = |e: String| RigError::Simulation(e);
+    let model0 = PumpModel::new(&params_low, k_load.0);
+    let mut x: State = steady_state(&model0).map_err(|e| sim(e.to_string()))?.state;
+    let mut states: Vec<State> = Vec::with_capacity(n);
+    let mut i = 0;
+    while i < n && time_s[i] <= steps.first().map_or(f64::INFINITY, |s| s.t_s) {
+        states.push(x);
+        i += 1;
+    }
+    let solver = &config.test.solver;
+    for (k, step) in steps.iter().enumerate() {
+        let end_s = steps.get(k + 1).map_or(duration_s, |s| s.t_s);
+        let seg_params = if step.rising {
+            &params_high
+        } else {
+            &params_low
+        };
+        let model = PumpModel::new(seg_params, step.k_load_m2);
+        let mut times: Vec<f64> = Vec::new();
+        while i < n && time_s[i] <= end_s {
+            times.push(time_s[i]);
+            i += 1;
+        }
+        let exact_end = times.last().is_some_and(|&t| t == end_s);
+        if !exact_end {
+            times.push(end_s);
+        }
+        solver
+            .integrate(&model, &x, step.t_s, &times, &mut states)
+            .map_err(|e| sim(format!("step {} at {:.3} s: {e}", k + 1, step.t_s)))?;
+        x = *states.last().expect("the segment's end was requested");
+        if !exact_end {
+            states.pop();
+        }
+    }
+    while states.len() < n {
+        states.push(x);
+    }
+
+    // Record: ripple, calibration, noise, quantisation.
+    let shaft_hz = shaft_speed_rpm / 60.0;
+    let piston_hz = shaft_hz * f64::from(params_low.n_pistons);
+    let mut phase = || uniform(&mut rng, 0.0, 2.0 * PI);
+    let phases: [f64; 7] = std::array::from_fn(|_| phase());
+    let r = config.ripple;
+    let mut ps_pa = Vec::with_capacity(n);
+    let mut pcp_pa = Vec::with_capacity(n);
+    let mut phi_rad = Vec::with_capacity(n);
+    let s = config.sensors;
+    for (t, x) in time_s.iter().zip(&states) {
+        let wp = 2.0 * PI * piston_hz * t;
+        let ws = 2.0 * PI * shaft_hz * t;
+        let ps = x[P_S]
+            * (1.0
+                + r.ps_piston[0] * (wp + phases[0]).sin()
+                + r.ps_piston[1] * (2.0 * wp + phases[1]).sin()
+                + r.ps_piston[2] * (3.0 * wp + phases[2]).sin()
+                + r.ps_shaft * (ws + phases[3]).sin());
+        let pcp = x[P_CP] * (1.0 + r.pcp_piston * (wp + phases[4]).sin());
+        let phi = params_low.swash_angle_rad(x[X_CP]) + r.phi_piston_rad * (wp + phases[5]).sin();
+        for (value, tr, cal, out) in [
+            (ps, s.ps, calibration[0], &mut ps_pa),
+            (pcp, s.pcp, calibration[1], &mut pcp_pa),
+            (phi, s.phi, calibration[2], &mut phi_rad),
+        ] {
+            let v = cal.gain * value + cal.offset + tr.noise_sigma * normal(&mut rng);
+            out.push(quantise(v, tr, s.bits));
+        }
+    }
+    Ok(RigLog {
+        truth: RigTruth {
+            serial: config.serial.clone(),
+            seed: config.seed,
+            mismatch: config.mismatch,
+            factors,
+            r_slope_m3_s_pa: params_low.r_slope_m3_s_pa,
+            params_low,
+            params_high,
+            margin_shift,
+            k_load_m2: k_load,
+            steps,
+            shaft_speed_rpm,
+            sample_rate_hz: fs,
+            duration_s,
+            calibration,
+            sensors: config.sensors,
+            ripple: config.ripple,
+        },
+        time_s,
+        ps_pa,
+        pcp_pa,
+        phi_rad,
+    })
+}
+
+/// Clip to the transducer's range and round to the DAQ's levels.
+fn quantise(v: f64, tr: Transducer, bits: u32) -> f64 {
+    let levels = f64::from((1u32 << bits) - 1);
+    let lsb = (tr.max - tr.min) / levels;
+    let code = ((v - tr.min) / lsb).round().clamp(0.0, levels);
+    tr.min + code * lsb
+}
+
+impl RigLog {
+    /// The log as the DAQ writes it: a short preamble, a header with units, one row per sample.
+    pub fn to_csv(&self, dialect: DaqDialect, unit: PressureUnit) -> String {
+        let (sep, comma) = match dialect {
+            DaqDialect::Comma => (',', false),
+            DaqDialect::SemicolonDecimalComma => (';', true),
+            DaqDialect::Tab => ('\t', false),
+        };
+        let u = match unit {
+            PressureUnit::Psi => "psi",
+            PressureUnit::Bar => "bar",
+            PressureUnit::Mpa => "MPa",
+        };
+        let header = match dialect {
+            DaqDialect::Comma => format!("Time [s],Ps [{u}],Pcp [{u}],Swash angle [deg]"),
+            DaqDialect::SemicolonDecimalComma => format!(
+                "time_s;Pump pressure ({u});Control piston pressure ({u});Swashplate angle [°]"
+            ),
+            DaqDialect::Tab => format!("t [s]\tPs [{u}]\tPcp [{u}]\tswash_deg"),
+        };
+        let mut out = String::with_capacity(self.time_s.len() * 40 + 256);
+        let _ = writeln!(out, "# PumpWatch virtual test rig");
+        let _ = writeln!(out, "Serial: {}", self.truth.serial);
+        let _ = writeln!(out, "Sample rate: {} Hz", self.truth.sample_rate_hz);
+        let _ = writeln!(out, "{header}");
+        let k = unit.per_pa();
+        let d = unit.decimals();
+        let mut field = String::new();
+        let mut push = |out: &mut String, v: f64, decimals: usize, last: bool| {
+            field.clear();
+            let _ = write!(field, "{v:.decimals$}");
+            if comma {
+                out.extend(field.chars().map(|c| if c == '.' { ',' } else { c }));
+            } else {
+                out.push_str(&field);
+            }
+            out.push(if last { '\n' } else { sep });
+        };
+        for i in 0..self.time_s.len() {
+            push(&mut out, self.time_s[i], 6, false);
+            push(&mut out, self.ps_pa[i] * k, d, false);
+            push(&mut out, self.pcp_pa[i] * k, d, false);
+            push(&mut out, self.phi_rad[i].to_degrees(), 4, true);
+        }
+        out
+    }
+}
