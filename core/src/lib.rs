@@ -16,6 +16,7 @@
 //! | [`scenario`] | the load step test (feature `solver`) |
 //! | [`features`] | overshoot and rise time |
 //! | [`signal`] | Butterworth filters, zero-phase filtering, spectra |
+//! | [`log`] | reading DAQ test logs into SI channels |
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`steps`] | load steps in a log: detection, the onset rule, windows |
 //! | [`rig`] | the virtual test rig: labelled logs (feature `solver`) |
@@ -34,6 +35,7 @@ pub mod estimator;
 pub mod features;
 pub mod grid;
 pub mod linear;
+pub mod log;
 pub mod model;
 pub mod operating_point;
 pub mod params;

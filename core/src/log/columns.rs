@@ -1,0 +1,344 @@
+//! Which column is which channel, in which unit: the caller's mappings first, then the header
+//! guesses. Required channels must resolve cleanly; a recognised optional channel that does not
+//! (no unit, two candidates) is left out with a warning.
+
+use super::dialect::Sniffed;
+use super::error::MappingProblem;
+use super::names::{Guess, read_header};
+use super::units::{Quantity, Unit};
+use super::{
+    Channel, ColumnMapping, ColumnRef, LinearScale, LogError, LogErrorKind, ReadOptions, TimeColumn,
+};
+
+/// The time column to read.
+#[derive(Debug, Clone)]
+pub(crate) struct PlannedTime {
+    pub column: usize,
+    pub header: String,
+    /// Seconds per unit of the file's numbers.
+    pub gain: f64,
+}
+
+/// A channel to read: `si = raw · gain + offset`.
+#[derive(Debug, Clone)]
+pub(crate) struct Planned {
+    pub channel: Channel,
+    pub column: usize,
+    pub header: String,
+    pub unit: Unit,
+    pub scale: Option<LinearScale>,
+    pub gain: f64,
+    pub offset: f64,
+}
+
+/// What to read from the data rows.
+#[derive(Debug, Clone)]
+pub(crate) struct Plan {
+    pub time: Option<PlannedTime>,
+    /// In [`Channel::ALL`] order.
+    pub channels: Vec<Planned>,
+    /// Header width.
+    pub ncols: usize,
+}
+
+struct Column {
+    header: String,
+    guess: Option<Guess>,
+    unit_text: Option<String>,
+}
+
+/// Resolve the columns of `sniffed` under `options`.
+pub(crate) fn plan(
+    source: &str,
+    sniffed: &Sniffed,
+    options: &ReadOptions,
+    warnings: &mut Vec<String>,
+) -> Result<Plan, LogError> {
+    let header_line = sniffed.dialect.header_line;
+    let headers = &sniffed.headers;
+    let cols: Vec<Column> = headers
+        .iter()
+        .enumerate()
+        .map(|(i, h)| {
+            let info = read_header(h);
+            let from_row = sniffed
+                .units_row
+                .as_ref()
+                .and_then(|r| r.get(i))
+                .filter(|u| !u.is_empty() && u.as_str() != "-")
+                .cloned();
+            Column {
+                header: h.clone(),
+                guess: info.guess,
+                unit_text: info.unit_text.or(from_row),
+            }
+        })
+        .collect();
+    let at = |kind: LogErrorKind| LogError::new(source, kind).at_line(header_line);
+    let at_col = |kind: LogErrorKind, i: usize| {
+        at(kind).at_column(i, cols.get(i).map_or("", |c| c.header.as_str()))
+    };
+    let bad = |p: MappingProblem| LogError::new(source, LogErrorKind::BadMapping(Box::new(p)));
+    let describe = |i: usize| {
+        format!(
+            "column {} {:?}",
+            i + 1,
+            cols.get(i).map_or("", |c| c.header.as_str())
+        )
+    };
+
+    // The caller's mappings.
+    let mut mapped: Vec<(usize, &ColumnMapping)> = Vec::new();
+    for m in &options.mapping {
+        let i = resolve(&m.column, headers).map_err(bad)?;
+        if mapped.iter().any(|(j, _)| *j == i) {
+            return Err(bad(MappingProblem::SameColumnTwice {
+                column: describe(i),
+            }));
+        }
+        if let Some((j, _)) = mapped.iter().find(|(_, o)| o.channel == m.channel) {
+            return Err(bad(MappingProblem::SameChannelTwice {
+                channel: m.channel,
+                columns: vec![describe(*j), describe(i)],
+            }));
+        }
+        if let Some(s) = &m.scale
+            && s.affine().is_none()
+        {
+            return Err(bad(MappingProblem::BadScale {
+                raw_lo: s.raw_lo,
+                raw_hi: s.raw_hi,
+                value_lo: s.value_lo,
+                value_hi: s.value_hi,
+            }));
+        }
+        mapped.push((i, m));
+    }
+    let is_mapped = |i: usize| mapped.iter().any(|(j, _)| *j == i);
+
+    // Time.
+    let time = match &options.time_column {
+        TimeColumn::Ignore => None,
+        TimeColumn::Column { column, unit } => {
+            let i = resolve(column, headers).map_err(bad)?;
+            if is_mapped(i) {
+                return Err(bad(MappingProblem::SameColumnTwice {
+                    column: describe(i),
+                }));
+            }
+            Some(time_unit(i, *unit, &cols, warnings).map_err(|k| at_col(k, i))?)
+        }
+        TimeColumn::Auto => {
+            let found: Vec<usize> = (0..cols.len())
+                .filter(|&i| !is_mapped(i) && cols[i].guess == Some(Guess::Time))
+                .collect();
+            match found.as_slice() {
+                [] => None,
+                [i] => Some(time_unit(*i, None, &cols, warnings).map_err(|k| at_col(k, *i))?),
+                many => {
+                    return Err(at(LogErrorKind::AmbiguousTime {
+                        columns: many.iter().map(|&i| describe(i)).collect(),
+                    }));
+                }
+            }
+        }
+    };
+    let time_col = time.as_ref().map(|t| t.column);
+
+    // Channels.
+    let mut channels = Vec::new();
+    for channel in Channel::ALL {
+        let required = options.required.contains(&channel);
+        if let Some((i, m)) = mapped.iter().find(|(_, m)| m.channel == channel) {
+            let resolved = channel_unit(channel, m.unit, cols[*i].unit_text.as_deref(), m.scale)
+                .map_err(|k| at_col(k, *i))?;
+            for g in guessed(&cols, channel, &is_mapped, time_col) {
+                warnings.push(format!(
+                    "{} also looks like {}; the mapping's {} is used",
+                    describe(g),
+                    channel.description(),
+                    describe(*i)
+                ));
+            }
+            channels.push(planned(channel, *i, &cols, resolved, m.scale));
+            continue;
+        }
+        let found = guessed(&cols, channel, &is_mapped, time_col);
+        let i = match found.as_slice() {
+            [] if required => {
+                return Err(at(LogErrorKind::MissingChannel {
+                    channel,
+                    available: headers.clone(),
+                }));
+            }
+            [] => continue,
+            [i] => *i,
+            many if required => {
+                return Err(at(LogErrorKind::AmbiguousChannel {
+                    channel,
+                    columns: many.iter().map(|&i| describe(i)).collect(),
+                }));
+            }
+            many => {
+                let names: Vec<String> = many.iter().map(|&i| describe(i)).collect();
+                warnings.push(format!(
+                    "{} all look like {}; none is read (map the one to use)",
+                    names.join(" and "),
+                    channel.description()
+                ));
+                continue;
+            }
+        };
+        match channel_unit(channel, None, cols[i].unit_text.as_deref(), None) {
+            Ok(resolved) => channels.push(planned(channel, i, &cols, resolved, None)),
+            Err(kind) if required => return Err(at_col(kind, i)),
+            Err(kind) => warnings.push(format!("{}: {kind}; not read", describe(i))),
+        }
+    }
+    if channels.is_empty() {
+        return Err(at(LogErrorKind::NoChannels {
+            available: headers.clone(),
+        }));
+    }
+    Ok(Plan {
+        time,
+        channels,
+        ncols: headers.len(),
+    })
+}
+
+fn planned(
+    channel: Channel,
+    i: usize,
+    cols: &[Column],
+    (unit, gain, offset): (Unit, f64, f64),
+    scale: Option<LinearScale>,
+) -> Planned {
+    Planned {
+        channel,
+        column: i,
+        header: cols.get(i).map_or_else(String::new, |c| c.header.clone()),
+        unit,
+        scale,
+        gain,
+        offset,
+    }
+}
+
+/// Unmapped columns, other than the time column, whose header names `channel`.
+fn guessed(
+    cols: &[Column],
+    channel: Channel,
+    is_mapped: &dyn Fn(usize) -> bool,
+    time_col: Option<usize>,
+) -> Vec<usize> {
+    (0..cols.len())
+        .filter(|&i| {
+            !is_mapped(i) && Some(i) != time_col && cols[i].guess == Some(Guess::Channel(channel))
+        })
+        .collect()
+}
+
+/// The column a [`ColumnRef`] names.
+fn resolve(column: &ColumnRef, headers: &[String]) -> Result<usize, MappingProblem> {
+    match column {
+        ColumnRef::Index(i) if *i < headers.len() => Ok(*i),
+        ColumnRef::Index(i) => Err(MappingProblem::IndexOutOfRange {
+            index: *i,
+            columns: headers.len(),
+        }),
+        ColumnRef::Name(name) => {
+            let wanted = name.trim();
+            let exact: Vec<usize> = (0..headers.len())
+                .filter(|&i| headers[i] == wanted)
+                .collect();
+            let hits = if exact.is_empty() {
+                let lower = wanted.to_lowercase();
+                (0..headers.len())
+                    .filter(|&i| headers[i].to_lowercase() == lower)
+                    .collect()
+            } else {
+                exact
+            };
+            match hits.as_slice() {
+                [i] => Ok(*i),
+                [] => Err(MappingProblem::ColumnNotFound {
+                    name: name.clone(),
+                    available: headers.to_vec(),
+                }),
+                _ => Err(MappingProblem::ColumnNameNotUnique { name: name.clone() }),
+            }
+        }
+    }
+}
+
+/// The time column's unit: the option's, the header's, else seconds (with a warning).
+fn time_unit(
+    i: usize,
+    unit: Option<Unit>,
+    cols: &[Column],
+    warnings: &mut Vec<String>,
+) -> Result<PlannedTime, LogErrorKind> {
+    let col = cols.get(i);
+    let header = col.map_or_else(String::new, |c| c.header.clone());
+    let unit = match (unit, col.and_then(|c| c.unit_text.as_deref())) {
+        (Some(u), _) => u,
+        (None, Some(text)) => Unit::parse(text).ok_or_else(|| LogErrorKind::UnknownUnit {
+            unit: text.to_owned(),
+            quantity: Quantity::Time,
+        })?,
+        (None, None) => {
+            warnings.push(format!(
+                "time column {:?} has no unit; read as seconds",
+                header
+            ));
+            Unit::Seconds
+        }
+    };
+    if unit.quantity() != Quantity::Time {
+        return Err(LogErrorKind::UnitMismatch {
+            unit,
+            target: "the time column".into(),
+            expected: Quantity::Time,
+        });
+    }
+    Ok(PlannedTime {
+        column: i,
+        header,
+        gain: unit.to_si(1.0),
+    })
+}
+
+/// A channel's unit and `si = raw · gain + offset`.
+fn channel_unit(
+    channel: Channel,
+    unit: Option<Unit>,
+    unit_text: Option<&str>,
+    scale: Option<LinearScale>,
+) -> Result<(Unit, f64, f64), LogErrorKind> {
+    let quantity = channel.quantity();
+    let unit = match (unit, unit_text) {
+        (Some(u), _) => u,
+        (None, Some(text)) => Unit::parse(text).ok_or_else(|| LogErrorKind::UnknownUnit {
+            unit: text.to_owned(),
+            quantity,
+        })?,
+        (None, None) => return Err(LogErrorKind::MissingUnit { channel }),
+    };
+    if unit.is_raw() {
+        return Err(match scale {
+            None => LogErrorKind::NeedsScaling { unit, channel },
+            Some(_) => LogErrorKind::BadMapping(Box::new(MappingProblem::ScaleNeedsUnit)),
+        });
+    }
+    if unit.quantity() != quantity {
+        return Err(LogErrorKind::UnitMismatch {
+            unit,
+            target: channel.description().into(),
+            expected: quantity,
+        });
+    }
+    let (a, b) = unit.affine();
+    let (k, c) = scale.and_then(|s| s.affine()).unwrap_or((1.0, 0.0));
+    Ok((unit, a * k, a * c + b))
+}

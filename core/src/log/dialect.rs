@@ -1,0 +1,711 @@
+//! Sniffing a DAQ export: byte-order mark, line breaks, the delimiter, the decimal mark, the
+//! metadata preamble and the header line (with an optional units row under it).
+//!
+//! Only the first [`SNIFF_BYTES`] (at most [`SNIFF_LINES`] lines) are looked at; the data rows
+//! after them are read by [`super::body`].
+
+use super::LogErrorKind;
+use super::names::read_header;
+use super::number::{DecimalMark, looks_numeric, parse_number, trim};
+use super::units::Unit;
+use serde::{Deserialize, Serialize};
+
+/// How much of the file the sniffer reads, bytes.
+pub(crate) const SNIFF_BYTES: usize = 1 << 20;
+/// How many lines of it, at most.
+pub(crate) const SNIFF_LINES: usize = 2000;
+/// Delimiters tried, in order of preference when they explain the file equally well.
+const DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
+/// Data rows after the header that must look like data.
+const CONFIRM_ROWS: usize = 5;
+
+/// How a file was written, as sniffed.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dialect {
+    /// Field delimiter: `b','`, `b';'` or `b'\t'`.
+    pub delimiter: u8,
+    /// Numbers are written with a decimal comma (`3,5`); only with `;` or tab delimiters.
+    pub decimal_comma: bool,
+    /// Lines before the header (metadata, comments, blank lines).
+    pub preamble_lines: usize,
+    /// The header's line, 1-based.
+    pub header_line: usize,
+    /// A line of units under the header (`s;bar;bar;deg`), 1-based, if there is one.
+    #[serde(default)]
+    pub units_line: Option<usize>,
+    /// The file started with a UTF-8 byte-order mark.
+    #[serde(default)]
+    pub bom: bool,
+}
+
+/// One line of the sniffed window: `text` without its terminator, `next` where the next begins.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Line {
+    pub start: usize,
+    pub end: usize,
+    pub next: usize,
+}
+
+/// What the sniffer found.
+#[derive(Debug, Clone)]
+pub(crate) struct Sniffed {
+    pub dialect: Dialect,
+    /// Header fields as text (quotes removed), trailing empty fields dropped.
+    pub headers: Vec<String>,
+    /// The units row's fields, if any, as text.
+    pub units_row: Option<Vec<String>>,
+    /// Byte offset (into the text after the BOM) of the first line after the header/units row.
+    pub data_start: usize,
+    /// The decimal mark the sniffed data rows use (may be unknown: integers only).
+    pub mark: DecimalMark,
+    /// The preamble's key/value lines, with their 1-based line numbers.
+    pub preamble: Vec<(usize, String, String)>,
+    /// Mean length of the sniffed data rows in bytes (for reserving memory).
+    pub row_bytes: f64,
+}
+
+/// A sniffing failure, with the 1-based line it concerns.
+pub(crate) type SniffError = (LogErrorKind, Option<usize>);
+
+/// The text after a UTF-8 byte-order mark, and whether there was one.
+pub(crate) fn strip_bom(bytes: &[u8]) -> (&[u8], bool) {
+    match bytes.strip_prefix(b"\xEF\xBB\xBF") {
+        Some(rest) => (rest, true),
+        None => (bytes, false),
+    }
+}
+
+/// Reject what is plainly not a text export: UTF-16, NUL bytes.
+pub(crate) fn check_text(text: &[u8]) -> Result<(), LogErrorKind> {
+    if text.starts_with(b"\xFF\xFE") || text.starts_with(b"\xFE\xFF") {
+        return Err(LogErrorKind::NotText {
+            reason: "UTF-16 byte-order mark; save the export as UTF-8".into(),
+        });
+    }
+    let window = text.get(..SNIFF_BYTES).unwrap_or(text);
+    if let Some(at) = window.iter().position(|&b| b == 0) {
+        return Err(LogErrorKind::NotText {
+            reason: format!("a NUL byte at byte {at}"),
+        });
+    }
+    Ok(())
+}
+
+/// Split `window` into lines at `\n`, `\r\n` or a lone `\r`. A last line cut off by the window
+/// end (`complete == false`) is dropped.
+pub(crate) fn lines(window: &[u8], complete: bool, max_lines: usize) -> Vec<Line> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    let mut i = 0;
+    while i < window.len() && out.len() < max_lines {
+        match window.get(i) {
+            Some(b'\n') => {
+                out.push(Line {
+                    start,
+                    end: i,
+                    next: i + 1,
+                });
+                i += 1;
+                start = i;
+            }
+            Some(b'\r') => {
+                let next = if window.get(i + 1) == Some(&b'\n') {
+                    i + 2
+                } else {
+                    i + 1
+                };
+                out.push(Line {
+                    start,
+                    end: i,
+                    next,
+                });
+                i = next;
+                start = i;
+            }
+            _ => i += 1,
+        }
+    }
+    if complete && start < window.len() && out.len() < max_lines {
+        out.push(Line {
+            start,
+            end: window.len(),
+            next: window.len(),
+        });
+    }
+    out
+}
+
+/// The 1-based line of byte `offset`, counting line breaks as [`lines`] does.
+pub(crate) fn line_at(text: &[u8], offset: usize) -> usize {
+    let head = text.get(..offset).unwrap_or(text);
+    let mut n: usize = 1;
+    let mut prev_cr = false;
+    for &b in head {
+        match b {
+            b'\n' if prev_cr => {}
+            b'\n' | b'\r' => n = n.saturating_add(1),
+            _ => {}
+        }
+        prev_cr = b == b'\r';
+    }
+    n
+}
+
+/// The fields of one line (quotes removed, `""` inside quotes is one quote), at most `cap`;
+/// and how many fields the line has in all.
+pub(crate) fn split_fields(line: &[u8], delim: u8, cap: usize) -> (Vec<Vec<u8>>, usize) {
+    let mut fields = Vec::new();
+    let mut count = 0usize;
+    let mut field = Vec::new();
+    let mut in_quotes = false;
+    let mut at_start = true;
+    let mut i = 0;
+    while let Some(&b) = line.get(i) {
+        if in_quotes {
+            if b == b'"' {
+                if line.get(i + 1) == Some(&b'"') {
+                    field.push(b'"');
+                    i += 1;
+                } else {
+                    in_quotes = false;
+                }
+            } else {
+                field.push(b);
+            }
+        } else if b == delim {
+            count += 1;
+            if fields.len() < cap {
+                fields.push(std::mem::take(&mut field));
+            } else {
+                field.clear();
+            }
+            at_start = true;
+            i += 1;
+            continue;
+        } else if b == b'"' && at_start && trim(&field).is_empty() {
+            field.clear();
+            in_quotes = true;
+        } else {
+            field.push(b);
+        }
+        at_start = false;
+        i += 1;
+    }
+    count += 1;
+    if fields.len() < cap {
+        fields.push(field);
+    }
+    (fields, count)
+}
+
+/// Header text: UTF-8, or Latin-1 (Windows DAQ software writes `°` as the byte 0xB0).
+pub(crate) fn decode(field: &[u8]) -> String {
+    let t = trim(field);
+    match std::str::from_utf8(t) {
+        Ok(s) => s.to_owned(),
+        Err(_) => t.iter().map(|&b| char::from(b)).collect(),
+    }
+}
+
+/// A line's shape under one delimiter.
+#[derive(Debug, Clone, Copy, Default)]
+struct Shape {
+    /// Fields without the trailing empty ones.
+    fields: usize,
+    /// All fields.
+    raw_fields: usize,
+    nonempty: usize,
+    numeric: usize,
+    units: usize,
+}
+
+impl Shape {
+    fn of(line: &[u8], delim: u8, cap: usize) -> Shape {
+        let (fields, raw_fields) = split_fields(line, delim, cap);
+        let comma_ok = delim != b',';
+        let mut s = Shape {
+            raw_fields,
+            ..Shape::default()
+        };
+        for (i, f) in fields.iter().enumerate() {
+            let t = trim(f);
+            if t.is_empty() {
+                continue;
+            }
+            s.fields = i + 1;
+            s.nonempty += 1;
+            if looks_numeric(t, comma_ok) {
+                s.numeric += 1;
+            } else if is_unit_cell(t) {
+                s.units += 1;
+            }
+        }
+        if raw_fields > fields.len() {
+            // Past the cap: the count is all that matters (the header is too wide anyway).
+            s.fields = raw_fields;
+        }
+        s
+    }
+
+    fn is_blank(&self) -> bool {
+        self.nonempty == 0
+    }
+
+    /// Mostly words.
+    fn is_header(&self) -> bool {
+        self.nonempty > 0 && self.numeric * 2 < self.nonempty
+    }
+
+    /// More numbers than words, in as many fields as `header` has.
+    fn is_data_for(&self, header: &Shape) -> bool {
+        self.numeric * 2 > self.nonempty
+            && self.fields <= header.fields
+            && header.fields <= self.raw_fields
+    }
+
+    /// Only units (and `-`) in at most as many fields as `header` has.
+    fn is_units_for(&self, header: &Shape) -> bool {
+        self.units >= 1
+            && self.numeric == 0
+            && self.fields <= header.fields
+            && self.units * 2 >= self.nonempty
+    }
+}
+
+fn is_unit_cell(t: &[u8]) -> bool {
+    let s = decode(t);
+    s == "-" || Unit::parse(&s).is_some()
+}
+
+/// A header candidate under one delimiter.
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    delimiter: u8,
+    header: usize,
+    units: Option<usize>,
+    /// The first data line (index into the lines), or `lines.len()` when there is none.
+    data: usize,
+    fields: usize,
+}
+
+/// Find the header under `delim`: the first line that is mostly words and is followed (after an
+/// optional units row and blank lines) by data rows of its width: [`CONFIRM_ROWS`] of them, or
+/// fewer that end the file or end in a line that is not another header (a short key/value table
+/// in a preamble ends in the real header).
+fn find_header(text: &[u8], lines: &[Line], delim: u8, cap: usize) -> Option<Found> {
+    let shapes: Vec<Shape> = lines
+        .iter()
+        .map(|l| Shape::of(text.get(l.start..l.end).unwrap_or(&[]), delim, cap))
+        .collect();
+    let next_nonblank = |from: usize| (from..shapes.len()).find(|&j| !shapes[j].is_blank());
+    for (i, h) in shapes.iter().enumerate() {
+        if !h.is_header() {
+            continue;
+        }
+        let Some(mut j) = next_nonblank(i + 1) else {
+            continue;
+        };
+        let mut units = None;
+        if shapes[j].is_units_for(h) {
+            units = Some(j);
+            match next_nonblank(j + 1) {
+                Some(k) => j = k,
+                None => continue,
+            }
+        }
+        let mut confirmed = 0;
+        let mut k = Some(j);
+        while let Some(r) = k {
+            if confirmed == CONFIRM_ROWS || !shapes[r].is_data_for(h) {
+                break;
+            }
+            confirmed += 1;
+            k = next_nonblank(r + 1);
+        }
+        let enough = confirmed == CONFIRM_ROWS || k.is_none_or(|r| !shapes[r].is_header());
+        if confirmed >= 1 && enough {
+            return Some(Found {
+                delimiter: delim,
+                header: i,
+                units,
+                data: j,
+                fields: h.fields,
+            });
+        }
+    }
+    None
+}
+
+/// Sniff the dialect, preamble and header of `text` (after the BOM).
+pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffed, SniffError> {
+    let complete = text.len() <= SNIFF_BYTES;
+    let window = text.get(..SNIFF_BYTES).unwrap_or(text);
+    let lines = lines(window, complete, SNIFF_LINES);
+    let cap = max_columns.saturating_add(1);
+
+    // Excel's `sep=;` first line fixes the delimiter.
+    let forced = lines.first().and_then(|l| {
+        let first = trim(text.get(l.start..l.end)?);
+        match first.strip_prefix(b"sep=")? {
+            [d] if DELIMITERS.contains(d) => Some(*d),
+            _ => None,
+        }
+    });
+    let candidates: Vec<u8> = forced.map_or_else(|| DELIMITERS.to_vec(), |d| vec![d]);
+    let mut best: Option<Found> = None;
+    for &d in &candidates {
+        if let Some(f) = find_header(text, &lines, d, cap) {
+            let better = match best {
+                None => true,
+                Some(b) => f.fields > b.fields || (f.fields == b.fields && f.header < b.header),
+            };
+            if better {
+                best = Some(f);
+            }
+        }
+    }
+    let found = match best {
+        Some(f) => f,
+        None => header_only(text, &lines, complete, &candidates, cap).ok_or((
+            LogErrorKind::NoHeader {
+                lines_scanned: lines.len(),
+            },
+            None,
+        ))?,
+    };
+
+    let header_line = lines.get(found.header).copied().unwrap_or(Line {
+        start: 0,
+        end: 0,
+        next: 0,
+    });
+    let (fields, count) = split_fields(
+        text.get(header_line.start..header_line.end).unwrap_or(&[]),
+        found.delimiter,
+        cap,
+    );
+    let mut headers: Vec<String> = fields.iter().map(|f| decode(f)).collect();
+    while headers.last().is_some_and(|h| h.is_empty()) {
+        headers.pop();
+    }
+    let width = if count > fields.len() {
+        count
+    } else {
+        headers.len()
+    };
+    if width > max_columns {
+        return Err((
+            LogErrorKind::TooManyColumns {
+                found: width,
+                max_columns,
+            },
+            Some(found.header + 1),
+        ));
+    }
+
+    let units_row = found.units.and_then(|u| lines.get(u)).map(|l| {
+        let (f, _) = split_fields(
+            text.get(l.start..l.end).unwrap_or(&[]),
+            found.delimiter,
+            cap,
+        );
+        f.iter().map(|x| decode(x)).collect::<Vec<String>>()
+    });
+    let after_header = found.units.unwrap_or(found.header);
+    let data_start = lines.get(after_header).map_or(text.len(), |l| l.next);
+
+    // The decimal mark and the mean row length from the sniffed data rows.
+    let mut mark = if found.delimiter == b',' {
+        DecimalMark::Point
+    } else {
+        DecimalMark::Unknown
+    };
+    let (mut points, mut commas) = (0usize, 0usize);
+    let (mut row_bytes, mut rows) = (0usize, 0usize);
+    for l in lines.iter().skip(found.data).take(200) {
+        let line = text.get(l.start..l.end).unwrap_or(&[]);
+        row_bytes += l.next - l.start;
+        rows += 1;
+        if mark == DecimalMark::Point {
+            continue;
+        }
+        let (fields, _) = split_fields(line, found.delimiter, cap);
+        for f in &fields {
+            let mut m = DecimalMark::Unknown;
+            if parse_number(f, &mut m).is_ok() {
+                match m {
+                    DecimalMark::Point => points += 1,
+                    DecimalMark::Comma => commas += 1,
+                    DecimalMark::Unknown => {}
+                }
+            }
+        }
+    }
+    if mark == DecimalMark::Unknown && (points > 0 || commas > 0) {
+        mark = if commas > points {
+            DecimalMark::Comma
+        } else {
+            DecimalMark::Point
+        };
+    }
+
+    let preamble = lines
+        .iter()
+        .take(found.header)
+        .enumerate()
+        .filter_map(|(i, l)| {
+            let (key, value) = key_value(text.get(l.start..l.end)?)?;
+            Some((i + 1, key, value))
+        })
+        .collect();
+
+    Ok(Sniffed {
+        dialect: Dialect {
+            delimiter: found.delimiter,
+            decimal_comma: mark == DecimalMark::Comma,
+            preamble_lines: found.header,
+            header_line: found.header + 1,
+            units_line: found.units.map(|u| u + 1),
+            bom,
+        },
+        headers,
+        units_row,
+        data_start,
+        mark,
+        preamble,
+        row_bytes: if rows > 0 {
+            row_bytes as f64 / rows as f64
+        } else {
+            16.0
+        },
+    })
+}
+
+/// A file that ends with its header (no data rows): the last non-blank line, if it is words.
+fn header_only(
+    text: &[u8],
+    lines: &[Line],
+    complete: bool,
+    candidates: &[u8],
+    cap: usize,
+) -> Option<Found> {
+    if !complete {
+        return None;
+    }
+    let (i, l) = lines
+        .iter()
+        .enumerate()
+        .rev()
+        .find(|(_, l)| !trim(text.get(l.start..l.end).unwrap_or(&[])).is_empty())?;
+    let line = text.get(l.start..l.end)?;
+    let mut best: Option<Found> = None;
+    for &d in candidates {
+        let s = Shape::of(line, d, cap);
+        if s.is_header() && s.nonempty == s.fields && best.is_none_or(|b| s.fields > b.fields) {
+            best = Some(Found {
+                delimiter: d,
+                header: i,
+                units: None,
+                data: lines.len(),
+                fields: s.fields,
+            });
+        }
+    }
+    // Only when it names something the reader knows: a sentence is not a header.
+    let found = best?;
+    let (fields, _) = split_fields(line, found.delimiter, cap);
+    fields
+        .iter()
+        .any(|f| read_header(&decode(f)).guess.is_some())
+        .then_some(found)
+}
+
+/// A preamble line as key and value: `Serial: 165`, `# rate=10 kHz`, `Date;2026-11-03`,
+/// `Operator,J. Smith`. Comment marks (`#`, `%`, `//`) and quotes are dropped; a line without a
+/// separator is a key with an empty value. Blank lines and Excel's `sep=` give nothing.
+pub(crate) fn key_value(line: &[u8]) -> Option<(String, String)> {
+    let text = decode(line);
+    let mut t = text.trim();
+    for mark in ["//", "#", "%"] {
+        t = t.trim_start_matches(mark).trim_start();
+    }
+    if t.is_empty() || t.starts_with("sep=") {
+        return None;
+    }
+    let sep = t.find([':', '=', ';', ',', '\t']);
+    let (key, value) = match sep {
+        Some(i) => (t.get(..i).unwrap_or(""), t.get(i + 1..).unwrap_or("")),
+        None => (t, ""),
+    };
+    let clean = |s: &str| {
+        s.trim()
+            .trim_matches(|c| c == ';' || c == ',' || c == '\t')
+            .trim()
+            .trim_matches('"')
+            .trim()
+            .to_owned()
+    };
+    let key = clean(key);
+    if key.is_empty() {
+        return None;
+    }
+    Some((key, clean(value)))
+}
+
+/// The sample rate a preamble line gives, Hz: `Sample rate: 10000 Hz`, `rate=10 kHz`,
+/// `Sampling interval: 0.1 ms`, `Sample rate [Hz];10000`. `None` when the key is not about the
+/// sample rate; `Some(Err(text))` when it is but the value is not a usable rate.
+pub(crate) fn preamble_rate(key: &str, value: &str) -> Option<Result<f64, String>> {
+    let (name, key_unit) = match key.find(['[', '(']) {
+        Some(i) => (
+            key.get(..i).unwrap_or(key),
+            key.get(i..)
+                .map(|u| u.trim_matches(|c| "[]() ".contains(c))),
+        ),
+        None => (key, None),
+    };
+    let compact: String = name
+        .chars()
+        .filter(|c| c.is_alphanumeric())
+        .flat_map(char::to_lowercase)
+        .collect();
+    const RATE: [&str; 14] = [
+        "samplerate",
+        "samplingrate",
+        "rate",
+        "fs",
+        "samplingfrequency",
+        "samplefrequency",
+        "scanrate",
+        "acquisitionrate",
+        "samplespersecond",
+        "samplerateperchannel",
+        "srate",
+        "frequency",
+        "samplingfreq",
+        "samplefreq",
+    ];
+    const INTERVAL: [&str; 10] = [
+        "samplinginterval",
+        "sampleinterval",
+        "interval",
+        "dt",
+        "timestep",
+        "sampleperiod",
+        "samplingperiod",
+        "deltat",
+        "timeinterval",
+        "sampletime",
+    ];
+    let is_rate = RATE.contains(&compact.as_str());
+    let is_interval = INTERVAL.contains(&compact.as_str());
+    if !is_rate && !is_interval {
+        return None;
+    }
+    let bad = || Err(format!("{key}: {value}"));
+    let spaced = value.replace([';', '\t'], " ");
+    let mut parts = spaced.split_whitespace();
+    let Some(number) = parts.next() else {
+        return Some(bad());
+    };
+    // `10kHz`: the number and unit written together.
+    let split = number
+        .find(|c: char| c.is_alphabetic() && c != 'e' && c != 'E')
+        .unwrap_or(number.len());
+    let (digits, glued) = number.split_at(split);
+    let mut mark = DecimalMark::Unknown;
+    let Ok(v) = parse_number(digits.as_bytes(), &mut mark) else {
+        return Some(bad());
+    };
+    let unit_text: String = if glued.is_empty() {
+        parts.collect::<Vec<_>>().join("")
+    } else {
+        glued.to_owned()
+    };
+    let unit_text = if unit_text.is_empty() {
+        key_unit.unwrap_or("").to_owned()
+    } else {
+        unit_text
+    };
+    let unit = unit_text.to_lowercase();
+    let hz = match unit.as_str() {
+        "" if is_rate => Some(v),
+        "" => Some(1.0 / v),
+        "hz" | "s/s" | "sa/s" | "sps" | "samples/s" | "1/s" | "/s" | "samples/sec" => Some(v),
+        "khz" | "ks/s" | "ksa/s" | "ksps" => Some(v * 1e3),
+        "mhz" | "ms/s" | "msps" => Some(v * 1e6),
+        "s" | "sec" => Some(1.0 / v),
+        "ms" | "msec" => Some(1e3 / v),
+        "us" | "µs" | "μs" | "usec" => Some(1e6 / v),
+        _ => None,
+    };
+    match hz {
+        Some(r) if r.is_finite() && r > 0.0 => Some(Ok(r)),
+        _ => Some(bad()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_breaks() {
+        let t = b"a\r\nb\rc\nd";
+        let ls = lines(t, true, 100);
+        assert_eq!(ls.len(), 4);
+        assert_eq!(&t[ls[1].start..ls[1].end], b"b");
+        assert_eq!(line_at(t, ls[3].start), 4);
+        assert_eq!(line_at(t, 0), 1);
+        assert_eq!(lines(b"a\nb", false, 100).len(), 1, "cut-off line dropped");
+    }
+
+    #[test]
+    fn fields() {
+        let (f, n) = split_fields(b"\"Ps [psi]\",\"a \"\"q\"\"\",x", b',', 10);
+        assert_eq!(n, 3);
+        assert_eq!(f[0], b"Ps [psi]");
+        assert_eq!(f[1], b"a \"q\"");
+        let (f, n) = split_fields(b"a,b,c,d", b',', 2);
+        assert_eq!((f.len(), n), (2, 4));
+        assert_eq!(decode(b"Temp [\xB0C]"), "Temp [°C]");
+    }
+
+    #[test]
+    fn key_values() {
+        let kv = |s: &str| key_value(s.as_bytes());
+        assert_eq!(kv("Serial: 165"), Some(("Serial".into(), "165".into())));
+        assert_eq!(kv("# rate=10 kHz"), Some(("rate".into(), "10 kHz".into())));
+        assert_eq!(
+            kv("Date;2026-11-03;;"),
+            Some(("Date".into(), "2026-11-03".into()))
+        );
+        assert_eq!(
+            kv("Operator,J. Smith"),
+            Some(("Operator".into(), "J. Smith".into()))
+        );
+        assert_eq!(
+            kv("Start: 10:22:01"),
+            Some(("Start".into(), "10:22:01".into()))
+        );
+        assert_eq!(kv("  "), None);
+    }
+
+    #[test]
+    fn rates() {
+        assert_eq!(preamble_rate("Sample rate", "10000 Hz"), Some(Ok(10000.0)));
+        assert_eq!(preamble_rate("rate", "10 kHz"), Some(Ok(10000.0)));
+        assert_eq!(preamble_rate("rate", "10kHz"), Some(Ok(10000.0)));
+        assert_eq!(
+            preamble_rate("Sampling interval", "0.1 ms"),
+            Some(Ok(10000.0))
+        );
+        assert_eq!(preamble_rate("Sample rate [Hz]", "2500"), Some(Ok(2500.0)));
+        assert_eq!(preamble_rate("Samplerate", "2,5 kHz"), Some(Ok(2500.0)));
+        assert_eq!(preamble_rate("dt", "0.001"), Some(Ok(1000.0)));
+        assert!(matches!(preamble_rate("Sample rate", "fast"), Some(Err(_))));
+        assert!(matches!(preamble_rate("Sample rate", "0 Hz"), Some(Err(_))));
+        assert_eq!(preamble_rate("Serial", "165"), None);
+    }
+}

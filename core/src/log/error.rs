@@ -1,0 +1,356 @@
+//! Why a log was rejected, and where: every [`LogError`] names the source, the 1-based line and
+//! column where there is one, the column's header, and what was expected.
+
+use super::Channel;
+use super::units::{Quantity, Unit};
+use std::fmt;
+
+/// A rejected log: where and what. Displays like
+/// `pump165.csv:12:3 (column "Ps [psi]"): expected a number, found "abc"`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogError {
+    /// The file name the caller gave.
+    pub source: String,
+    /// 1-based line of the file (counting every line: preamble, header, blank lines).
+    pub line: Option<usize>,
+    /// 1-based column (field) number.
+    pub column: Option<usize>,
+    /// The column's header as written.
+    pub column_name: Option<String>,
+    /// What is wrong.
+    pub kind: LogErrorKind,
+}
+
+impl LogError {
+    pub(crate) fn new(source: &str, kind: LogErrorKind) -> Self {
+        Self {
+            source: source.to_owned(),
+            line: None,
+            column: None,
+            column_name: None,
+            kind,
+        }
+    }
+
+    pub(crate) fn at_line(mut self, line: usize) -> Self {
+        self.line = Some(line);
+        self
+    }
+
+    /// `index` is 0-based; stored 1-based.
+    pub(crate) fn at_column(mut self, index: usize, name: &str) -> Self {
+        self.column = Some(index.saturating_add(1));
+        self.column_name = Some(name.to_owned());
+        self
+    }
+}
+
+impl fmt::Display for LogError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.source)?;
+        if let Some(line) = self.line {
+            write!(f, ":{line}")?;
+            if let Some(column) = self.column {
+                write!(f, ":{column}")?;
+            }
+        }
+        match (&self.column_name, self.column) {
+            (Some(name), Some(column)) if self.line.is_none() => {
+                write!(f, " (column {column} {name:?})")?
+            }
+            (Some(name), _) => write!(f, " (column {name:?})")?,
+            (None, Some(column)) if self.line.is_none() => write!(f, " (column {column})")?,
+            _ => {}
+        }
+        write!(f, ": {}", self.kind)
+    }
+}
+
+impl std::error::Error for LogError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.kind)
+    }
+}
+
+/// What is wrong with a log. Each message says what was expected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LogErrorKind {
+    /// No bytes, or only whitespace.
+    #[error("the file is empty; expected a header line of column names and rows of numbers")]
+    Empty,
+    /// Binary data or a text encoding the reader does not read.
+    #[error("not a text file ({reason}); expected a CSV or text export in UTF-8 or ASCII")]
+    NotText { reason: String },
+    /// Over [`Limits::max_bytes`](super::Limits::max_bytes).
+    #[error("the file has {bytes} bytes, more than the limit of {max_bytes}")]
+    TooLarge { bytes: usize, max_bytes: usize },
+    /// Over [`Limits::max_rows`](super::Limits::max_rows).
+    #[error("more than {max_rows} data rows, the limit; expected a shorter log")]
+    TooManyRows { max_rows: usize },
+    /// Over [`Limits::max_columns`](super::Limits::max_columns).
+    #[error("the header has {found} columns, more than the limit of {max_columns}")]
+    TooManyColumns { found: usize, max_columns: usize },
+    /// No line of column names followed by rows of numbers.
+    #[error(
+        "no header found in the first {lines_scanned} lines; expected a line of column names \
+         (e.g. \"Time [s],Ps [psi],Pcp [psi],Swash [deg]\") followed by rows of numbers"
+    )]
+    NoHeader { lines_scanned: usize },
+    /// A field of a column that is read is not a number.
+    #[error("expected {}, found {}", expected_number(.decimal_comma), quoted(.found))]
+    NotANumber { found: String, decimal_comma: bool },
+    /// NaN or an infinity (also a number too large for f64, like `1e999`).
+    #[error("expected a finite number, found {}", quoted(.found))]
+    NonFinite { found: String },
+    /// A row with fewer fields than the header (or extra fields that are not empty).
+    #[error("expected {expected} fields like the header, found {found}")]
+    RaggedRow { expected: usize, found: usize },
+    /// A required channel has no column.
+    #[error(
+        "no column for {}: expected a header like {} or a mapping; the columns are {}",
+        .channel.description(), .channel.example_headers(), list(.available)
+    )]
+    MissingChannel {
+        channel: Channel,
+        available: Vec<String>,
+    },
+    /// Nothing in the header is a channel the reader knows.
+    #[error(
+        "no column recognised; expected headers like \"Ps [psi]\", \"Pcp [bar]\", \"Swash [deg]\" \
+         or a mapping; the columns are {}",
+        list(.available)
+    )]
+    NoChannels { available: Vec<String> },
+    /// Two columns look like the same required channel.
+    #[error(
+        "{} columns hold {}: {}; expected one (map the one to use)",
+        .columns.len(), .channel.description(), .columns.join(" and ")
+    )]
+    AmbiguousChannel {
+        channel: Channel,
+        /// The columns, as `column 2 "Ps [psi]"`.
+        columns: Vec<String>,
+    },
+    /// Two columns look like time.
+    #[error(
+        "{} time columns: {}; expected one (set time_column in the options)",
+        .columns.len(), .columns.join(" and ")
+    )]
+    AmbiguousTime { columns: Vec<String> },
+    /// A unit the reader does not know.
+    #[error(
+        "unknown unit {} for {}; expected one of {}",
+        quoted(.unit), .quantity.with_article(), .quantity.units()
+    )]
+    UnknownUnit { unit: String, quantity: Quantity },
+    /// A channel whose header carries no unit (the reader does not guess one).
+    #[error(
+        "no unit for {}: give one in the header (e.g. {}) or in the mapping",
+        .channel.description(), .channel.example_headers()
+    )]
+    MissingUnit { channel: Channel },
+    /// A unit of another quantity, e.g. °C for a pressure.
+    #[error(
+        "{unit} is {} unit, but {target} is {}; expected one of {}",
+        .unit.quantity().with_article(), .expected.with_article(), .expected.units()
+    )]
+    UnitMismatch {
+        unit: Unit,
+        target: String,
+        expected: Quantity,
+    },
+    /// Volts, mA or counts without a [`LinearScale`](super::LinearScale).
+    #[error(
+        "{unit} is a raw reading: {} needs a linear scale in the mapping \
+         (e.g. 0–5 V for 0–5000 psi)",
+        .channel.description()
+    )]
+    NeedsScaling { unit: Unit, channel: Channel },
+    /// No time column and no sample rate anywhere.
+    #[error(
+        "no time column and no sample rate; expected a time column (e.g. \"Time [s]\"), \
+         a preamble line like \"Sample rate: 10000 Hz\", or a sample rate in the options"
+    )]
+    NoSampleRate,
+    /// A sample rate that is not a positive, finite frequency.
+    #[error(
+        "sample rate {} is not usable; expected a positive frequency such as \"10 kHz\" \
+         or an interval such as \"0.1 ms\"",
+        quoted(.found)
+    )]
+    BadSampleRate { found: String },
+    /// Below [`ReadOptions::min_sample_rate_hz`](super::ReadOptions::min_sample_rate_hz).
+    #[error(
+        "sample rate {} Hz is too low; expected at least {} Hz ({reason})",
+        num(.rate_hz), num(.needed_hz)
+    )]
+    SampleRateTooLow {
+        rate_hz: f64,
+        needed_hz: f64,
+        reason: String,
+    },
+    /// A time earlier than the row before.
+    #[error(
+        "time goes back from {} s to {} s; expected strictly increasing time",
+        num(.previous), num(.this)
+    )]
+    TimeNotIncreasing { previous: f64, this: f64 },
+    /// The same time as the row before.
+    #[error(
+        "time {} s repeats the previous row's; expected strictly increasing time (printed with \
+         too few digits? set time_column to \"ignore\" and give the sample rate)",
+        num(.time)
+    )]
+    DuplicateTime { time: f64 },
+    /// A step in time of more than two sample intervals: dropped samples.
+    #[error(
+        "a gap of {} s before this row, {} sample intervals of {} s: samples were dropped; \
+         expected uniform sampling (no step longer than 2 intervals)",
+        num(.gap_s), num(&(.gap_s / .interval_s)), num(.interval_s)
+    )]
+    TimeGap { gap_s: f64, interval_s: f64 },
+    /// Fewer rows than [`ReadOptions::min_samples`](super::ReadOptions::min_samples).
+    #[error("{got} samples; expected at least {needed}")]
+    TooFewSamples { got: usize, needed: usize },
+    /// A mapping that does not fit the file.
+    #[error("bad mapping: {0}")]
+    BadMapping(Box<MappingProblem>),
+}
+
+/// What is wrong with a [`ColumnMapping`](super::ColumnMapping) or the time column option.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MappingProblem {
+    /// No header equals the name.
+    #[error("no column named {}; expected one of {}", quoted(.name), list(.available))]
+    ColumnNotFound {
+        name: String,
+        available: Vec<String>,
+    },
+    /// Several headers equal the name.
+    #[error("{} names more than one column; map it by index (0-based) instead", quoted(.name))]
+    ColumnNameNotUnique { name: String },
+    /// An index past the last column.
+    #[error("column index {index} (0-based) is past the last column; the file has {columns}")]
+    IndexOutOfRange { index: usize, columns: usize },
+    /// Two mappings (or a mapping and the time column) for one column.
+    #[error("{column} is mapped twice; expected one mapping per column")]
+    SameColumnTwice { column: String },
+    /// Two mappings for one channel.
+    #[error("{} is mapped twice ({}); expected one", .channel.description(), .columns.join(" and "))]
+    SameChannelTwice {
+        channel: Channel,
+        columns: Vec<String>,
+    },
+    /// A scale that does not define a line.
+    #[error(
+        "the linear scale {raw_lo}..{raw_hi} → {value_lo}..{value_hi} is not usable; expected \
+         finite values and raw_lo ≠ raw_hi"
+    )]
+    BadScale {
+        raw_lo: f64,
+        raw_hi: f64,
+        value_lo: f64,
+        value_hi: f64,
+    },
+    /// A scale on a raw column without the unit of what it gives.
+    #[error(
+        "a linear scale needs the unit of the values it gives (e.g. \"psi\" for a 0–5 V = \
+         0–5000 psi transducer); set unit in the mapping"
+    )]
+    ScaleNeedsUnit,
+}
+
+fn expected_number(decimal_comma: &bool) -> &'static str {
+    if *decimal_comma {
+        "a number with a decimal comma (like the rest of the file)"
+    } else {
+        "a number with a decimal point"
+    }
+}
+
+/// A field's text for a message: quoted, escaped, at most 40 characters.
+pub(crate) fn quoted(text: &str) -> String {
+    if text.is_empty() {
+        return "an empty field".to_owned();
+    }
+    let mut short: String = text.chars().take(40).collect();
+    if short.len() < text.len() {
+        short.push('…');
+    }
+    format!("{short:?}")
+}
+
+/// Column names for a message: `"t", "Ps [psi]"` (at most 20, then how many more).
+pub(crate) fn list(names: &[String]) -> String {
+    if names.is_empty() {
+        return "none".to_owned();
+    }
+    let mut out: Vec<String> = names.iter().take(20).map(|n| format!("{n:?}")).collect();
+    if names.len() > 20 {
+        out.push(format!("and {} more", names.len() - 20));
+    }
+    out.join(", ")
+}
+
+/// A number for a message, with at most 6 significant digits.
+pub(crate) fn num(x: &f64) -> String {
+    let x = *x;
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let magnitude = x.abs().log10().floor();
+    if !(-5.0..=9.0).contains(&magnitude) {
+        let s = format!("{x:.5e}");
+        return match s.split_once('e') {
+            Some((m, e)) => format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.')),
+            None => s,
+        };
+    }
+    let decimals = (5.0 - magnitude).max(0.0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_for_messages() {
+        assert_eq!(num(&0.005000000000000001), "0.005");
+        assert_eq!(num(&10000.0), "10000");
+        assert_eq!(num(&(1.0 / 3.0)), "0.333333");
+        assert_eq!(num(&0.0001), "0.0001");
+        assert_eq!(num(&1.5e-7), "1.5e-7");
+        assert_eq!(num(&2.0e12), "2e12");
+        assert_eq!(num(&f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn places() {
+        let e = LogError::new(
+            "a.csv",
+            LogErrorKind::NotANumber {
+                found: "abc".into(),
+                decimal_comma: false,
+            },
+        )
+        .at_line(12)
+        .at_column(2, "Ps [psi]");
+        assert_eq!(
+            e.to_string(),
+            "a.csv:12:3 (column \"Ps [psi]\"): expected a number with a decimal point, found \"abc\""
+        );
+        let e = LogError::new("a.csv", LogErrorKind::NoSampleRate);
+        assert!(e.to_string().starts_with("a.csv: no time column"));
+        let e = LogError::new("a.csv", LogErrorKind::Empty).at_column(0, "t");
+        assert!(e.to_string().starts_with("a.csv (column 1 \"t\"): "));
+        assert_eq!(quoted(&"x".repeat(50)).chars().count(), 43);
+    }
+}

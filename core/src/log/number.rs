@@ -1,0 +1,247 @@
+//! Numbers from the bytes of one field, without allocating: a fast path for plain decimals
+//! (`-12.345`, `3,5`) that is exact (Clinger's fast path), the standard library for the rest.
+
+/// The decimal mark of a file. `Unknown` until the first number with a fraction decides it
+/// (only in `;` and tab files: with `,` as delimiter it is always a point).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum DecimalMark {
+    Point,
+    Comma,
+    Unknown,
+}
+
+/// Why a field is not a number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum NumberError {
+    /// Nothing but spaces.
+    Empty,
+    /// Anything else, including the other decimal mark than the file's.
+    Invalid,
+}
+
+/// Powers of ten that are exact in f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `b` without leading and trailing ASCII whitespace.
+pub(crate) fn trim(b: &[u8]) -> &[u8] {
+    let start = b.iter().position(|c| !c.is_ascii_whitespace());
+    match start {
+        None => &[],
+        Some(s) => {
+            let end = b
+                .iter()
+                .rposition(|c| !c.is_ascii_whitespace())
+                .map_or(s, |e| e + 1);
+            b.get(s..end).unwrap_or(&[])
+        }
+    }
+}
+
+/// The number in `field` (spaces around it allowed). NaN and infinities come back as such: the
+/// caller rejects them with their own message. `mark` is the file's decimal mark; an `Unknown`
+/// mark is settled by the first number that has one.
+pub(crate) fn parse_number(field: &[u8], mark: &mut DecimalMark) -> Result<f64, NumberError> {
+    let f = trim(field);
+    if f.is_empty() {
+        return Err(NumberError::Empty);
+    }
+    match fast(f) {
+        Some((v, seen)) => {
+            if let Some(seen) = seen {
+                accept_mark(seen, mark)?;
+            }
+            Ok(v)
+        }
+        None => slow(f, mark),
+    }
+}
+
+fn accept_mark(seen: u8, mark: &mut DecimalMark) -> Result<(), NumberError> {
+    match (*mark, seen) {
+        (DecimalMark::Point, b'.') | (DecimalMark::Comma, b',') => Ok(()),
+        (DecimalMark::Unknown, b'.') => {
+            *mark = DecimalMark::Point;
+            Ok(())
+        }
+        (DecimalMark::Unknown, b',') => {
+            *mark = DecimalMark::Comma;
+            Ok(())
+        }
+        _ => Err(NumberError::Invalid),
+    }
+}
+
+/// `[+-]digits[mark digits]` with at most 15 significant digits and 22 decimals: exact as one
+/// correctly rounded division. Returns the value and the mark it used, or `None` to fall back.
+fn fast(f: &[u8]) -> Option<(f64, Option<u8>)> {
+    let (neg, digits) = match f.first()? {
+        b'-' => (true, f.get(1..)?),
+        b'+' => (false, f.get(1..)?),
+        _ => (false, f),
+    };
+    let mut m: u64 = 0;
+    let mut significant = 0u32;
+    let mut decimals = 0u32;
+    let mut any_digit = false;
+    let mut seen: Option<u8> = None;
+    for &c in digits {
+        match c {
+            b'0'..=b'9' => {
+                any_digit = true;
+                if m != 0 || c != b'0' {
+                    significant += 1;
+                    if significant > 15 {
+                        return None;
+                    }
+                }
+                m = m * 10 + u64::from(c - b'0');
+                if seen.is_some() {
+                    decimals += 1;
+                }
+            }
+            b'.' | b',' if seen.is_none() => seen = Some(c),
+            _ => return None,
+        }
+    }
+    if !any_digit {
+        return None;
+    }
+    let scale = POW10.get(decimals as usize)?;
+    // m < 10^15 < 2^53: exact; the one division rounds correctly.
+    let v = m as f64 / scale;
+    Some((if neg { -v } else { v }, seen))
+}
+
+fn slow(f: &[u8], mark: &mut DecimalMark) -> Result<f64, NumberError> {
+    let has_comma = f.contains(&b',');
+    let has_point = f.contains(&b'.');
+    let seen = match (has_point, has_comma) {
+        (true, true) => return Err(NumberError::Invalid),
+        (true, false) => Some(b'.'),
+        (false, true) => Some(b','),
+        (false, false) => None,
+    };
+    if let Some(seen) = seen {
+        // Check without settling an unknown mark: junk must not decide the file's mark.
+        let mut probe = *mark;
+        accept_mark(seen, &mut probe)?;
+    }
+    let v = if has_comma {
+        let mut buf = [0u8; 64];
+        match buf.get_mut(..f.len()) {
+            Some(dst) => {
+                for (d, &s) in dst.iter_mut().zip(f) {
+                    *d = if s == b',' { b'.' } else { s };
+                }
+                std_parse(dst)?
+            }
+            None => {
+                let owned: Vec<u8> = f
+                    .iter()
+                    .map(|&s| if s == b',' { b'.' } else { s })
+                    .collect();
+                std_parse(&owned)?
+            }
+        }
+    } else {
+        std_parse(f)?
+    };
+    if let Some(seen) = seen {
+        accept_mark(seen, mark)?;
+    }
+    Ok(v)
+}
+
+fn std_parse(b: &[u8]) -> Result<f64, NumberError> {
+    std::str::from_utf8(b)
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .ok_or(NumberError::Invalid)
+}
+
+/// Whether `field` reads as a number under either mark the delimiter allows (used to tell
+/// headers from data). NaN and infinities count as numbers here.
+pub(crate) fn looks_numeric(field: &[u8], comma_allowed: bool) -> bool {
+    let mut point = DecimalMark::Point;
+    if parse_number(field, &mut point).is_ok() {
+        return true;
+    }
+    let mut comma = DecimalMark::Comma;
+    comma_allowed && parse_number(field, &mut comma).is_ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(s: &str, mark: DecimalMark) -> Result<f64, NumberError> {
+        let mut m = mark;
+        parse_number(s.as_bytes(), &mut m)
+    }
+
+    #[test]
+    fn fast_path_is_exact() {
+        for s in [
+            "0",
+            "-0",
+            "1",
+            "12.5",
+            "-3.25",
+            "0.1",
+            "1000.0001",
+            "0.000123",
+            "+7",
+            "5.",
+            ".5",
+            "123456789012345",
+            "0.30000000000000004",
+        ] {
+            let want: f64 = s.parse().unwrap();
+            let got = p(s, DecimalMark::Point).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{s}");
+        }
+    }
+
+    #[test]
+    fn slow_path_and_specials() {
+        assert_eq!(p("1e3", DecimalMark::Point), Ok(1000.0));
+        assert_eq!(p("1,5e3", DecimalMark::Comma), Ok(1500.0));
+        assert_eq!(p(" 2.5 ", DecimalMark::Point), Ok(2.5));
+        assert!(p("NaN", DecimalMark::Point).unwrap().is_nan());
+        assert!(p("1e999", DecimalMark::Point).unwrap().is_infinite());
+        assert_eq!(p("", DecimalMark::Point), Err(NumberError::Empty));
+        assert_eq!(p("  ", DecimalMark::Point), Err(NumberError::Empty));
+        assert_eq!(p("abc", DecimalMark::Point), Err(NumberError::Invalid));
+        assert_eq!(p("-", DecimalMark::Point), Err(NumberError::Invalid));
+        assert_eq!(p(".", DecimalMark::Point), Err(NumberError::Invalid));
+        assert_eq!(p("1.234,5", DecimalMark::Comma), Err(NumberError::Invalid));
+        let long = format!("1{}", "0".repeat(300));
+        assert_eq!(p(&long, DecimalMark::Point), Ok(1e300));
+        let long_comma = format!("1,{}", "1".repeat(100));
+        assert!((p(&long_comma, DecimalMark::Comma).unwrap() - 1.111).abs() < 1e-3);
+    }
+
+    #[test]
+    fn marks() {
+        assert_eq!(p("3,5", DecimalMark::Comma), Ok(3.5));
+        assert_eq!(p("3,5", DecimalMark::Point), Err(NumberError::Invalid));
+        assert_eq!(p("3.5", DecimalMark::Comma), Err(NumberError::Invalid));
+        let mut m = DecimalMark::Unknown;
+        assert_eq!(parse_number(b"12", &mut m), Ok(12.0));
+        assert_eq!(m, DecimalMark::Unknown);
+        assert_eq!(parse_number(b"x,y", &mut m), Err(NumberError::Invalid));
+        assert_eq!(m, DecimalMark::Unknown);
+        assert_eq!(parse_number(b"1,25", &mut m), Ok(1.25));
+        assert_eq!(m, DecimalMark::Comma);
+    }
+
+    #[test]
+    fn trims() {
+        assert_eq!(trim(b"  a b \r"), b"a b");
+        assert_eq!(trim(b"   "), b"");
+        assert_eq!(trim(b""), b"");
+    }
+}

@@ -1,0 +1,1152 @@
+//! The test-log reader (issue 4, "Reading logs"): every dialect it accepts, exact unit
+//! conversions, the mapping, the header-name table, and every rejection with the place and the
+//! expectation in its message.
+
+use pumpwatch_core::log::{
+    Channel, ColumnMapping, ColumnRef, Limits, LinearScale, Log, LogErrorKind, MappingProblem,
+    PSI_PA, ReadOptions, TimeColumn, Unit, read_log,
+};
+use std::f64::consts::PI;
+
+/// Options for small test files: the default channels, at least 2 samples.
+fn opts() -> ReadOptions {
+    ReadOptions {
+        min_samples: 2,
+        ..ReadOptions::default()
+    }
+}
+
+/// Options that require nothing (for one-column files).
+fn any() -> ReadOptions {
+    ReadOptions {
+        required: vec![],
+        min_samples: 2,
+        ..ReadOptions::default()
+    }
+}
+
+fn ok(text: &str, options: &ReadOptions) -> Log {
+    match read_log("test.csv", text.as_bytes(), options) {
+        Ok(log) => log,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// The message of a rejection, after checking it starts with the source.
+fn rejected(text: &[u8], options: &ReadOptions) -> (String, LogErrorKind) {
+    match read_log("pump165.csv", text, options) {
+        Ok(log) => panic!("accepted: {log:?}"),
+        Err(e) => {
+            let message = e.to_string();
+            assert!(message.starts_with("pump165.csv"), "{message}");
+            (message, e.kind)
+        }
+    }
+}
+
+fn contains_all(message: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(message.contains(p), "{message:?} lacks {p:?}");
+    }
+}
+
+fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * b.abs().max(1e-300)
+}
+
+/// Step-test rows: t, Ps, Pcp, phi with a delimiter and decimal mark.
+fn rows(n: usize, dt: f64, delim: char, comma: bool) -> String {
+    let mut s = String::new();
+    for i in 0..n {
+        let line = format!(
+            "{:.4}{d}{:.2}{d}{:.2}{d}{:.3}\n",
+            i as f64 * dt,
+            1000.0 + i as f64,
+            900.0 + i as f64 / 2.0,
+            15.0 - i as f64 / 100.0,
+            d = delim
+        );
+        s.push_str(&if comma { line.replace('.', ",") } else { line });
+    }
+    s
+}
+
+// ---------------------------------------------------------------------------------------------
+// Dialects
+
+#[test]
+fn comma_and_point_with_time_in_seconds() {
+    let text = format!(
+        "Time [s],Ps [psi],Pcp [psi],Swash [deg]\n{}",
+        rows(20, 0.001, ',', false)
+    );
+    let log = ok(&text, &opts());
+    assert_eq!(log.len(), 20);
+    assert!(
+        close(log.sample_rate_hz, 1000.0, 1e-9),
+        "{}",
+        log.sample_rate_hz
+    );
+    assert_eq!(log.start_time_s, 0.0);
+    assert_eq!(log.dialect.delimiter, b',');
+    assert!(!log.dialect.decimal_comma);
+    assert_eq!(log.dialect.header_line, 1);
+    assert_eq!(log.get(Channel::Ps).unwrap()[0], 1000.0 * PSI_PA);
+    assert!(close(
+        log.get(Channel::Phi).unwrap()[0],
+        15.0 * PI / 180.0,
+        1e-15
+    ));
+    let ps = log.channel(Channel::Ps).unwrap();
+    assert_eq!(
+        (ps.column, ps.header.as_str(), ps.unit),
+        (1, "Ps [psi]", Unit::Psi)
+    );
+    assert!(log.warnings.is_empty(), "{:?}", log.warnings);
+    assert!(close(log.duration_s(), 0.02, 1e-9));
+}
+
+#[test]
+fn semicolon_and_decimal_comma_with_preamble_and_time_in_ms() {
+    let text = format!(
+        "Serial: 165\nDate;2026-11-03\nOperator;J. Smith\n\nZeit [ms];Ps [bar];Pcp [bar];phi [°]\n{}",
+        rows(10, 0.5, ';', true)
+    );
+    let log = ok(&text, &opts());
+    assert!(log.dialect.decimal_comma);
+    assert_eq!(log.dialect.delimiter, b';');
+    assert_eq!(log.dialect.header_line, 5);
+    assert_eq!(log.dialect.preamble_lines, 4);
+    assert!(close(log.sample_rate_hz, 2000.0, 1e-9));
+    assert_eq!(log.metadata_value("serial"), Some("165"));
+    assert_eq!(log.metadata_value("DATE"), Some("2026-11-03"));
+    assert_eq!(log.metadata_value("Operator"), Some("J. Smith"));
+    assert_eq!(log.metadata.len(), 3);
+    assert_eq!(log.get(Channel::Ps).unwrap()[1], 1001.0 * 1e5);
+    assert_eq!(log.get(Channel::Pcp).unwrap()[1], 900.5 * 1e5);
+}
+
+#[test]
+fn tab_bom_crlf_quotes_trailing_delimiter_and_blank_lines() {
+    let mut text =
+        String::from("\u{feff}\"t [s]\"\t\"Ps [MPa]\"\t\"Pcp [MPa]\"\t\"phi [rad]\"\t\r\n");
+    for i in 0..5 {
+        text.push_str(&format!(
+            "{}\t{}.5\t{}\t0.25\t\r\n",
+            i as f64 * 0.01,
+            10 + i,
+            9
+        ));
+    }
+    text.push_str("\r\n\r\n   \r\n");
+    let log = ok(&text, &opts());
+    assert!(log.dialect.bom);
+    assert_eq!(log.dialect.delimiter, b'\t');
+    assert_eq!(log.len(), 5);
+    assert_eq!(log.get(Channel::Ps).unwrap()[2], 12.5e6);
+    assert_eq!(log.get(Channel::Phi).unwrap()[4], 0.25);
+    assert!(close(log.sample_rate_hz, 100.0, 1e-9));
+}
+
+#[test]
+fn tab_with_decimal_comma() {
+    let text = format!(
+        "t [s]\tPs [bar]\tPcp [bar]\tphi [deg]\n{}",
+        rows(8, 0.01, '\t', true)
+    );
+    let log = ok(&text, &opts());
+    assert!(log.dialect.decimal_comma);
+    assert_eq!(log.get(Channel::Ps).unwrap()[3], 1003.0e5);
+}
+
+#[test]
+fn lone_carriage_returns_end_lines_too() {
+    let text = format!(
+        "t [s],Ps [psi],Pcp [psi],phi [deg]\r{}",
+        rows(5, 0.001, ',', false).replace('\n', "\r")
+    );
+    let log = ok(&text, &opts());
+    assert_eq!(log.len(), 5);
+    let bad = text.replacen("1002.00", "x", 1);
+    let (message, _) = rejected(bad.as_bytes(), &opts());
+    assert!(message.starts_with("pump165.csv:4:2 "), "{message}");
+}
+
+#[test]
+fn no_time_column_with_a_preamble_rate() {
+    let body = "Ps [psi],Pcp [psi],phi [deg]\n1,2,3\n1,2,3\n1,2,3\n";
+    for (preamble, rate) in [
+        ("# rate=10 kHz\n", 10_000.0),
+        ("Sample rate: 10000 Hz\n", 10_000.0),
+        ("Sampling interval: 0.1 ms\n", 10_000.0),
+        ("Sample rate [Hz];2500\n", 2500.0),
+        ("fs = 5kHz\n", 5000.0),
+    ] {
+        let log = ok(&format!("Serial: 1\n{preamble}{body}"), &opts());
+        assert!(
+            close(log.sample_rate_hz, rate, 1e-12),
+            "{preamble}: {}",
+            log.sample_rate_hz
+        );
+        assert_eq!(log.start_time_s, 0.0);
+        assert_eq!(log.len(), 3);
+    }
+}
+
+#[test]
+fn no_time_column_with_the_option_rate_which_beats_the_preamble() {
+    let body = "Ps [psi],Pcp [psi],phi [deg]\n1,2,3\n1,2,3\n";
+    let options = ReadOptions {
+        sample_rate_hz: Some(2000.0),
+        ..opts()
+    };
+    assert_eq!(ok(body, &options).sample_rate_hz, 2000.0);
+    let with_preamble = format!("Sample rate: 10000 Hz\n{body}");
+    assert_eq!(ok(&with_preamble, &options).sample_rate_hz, 2000.0);
+}
+
+#[test]
+fn a_units_row_under_the_header() {
+    let text = "Time;Ps;Pcp;Swash\ns;bar;bar;deg\n0;1;2;3\n0,5;1;2;3\n1;1;2;3\n";
+    let log = ok(text, &opts());
+    assert_eq!(log.dialect.units_line, Some(2));
+    assert_eq!(log.get(Channel::Ps).unwrap()[0], 1e5);
+    assert!(close(log.sample_rate_hz, 2.0, 1e-12));
+}
+
+#[test]
+fn excel_sep_line_and_latin1_degree_sign() {
+    let mut text = b"sep=;\nt [s];Ps [psi];Pcp [psi];phi [\xB0];Oil temp [\xB0C]\n".to_vec();
+    for i in 0..4 {
+        text.extend_from_slice(format!("{i};1;2;3;50\n").as_bytes());
+    }
+    let log = read_log("x.csv", &text, &opts()).unwrap();
+    assert_eq!(
+        log.channel(Channel::Temperature).unwrap().header,
+        "Oil temp [°C]"
+    );
+    assert!(close(
+        log.get(Channel::Temperature).unwrap()[0],
+        323.15,
+        1e-12
+    ));
+    assert!(close(
+        log.get(Channel::Phi).unwrap()[0],
+        3.0 * PI / 180.0,
+        1e-15
+    ));
+}
+
+#[test]
+fn columns_not_recognised_are_ignored_and_not_parsed() {
+    let text = "Sample,t [s],Ps [psi],Comment,Pcp [psi],phi [deg]\n1,0,1,ok,2,3\n2,1,1,fine,2,3\n";
+    let log = ok(text, &opts());
+    assert_eq!(log.channels.len(), 3);
+    assert_eq!(log.channel(Channel::Pcp).unwrap().column, 4);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Units
+
+#[test]
+fn units_convert_exactly() {
+    let text = "t [s],Ps [psi],Pcp [bar],phi [deg],PL [MPa],Qcd [gpm],T [°F],Speed [rpm]\n\
+                0,1,1,1,1,1,212,1740\n1,2,2,2,2,2,32,60\n";
+    let log = ok(text, &opts());
+    let v = |c: Channel| log.get(c).unwrap().to_vec();
+    assert_eq!(v(Channel::Ps), [6894.757293168361, 2.0 * 6894.757293168361]);
+    assert!(close(v(Channel::Ps)[0], 6894.757293168, 1e-12));
+    assert_eq!(v(Channel::Pcp), [1e5, 2e5]);
+    assert_eq!(v(Channel::Phi)[0], PI / 180.0);
+    assert_eq!(v(Channel::LoadPressure), [1e6, 2e6]);
+    assert!(close(
+        v(Channel::CaseDrainFlow)[0],
+        3.785411784e-3 / 60.0,
+        1e-15
+    ));
+    assert!(close(v(Channel::Temperature)[0], 373.15, 1e-12));
+    assert!(close(v(Channel::Temperature)[1], 273.15, 1e-12));
+    assert!(close(v(Channel::Speed)[0], 29.0, 1e-15));
+    assert!(close(v(Channel::Speed)[1], 1.0, 1e-15));
+
+    let text = "time_ms,P_s_kPa,Pcp [Pa],phi (rad),Qcd_lpm,oil_temp_C,n [Hz]\n0,1,1,1,60,20,1\n1,2,2,2,6,25,2\n";
+    let log = ok(text, &opts());
+    let v = |c: Channel| log.get(c).unwrap().to_vec();
+    assert!(close(log.sample_rate_hz, 1000.0, 1e-12));
+    assert_eq!(v(Channel::Ps), [1e3, 2e3]);
+    assert_eq!(v(Channel::Pcp), [1.0, 2.0]);
+    assert_eq!(v(Channel::Phi), [1.0, 2.0]);
+    assert!(
+        close(v(Channel::CaseDrainFlow)[0], 1e-3, 1e-15),
+        "60 L/min is 1 L/s"
+    );
+    assert!(close(v(Channel::CaseDrainFlow)[1], 6.0 / 60000.0, 1e-15));
+    assert!(close(v(Channel::Temperature)[0], 293.15, 1e-12));
+    assert_eq!(v(Channel::Speed), [1.0, 2.0]);
+
+    let text = "t [us],Ps [psi],Pcp [psi],phi [deg],Qcd [mL/min],T [K],omega [rad/s]\n\
+                0,1,1,1,60,300,6.283185307179586\n100,1,1,1,60,300,0\n";
+    let log = ok(text, &opts());
+    assert!(close(log.sample_rate_hz, 10_000.0, 1e-12));
+    assert!(close(
+        log.get(Channel::CaseDrainFlow).unwrap()[0],
+        1e-6,
+        1e-12
+    ));
+    assert_eq!(log.get(Channel::Temperature).unwrap()[0], 300.0);
+    assert!(close(log.get(Channel::Speed).unwrap()[0], 1.0, 1e-15));
+
+    // Two flow columns, neither required: both left out, with a warning.
+    let text = "t [s],Ps [psi],Pcp [psi],phi [deg],Qcd [mL/min],Case drain (m3/s)\n0,1,1,1,1,1\n1,1,1,1,1,1\n";
+    let log = ok(text, &opts());
+    assert!(log.get(Channel::CaseDrainFlow).is_none());
+    assert!(
+        log.warnings
+            .iter()
+            .any(|w| w.contains("all look like case-drain flow")),
+        "{:?}",
+        log.warnings
+    );
+}
+
+#[test]
+fn a_mapping_with_a_zero_to_five_volt_scaling() {
+    let text = "t [s],AI0 [V],AI1 [V],AI2 [mV],Ps [bar]\n0,0,2.5,500,1\n0.1,5,1.25,1000,1\n";
+    let psi_0_5000 = LinearScale {
+        raw_lo: 0.0,
+        raw_hi: 5.0,
+        value_lo: 0.0,
+        value_hi: 5000.0,
+    };
+    let options = ReadOptions {
+        mapping: vec![
+            ColumnMapping {
+                column: ColumnRef::Name("AI0 [V]".into()),
+                channel: Channel::Ps,
+                unit: Some(Unit::Psi),
+                scale: Some(psi_0_5000),
+            },
+            ColumnMapping {
+                column: ColumnRef::Index(2),
+                channel: Channel::Pcp,
+                unit: Some(Unit::Psi),
+                scale: Some(psi_0_5000),
+            },
+            ColumnMapping {
+                column: ColumnRef::Name("ai2 [mv]".into()),
+                channel: Channel::Phi,
+                unit: Some(Unit::Deg),
+                scale: Some(LinearScale {
+                    raw_lo: 0.0,
+                    raw_hi: 1000.0,
+                    value_lo: 0.0,
+                    value_hi: 18.0,
+                }),
+            },
+        ],
+        ..opts()
+    };
+    let log = ok(text, &options);
+    assert_eq!(log.get(Channel::Ps).unwrap()[0], 0.0);
+    assert!(close(
+        log.get(Channel::Ps).unwrap()[1],
+        5000.0 * PSI_PA,
+        1e-15
+    ));
+    assert!(close(
+        log.get(Channel::Pcp).unwrap()[0],
+        2500.0 * PSI_PA,
+        1e-15
+    ));
+    assert!(close(
+        log.get(Channel::Phi).unwrap()[0],
+        9.0 * PI / 180.0,
+        1e-15
+    ));
+    let ps = log.channel(Channel::Ps).unwrap();
+    assert_eq!((ps.unit, ps.scale), (Unit::Psi, Some(psi_0_5000)));
+    // The guessed "Ps [bar]" column gives way to the mapping.
+    assert_eq!(ps.column, 1);
+    assert!(
+        log.warnings
+            .iter()
+            .any(|w| w.contains("\"Ps [bar]\" also looks like"))
+    );
+}
+
+#[test]
+fn a_mapping_can_give_a_unit_the_header_lacks_and_name_the_time_column() {
+    let text = "stamp,Druck1,Druck2,Winkel\n0,1,2,3\n2,1,2,3\n4,1,2,3\n";
+    let map = |col: &str, channel, unit| ColumnMapping {
+        column: ColumnRef::Name(col.into()),
+        channel,
+        unit: Some(unit),
+        scale: None,
+    };
+    let options = ReadOptions {
+        mapping: vec![
+            map("Druck1", Channel::Ps, Unit::Bar),
+            map("Druck2", Channel::Pcp, Unit::Bar),
+            map("Winkel", Channel::Phi, Unit::Deg),
+        ],
+        time_column: TimeColumn::Column {
+            column: ColumnRef::Name("stamp".into()),
+            unit: Some(Unit::Milliseconds),
+        },
+        ..opts()
+    };
+    let log = ok(text, &options);
+    assert!(close(log.sample_rate_hz, 500.0, 1e-12));
+    assert_eq!(log.get(Channel::Pcp).unwrap()[0], 2e5);
+}
+
+#[test]
+fn time_column_ignore_uses_the_rate() {
+    let text = "Time,Ps [psi],Pcp [psi],phi [deg]\n10:00:01.000,1,2,3\n10:00:01.001,1,2,3\n";
+    let options = ReadOptions {
+        time_column: TimeColumn::Ignore,
+        sample_rate_hz: Some(1000.0),
+        ..opts()
+    };
+    assert_eq!(ok(text, &options).len(), 2);
+}
+
+/// One header in a file with a time column; what it is read as and the SI value of "2".
+#[test]
+fn header_names_map_to_channels_and_units() {
+    use Channel::*;
+    let table: &[(&str, Channel, Unit)] = &[
+        ("Ps [psi]", Ps, Unit::Psi),
+        ("Pump pressure (bar)", Ps, Unit::Bar),
+        ("P_s_MPa", Ps, Unit::MPa),
+        ("pump_pressure_pa", Ps, Unit::Pa),
+        ("Supply pressure [kPa]", Ps, Unit::KPa),
+        ("CH1 Ps / bar", Ps, Unit::Bar),
+        ("PumpPressure [psig]", Ps, Unit::Psi),
+        ("Pcp [MPa]", Pcp, Unit::MPa),
+        ("Control piston pressure (bar)", Pcp, Unit::Bar),
+        ("Pcp_MPa", Pcp, Unit::MPa),
+        ("P_cp [psi]", Pcp, Unit::Psi),
+        ("swash_deg", Phi, Unit::Deg),
+        ("Swashplate angle [°]", Phi, Unit::Deg),
+        ("phi (rad)", Phi, Unit::Rad),
+        ("φ [deg]", Phi, Unit::Deg),
+        ("Swash position [deg]", Phi, Unit::Deg),
+        ("Load pressure [bar]", LoadPressure, Unit::Bar),
+        ("PL [psi]", LoadPressure, Unit::Psi),
+        ("P_L_bar", LoadPressure, Unit::Bar),
+        ("Case drain flow [L/min]", CaseDrainFlow, Unit::LPerMin),
+        ("Qcd_lpm", CaseDrainFlow, Unit::LPerMin),
+        ("case drain (gpm)", CaseDrainFlow, Unit::GpmUs),
+        ("Leakage [l/min]", CaseDrainFlow, Unit::LPerMin),
+        ("Temperature [°C]", Temperature, Unit::Celsius),
+        ("oil_temp_C", Temperature, Unit::Celsius),
+        (
+            "Case drain temperature (degF)",
+            Temperature,
+            Unit::Fahrenheit,
+        ),
+        ("T_oil [K]", Temperature, Unit::Kelvin),
+        ("Speed [rpm]", Speed, Unit::Rpm),
+        ("n_rpm", Speed, Unit::Rpm),
+        ("Shaft speed (1/min)", Speed, Unit::Rpm),
+        ("rpm", Speed, Unit::Rpm),
+    ];
+    for &(header, channel, unit) in table {
+        let text = format!("t [s],{header}\n0,2\n1,2\n");
+        let log = match read_log("h.csv", text.as_bytes(), &any()) {
+            Ok(log) => log,
+            Err(e) => panic!("{header}: {e}"),
+        };
+        let c = log
+            .channel(channel)
+            .unwrap_or_else(|| panic!("{header}: {log:?}"));
+        assert_eq!(c.unit, unit, "{header}");
+        assert_eq!(c.values[0], unit.to_si(2.0), "{header}");
+    }
+    for (header, rate) in [
+        ("t", 1.0),
+        ("time", 1.0),
+        ("Time [s]", 1.0),
+        ("time_ms", 1000.0),
+        ("Time (ms)", 1000.0),
+        ("timestamp_s", 1.0),
+        ("Zeit [µs]", 1e6),
+        ("t_us", 1e6),
+        ("X_Value", 1.0),
+    ] {
+        let text = format!("{header},Ps [bar]\n0,1\n1,1\n2,1\n");
+        let log =
+            read_log("h.csv", text.as_bytes(), &any()).unwrap_or_else(|e| panic!("{header}: {e}"));
+        assert!(
+            close(log.sample_rate_hz, rate, 1e-12),
+            "{header}: {}",
+            log.sample_rate_hz
+        );
+    }
+    // A unit-less time column is seconds, with a warning.
+    let log = ok("t,Ps [bar]\n0,1\n1,1\n", &any());
+    assert!(
+        log.warnings
+            .iter()
+            .any(|w| w.contains("no unit; read as seconds"))
+    );
+    // Not channels: case drain pressure, an index, a comment.
+    for header in [
+        "Case drain pressure [bar]",
+        "Sample",
+        "Inlet pressure [bar]",
+        "Comment",
+    ] {
+        let text = format!("t [s],{header},Ps [bar]\n0,1,1\n1,1,1\n");
+        let log = read_log("h.csv", text.as_bytes(), &any()).unwrap();
+        assert_eq!(log.channels.len(), 1, "{header}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Time bases
+
+#[test]
+fn stamps_with_too_few_digits_are_kept_with_a_warning() {
+    // 3 kHz printed in 0.1 ms: steps of 0.3 and 0.4 ms, every stamp within 0.05 ms of the grid.
+    let mut text = String::from("t [ms],Ps [bar],Pcp [bar],phi [deg]\n");
+    for i in 0..300 {
+        text.push_str(&format!("{:.1},{i},1,1\n", i as f64 / 3.0));
+    }
+    let log = ok(&text, &opts());
+    assert_eq!(log.len(), 300);
+    assert!(
+        close(log.sample_rate_hz, 3000.0, 2e-3),
+        "{}",
+        log.sample_rate_hz
+    );
+    assert_eq!(log.get(Channel::Ps).unwrap()[299], 299e5);
+    assert!(
+        log.warnings.iter().any(|w| w.contains("samples kept")),
+        "{:?}",
+        log.warnings
+    );
+}
+
+#[test]
+fn irregular_sampling_is_resampled_with_a_warning() {
+    // Steps alternating 0.8 and 1.2 ms, drifting: t = 0, 0.8, 2.0, 2.8, 4.0 … plus a slow drift
+    // so the stamps leave the uniform grid.
+    let mut text = String::from("t [ms],Ps [bar],Pcp [bar],phi [deg]\n");
+    let mut t = 0.0;
+    for i in 0..200 {
+        text.push_str(&format!("{t:.6},{},1,1\n", 2.0 * t));
+        t += if i % 2 == 0 { 0.8 } else { 1.2 } + if i < 100 { 0.05 } else { -0.05 };
+    }
+    let log = ok(&text, &opts());
+    assert!(
+        log.warnings.iter().any(|w| w.contains("resampled")),
+        "{:?}",
+        log.warnings
+    );
+    let dt = 1.0 / log.sample_rate_hz;
+    let ps = log.get(Channel::Ps).unwrap();
+    for (k, v) in ps.iter().enumerate() {
+        // Ps in bar was 2·t[ms]: linear, so interpolation is exact.
+        let want = 2.0 * (k as f64 * dt * 1e3) * 1e5;
+        assert!(
+            (v - want).abs() < 1e-6 * want.max(1.0),
+            "{k}: {v} vs {want}"
+        );
+    }
+}
+
+#[test]
+fn a_time_column_and_a_different_rate_warn() {
+    let text = format!(
+        "Sample rate: 500 Hz\nt [s],Ps [psi],Pcp [psi],phi [deg]\n{}",
+        rows(5, 0.001, ',', false)
+    );
+    let log = ok(&text, &opts());
+    assert!(close(log.sample_rate_hz, 1000.0, 1e-9));
+    assert!(
+        log.warnings
+            .iter()
+            .any(|w| w.contains("the preamble 500 Hz")),
+        "{:?}",
+        log.warnings
+    );
+}
+
+#[test]
+fn optional_channels_with_problems_are_left_out_with_a_warning() {
+    let text =
+        "t [s],Ps [psi],Pcp [psi],phi [deg],Temperature,Speed [V]\n0,1,1,1,50,1\n1,1,1,1,50,1\n";
+    let log = ok(text, &opts());
+    assert!(log.get(Channel::Temperature).is_none());
+    assert!(log.get(Channel::Speed).is_none());
+    assert!(
+        log.warnings
+            .iter()
+            .any(|w| w.contains("\"Temperature\"") && w.contains("no unit"))
+    );
+    assert!(
+        log.warnings
+            .iter()
+            .any(|w| w.contains("needs a linear scale"))
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rejections: each names the place and what was expected.
+
+const GOOD_HEADER: &str = "t [s],Ps [psi],Pcp [psi],phi [deg]\n";
+
+fn good_rows(n: usize) -> String {
+    rows(n, 0.001, ',', false)
+}
+
+#[test]
+fn rejects_too_large() {
+    let options = ReadOptions {
+        limits: Limits {
+            max_bytes: 10,
+            ..Limits::default()
+        },
+        ..opts()
+    };
+    let (m, k) = rejected(b"t,Ps\n0,1\n1,1\n", &options);
+    assert!(matches!(
+        k,
+        LogErrorKind::TooLarge {
+            bytes: 13,
+            max_bytes: 10
+        }
+    ));
+    assert_eq!(
+        m,
+        "pump165.csv: the file has 13 bytes, more than the limit of 10"
+    );
+}
+
+#[test]
+fn rejects_empty() {
+    for text in ["", "\n\r\n  \n", "\u{feff}"] {
+        let (m, _) = rejected(text.as_bytes(), &opts());
+        contains_all(
+            &m,
+            &["pump165.csv: the file is empty", "expected a header line"],
+        );
+    }
+}
+
+#[test]
+fn rejects_binary_and_utf16() {
+    let (m, _) = rejected(b"t,Ps\n0,\x001\n", &opts());
+    contains_all(
+        &m,
+        &[
+            "pump165.csv: not a text file (a NUL byte at byte 7)",
+            "expected a CSV",
+        ],
+    );
+    let (m, _) = rejected(b"\xFF\xFEt\x00,\x00", &opts());
+    contains_all(&m, &["UTF-16", "save the export as UTF-8"]);
+}
+
+#[test]
+fn rejects_no_header() {
+    let (m, k) = rejected(b"1,2,3\n4,5,6\n", &opts());
+    assert!(matches!(k, LogErrorKind::NoHeader { lines_scanned: 2 }));
+    contains_all(
+        &m,
+        &[
+            "pump165.csv: no header found in the first 2 lines",
+            "expected a line of column names",
+        ],
+    );
+    let (m, _) = rejected(
+        b"This is a note, not a log.\nIt has words, only.\n",
+        &opts(),
+    );
+    contains_all(&m, &["no header found"]);
+}
+
+#[test]
+fn rejects_too_many_columns() {
+    let options = ReadOptions {
+        limits: Limits {
+            max_columns: 3,
+            ..Limits::default()
+        },
+        ..opts()
+    };
+    let text = format!("Serial: 1\n{GOOD_HEADER}{}", good_rows(3));
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv:2: the header has 4 columns, more than the limit of 3"
+    );
+}
+
+#[test]
+fn rejects_too_many_rows() {
+    let options = ReadOptions {
+        limits: Limits {
+            max_rows: 2,
+            ..Limits::default()
+        },
+        ..opts()
+    };
+    let text = format!("{GOOD_HEADER}{}", good_rows(5));
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv:4: more than 2 data rows, the limit; expected a shorter log"
+    );
+}
+
+#[test]
+fn rejects_a_field_that_is_not_a_number() {
+    let text = format!("{GOOD_HEADER}{}", good_rows(5)).replacen("1002.00", "abc", 1);
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4:2 (column \"Ps [psi]\"): expected a number with a decimal point, found \"abc\""
+    );
+    let text = format!(
+        "t [s];Ps [bar];Pcp [bar];phi [deg]\n{}",
+        rows(5, 0.001, ';', true)
+    )
+    .replacen("901,00", "901.00", 1);
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4:3 (column \"Pcp [bar]\"): expected a number with a decimal comma (like the rest of the file), found \"901.00\""
+    );
+    let text = format!("{GOOD_HEADER}0,1,,3\n0.1,1,2,3\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:2:3 (column \"Pcp [psi]\"): expected a number with a decimal point, found an empty field"
+    );
+    // A time stamp that is not a number, with the header named.
+    let text = format!("{GOOD_HEADER}0,1,2,3\n10:00:01,1,2,3\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert!(
+        m.starts_with("pump165.csv:3:1 (column \"t [s]\"): expected a number"),
+        "{m}"
+    );
+}
+
+#[test]
+fn rejects_non_finite_numbers() {
+    for bad in ["NaN", "inf", "-infinity", "1e999"] {
+        let text = format!("{GOOD_HEADER}{}", good_rows(4)).replacen("15.000", bad, 1);
+        let (m, k) = rejected(text.as_bytes(), &opts());
+        assert!(matches!(k, LogErrorKind::NonFinite { .. }), "{bad}: {m}");
+        assert_eq!(
+            m,
+            format!(
+                "pump165.csv:2:4 (column \"phi [deg]\"): expected a finite number, found \"{bad}\""
+            )
+        );
+    }
+}
+
+#[test]
+fn rejects_ragged_rows() {
+    let text = format!("{GOOD_HEADER}{}0.1,2,3\n{}", good_rows(2), "");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4: expected 4 fields like the header, found 3"
+    );
+    let text = format!("{GOOD_HEADER}{}0.1,2,3,4,5\n", good_rows(2));
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4: expected 4 fields like the header, found 5"
+    );
+}
+
+#[test]
+fn rejects_a_missing_required_channel() {
+    let text = "Serial: 2\nt [s],Ps [psi],Temp [°C],phi [deg],Spare [V]\n0,1,2,3,4\n1,1,2,3,4\n";
+    let (m, k) = rejected(text.as_bytes(), &opts());
+    assert!(matches!(
+        k,
+        LogErrorKind::MissingChannel {
+            channel: Channel::Pcp,
+            ..
+        }
+    ));
+    contains_all(
+        &m,
+        &[
+            "pump165.csv:2: no column for control-piston pressure Pcp",
+            "expected a header like \"Pcp [MPa]\"",
+            "the columns are \"t [s]\", \"Ps [psi]\", \"Temp [°C]\", \"phi [deg]\", \"Spare [V]\"",
+        ],
+    );
+}
+
+#[test]
+fn rejects_no_channel_at_all() {
+    let (m, _) = rejected(b"t [s],Spare\n0,1\n1,1\n", &any());
+    contains_all(
+        &m,
+        &[
+            "pump165.csv:1: no column recognised",
+            "the columns are \"t [s]\", \"Spare\"",
+        ],
+    );
+}
+
+#[test]
+fn rejects_two_columns_for_one_channel() {
+    let text = "t [s],Ps [psi],Pcp [psi],phi [deg],Pump pressure [bar]\n0,1,1,1,1\n1,1,1,1,1\n";
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:1: 2 columns hold pump pressure Ps: column 2 \"Ps [psi]\" and column 5 \"Pump pressure [bar]\"; expected one (map the one to use)"
+    );
+    let text = "t [s],Time [ms],Ps [psi],Pcp [psi],phi [deg]\n0,0,1,1,1\n1,1,1,1,1\n";
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    contains_all(
+        &m,
+        &[
+            "pump165.csv:1: 2 time columns: column 1 \"t [s]\" and column 2 \"Time [ms]\"",
+            "set time_column",
+        ],
+    );
+}
+
+#[test]
+fn rejects_unknown_missing_and_mismatched_units() {
+    let cases: &[(&str, &str)] = &[
+        (
+            "t [s],Ps [psia],Pcp [psi],phi [deg]",
+            "pump165.csv:1:2 (column \"Ps [psia]\"): unknown unit \"psia\" for a pressure; expected one of Pa, kPa, MPa, bar, psi",
+        ),
+        (
+            "t [s],Ps,Pcp [psi],phi [deg]",
+            "pump165.csv:1:2 (column \"Ps\"): no unit for pump pressure Ps: give one in the header (e.g. \"Ps [psi]\" or \"Pump pressure (bar)\") or in the mapping",
+        ),
+        (
+            "t [s],Ps [psi],Pcp [degC],phi [deg]",
+            "pump165.csv:1:3 (column \"Pcp [degC]\"): degC is a temperature unit, but control-piston pressure Pcp is a pressure; expected one of Pa, kPa, MPa, bar, psi",
+        ),
+        (
+            "t [s],Ps [psi],Pcp [psi],phi [V]",
+            "pump165.csv:1:4 (column \"phi [V]\"): V is a raw reading: swash angle phi needs a linear scale in the mapping (e.g. 0–5 V for 0–5000 psi)",
+        ),
+        (
+            "t [bar],Ps [psi],Pcp [psi],phi [deg]",
+            "pump165.csv:1:1 (column \"t [bar]\"): bar is a pressure unit, but the time column is a time; expected one of s, ms, µs (us)",
+        ),
+        (
+            "Time [fortnights],Ps [psi],Pcp [psi],phi [deg]",
+            "pump165.csv:1:1 (column \"Time [fortnights]\"): unknown unit \"fortnights\" for a time; expected one of s, ms, µs (us)",
+        ),
+    ];
+    for (header, want) in cases {
+        let text = format!("{header}\n{}", good_rows(3));
+        let (m, _) = rejected(text.as_bytes(), &opts());
+        assert_eq!(&m, want);
+    }
+}
+
+#[test]
+fn rejects_no_sample_rate() {
+    let (m, _) = rejected(b"Ps [psi],Pcp [psi],phi [deg]\n1,2,3\n1,2,3\n", &opts());
+    contains_all(
+        &m,
+        &[
+            "pump165.csv: no time column and no sample rate",
+            "expected a time column",
+            "\"Sample rate: 10000 Hz\"",
+        ],
+    );
+}
+
+#[test]
+fn rejects_a_bad_sample_rate() {
+    let text = b"Serial: 3\nSample rate: fast\nPs [psi],Pcp [psi],phi [deg]\n1,2,3\n1,2,3\n";
+    let (m, _) = rejected(text, &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:2: sample rate \"Sample rate: fast\" is not usable; expected a positive frequency such as \"10 kHz\" or an interval such as \"0.1 ms\""
+    );
+    let options = ReadOptions {
+        sample_rate_hz: Some(-5.0),
+        ..opts()
+    };
+    let (m, _) = rejected(b"Ps [psi],Pcp [psi],phi [deg]\n1,2,3\n1,2,3\n", &options);
+    contains_all(
+        &m,
+        &[
+            "pump165.csv: sample rate \"-5 Hz (in the options)\" is not usable",
+            "expected a positive",
+        ],
+    );
+}
+
+#[test]
+fn rejects_a_sample_rate_too_low_saying_why() {
+    let options = ReadOptions {
+        min_sample_rate_hz: Some(2200.0),
+        min_sample_rate_reason: Some("the 90 % piston-frequency filter needs it".into()),
+        ..opts()
+    };
+    let text = format!("{GOOD_HEADER}{}", good_rows(4));
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv: sample rate 1000 Hz is too low; expected at least 2200 Hz (the 90 % piston-frequency filter needs it)"
+    );
+}
+
+#[test]
+fn rejects_time_that_goes_back_or_repeats() {
+    let text = format!("{GOOD_HEADER}0.000,1,1,1\n0.002,1,1,1\n0.001,1,1,1\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4:1 (column \"t [s]\"): time goes back from 0.002 s to 0.001 s; expected strictly increasing time"
+    );
+    let text = format!("{GOOD_HEADER}0.000,1,1,1\n0.001,1,1,1\n0.001,1,1,1\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    contains_all(
+        &m,
+        &[
+            "pump165.csv:4:1 (column \"t [s]\"): time 0.001 s repeats the previous row's",
+            "expected strictly increasing time",
+            "time_column",
+        ],
+    );
+}
+
+#[test]
+fn rejects_a_gap_of_dropped_samples() {
+    let mut text = String::from(GOOD_HEADER);
+    for i in (0..10).chain(15..20) {
+        text.push_str(&format!("{},1,1,1\n", i as f64 * 0.001));
+    }
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:12:1 (column \"t [s]\"): a gap of 0.006 s before this row, 6 sample intervals of 0.001 s: samples were dropped; expected uniform sampling (no step longer than 2 intervals)"
+    );
+    // Blank lines in between do not shift the line named.
+    let spaced = text.replacen("0.002,", "\n\n0.002,", 1);
+    let (m, _) = rejected(spaced.as_bytes(), &opts());
+    assert!(m.starts_with("pump165.csv:14:1 "), "{m}");
+}
+
+#[test]
+fn rejects_too_few_samples() {
+    let text = format!("{GOOD_HEADER}{}", good_rows(3));
+    let (m, _) = rejected(text.as_bytes(), &ReadOptions::default());
+    assert_eq!(m, "pump165.csv: 3 samples; expected at least 16");
+    let (m, _) = rejected(GOOD_HEADER.as_bytes(), &opts());
+    assert_eq!(m, "pump165.csv: 0 samples; expected at least 2");
+    let text = format!("{GOOD_HEADER}{}", good_rows(1));
+    let (m, _) = rejected(
+        text.as_bytes(),
+        &ReadOptions {
+            min_samples: 1,
+            ..opts()
+        },
+    );
+    assert_eq!(m, "pump165.csv: 1 samples; expected at least 2");
+}
+
+#[test]
+fn rejects_bad_mappings() {
+    let text = format!("{GOOD_HEADER}{}", good_rows(3));
+    let map = |column: ColumnRef, channel, unit, scale| ColumnMapping {
+        column,
+        channel,
+        unit,
+        scale,
+    };
+    let name = |s: &str| ColumnRef::Name(s.into());
+    let volts = Some(LinearScale {
+        raw_lo: 0.0,
+        raw_hi: 5.0,
+        value_lo: 0.0,
+        value_hi: 5000.0,
+    });
+    let cases: Vec<(Vec<ColumnMapping>, &str)> = vec![
+        (
+            vec![map(name("Pressure 1"), Channel::Ps, None, None)],
+            "pump165.csv: bad mapping: no column named \"Pressure 1\"; expected one of \"t [s]\", \"Ps [psi]\", \"Pcp [psi]\", \"phi [deg]\"",
+        ),
+        (
+            vec![map(ColumnRef::Index(4), Channel::Ps, None, None)],
+            "pump165.csv: bad mapping: column index 4 (0-based) is past the last column; the file has 4",
+        ),
+        (
+            vec![
+                map(ColumnRef::Index(1), Channel::Ps, None, None),
+                map(name("ps [PSI]"), Channel::Pcp, None, None),
+            ],
+            "pump165.csv: bad mapping: column 2 \"Ps [psi]\" is mapped twice; expected one mapping per column",
+        ),
+        (
+            vec![
+                map(ColumnRef::Index(1), Channel::Ps, None, None),
+                map(ColumnRef::Index(2), Channel::Ps, None, None),
+            ],
+            "pump165.csv: bad mapping: pump pressure Ps is mapped twice (column 2 \"Ps [psi]\" and column 3 \"Pcp [psi]\"); expected one",
+        ),
+        (
+            vec![map(
+                ColumnRef::Index(1),
+                Channel::Ps,
+                Some(Unit::Psi),
+                Some(LinearScale {
+                    raw_lo: 1.0,
+                    raw_hi: 1.0,
+                    value_lo: 0.0,
+                    value_hi: 5.0,
+                }),
+            )],
+            "pump165.csv: bad mapping: the linear scale 1..1 → 0..5 is not usable; expected finite values and raw_lo ≠ raw_hi",
+        ),
+        (
+            vec![map(
+                ColumnRef::Index(1),
+                Channel::Ps,
+                Some(Unit::Volt),
+                volts,
+            )],
+            "pump165.csv:1:2 (column \"Ps [psi]\"): bad mapping: a linear scale needs the unit of the values it gives (e.g. \"psi\" for a 0–5 V = 0–5000 psi transducer); set unit in the mapping",
+        ),
+        (
+            vec![map(
+                ColumnRef::Index(3),
+                Channel::Phi,
+                Some(Unit::Bar),
+                None,
+            )],
+            "pump165.csv:1:4 (column \"phi [deg]\"): bar is a pressure unit, but swash angle phi is an angle; expected one of rad, deg (°)",
+        ),
+    ];
+    for (mapping, want) in cases {
+        let options = ReadOptions { mapping, ..opts() };
+        let (m, _) = rejected(text.as_bytes(), &options);
+        assert_eq!(m, want);
+    }
+    let dup = "t [s],Ps [psi],Ps [psi],Pcp [psi],phi [deg]\n0,1,1,1,1\n1,1,1,1,1\n";
+    let options = ReadOptions {
+        mapping: vec![map(name("Ps [psi]"), Channel::Ps, None, None)],
+        ..opts()
+    };
+    let (m, k) = rejected(dup.as_bytes(), &options);
+    assert!(matches!(
+        k,
+        LogErrorKind::BadMapping(p) if matches!(*p, MappingProblem::ColumnNameNotUnique { .. })
+    ));
+    contains_all(
+        &m,
+        &["\"Ps [psi]\" names more than one column; map it by index"],
+    );
+    let options = ReadOptions {
+        time_column: TimeColumn::Column {
+            column: ColumnRef::Index(1),
+            unit: None,
+        },
+        mapping: vec![map(ColumnRef::Index(1), Channel::Ps, None, None)],
+        ..opts()
+    };
+    let (m, _) = rejected(text.as_bytes(), &options);
+    contains_all(&m, &["bad mapping: column 2 \"Ps [psi]\" is mapped twice"]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Serialisation
+
+#[test]
+fn options_and_logs_round_trip_through_json() {
+    let text = format!("{GOOD_HEADER}{}", good_rows(4));
+    let log = ok(&text, &opts());
+    let json = serde_json::to_string(&log).unwrap();
+    let back: Log = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, log);
+    let options = ReadOptions {
+        mapping: vec![ColumnMapping {
+            column: ColumnRef::Index(1),
+            channel: Channel::CaseDrainFlow,
+            unit: Some(Unit::LPerMin),
+            scale: None,
+        }],
+        time_column: TimeColumn::Ignore,
+        ..ReadOptions::for_leakage_fit()
+    };
+    let json = serde_json::to_string(&options).unwrap();
+    assert_eq!(serde_json::from_str::<ReadOptions>(&json).unwrap(), options);
+}
+
+/// The JSON example in docs/logs.md is valid ReadOptions.
+#[test]
+fn the_documented_options_example_parses() {
+    let doc = include_str!("../../docs/logs.md");
+    let start = doc.find("```json\n").expect("a json block in docs/logs.md") + 8;
+    let end = start + doc[start..].find("```").unwrap();
+    let options: ReadOptions = serde_json::from_str(&doc[start..end]).unwrap();
+    assert_eq!(options.mapping.len(), 2);
+    assert!(options.mapping[0].scale.is_some());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Speed (not timed in CI): `cargo test --release -p pumpwatch-core --test log_reader -- --ignored --nocapture`
+
+#[test]
+#[ignore]
+fn parse_speed_of_a_60_s_10_khz_log() {
+    let mut text = String::with_capacity(25 << 20);
+    text.push_str("Time [s],Ps [psi],Pcp [psi],Swash [deg]\n");
+    for i in 0..600_000u32 {
+        let t = f64::from(i) * 1e-4;
+        let w = (t * 2.0 * PI * 261.0).sin();
+        text.push_str(&format!(
+            "{t:.4},{:.2},{:.2},{:.4}\n",
+            2512.0 + 40.0 * w,
+            2301.0 + 25.0 * w,
+            12.3456 - 0.2 * w
+        ));
+    }
+    let bytes = text.into_bytes();
+    let rss = |field: &str| -> Option<usize> {
+        let status = std::fs::read_to_string("/proc/self/status").ok()?;
+        let line = status.lines().find(|l| l.starts_with(field))?;
+        line.split_whitespace().nth(1)?.parse().ok()
+    };
+    // Reset the peak (Linux: "5" into clear_refs), so VmHWM measures the parse alone.
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+    let before = rss("VmRSS:");
+    let log = read_log("speed.csv", &bytes, &ReadOptions::default()).unwrap();
+    let peak = rss("VmHWM:");
+    assert_eq!(log.len(), 600_000);
+    drop(log);
+    let mut best = f64::INFINITY;
+    let mut rows = 0;
+    for _ in 0..5 {
+        let start = std::time::Instant::now();
+        let log = read_log("speed.csv", &bytes, &ReadOptions::default()).unwrap();
+        best = best.min(start.elapsed().as_secs_f64());
+        rows = log.len();
+    }
+    println!(
+        "{} MB, {} rows: best of 5 {:.1} ms ({:.0} MB/s)",
+        bytes.len() / 1_000_000,
+        rows,
+        best * 1e3,
+        bytes.len() as f64 / best / 1e6
+    );
+    if let (Some(b), Some(p)) = (before, peak) {
+        println!(
+            "peak RSS above the input: {:.1} MB (the channels hold {:.1} MB)",
+            (p.saturating_sub(b)) as f64 / 1024.0,
+            (4 * 8 * 600_000) as f64 / 1e6
+        );
+    }
+}
