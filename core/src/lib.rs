@@ -20,14 +20,18 @@
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`steps`] | load steps in a log: detection, the onset rule, windows |
 //! | [`rig`] | the virtual test rig: labelled logs (feature `solver`) |
+//! | [`trial`] | scoring the whole path on rig logs; test-level interval calibration (feature `solver`) |
 //! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (feature `solver`) |
 //! | [`analysis`] | sensitivities, linearity, pole movement (feature `solver`) |
+//! | [`assessment`] | a log's filter, spectra, steps, and the test's leakage estimate (feature `solver`) |
 //! | [`estimator`] | PCA + correlation-ranked regression, CV, intervals, the artifact |
 //! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
 
 #[cfg(feature = "solver")]
 pub mod analysis;
+#[cfg(feature = "solver")]
+pub mod assessment;
 #[cfg(feature = "solver")]
 pub mod dataset;
 #[cfg(feature = "solver")]
@@ -51,3 +55,5 @@ pub mod signal;
 pub mod solve;
 pub mod steady;
 pub mod steps;
+#[cfg(feature = "solver")]
+pub mod trial;

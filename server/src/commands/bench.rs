@@ -36,6 +36,19 @@ pub enum BenchTarget {
         #[arg(long, default_value_t = 5)]
         runs: usize,
     },
+    /// A 60 s, 3-channel, 10 kHz rig log: reading + filtering + spectra + step detection +
+    /// prediction, and the peak memory of one pass (in a child process).
+    Log {
+        /// Timed runs (after one warm-up).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+    },
+    /// Internal: one pass over FILE with MODEL in a fresh process, printing its peak memory.
+    #[command(hide = true)]
+    LogMemory {
+        file: std::path::PathBuf,
+        model: std::path::PathBuf,
+    },
     /// The estimator: a 1000-sample dataset on all cores, one PCA fit, 10-fold CV over k = 1…100,
     /// one prediction.
     Estimator {
@@ -171,8 +184,148 @@ fn time_runs_n(runs: usize, warmup: usize, mut f: impl FnMut()) -> (Duration, Du
     (times[times.len() / 2], times[0], times[times.len() - 1])
 }
 
+/// Read, analyse and assess one log held in memory.
+fn log_pipeline(
+    name: &str,
+    bytes: &[u8],
+    est: &pumpwatch_core::estimator::Estimator,
+) -> anyhow::Result<pumpwatch_core::assessment::Assessment> {
+    use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
+    use pumpwatch_core::log::{ReadOptions, read_log};
+    let params = PumpParams::default();
+    let log = read_log(name, bytes, &ReadOptions::default())?;
+    let analysis = analyse(&log, &params, &est.grid, &AnalysisConfig::default())?;
+    Ok(assess(est, &analysis, &params, &ServiceLimit::default())?)
+}
+
+/// Resident-set figures of this process from /proc (Linux), bytes: (current, peak).
+fn rss_bytes() -> Option<(u64, u64)> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let field = |name: &str| {
+        status
+            .lines()
+            .find(|l| l.starts_with(name))?
+            .split_whitespace()
+            .nth(1)?
+            .parse::<u64>()
+            .ok()
+            .map(|kb| kb * 1024)
+    };
+    Some((field("VmRSS:")?, field("VmHWM:")?))
+}
+
+fn bench_log_memory(file: &std::path::Path, model: &std::path::Path) -> anyhow::Result<()> {
+    let est = super::predict::read_estimator(model)?;
+    // Reset the peak to the current resident set (Linux ≥ 4.0), then one pass from the file.
+    std::fs::write("/proc/self/clear_refs", "5")?;
+    let (base, _) = rss_bytes().ok_or_else(|| anyhow::anyhow!("no /proc/self/status"))?;
+    let bytes = std::fs::read(file)?;
+    let a = log_pipeline(&file.display().to_string(), &bytes, &est)?;
+    std::hint::black_box(&a);
+    drop(bytes);
+    let (_, peak) = rss_bytes().ok_or_else(|| anyhow::anyhow!("no /proc/self/status"))?;
+    println!("{}", peak.saturating_sub(base));
+    Ok(())
+}
+
+fn bench_log(runs: usize) -> anyhow::Result<()> {
+    use pumpwatch_core::dataset::{DatasetConfig, generate};
+    use pumpwatch_core::estimator::{NoiseConfig, TrainConfig, train};
+    use pumpwatch_core::rig::{self, DaqDialect, PressureUnit, RigConfig};
+    use std::sync::atomic::AtomicBool;
+    let log = rig::run(&RigConfig {
+        r_slope_factor: 1.2,
+        steps: 29,
+        duration_s: Some(60.0),
+        sample_rate_hz: 10_000.0,
+        ..RigConfig::default()
+    })?;
+    let csv = log
+        .to_csv(DaqDialect::Comma, PressureUnit::Psi)
+        .into_bytes();
+    drop(log);
+    // The prediction's cost does not depend on the training-set size: 300 samples suffice here.
+    let ds = generate(
+        &DatasetConfig {
+            samples: 300,
+            ..DatasetConfig::default()
+        },
+        &|_| {},
+        &AtomicBool::new(false),
+    )?;
+    let est = train(
+        &ds,
+        &TrainConfig {
+            noise: Some(NoiseConfig::default()),
+            max_pcs: 40,
+            ..TrainConfig::default()
+        },
+        &|_| {},
+        &AtomicBool::new(false),
+    )?;
+    let first = log_pipeline("bench.csv", &csv, &est)?;
+    println!(
+        "60 s, 3 channels + time, 10 kHz rig log: {:.1} MB, {} steps found, {} used; one thread for the pipeline",
+        csv.len() as f64 / 1e6,
+        first.steps_found,
+        first.steps.len()
+    );
+    let params = PumpParams::default();
+    let (med, min, max) = time_runs_n(runs, 1, || {
+        std::hint::black_box(log_pipeline("bench.csv", &csv, &est).expect("ran once already"));
+    });
+    println!(
+        "read + filter + spectra + steps + prediction  median {:>8.1} ms  min {:>8.1}  max {:>8.1}",
+        ms(med),
+        ms(min),
+        ms(max)
+    );
+    use pumpwatch_core::assessment::{AnalysisConfig, analyse};
+    use pumpwatch_core::log::{ReadOptions, read_log};
+    let (read_med, _, _) = time_runs_n(runs, 1, || {
+        std::hint::black_box(read_log("bench.csv", &csv, &ReadOptions::default()).expect("reads"));
+    });
+    let parsed = read_log("bench.csv", &csv, &ReadOptions::default())?;
+    let (analyse_med, _, _) = time_runs_n(runs, 1, || {
+        std::hint::black_box(
+            analyse(&parsed, &params, &est.grid, &AnalysisConfig::default()).expect("analyses"),
+        );
+    });
+    println!(
+        "  of which reading {:.1} ms, filter + spectra + steps + windows {:.1} ms",
+        ms(read_med),
+        ms(analyse_med)
+    );
+
+    let dir = std::env::temp_dir().join(format!("pumpwatch-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let (file, model) = (dir.join("bench.csv"), dir.join("model.json"));
+    std::fs::write(&file, &csv)?;
+    std::fs::write(&model, est.to_json())?;
+    let out = std::process::Command::new(std::env::current_exe()?)
+        .args(["bench", "log-memory"])
+        .arg(&file)
+        .arg(&model)
+        .output()?;
+    let _ = std::fs::remove_dir_all(&dir);
+    anyhow::ensure!(
+        out.status.success(),
+        "memory probe failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let peak: f64 = String::from_utf8_lossy(&out.stdout).trim().parse()?;
+    println!(
+        "peak memory of one pass (resident-set growth, file bytes included): {:.1} MB = {:.2} × the file",
+        peak / 1e6,
+        peak / csv.len() as f64
+    );
+    Ok(())
+}
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     match args.what {
+        BenchTarget::Log { runs } => bench_log(runs)?,
+        BenchTarget::LogMemory { file, model } => bench_log_memory(&file, &model)?,
         BenchTarget::Estimator { runs } => bench_estimator(runs)?,
         BenchTarget::Analysis { runs } => bench_analysis(runs)?,
         BenchTarget::Simulate {

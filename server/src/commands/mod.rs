@@ -1,14 +1,20 @@
 //! The model's command line: `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
-//! `reproduce`, `bench`.
+//! `rig`, `inspect`, `predict`, `calibrate`, `reproduce`, `bench`.
 //!
 //! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments, call the core, print.
 
 mod analysis;
 mod bench;
+mod calibrate;
 mod dataset;
 mod dataset_file;
+mod inspect;
+mod log_args;
 mod params_file;
+mod predict;
 mod reproduce;
+mod reproduce_experimental;
+mod rig;
 mod simulate;
 mod steady;
 mod train;
@@ -32,6 +38,14 @@ pub enum ModelCommand {
     Sensitivity(analysis::SensitivityArgs),
     /// Linearised poles at operating points as leakage and β_ps vary (Figs. 3.2–3.5).
     Poles(analysis::PolesArgs),
+    /// Write a labelled step-test log from the virtual test rig (and LOG.truth.json).
+    Rig(rig::RigArgs),
+    /// Show what a log holds: channels, units, rate, pump frequencies, spectra peaks, steps.
+    Inspect(inspect::InspectArgs),
+    /// Estimate the leakage of each log's pump: per step and per test.
+    Predict(predict::PredictArgs),
+    /// Calibrate an estimator's test-level interval on labelled rig logs.
+    Calibrate(calibrate::CalibrateArgs),
     /// Time the computations (medians over repeated runs).
     Bench(bench::BenchArgs),
 }
@@ -46,6 +60,10 @@ pub fn run(command: ModelCommand) -> anyhow::Result<()> {
         ModelCommand::Train(args) => train::run(args),
         ModelCommand::Sensitivity(args) => analysis::sensitivity(args),
         ModelCommand::Poles(args) => analysis::poles(args),
+        ModelCommand::Rig(args) => rig::run(args),
+        ModelCommand::Inspect(args) => inspect::run(args),
+        ModelCommand::Predict(args) => predict::run(args),
+        ModelCommand::Calibrate(args) => calibrate::run(args),
         ModelCommand::Bench(args) => bench::run(args),
     }
 }

@@ -22,6 +22,8 @@ pub enum Study {
     Estimator,
     /// Tables 2.2 and 2.3, Fig. 3.1 and the pole movement of Figs. 3.2–3.5.
     Analysis,
+    /// Chapter 5 on virtual-rig logs: filter cutoffs, noise augmentation, small steps (minutes).
+    Experimental,
 }
 
 #[derive(Debug, Args)]
@@ -41,6 +43,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Study::Model => ("model", model_tables()?),
         Study::Estimator => ("estimator", estimator_tables()?),
         Study::Analysis => ("analysis", analysis_tables()?),
+        Study::Experimental => ("experimental", super::reproduce_experimental::tables()?),
     };
     print!("{markdown}");
     if !args.no_write {

@@ -1,0 +1,573 @@
+//! What a test log says about its pump (thesis Ch. 5, Fig. 5.4): filter the log, find its pump
+//! frequencies and spectra, detect and cut its load steps ([`analyse`]); then estimate the
+//! leakage from every usable step and combine them into the test's result, with the case-drain
+//! flow and the service-limit class ([`assess`]).
+
+use crate::estimator::{Estimator, PredictError, Prediction};
+use crate::grid::{Alignment, Grid, Signal};
+use crate::log::{Channel, Log};
+use crate::params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA};
+use crate::signal::{
+    PumpFrequencies, SignalError, Spectrum, butterworth_lowpass, filtfilt, welch_spectrum,
+};
+use crate::steps::{DetectedStep, Sampled, StepDetectionConfig, detect_steps};
+use serde::{Deserialize, Serialize};
+
+/// The low-pass cutoff.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "rule", rename_all = "snake_case")]
+pub enum Cutoff {
+    /// A fraction of the piston frequency (thesis 5.2: 0.9, just below the pumping ripple).
+    PistonFraction {
+        /// Fraction, –.
+        fraction: f64,
+    },
+    /// A fixed frequency, Hz.
+    Fixed {
+        /// Hz.
+        hz: f64,
+    },
+    /// No filtering.
+    Unfiltered,
+}
+
+/// The zero-phase Butterworth low-pass applied to every channel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterConfig {
+    /// Butterworth order (each pass; forward-backward doubles it).
+    pub order: usize,
+    /// Where the −3 dB point of one pass sits.
+    pub cutoff: Cutoff,
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        Self {
+            order: 4,
+            cutoff: Cutoff::PistonFraction { fraction: 0.9 },
+        }
+    }
+}
+
+/// How a log is analysed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AnalysisConfig {
+    /// The low-pass filter.
+    pub filter: FilterConfig,
+    /// Step detection and judgement.
+    pub detection: StepDetectionConfig,
+    /// Shaft speed, rev/min, when known (else the log's speed channel, else the spectrum).
+    pub speed_rpm: Option<f64>,
+    /// Largest number of points per returned spectrum (peaks are kept).
+    pub spectrum_points: usize,
+}
+
+impl Default for AnalysisConfig {
+    fn default() -> Self {
+        Self {
+            filter: FilterConfig::default(),
+            detection: StepDetectionConfig::default(),
+            speed_rpm: None,
+            spectrum_points: 2048,
+        }
+    }
+}
+
+/// Spectra of one channel, in its SI unit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChannelSpectra {
+    /// Which channel.
+    pub channel: Channel,
+    /// Unit of the amplitudes (the channel's SI unit).
+    pub unit: String,
+    /// Of the raw signal.
+    pub raw: Spectrum,
+    /// Of the filtered signal.
+    pub filtered: Spectrum,
+    /// The strongest lines of the raw signal above 5 Hz, `(Hz, amplitude)`.
+    pub peaks: Vec<(f64, f64)>,
+}
+
+/// Frequencies to mark on the spectra, Hz.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Markers {
+    /// Shaft frequency, Hz.
+    pub shaft_hz: f64,
+    /// Piston frequency, Hz.
+    pub piston_hz: f64,
+    /// Filter cutoff, Hz (None: unfiltered).
+    pub cutoff_hz: Option<f64>,
+}
+
+/// One usable step's signals on the estimator's grid (filtered, SI).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepWindow {
+    /// The step's number in [`LogAnalysis::steps`].
+    pub step: usize,
+    /// The signals present in the log, on the grid.
+    pub sample: crate::estimator::GridSample,
+}
+
+/// A log, analysed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LogAnalysis {
+    /// The file name.
+    pub source: String,
+    /// Hz.
+    pub sample_rate_hz: f64,
+    /// s.
+    pub duration_s: f64,
+    /// Pump frequencies and how they were found.
+    pub frequencies: PumpFrequencies,
+    /// Frequencies to mark on the spectra.
+    pub markers: Markers,
+    /// Spectra of P_s, P_cp, φ (those present).
+    pub spectra: Vec<ChannelSpectra>,
+    /// Every step found, usable or not.
+    pub steps: Vec<DetectedStep>,
+    /// The usable steps cut onto the grid.
+    pub windows: Vec<StepWindow>,
+    /// The grid the windows are on.
+    pub grid: Grid,
+}
+
+impl LogAnalysis {
+    /// Number of usable steps.
+    pub fn usable_steps(&self) -> usize {
+        self.windows.len()
+    }
+}
+
+/// A log cannot be analysed or assessed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AssessmentError {
+    /// The pump pressure is needed to find the steps.
+    #[error("{file}: no pump-pressure channel (P_s): steps cannot be found")]
+    NoPumpPressure { file: String },
+    /// The filter cannot be built at this sample rate.
+    #[error(
+        "{file}: the {cutoff_hz:.0} Hz low-pass needs a sample rate above {needed_hz:.0} Hz (the log has {rate_hz} Hz)"
+    )]
+    SampleRateTooLow {
+        file: String,
+        cutoff_hz: f64,
+        needed_hz: f64,
+        rate_hz: f64,
+    },
+    /// Filtering failed.
+    #[error("{file}: {error}")]
+    Signal { file: String, error: SignalError },
+    /// The estimator places its windows by the step instant, which a log does not record.
+    #[error(
+        "the estimator was trained on windows aligned at the valve's switching instant, which a log does not record: retrain it with the onset rule (grid alignment `onset`)"
+    )]
+    StepTimeAlignedEstimator,
+    /// The estimator needs a channel the log lacks.
+    #[error("{file}: the estimator uses {} but the log has no such channel", .signal.name())]
+    MissingSignal { file: String, signal: Signal },
+    /// No step could be used.
+    #[error("{file}: none of the {found} steps found is usable{}", reasons_suffix(.reasons))]
+    NoUsableStep {
+        file: String,
+        found: usize,
+        reasons: Vec<String>,
+    },
+    /// A window did not fit the estimator.
+    #[error("{file}: step {step}: {error}")]
+    Predict {
+        file: String,
+        step: usize,
+        error: PredictError,
+    },
+}
+
+fn reasons_suffix(reasons: &[String]) -> String {
+    if reasons.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", reasons.join("; "))
+    }
+}
+
+/// Filter, spectra, steps and windows of a read log. `params` gives the nominal pump (pistons,
+/// speed, full-stroke angle); `grid` the estimator's window.
+pub fn analyse(
+    log: &Log,
+    params: &PumpParams,
+    grid: &Grid,
+    config: &AnalysisConfig,
+) -> Result<LogAnalysis, AssessmentError> {
+    let file = log.source.clone();
+    let fs = log.sample_rate_hz;
+    if log.get(Channel::Ps).is_none() {
+        return Err(AssessmentError::NoPumpPressure { file });
+    }
+
+    // Raw spectra first: the piston line may be needed for the cutoff.
+    let segment = (fs.max(64.0) as usize).next_power_of_two().min(1 << 16);
+    let present: Vec<(Channel, &[f64])> = [Channel::Ps, Channel::Pcp, Channel::Phi]
+        .into_iter()
+        .filter_map(|c| log.get(c).map(|v| (c, v)))
+        .collect();
+    let raw_spectra: Vec<Spectrum> = present
+        .iter()
+        .map(|(_, v)| welch_spectrum(v, fs, segment))
+        .collect();
+
+    let frequencies = if let Some(rpm) = config.speed_rpm {
+        PumpFrequencies::from_speed_rpm(rpm, params.n_pistons)
+    } else if let Some(speed) = log.get(Channel::Speed).and_then(median) {
+        PumpFrequencies::from_speed_rpm(speed * 60.0, params.n_pistons)
+    } else {
+        let band = (60.0, (0.45 * fs).min(2000.0));
+        PumpFrequencies::from_spectrum(&raw_spectra[0], params.n_pistons, band, 10.0).unwrap_or(
+            PumpFrequencies {
+                source: crate::signal::FrequencySource::Nominal,
+                ..PumpFrequencies::from_speed_rpm(params.shaft_speed_rpm, params.n_pistons)
+            },
+        )
+    };
+    let cutoff_hz = match config.filter.cutoff {
+        Cutoff::PistonFraction { fraction } => Some(fraction * frequencies.piston_hz),
+        Cutoff::Fixed { hz } => Some(hz),
+        Cutoff::Unfiltered => None,
+    };
+    let sos = match cutoff_hz {
+        Some(fc) => {
+            if !(fc < 0.5 * fs) {
+                return Err(AssessmentError::SampleRateTooLow {
+                    file,
+                    cutoff_hz: fc,
+                    needed_hz: 2.0 * fc,
+                    rate_hz: fs,
+                });
+            }
+            Some(
+                butterworth_lowpass(config.filter.order, fc, fs).map_err(|error| {
+                    AssessmentError::Signal {
+                        file: file.clone(),
+                        error,
+                    }
+                })?,
+            )
+        }
+        None => None,
+    };
+    let filter = |v: &[f64]| -> Result<Vec<f64>, AssessmentError> {
+        match &sos {
+            Some(sos) => filtfilt(sos, v).map_err(|error| AssessmentError::Signal {
+                file: file.clone(),
+                error,
+            }),
+            None => Ok(v.to_vec()),
+        }
+    };
+    let filtered: Vec<(Channel, Vec<f64>)> = present
+        .iter()
+        .map(|&(c, v)| filter(v).map(|f| (c, f)))
+        .collect::<Result<_, _>>()?;
+    let spectra = present
+        .iter()
+        .zip(&filtered)
+        .zip(raw_spectra)
+        .map(|(((c, _), (_, f)), raw)| ChannelSpectra {
+            channel: *c,
+            unit: c.si_unit().to_owned(),
+            peaks: raw.peaks(5.0, 5),
+            filtered: welch_spectrum(f, fs, segment).decimated(config.spectrum_points),
+            raw: raw.decimated(config.spectrum_points),
+        })
+        .collect();
+
+    let sampled = |c: Channel| {
+        filtered
+            .iter()
+            .find(|(k, _)| *k == c)
+            .map(|(_, v)| Sampled {
+                values: v,
+                start_s: log.start_time_s,
+                rate_hz: fs,
+            })
+    };
+    let ps = sampled(Channel::Ps).expect("P_s is present");
+    let steps = detect_steps(
+        ps,
+        sampled(Channel::Phi),
+        params.swash_angle_rad(0.0),
+        grid,
+        &config.detection,
+    );
+    let windows = steps
+        .iter()
+        .filter(|s| s.is_usable())
+        .map(|s| StepWindow {
+            step: s.number,
+            sample: crate::estimator::GridSample {
+                grid: *grid,
+                ps_pa: Some(ps.on_grid(s.window_start_s, grid)),
+                pcp_pa: sampled(Channel::Pcp).map(|v| v.on_grid(s.window_start_s, grid)),
+                phi_rad: sampled(Channel::Phi).map(|v| v.on_grid(s.window_start_s, grid)),
+            },
+        })
+        .collect();
+    Ok(LogAnalysis {
+        source: log.source.clone(),
+        sample_rate_hz: fs,
+        duration_s: log.duration_s(),
+        frequencies,
+        markers: Markers {
+            shaft_hz: frequencies.shaft_hz,
+            piston_hz: frequencies.piston_hz,
+            cutoff_hz,
+        },
+        spectra,
+        steps,
+        windows,
+        grid: *grid,
+    })
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Where a pump stands against its service limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ServiceClass {
+    /// Clearly below the limit.
+    Below,
+    /// Within the band around the limit.
+    At,
+    /// Clearly beyond it: replace or overhaul.
+    Beyond,
+}
+
+impl ServiceClass {
+    /// Words for a person.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Below => "below service limit",
+            Self::At => "at service limit",
+            Self::Beyond => "beyond service limit",
+        }
+    }
+}
+
+/// The service limit: a case-drain flow at a reference pressure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServiceLimit {
+    /// Pump pressure at which the limit is stated, Pa (2800 psi, the top level of the
+    /// Appendix C.1 leakage test).
+    pub reference_pressure_pa: f64,
+    /// Largest acceptable case-drain flow at that pressure, m³/s (10.4 L/min: pump 167 of
+    /// Table C.1, classified "at service limit", with the median intercept).
+    pub case_drain_limit_m3_s: f64,
+    /// Relative half-width of the "at" band, – (±10 %).
+    pub band: f64,
+}
+
+impl Default for ServiceLimit {
+    fn default() -> Self {
+        let reference_pressure_pa = 2800.0 * crate::log::PSI_PA;
+        Self {
+            reference_pressure_pa,
+            case_drain_limit_m3_s: 8.75e-12 * reference_pressure_pa + 5.06e-6,
+            band: 0.1,
+        }
+    }
+}
+
+impl ServiceLimit {
+    /// The class of a case-drain flow at the reference pressure.
+    pub fn classify(&self, case_drain_m3_s: f64) -> ServiceClass {
+        if case_drain_m3_s < self.case_drain_limit_m3_s * (1.0 - self.band) {
+            ServiceClass::Below
+        } else if case_drain_m3_s <= self.case_drain_limit_m3_s * (1.0 + self.band) {
+            ServiceClass::At
+        } else {
+            ServiceClass::Beyond
+        }
+    }
+}
+
+/// The estimate from one step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepEstimate {
+    /// The step's number in the log.
+    pub step: usize,
+    /// Its onset, s.
+    pub onset_s: f64,
+    /// The leakage factor Y_rslope with its interval.
+    pub prediction: Prediction,
+}
+
+/// What a test's interval rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntervalBasis {
+    /// The estimator's cross-validation on simulated samples: covers the training noise, not
+    /// model mismatch, so it is too narrow for real logs.
+    SimulatedOnly,
+    /// Calibrated on labelled logs ([`crate::estimator::LogCalibration`]).
+    CalibratedOnLogs,
+}
+
+/// The test's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Assessment {
+    /// The file name.
+    pub source: String,
+    /// One estimate per usable step.
+    pub steps: Vec<StepEstimate>,
+    /// Steps found in all (usable or not).
+    pub steps_found: usize,
+    /// The test's leakage factor: the median over the steps, –.
+    pub leakage_factor: f64,
+    /// Standard deviation of the per-step estimates, – (0 for one step).
+    pub spread: f64,
+    /// Prediction interval of the leakage factor: the median ± the estimator's test-level
+    /// half-width (its log calibration, else its per-sample CV half-width), –.
+    pub lower: f64,
+    /// Upper end, –.
+    pub upper: f64,
+    /// Nominal coverage of the interval.
+    pub level: f64,
+    /// What the interval's width rests on.
+    pub interval_basis: IntervalBasis,
+    /// R_slope = factor × 5.965e-12, m³/(s·Pa).
+    pub r_slope_m3_s_pa: f64,
+    /// Its interval, m³/(s·Pa).
+    pub r_slope_interval_m3_s_pa: (f64, f64),
+    /// The pump pressure after the rising steps (median), Pa.
+    pub operating_pressure_pa: f64,
+    /// Case-drain flow `R_slope·P + y_int` at the operating pressure, m³/s.
+    pub case_drain_at_operating_m3_s: f64,
+    /// Case-drain flow at the service limit's reference pressure, m³/s.
+    pub case_drain_at_reference_m3_s: f64,
+    /// The limit used.
+    pub limit: ServiceLimit,
+    /// The class.
+    pub class: ServiceClass,
+}
+
+/// Estimate the leakage from every usable step of an analysed log and combine them.
+/// `params.y_int_m3_s` is the leakage intercept used for the case-drain flows.
+pub fn assess(
+    estimator: &Estimator,
+    analysis: &LogAnalysis,
+    params: &PumpParams,
+    limit: &ServiceLimit,
+) -> Result<Assessment, AssessmentError> {
+    let file = analysis.source.clone();
+    if estimator.grid.alignment == Alignment::StepTime {
+        return Err(AssessmentError::StepTimeAlignedEstimator);
+    }
+    if let Some(first) = analysis.windows.first() {
+        for &s in &estimator.signals {
+            if first.sample.get(s).is_none() {
+                return Err(AssessmentError::MissingSignal { file, signal: s });
+            }
+        }
+    }
+    if analysis.windows.is_empty() {
+        return Err(AssessmentError::NoUsableStep {
+            file,
+            found: analysis.steps.len(),
+            reasons: analysis
+                .steps
+                .iter()
+                .filter_map(|s| {
+                    s.rejection
+                        .map(|r| format!("step {} at {:.3} s: {r}", s.number, s.onset_s))
+                })
+                .collect(),
+        });
+    }
+    let mut steps = Vec::with_capacity(analysis.windows.len());
+    for w in &analysis.windows {
+        let prediction =
+            estimator
+                .predict(&w.sample)
+                .map_err(|error| AssessmentError::Predict {
+                    file: file.clone(),
+                    step: w.step,
+                    error,
+                })?;
+        let onset_s = analysis
+            .steps
+            .iter()
+            .find(|s| s.number == w.step)
+            .map_or(f64::NAN, |s| s.onset_s);
+        steps.push(StepEstimate {
+            step: w.step,
+            onset_s,
+            prediction,
+        });
+    }
+    let values: Vec<f64> = steps.iter().map(|s| s.prediction.value).collect();
+    let factor = median(&values).expect("at least one step");
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let spread = if values.len() > 1 {
+        (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    let (half, level, interval_basis) = match &estimator.log_calibration {
+        Some(c) => (c.half_width, c.level, IntervalBasis::CalibratedOnLogs),
+        None => (
+            estimator.interval_half_width,
+            estimator.training.interval_level,
+            IntervalBasis::SimulatedOnly,
+        ),
+    };
+    let (lower, upper) = (factor - half, factor + half);
+    let r_slope = factor * R_SLOPE_MEDIAN_M3_S_PA;
+    let operating_pressure_pa = median(
+        &analysis
+            .steps
+            .iter()
+            .filter(|s| s.is_usable())
+            .map(|s| s.levels.after)
+            .collect::<Vec<_>>(),
+    )
+    .unwrap_or(f64::NAN);
+    let flow = |p: f64| r_slope * p + params.y_int_m3_s;
+    let at_reference = flow(limit.reference_pressure_pa);
+    Ok(Assessment {
+        source: file,
+        steps_found: analysis.steps.len(),
+        steps,
+        leakage_factor: factor,
+        spread,
+        lower,
+        upper,
+        level,
+        interval_basis,
+        r_slope_m3_s_pa: r_slope,
+        r_slope_interval_m3_s_pa: (
+            lower * R_SLOPE_MEDIAN_M3_S_PA,
+            upper * R_SLOPE_MEDIAN_M3_S_PA,
+        ),
+        operating_pressure_pa,
+        case_drain_at_operating_m3_s: flow(operating_pressure_pa),
+        case_drain_at_reference_m3_s: at_reference,
+        limit: *limit,
+        class: limit.classify(at_reference),
+    })
+}

@@ -1,0 +1,94 @@
+//! `pumpwatch calibrate`: calibrate an estimator's test-level interval on labelled rig logs
+//! (the CV interval covers simulated noise only, not model mismatch) and write it back.
+
+use super::predict::read_estimator;
+use anyhow::Context;
+use clap::Args;
+use pumpwatch_core::params::PumpParams;
+use pumpwatch_core::rig::Mismatch;
+use pumpwatch_core::trial::{self, TrialConfig};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+#[derive(Debug, Args)]
+pub struct CalibrateArgs {
+    /// The estimator to calibrate.
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Where to write the calibrated estimator.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Rig logs to calibrate on.
+    #[arg(long, default_value_t = 40)]
+    pub logs: usize,
+    /// Their mismatch level: none, typical or harsh.
+    #[arg(long, default_value = "typical")]
+    pub mismatch: Mismatch,
+    /// Seed of the first log (keep them apart from the logs you score on).
+    #[arg(long, default_value_t = 20_000)]
+    pub seed: u64,
+    /// Nominal coverage of the interval.
+    #[arg(long, default_value_t = 0.9)]
+    pub level: f64,
+}
+
+pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        args.level > 0.0 && args.level < 1.0,
+        "--level must be between 0 and 1 (got {})",
+        args.level
+    );
+    let est = read_estimator(&args.model)?;
+    let defaults = TrialConfig::default();
+    let config = TrialConfig {
+        logs: args.logs,
+        seed: args.seed,
+        rig: pumpwatch_core::rig::RigConfig {
+            mismatch: args.mismatch,
+            ..defaults.rig
+        },
+        ..defaults
+    };
+    let report = trial::run(
+        &est,
+        &PumpParams::default(),
+        &config,
+        &|done, total| eprint!("\rcalibrating: {done}/{total} rig logs"),
+        &AtomicBool::new(false),
+    );
+    eprintln!();
+    anyhow::ensure!(
+        report.failures == 0,
+        "{} of {} rig logs gave no estimate: {:?}",
+        report.failures,
+        args.logs,
+        report
+            .logs
+            .iter()
+            .filter_map(|l| l.error.as_deref())
+            .collect::<Vec<_>>()
+    );
+    let description = format!(
+        "{} rig logs, mismatch {:?}, seeds {}–{}, Y_rslope {}–{}",
+        args.logs,
+        args.mismatch,
+        args.seed,
+        args.seed + args.logs as u64 - 1,
+        config.r_slope_range.0,
+        config.r_slope_range.1
+    );
+    let cal = report.calibration(args.level, description);
+    eprintln!(
+        "on {} rig logs: RMSE {:.4}, bias {:+.4}; {:.0} % test interval ± {:.4} (the CV interval was ± {:.4})",
+        cal.logs,
+        cal.rmse,
+        cal.bias,
+        cal.level * 100.0,
+        cal.half_width,
+        est.interval_half_width
+    );
+    let est = est.with_log_calibration(cal);
+    std::fs::write(&args.out, est.to_json())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    Ok(())
+}

@@ -1,0 +1,135 @@
+//! `pumpwatch predict --model MODEL LOG...`: the leakage of each log's pump, per step and per
+//! test, with the case-drain flow and the service-limit class.
+
+use super::log_args::LogArgs;
+use anyhow::Context;
+use clap::Args;
+use pumpwatch_core::assessment::{Assessment, IntervalBasis, ServiceLimit, analyse, assess};
+use pumpwatch_core::estimator::Estimator;
+use pumpwatch_core::grid::Signal;
+use pumpwatch_core::log::Channel;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct PredictArgs {
+    /// The estimator (JSON from `pumpwatch train`, ideally calibrated by `pumpwatch calibrate`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Log files.
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Service limit: case-drain flow at the reference pressure, L/min (default 10.4 L/min).
+    #[arg(long, value_name = "L/MIN")]
+    pub limit_l_min: Option<f64>,
+    /// Reference pressure of the limit, MPa (default 19.3 MPa = 2800 psi).
+    #[arg(long, value_name = "MPA")]
+    pub reference_mpa: Option<f64>,
+    #[command(flatten)]
+    pub log_args: LogArgs,
+}
+
+/// Read an estimator artifact; the error names the file.
+pub fn read_estimator(path: &Path) -> anyhow::Result<Estimator> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    Estimator::from_json(&text).with_context(|| format!("{}", path.display()))
+}
+
+fn channel(s: Signal) -> Channel {
+    match s {
+        Signal::Ps => Channel::Ps,
+        Signal::Pcp => Channel::Pcp,
+        Signal::Phi => Channel::Phi,
+    }
+}
+
+pub fn run(args: PredictArgs) -> anyhow::Result<()> {
+    let est = read_estimator(&args.model)?;
+    let params = args.log_args.params()?;
+    let analysis_config = args.log_args.analysis()?;
+    let mut limit = ServiceLimit::default();
+    if let Some(p) = args.reference_mpa {
+        limit.reference_pressure_pa = p * 1e6;
+    }
+    if let Some(q) = args.limit_l_min {
+        limit.case_drain_limit_m3_s = q / 60_000.0;
+    }
+    let mut required: Vec<Channel> = est.signals.iter().map(|&s| channel(s)).collect();
+    if !required.contains(&Channel::Ps) {
+        required.insert(0, Channel::Ps);
+    }
+    let mut results: Vec<Assessment> = Vec::new();
+    let mut failed = 0;
+    for path in &args.logs {
+        let outcome = args
+            .log_args
+            .read(path, required.clone())
+            .and_then(|log| Ok(analyse(&log, &params, &est.grid, &analysis_config)?))
+            .and_then(|a| Ok(assess(&est, &a, &params, &limit)?));
+        match outcome {
+            Ok(a) => {
+                if !args.json {
+                    print_human(&a);
+                }
+                results.push(a);
+            }
+            Err(e) => {
+                failed += 1;
+                eprintln!("error: {e:#}");
+            }
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&results)?);
+    }
+    anyhow::ensure!(
+        failed == 0,
+        "{failed} of {} logs gave no estimate",
+        args.logs.len()
+    );
+    Ok(())
+}
+
+fn print_human(a: &Assessment) {
+    let lpm = |q: f64| q * 60_000.0;
+    println!("{}:", a.source);
+    for s in &a.steps {
+        println!(
+            "  step #{:<3} onset {:>8.4} s  Y_rslope {:.3}  [{:.3}, {:.3}]",
+            s.step, s.onset_s, s.prediction.value, s.prediction.lower, s.prediction.upper
+        );
+    }
+    println!(
+        "  test: Y_rslope {:.3} (median of {} of {} steps, spread σ {:.3}), {:.0} % interval [{:.3}, {:.3}]{}",
+        a.leakage_factor,
+        a.steps.len(),
+        a.steps_found,
+        a.spread,
+        a.level * 100.0,
+        a.lower,
+        a.upper,
+        match a.interval_basis {
+            IntervalBasis::CalibratedOnLogs => "",
+            IntervalBasis::SimulatedOnly =>
+                " (from simulated CV only: too narrow for real logs; run `pumpwatch calibrate`)",
+        }
+    );
+    println!(
+        "  R_slope {:.3e} m³/(s·Pa); case drain {:.2} L/min at {:.2} MPa (operating), {:.2} L/min at {:.2} MPa (reference)",
+        a.r_slope_m3_s_pa,
+        lpm(a.case_drain_at_operating_m3_s),
+        a.operating_pressure_pa / 1e6,
+        lpm(a.case_drain_at_reference_m3_s),
+        a.limit.reference_pressure_pa / 1e6
+    );
+    println!(
+        "  {} (limit {:.2} L/min at {:.2} MPa, ±{:.0} % band)",
+        a.class.label(),
+        lpm(a.limit.case_drain_limit_m3_s),
+        a.limit.reference_pressure_pa / 1e6,
+        a.limit.band * 100.0
+    );
+}

@@ -1,0 +1,112 @@
+//! `pumpwatch rig`: write a labelled step-test log from the virtual test rig, and its truth.
+
+use anyhow::Context;
+use clap::Args;
+use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
+use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Args)]
+pub struct RigArgs {
+    /// The pump's true leakage conductance R_slope, m³/(s·Pa) (e.g. 1.06e-11, pump 165).
+    #[arg(
+        long,
+        conflicts_with = "r_slope_factor",
+        required_unless_present = "r_slope_factor"
+    )]
+    pub r_slope: Option<f64>,
+    /// Or its leakage factor Y_rslope (R_slope / 5.965e-12 m³/(s·Pa)).
+    #[arg(long)]
+    pub r_slope_factor: Option<f64>,
+    /// Serial number written into the log.
+    #[arg(long, default_value = "RIG-0001")]
+    pub serial: String,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Rising load steps (each followed by a falling one).
+    #[arg(long, default_value_t = 5)]
+    pub steps: usize,
+    /// Sample rate, Hz.
+    #[arg(long, default_value_t = 10_000.0)]
+    pub rate: f64,
+    /// Log length, s (default: the steps plus 0.8 s).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Time between consecutive (opposite) steps, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub half_period: f64,
+    /// Pressure unit written: psi, bar or mpa.
+    #[arg(long, default_value = "psi")]
+    pub units: PressureUnit,
+    /// CSV dialect: comma, semicolon-decimal-comma or tab.
+    #[arg(long, default_value = "comma")]
+    pub dialect: DaqDialect,
+    /// Distance of the rig's pump and instruments from the model: none, typical or harsh.
+    #[arg(long, default_value = "typical")]
+    pub mismatch: Mismatch,
+    /// Parameter file of the nominal pump (TOML or JSON).
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Where to write the log; the truth goes beside it as `<stem>.truth.json`.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `LOG.csv` → `LOG.truth.json`.
+pub fn truth_path(log: &Path) -> PathBuf {
+    let stem = log
+        .file_stem()
+        .map_or_else(Default::default, |s| s.to_os_string());
+    let mut name = stem;
+    name.push(".truth.json");
+    log.with_file_name(name)
+}
+
+pub fn run(args: RigArgs) -> anyhow::Result<()> {
+    let factor = match (args.r_slope, args.r_slope_factor) {
+        (Some(r), _) => r / R_SLOPE_MEDIAN_M3_S_PA,
+        (None, Some(f)) => f,
+        (None, None) => anyhow::bail!("give --r-slope or --r-slope-factor"),
+    };
+    let nominal = match &args.params {
+        Some(p) => super::params_file::read_params(p)?,
+        None => Default::default(),
+    };
+    let config = RigConfig {
+        r_slope_factor: factor,
+        serial: args.serial,
+        seed: args.seed,
+        steps: args.steps,
+        sample_rate_hz: args.rate,
+        duration_s: args.duration,
+        half_period_s: args.half_period,
+        mismatch: args.mismatch,
+        nominal,
+        ..RigConfig::default()
+    };
+    let log = rig::run(&config)?;
+    let csv = log.to_csv(args.dialect, args.units);
+    std::fs::write(&args.out, &csv)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let truth = truth_path(&args.out);
+    std::fs::write(&truth, serde_json::to_string_pretty(&log.truth)?)
+        .with_context(|| format!("cannot write {}", truth.display()))?;
+    let t = &log.truth;
+    eprintln!(
+        "wrote {} ({:.1} s at {} Hz, {} steps, {:.1} MB) and {}: R_slope {:.3e} m³/(s·Pa) (Y_rslope {:.3}), β factors {:.3}/{:.3}/{:.3}, mismatch {:?}",
+        args.out.display(),
+        t.duration_s,
+        t.sample_rate_hz,
+        t.steps.len(),
+        csv.len() as f64 / 1e6,
+        truth.display(),
+        t.r_slope_m3_s_pa,
+        t.factors.r_slope,
+        t.factors.beta_ps,
+        t.factors.beta_l,
+        t.factors.beta_cp,
+        t.mismatch
+    );
+    Ok(())
+}
