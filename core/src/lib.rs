@@ -17,6 +17,7 @@
 //! | [`features`] | overshoot and rise time |
 //! | [`signal`] | Butterworth filters, zero-phase filtering, spectra |
 //! | [`log`] | reading DAQ test logs into SI channels |
+//! | [`leakage`] | the steady-state leakage fit (Appendix C.1) |
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`steps`] | load steps in a log: detection, the onset rule, windows |
 //! | [`rig`] | the virtual test rig: labelled logs (feature `solver`) |
@@ -38,6 +39,7 @@ pub mod dataset;
 pub mod estimator;
 pub mod features;
 pub mod grid;
+pub mod leakage;
 pub mod linear;
 pub mod log;
 pub mod model;
