@@ -205,7 +205,8 @@ fn resample(t: &[f64], y: &[f64], t0: f64, dt: f64, len: usize) -> Vec<f64> {
         let v = match (t.get(j), t.get(j + 1), y.get(j), y.get(j + 1)) {
             (Some(&ta), Some(&tb), Some(&ya), Some(&yb)) => {
                 let w = ((tk - ta) / (tb - ta)).clamp(0.0, 1.0);
-                ya + w * (yb - ya)
+                // A convex combination, clamped: finite whenever ya and yb are.
+                (ya * (1.0 - w) + yb * w).clamp(ya.min(yb), ya.max(yb))
             }
             (_, _, Some(&ya), _) => ya,
             _ => 0.0,
