@@ -5,6 +5,7 @@
 //! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve ARGS`
 //! - `test`         setup + every check and test: the one command CI runs
 //! - `lint`         fmt + clippy, native and for wasm32 (the frontend's UI code)
+//! - `fuzz [SECONDS]` the log reader's bounded fuzzer (default 60 s)
 //! - `sqlx-prepare [--check]`  regenerate (or verify) the committed sqlx offline data in `.sqlx/`
 //!
 //! Every cargo command it runs sets `SQLX_OFFLINE=true`, so the build never needs a database,
@@ -35,6 +36,8 @@ commands:
   serve [ARGS...]        build everything and run `pumpwatch serve ARGS...` (release)
   test                   run every check and test (what .ci/run does)
   lint                   cargo fmt --check, clippy (native and wasm32)
+  fuzz [SECONDS]         fuzz the log reader for SECONDS (default 60); crashes go to
+                         target/fuzz-crashes/
   sqlx-prepare [--check] regenerate .sqlx/ (or fail if it is stale); needs the sqlite3 CLI
 ";
 
@@ -50,6 +53,11 @@ fn main() -> ExitCode {
         "serve" => serve(rest),
         "test" => test(),
         "lint" => lint(),
+        "fuzz" => match rest.first().map(|s| s.parse::<u64>()) {
+            None => fuzz(60),
+            Some(Ok(seconds)) => fuzz(seconds),
+            Some(Err(_)) => Err(format!("fuzz: expected a number of seconds\n\n{HELP}")),
+        },
         "sqlx-prepare" => sqlx_prepare(rest.iter().any(|a| a == "--check")),
         "help" | "-h" | "--help" => {
             print!("{HELP}");
@@ -123,11 +131,23 @@ fn test_steps(timer: &mut Timer) -> Result {
     timer.step("sqlx offline data", || sqlx_prepare(true))?;
     timer.step("clippy (native)", || run(cargo().args(CLIPPY_NATIVE)))?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
+    timer.step("fuzz log reader (60 s)", || fuzz(60))?;
     timer.step("core for wasm32", || run(cargo().args(CORE_WASM_CHECK)))?;
     // Clippy on wasm32 would compile Leptos' proc macros once more (4–8 min cold), so here the UI
     // code gets rustc's lints from the bundle build; `cargo xtask lint` runs clippy on it.
     timer.step("frontend bundle", || build_frontend(Warnings::Deny))?;
     timer.step("browser test", browser_test)
+}
+
+/// The log reader's fuzzer (`core/tests/fuzz_log_reader.rs`) for `seconds`. `--workspace`
+/// resolves features as `cargo test --workspace` does, so the core it just built is reused (with
+/// `-p pumpwatch-core` the feature set differs and the core is compiled again); the dev profile
+/// optimises the core already.
+fn fuzz(seconds: u64) -> Result {
+    run(cargo()
+        .args(["test", "--workspace", "--test", "fuzz_log_reader", "--"])
+        .args(["--ignored", "--nocapture"])
+        .env("PUMPWATCH_FUZZ_SECONDS", seconds.to_string()))
 }
 
 /// fmt and clippy, native and wasm32.

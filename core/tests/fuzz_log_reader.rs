@@ -1,0 +1,773 @@
+//! Bounded fuzzing of the log reader and the leakage fit, on stable Rust (no cargo-fuzz).
+//!
+//! `corpus_files_read_as_expected` runs with the normal tests: every file of
+//! `core/fuzz-corpus/log_reader/` once (`ok_*` must be read, `err_*` rejected; `*leak*` with the
+//! leakage options).
+//!
+//! `fuzz_log_reader` is `#[ignore]`d: `cargo xtask fuzz [SECONDS]`, or
+//! `PUMPWATCH_FUZZ_SECONDS=60 cargo test -p pumpwatch-core --test fuzz_log_reader -- --ignored --nocapture`.
+//! Until the deadline it feeds `read_log` (and `fit_leakage` on what it reads) with the corpus,
+//! mutations of it and random bytes, under random options with small limits. It prints its seed;
+//! `PUMPWATCH_FUZZ_SEED=<seed>` replays the same inputs (`PUMPWATCH_FUZZ_ITERATIONS` bounds the
+//! run). A panic or a broken invariant writes the input and options to `target/fuzz-crashes/` and
+//! fails with the path.
+
+use pumpwatch_core::leakage::{LeakageFitOptions, LeakageInput, fit_leakage};
+use pumpwatch_core::log::{
+    Channel, ColumnMapping, ColumnRef, Limits, LinearScale, Log, LogError, ReadOptions, TimeColumn,
+    Unit, read_log,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::BTreeMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+use std::time::{Duration, Instant, SystemTime};
+
+fn corpus_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fuzz-corpus/log_reader")
+}
+
+fn corpus() -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(corpus_dir())
+        .expect("core/fuzz-corpus/log_reader/")
+        .filter_map(|e| {
+            let path = e.ok()?.path();
+            let name = path.file_name()?.to_string_lossy().into_owned();
+            Some((name, std::fs::read(&path).ok()?))
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// The options a corpus file is meant for.
+fn corpus_options(name: &str) -> ReadOptions {
+    if name.contains("leak") {
+        ReadOptions::for_leakage_fit()
+    } else {
+        ReadOptions {
+            min_samples: 4,
+            ..ReadOptions::default()
+        }
+    }
+}
+
+/// Run the reader (and the fit on success) on one input: what the reader said, or (`Err`) a
+/// broken invariant.
+fn check(
+    bytes: &[u8],
+    options: &ReadOptions,
+    fit: &LeakageFitOptions,
+) -> Result<Result<Log, LogError>, String> {
+    match read_log("fuzz.csv", bytes, options) {
+        Ok(log) => {
+            invariants(&log, options)?;
+            serde_json::to_string(&log).map_err(|e| format!("log does not serialise: {e}"))?;
+            if let Ok(f) = fit_leakage(&log, fit) {
+                let finite = [f.r_slope_m3_s_pa, f.y_int_m3_s, f.r_squared, f.rmse_m3_s];
+                if !finite.iter().all(|v| v.is_finite()) || f.levels.len() < fit.min_levels {
+                    return Err(format!("leakage fit not finite or too few levels: {f:?}"));
+                }
+                if f.input == LeakageInput::Auto {
+                    return Err("the fit reports Auto as the input it used".into());
+                }
+            }
+            Ok(Ok(log))
+        }
+        Err(e) => {
+            let message = e.to_string();
+            if !message.starts_with("fuzz.csv") || message.len() < 12 {
+                return Err(format!("message without its source: {message:?}"));
+            }
+            if e.line == Some(0) || e.column == Some(0) {
+                return Err(format!("0 as a 1-based place: {message:?}"));
+            }
+            Ok(Err(e))
+        }
+    }
+}
+
+fn invariants(log: &Log, options: &ReadOptions) -> Result<(), String> {
+    let n = log.len();
+    if n < options.min_samples.max(1) {
+        return Err(format!(
+            "{n} samples, fewer than min_samples {}",
+            options.min_samples
+        ));
+    }
+    if !(log.sample_rate_hz.is_finite() && log.sample_rate_hz > 0.0) {
+        return Err(format!("sample rate {}", log.sample_rate_hz));
+    }
+    if !log.start_time_s.is_finite() || !log.duration_s().is_finite() {
+        return Err(format!(
+            "start {} / duration {}",
+            log.start_time_s,
+            log.duration_s()
+        ));
+    }
+    if log.channels.is_empty() {
+        return Err("a log without channels".into());
+    }
+    for c in &log.channels {
+        if c.values.len() != n {
+            return Err(format!(
+                "{:?} has {} values, the log {n}",
+                c.channel,
+                c.values.len()
+            ));
+        }
+        if let Some(v) = c.values.iter().find(|v| !v.is_finite()) {
+            return Err(format!("{:?} holds {v}", c.channel));
+        }
+    }
+    for r in &options.required {
+        if log.get(*r).is_none() {
+            return Err(format!("required {r:?} missing from an accepted log"));
+        }
+    }
+    if log.dialect.header_line == 0 {
+        return Err("header line 0".into());
+    }
+    Ok(())
+}
+
+#[test]
+fn corpus_files_read_as_expected() {
+    let files = corpus();
+    assert!(files.len() >= 15, "{} corpus files", files.len());
+    for (name, bytes) in &files {
+        let options = corpus_options(name);
+        let got = check(bytes, &options, &LeakageFitOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let fitted = match &got {
+            Ok(log) if name.contains("leak") => {
+                Some(fit_leakage(log, &LeakageFitOptions::default()))
+            }
+            _ => None,
+        };
+        match (name.starts_with("ok_"), got, fitted) {
+            (true, Err(e), _) => panic!("{name} was rejected: {e}"),
+            (true, Ok(_), Some(Err(e))) => panic!("{name}: the fit failed: {e}"),
+            (true, Ok(log), fit) => {
+                let json = serde_json::to_string(&log).unwrap();
+                assert_eq!(serde_json::from_str::<Log>(&json).unwrap(), log, "{name}");
+                if let Some(Ok(fit)) = fit {
+                    assert!(fit.r_slope_m3_s_pa > 0.0, "{name}: {fit:?}");
+                }
+            }
+            (false, Err(e), _) => println!("{name}: {e}"),
+            (false, Ok(_), Some(Err(e))) => println!("{name}: the fit failed: {e}"),
+            (false, Ok(log), _) => panic!("{name} was accepted: {log:?}"),
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The fuzzer
+
+const TOKENS: &[&str] = &[
+    ",",
+    ";",
+    "\t",
+    ".",
+    ",",
+    "\"",
+    "\r",
+    "\r\n",
+    "\n",
+    "\n\n",
+    "\u{feff}",
+    " ",
+    "-",
+    "+",
+    "e",
+    "E",
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "Infinity",
+    "1e999",
+    "-1e999",
+    "-0",
+    "0",
+    "1e-320",
+    "4.9e-324",
+    "1.7976931348623157e308",
+    "0.5",
+    "3,5",
+    "1.234,5",
+    "\"1.5\"",
+    "\"\"",
+    "sep=;\n",
+    "sep=\t\n",
+    "[psi]",
+    "(bar)",
+    "[MPa]",
+    "[°C]",
+    "[\u{b0}F]",
+    "[V]",
+    "[mV]",
+    "[mA]",
+    "[ms]",
+    "[us]",
+    "[µs]",
+    "deg",
+    "rad",
+    "L/min",
+    "gpm",
+    "rpm",
+    "Hz",
+    "K",
+    "_MPa",
+    "_deg",
+    "_lpm",
+    "[]",
+    "()",
+    "[",
+    "Time [s]",
+    "t",
+    "time_ms",
+    "Ps",
+    "Pcp",
+    "phi",
+    "PL",
+    "Qcd_lpm",
+    "oil_temp_C",
+    "n_rpm",
+    "Sample rate: 10 kHz\n",
+    "# rate=0 Hz\n",
+    "Sampling interval: 0 ms\n",
+    "rate=1e-300 Hz\n",
+    "Sample rate: inf Hz\n",
+    "dt=1e300\n",
+    "Serial: 165\n",
+    "Operator,J. Smith\n",
+    "Date;2026-11-03\n",
+    "# comment\n",
+    "Time [s],Ps [psi],Pcp [psi],phi [deg]\n",
+    "t;Ps [bar];Pcp [bar];phi [°]\n",
+    "Ps [psi],Case drain flow [L/min]\n",
+    "s;bar;bar;deg\n",
+    "0,1,2,3\n",
+    "0;1,5;2,5;3\n",
+    "1e308,1e308,1e308,1e308\n",
+    "-1e308,-1e308,-1e308,-1e308\n",
+];
+
+fn token(rng: &mut ChaCha8Rng) -> Vec<u8> {
+    match rng.random_range(0..10) {
+        0 => "9".repeat(rng.random_range(20..600)).into_bytes(),
+        1 => format!("0.{}1", "0".repeat(rng.random_range(20..400))).into_bytes(),
+        2 => {
+            // A very long line.
+            let cell = ["1,", "x,", ";", "\t", "\"a\","][rng.random_range(0..5)];
+            cell.repeat(rng.random_range(100..4000)).into_bytes()
+        }
+        3 => format!(
+            "{}",
+            rng.random::<f64>() * 10f64.powi(rng.random_range(-320..320))
+        )
+        .into_bytes(),
+        _ => TOKENS[rng.random_range(0..TOKENS.len())]
+            .as_bytes()
+            .to_vec(),
+    }
+}
+
+fn mutate(rng: &mut ChaCha8Rng, input: &mut Vec<u8>, corpus: &[(String, Vec<u8>)]) {
+    let len = input.len();
+    let at = |rng: &mut ChaCha8Rng, len: usize| {
+        if len == 0 {
+            0
+        } else {
+            rng.random_range(0..=len)
+        }
+    };
+    match rng.random_range(0..11) {
+        0 if len > 0 => {
+            let i = rng.random_range(0..len);
+            input[i] ^= 1 << rng.random_range(0..8);
+        }
+        1 if len > 0 => {
+            let i = rng.random_range(0..len);
+            input[i] = b",;\t\n\r\".0123456789-e \x00\xff\xb0"[rng.random_range(0..19)];
+        }
+        2 => {
+            let i = at(rng, len);
+            let k = rng.random_range(1..8);
+            for _ in 0..k {
+                input.insert(i, rng.random());
+            }
+        }
+        3 if len > 0 => {
+            let a = rng.random_range(0..len);
+            let b = (a + rng.random_range(1..64)).min(len);
+            input.drain(a..b);
+        }
+        4 if len > 0 => {
+            // Duplicate a chunk somewhere (whole lines often: repeated time stamps).
+            let a = rng.random_range(0..len);
+            let b = (a + rng.random_range(1..256)).min(len);
+            let chunk = input[a..b].to_vec();
+            let i = at(rng, len);
+            input.splice(i..i, chunk);
+        }
+        5 => {
+            // Splice: this file's head, another's tail.
+            let other = &corpus[rng.random_range(0..corpus.len())].1;
+            let cut = at(rng, len);
+            let from = at(rng, other.len());
+            input.truncate(cut);
+            input.extend_from_slice(&other[from.min(other.len())..]);
+        }
+        6 if len > 0 => {
+            input.truncate(rng.random_range(0..len));
+        }
+        7 => {
+            // Replace a digit run with another number.
+            if let Some(start) = (0..len)
+                .map(|_| rng.random_range(0..len.max(1)))
+                .find(|&i| input.get(i).is_some_and(u8::is_ascii_digit))
+            {
+                let mut end = start;
+                while input
+                    .get(end)
+                    .is_some_and(|b| b.is_ascii_digit() || *b == b'.')
+                {
+                    end += 1;
+                }
+                let t = token(rng);
+                input.splice(start..end, t);
+            }
+        }
+        8 if len > 0 => {
+            // Swap two lines.
+            let lines: Vec<usize> = std::iter::once(0)
+                .chain(
+                    input
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, b)| **b == b'\n')
+                        .map(|(i, _)| i + 1),
+                )
+                .filter(|&i| i < len)
+                .collect();
+            if lines.len() >= 3 {
+                let a = rng.random_range(0..lines.len() - 1);
+                let (s, e) = (lines[a], lines[a + 1]);
+                let line = input[s..e].to_vec();
+                input.drain(s..e);
+                let i = at(rng, input.len());
+                input.splice(i..i, line);
+            }
+        }
+        _ => {
+            let i = at(rng, len);
+            let t = token(rng);
+            input.splice(i..i, t);
+        }
+    }
+}
+
+/// A synthetic export, valid more often than not: a random dialect, preamble, header names and
+/// units, a time base that is uniform, quantised, irregular, gappy or absent, and steady levels
+/// now and then (for the leakage fit). Returns the text and the channels it holds.
+fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>) {
+    let delim = [",", ";", "\t"][rng.random_range(0..3)];
+    let comma = delim != "," && rng.random_bool(0.5);
+    let eol = if rng.random_bool(0.3) { "\r\n" } else { "\n" };
+    let mut out = String::new();
+    if rng.random_bool(0.1) {
+        out.push('\u{feff}');
+    }
+    let preamble = [
+        "Serial: 165",
+        "# PumpWatch virtual test rig",
+        "Sample rate: 1000 Hz",
+        "# rate=2 kHz",
+        "Sampling interval: 0.5 ms",
+        "Date;2026-11-03",
+        "Operator,J. Smith",
+        "Sample rate: 0 Hz",
+    ];
+    for _ in 0..rng.random_range(0..4) {
+        out.push_str(preamble[rng.random_range(0..preamble.len())]);
+        out.push_str(eol);
+    }
+    let headers: [(&str, Option<Channel>); 16] = [
+        ("Ps [psi]", Some(Channel::Ps)),
+        ("Pump pressure (bar)", Some(Channel::Ps)),
+        ("P_s_MPa", Some(Channel::Ps)),
+        ("Pcp [MPa]", Some(Channel::Pcp)),
+        ("Control piston pressure (bar)", Some(Channel::Pcp)),
+        ("swash_deg", Some(Channel::Phi)),
+        ("phi (rad)", Some(Channel::Phi)),
+        ("Load pressure [bar]", Some(Channel::LoadPressure)),
+        ("Qcd_lpm", Some(Channel::CaseDrainFlow)),
+        ("Case drain flow [L/min]", Some(Channel::CaseDrainFlow)),
+        ("Temperature [°C]", Some(Channel::Temperature)),
+        ("oil_temp_C", Some(Channel::Temperature)),
+        ("Speed [rpm]", Some(Channel::Speed)),
+        ("Spare [V]", None),
+        ("Sample", None),
+        ("Ps", Some(Channel::Ps)),
+    ];
+    let mut cols: Vec<&str> = Vec::new();
+    let mut channels = Vec::new();
+    let time = rng.random_bool(0.8);
+    let time_unit = [
+        ("Time [s]", 1.0),
+        ("time_ms", 1e3),
+        ("t [us]", 1e6),
+        ("t", 1.0),
+    ][rng.random_range(0..4)];
+    if time {
+        cols.push(time_unit.0);
+    }
+    for _ in 0..rng.random_range(1..6) {
+        let (h, c) = headers[rng.random_range(0..headers.len())];
+        if let Some(c) = c
+            && !channels.contains(&c)
+        {
+            channels.push(c);
+        }
+        cols.push(h);
+    }
+    let quote = rng.random_bool(0.2);
+    let header: Vec<String> = cols
+        .iter()
+        .map(|h| {
+            if quote {
+                format!("\"{h}\"")
+            } else {
+                (*h).to_owned()
+            }
+        })
+        .collect();
+    out.push_str(&header.join(delim));
+    if rng.random_bool(0.1) {
+        out.push_str(delim);
+    }
+    out.push_str(eol);
+    let n = rng.random_range(0..400);
+    let dt = 10f64.powf(rng.random_range(-4.0..0.0));
+    let decimals = rng.random_range(0..7);
+    let timing = rng.random_range(0..10);
+    let levels = rng.random_bool(0.3);
+    let mut t = 0.0;
+    let mut walk = 1000.0;
+    for i in 0..n {
+        let mut fields = Vec::with_capacity(cols.len());
+        if time {
+            let stamp = match timing {
+                0 => t + dt * rng.random_range(-0.3..0.3),
+                1 if i == n / 2 => t + 5.0 * dt,
+                2 if i == n / 3 && i > 0 => t - dt,
+                _ => t,
+            };
+            let digits = if timing == 3 { 2 } else { 9 };
+            fields.push(format!("{:.digits$}", stamp * time_unit.1));
+        }
+        t += dt;
+        walk += rng.random_range(-5.0..5.0);
+        let value = if levels {
+            1000.0 + 200.0 * (i / 50) as f64
+        } else {
+            walk
+        };
+        for _ in 1..cols.len() + usize::from(!time) {
+            let v = value * rng.random_range(0.9..1.1);
+            let f = if rng.random_bool(0.05) {
+                format!("{v:e}")
+            } else {
+                format!("{v:.decimals$}")
+            };
+            fields.push(if comma { f.replace('.', ",") } else { f });
+        }
+        out.push_str(&fields.join(delim));
+        out.push_str(eol);
+    }
+    (out.into_bytes(), channels)
+}
+
+fn random_bytes(rng: &mut ChaCha8Rng) -> Vec<u8> {
+    let n = rng.random_range(0..2048);
+    if rng.random_bool(0.5) {
+        (0..n).map(|_| rng.random()).collect()
+    } else {
+        let alphabet = b"0123456789.,;\t\n\r-+eE \"abcpstxPT[]()_:=#";
+        (0..n)
+            .map(|_| alphabet[rng.random_range(0..alphabet.len())])
+            .collect()
+    }
+}
+
+/// Small limits so iterations are fast.
+const SMALL: Limits = Limits {
+    max_bytes: 64 << 10,
+    max_rows: 5000,
+    max_columns: 32,
+};
+
+/// Options for a mutation of corpus file `name`: half the time the ones it was written for, so
+/// that mutants get past the header and into the time base and the fit.
+fn random_options(rng: &mut ChaCha8Rng, name: &str) -> ReadOptions {
+    if rng.random_bool(0.5) {
+        return ReadOptions {
+            min_samples: rng.random_range(0..8),
+            limits: SMALL,
+            ..corpus_options(name)
+        };
+    }
+    let channels = [
+        Channel::Ps,
+        Channel::Pcp,
+        Channel::Phi,
+        Channel::CaseDrainFlow,
+        Channel::Temperature,
+    ];
+    let mut options = if rng.random_bool(0.3) {
+        ReadOptions::for_leakage_fit()
+    } else {
+        ReadOptions::default()
+    };
+    if rng.random_bool(0.3) {
+        options.required = channels
+            .iter()
+            .copied()
+            .filter(|_| rng.random_bool(0.4))
+            .collect();
+    }
+    let rates = [
+        1000.0,
+        1.0,
+        0.0,
+        -1.0,
+        f64::NAN,
+        f64::INFINITY,
+        1e-300,
+        1e300,
+    ];
+    if rng.random_bool(0.2) {
+        options.sample_rate_hz = Some(rates[rng.random_range(0..rates.len())]);
+    }
+    if rng.random_bool(0.2) {
+        options.fallback_sample_rate_hz = Some(rates[rng.random_range(0..rates.len())]);
+    }
+    let units = [
+        Unit::Psi,
+        Unit::Bar,
+        Unit::Deg,
+        Unit::LPerMin,
+        Unit::Celsius,
+        Unit::Volt,
+        Unit::Seconds,
+        Unit::Milliseconds,
+        Unit::Fahrenheit,
+        Unit::Counts,
+    ];
+    let column = |rng: &mut ChaCha8Rng| {
+        if rng.random_bool(0.7) {
+            ColumnRef::Index(rng.random_range(0..8))
+        } else {
+            let names = ["t [s]", "Ps [psi]", "AI0 [V]", "time", "", "Pcp [bar]"];
+            ColumnRef::Name(names[rng.random_range(0..names.len())].into())
+        }
+    };
+    options.time_column = match rng.random_range(0..10) {
+        0 => TimeColumn::Ignore,
+        1 => TimeColumn::Column {
+            column: column(rng),
+            unit: rng
+                .random_bool(0.5)
+                .then(|| units[rng.random_range(0..units.len())]),
+        },
+        _ => TimeColumn::Auto,
+    };
+    if rng.random_bool(0.2) {
+        for _ in 0..rng.random_range(1..4) {
+            let scale = rng.random_bool(0.4).then(|| LinearScale {
+                raw_lo: [0.0, 1.0, f64::NAN][rng.random_range(0..3)],
+                raw_hi: [5.0, 0.0, 1e308][rng.random_range(0..3)],
+                value_lo: 0.0,
+                value_hi: [5000.0, -1e308][rng.random_range(0..2)],
+            });
+            options.mapping.push(ColumnMapping {
+                column: column(rng),
+                channel: channels[rng.random_range(0..channels.len())],
+                unit: rng
+                    .random_bool(0.7)
+                    .then(|| units[rng.random_range(0..units.len())]),
+                scale,
+            });
+        }
+    }
+    options.min_samples = rng.random_range(0..20);
+    if rng.random_bool(0.1) {
+        options.min_sample_rate_hz = Some(rng.random_range(0.0..5000.0));
+    }
+    options.limits = if rng.random_bool(0.7) {
+        SMALL
+    } else {
+        Limits {
+            max_bytes: rng.random_range(16..=64 << 10),
+            max_rows: rng.random_range(1..5000),
+            max_columns: rng.random_range(1..32),
+        }
+    };
+    options
+}
+
+fn random_fit_options(rng: &mut ChaCha8Rng) -> LeakageFitOptions {
+    let mut o = LeakageFitOptions::default();
+    if rng.random_bool(0.5) {
+        o.input = [
+            LeakageInput::Auto,
+            LeakageInput::Table,
+            LeakageInput::Plateaus,
+        ][rng.random_range(0..3)];
+        o.table_max_rows = rng.random_range(0..100);
+        o.smoothing_s = [0.0, 0.01, 0.5, 2.0, f64::NAN][rng.random_range(0..5)];
+        o.tolerance_pa = [1.0, 1e5, 1e12, 0.0][rng.random_range(0..4)];
+        o.min_plateau_s = [0.0, 0.1, 3.0, 1e9][rng.random_range(0..4)];
+        o.trim_s = [0.0, 0.5, 1e9][rng.random_range(0..3)];
+        o.min_levels = rng.random_range(0..6);
+        o.min_pressure_pa = [0.0, -1e9, 1e6][rng.random_range(0..3)];
+    }
+    o
+}
+
+fn env_number(name: &str) -> Option<u64> {
+    std::env::var(name).ok()?.trim().parse().ok()
+}
+
+/// Save a failing input and its options; the path for the message.
+fn save_crash(
+    seed: u64,
+    iteration: u64,
+    input: &[u8],
+    options: &ReadOptions,
+    fit: &LeakageFitOptions,
+) -> String {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target"));
+    let dir = target.join("fuzz-crashes");
+    let _ = std::fs::create_dir_all(&dir);
+    let stem = dir.join(format!("log_reader-seed{seed}-iter{iteration}"));
+    let input_path = stem.with_extension("csv");
+    let _ = std::fs::write(&input_path, input);
+    let _ = std::fs::write(
+        stem.with_extension("options.json"),
+        serde_json::json!({ "read": options, "fit": fit }).to_string(),
+    );
+    input_path.display().to_string()
+}
+
+#[test]
+#[ignore = "bounded fuzzing: cargo xtask fuzz [SECONDS]"]
+fn fuzz_log_reader() {
+    let seconds = env_number("PUMPWATCH_FUZZ_SECONDS").unwrap_or(10);
+    let max_iterations = env_number("PUMPWATCH_FUZZ_ITERATIONS").unwrap_or(u64::MAX);
+    let seed = env_number("PUMPWATCH_FUZZ_SEED").unwrap_or_else(|| {
+        SystemTime::now()
+            .duration_since(SystemTime::UNIX_EPOCH)
+            .map_or(1, |d| d.as_nanos() as u64)
+    });
+    let corpus = corpus();
+    println!(
+        "fuzz: seed {seed} (replay with PUMPWATCH_FUZZ_SEED={seed}), {seconds} s, {} corpus files",
+        corpus.len()
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let deadline = Instant::now() + Duration::from_secs(seconds);
+    let mut iterations: u64 = 0;
+    let mut accepted: u64 = 0;
+    let mut resampled: u64 = 0;
+    let mut fitted: u64 = 0;
+    let mut kinds: BTreeMap<String, u64> = BTreeMap::new();
+    while Instant::now() < deadline && iterations < max_iterations {
+        let (input, options, fit) = if (iterations as usize) < corpus.len() {
+            let (name, bytes) = &corpus[iterations as usize];
+            (
+                bytes.clone(),
+                corpus_options(name),
+                LeakageFitOptions::default(),
+            )
+        } else if rng.random_bool(0.3) {
+            let (mut input, channels) = generated(&mut rng);
+            if rng.random_bool(0.3) {
+                mutate(&mut rng, &mut input, &corpus);
+            }
+            let mut options = random_options(&mut rng, "generated");
+            if rng.random_bool(0.7) {
+                options.required = channels
+                    .into_iter()
+                    .filter(|c| {
+                        [
+                            Channel::Ps,
+                            Channel::Pcp,
+                            Channel::Phi,
+                            Channel::CaseDrainFlow,
+                        ]
+                        .contains(c)
+                    })
+                    .collect();
+                options.mapping.clear();
+            }
+            (input, options, random_fit_options(&mut rng))
+        } else if rng.random_bool(0.05) {
+            let options = random_options(&mut rng, "");
+            (
+                random_bytes(&mut rng),
+                options,
+                random_fit_options(&mut rng),
+            )
+        } else {
+            let (name, base) = &corpus[rng.random_range(0..corpus.len())];
+            let mut input = base.clone();
+            // Mostly a few mutations: many leave nothing of the header.
+            let count = [1, 1, 1, 2, 2, 3, 4, 8][rng.random_range(0..8)];
+            for _ in 0..count {
+                mutate(&mut rng, &mut input, &corpus);
+            }
+            let options = random_options(&mut rng, name);
+            (input, options, random_fit_options(&mut rng))
+        };
+        let outcome = catch_unwind(AssertUnwindSafe(|| check(&input, &options, &fit)));
+        let failure = match outcome {
+            Ok(Ok(Ok(log))) => {
+                accepted += 1;
+                resampled += u64::from(log.warnings.iter().any(|w| w.contains("resampled")));
+                fitted += u64::from(fit_leakage(&log, &fit).is_ok());
+                None
+            }
+            Ok(Ok(Err(e))) => {
+                let kind = format!("{:?}", e.kind);
+                let name = kind.split([' ', '(', '{']).next().unwrap_or("").to_owned();
+                *kinds.entry(name).or_default() += 1;
+                None
+            }
+            Ok(Err(broken)) => Some(format!("broken invariant: {broken}")),
+            Err(panic) => Some(format!(
+                "panic: {}",
+                panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                    .unwrap_or_default()
+            )),
+        };
+        if let Some(failure) = failure {
+            let path = save_crash(seed, iterations, &input, &options, &fit);
+            panic!("fuzz iteration {iterations} (seed {seed}): {failure}; input saved to {path}");
+        }
+        iterations += 1;
+    }
+    println!(
+        "fuzz: {iterations} iterations in {seconds} s, {accepted} logs accepted ({resampled} \
+         resampled, {fitted} leakage fits); rejections: {kinds:?}"
+    );
+}
