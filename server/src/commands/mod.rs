@@ -1,5 +1,5 @@
 //! The model's command line: `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
-//! `rig`, `inspect`, `predict`, `calibrate`, `reproduce`, `bench`.
+//! `rig`, `inspect`, `predict`, `calibrate`, `leakage-fit`, `reproduce`, `bench`.
 //!
 //! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments, call the core, print.
 
@@ -9,6 +9,7 @@ mod calibrate;
 mod dataset;
 mod dataset_file;
 mod inspect;
+mod leakage_fit;
 mod log_args;
 mod params_file;
 mod predict;
@@ -46,6 +47,8 @@ pub enum ModelCommand {
     Predict(predict::PredictArgs),
     /// Calibrate an estimator's test-level interval on labelled rig logs.
     Calibrate(calibrate::CalibrateArgs),
+    /// Fit the steady-state leakage line (Appendix C.1): R_slope and y_int.
+    LeakageFit(leakage_fit::LeakageFitArgs),
     /// Time the computations (medians over repeated runs).
     Bench(bench::BenchArgs),
 }
@@ -64,6 +67,7 @@ pub fn run(command: ModelCommand) -> anyhow::Result<()> {
         ModelCommand::Inspect(args) => inspect::run(args),
         ModelCommand::Predict(args) => predict::run(args),
         ModelCommand::Calibrate(args) => calibrate::run(args),
+        ModelCommand::LeakageFit(args) => leakage_fit::run(args),
         ModelCommand::Bench(args) => bench::run(args),
     }
 }
