@@ -151,9 +151,7 @@ pub enum LeakageError {
         flow_m3_s: f64,
     },
     /// Pressures or flows so large that the sums overflow (not SI values?).
-    #[error(
-        "the fit overflowed; expected pressures in Pa and flows in m³/s of physical size"
-    )]
+    #[error("the fit overflowed; expected pressures in Pa and flows in m³/s of physical size")]
     NotFinite,
     /// An option out of its range.
     #[error("option {name} = {value} is out of range; expected {expected}")]
@@ -262,7 +260,10 @@ pub fn fit_leakage(log: &Log, options: &LeakageFitOptions) -> Result<LeakageFit,
         ss_res += l.residual_m3_s * l.residual_m3_s;
     }
     let r_squared = if syy > 0.0 { 1.0 - ss_res / syy } else { 1.0 };
-    if ![r_slope, y_int, r_squared, ss_res].iter().all(|v| v.is_finite()) {
+    if ![r_slope, y_int, r_squared, ss_res]
+        .iter()
+        .all(|v| v.is_finite())
+    {
         return Err(LeakageError::NotFinite);
     }
     Ok(LeakageFit {

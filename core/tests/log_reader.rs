@@ -245,6 +245,32 @@ fn columns_not_recognised_are_ignored_and_not_parsed() {
     assert_eq!(log.channel(Channel::Pcp).unwrap().column, 4);
 }
 
+#[test]
+fn a_key_value_table_in_the_preamble_is_not_the_header() {
+    let text = format!(
+        "Operator,J. Smith\nGain,2.5\nOffset,0.1\nChannel,AI0,AI1,AI2\nScale,1.5,2.5,3.5\n\
+         {GOOD_HEADER}{}",
+        good_rows(6)
+    );
+    let log = ok(&text, &opts());
+    assert_eq!(log.dialect.header_line, 6);
+    assert_eq!(log.metadata_value("gain"), Some("2.5"));
+    assert_eq!(log.metadata_value("Channel"), Some("AI0,AI1,AI2"));
+    assert_eq!(log.len(), 6);
+}
+
+#[test]
+fn a_text_column_and_a_bad_first_row_still_find_the_header() {
+    let text = "t [s],Status,Ps [psi],Pcp [psi],phi [deg]\n0,ok,1,1,1\n0.001,ok,1,1,1\n";
+    assert_eq!(ok(text, &opts()).len(), 2);
+    let text = "t [s],Ps [psi],Pcp [psi],phi [deg]\n0,x,1,1\n0.001,1,1,1\n0.002,1,1,1\n";
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert!(
+        m.starts_with("pump165.csv:2:2 (column \"Ps [psi]\"): expected a number"),
+        "{m}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Units
 
