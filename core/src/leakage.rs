@@ -121,7 +121,7 @@ pub enum LeakageError {
     /// Fewer levels than [`LeakageFitOptions::min_levels`].
     #[error(
         "{found} pressure levels found; the fit needs at least {needed} (steady for {min_plateau_s} s \
-         within {tolerance_pa} Pa, above {min_pressure_pa} Pa)"
+         within {tolerance_pa:.0} Pa, above {min_pressure_pa:.0} Pa)"
     )]
     TooFewLevels {
         found: usize,
@@ -132,7 +132,7 @@ pub enum LeakageError {
     },
     /// The levels' pressures are (nearly) the same.
     #[error(
-        "the levels span {min_pa} to {max_pa} Pa; the fit needs a spread of at least {needed_pa} Pa"
+        "the levels span {min_pa:.0} to {max_pa:.0} Pa; the fit needs a spread of at least {needed_pa:.0} Pa"
     )]
     NoPressureSpread {
         min_pa: f64,
@@ -141,7 +141,7 @@ pub enum LeakageError {
     },
     /// A level's mean flow is zero or negative: a sensor or scaling fault.
     #[error(
-        "level {level} (at {pressure_pa} Pa) has a case-drain flow of {flow_m3_s} m³/s; \
+        "level {level} (at {pressure_pa:.0} Pa) has a case-drain flow of {flow_m3_s} m³/s; \
          expected a positive flow"
     )]
     NonPositiveFlow {

@@ -293,7 +293,12 @@ fn non_positive_flows() {
         matches!(e, LeakageError::NonPositiveFlow { level: 2, .. }),
         "{e}"
     );
-    assert!(e.to_string().starts_with("level 2 (at 10342135.939752541 Pa) has a case-drain flow of 0 m³/s; expected a positive flow"), "{e}");
+    assert!(
+        e.to_string().starts_with(
+            "level 2 (at 10342136 Pa) has a case-drain flow of 0 m³/s; expected a positive flow"
+        ),
+        "{e}"
+    );
 }
 
 #[test]

@@ -1109,6 +1109,17 @@ fn options_and_logs_round_trip_through_json() {
     };
     let json = serde_json::to_string(&options).unwrap();
     assert_eq!(serde_json::from_str::<ReadOptions>(&json).unwrap(), options);
+    let named: ReadOptions =
+        serde_json::from_str(r#"{"time_column": {"column": {"column": "stamp", "unit": "ms"}}}"#)
+            .unwrap();
+    assert_eq!(
+        named.time_column,
+        TimeColumn::Column {
+            column: ColumnRef::Name("stamp".into()),
+            unit: Some(Unit::Milliseconds)
+        }
+    );
+    assert!(serde_json::from_str::<ReadOptions>(r#"{"sample_rate": 5}"#).is_err());
 }
 
 /// The JSON example in docs/logs.md is valid ReadOptions.
