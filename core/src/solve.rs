@@ -147,7 +147,7 @@ impl Default for SolverConfig {
         Self {
             method: Method::default(),
             rtol: 1e-6,
-            atol_relative_to_scale: 1e-6,
+            atol_relative_to_scale: 1e-5,
             max_steps: 100_000,
         }
     }

@@ -22,12 +22,13 @@ pub enum BenchTarget {
         /// Timed runs per method (after 10 warm-up runs).
         #[arg(long, default_value_t = 200)]
         runs: usize,
-        /// Relative tolerance (the absolute tolerances scale with it).
-        #[arg(long, default_value_t = 1e-6)]
-        rtol: f64,
-        /// Absolute tolerance as a fraction of each state's typical magnitude.
-        #[arg(long, default_value_t = 1e-5)]
-        atol: f64,
+        /// Relative tolerance (default: the library's, 1e-6).
+        #[arg(long)]
+        rtol: Option<f64>,
+        /// Absolute tolerance as a fraction of each state's typical magnitude (default: the
+        /// library's, 1e-5).
+        #[arg(long)]
+        atol: Option<f64>,
     },
     /// The analysis: the whole Table 2.3 sensitivity table (19 parameters × 6 features) and the
     /// Table 3.1 pole study.
@@ -334,6 +335,9 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             rtol,
             atol,
         } => {
+            let defaults = StepTest::default().solver;
+            let rtol = rtol.unwrap_or(defaults.rtol);
+            let atol = atol.unwrap_or(defaults.atol_relative_to_scale);
             let methods: Vec<Method> = if method == "all" {
                 Method::ALL.to_vec()
             } else {
@@ -346,7 +350,6 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             println!(
                 "error: largest deviation from a BDF run at 1e-4 × the tolerance, in Ps / Pcp (fraction of the step height) and phi (rad)"
             );
-            let defaults = StepTest::default().solver;
             let base = pumpwatch_core::solve::SolverConfig {
                 rtol,
                 atol_relative_to_scale: atol,

@@ -48,7 +48,11 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
         log.duration_s()
     );
     for (k, v) in &log.metadata {
-        println!("  {k}: {v}");
+        if v.is_empty() {
+            println!("  {k}");
+        } else {
+            println!("  {k}: {v}");
+        }
     }
     println!("channels:");
     for c in &log.channels {
