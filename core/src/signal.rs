@@ -178,7 +178,10 @@ pub fn filtfilt(sos: &[Sos], x: &[f64]) -> Result<Vec<f64>, SignalError> {
     let mut z: Vec<[f64; 2]> = zi.iter().map(|s| [s[0] * ext[0], s[1] * ext[0]]).collect();
     sosfilt(sos, &mut ext, &mut z);
     ext.reverse();
-    Ok(ext[pad..pad + n].to_vec())
+    // Cut the padding off in place: no second buffer of the signal's length at the peak.
+    ext.truncate(pad + n);
+    ext.drain(..pad);
+    Ok(ext)
 }
 
 /// A one-sided amplitude spectrum.

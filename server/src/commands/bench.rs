@@ -393,6 +393,18 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     error.phi_rad,
                 );
             }
+            // What of the transient is not integration: the two steady states (damped Newton).
+            let test = StepTest::default();
+            let model = pumpwatch_core::model::PumpModel::new(&params, test.k_load_before_m2);
+            let after = model.with_k_load(test.k_load_after_m2);
+            let (median, _, _) = time_runs(runs, || {
+                std::hint::black_box(pumpwatch_core::steady::steady_state(&model).expect("steady"));
+                std::hint::black_box(pumpwatch_core::steady::steady_state(&after).expect("steady"));
+            });
+            println!(
+                "of which the steady states before and after the step: {:.1} µs",
+                median.as_secs_f64() * 1e6
+            );
         }
     }
     Ok(())
