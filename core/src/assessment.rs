@@ -149,7 +149,7 @@ pub enum AssessmentError {
     NoPumpPressure { file: String },
     /// The filter cannot be built at this sample rate.
     #[error(
-        "{file}: the {cutoff_hz:.0} Hz low-pass needs a sample rate above {needed_hz:.0} Hz (the log has {rate_hz} Hz)"
+        "{file}: the {cutoff_hz:.0} Hz low-pass needs a sample rate above {needed_hz:.0} Hz (the log has {rate_hz:.1} Hz)"
     )]
     SampleRateTooLow {
         file: String,

@@ -66,11 +66,9 @@ impl fmt::Display for LogError {
     }
 }
 
-impl std::error::Error for LogError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        Some(&self.kind)
-    }
-}
+/// The kind's message is part of this error's own message, so it is not also its `source()`
+/// (error reporters print the chain, and would print it twice).
+impl std::error::Error for LogError {}
 
 /// What is wrong with a log. Each message says what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
