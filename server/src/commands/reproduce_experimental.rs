@@ -217,7 +217,15 @@ pub fn tables() -> anyhow::Result<String> {
             },
             ..base_trial()
         };
-        mismatch_row.push(format!("{m:?} {:.3}", score(&all, &config).rmse));
+        let r = score(&all, &config);
+        mismatch_row.push(if r.failures > 0 {
+            format!(
+                "{m:?} {:.3} ({} of {LOGS} logs without estimate)",
+                r.rmse, r.failures
+            )
+        } else {
+            format!("{m:?} {:.3}", r.rmse)
+        });
     }
     writeln!(
         md,
