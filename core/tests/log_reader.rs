@@ -848,8 +848,8 @@ fn rejects_two_columns_for_one_channel() {
 fn rejects_unknown_missing_and_mismatched_units() {
     let cases: &[(&str, &str)] = &[
         (
-            "t [s],Ps [psia],Pcp [psi],phi [deg]",
-            "pump165.csv:1:2 (column \"Ps [psia]\"): unknown unit \"psia\" for a pressure; expected one of Pa, kPa, MPa, bar, psi",
+            "t [s],Ps [atm],Pcp [psi],phi [deg]",
+            "pump165.csv:1:2 (column \"Ps [atm]\"): unknown unit \"atm\" for a pressure; expected one of Pa, kPa, MPa, bar, psi, psia, bara",
         ),
         (
             "t [s],Ps,Pcp [psi],phi [deg]",

@@ -32,7 +32,7 @@ impl Quantity {
     /// The units of this quantity, for messages ("one of Pa, kPa, …").
     pub fn units(self) -> &'static str {
         match self {
-            Quantity::Pressure => "Pa, kPa, MPa, bar, psi",
+            Quantity::Pressure => "Pa, kPa, MPa, bar, psi, psia, bara",
             Quantity::Angle => "rad, deg (°)",
             Quantity::Flow => "m³/s, L/min (lpm), gpm (US), mL/min",
             Quantity::Temperature => "°C (degC, C), K, °F",
@@ -86,6 +86,10 @@ pub enum Unit {
     Bar,
     /// Pound-force per square inch, 6894.757… Pa.
     Psi,
+    /// Pound-force per square inch absolute: gauge = absolute − 101.325 kPa (standard atmosphere).
+    PsiAbsolute,
+    /// Bar absolute: gauge = absolute − 101.325 kPa (standard atmosphere).
+    BarAbsolute,
     /// Radian.
     Rad,
     /// Degree (π/180 rad).
@@ -128,17 +132,22 @@ pub enum Unit {
 
 /// One pound-force per square inch in pascal (0.45359237 kg · 9.80665 m/s² / 0.0254² m²).
 pub const PSI_PA: f64 = 6894.757293168361;
+/// The standard atmosphere, Pa: absolute pressures are read as gauge by subtracting it (the
+/// model's pressures are gauge, tank at 0 Pa).
+pub const STANDARD_ATMOSPHERE_PA: f64 = 101_325.0;
 /// One US gallon in cubic metres.
 pub const US_GALLON_M3: f64 = 3.785411784e-3;
 
 impl Unit {
     /// Every unit, for tables and tests.
-    pub const ALL: [Unit; 24] = [
+    pub const ALL: [Unit; 26] = [
         Unit::Pa,
         Unit::KPa,
         Unit::MPa,
         Unit::Bar,
         Unit::Psi,
+        Unit::PsiAbsolute,
+        Unit::BarAbsolute,
         Unit::Rad,
         Unit::Deg,
         Unit::M3PerS,
@@ -189,6 +198,9 @@ impl Unit {
             "mpa" | "mpag" => Unit::MPa,
             "bar" | "barg" | "bar(g)" => Unit::Bar,
             "psi" | "psig" | "psi(g)" | "lbf/in2" => Unit::Psi,
+            // `bar(a)` arrives as `bar(a`: the closing bracket went with the surrounding ones.
+            "psia" | "psi(a" | "psi(a)" | "psiabs" => Unit::PsiAbsolute,
+            "bara" | "bar(a" | "bar(a)" | "barabs" => Unit::BarAbsolute,
             "rad" | "rads" | "radian" | "radians" => Unit::Rad,
             "°" | "deg" | "degs" | "degree" | "degrees" => Unit::Deg,
             "m3/s" | "m3s-1" | "m3/sec" => Unit::M3PerS,
@@ -221,6 +233,8 @@ impl Unit {
             Unit::MPa => "MPa",
             Unit::Bar => "bar",
             Unit::Psi => "psi",
+            Unit::PsiAbsolute => "psia",
+            Unit::BarAbsolute => "bara",
             Unit::Rad => "rad",
             Unit::Deg => "deg",
             Unit::M3PerS => "m3/s",
@@ -246,7 +260,13 @@ impl Unit {
     /// What this unit measures.
     pub fn quantity(self) -> Quantity {
         match self {
-            Unit::Pa | Unit::KPa | Unit::MPa | Unit::Bar | Unit::Psi => Quantity::Pressure,
+            Unit::Pa
+            | Unit::KPa
+            | Unit::MPa
+            | Unit::Bar
+            | Unit::Psi
+            | Unit::PsiAbsolute
+            | Unit::BarAbsolute => Quantity::Pressure,
             Unit::Rad | Unit::Deg => Quantity::Angle,
             Unit::M3PerS | Unit::LPerMin | Unit::GpmUs | Unit::MlPerMin => Quantity::Flow,
             Unit::Kelvin | Unit::Celsius | Unit::Fahrenheit => Quantity::Temperature,
@@ -277,6 +297,8 @@ impl Unit {
             Unit::MPa => (1e6, 0.0),
             Unit::Bar => (1e5, 0.0),
             Unit::Psi => (PSI_PA, 0.0),
+            Unit::PsiAbsolute => (PSI_PA, -STANDARD_ATMOSPHERE_PA),
+            Unit::BarAbsolute => (1e5, -STANDARD_ATMOSPHERE_PA),
             Unit::Deg => (PI / 180.0, 0.0),
             Unit::LPerMin => (1e-3 / 60.0, 0.0),
             Unit::GpmUs => (US_GALLON_M3 / 60.0, 0.0),
@@ -347,13 +369,19 @@ mod tests {
         ] {
             assert_eq!(Unit::parse(text), Some(unit), "{text}");
         }
-        assert_eq!(Unit::parse("psia"), None);
+        assert_eq!(Unit::parse("psia"), Some(Unit::PsiAbsolute));
+        assert_eq!(Unit::parse("atm"), None);
         assert_eq!(Unit::parse(""), None);
     }
 
     #[test]
     fn conversions() {
         assert_eq!(Unit::Psi.to_si(1.0), 6894.757293168361);
+        // Absolute units read as gauge against the standard atmosphere.
+        assert!((Unit::BarAbsolute.to_si(1.01325)).abs() < 1e-9);
+        assert!((Unit::PsiAbsolute.to_si(14.695948775513449)).abs() < 1e-6);
+        assert_eq!(Unit::parse("[psia]"), Some(Unit::PsiAbsolute));
+        assert_eq!(Unit::parse("bar(a)"), Some(Unit::BarAbsolute));
         assert_eq!(Unit::Bar.to_si(2.0), 2e5);
         assert!((Unit::Fahrenheit.to_si(212.0) - 373.15).abs() < 1e-12);
         assert!((Unit::Fahrenheit.to_si(32.0) - 273.15).abs() < 1e-12);
