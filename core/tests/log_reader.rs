@@ -857,7 +857,7 @@ fn rejects_unknown_missing_and_mismatched_units() {
         ),
         (
             "t [s],Ps [psi],Pcp [degC],phi [deg]",
-            "pump165.csv:1:3 (column \"Pcp [degC]\"): degC is a temperature unit, but control-piston pressure Pcp is a pressure; expected one of Pa, kPa, MPa, bar, psi",
+            "pump165.csv:1:3 (column \"Pcp [degC]\"): degC is a temperature unit, but control-piston pressure Pcp is a pressure; expected one of Pa, kPa, MPa, bar, psi, psia, bara",
         ),
         (
             "t [s],Ps [psi],Pcp [psi],phi [V]",
