@@ -276,34 +276,41 @@ impl Sampled<'_> {
         self.time(self.values.len().saturating_sub(1) as f64)
     }
 
-    fn median_over(&self, from_s: f64, to_s: f64) -> Option<f64> {
+    /// The samples from index `first` to index `last` (fractional indices already rounded by
+    /// the caller), clipped to the signal; empty when they do not overlap it.
+    fn samples(&self, first: f64, last: f64) -> &[f64] {
         let n = self.values.len();
-        let a = self.index_at(from_s).ceil().max(0.0) as usize;
-        let b = (self.index_at(to_s).floor().max(-1.0) + 1.0).min(n as f64) as usize;
-        if a >= b {
+        let a = first.max(0.0) as usize;
+        let b = (last.max(-1.0) + 1.0).min(n as f64) as usize;
+        &self.values[a.min(b)..b]
+    }
+
+    /// The samples at times within `[from_s, to_s]`.
+    fn within(&self, from_s: f64, to_s: f64) -> &[f64] {
+        self.samples(self.index_at(from_s).ceil(), self.index_at(to_s).floor())
+    }
+
+    fn median_over(&self, from_s: f64, to_s: f64) -> Option<f64> {
+        let mut v = self.within(from_s, to_s).to_vec();
+        if v.is_empty() {
             return None;
         }
-        let mut v = self.values[a..b].to_vec();
         let mid = v.len() / 2;
         v.select_nth_unstable_by(mid, f64::total_cmp);
         Some(v[mid])
     }
 
+    /// The largest sample of those around `[from_s, to_s]` (the samples just outside included).
     fn max_over(&self, from_s: f64, to_s: f64) -> f64 {
-        let n = self.values.len();
-        let a = self.index_at(from_s).floor().max(0.0) as usize;
-        let b = (self.index_at(to_s).ceil().max(-1.0) + 1.0).min(n as f64) as usize;
-        self.values[a.min(b)..b]
+        self.samples(self.index_at(from_s).floor(), self.index_at(to_s).ceil())
             .iter()
             .copied()
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
     fn time_above(&self, from_s: f64, to_s: f64, level: f64) -> f64 {
-        let n = self.values.len();
-        let a = self.index_at(from_s).ceil().max(0.0) as usize;
-        let b = (self.index_at(to_s).floor().max(-1.0) + 1.0).min(n as f64) as usize;
-        let count = self.values[a.min(b)..b]
+        let count = self
+            .within(from_s, to_s)
             .iter()
             .filter(|&&v| v >= level)
             .count();

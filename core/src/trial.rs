@@ -135,25 +135,28 @@ pub fn run(
             Some(r)
         })
         .collect();
-    let errors: Vec<f64> = logs
-        .iter()
-        .filter_map(|l| l.estimate.map(|e| e - l.truth))
-        .collect();
+    let mut report = TrialReport {
+        logs,
+        rmse: 0.0,
+        bias: 0.0,
+        coverage: 0.0,
+        failures: 0,
+    };
+    let errors = report.errors();
     let n = errors.len().max(1) as f64;
-    let covered = logs
+    let covered = report
+        .logs
         .iter()
         .filter(|l| {
             l.interval
                 .is_some_and(|(a, b)| a <= l.truth && l.truth <= b)
         })
         .count();
-    TrialReport {
-        rmse: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
-        bias: errors.iter().sum::<f64>() / n,
-        coverage: covered as f64 / n,
-        failures: logs.len() - errors.len(),
-        logs,
-    }
+    report.rmse = (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+    report.bias = errors.iter().sum::<f64>() / n;
+    report.coverage = covered as f64 / n;
+    report.failures = report.logs.len() - errors.len();
+    report
 }
 
 fn one(estimator: &Estimator, params: &PumpParams, config: &TrialConfig, i: usize) -> TrialLog {

@@ -157,24 +157,25 @@ fn steps_are_found_and_judged() {
     assert!((usable.levels.after - 15.5e6).abs() < 0.03e6, "{usable:?}");
 }
 
-#[test]
-fn a_saturated_step_is_rejected() {
+/// The step at 1 s seen with the swash angle at its stop (0.3 rad) from 1.01 s for `contact_s`.
+fn detect_with_stop_contact(contact_s: f64) -> pumpwatch_core::steps::DetectedStep {
     let rate = 2_000.0;
     let x = synthetic(&[(1.0, true)], rate, 2.0);
-    // At the stop (0.3 rad) for 60 ms, beyond the 50 ms accepted.
     let phi: Vec<f64> = (0..x.len())
         .map(|i| {
             let t = i as f64 / rate;
-            if t > 1.01 && t < 1.07 { 0.30 } else { 0.15 }
+            if t > 1.01 && t < 1.01 + contact_s {
+                0.30
+            } else {
+                0.15
+            }
         })
         .collect();
-    fn sampled(values: &[f64]) -> Sampled<'_> {
-        Sampled {
-            values,
-            start_s: 0.0,
-            rate_hz: 2_000.0,
-        }
-    }
+    let sampled = |values| Sampled {
+        values,
+        start_s: 0.0,
+        rate_hz: rate,
+    };
     let found = detect_steps(
         sampled(&x),
         Some(sampled(&phi)),
@@ -183,33 +184,20 @@ fn a_saturated_step_is_rejected() {
         &StepDetectionConfig::default(),
     );
     assert_eq!(found.len(), 1);
-    let r = found[0].rejection.expect("rejected");
+    found[0]
+}
+
+#[test]
+fn a_saturated_step_is_rejected() {
+    // 60 ms at the stop, beyond the 50 ms accepted.
+    let step = detect_with_stop_contact(0.06);
+    let r = step.rejection.expect("rejected");
     assert!(matches!(r, StepRejection::Saturated { .. }), "{r:?}");
     assert!(r.to_string().contains("saturated"), "{r}");
-    assert!(
-        (found[0].stop_contact_s - 0.06).abs() < 1.5e-3,
-        "{:?}",
-        found[0]
-    );
+    assert!((step.stop_contact_s - 0.06).abs() < 1.5e-3, "{step:?}");
 
     // A 30 ms touch at the overshoot peak is kept, and reported.
-    let phi: Vec<f64> = (0..x.len())
-        .map(|i| {
-            let t = i as f64 / rate;
-            if t > 1.01 && t < 1.04 { 0.30 } else { 0.15 }
-        })
-        .collect();
-    let found = detect_steps(
-        sampled(&x),
-        Some(sampled(&phi)),
-        0.3,
-        &Grid::default(),
-        &StepDetectionConfig::default(),
-    );
-    assert!(found[0].is_usable(), "{:?}", found[0]);
-    assert!(
-        (found[0].stop_contact_s - 0.03).abs() < 1.5e-3,
-        "{:?}",
-        found[0]
-    );
+    let step = detect_with_stop_contact(0.03);
+    assert!(step.is_usable(), "{step:?}");
+    assert!((step.stop_contact_s - 0.03).abs() < 1.5e-3, "{step:?}");
 }

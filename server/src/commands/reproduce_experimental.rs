@@ -57,13 +57,43 @@ fn base_trial() -> TrialConfig {
     }
 }
 
-/// The three pumps of Table C.1 as rig pumps: (name, Y_rslope).
-fn thesis_pumps() -> [(&'static str, f64); 3] {
-    [
-        ("165 (end of life)", 1.06e-11 / R_SLOPE_MEDIAN_M3_S_PA),
-        ("167 (mid life)", 8.75e-12 / R_SLOPE_MEDIAN_M3_S_PA),
-        ("172 (slight wear)", 1.33e-12 / R_SLOPE_MEDIAN_M3_S_PA),
-    ]
+/// The true leakage factors of Table C.1's pumps 165 (end of life), 167 (mid life) and 172
+/// (slight wear), as rig pumps.
+fn thesis_pumps() -> [f64; 3] {
+    [1.06e-11, 8.75e-12, 1.33e-12].map(|r| r / R_SLOPE_MEDIAN_M3_S_PA)
+}
+
+/// Estimate − truth on one log of each thesis pump (seeds 30000–30002), under `config`.
+fn pump_errors(est: &Estimator, config: &TrialConfig) -> Vec<String> {
+    thesis_pumps()
+        .into_iter()
+        .enumerate()
+        .map(|(i, y)| {
+            let one = TrialConfig {
+                logs: 1,
+                r_slope_range: (y, y),
+                seed: 30_000 + i as u64,
+                ..config.clone()
+            };
+            score(est, &one).logs[0]
+                .estimate
+                .map_or("–".into(), |e| format!("{:+.3}", e - y))
+        })
+        .collect()
+}
+
+/// The RMSE cell, saying how many logs gave no estimate.
+fn rmse_cell(r: &TrialReport) -> String {
+    if r.failures > 0 {
+        format!(
+            "{:.3} ({} of {} logs without estimate)",
+            r.rmse,
+            r.failures,
+            r.logs.len()
+        )
+    } else {
+        format!("{:.3}", r.rmse)
+    }
 }
 
 pub fn tables() -> anyhow::Result<String> {
@@ -114,32 +144,13 @@ pub fn tables() -> anyhow::Result<String> {
         };
         let mut config = base_trial();
         config.rig.sample_rate_hz = 10_000.0;
-        config.analysis = analysis.clone();
+        config.analysis = analysis;
         let r = score(&all, &config);
-        let mut per_pump = Vec::new();
-        for (i, (_, y)) in thesis_pumps().into_iter().enumerate() {
-            let one = TrialConfig {
-                logs: 1,
-                r_slope_range: (y, y),
-                seed: 30_000 + i as u64,
-                ..config.clone()
-            };
-            let p = score(&all, &one);
-            per_pump.push(
-                p.logs[0]
-                    .estimate
-                    .map_or("–".into(), |e| format!("{:+.3}", e - y)),
-            );
-        }
+        let per_pump = pump_errors(&all, &config);
         writeln!(
             md,
-            "| {name} | {:.3}{} | {:+.3} | {} | {} | {} |",
-            r.rmse,
-            if r.failures > 0 {
-                format!(" ({} logs without estimate)", r.failures)
-            } else {
-                String::new()
-            },
+            "| {name} | {} | {:+.3} | {} | {} | {} |",
+            rmse_cell(&r),
             r.bias,
             per_pump[0],
             per_pump[1],
@@ -217,15 +228,7 @@ pub fn tables() -> anyhow::Result<String> {
             },
             ..base_trial()
         };
-        let r = score(&all, &config);
-        mismatch_row.push(if r.failures > 0 {
-            format!(
-                "{m:?} {:.3} ({} of {LOGS} logs without estimate)",
-                r.rmse, r.failures
-            )
-        } else {
-            format!("{m:?} {:.3}", r.rmse)
-        });
+        mismatch_row.push(format!("{m:?} {}", rmse_cell(&score(&all, &config))));
     }
     writeln!(
         md,
@@ -254,32 +257,13 @@ pub fn tables() -> anyhow::Result<String> {
         let mut config = base_trial();
         config.rig.test = test;
         let r = score(&est, &config);
-        let mut per_pump = Vec::new();
-        for (i, (_, y)) in thesis_pumps().into_iter().enumerate() {
-            let one = TrialConfig {
-                logs: 1,
-                r_slope_range: (y, y),
-                seed: 30_000 + i as u64,
-                ..config.clone()
-            };
-            let p = score(&est, &one);
-            per_pump.push(
-                p.logs[0]
-                    .estimate
-                    .map_or("–".into(), |e| format!("{:+.3}", e - y)),
-            );
-        }
+        let per_pump = pump_errors(&est, &config);
         writeln!(
             md,
-            "| {:.1} → {:.1} MPa | {:.3}{} | {} | {} | {} |",
+            "| {:.1} → {:.1} MPa | {} | {} | {} | {} |",
             lo / 1e6,
             hi / 1e6,
-            r.rmse,
-            if r.failures > 0 {
-                format!(" ({} logs without estimate)", r.failures)
-            } else {
-                String::new()
-            },
+            rmse_cell(&r),
             per_pump[0],
             per_pump[1],
             per_pump[2]
