@@ -278,8 +278,7 @@ const ONSET_PROBE_S: f64 = 0.04;
 /// steady state before the step to the one after. Also returns the delay of that onset after the
 /// instant the orifice switched, s.
 ///
-/// The first [`ONSET_PROBE_S`] after the step are integrated with output every
-/// [`ONSET_PROBE_SPACING_S`] to find the onset (and to interpolate the window's samples there);
+/// The first 40 ms after the step are integrated with output every 50 µs to find the onset (and to interpolate the window's samples there);
 /// the rest of the window is integrated on from the probe's end at the shifted times.
 pub fn simulate_onset_aligned(
     params: &PumpParams,

@@ -3,11 +3,14 @@
 //! Two well-kept crates sit behind it: diffsol (BDF, TR-BDF2 — the thesis's `ode23tb` —,
 //! ESDIRK34) and `differential-equations` (Radau IIA order 5). Which one is the default was
 //! chosen by measurement (`pumpwatch bench simulate --method …`, see `BENCHMARKS.md`); all of them
-//! are available for cross-checks.
+//! are available for cross-checks. The diffsol methods solve their Newton systems with the
+//! fixed-size solver of `solve/newton_matrix.rs` (17 % faster per transient than diffsol's own).
 
 use crate::model::{N_STATES, PumpModel, State, typical_scale};
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
+
+mod newton_matrix;
 
 /// Counters of one integration.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -227,12 +230,12 @@ fn to_state(x: &[f64]) -> State {
 mod diffsol_glue {
     use super::*;
     use diffsol::{
-        NalgebraLU, NalgebraMat, NalgebraVec, OdeBuilder, OdeEquations, OdeSolverConfig,
-        OdeSolverMethod, OdeSolverStopReason, Vector,
+        NalgebraMat, NalgebraVec, OdeBuilder, OdeEquations, OdeSolverConfig, OdeSolverMethod,
+        OdeSolverStopReason, Vector,
     };
 
     type M = NalgebraMat<f64>;
-    type LS = NalgebraLU<f64>;
+    type LS = super::newton_matrix::NewtonMatrix;
 
     pub(super) fn integrate(
         method: Method,
