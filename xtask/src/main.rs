@@ -115,6 +115,20 @@ const CLIPPY_WASM: [&str; 8] = [
     "warnings",
 ];
 const FMT_CHECK: [&str; 4] = ["fmt", "--all", "--", "--check"];
+/// The API docs of the native crates; with `RUSTDOCFLAGS=-D warnings` a broken or private
+/// intra-doc link fails (clippy does not see those).
+const DOC_CHECK: [&str; 6] = [
+    "doc",
+    "--no-deps",
+    "-p",
+    "pumpwatch-core",
+    "-p",
+    "pumpwatch-server",
+];
+
+fn doc_check() -> Result {
+    run(cargo().args(DOC_CHECK).env("RUSTDOCFLAGS", "-D warnings"))
+}
 /// The core without its native solvers must build for the browser (DESIGN: core compiles to wasm32).
 const CORE_WASM_CHECK: [&str; 6] = [
     "check",
@@ -130,6 +144,7 @@ fn test_steps(timer: &mut Timer) -> Result {
     timer.step("fmt", || run(cargo().args(FMT_CHECK)))?;
     timer.step("sqlx offline data", || sqlx_prepare(true))?;
     timer.step("clippy (native)", || run(cargo().args(CLIPPY_NATIVE)))?;
+    timer.step("API docs", doc_check)?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
     timer.step("fuzz log reader (60 s)", || fuzz(60))?;
     timer.step("core for wasm32", || run(cargo().args(CORE_WASM_CHECK)))?;
@@ -150,11 +165,12 @@ fn fuzz(seconds: u64) -> Result {
         .env("PUMPWATCH_FUZZ_SECONDS", seconds.to_string()))
 }
 
-/// fmt and clippy, native and wasm32.
+/// fmt, clippy (native and wasm32) and the API docs.
 fn lint() -> Result {
     setup(Needs::Wasm)?;
     run(cargo().args(FMT_CHECK))?;
     run(cargo().args(CLIPPY_NATIVE))?;
+    doc_check()?;
     run(cargo().args(CLIPPY_WASM))
 }
 
