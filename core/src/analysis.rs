@@ -43,6 +43,13 @@ pub enum AnalysisError {
     /// Cancelled by the flag.
     #[error("analysis cancelled")]
     Cancelled,
+    /// What failed at one operating point of a study.
+    #[error("operating point {name} (P_L {p_load_mpa} MPa): {error}")]
+    AtOperatingPoint {
+        name: String,
+        p_load_mpa: f64,
+        error: Box<AnalysisError>,
+    },
 }
 
 impl From<ReproductionError> for AnalysisError {
@@ -617,8 +624,13 @@ pub fn pole_study(
         if cancel.load(Ordering::Relaxed) {
             return Err(AnalysisError::Cancelled);
         }
-        let l = pole_locus(params, point, Vary::RSlope, &LEAKAGE_FACTORS)?;
-        let b = pole_locus(params, point, Vary::BetaPs, &BETA_PS_FACTORS)?;
+        let at_point = |error| AnalysisError::AtOperatingPoint {
+            name: point.name.clone(),
+            p_load_mpa: point.p_load_pa / 1e6,
+            error: Box::new(error),
+        };
+        let l = pole_locus(params, point, Vary::RSlope, &LEAKAGE_FACTORS).map_err(at_point)?;
+        let b = pole_locus(params, point, Vary::BetaPs, &BETA_PS_FACTORS).map_err(at_point)?;
         let travel = |locus: &PoleLocus| {
             let (first, last) = (
                 dominant(&locus.poles[0]),
@@ -694,5 +706,21 @@ mod tests {
             "{}",
             Parameter::C2.get(&p)
         );
+    }
+
+    #[test]
+    fn a_bad_operating_point_is_named_in_the_error() {
+        let points = [OperatingPoint {
+            name: "X".into(),
+            p_load_pa: 0.0,
+        }];
+        let cancel = AtomicBool::new(false);
+        let err = pole_study(&PumpParams::default(), &points, &|_| {}, &cancel).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.starts_with("operating point X (P_L 0 MPa): load pressure"),
+            "{text}"
+        );
+        assert!(text.contains("positive and finite"), "{text}");
     }
 }

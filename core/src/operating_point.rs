@@ -23,6 +23,9 @@ pub enum OperatingPointError {
         closest: f64,
         iterations: usize,
     },
+    /// The target is not a positive finite value.
+    #[error("{quantity} = {target:e} is not a reachable target: it must be positive and finite")]
+    BadTarget { quantity: &'static str, target: f64 },
 }
 
 /// Solve `g(ln k) = 0` for a monotonic `g` by secant steps from two guesses, falling back to
@@ -34,6 +37,9 @@ fn solve_log<T>(
     mut eval: impl FnMut(f64) -> Result<(f64, T), OperatingPointError>,
 ) -> Result<(f64, T), OperatingPointError> {
     const MAX_ITERATIONS: usize = 60;
+    if !(target.is_finite() && target > 0.0) {
+        return Err(OperatingPointError::BadTarget { quantity, target });
+    }
     let rel = |v: f64| (v - target) / target.abs().max(f64::MIN_POSITIVE);
     let (mut x0, mut x1) = (k_guess.ln(), k_guess.ln() + 0.01);
     let (v0, _) = eval(x0.exp())?;
@@ -167,6 +173,18 @@ mod tests {
         let (k, ss) = k_load_for_load_pressure(&p, 14.10e6).unwrap();
         assert!((ss.state[P_L] / 14.10e6 - 1.0).abs() < 1e-10);
         assert!(k > 1e-6 && k < 3e-6, "{k}");
+    }
+
+    #[test]
+    fn a_zero_negative_or_nan_target_is_an_error() {
+        let p = PumpParams::default();
+        for target in [0.0, -1e6, f64::NAN, f64::INFINITY] {
+            let err = k_load_for_load_pressure(&p, target).unwrap_err();
+            assert!(
+                matches!(err, OperatingPointError::BadTarget { .. }),
+                "{target}: {err}"
+            );
+        }
     }
 
     #[test]

@@ -220,10 +220,11 @@ pub enum SimulationError {
     #[error("step test field `{field}` {reason}")]
     BadScenario { field: &'static str, reason: String },
     /// No steady state before or after the step.
-    #[error("steady state {which} the step: {source}")]
+    /// (The cause is in the message and not a `source`: error reporters print both.)
+    #[error("steady state {which} the step: {error}")]
     SteadyState {
         which: &'static str,
-        source: SteadyStateError,
+        error: SteadyStateError,
     },
     /// The integrator failed.
     #[error(transparent)]
@@ -350,14 +351,14 @@ fn steady_states(
     params.validate()?;
     test.validate()?;
     let model_before = PumpModel::new(params, test.k_load_before_m2);
-    let before = steady_state(&model_before).map_err(|source| SimulationError::SteadyState {
+    let before = steady_state(&model_before).map_err(|error| SimulationError::SteadyState {
         which: "before",
-        source,
+        error,
     })?;
     let model_after = model_before.with_k_load(test.k_load_after_m2);
-    let after = steady_state(&model_after).map_err(|source| SimulationError::SteadyState {
+    let after = steady_state(&model_after).map_err(|error| SimulationError::SteadyState {
         which: "after",
-        source,
+        error,
     })?;
     Ok((model_after, before, after))
 }

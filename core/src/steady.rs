@@ -153,6 +153,8 @@ pub fn steady_state_from(model: &PumpModel, mut x: State) -> Result<SteadyState,
             .solve(&(-r))
             .ok_or(SteadyStateError::Singular { iteration })?;
         // Backtracking: the compensator is only piecewise smooth, so a full step can overshoot.
+        // Past 1e-3 any finite residual is taken; a step that stays non-finite down to 2⁻⁴⁰ (an
+        // infinite or NaN step, e.g. from absurd parameters) is an error, not an endless loop.
         let mut lambda = 1.0;
         loop {
             let mut trial = x;
@@ -166,6 +168,9 @@ pub fn steady_state_from(model: &PumpModel, mut x: State) -> Result<SteadyState,
                 r = r_trial;
                 norm = n_trial;
                 break;
+            }
+            if lambda < MIN_STEP_FRACTION {
+                return Err(SteadyStateError::NonFinite { iteration });
             }
             lambda *= 0.5;
         }
@@ -190,10 +195,24 @@ fn finish(model: &PumpModel, x: State, iterations: usize, relative_residual: f64
     }
 }
 
+/// The smallest fraction of a Newton step the backtracking tries.
+const MIN_STEP_FRACTION: f64 = 1.0 / (1u64 << 40) as f64;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::params::PumpParams;
+
+    #[test]
+    fn absurd_parameters_give_an_error_not_an_endless_search() {
+        // A load-sense orifice of 1e300 m² makes the Newton step infinite.
+        let p = PumpParams {
+            k_ls_orifice_m2: 1e300,
+            ..PumpParams::default()
+        };
+        let err = steady_state(&PumpModel::new(&p, 3.939e-6)).unwrap_err();
+        assert!(matches!(err, SteadyStateError::NonFinite { .. }), "{err}");
+    }
 
     #[test]
     fn a_pump_that_cannot_hold_its_margin_settles_on_its_stop() {
