@@ -131,6 +131,9 @@ pub struct LogAnalysis {
     pub windows: Vec<StepWindow>,
     /// The grid the windows are on.
     pub grid: Grid,
+    /// How the steps were found and judged.
+    #[serde(default)]
+    pub detection: StepDetectionConfig,
 }
 
 impl LogAnalysis {
@@ -168,6 +171,11 @@ pub enum AssessmentError {
     /// The estimator needs a channel the log lacks.
     #[error("{file}: the estimator uses {} but the log has no such channel", .signal.name())]
     MissingSignal { file: String, signal: Signal },
+    /// No step at all: P_s never rose by the detection's minimum step.
+    #[error(
+        "{file}: no load step found: P_s never rose by at least {min_step_mpa} MPa and held for the detection's quiet time"
+    )]
+    NoStep { file: String, min_step_mpa: f64 },
     /// No step could be used.
     #[error("{file}: none of the {found} steps found is usable{}", reasons_suffix(.reasons))]
     NoUsableStep {
@@ -175,6 +183,9 @@ pub enum AssessmentError {
         found: usize,
         reasons: Vec<String>,
     },
+    /// The service limit is not usable.
+    #[error("service limit field `{field}` {reason}")]
+    BadLimit { field: &'static str, reason: String },
     /// A window did not fit the estimator.
     #[error("{file}: step {step}: {error}")]
     Predict {
@@ -327,6 +338,7 @@ pub fn analyse(
         steps,
         windows,
         grid: *grid,
+        detection: config.detection,
     })
 }
 
@@ -393,7 +405,35 @@ impl Default for ServiceLimit {
 }
 
 impl ServiceLimit {
-    /// The class of a case-drain flow at the reference pressure.
+    /// Check the limit: a positive finite pressure and flow, a band in [0, 1).
+    pub fn validate(&self) -> Result<(), AssessmentError> {
+        let bad = |field, reason: String| Err(AssessmentError::BadLimit { field, reason });
+        if !(self.reference_pressure_pa.is_finite() && self.reference_pressure_pa > 0.0) {
+            return bad(
+                "reference_pressure_pa",
+                format!(
+                    "must be a positive pressure (got {} Pa)",
+                    self.reference_pressure_pa
+                ),
+            );
+        }
+        if !(self.case_drain_limit_m3_s.is_finite() && self.case_drain_limit_m3_s > 0.0) {
+            return bad(
+                "case_drain_limit_m3_s",
+                format!(
+                    "must be a positive flow (got {} m³/s)",
+                    self.case_drain_limit_m3_s
+                ),
+            );
+        }
+        if !(self.band >= 0.0 && self.band < 1.0) {
+            return bad("band", format!("must lie in [0, 1) (got {})", self.band));
+        }
+        Ok(())
+    }
+
+    /// The class of a case-drain flow at the reference pressure (a NaN flow — which [`assess`]
+    /// never passes — is classed beyond, the conservative side).
     pub fn classify(&self, case_drain_m3_s: f64) -> ServiceClass {
         if case_drain_m3_s < self.case_drain_limit_m3_s * (1.0 - self.band) {
             ServiceClass::Below
@@ -425,6 +465,63 @@ pub enum IntervalBasis {
     SimulatedOnly,
     /// Calibrated on labelled logs ([`crate::estimator::LogCalibration`]).
     CalibratedOnLogs,
+}
+
+/// Something about a result its reader must know: the number is there, but not to be taken as
+/// it stands.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum AssessmentWarning {
+    /// The leakage factor lies outside those the estimator was trained on: it extrapolates.
+    OutsideTraining {
+        /// The estimate, –.
+        value: f64,
+        /// The training set's smallest and largest factor, –.
+        min: f64,
+        /// See `min`.
+        max: f64,
+    },
+    /// The leakage factor is not positive: no pump leaks negatively, so the log does not look
+    /// like the model (check the channels, their units and the test procedure).
+    NonPositiveLeakage {
+        /// The estimate, –.
+        value: f64,
+    },
+}
+
+impl std::fmt::Display for AssessmentWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::OutsideTraining { value, min, max } => write!(
+                f,
+                "the leakage factor {value:.3} lies outside the {min:.2}–{max:.2} the estimator \
+                 was trained on: it is an extrapolation"
+            ),
+            Self::NonPositiveLeakage { value } => write!(
+                f,
+                "the leakage factor {value:.3} is not positive, which no pump can be: the log \
+                 does not look like the model (check its channels, units and test procedure)"
+            ),
+        }
+    }
+}
+
+/// The warnings for a test's leakage factor, given the estimator's training range.
+fn warnings(factor: f64, target_range: Option<(f64, f64)>) -> Vec<AssessmentWarning> {
+    let mut warnings = Vec::new();
+    if factor <= 0.0 {
+        warnings.push(AssessmentWarning::NonPositiveLeakage { value: factor });
+    }
+    if let Some((min, max)) = target_range
+        && !(min..=max).contains(&factor)
+    {
+        warnings.push(AssessmentWarning::OutsideTraining {
+            value: factor,
+            min,
+            max,
+        });
+    }
+    warnings
 }
 
 /// The test's result.
@@ -463,6 +560,9 @@ pub struct Assessment {
     pub limit: ServiceLimit,
     /// The class.
     pub class: ServiceClass,
+    /// What to know before acting on the numbers (empty for a result inside the training set).
+    #[serde(default)]
+    pub warnings: Vec<AssessmentWarning>,
 }
 
 /// Estimate the leakage from every usable step of an analysed log and combine them.
@@ -474,8 +574,15 @@ pub fn assess(
     limit: &ServiceLimit,
 ) -> Result<Assessment, AssessmentError> {
     let file = analysis.source.clone();
+    limit.validate()?;
     if estimator.grid.alignment == Alignment::StepTime {
         return Err(AssessmentError::StepTimeAlignedEstimator);
+    }
+    if analysis.steps.is_empty() {
+        return Err(AssessmentError::NoStep {
+            file,
+            min_step_mpa: analysis.detection.min_step_pa / 1e6,
+        });
     }
     if let Some(first) = analysis.windows.first() {
         for &s in &estimator.signals {
@@ -549,6 +656,7 @@ pub fn assess(
     .unwrap_or(f64::NAN);
     let flow = |p: f64| r_slope * p + params.y_int_m3_s;
     let at_reference = flow(limit.reference_pressure_pa);
+    let warnings = warnings(factor, estimator.target_range);
     Ok(Assessment {
         source: file,
         steps_found: analysis.steps.len(),
@@ -569,5 +677,79 @@ pub fn assess(
         case_drain_at_reference_m3_s: at_reference,
         limit: *limit,
         class: limit.classify(at_reference),
+        warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn extrapolated_and_negative_factors_are_flagged() {
+        let range = Some((0.01, 1.99));
+        assert!(warnings(1.2, range).is_empty());
+        assert!(warnings(1.2, None).is_empty());
+        assert_eq!(
+            warnings(11.7, range),
+            [AssessmentWarning::OutsideTraining {
+                value: 11.7,
+                min: 0.01,
+                max: 1.99
+            }]
+        );
+        let negative = warnings(-0.07, range);
+        assert_eq!(negative.len(), 2);
+        assert_eq!(
+            negative[0].to_string(),
+            "the leakage factor -0.070 is not positive, which no pump can be: the log does not \
+             look like the model (check its channels, units and test procedure)"
+        );
+        assert_eq!(
+            negative[1].to_string(),
+            "the leakage factor -0.070 lies outside the 0.01–1.99 the estimator was trained on: \
+             it is an extrapolation"
+        );
+    }
+
+    #[test]
+    fn a_service_limit_must_be_positive_and_finite() {
+        ServiceLimit::default().validate().unwrap();
+        let cases = [
+            (
+                "reference_pressure_pa",
+                ServiceLimit {
+                    reference_pressure_pa: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "case_drain_limit_m3_s",
+                ServiceLimit {
+                    case_drain_limit_m3_s: 0.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "case_drain_limit_m3_s",
+                ServiceLimit {
+                    case_drain_limit_m3_s: -5.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "band",
+                ServiceLimit {
+                    band: 1.0,
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (field, limit) in cases {
+            match limit.validate() {
+                Err(AssessmentError::BadLimit { field: f, .. }) => assert_eq!(f, field),
+                other => panic!("{field}: {other:?}"),
+            }
+        }
+    }
 }

@@ -138,6 +138,23 @@ pub enum DatasetError {
     /// The configuration is unusable.
     #[error("dataset config field `{field}` {reason}")]
     InvalidConfig { field: &'static str, reason: String },
+    /// The signals do not fill the grid for every sample (a damaged or hand-edited file).
+    #[error(
+        "the dataset holds {signals} signal values for {samples} samples of {row_len} columns each (expected {expected})"
+    )]
+    Shape {
+        samples: usize,
+        row_len: usize,
+        signals: usize,
+        expected: usize,
+    },
+    /// A factor or signal value is NaN or infinite.
+    #[error("sample {sample}: `{column}` is {value}, not a finite number")]
+    NonFinite {
+        sample: usize,
+        column: String,
+        value: f64,
+    },
 }
 
 /// The factors of sample `index` for `seed` (independent of thread count and of other samples).
@@ -281,6 +298,46 @@ pub fn generate(
 }
 
 impl Dataset {
+    /// Check a dataset read from a file: a usable configuration, signals that fill the grid for
+    /// every sample, and finite factors and signals (the first bad value is named by sample and
+    /// column). [`generate`] only makes valid datasets.
+    pub fn validate(&self) -> Result<(), DatasetError> {
+        self.config.validate()?;
+        let expected = self.len() * self.row_len();
+        if self.signals.len() != expected {
+            return Err(DatasetError::Shape {
+                samples: self.len(),
+                row_len: self.row_len(),
+                signals: self.signals.len(),
+                expected,
+            });
+        }
+        for (sample, f) in self.factors.iter().enumerate() {
+            let named = [
+                ("y_rslope", f.r_slope),
+                ("y_bps", f.beta_ps),
+                ("y_bl", f.beta_l),
+                ("y_bcp", f.beta_cp),
+            ];
+            if let Some(&(column, value)) = named.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(DatasetError::NonFinite {
+                    sample,
+                    column: column.into(),
+                    value,
+                });
+            }
+        }
+        if let Some(at) = self.signals.iter().position(|v| !v.is_finite()) {
+            let w = self.row_len();
+            return Err(DatasetError::NonFinite {
+                sample: at / w,
+                column: self.column_names().swap_remove(at % w),
+                value: self.signals[at],
+            });
+        }
+        Ok(())
+    }
+
     /// Number of successful samples.
     pub fn len(&self) -> usize {
         self.factors.len()
@@ -355,6 +412,45 @@ impl Dataset {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn validation_names_what_a_damaged_dataset_got_wrong() {
+        let config = DatasetConfig {
+            samples: 3,
+            ..Default::default()
+        };
+        let ds = generate(&config, &|_| {}, &AtomicBool::new(false)).unwrap();
+        ds.validate().unwrap();
+
+        let mut short = ds.clone();
+        short.signals.truncate(ds.signals.len() - 10);
+        let err = short.validate().unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "the dataset holds 2681 signal values for 3 samples of 897 columns each (expected 2691)"
+        );
+
+        let mut nan_signal = ds.clone();
+        nan_signal.signals[897 + 299] = f64::NAN;
+        let err = nan_signal.validate().unwrap_err().to_string();
+        assert!(
+            err.starts_with("sample 1: `pcp_pa@0.00")
+                && err.ends_with("is NaN, not a finite number"),
+            "{err}"
+        );
+
+        let mut nan_factor = ds.clone();
+        nan_factor.factors[2].r_slope = f64::INFINITY;
+        let err = nan_factor.validate().unwrap_err().to_string();
+        assert_eq!(err, "sample 2: `y_rslope` is inf, not a finite number");
+
+        let mut no_grid = ds;
+        no_grid.config.grid.points = 0;
+        assert!(matches!(
+            no_grid.validate(),
+            Err(DatasetError::InvalidConfig { field: "grid", .. })
+        ));
+    }
 
     #[test]
     fn draws_are_deterministic_per_index_and_inside_the_ranges() {

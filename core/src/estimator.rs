@@ -270,6 +270,9 @@ pub enum EstimatorError {
     /// The cancellation flag was raised.
     #[error("training cancelled")]
     Cancelled,
+    /// The training set is damaged (shape, NaN).
+    #[error("unusable training set: {0}")]
+    Dataset(#[from] crate::dataset::DatasetError),
 }
 
 /// The signals of one test on the estimator's grid.
@@ -326,6 +329,9 @@ pub enum PredictError {
     /// NaN or infinity.
     #[error("signal `{}` is not finite at point {index}", .signal.name())]
     NonFinite { signal: Signal, index: usize },
+    /// A feature row of the wrong length.
+    #[error("a feature row of {got} values, the estimator takes {expected}")]
+    FeatureCount { expected: usize, got: usize },
 }
 
 /// Loading a serialised estimator failed.
@@ -343,9 +349,9 @@ pub enum ArtifactError {
         "estimator content hash mismatch (stored {stored}, computed {computed}): the file is corrupted or was edited"
     )]
     HashMismatch { stored: String, computed: String },
-    /// Internally inconsistent sizes.
-    #[error("estimator is inconsistent: {0}")]
-    Inconsistent(String),
+    /// A field is out of range or does not fit the others (sizes, scales, levels).
+    #[error("estimator field `{field}` {reason}")]
+    Inconsistent { field: &'static str, reason: String },
 }
 
 /// One estimate with its interval.
@@ -396,6 +402,10 @@ pub struct Estimator {
     pub interval_half_width: f64,
     /// How it was trained.
     pub training: TrainConfig,
+    /// Smallest and largest target over the training set, target units: estimates outside it
+    /// extrapolate (absent in artifacts from before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_range: Option<(f64, f64)>,
     /// Cross-validation metrics.
     pub cv: CvReport,
     /// The interval of a whole test's estimate, calibrated on labelled logs (absent until
@@ -430,19 +440,66 @@ pub struct LogCalibration {
     pub description: String,
 }
 
+/// A test-level calibration cannot be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CalibrationError {
+    /// The level is not a coverage.
+    #[error("the calibration level {level} is not a coverage in (0, 1)")]
+    Level { level: f64 },
+    /// Too few labelled tests for the level.
+    #[error(
+        "{got} labelled tests cannot calibrate a {:.0} % interval: split-conformal needs at least {needed}",
+        .level * 100.0
+    )]
+    TooFewTests {
+        got: usize,
+        needed: usize,
+        level: f64,
+    },
+    /// An error is NaN or infinite.
+    #[error("the error of labelled test {index} is {value}, not a finite number")]
+    NonFinite { index: usize, value: f64 },
+}
+
 impl LogCalibration {
+    /// The fewest labelled tests that calibrate a `level` interval: ⌈level / (1 − level)⌉, so
+    /// that the conformal rank ⌈(n + 1)·level⌉ is one of the n errors (9 at 0.9).
+    pub fn min_tests(level: f64) -> Result<usize, CalibrationError> {
+        if !(level > 0.0 && level < 1.0) {
+            return Err(CalibrationError::Level { level });
+        }
+        // The small allowance keeps 0.9 / 0.1 = 9.000000000000002 at 9.
+        Ok(((level / (1.0 - level)) - 1e-9).ceil().max(1.0) as usize)
+    }
+
     /// From the errors (estimate − truth) of labelled tests.
-    pub fn from_errors(errors: &[f64], level: f64, description: String) -> Self {
-        let n = errors.len().max(1) as f64;
+    pub fn from_errors(
+        errors: &[f64],
+        level: f64,
+        description: String,
+    ) -> Result<Self, CalibrationError> {
+        let needed = Self::min_tests(level)?;
+        if errors.len() < needed {
+            return Err(CalibrationError::TooFewTests {
+                got: errors.len(),
+                needed,
+                level,
+            });
+        }
+        if let Some((index, &value)) = errors.iter().enumerate().find(|(_, e)| !e.is_finite()) {
+            return Err(CalibrationError::NonFinite { index, value });
+        }
+        let n = errors.len() as f64;
         let mut abs: Vec<f64> = errors.iter().map(|e| e.abs()).collect();
-        Self {
+        Ok(Self {
             half_width: conformal_half_width(&mut abs, level),
             level,
             logs: errors.len(),
             bias: errors.iter().sum::<f64>() / n,
             rmse: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
             description,
-        }
+        })
     }
 }
 
@@ -511,7 +568,7 @@ pub fn design_matrix(ds: &Dataset, config: &TrainConfig) -> (Mat<f64>, Vec<f64>)
 }
 
 /// RMSE of an estimator's target on every sample of `ds`, each with `noise` added (seeded per
-/// sample) — for scoring on held-out data.
+/// sample) — for scoring on held-out data. NaN when `ds` is on another grid than the estimator.
 pub fn evaluate(est: &Estimator, ds: &Dataset, noise: Option<NoiseConfig>) -> f64 {
     let config = TrainConfig {
         signals: est.signals.clone(),
@@ -527,7 +584,9 @@ pub fn evaluate(est: &Estimator, ds: &Dataset, noise: Option<NoiseConfig>) -> f6
             for (j, r) in row.iter_mut().enumerate() {
                 *r = x[(i, j)];
             }
-            (est.predict_features(&row).value - y[i]).powi(2)
+            // NaN when the dataset's grid does not fit the estimator.
+            est.predict_features(&row)
+                .map_or(f64::NAN, |p| (p.value - y[i]).powi(2))
         })
         .sum();
     (se / y.len().max(1) as f64).sqrt()
@@ -627,6 +686,7 @@ pub fn train(
     cancel: &AtomicBool,
 ) -> Result<Estimator, EstimatorError> {
     let bad = |field, reason: String| Err(EstimatorError::InvalidConfig { field, reason });
+    ds.validate()?;
     if config.signals.is_empty() {
         return bad("signals", "must name at least one signal".into());
     }
@@ -764,6 +824,12 @@ pub fn train(
         k,
         interval_half_width: chosen.interval_half_width,
         training: config.clone(),
+        target_range: Some(
+            y.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                }),
+        ),
         cv: CvReport {
             points,
             best_k: best.k,
@@ -839,20 +905,110 @@ impl Estimator {
                 computed,
             });
         }
-        let p = est.n_features();
-        if est.standardiser.scale.len() != p
-            || est.basis.len() != est.k * p
-            || est.weights.len() != est.k
-        {
-            return Err(ArtifactError::Inconsistent(format!(
-                "{} features, basis of {} values for k = {}, {} weights",
-                p,
-                est.basis.len(),
-                est.k,
-                est.weights.len()
-            )));
-        }
+        est.check()?;
         Ok(est)
+    }
+
+    /// The checks of [`Estimator::from_json`] past the hash (which anyone can recompute): sizes
+    /// that fit the grid and signals, positive scales, finite numbers, levels in (0, 1).
+    fn check(&self) -> Result<(), ArtifactError> {
+        let bad = |field, reason: String| Err(ArtifactError::Inconsistent { field, reason });
+        let g = self.grid;
+        if g.points < 3 || !(g.t_step_s >= 0.0 && g.t_end_s > g.t_step_s && g.t_end_s.is_finite()) {
+            return bad(
+                "grid",
+                format!("needs ≥ 3 points and 0 ≤ t_step < t_end (got {g:?})"),
+            );
+        }
+        if self.signals.is_empty() {
+            return bad("signals", "must name at least one signal".into());
+        }
+        let p = self.n_features();
+        let expected = features(|_| vec![0.0; g.len()], &self.signals, self.domain).len();
+        if p != expected {
+            return bad(
+                "standardiser.mean",
+                format!(
+                    "has {p} values; {} {:?}-domain signals on a grid of {} points give {expected}",
+                    self.signals.len(),
+                    self.domain,
+                    g.len()
+                ),
+            );
+        }
+        let sizes = [
+            ("standardiser.scale", self.standardiser.scale.len(), p),
+            ("weights", self.weights.len(), self.k),
+            ("basis", self.basis.len(), self.k * p),
+        ];
+        if self.k == 0 {
+            return bad("k", "must be at least 1".into());
+        }
+        for (field, got, want) in sizes {
+            if got != want {
+                return bad(
+                    field,
+                    format!(
+                        "has {got} values, expected {want} (k = {}, {p} features)",
+                        self.k
+                    ),
+                );
+            }
+        }
+        if let Some(v) = self
+            .standardiser
+            .scale
+            .iter()
+            .find(|v| !(v.is_finite() && **v > 0.0))
+        {
+            return bad(
+                "standardiser.scale",
+                format!("holds {v}; scales must be positive"),
+            );
+        }
+        let finite = [
+            ("standardiser.mean", &self.standardiser.mean[..]),
+            ("basis", &self.basis[..]),
+            ("weights", &self.weights[..]),
+            ("intercept", std::slice::from_ref(&self.intercept)),
+        ];
+        for (field, values) in finite {
+            if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                return bad(field, format!("holds {v}, not a finite number"));
+            }
+        }
+        let level = |field, level: f64, half_width: f64| {
+            if !(level > 0.0 && level < 1.0) {
+                return bad(
+                    field,
+                    format!("is {level}; a coverage level lies in (0, 1)"),
+                );
+            }
+            if !(half_width.is_finite() && half_width >= 0.0) {
+                return bad(
+                    field,
+                    format!("has a half-width of {half_width}; it must be ≥ 0"),
+                );
+            }
+            Ok(())
+        };
+        level(
+            "training.interval_level",
+            self.training.interval_level,
+            self.interval_half_width,
+        )?;
+        if let Some(c) = &self.log_calibration {
+            level("log_calibration.level", c.level, c.half_width)?;
+        }
+        if let Some((lo, hi)) = self.target_range
+            && !(lo.is_finite() && hi.is_finite() && lo <= hi)
+        {
+            return bad(
+                "target_range",
+                format!("is ({lo}, {hi}); expected min ≤ max"),
+            );
+        }
+        Ok(())
     }
 
     /// Estimate the target of one sample.
@@ -882,11 +1038,17 @@ impl Estimator {
             &self.signals,
             self.domain,
         );
-        Ok(self.predict_features(&row))
+        self.predict_features(&row)
     }
 
     /// Estimate from a feature row already built by [`features`].
-    pub fn predict_features(&self, row: &[f64]) -> Prediction {
+    pub fn predict_features(&self, row: &[f64]) -> Result<Prediction, PredictError> {
+        if row.len() != self.n_features() {
+            return Err(PredictError::FeatureCount {
+                expected: self.n_features(),
+                got: row.len(),
+            });
+        }
         let (offset, coefficients) = self.folded();
         let value = offset
             + row
@@ -895,12 +1057,12 @@ impl Estimator {
                 .map(|(a, b)| a * b)
                 .sum::<f64>();
         let h = self.interval_half_width;
-        Prediction {
+        Ok(Prediction {
             value,
             lower: value - h,
             upper: value + h,
             level: self.training.interval_level,
-        }
+        })
     }
 
     /// Standardisation, projection and weights are all linear: fold them once into

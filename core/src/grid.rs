@@ -122,7 +122,7 @@ impl Default for Grid {
 impl Grid {
     /// Samples per signal (the first point of the window is dropped): 299 by default.
     pub fn len(&self) -> usize {
-        self.points - 1
+        self.points.saturating_sub(1)
     }
 
     /// True for a degenerate grid.

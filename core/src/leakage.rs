@@ -150,6 +150,13 @@ pub enum LeakageError {
         pressure_pa: f64,
         flow_m3_s: f64,
     },
+    /// The flow does not grow with the pressure: no leakage line (swapped or mislabelled
+    /// channels, a flowmeter on the wrong line).
+    #[error(
+        "the case-drain flow does not rise with the pump pressure (fitted R_slope {r_slope_m3_s_pa:.3e} m³/(s·Pa) ≤ 0); \
+         check that the pressure and flow channels are the pump's and the case drain's"
+    )]
+    NonPositiveSlope { r_slope_m3_s_pa: f64 },
     /// Pressures or flows so large that the sums overflow (not SI values?).
     #[error("the fit overflowed; expected pressures in Pa and flows in m³/s of physical size")]
     NotFinite,
@@ -265,6 +272,11 @@ pub fn fit_leakage(log: &Log, options: &LeakageFitOptions) -> Result<LeakageFit,
         .all(|v| v.is_finite())
     {
         return Err(LeakageError::NotFinite);
+    }
+    if r_slope <= 0.0 {
+        return Err(LeakageError::NonPositiveSlope {
+            r_slope_m3_s_pa: r_slope,
+        });
     }
     Ok(LeakageFit {
         r_slope_m3_s_pa: r_slope,

@@ -468,7 +468,10 @@ impl RigConfig {
         }
         if let Some(d) = self.duration_s {
             if !(d.is_finite() && d > 0.0 && d <= 3600.0) {
-                return bad("duration_s", format!("must be 0–3600 s (got {d} s)"));
+                return bad(
+                    "duration_s",
+                    format!("must be above 0 s and at most 3600 s (got {d} s)"),
+                );
             }
             if d * self.sample_rate_hz > 50e6 {
                 return bad(

@@ -6,7 +6,7 @@
 //! Logs run in parallel (rayon); each is fully determined by its seed.
 
 use crate::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
-use crate::estimator::{Estimator, LogCalibration};
+use crate::estimator::{CalibrationError, Estimator, LogCalibration};
 use crate::log::{ReadOptions, read_log};
 use crate::params::PumpParams;
 use crate::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
@@ -92,7 +92,11 @@ impl TrialReport {
     }
 
     /// A test-level interval calibration from these logs.
-    pub fn calibration(&self, level: f64, description: String) -> LogCalibration {
+    pub fn calibration(
+        &self,
+        level: f64,
+        description: String,
+    ) -> Result<LogCalibration, CalibrationError> {
         LogCalibration::from_errors(&self.errors(), level, description)
     }
 }

@@ -3,8 +3,8 @@
 
 use pumpwatch_core::dataset::{Dataset, DatasetConfig, generate};
 use pumpwatch_core::estimator::{
-    ArtifactError, Domain, Estimator, GridSample, NoiseConfig, PredictError, Ranking, TrainConfig,
-    evaluate, train,
+    ArtifactError, Domain, Estimator, EstimatorError, GridSample, LogCalibration, NoiseConfig,
+    PredictError, Ranking, TrainConfig, evaluate, train,
 };
 use pumpwatch_core::grid::Signal;
 use std::sync::OnceLock;
@@ -303,4 +303,99 @@ fn artifact_round_trips_and_rejects_corruption_and_mismatched_samples() {
         back.predict(&other_grid),
         Err(PredictError::GridMismatch { .. })
     ));
+}
+
+/// The hash only proves the file was not damaged by accident: anyone can recompute it. So an
+/// artifact edited and re-hashed must still fit together before it is used.
+#[test]
+fn re_hashed_artifacts_that_do_not_fit_together_are_refused_by_field() {
+    let e = fit(
+        &dataset().truncated(100),
+        TrainConfig {
+            max_pcs: 10,
+            ..TrainConfig::default()
+        },
+    );
+    let calibration = LogCalibration::from_errors(&[0.1; 20], 0.9, "test".into()).unwrap();
+    // `with_log_calibration` re-hashes whatever the fields hold.
+    let rehashed = |edit: &dyn Fn(&mut Estimator)| {
+        let mut bad = e.clone();
+        edit(&mut bad);
+        Estimator::from_json(&bad.with_log_calibration(calibration.clone()).to_json())
+    };
+    assert!(rehashed(&|_| {}).is_ok());
+    type Edit<'a> = &'a dyn Fn(&mut Estimator);
+    let cases: [(&str, Edit); 6] = [
+        ("grid", &|b| b.grid.points = 2),
+        ("standardiser.mean", &|b| b.grid.points = 301),
+        ("standardiser.scale", &|b| b.standardiser.scale[3] = 0.0),
+        ("training.interval_level", &|b| {
+            b.training.interval_level = 7.0
+        }),
+        ("k", &|b| {
+            b.k = 0;
+            b.basis.clear();
+            b.weights.clear();
+        }),
+        ("weights", &|b| {
+            b.weights.pop();
+        }),
+    ];
+    for (field, edit) in cases {
+        match rehashed(edit) {
+            Err(ArtifactError::Inconsistent { field: f, reason }) => {
+                assert_eq!(f, field, "{reason}")
+            }
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    assert_eq!(
+        e.predict_features(&[0.0; 10]),
+        Err(PredictError::FeatureCount {
+            expected: e.n_features(),
+            got: 10
+        })
+    );
+}
+
+#[test]
+fn a_damaged_training_set_is_refused_before_fitting() {
+    let mut ds = dataset().truncated(40);
+    ds.signals[5] = f64::NAN;
+    let err = train(
+        &ds,
+        &TrainConfig::default(),
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap_err();
+    assert!(matches!(err, EstimatorError::Dataset(_)), "{err}");
+    assert!(err.to_string().contains("sample 0: `ps_pa@"), "{err}");
+}
+
+#[test]
+fn a_calibration_needs_enough_finite_errors_for_its_level() {
+    use pumpwatch_core::estimator::CalibrationError;
+    assert_eq!(LogCalibration::min_tests(0.9), Ok(9));
+    assert_eq!(LogCalibration::min_tests(0.5), Ok(1));
+    assert_eq!(LogCalibration::min_tests(0.95), Ok(19));
+    let err = LogCalibration::from_errors(&[0.1; 8], 0.9, String::new()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "8 labelled tests cannot calibrate a 90 % interval: split-conformal needs at least 9"
+    );
+    assert!(matches!(
+        LogCalibration::from_errors(&[], 1.0, String::new()),
+        Err(CalibrationError::Level { .. })
+    ));
+    let mut errors = [0.1; 9];
+    errors[4] = f64::NAN;
+    assert!(matches!(
+        LogCalibration::from_errors(&errors, 0.9, String::new()),
+        Err(CalibrationError::NonFinite { index: 4, .. })
+    ));
+    // With exactly the minimum, the half-width is the largest error: rank ⌈10 · 0.9⌉ = 9 of 9.
+    let errors: Vec<f64> = (1..=9).map(|i| f64::from(i) * 0.01).collect();
+    let c = LogCalibration::from_errors(&errors, 0.9, String::new()).unwrap();
+    assert!((c.half_width - 0.09).abs() < 1e-15, "{}", c.half_width);
 }

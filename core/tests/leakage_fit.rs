@@ -286,6 +286,21 @@ fn missing_channels() {
 }
 
 #[test]
+fn a_flow_that_falls_with_pressure_is_no_leakage_line() {
+    // Table rows (psi, L/min): 9, 6, 3 L/min at rising pressure.
+    let log = read(&table(&[(1000.0, 9.0), (1500.0, 6.0), (2000.0, 3.0)]));
+    let e = fit_leakage(&log, &LeakageFitOptions::default()).unwrap_err();
+    match e {
+        LeakageError::NonPositiveSlope { r_slope_m3_s_pa } => {
+            // −6 L/min over 1000 psi.
+            let want = -6.0 / 60_000.0 / (1000.0 * PSI_PA);
+            assert!(rel(r_slope_m3_s_pa, want) < 1e-9, "{r_slope_m3_s_pa}");
+        }
+        other => panic!("{other}"),
+    }
+}
+
+#[test]
 fn non_positive_flows() {
     let log = read(&table(&[(1000.0, 3.0), (1500.0, 0.0), (2000.0, 6.0)]));
     let e = fit_leakage(&log, &LeakageFitOptions::default()).unwrap_err();

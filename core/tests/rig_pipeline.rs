@@ -61,7 +61,9 @@ fn fifty_typical_rig_logs_meet_the_acceptance_bar() {
         seed: 20_000,
         ..TrialConfig::default()
     };
-    let cal = score(&est, &calibration_logs).calibration(0.9, "40 rig logs, typical".into());
+    let cal = score(&est, &calibration_logs)
+        .calibration(0.9, "40 rig logs, typical".into())
+        .unwrap();
     println!("calibration: {cal:?}");
     let est = est.with_log_calibration(cal);
     let s = score(&est, &TrialConfig::default());
@@ -79,6 +81,26 @@ fn fifty_typical_rig_logs_meet_the_acceptance_bar() {
         (0.80..=0.98).contains(&s.coverage),
         "coverage {}",
         s.coverage
+    );
+}
+
+#[test]
+fn a_log_without_a_load_step_says_so() {
+    use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
+    use pumpwatch_core::log::{ReadOptions, read_log};
+    let est = estimator(&[Signal::Ps]);
+    let mut text = String::from("t [s],Ps [MPa],Pcp [MPa],Swash [deg]\n");
+    for i in 0..10_000 {
+        text.push_str(&format!("{:.4},10.0,6.0,9.0\n", f64::from(i) / 5000.0));
+    }
+    let log = read_log("flat.csv", text.as_bytes(), &ReadOptions::default()).unwrap();
+    let params = PumpParams::default();
+    let analysis = analyse(&log, &params, &est.grid, &AnalysisConfig::default()).unwrap();
+    let err = assess(&est, &analysis, &params, &ServiceLimit::default()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "flat.csv: no load step found: P_s never rose by at least 2 MPa and held for the \
+         detection's quiet time"
     );
 }
 

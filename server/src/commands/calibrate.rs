@@ -4,6 +4,7 @@
 use super::predict::read_estimator;
 use anyhow::Context;
 use clap::Args;
+use pumpwatch_core::estimator::LogCalibration;
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::Mismatch;
 use pumpwatch_core::trial::{self, TrialConfig};
@@ -33,11 +34,17 @@ pub struct CalibrateArgs {
 }
 
 pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
+    let needed = LogCalibration::min_tests(args.level).context("--level")?;
     anyhow::ensure!(
-        args.level > 0.0 && args.level < 1.0,
-        "--level must be between 0 and 1 (got {})",
-        args.level
+        args.logs >= needed,
+        "--logs {}: a {:.0} % interval needs at least {needed} labelled logs (split-conformal)",
+        args.logs,
+        args.level * 100.0
     );
+    let last_seed = args
+        .seed
+        .checked_add(args.logs as u64 - 1)
+        .with_context(|| format!("--seed {} + --logs {} overflows", args.seed, args.logs))?;
     let est = read_estimator(&args.model)?;
     let defaults = TrialConfig::default();
     let config = TrialConfig {
@@ -73,11 +80,11 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         args.logs,
         args.mismatch,
         args.seed,
-        args.seed + args.logs as u64 - 1,
+        last_seed,
         config.r_slope_range.0,
         config.r_slope_range.1
     );
-    let cal = report.calibration(args.level, description);
+    let cal = report.calibration(args.level, description)?;
     eprintln!(
         "on {} rig logs: RMSE {:.4}, bias {:+.4}; {:.0} % test interval ± {:.4} (the CV interval was ± {:.4})",
         cal.logs,

@@ -37,6 +37,9 @@ pub fn read(path: &Path) -> anyhow::Result<Dataset> {
             path.display()
         ),
     };
+    // Both formats can be damaged or hand-edited: check shape and values before any use.
+    ds.validate()
+        .with_context(|| format!("{}: unusable dataset", path.display()))?;
     Ok(ds)
 }
 
@@ -234,6 +237,30 @@ mod tests {
         );
         assert_eq!(text.lines().count(), 4);
         assert!(read(&csv_path).is_err());
+        std::fs::remove_dir_all(dir).ok();
+    }
+
+    #[test]
+    fn a_damaged_json_dataset_is_an_error_naming_the_file() {
+        let mut ds = pumpwatch_core::dataset::generate(
+            &DatasetConfig {
+                samples: 2,
+                ..Default::default()
+            },
+            &|_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        ds.signals.truncate(ds.signals.len() - 10);
+        let dir = std::env::temp_dir().join(format!("pumpwatch-ds-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("short.json");
+        std::fs::write(&path, serde_json::to_vec(&ds).unwrap()).unwrap();
+        let err = format!("{:#}", read(&path).unwrap_err());
+        assert!(
+            err.contains("short.json: unusable dataset: the dataset holds 1784 signal values"),
+            "{err}"
+        );
         std::fs::remove_dir_all(dir).ok();
     }
 }
