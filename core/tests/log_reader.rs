@@ -3,8 +3,8 @@
 //! expectation in its message.
 
 use pumpwatch_core::log::{
-    Channel, ColumnMapping, ColumnRef, Limits, LinearScale, Log, LogErrorKind, MappingProblem,
-    PSI_PA, ReadOptions, TimeColumn, Unit, read_log,
+    Channel, ColumnMapping, ColumnRef, DateOrder, Limits, LinearScale, Log, LogErrorKind,
+    MappingProblem, PSI_PA, ReadOptions, StampProblem, TimeColumn, Unit, read_log,
 };
 use std::f64::consts::PI;
 
@@ -679,7 +679,13 @@ fn rejects_binary_and_utf16() {
 #[test]
 fn rejects_no_header() {
     let (m, k) = rejected(b"1,2,3\n4,5,6\n", &opts());
-    assert!(matches!(k, LogErrorKind::NoHeader { lines_scanned: 2 }));
+    assert!(matches!(
+        k,
+        LogErrorKind::NoHeader {
+            lines_scanned: 2,
+            ..
+        }
+    ));
     contains_all(
         &m,
         &[
@@ -1088,6 +1094,351 @@ fn rejects_bad_mappings() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Date-time stamps in the time column: seconds since the first stamp.
+
+/// `n` rows of stamps `stamp(µs since the first)` every `step_us`, with Ps = µs since the first
+/// (in bar), Pcp = 2 bar, phi = 3 deg.
+fn stamped(
+    header: &str,
+    n: i64,
+    step_us: i64,
+    delim: &str,
+    stamp: impl Fn(i64) -> String,
+) -> String {
+    let mut s = format!("{header}{delim}Ps [bar]{delim}Pcp [bar]{delim}phi [deg]\n");
+    for i in 0..n {
+        let us = i * step_us;
+        s.push_str(&format!("{}{delim}{us}{delim}2{delim}3\n", stamp(us)));
+    }
+    s
+}
+
+/// A stamp for µs since the first.
+type Stamper = Box<dyn Fn(i64) -> String>;
+
+/// Hours, minutes, seconds and microseconds of `us` after `start_s` into a day.
+fn clock(start_s: i64, us: i64) -> (i64, i64, i64, i64) {
+    let total = start_s * 1_000_000 + us;
+    let (s, frac) = (total.div_euclid(1_000_000), total.rem_euclid(1_000_000));
+    ((s / 3600) % 24, (s / 60) % 60, s % 60, frac)
+}
+
+#[test]
+fn date_time_stamps_of_each_shape_are_seconds_since_the_first() {
+    // 20 kHz: a step of 50 µs, so a stamp 0.5 µs off its place would be 1 % jitter (a warning).
+    let at = 18 * 3600;
+    let cases: Vec<(&str, &str, Stamper, &str)> = vec![
+        (
+            "Timestamp",
+            ",",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(at, us);
+                format!("2026-12-13 {h:02}:{m:02}:{s:02}.{f:06}")
+            }),
+            "2026-12-13 18:00:00.000000",
+        ),
+        (
+            "Date/Time",
+            ",",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(at, us);
+                format!("2026-12-13T{h:02}:{m:02}:{s:02}.{f:06}Z")
+            }),
+            "2026-12-13T18:00:00.000000Z",
+        ),
+        (
+            "Zeit",
+            ";",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(at, us);
+                format!("13.12.2026 {h:02}:{m:02}:{s:02},{f:06}")
+            }),
+            "13.12.2026 18:00:00,000000",
+        ),
+        (
+            "Time",
+            "\t",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(at, us);
+                format!("{h:02}:{m:02}:{s:02}.{f:06}")
+            }),
+            "18:00:00.000000",
+        ),
+        (
+            "DateTime",
+            ",",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(at, us);
+                format!("12/13/2026 {}:{m:02}:{s:02}.{f:06} PM", h - 12)
+            }),
+            "12/13/2026 6:00:00.000000 PM",
+        ),
+    ];
+    for (header, delim, stamp, first) in cases {
+        let text = stamped(header, 400, 50, delim, stamp);
+        let log = ok(&text, &opts());
+        assert!(
+            close(log.sample_rate_hz, 20_000.0, 1e-9),
+            "{header}: {}",
+            log.sample_rate_hz
+        );
+        assert_eq!(log.len(), 400, "{header}");
+        assert_eq!(log.start_time_s, 0.0, "{header}");
+        assert_eq!(log.start_stamp.as_deref(), Some(first), "{header}");
+        assert!(log.warnings.is_empty(), "{header}: {:?}", log.warnings);
+        assert_eq!(log.get(Channel::Ps).unwrap()[399], 399.0 * 50.0 * 1e5);
+    }
+}
+
+#[test]
+fn irregular_stamps_are_converted_to_the_microsecond() {
+    // Steps of 180–220 µs, drifting, through midnight (time of day only) and through a change
+    // of date: resampled onto the median step, Ps (= µs since the first stamp, in bar) is linear
+    // in time, so each resampled value is the grid time exactly when every stamp was converted
+    // to the microsecond.
+    let start = 23 * 3600 + 59 * 60 + 59;
+    let mut offsets = vec![0i64];
+    for i in 0..300 {
+        let step = if i % 2 == 0 { 180 } else { 220 } + if i < 150 { 7 } else { -7 };
+        offsets.push(offsets[i] + step);
+    }
+    let formats: [(&str, Stamper); 2] = [
+        (
+            "Time",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(start, us);
+                format!("{h:02}:{m:02}:{s:02}.{f:06}")
+            }),
+        ),
+        (
+            "Timestamp",
+            Box::new(move |us| {
+                let (h, m, s, f) = clock(start, us);
+                let day = if h == 23 { "2026-12-31" } else { "2027-01-01" };
+                format!("{day} {h:02}:{m:02}:{s:02}.{f:06}")
+            }),
+        ),
+    ];
+    for (header, stamp) in formats {
+        let mut text = format!("{header},Ps [bar],Pcp [bar],phi [deg]\n");
+        for us in &offsets {
+            text.push_str(&format!("{},{us},2,3\n", stamp(*us)));
+        }
+        let log = ok(&text, &opts());
+        assert!(
+            log.warnings.iter().any(|w| w.contains("resampled")),
+            "{header}: {:?}",
+            log.warnings
+        );
+        let dt_us = 1e6 / log.sample_rate_hz;
+        assert!(close(dt_us, 200.0, 0.1), "{header}: {dt_us}");
+        for (k, v) in log.get(Channel::Ps).unwrap().iter().enumerate() {
+            let want_us = k as f64 * dt_us;
+            assert!(
+                (v / 1e5 - want_us).abs() < 1e-6,
+                "{header} sample {k}: {} µs vs {want_us} µs",
+                v / 1e5
+            );
+        }
+    }
+}
+
+#[test]
+fn a_time_of_day_through_midnight_and_stamps_with_too_few_digits() {
+    let start = 23 * 3600 + 59 * 60 + 59;
+    let text = stamped("Time", 40, 100_000, ",", |us| {
+        let (h, m, s, f) = clock(start, us);
+        format!("{h:02}:{m:02}:{s:02}.{:01}", f / 100_000)
+    });
+    assert!(text.contains("\n23:59:59.9,") && text.contains("\n00:00:00.0,"));
+    let log = ok(&text, &opts());
+    assert!(
+        close(log.sample_rate_hz, 10.0, 1e-9),
+        "{}",
+        log.sample_rate_hz
+    );
+    assert_eq!(log.get(Channel::Ps).unwrap()[39], 3.9e6 * 1e5);
+    assert!(log.warnings.is_empty(), "{:?}", log.warnings);
+    // 3 kHz stamped to 0.1 ms: within half a step of the grid, kept with the warning.
+    let mut text = String::from("Timestamp;Ps [bar];Pcp [bar];phi [deg]\n");
+    for i in 0..300 {
+        let tenths = (f64::from(i) * 10.0 / 3.0).round() as i64;
+        text.push_str(&format!(
+            "13.12.2026 18:00:{:02},{:04};{i};1;1\n",
+            tenths / 10_000,
+            tenths % 10_000
+        ));
+    }
+    let log = ok(&text, &opts());
+    assert!(
+        close(log.sample_rate_hz, 3000.0, 2e-3),
+        "{}",
+        log.sample_rate_hz
+    );
+    assert!(
+        log.warnings.iter().any(|w| w.contains("samples kept")),
+        "{:?}",
+        log.warnings
+    );
+}
+
+#[test]
+fn slash_dates_are_read_in_the_order_the_values_or_the_options_give() {
+    // A day over 12 after midnight decides day/month/year.
+    let text = "Time,Ps [bar],Pcp [bar],phi [deg]\n12/12/2026 23:59:59.5,1,2,3\n\
+                13/12/2026 00:00:00.0,1,2,3\n13/12/2026 00:00:00.5,1,2,3\n";
+    let log = ok(text, &opts());
+    assert!(close(log.sample_rate_hz, 2.0, 1e-12));
+    // One date with equal parts reads the same either way.
+    let text =
+        "Time,Ps [bar],Pcp [bar],phi [deg]\n05/05/2026 10:00:00,1,2,3\n05/05/2026 10:00:01,1,2,3\n";
+    assert!(close(ok(text, &opts()).sample_rate_hz, 1.0, 1e-12));
+    // Undecided: rejected, unless the options say the order.
+    let text =
+        "Time,Ps [bar],Pcp [bar],phi [deg]\n03/04/2026 23:59:59,1,2,3\n04/04/2026 00:00:00,1,2,3\n";
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:3:1 (column \"Time\"): the day/month order of \"04/04/2026 00:00:00\" is ambiguous (4 April 2026 or April 4, 2026): the date changes here before a day over 12 decided the order; expected date_order \"dmy\" or \"mdy\" in the options"
+    );
+    let dmy = ReadOptions {
+        date_order: Some(DateOrder::Dmy),
+        ..opts()
+    };
+    assert!(
+        close(ok(text, &dmy).sample_rate_hz, 1.0, 1e-12),
+        "3 → 4 April"
+    );
+    let mdy = ReadOptions {
+        date_order: Some(DateOrder::Mdy),
+        ..opts()
+    };
+    let longer = format!("{text}04/04/2026 00:00:01,1,2,3\n04/04/2026 00:00:02,1,2,3\n");
+    let (m, _) = rejected(longer.as_bytes(), &mdy);
+    assert!(
+        m.starts_with("pump165.csv:3:1 (column \"Time\"): a gap of 2592001 s"),
+        "March 4 → April 4 is a month: {m}"
+    );
+    let text =
+        "Time,Ps [bar],Pcp [bar],phi [deg]\n03/04/2026 10:00:00,1,2,3\n03/04/2026 10:00:01,1,2,3\n";
+    let (m, k) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:2:1 (column \"Time\"): the day/month order of \"03/04/2026 10:00:00\" is ambiguous (3 April 2026 or March 4, 2026): no date in the column has a day over 12 to decide it; expected date_order \"dmy\" or \"mdy\" in the options"
+    );
+    assert!(matches!(
+        k,
+        LogErrorKind::BadStamp(p)
+            if matches!(*p, StampProblem::AmbiguousDateOrder { at_change: false, .. })
+    ));
+    assert_eq!(ok(text, &mdy).len(), 2);
+}
+
+#[test]
+fn rejects_a_stamp_that_goes_back_or_repeats() {
+    let text = "Timestamp,Ps [bar],Pcp [bar],phi [deg]\n2026-12-13 18:00:00.125,1,2,3\n\
+                2026-12-13 18:00:00.250,1,2,3\n2026-12-13 18:00:00.125,1,2,3\n";
+    let (m, k) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4:1 (column \"Timestamp\"): time goes back from \"2026-12-13 18:00:00.250\" to \"2026-12-13 18:00:00.125\" (0.125 s to 0 s after the first stamp); expected strictly increasing time"
+    );
+    assert!(matches!(k, LogErrorKind::TimeNotIncreasing { .. }));
+    // A day earlier is going back too.
+    let back = text.replacen(
+        "13 18:00:00.125,1,2,3\n2026-12-13 18:00:00.250",
+        "13 18:00:00.125,1,2,3\n2026-12-12 18:00:00.250",
+        1,
+    );
+    let (m, _) = rejected(back.as_bytes(), &opts());
+    assert!(
+        m.starts_with("pump165.csv:3:1 (column \"Timestamp\"): time goes back from \"2026-12-13 18:00:00.125\" to \"2026-12-12 18:00:00.250\" (0 s to -86399.9 s"),
+        "{m}"
+    );
+    let text = "Time,Ps [bar],Pcp [bar],phi [deg]\n18:00:00.125,1,2,3\n18:00:00.125,1,2,3\n";
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:3:1 (column \"Time\"): stamp \"18:00:00.125\" repeats the previous row's; expected strictly increasing time (printed with too few digits? set time_column to \"ignore\" and give the sample rate)"
+    );
+    // A gap of dropped samples, named as for numeric time.
+    let text: String = stamped("Time", 12, 1000, ",", |us| format!("18:00:00.{us:06}"))
+        .lines()
+        .filter(|l| !l.starts_with("18:00:00.00500") && !l.starts_with("18:00:00.00600"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:7:1 (column \"Time\"): a gap of 0.003 s before this row, 3 sample intervals of 0.001 s: samples were dropped; expected uniform sampling (no step longer than 2 intervals)"
+    );
+}
+
+#[test]
+fn rejects_mixed_and_impossible_stamps() {
+    let head = "Timestamp;Ps [bar];Pcp [bar];phi [deg]\n";
+    let text = format!(
+        "{head}13.12.2026 18:00:00,125;1;2;3\n13.12.2026 18:00:00,250;1;2;3\n2026-12-13 18:00:00.375;1;2;3\n"
+    );
+    let (m, k) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:4:1 (column \"Timestamp\"): expected a date-time stamp of the column's format DD.MM.YYYY hh:mm:ss[,fff] (like \"13.12.2026 18:00:00,125\" on line 2), found \"2026-12-13 18:00:00.375\""
+    );
+    assert!(matches!(
+        k,
+        LogErrorKind::BadStamp(p) if matches!(*p, StampProblem::Mismatch { first_line: 2, .. })
+    ));
+    let text = format!("{head}13.12.2026 18:00:00,125;1;2;3\n13.12.2026 18:00:00.250;1;2;3\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert!(m.starts_with("pump165.csv:3:1 (column \"Timestamp\"): expected a date-time stamp of the column's format DD.MM.YYYY hh:mm:ss[,fff]"), "{m}");
+    let text = format!("{head}28.02.2026 23:59:59,5;1;2;3\n29.02.2026 00:00:00,0;1;2;3\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:3:1 (column \"Timestamp\"): \"29.02.2026 00:00:00,0\" is not a valid date-time (no day 29 in February 2026); expected a calendar date and a time of day from 00:00:00 to 23:59:59"
+    );
+    let text = format!("{head}12:00:00;1;2;3\n12:61:00;1;2;3\n");
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert!(
+        m.contains("\"12:61:00\" is not a valid date-time (minute 61)"),
+        "{m}"
+    );
+    // A time column whose first value is neither a number nor a stamp.
+    let text = "Time,Ps [bar],Pcp [bar],phi [deg]\n18:00,1,2,3\n18:01,1,2,3\n";
+    let (m, _) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv:2:1 (column \"Time\"): expected a time: a number, or a date-time stamp such as \"2026-12-13 18:00:00.125\", \"13.12.2026 18:00:00,125\" or \"18:00:00.125\"; found \"18:00\""
+    );
+}
+
+#[test]
+fn stamps_in_a_column_named_by_the_options() {
+    // The header's unit does not apply to stamps; the option's neither.
+    let text = stamped("Time (UTC)", 5, 1000, ",", |us| {
+        format!("2026-12-13T18:00:00.{us:06}Z")
+    });
+    assert!(close(ok(&text, &opts()).sample_rate_hz, 1000.0, 1e-9));
+    let text = stamped("Clock", 5, 1000, ",", |us| format!("18:00:00.{us:06}"));
+    let options = ReadOptions {
+        time_column: TimeColumn::Column {
+            column: ColumnRef::Name("Clock".into()),
+            unit: Some(Unit::Seconds),
+        },
+        ..opts()
+    };
+    assert!(close(ok(&text, &options).sample_rate_hz, 1000.0, 1e-9));
+    // `ignore` still ignores it.
+    let options = ReadOptions {
+        time_column: TimeColumn::Ignore,
+        sample_rate_hz: Some(500.0),
+        ..opts()
+    };
+    assert_eq!(ok(&text, &options).sample_rate_hz, 500.0);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Serialisation
 
 #[test]
@@ -1120,6 +1471,9 @@ fn options_and_logs_round_trip_through_json() {
         }
     );
     assert!(serde_json::from_str::<ReadOptions>(r#"{"sample_rate": 5}"#).is_err());
+    let date_order: ReadOptions = serde_json::from_str(r#"{"date_order": "mdy"}"#).unwrap();
+    assert_eq!(date_order.date_order, Some(DateOrder::Mdy));
+    assert!(serde_json::from_str::<ReadOptions>(r#"{"date_order": "ymd"}"#).is_err());
 }
 
 /// The JSON example in docs/logs.md is valid ReadOptions.

@@ -1,10 +1,13 @@
 //! Which column is which channel, in which unit: the caller's mappings first, then the header
 //! guesses. Required channels must resolve cleanly; a recognised optional channel that does not
-//! (no unit, two candidates) is left out with a warning.
+//! (no unit, two candidates) is left out with a warning. The time column holds numbers or
+//! date-time stamps, by its first value.
 
-use super::dialect::Sniffed;
+use super::dialect::{Sniffed, decode};
 use super::error::MappingProblem;
 use super::names::{Guess, read_header};
+use super::number::{looks_numeric, trim};
+use super::stamp::{self, Clock};
 use super::units::{Quantity, Unit};
 use super::{
     Channel, ColumnMapping, ColumnRef, LinearScale, LogError, LogErrorKind, ReadOptions, TimeColumn,
@@ -15,8 +18,20 @@ use super::{
 pub(crate) struct PlannedTime {
     pub column: usize,
     pub header: String,
-    /// Seconds per unit of the file's numbers.
-    pub gain: f64,
+    pub kind: TimeKind,
+}
+
+/// What a time column holds.
+#[derive(Debug, Clone)]
+pub(crate) enum TimeKind {
+    /// Numbers: seconds per unit of them.
+    Numbers { gain: f64 },
+    /// Date-time stamps of the first row's format; its stamp and line for messages.
+    Stamps {
+        clock: Box<Clock>,
+        first: String,
+        first_line: usize,
+    },
 }
 
 /// A channel to read: `si = raw · gain + offset`.
@@ -117,7 +132,7 @@ pub(crate) fn plan(
     let is_mapped = |i: usize| mapped.iter().any(|(j, _)| *j == i);
 
     // Time.
-    let time = match &options.time_column {
+    let time_at = match &options.time_column {
         TimeColumn::Ignore => None,
         TimeColumn::Column { column, unit } => {
             let i = resolve(column, headers).map_err(bad)?;
@@ -126,7 +141,7 @@ pub(crate) fn plan(
                     column: describe(i),
                 }));
             }
-            Some(time_unit(i, *unit, &cols, warnings).map_err(|k| at_col(k, i))?)
+            Some((i, *unit))
         }
         TimeColumn::Auto => {
             let found: Vec<usize> = (0..cols.len())
@@ -134,7 +149,7 @@ pub(crate) fn plan(
                 .collect();
             match found.as_slice() {
                 [] => None,
-                [i] => Some(time_unit(*i, None, &cols, warnings).map_err(|k| at_col(k, *i))?),
+                [i] => Some((*i, None)),
                 many => {
                     return Err(at(LogErrorKind::AmbiguousTime {
                         columns: many.iter().map(|&i| describe(i)).collect(),
@@ -142,6 +157,12 @@ pub(crate) fn plan(
                 }
             }
         }
+    };
+    let time = match time_at {
+        None => None,
+        Some((i, unit)) => Some(planned_time(
+            source, i, unit, &cols, sniffed, options, warnings,
+        )?),
     };
     let time_col = time.as_ref().map(|t| t.column);
 
@@ -272,15 +293,63 @@ fn resolve(column: &ColumnRef, headers: &[String]) -> Result<usize, MappingProbl
     }
 }
 
-/// The time column's unit: the option's, the header's, else seconds (with a warning).
-fn time_unit(
+/// Time column `i`: date-time stamps when its first value is one (whatever the unit), else
+/// numbers in `unit`, the header's, or seconds (with a warning).
+fn planned_time(
+    source: &str,
     i: usize,
     unit: Option<Unit>,
     cols: &[Column],
+    sniffed: &Sniffed,
+    options: &ReadOptions,
     warnings: &mut Vec<String>,
-) -> Result<PlannedTime, LogErrorKind> {
-    let col = cols.get(i);
-    let header = col.map_or_else(String::new, |c| c.header.clone());
+) -> Result<PlannedTime, LogError> {
+    let header = cols.get(i).map_or_else(String::new, |c| c.header.clone());
+    if let Some((line, fields)) = &sniffed.first_row {
+        let field = fields.get(i).map_or(&[][..], Vec::as_slice);
+        if let Some(format) = stamp::detect(field) {
+            return Ok(PlannedTime {
+                column: i,
+                header,
+                kind: TimeKind::Stamps {
+                    clock: Box::new(Clock::new(format, options.date_order)),
+                    first: decode(field),
+                    first_line: *line,
+                },
+            });
+        }
+        let t = trim(field);
+        if !t.is_empty() && !looks_numeric(t, sniffed.dialect.delimiter != b',') {
+            return Err(LogError::new(
+                source,
+                LogErrorKind::NotATime {
+                    found: decode(field),
+                },
+            )
+            .at_line(*line)
+            .at_column(i, &header));
+        }
+    }
+    let gain = time_unit(unit, cols.get(i), &header, warnings).map_err(|k| {
+        LogError::new(source, k)
+            .at_line(sniffed.dialect.header_line)
+            .at_column(i, &header)
+    })?;
+    Ok(PlannedTime {
+        column: i,
+        header,
+        kind: TimeKind::Numbers { gain },
+    })
+}
+
+/// A numeric time column's seconds per unit: the option's unit, the header's, else seconds
+/// (with a warning).
+fn time_unit(
+    unit: Option<Unit>,
+    col: Option<&Column>,
+    header: &str,
+    warnings: &mut Vec<String>,
+) -> Result<f64, LogErrorKind> {
     let unit = match (unit, col.and_then(|c| c.unit_text.as_deref())) {
         (Some(u), _) => u,
         (None, Some(text)) => Unit::parse(text).ok_or_else(|| LogErrorKind::UnknownUnit {
@@ -302,11 +371,7 @@ fn time_unit(
             expected: Quantity::Time,
         });
     }
-    Ok(PlannedTime {
-        column: i,
-        header,
-        gain: unit.to_si(1.0),
-    })
+    Ok(unit.to_si(1.0))
 }
 
 /// A channel's unit and `si = raw · gain + offset`.

@@ -7,6 +7,7 @@
 use super::LogErrorKind;
 use super::names::read_header;
 use super::number::{DecimalMark, looks_numeric, parse_number, trim};
+use super::stamp::looks_like_stamp;
 use super::units::Unit;
 use serde::{Deserialize, Serialize};
 
@@ -57,6 +58,8 @@ pub(crate) struct Sniffed {
     pub units_row: Option<Vec<String>>,
     /// Byte offset (into the text after the BOM) of the first line after the header/units row.
     pub data_start: usize,
+    /// The first data row: its 1-based line and its fields (quotes removed), if there is one.
+    pub first_row: Option<(usize, Vec<Vec<u8>>)>,
     /// The decimal mark the sniffed data rows use (may be unknown: integers only).
     pub mark: DecimalMark,
     /// The preamble's key/value lines, with their 1-based line numbers.
@@ -217,6 +220,8 @@ struct Shape {
     raw_fields: usize,
     nonempty: usize,
     numeric: usize,
+    /// Dates and times of day (`2026-11-03`, `18:00:00.125`): not words.
+    stamps: usize,
     units: usize,
 }
 
@@ -237,6 +242,8 @@ impl Shape {
             s.nonempty += 1;
             if looks_numeric(t, comma_ok) {
                 s.numeric += 1;
+            } else if looks_like_stamp(t) {
+                s.stamps += 1;
             } else if is_unit_cell(t) {
                 s.units += 1;
             }
@@ -254,12 +261,12 @@ impl Shape {
 
     /// Mostly words.
     fn is_header(&self) -> bool {
-        self.nonempty > 0 && self.numeric * 2 < self.nonempty
+        self.nonempty > 0 && (self.numeric + self.stamps) * 2 < self.nonempty
     }
 
-    /// More numbers than words, in as many fields as `header` has.
+    /// More numbers (and stamps) than words, in as many fields as `header` has.
     fn is_data_for(&self, header: &Shape) -> bool {
-        self.numeric * 2 > self.nonempty
+        (self.numeric + self.stamps) * 2 > self.nonempty
             && self.fields <= header.fields
             && header.fields <= self.raw_fields
     }
@@ -268,6 +275,7 @@ impl Shape {
     fn is_units_for(&self, header: &Shape) -> bool {
         self.units >= 1
             && self.numeric == 0
+            && self.stamps == 0
             && self.fields <= header.fields
             && self.units * 2 >= self.nonempty
     }
@@ -414,6 +422,10 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
     });
     let after_header = found.units.unwrap_or(found.header);
     let data_start = lines.get(after_header).map_or(text.len(), |l| l.next);
+    let first_row = lines.get(found.data).map(|l| {
+        let line = text.get(l.start..l.end).unwrap_or(&[]);
+        (found.data + 1, split_fields(line, found.delimiter, cap).0)
+    });
 
     // The decimal mark and the mean row length from the sniffed data rows.
     let mut mark = if found.delimiter == b',' {
@@ -472,6 +484,7 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
         headers,
         units_row,
         data_start,
+        first_row,
         mark,
         preamble,
         row_bytes: if rows > 0 {

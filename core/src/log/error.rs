@@ -188,19 +188,32 @@ pub enum LogErrorKind {
         needed_hz: f64,
         reason: String,
     },
-    /// A time earlier than the row before.
+    /// A time earlier than the row before; with date-time stamps, the two stamps as written
+    /// (the times are then seconds since the first stamp).
+    #[error("{}", time_goes_back(*.previous, *.this, .stamps.as_deref()))]
+    TimeNotIncreasing {
+        previous: f64,
+        this: f64,
+        /// The previous row's stamp and this one's.
+        stamps: Option<Box<(String, String)>>,
+    },
+    /// The same time as the row before; with date-time stamps, the stamp as written.
     #[error(
-        "time goes back from {} s to {} s; expected strictly increasing time",
-        num(.previous), num(.this)
+        "{} repeats the previous row's; expected strictly increasing time (printed with too few \
+         digits? set time_column to \"ignore\" and give the sample rate)",
+        match .stamp { Some(s) => format!("stamp {}", quoted(s)), None => format!("time {} s", num(.time)) }
     )]
-    TimeNotIncreasing { previous: f64, this: f64 },
-    /// The same time as the row before.
+    DuplicateTime { time: f64, stamp: Option<String> },
+    /// The time column's first value is neither a number nor a date-time stamp.
     #[error(
-        "time {} s repeats the previous row's; expected strictly increasing time (printed with \
-         too few digits? set time_column to \"ignore\" and give the sample rate)",
-        num(.time)
+        "expected a time: a number, or a date-time stamp such as \"2026-12-13 18:00:00.125\", \
+         \"13.12.2026 18:00:00,125\" or \"18:00:00.125\"; found {}",
+        quoted(.found)
     )]
-    DuplicateTime { time: f64 },
+    NotATime { found: String },
+    /// A date-time stamp of the time column that was not read: [`StampProblem`] says why.
+    #[error("{0}")]
+    BadStamp(Box<StampProblem>),
     /// A step in time of more than two sample intervals: dropped samples.
     #[error(
         "a gap of {} s before this row, {} sample intervals of {} s: samples were dropped; \
@@ -214,6 +227,48 @@ pub enum LogErrorKind {
     /// A mapping that does not fit the file.
     #[error("bad mapping: {0}")]
     BadMapping(Box<MappingProblem>),
+}
+
+/// Why a date-time stamp of the time column was not read, in [`LogErrorKind::BadStamp`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum StampProblem {
+    /// A value of a column of date-time stamps that is not of the shape of the column's first.
+    #[error(
+        "expected a date-time stamp of the column's format {format} (like {} on line \
+         {first_line}), found {}",
+        quoted(.first), quoted(.found)
+    )]
+    Mismatch {
+        found: String,
+        /// As `DD.MM.YYYY hh:mm:ss[,fff]`.
+        format: String,
+        /// The column's first stamp and its line.
+        first: String,
+        first_line: usize,
+    },
+    /// A stamp of the column's format that is not a calendar date or a time of day.
+    #[error(
+        "{} is not a valid date-time ({reason}); expected a calendar date and a time of day \
+         from 00:00:00 to 23:59:59",
+        quoted(.found)
+    )]
+    Invalid { found: String, reason: String },
+    /// Dates written `PP/QQ/YYYY` whose day/month order neither the options nor the values give.
+    #[error(
+        "the day/month order of {} is ambiguous ({readings}): {}; expected date_order \"dmy\" \
+         or \"mdy\" in the options",
+        quoted(.found),
+        if *.at_change { "the date changes here before a day over 12 decided the order" }
+        else { "no date in the column has a day over 12 to decide it" }
+    )]
+    AmbiguousDateOrder {
+        found: String,
+        /// Both readings: `3 April 2026 or March 4, 2026`.
+        readings: String,
+        /// At a change of date (else: the column's first stamp, after reading them all).
+        at_change: bool,
+    },
 }
 
 /// What is wrong with a [`ColumnMapping`](super::ColumnMapping) or the time column option.
@@ -258,6 +313,24 @@ pub enum MappingProblem {
          0–5000 psi transducer); set unit in the mapping"
     )]
     ScaleNeedsUnit,
+}
+
+fn time_goes_back(previous: f64, this: f64, stamps: Option<&(String, String)>) -> String {
+    match stamps {
+        Some((a, b)) => format!(
+            "time goes back from {} to {} ({} s to {} s after the first stamp); expected \
+             strictly increasing time",
+            quoted(a),
+            quoted(b),
+            num(&previous),
+            num(&this)
+        ),
+        None => format!(
+            "time goes back from {} s to {} s; expected strictly increasing time",
+            num(&previous),
+            num(&this)
+        ),
+    }
 }
 
 fn expected_number(decimal_comma: &bool) -> &'static str {

@@ -8,6 +8,14 @@
 //! is a [`LogError`] naming the source, line, column and header, and what was expected.
 //! `docs/logs.md` lists the accepted formats.
 //!
+//! - **Date-time stamps** in the time column (`2026-12-13 18:00:00.125`,
+//!   `2026-12-13T18:00:00.125Z`, `13.12.2026 18:00:00,125`, `12/13/2026 6:00:00 PM`,
+//!   `18:00:00.125`) are read as seconds since the first stamp, to the nanosecond; the column is
+//!   the time column by its name (`Time`, `Timestamp`, `Date/Time`, …) or by the options, and
+//!   stamps by the shape of its first value. `/` dates need [`ReadOptions::date_order`] unless
+//!   a day over 12 decides it; a time of day without a date may pass midnight. The time checks
+//!   (increasing, gaps, jitter) are those of a numeric time column.
+//!
 //! SI inside: Pa (gauge), rad, m³/s, K, Hz (rev/s) for speeds, s.
 
 mod body;
@@ -16,11 +24,12 @@ mod dialect;
 mod error;
 mod names;
 mod number;
+mod stamp;
 mod timing;
 mod units;
 
 pub use dialect::Dialect;
-pub use error::{LogError, LogErrorKind, MappingProblem};
+pub use error::{LogError, LogErrorKind, MappingProblem, StampProblem};
 pub use units::{PSI_PA, Quantity, US_GALLON_M3, Unit};
 
 use serde::{Deserialize, Serialize};
@@ -176,21 +185,35 @@ pub struct ColumnMapping {
     pub scale: Option<LinearScale>,
 }
 
+/// The order of day and month in dates written with `/` (`03/04/2026`), which the reader does
+/// not guess. Dates with `.` are always day.month.year, dates with `-` (and `YYYY/MM/DD`)
+/// year-month-day.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DateOrder {
+    /// Day/month/year: `13/12/2026`.
+    Dmy,
+    /// Month/day/year (US): `12/13/2026`.
+    Mdy,
+}
+
 /// Where the time base comes from.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum TimeColumn {
-    /// A column whose header says time (`t`, `Time [s]`, `time_ms`, …), if there is one.
+    /// A column whose header says time (`t`, `Time [s]`, `time_ms`, `Timestamp`, `Date/Time`, …),
+    /// if there is one.
     #[default]
     Auto,
-    /// This column, in this unit (`None`: the header's, else seconds with a warning).
+    /// This column, in this unit (`None`: the header's, else seconds with a warning). A column
+    /// whose first value is a date-time stamp is read as stamps, whatever the unit.
     Column {
         column: ColumnRef,
         #[serde(default)]
         unit: Option<Unit>,
     },
-    /// No time column even if one is there (date-time stamps, stamps with too few digits): the
-    /// sample rate comes from the options or the preamble.
+    /// No time column even if one is there (stamps with too few digits): the sample rate comes
+    /// from the options or the preamble.
     Ignore,
 }
 
@@ -227,6 +250,9 @@ pub struct ReadOptions {
     pub fallback_sample_rate_hz: Option<f64>,
     /// Where time comes from.
     pub time_column: TimeColumn,
+    /// The order of day and month in `/` dates of a time column of date-time stamps (`None`:
+    /// a day over 12 in the column must decide it).
+    pub date_order: Option<DateOrder>,
     /// Overrides the header guess, per column.
     pub mapping: Vec<ColumnMapping>,
     /// Channels that must be there (default Ps, Pcp, φ). Others are read when recognised.
@@ -247,6 +273,7 @@ impl Default for ReadOptions {
             sample_rate_hz: None,
             fallback_sample_rate_hz: None,
             time_column: TimeColumn::Auto,
+            date_order: None,
             mapping: Vec::new(),
             required: vec![Channel::Ps, Channel::Pcp, Channel::Phi],
             min_samples: 16,
@@ -296,8 +323,13 @@ pub struct Log {
     pub source: String,
     /// Hz.
     pub sample_rate_hz: f64,
-    /// Time of the first sample, s (0 when there is no time column).
+    /// Time of the first sample, s (0 when there is no time column, or it holds date-time
+    /// stamps).
     pub start_time_s: f64,
+    /// The first sample's date-time stamp as written, when the time column holds stamps (the
+    /// times are seconds since it).
+    #[serde(default)]
+    pub start_stamp: Option<String>,
     /// Uniformly sampled, all the same length, in [`Channel::ALL`] order.
     pub channels: Vec<LogChannel>,
     /// Preamble key/values in file order.
@@ -366,7 +398,8 @@ pub fn read_log(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log
 
     let mut warnings = Vec::new();
     let plan = columns::plan(source, &sniffed, options, &mut warnings)?;
-    let body = body::read(source, text, &sniffed, &plan, limits)?;
+    let mut body = body::read(source, text, &sniffed, &plan, limits)?;
+    let start_stamp = body.first_stamp.take();
     let decimal_comma = body.mark == number::DecimalMark::Comma;
     let timed = timing::time_base(source, text, &sniffed, &plan, body, options, &mut warnings)?;
 
@@ -409,6 +442,7 @@ pub fn read_log(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log
         source: source.to_owned(),
         sample_rate_hz: timed.rate_hz,
         start_time_s: timed.start_s,
+        start_stamp,
         channels,
         metadata: sniffed
             .preamble

@@ -187,6 +187,11 @@ fn classify(tokens: &[String]) -> Option<Guess> {
                 "relativetime",
                 "sampletime",
                 "tsec",
+                "datetime",
+                "zeitstempel",
+                "uhrzeit",
+                "datumuhrzeit",
+                "datumzeit",
             ],
             Guess::Time,
         ),
@@ -396,5 +401,15 @@ mod tests {
         assert_eq!(g("Case drain pressure [bar]").0, None);
         assert_eq!(g("CH3 Ps [bar]").0, Some(Guess::Channel(Ps)));
         assert_eq!(g("sample").0, None);
+        for stamp in [
+            "Timestamp",
+            "Date/Time",
+            "DateTime",
+            "Date Time (UTC)",
+            "Zeitstempel",
+        ] {
+            assert_eq!(g(stamp).0, Some(Guess::Time), "{stamp}");
+        }
+        assert_eq!(g("Date").0, None, "a date alone is not the time");
     }
 }
