@@ -5,13 +5,15 @@
 //!   `application/problem+json` (RFC 9457). Client mistakes carry a detail written for the client
 //!   (and the offending field when there is one); `Database` and `Internal` are logged here, once,
 //!   and answered with a generic 500 that reveals nothing of the cause.
+//! - A body that cannot be read as the JSON a handler takes is answered by
+//!   [`crate::routes::extract::JsonObject`] as `BadBody` (not JSON, wrong content type) or
+//!   `BodyShape` (JSON of the wrong shape, with the JSON path as `field`).
 //! - `sqlx::Error` stays inside [`crate::db`] and becomes `ApiError::Database` through `?`.
 //! - `anyhow::Error` is for startup and the command line; in a handler it means "our bug" (a
 //!   panicked blocking task, a value that failed to serialise) and becomes `ApiError::Internal`.
 
 use axum::{
     Json,
-    extract::rejection::JsonRejection,
     http::{StatusCode, header},
     response::{IntoResponse, Response},
 };
@@ -25,9 +27,16 @@ pub enum ApiError {
     #[error("invalid `{field}`: {message}")]
     Validation { field: String, message: String },
 
-    /// The body could not be read as the expected JSON (400, or 422 for a wrong shape).
+    /// The body could not be read as JSON: not JSON (400), not declared JSON (415), too large
+    /// (413), or not received.
     #[error("{message}")]
     BadBody { status: StatusCode, message: String },
+
+    /// The body is JSON, but not of the expected shape (422): not an object, a member of the
+    /// wrong type or unknown, a number out of range. `field` is the JSON path of the value at
+    /// fault (`factors.r_slope`; `.` for the body itself).
+    #[error("`{field}`: {message}")]
+    BodyShape { field: String, message: String },
 
     /// Valid inputs that the model could not simulate, e.g. the solver gave up (422).
     #[error("simulation failed: {0}")]
@@ -57,7 +66,9 @@ impl ApiError {
 
     pub fn status(&self) -> StatusCode {
         match self {
-            Self::Validation { .. } | Self::Simulation(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            Self::Validation { .. } | Self::BodyShape { .. } | Self::Simulation(_) => {
+                StatusCode::UNPROCESSABLE_ENTITY
+            }
             Self::BadBody { status, .. } => *status,
             Self::NotFound => StatusCode::NOT_FOUND,
             Self::Database(_) | Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
@@ -85,6 +96,9 @@ impl IntoResponse for ApiError {
         let (title, detail, field) = match self {
             Self::Validation { field, message } => ("Invalid request", Some(message), Some(field)),
             Self::BadBody { message, .. } => ("Malformed request body", Some(message), None),
+            Self::BodyShape { field, message } => {
+                ("Malformed request body", Some(message), Some(field))
+            }
             Self::Simulation(message) => ("Simulation failed", Some(message), None),
             Self::NotFound => ("Not found", None, None),
             Self::Database(err) => {
@@ -109,19 +123,5 @@ impl IntoResponse for ApiError {
             Json(problem),
         )
             .into_response()
-    }
-}
-
-impl From<JsonRejection> for ApiError {
-    fn from(rejection: JsonRejection) -> Self {
-        // axum's own texts name the JSON path of a wrong value and say nothing internal.
-        Self::BadBody {
-            status: match rejection {
-                JsonRejection::JsonDataError(_) => StatusCode::UNPROCESSABLE_ENTITY,
-                JsonRejection::MissingJsonContentType(_) => StatusCode::UNSUPPORTED_MEDIA_TYPE,
-                _ => StatusCode::BAD_REQUEST,
-            },
-            message: rejection.body_text(),
-        }
     }
 }

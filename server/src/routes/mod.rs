@@ -1,5 +1,6 @@
-//! HTTP handlers, one module per resource.
+//! HTTP handlers, one module per resource, and the extractors they share.
 
+pub mod extract;
 pub mod health;
 pub mod simulate;
 

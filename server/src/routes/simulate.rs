@@ -4,7 +4,7 @@
 //! `PumpParams`); nothing past [`SimulateRequest::to_spec`] sees raw numbers from the client.
 
 use anyhow::Context as _;
-use axum::{Json, extract::State, extract::rejection::JsonRejection};
+use axum::{Json, extract::State};
 use pumpwatch_core::{
     params::{Factors, PumpParams},
     scenario::{self, SimulationError, StepTest, Transient},
@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::{
     db::simulations::{self, NewSimulation},
     error::ApiError,
+    routes::extract::{JsonObject, object},
     state::AppState,
 };
 
@@ -24,12 +25,12 @@ pub const MAX_T_END_S: f64 = 5.0;
 /// Largest multiplicative factor on a default parameter (Table 4.2's box spans 0.01–1.99).
 pub const MAX_FACTOR: f64 = 10.0;
 
-/// The request body; every member is optional.
+/// The request body (a JSON object, read by [`JsonObject`]); every member is optional.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateRequest {
     /// Multiplicative factors on the default parameters (1 = nominal; missing members are 1).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "object")]
     pub factors: Factors,
     /// Number of output points on the uniform grid.
     #[serde(default = "default_points")]
@@ -124,9 +125,8 @@ pub struct SimulateResponse {
 
 pub async fn simulate(
     State(state): State<AppState>,
-    body: Result<Json<SimulateRequest>, JsonRejection>,
+    JsonObject(request): JsonObject<SimulateRequest>,
 ) -> Result<Json<SimulateResponse>, ApiError> {
-    let Json(request) = body?;
     let spec = request.to_spec()?;
 
     let permit = state.cpu.acquire().await.context("CPU semaphore closed")?;

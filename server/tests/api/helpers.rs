@@ -67,6 +67,26 @@ impl TestApp {
             .await
             .expect("POST /api/simulate")
     }
+
+    /// POST `body` as it is, declared JSON: for bodies `serde_json::Value` cannot hold (`1e400`)
+    /// or that are not JSON at all.
+    pub async fn post_simulate_raw(&self, body: &str) -> reqwest::Response {
+        self.client
+            .post(format!("{}/api/simulate", self.address))
+            .header("content-type", "application/json")
+            .body(body.to_owned())
+            .send()
+            .await
+            .expect("POST /api/simulate")
+    }
+
+    /// How many simulations the store holds.
+    pub async fn stored_simulations(&self) -> i64 {
+        sqlx::query_scalar("SELECT count(*) FROM simulations")
+            .fetch_one(&self.db)
+            .await
+            .expect("count the simulations")
+    }
 }
 
 /// Assert an RFC 9457 problem response with `status`, and return its body.

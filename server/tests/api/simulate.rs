@@ -116,16 +116,113 @@ async fn out_of_range_values_are_422_naming_the_field() {
 }
 
 #[tokio::test]
-async fn wrong_shapes_are_422_and_broken_json_is_400() {
+async fn wrong_shapes_are_422_naming_the_json_path() {
     let app = spawn_app().await;
 
-    for (body, mentions) in [
-        (json!({ "points": "many" }), "points"),
-        (json!({ "factors": { "r_slop": 1.0 } }), "r_slop"),
+    for (body, field, mentions) in [
+        (
+            json!({ "points": "many" }),
+            "points",
+            "invalid type: string",
+        ),
+        (
+            json!({ "points": -1 }),
+            "points",
+            "invalid value: integer `-1`",
+        ),
+        (
+            json!({ "points": 2.5 }),
+            "points",
+            "invalid type: floating point",
+        ),
+        (json!({ "t_end_s": null }), "t_end_s", "invalid type: null"),
+        (
+            json!({ "factors": { "r_slop": 1.0 } }),
+            "factors.r_slop",
+            "unknown field `r_slop`",
+        ),
+        (
+            json!({ "factors": { "beta_ps": "1" } }),
+            "factors.beta_ps",
+            "invalid type: string",
+        ),
+        (json!({ "factors": 1 }), "factors", "expected a JSON object"),
+        (json!({ "steps": 3 }), "steps", "unknown field `steps`"),
     ] {
         let problem = problem(app.post_simulate(&body).await, 422).await;
+        assert_eq!(problem["field"], field, "{body}: {problem}");
         assert!(
             problem["detail"].as_str().unwrap().contains(mentions),
+            "{body}: {problem}"
+        );
+    }
+    assert_eq!(app.stored_simulations().await, 0);
+}
+
+#[tokio::test]
+async fn a_number_beyond_f64_is_422_naming_its_field() {
+    let app = spawn_app().await;
+
+    for (body, field) in [
+        (r#"{"t_end_s": 1e400}"#, "t_end_s"),
+        (r#"{"factors": {"r_slope": -1e400}}"#, "factors.r_slope"),
+    ] {
+        let problem = problem(app.post_simulate_raw(body).await, 422).await;
+        assert_eq!(problem["field"], field, "{body}: {problem}");
+        assert!(
+            problem["detail"]
+                .as_str()
+                .unwrap()
+                .contains("number out of range"),
+            "{problem}"
+        );
+    }
+}
+
+#[tokio::test]
+async fn bodies_and_factors_that_are_not_objects_are_422() {
+    let app = spawn_app().await;
+
+    // serde would read a struct from an array, member by position: `[]` as all defaults.
+    for (body, field) in [
+        ("[]", "."),
+        ("[{}, 20, 0.3]", "."),
+        ("null", "."),
+        ("300", "."),
+        (r#""points""#, "."),
+        (r#"{"factors": []}"#, "factors"),
+        (r#"{"factors": [1.5]}"#, "factors"),
+    ] {
+        let problem = problem(app.post_simulate_raw(body).await, 422).await;
+        assert_eq!(problem["field"], field, "{body}: {problem}");
+        assert!(
+            problem["detail"]
+                .as_str()
+                .unwrap()
+                .contains("expected a JSON object"),
+            "{body}: {problem}"
+        );
+    }
+    assert_eq!(app.stored_simulations().await, 0, "nothing was simulated");
+}
+
+#[tokio::test]
+async fn what_is_not_json_is_400_and_undeclared_json_is_415() {
+    let app = spawn_app().await;
+
+    for body in [
+        "{\"points\": ",
+        "",
+        "{\"points\": 20} trailing",
+        "points=20",
+    ] {
+        let problem = problem(app.post_simulate_raw(body).await, 400).await;
+        assert!(problem.get("field").is_none(), "{body:?}: {problem}");
+        assert!(
+            problem["detail"]
+                .as_str()
+                .unwrap()
+                .starts_with("the body is not JSON"),
             "{problem}"
         );
     }
@@ -133,10 +230,10 @@ async fn wrong_shapes_are_422_and_broken_json_is_400() {
     let response = app
         .client
         .post(format!("{}/api/simulate", app.address))
-        .header("content-type", "application/json")
-        .body("{\"points\": ")
+        .header("content-type", "text/plain")
+        .body("{}")
         .send()
         .await
         .unwrap();
-    problem(response, 400).await;
+    problem(response, 415).await;
 }

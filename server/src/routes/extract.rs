@@ -1,0 +1,227 @@
+//! Request extractors shared by the handlers.
+//!
+//! [`JsonObject`] is axum's `Json` with errors a client can act on: a body that is not JSON is a
+//! 400; JSON that is not an object, a member of the wrong type, an unknown member, or a number
+//! out of range (`1e400`) is a 422 whose `field` is the JSON path of the value at fault
+//! (`factors.r_slope`; `.` for the body itself). Objects are the only form a struct is read
+//! from, at any depth: serde would also take `[]` or `[1.2, 300]` for one, member by position.
+
+use axum::{
+    body::Bytes,
+    extract::{FromRequest, Request},
+    http::{HeaderMap, StatusCode, header},
+};
+use serde::de::{self, DeserializeOwned, Deserializer, IgnoredAny, MapAccess, Visitor};
+use std::{fmt, marker::PhantomData};
+
+use crate::error::ApiError;
+
+/// A JSON object body read into `T`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct JsonObject<T>(pub T);
+
+impl<S, T> FromRequest<S> for JsonObject<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned,
+{
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        if !json_content_type(req.headers()) {
+            return Err(ApiError::BadBody {
+                status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                message: "expected a body with `Content-Type: application/json`".into(),
+            });
+        }
+        let bytes =
+            Bytes::from_request(req, state)
+                .await
+                .map_err(|rejection| ApiError::BadBody {
+                    status: rejection.status(),
+                    message: rejection.body_text(),
+                })?;
+        parse_object(&bytes).map(Self)
+    }
+}
+
+/// `application/json`, or another `application/…+json` type, with any parameters.
+fn json_content_type(headers: &HeaderMap) -> bool {
+    let Some(Ok(value)) = headers.get(header::CONTENT_TYPE).map(|v| v.to_str()) else {
+        return false;
+    };
+    let essence = value.split(';').next().unwrap_or_default().trim();
+    let Some((kind, subtype)) = essence.split_once('/') else {
+        return false;
+    };
+    kind.eq_ignore_ascii_case("application")
+        && (subtype.eq_ignore_ascii_case("json") || subtype.to_ascii_lowercase().ends_with("+json"))
+}
+
+/// Read a JSON object into `T`; errors as described in the module docs.
+pub fn parse_object<T: DeserializeOwned>(body: &[u8]) -> Result<T, ApiError> {
+    // Syntax first, without the values (so `1e400` is well-formed JSON here, as RFC 8259 says).
+    serde_json::from_slice::<IgnoredAny>(body).map_err(|err| ApiError::BadBody {
+        status: StatusCode::BAD_REQUEST,
+        message: format!("the body is not JSON: {err}"),
+    })?;
+    let mut json = serde_json::Deserializer::from_slice(body);
+    let mut track = serde_path_to_error::Track::new();
+    let result = object(serde_path_to_error::Deserializer::new(
+        &mut json, &mut track,
+    ));
+    result.map_err(|err| ApiError::BodyShape {
+        field: track.path().to_string(),
+        message: err.to_string(),
+    })
+}
+
+/// Deserialize `T` from a JSON object only: a struct is read from a map here, never a sequence.
+/// Used for the body and, by `#[serde(deserialize_with = "object")]`, for nested structs.
+pub fn object<'de, D, T>(deserializer: D) -> Result<T, D::Error>
+where
+    D: Deserializer<'de>,
+    T: de::Deserialize<'de>,
+{
+    deserializer.deserialize_map(ObjectVisitor(PhantomData))
+}
+
+struct ObjectVisitor<T>(PhantomData<T>);
+
+impl<'de, T: de::Deserialize<'de>> Visitor<'de> for ObjectVisitor<T> {
+    type Value = T;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a JSON object")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<T, A::Error> {
+        T::deserialize(de::value::MapAccessDeserializer::new(map))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Debug, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Inner {
+        #[serde(default)]
+        x: f64,
+    }
+
+    #[derive(Debug, PartialEq, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Body {
+        #[serde(default = "default_inner", deserialize_with = "object")]
+        inner: Inner,
+        #[serde(default)]
+        n: usize,
+    }
+
+    fn default_inner() -> Inner {
+        Inner { x: 1.0 }
+    }
+
+    /// (status, field, message) of a rejected body.
+    fn rejected(body: &str) -> (StatusCode, Option<String>, String) {
+        let err = parse_object::<Body>(body.as_bytes()).expect_err(body);
+        let status = err.status();
+        match err {
+            ApiError::BodyShape { field, message } => (status, Some(field), message),
+            ApiError::BadBody { message, .. } => (status, None, message),
+            other => panic!("{body}: unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn objects_are_read() {
+        let body = parse_object::<Body>(br#"{"inner": {"x": 2.5}, "n": 3}"#).unwrap();
+        assert_eq!(
+            body,
+            Body {
+                inner: Inner { x: 2.5 },
+                n: 3
+            }
+        );
+        let defaults = parse_object::<Body>(b" {} ").unwrap();
+        assert_eq!(
+            defaults,
+            Body {
+                inner: Inner { x: 1.0 },
+                n: 0
+            }
+        );
+    }
+
+    #[test]
+    fn wrong_values_are_422_at_their_json_path() {
+        for (body, field, mentions) in [
+            (r#"{"n": -1}"#, "n", "invalid value: integer `-1`"),
+            (r#"{"n": "many"}"#, "n", "invalid type: string"),
+            (
+                r#"{"inner": {"x": 1e400}}"#,
+                "inner.x",
+                "number out of range",
+            ),
+            (r#"{"inner": {"y": 1}}"#, "inner.y", "unknown field `y`"),
+            (r#"{"inner": 5}"#, "inner", "expected a JSON object"),
+        ] {
+            let (status, got, message) = rejected(body);
+            assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+            assert_eq!(got.as_deref(), Some(field), "{body}");
+            assert!(message.contains(mentions), "{body}: {message}");
+        }
+    }
+
+    #[test]
+    fn structs_are_not_read_from_arrays_at_any_depth() {
+        for (body, field) in [
+            ("[]", "."),
+            ("[{}, 3]", "."),
+            (r#"{"inner": []}"#, "inner"),
+            (r#"{"inner": [2.5]}"#, "inner"),
+            ("null", "."),
+            ("3", "."),
+        ] {
+            let (status, got, message) = rejected(body);
+            assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
+            assert_eq!(got.as_deref(), Some(field), "{body}");
+            assert!(
+                message.contains("expected a JSON object"),
+                "{body}: {message}"
+            );
+        }
+    }
+
+    #[test]
+    fn what_is_not_json_is_400() {
+        for body in ["", "{\"n\": ", "{\"n\": 1} x", "nope", "{'n': 1}"] {
+            let (status, field, message) = rejected(body);
+            assert_eq!(status, StatusCode::BAD_REQUEST, "{body:?}");
+            assert_eq!(field, None, "{body:?}");
+            assert!(message.starts_with("the body is not JSON"), "{message}");
+        }
+    }
+
+    #[test]
+    fn json_content_types() {
+        for (value, json) in [
+            ("application/json", true),
+            ("application/json; charset=utf-8", true),
+            ("Application/JSON", true),
+            ("application/problem+json", true),
+            ("text/json", false),
+            ("text/plain", false),
+            ("application/jsonx", false),
+            ("json", false),
+        ] {
+            let mut headers = HeaderMap::new();
+            headers.insert(header::CONTENT_TYPE, value.parse().unwrap());
+            assert_eq!(json_content_type(&headers), json, "{value}");
+        }
+        assert!(!json_content_type(&HeaderMap::new()));
+    }
+}
