@@ -3,8 +3,8 @@
 //! expectation in its message.
 
 use pumpwatch_core::log::{
-    Channel, ColumnMapping, ColumnRef, DateOrder, Limits, LinearScale, Log, LogErrorKind,
-    MappingProblem, PSI_PA, ReadOptions, StampProblem, TimeColumn, Unit, read_log,
+    Channel, ColumnMapping, ColumnRef, DateOrder, HeaderlessHint, Limits, LinearScale, Log,
+    LogErrorKind, MappingProblem, PSI_PA, ReadOptions, StampProblem, TimeColumn, Unit, read_log,
 };
 use std::f64::consts::PI;
 
@@ -1094,6 +1094,218 @@ fn rejects_bad_mappings() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Files without a header: read when the mapping names every required column by index.
+
+/// Ps, Pcp, phi by index (columns 1, 2, 3) with units.
+fn by_index() -> Vec<ColumnMapping> {
+    let map = |i, channel, unit| ColumnMapping {
+        column: ColumnRef::Index(i),
+        channel,
+        unit: Some(unit),
+        scale: None,
+    };
+    vec![
+        map(1, Channel::Ps, Unit::Psi),
+        map(2, Channel::Pcp, Unit::Bar),
+        map(3, Channel::Phi, Unit::Deg),
+    ]
+}
+
+#[test]
+fn a_file_without_a_header_is_read_by_index_with_the_preamble_rate() {
+    let text = format!(
+        "Serial: 165\nSample rate: 2000 Hz\nOperator,J. Smith\n\n{}",
+        rows(6, 0.001, ',', false)
+    );
+    let options = ReadOptions {
+        mapping: by_index(),
+        ..opts()
+    };
+    let log = ok(&text, &options);
+    assert!(log.dialect.headerless);
+    assert_eq!(log.dialect.header_line, 5, "the first data row");
+    assert_eq!(log.dialect.preamble_lines, 4);
+    assert_eq!(log.len(), 6);
+    assert_eq!(log.sample_rate_hz, 2000.0);
+    assert_eq!(log.metadata_value("operator"), Some("J. Smith"));
+    assert_eq!(log.get(Channel::Ps).unwrap()[0], 1000.0 * PSI_PA);
+    assert_eq!(log.get(Channel::Pcp).unwrap()[1], 900.5e5);
+    assert!(close(
+        log.get(Channel::Phi).unwrap()[2],
+        14.98 * PI / 180.0,
+        1e-15
+    ));
+    let ps = log.channel(Channel::Ps).unwrap();
+    assert_eq!((ps.column, ps.header.as_str()), (1, "column 2"));
+    assert!(log.warnings.is_empty(), "{:?}", log.warnings);
+    // Column 0 (time) is not read: no time column was named, so the rate is the preamble's.
+    assert_eq!(log.start_time_s, 0.0);
+}
+
+#[test]
+fn a_file_without_a_header_takes_its_time_column_by_index() {
+    // Semicolons, decimal commas, a trailing delimiter, CRLF; time in ms in column 0.
+    let text = rows(8, 0.5, ';', true).replace('\n', ";\r\n");
+    let options = ReadOptions {
+        mapping: by_index(),
+        time_column: TimeColumn::Column {
+            column: ColumnRef::Index(0),
+            unit: Some(Unit::Milliseconds),
+        },
+        ..opts()
+    };
+    let log = ok(&text, &options);
+    assert!(log.dialect.headerless && log.dialect.decimal_comma);
+    assert_eq!(log.dialect.delimiter, b';');
+    assert_eq!(log.dialect.header_line, 1);
+    assert!(close(log.sample_rate_hz, 2000.0, 1e-12));
+    assert_eq!(log.get(Channel::Pcp).unwrap()[3], 901.5e5);
+    // Without a unit the time column is seconds, with the warning a headed file gets.
+    let options = ReadOptions {
+        time_column: TimeColumn::Column {
+            column: ColumnRef::Index(0),
+            unit: None,
+        },
+        ..options
+    };
+    let log = ok(&text, &options);
+    assert!(close(log.sample_rate_hz, 2.0, 1e-12));
+    assert_eq!(
+        log.warnings,
+        ["time column \"column 1\" has no unit; read as seconds"]
+    );
+    // No time column and no rate: the same error as for a headed file.
+    let options = ReadOptions {
+        mapping: by_index(),
+        ..opts()
+    };
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert!(
+        m.starts_with("pump165.csv: no time column and no sample rate"),
+        "{m}"
+    );
+}
+
+#[test]
+fn a_file_with_a_header_is_read_as_before_when_mapped_by_index() {
+    let text = format!("{GOOD_HEADER}{}", good_rows(4));
+    let options = ReadOptions {
+        mapping: by_index(),
+        ..opts()
+    };
+    let log = ok(&text, &options);
+    assert!(!log.dialect.headerless);
+    assert_eq!(log.channel(Channel::Ps).unwrap().header, "Ps [psi]");
+    assert!(close(log.sample_rate_hz, 1000.0, 1e-9));
+}
+
+#[test]
+fn rejects_a_file_without_a_header_unless_every_required_column_is_mapped_by_index() {
+    let text = rows(6, 0.001, ',', false);
+    // No mapping: the message says how to read it.
+    let (m, k) = rejected(text.as_bytes(), &opts());
+    assert_eq!(
+        m,
+        "pump165.csv: no header found in the first 6 lines; expected a line of column names (e.g. \"Time [s],Ps [psi],Pcp [psi],Swash [deg]\") followed by rows of numbers; a file without a header is read when the mapping names every required column by 0-based index with its unit, e.g. {\"column\": 1, \"channel\": \"ps\", \"unit\": \"bar\"}"
+    );
+    assert!(matches!(
+        k,
+        LogErrorKind::NoHeader {
+            lines_scanned: 6,
+            headerless: HeaderlessHint::NoIndexMapping
+        }
+    ));
+    // A mapping by name expects a header.
+    let mut named = by_index();
+    for m in &mut named {
+        m.column = ColumnRef::Name("Ps".into());
+    }
+    let options = ReadOptions {
+        mapping: named,
+        ..opts()
+    };
+    let (_, k) = rejected(text.as_bytes(), &options);
+    assert!(matches!(
+        k,
+        LogErrorKind::NoHeader {
+            headerless: HeaderlessHint::NoIndexMapping,
+            ..
+        }
+    ));
+    // A required channel not mapped.
+    let options = ReadOptions {
+        mapping: by_index()[..2].to_vec(),
+        ..opts()
+    };
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv: no header found in the first 6 lines; expected a line of column names (e.g. \"Time [s],Ps [psi],Pcp [psi],Swash [deg]\") followed by rows of numbers, or a mapping by 0-based index of every required column: swash angle phi is not mapped by index"
+    );
+    // Mapped, but the file is not rows of numbers either.
+    let options = ReadOptions {
+        mapping: by_index(),
+        ..opts()
+    };
+    let (m, _) = rejected(
+        b"This is a note, not a log.\nIt has words, only.\n",
+        &options,
+    );
+    assert_eq!(
+        m,
+        "pump165.csv: no header, and no rows of numbers for the mapping by index, in the first 2 lines; expected rows of numbers (or date-time stamps) of one width, after an optional preamble of key/values"
+    );
+    // A lone number before the rows is not skipped over.
+    let (m, _) = rejected(format!("165\n{text}").as_bytes(), &options);
+    assert!(m.contains("no rows of numbers"), "{m}");
+}
+
+#[test]
+fn rejects_a_column_of_a_file_without_a_header_mapped_without_a_unit_or_past_the_end() {
+    let text = format!("Sample rate: 1000 Hz\n{}", rows(4, 0.001, ',', false));
+    let mut mapping = by_index();
+    mapping[1].unit = None;
+    let options = ReadOptions { mapping, ..opts() };
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv:2:3 (column \"column 3\"): no unit for control-piston pressure Pcp: the file has no header, so give it in the mapping (e.g. \"unit\": \"bar\")"
+    );
+    let mut mapping = by_index();
+    mapping[2].column = ColumnRef::Index(4);
+    let options = ReadOptions { mapping, ..opts() };
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv: bad mapping: column index 4 (0-based) is past the last column; the file has 4"
+    );
+    // Too wide, counted on the first row.
+    let options = ReadOptions {
+        mapping: by_index(),
+        limits: Limits {
+            max_columns: 3,
+            ..Limits::default()
+        },
+        ..opts()
+    };
+    let (m, _) = rejected(text.as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv:2: the first row has 4 columns, more than the limit of 3"
+    );
+    // A ragged row names its line.
+    let options = ReadOptions {
+        mapping: by_index(),
+        ..opts()
+    };
+    let (m, _) = rejected(format!("{text}1,2,3\n").as_bytes(), &options);
+    assert_eq!(
+        m,
+        "pump165.csv:6: expected 4 fields like the header, found 3"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------
 // Date-time stamps in the time column: seconds since the first stamp.
 
 /// `n` rows of stamps `stamp(µs since the first)` every `step_us`, with Ps = µs since the first
@@ -1414,7 +1626,7 @@ fn rejects_mixed_and_impossible_stamps() {
 }
 
 #[test]
-fn stamps_in_a_column_named_by_the_options() {
+fn stamps_in_a_column_named_by_the_options_or_in_a_file_without_a_header() {
     // The header's unit does not apply to stamps; the option's neither.
     let text = stamped("Time (UTC)", 5, 1000, ",", |us| {
         format!("2026-12-13T18:00:00.{us:06}Z")
@@ -1429,6 +1641,24 @@ fn stamps_in_a_column_named_by_the_options() {
         ..opts()
     };
     assert!(close(ok(&text, &options).sample_rate_hz, 1000.0, 1e-9));
+    // Without a header: the stamp column by index, without a unit.
+    let body: String = text.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    let mut mapping = by_index();
+    mapping[0].unit = Some(Unit::Bar);
+    let options = ReadOptions {
+        mapping,
+        time_column: TimeColumn::Column {
+            column: ColumnRef::Index(0),
+            unit: None,
+        },
+        ..opts()
+    };
+    let log = ok(&format!("Pump: 165\n{body}"), &options);
+    assert!(log.dialect.headerless);
+    assert!(close(log.sample_rate_hz, 1000.0, 1e-9));
+    assert_eq!(log.start_stamp.as_deref(), Some("18:00:00.000000"));
+    assert_eq!(log.get(Channel::Ps).unwrap()[4], 4000e5);
+    assert!(log.warnings.is_empty(), "{:?}", log.warnings);
     // `ignore` still ignores it.
     let options = ReadOptions {
         time_column: TimeColumn::Ignore,
@@ -1471,9 +1701,6 @@ fn options_and_logs_round_trip_through_json() {
         }
     );
     assert!(serde_json::from_str::<ReadOptions>(r#"{"sample_rate": 5}"#).is_err());
-    let date_order: ReadOptions = serde_json::from_str(r#"{"date_order": "mdy"}"#).unwrap();
-    assert_eq!(date_order.date_order, Some(DateOrder::Mdy));
-    assert!(serde_json::from_str::<ReadOptions>(r#"{"date_order": "ymd"}"#).is_err());
 }
 
 /// The JSON example in docs/logs.md is valid ReadOptions.
@@ -1485,6 +1712,30 @@ fn the_documented_options_example_parses() {
     let options: ReadOptions = serde_json::from_str(&doc[start..end]).unwrap();
     assert_eq!(options.mapping.len(), 2);
     assert!(options.mapping[0].scale.is_some());
+}
+
+/// The file without a header in docs/logs.md reads with the options given beside it.
+#[test]
+fn the_documented_headerless_example_reads() {
+    let doc = include_str!("../../docs/logs.md");
+    let section = &doc[doc.find("### Files without a header").unwrap()..];
+    let block = |fence: &str| {
+        let start = section.find(fence).unwrap() + fence.len();
+        &section[start..start + section[start..].find("```").unwrap()]
+    };
+    let options: ReadOptions = serde_json::from_str(block("```json\n")).unwrap();
+    let options = ReadOptions {
+        min_samples: 2,
+        ..options
+    };
+    let log = ok(block("```text\n"), &options);
+    assert!(log.dialect.headerless);
+    assert!(close(log.sample_rate_hz, 10_000.0, 1e-9));
+    assert_eq!(log.metadata_value("Serial"), Some("165"));
+    assert_eq!(log.get(Channel::Ps).unwrap()[1], 2512.9 * PSI_PA);
+    let date_order: ReadOptions = serde_json::from_str(r#"{"date_order": "mdy"}"#).unwrap();
+    assert_eq!(date_order.date_order, Some(DateOrder::Mdy));
+    assert!(serde_json::from_str::<ReadOptions>(r#"{"date_order": "ymd"}"#).is_err());
 }
 
 // ---------------------------------------------------------------------------------------------

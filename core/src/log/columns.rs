@@ -1,7 +1,7 @@
 //! Which column is which channel, in which unit: the caller's mappings first, then the header
 //! guesses. Required channels must resolve cleanly; a recognised optional channel that does not
-//! (no unit, two candidates) is left out with a warning. The time column holds numbers or
-//! date-time stamps, by its first value.
+//! (no unit, two candidates) is left out with a warning. In a file without a header only the
+//! mapping counts. The time column holds numbers or date-time stamps, by its first value.
 
 use super::dialect::{Sniffed, decode};
 use super::error::MappingProblem;
@@ -10,7 +10,8 @@ use super::number::{looks_numeric, trim};
 use super::stamp::{self, Clock};
 use super::units::{Quantity, Unit};
 use super::{
-    Channel, ColumnMapping, ColumnRef, LinearScale, LogError, LogErrorKind, ReadOptions, TimeColumn,
+    Channel, ColumnMapping, ColumnRef, HeaderlessHint, LinearScale, LogError, LogErrorKind,
+    ReadOptions, TimeColumn,
 };
 
 /// The time column to read.
@@ -32,6 +33,26 @@ pub(crate) enum TimeKind {
         first: String,
         first_line: usize,
     },
+}
+
+/// Whether a file without a header can be read under `options`: `None` when the mapping names
+/// every required channel (and at least one column) by index; else why not, for the message.
+pub(crate) fn headerless_hint(options: &ReadOptions) -> Option<HeaderlessHint> {
+    let by_index = |m: &ColumnMapping| matches!(m.column, ColumnRef::Index(_));
+    if !options.mapping.iter().any(by_index) {
+        return Some(HeaderlessHint::NoIndexMapping);
+    }
+    let unmapped: Vec<Channel> = Channel::ALL
+        .into_iter()
+        .filter(|c| {
+            options.required.contains(c)
+                && !options
+                    .mapping
+                    .iter()
+                    .any(|m| m.channel == *c && by_index(m))
+        })
+        .collect();
+    (!unmapped.is_empty()).then_some(HeaderlessHint::Unmapped(unmapped))
 }
 
 /// A channel to read: `si = raw · gain + offset`.
@@ -70,11 +91,19 @@ pub(crate) fn plan(
     warnings: &mut Vec<String>,
 ) -> Result<Plan, LogError> {
     let header_line = sniffed.dialect.header_line;
+    let headerless = sniffed.dialect.headerless;
     let headers = &sniffed.headers;
     let cols: Vec<Column> = headers
         .iter()
         .enumerate()
         .map(|(i, h)| {
+            if headerless {
+                return Column {
+                    header: h.clone(),
+                    guess: None,
+                    unit_text: None,
+                };
+            }
             let info = read_header(h);
             let from_row = sniffed
                 .units_row
@@ -171,8 +200,14 @@ pub(crate) fn plan(
     for channel in Channel::ALL {
         let required = options.required.contains(&channel);
         if let Some((i, m)) = mapped.iter().find(|(_, m)| m.channel == channel) {
-            let resolved = channel_unit(channel, m.unit, cols[*i].unit_text.as_deref(), m.scale)
-                .map_err(|k| at_col(k, *i))?;
+            let resolved = channel_unit(
+                channel,
+                m.unit,
+                cols[*i].unit_text.as_deref(),
+                m.scale,
+                headerless,
+            )
+            .map_err(|k| at_col(k, *i))?;
             for g in guessed(&cols, channel, &is_mapped, time_col) {
                 warnings.push(format!(
                     "{} also looks like {}; the mapping's {} is used",
@@ -210,7 +245,7 @@ pub(crate) fn plan(
                 continue;
             }
         };
-        match channel_unit(channel, None, cols[i].unit_text.as_deref(), None) {
+        match channel_unit(channel, None, cols[i].unit_text.as_deref(), None, false) {
             Ok(resolved) => channels.push(planned(channel, i, &cols, resolved, None)),
             Err(kind) if required => return Err(at_col(kind, i)),
             Err(kind) => warnings.push(format!("{}: {kind}; not read", describe(i))),
@@ -380,6 +415,7 @@ fn channel_unit(
     unit: Option<Unit>,
     unit_text: Option<&str>,
     scale: Option<LinearScale>,
+    headerless: bool,
 ) -> Result<(Unit, f64, f64), LogErrorKind> {
     let quantity = channel.quantity();
     let unit = match (unit, unit_text) {
@@ -388,7 +424,12 @@ fn channel_unit(
             unit: text.to_owned(),
             quantity,
         })?,
-        (None, None) => return Err(LogErrorKind::MissingUnit { channel }),
+        (None, None) => {
+            return Err(LogErrorKind::MissingUnit {
+                channel,
+                headerless,
+            });
+        }
     };
     if unit.is_raw() {
         return Err(match scale {

@@ -1,14 +1,15 @@
 //! Sniffing a DAQ export: byte-order mark, line breaks, the delimiter, the decimal mark, the
-//! metadata preamble and the header line (with an optional units row under it).
+//! metadata preamble and the header line (with an optional units row under it) — or, for a file
+//! without a header that the caller mapped by index, the first row of numbers.
 //!
 //! Only the first [`SNIFF_BYTES`] (at most [`SNIFF_LINES`] lines) are looked at; the data rows
 //! after them are read by [`super::body`].
 
-use super::LogErrorKind;
 use super::names::read_header;
 use super::number::{DecimalMark, looks_numeric, parse_number, trim};
 use super::stamp::looks_like_stamp;
 use super::units::Unit;
+use super::{HeaderlessHint, LogErrorKind};
 use serde::{Deserialize, Serialize};
 
 /// How much of the file the sniffer reads, bytes.
@@ -30,7 +31,7 @@ pub struct Dialect {
     pub decimal_comma: bool,
     /// Lines before the header (metadata, comments, blank lines).
     pub preamble_lines: usize,
-    /// The header's line, 1-based.
+    /// The header's line, 1-based; in a file without a header, the first data row's.
     pub header_line: usize,
     /// A line of units under the header (`s;bar;bar;deg`), 1-based, if there is one.
     #[serde(default)]
@@ -38,6 +39,10 @@ pub struct Dialect {
     /// The file started with a UTF-8 byte-order mark.
     #[serde(default)]
     pub bom: bool,
+    /// The file has no header line: rows of numbers (after the preamble), read by the caller's
+    /// mapping by index; the columns are called `column 1`, `column 2`, …
+    #[serde(default)]
+    pub headerless: bool,
 }
 
 /// One line of the sniffed window: `text` without its terminator, `next` where the next begins.
@@ -52,7 +57,8 @@ pub(crate) struct Line {
 #[derive(Debug, Clone)]
 pub(crate) struct Sniffed {
     pub dialect: Dialect,
-    /// Header fields as text (quotes removed), trailing empty fields dropped.
+    /// Header fields as text (quotes removed), trailing empty fields dropped; `column 1`,
+    /// `column 2`, … in a file without a header.
     pub headers: Vec<String>,
     /// The units row's fields, if any, as text.
     pub units_row: Option<Vec<String>>,
@@ -271,6 +277,16 @@ impl Shape {
             && header.fields <= self.raw_fields
     }
 
+    /// Only numbers and stamps: a row of a file without a header.
+    fn is_numbers(&self) -> bool {
+        self.nonempty > 0 && self.numeric + self.stamps == self.nonempty
+    }
+
+    /// As many fields as `row` has (trailing empty ones aside).
+    fn is_as_wide_as(&self, row: &Shape) -> bool {
+        self.fields <= row.fields && row.fields <= self.raw_fields
+    }
+
     /// Only units (and `-`) in at most as many fields as `header` has.
     fn is_units_for(&self, header: &Shape) -> bool {
         self.units >= 1
@@ -295,6 +311,8 @@ struct Found {
     /// The first data line (index into the lines), or `lines.len()` when there is none.
     data: usize,
     fields: usize,
+    /// No header: `header` is the first data line.
+    headerless: bool,
 }
 
 /// Find the header under `delim`: the first line that is mostly words and is followed (after an
@@ -339,14 +357,49 @@ fn find_header(text: &[u8], lines: &[Line], delim: u8, cap: usize) -> Option<Fou
                 units,
                 data: j,
                 fields: h.fields,
+                headerless: false,
             });
         }
     }
     None
 }
 
-/// Sniff the dialect, preamble and header of `text` (after the BOM).
-pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffed, SniffError> {
+/// The first data row of a file without a header under `delim`: the first line of only numbers
+/// and stamps, if the next non-blank line (when there is one) is another of its width. The
+/// lines before it are the preamble. A first such line that the next does not match (a lone
+/// number in the preamble) is not skipped: rows of numbers are not guessed out of the middle of
+/// a file. (A later row of another width is the body's ragged row, as in a file with a header.)
+fn find_rows(text: &[u8], lines: &[Line], delim: u8, cap: usize) -> Option<Found> {
+    let shapes: Vec<Shape> = lines
+        .iter()
+        .map(|l| Shape::of(text.get(l.start..l.end).unwrap_or(&[]), delim, cap))
+        .collect();
+    let first = shapes.iter().position(Shape::is_numbers)?;
+    let row = shapes[first];
+    if let Some(next) = shapes.iter().skip(first + 1).find(|s| !s.is_blank())
+        && !(next.is_numbers() && next.is_as_wide_as(&row))
+    {
+        return None;
+    }
+    Some(Found {
+        delimiter: delim,
+        header: first,
+        units: None,
+        data: first,
+        fields: row.fields,
+        headerless: true,
+    })
+}
+
+/// Sniff the dialect, preamble and header of `text` (after the BOM). A file without a header is
+/// read as rows of numbers when `headerless` is `None` (the caller mapped every required column
+/// by index); else it is rejected with that hint.
+pub(crate) fn sniff(
+    text: &[u8],
+    bom: bool,
+    max_columns: usize,
+    headerless: Option<HeaderlessHint>,
+) -> Result<Sniffed, SniffError> {
     let complete = text.len() <= SNIFF_BYTES;
     let window = text.get(..SNIFF_BYTES).unwrap_or(text);
     let lines = lines(window, complete, SNIFF_LINES);
@@ -373,14 +426,33 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
             }
         }
     }
-    let found = match best {
+    let found = match best.or_else(|| header_only(text, &lines, complete, &candidates, cap)) {
         Some(f) => f,
-        None => header_only(text, &lines, complete, &candidates, cap).ok_or((
-            LogErrorKind::NoHeader {
-                lines_scanned: lines.len(),
-            },
-            None,
-        ))?,
+        None => {
+            let no_header = |hint| {
+                (
+                    LogErrorKind::NoHeader {
+                        lines_scanned: lines.len(),
+                        headerless: hint,
+                    },
+                    None,
+                )
+            };
+            if let Some(hint) = headerless {
+                return Err(no_header(hint));
+            }
+            let mut rows: Option<Found> = None;
+            for &d in &candidates {
+                if let Some(f) = find_rows(text, &lines, d, cap)
+                    && rows.is_none_or(|b| {
+                        f.fields > b.fields || (f.fields == b.fields && f.header < b.header)
+                    })
+                {
+                    rows = Some(f);
+                }
+            }
+            rows.ok_or_else(|| no_header(HeaderlessHint::NoRows))?
+        }
     };
 
     let header_line = lines.get(found.header).copied().unwrap_or(Line {
@@ -397,6 +469,11 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
     while headers.last().is_some_and(|h| h.is_empty()) {
         headers.pop();
     }
+    if found.headerless {
+        for (k, h) in headers.iter_mut().enumerate() {
+            *h = format!("column {}", k + 1);
+        }
+    }
     let width = if count > fields.len() {
         count
     } else {
@@ -407,6 +484,7 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
             LogErrorKind::TooManyColumns {
                 found: width,
                 max_columns,
+                headerless: found.headerless,
             },
             Some(found.header + 1),
         ));
@@ -420,8 +498,12 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
         );
         f.iter().map(|x| decode(x)).collect::<Vec<String>>()
     });
-    let after_header = found.units.unwrap_or(found.header);
-    let data_start = lines.get(after_header).map_or(text.len(), |l| l.next);
+    let data_start = if found.headerless {
+        header_line.start
+    } else {
+        let after_header = found.units.unwrap_or(found.header);
+        lines.get(after_header).map_or(text.len(), |l| l.next)
+    };
     let first_row = lines.get(found.data).map(|l| {
         let line = text.get(l.start..l.end).unwrap_or(&[]);
         (found.data + 1, split_fields(line, found.delimiter, cap).0)
@@ -480,6 +562,7 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Sniffe
             header_line: found.header + 1,
             units_line: found.units.map(|u| u + 1),
             bom,
+            headerless: found.headerless,
         },
         headers,
         units_row,
@@ -522,6 +605,7 @@ fn header_only(
                 units: None,
                 data: lines.len(),
                 fields: s.fields,
+                headerless: false,
             });
         }
     }

@@ -87,14 +87,23 @@ pub enum LogErrorKind {
     #[error("more than {max_rows} data rows, the limit; expected a shorter log")]
     TooManyRows { max_rows: usize },
     /// Over [`Limits::max_columns`](super::Limits::max_columns).
-    #[error("the header has {found} columns, more than the limit of {max_columns}")]
-    TooManyColumns { found: usize, max_columns: usize },
-    /// No line of column names followed by rows of numbers.
     #[error(
-        "no header found in the first {lines_scanned} lines; expected a line of column names \
-         (e.g. \"Time [s],Ps [psi],Pcp [psi],Swash [deg]\") followed by rows of numbers"
+        "the {} has {found} columns, more than the limit of {max_columns}",
+        if *.headerless { "first row" } else { "header" }
     )]
-    NoHeader { lines_scanned: usize },
+    TooManyColumns {
+        found: usize,
+        max_columns: usize,
+        /// In a file without a header: counted on the first row.
+        headerless: bool,
+    },
+    /// No line of column names followed by rows of numbers, and the file was not read as rows of
+    /// numbers only: `headerless` says why.
+    #[error("{}", no_header(*.lines_scanned, .headerless))]
+    NoHeader {
+        lines_scanned: usize,
+        headerless: HeaderlessHint,
+    },
     /// A field of a column that is read is not a number.
     #[error("expected {}, found {}", expected_number(.decimal_comma), quoted(.found))]
     NotANumber { found: String, decimal_comma: bool },
@@ -142,12 +151,10 @@ pub enum LogErrorKind {
         quoted(.unit), .quantity.with_article(), .quantity.units()
     )]
     UnknownUnit { unit: String, quantity: Quantity },
-    /// A channel whose header carries no unit (the reader does not guess one).
-    #[error(
-        "no unit for {}: give one in the header (e.g. {}) or in the mapping",
-        .channel.description(), .channel.example_headers()
-    )]
-    MissingUnit { channel: Channel },
+    /// A channel whose header carries no unit (the reader does not guess one), or a channel of a
+    /// file without a header mapped without a unit.
+    #[error("{}", missing_unit(*.channel, *.headerless))]
+    MissingUnit { channel: Channel, headerless: bool },
     /// A unit of another quantity, e.g. °C for a pressure.
     #[error(
         "{unit} is {} unit, but {target} is {}; expected one of {}",
@@ -227,6 +234,20 @@ pub enum LogErrorKind {
     /// A mapping that does not fit the file.
     #[error("bad mapping: {0}")]
     BadMapping(Box<MappingProblem>),
+}
+
+/// Why a file without a header line was not read as rows of numbers, in
+/// [`LogErrorKind::NoHeader`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum HeaderlessHint {
+    /// The mapping names no column by index (the message says how to read such a file).
+    NoIndexMapping,
+    /// The mapping names columns by index, but not these required channels.
+    Unmapped(Vec<Channel>),
+    /// Every required channel is mapped by index, but there are no rows of numbers of one width
+    /// either.
+    NoRows,
 }
 
 /// Why a date-time stamp of the time column was not read, in [`LogErrorKind::BadStamp`].
@@ -313,6 +334,49 @@ pub enum MappingProblem {
          0–5000 psi transducer); set unit in the mapping"
     )]
     ScaleNeedsUnit,
+}
+
+fn no_header(lines: usize, hint: &HeaderlessHint) -> String {
+    let header = "a line of column names (e.g. \"Time [s],Ps [psi],Pcp [psi],Swash [deg]\") \
+                  followed by rows of numbers";
+    match hint {
+        HeaderlessHint::NoIndexMapping => format!(
+            "no header found in the first {lines} lines; expected {header}; a file without a \
+             header is read when the mapping names every required column by 0-based index with \
+             its unit, e.g. {{\"column\": 1, \"channel\": \"ps\", \"unit\": \"bar\"}}"
+        ),
+        HeaderlessHint::Unmapped(channels) => {
+            let names: Vec<&str> = channels.iter().map(|c| c.description()).collect();
+            format!(
+                "no header found in the first {lines} lines; expected {header}, or a mapping by \
+                 0-based index of every required column: {} {} not mapped by index",
+                names.join(" and "),
+                if names.len() == 1 { "is" } else { "are" }
+            )
+        }
+        HeaderlessHint::NoRows => format!(
+            "no header, and no rows of numbers for the mapping by index, in the first {lines} \
+             lines; expected rows of numbers (or date-time stamps) of one width, after an \
+             optional preamble of key/values"
+        ),
+    }
+}
+
+fn missing_unit(channel: Channel, headerless: bool) -> String {
+    if headerless {
+        format!(
+            "no unit for {}: the file has no header, so give it in the mapping (e.g. \
+             \"unit\": \"{}\")",
+            channel.description(),
+            channel.example_unit()
+        )
+    } else {
+        format!(
+            "no unit for {}: give one in the header (e.g. {}) or in the mapping",
+            channel.description(),
+            channel.example_headers()
+        )
+    }
 }
 
 fn time_goes_back(previous: f64, this: f64, stamps: Option<&(String, String)>) -> String {

@@ -8,6 +8,11 @@
 //! is a [`LogError`] naming the source, line, column and header, and what was expected.
 //! `docs/logs.md` lists the accepted formats.
 //!
+//! - **Files without a header** (rows of numbers, optionally after a preamble) are read when the
+//!   mapping names every required channel by 0-based index ([`ColumnRef::Index`]) with its
+//!   unit; the columns are then called `column 1`, `column 2`, … (1-based, like the places in
+//!   messages) and [`Dialect::headerless`] is set. Time comes from a time column given by index
+//!   in [`ReadOptions::time_column`], or from a sample rate, as for any file.
 //! - **Date-time stamps** in the time column (`2026-12-13 18:00:00.125`,
 //!   `2026-12-13T18:00:00.125Z`, `13.12.2026 18:00:00,125`, `12/13/2026 6:00:00 PM`,
 //!   `18:00:00.125`) are read as seconds since the first stamp, to the nanosecond; the column is
@@ -29,7 +34,7 @@ mod timing;
 mod units;
 
 pub use dialect::Dialect;
-pub use error::{LogError, LogErrorKind, MappingProblem, StampProblem};
+pub use error::{HeaderlessHint, LogError, LogErrorKind, MappingProblem, StampProblem};
 pub use units::{PSI_PA, Quantity, US_GALLON_M3, Unit};
 
 use serde::{Deserialize, Serialize};
@@ -112,6 +117,17 @@ impl Channel {
             Channel::CaseDrainFlow => "case-drain flow",
             Channel::Temperature => "temperature",
             Channel::Speed => "shaft speed",
+        }
+    }
+
+    /// A unit of its quantity, for examples in messages.
+    pub(crate) fn example_unit(self) -> Unit {
+        match self {
+            Channel::Ps | Channel::Pcp | Channel::LoadPressure => Unit::Bar,
+            Channel::Phi => Unit::Deg,
+            Channel::CaseDrainFlow => Unit::LPerMin,
+            Channel::Temperature => Unit::Celsius,
+            Channel::Speed => Unit::Rpm,
         }
     }
 
@@ -253,7 +269,8 @@ pub struct ReadOptions {
     /// The order of day and month in `/` dates of a time column of date-time stamps (`None`:
     /// a day over 12 in the column must decide it).
     pub date_order: Option<DateOrder>,
-    /// Overrides the header guess, per column.
+    /// Overrides the header guess, per column. Mapping every required channel by index (with
+    /// its unit) also reads a file without a header.
     pub mapping: Vec<ColumnMapping>,
     /// Channels that must be there (default Ps, Pcp, φ). Others are read when recognised.
     pub required: Vec<Channel>,
@@ -388,13 +405,15 @@ pub fn read_log(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log
         return Err(err(LogErrorKind::Empty));
     }
     dialect::check_text(text).map_err(err)?;
-    let sniffed = dialect::sniff(text, bom, limits.max_columns).map_err(|(kind, line)| {
-        let e = err(kind);
-        match line {
-            Some(l) => e.at_line(l),
-            None => e,
-        }
-    })?;
+    let headerless = columns::headerless_hint(options);
+    let sniffed =
+        dialect::sniff(text, bom, limits.max_columns, headerless).map_err(|(kind, line)| {
+            let e = err(kind);
+            match line {
+                Some(l) => e.at_line(l),
+                None => e,
+            }
+        })?;
 
     let mut warnings = Vec::new();
     let plan = columns::plan(source, &sniffed, options, &mut warnings)?;
