@@ -1,6 +1,7 @@
 //! `pumpwatch sensitivity` and `pumpwatch poles`: the model-analysis studies of thesis 2.5 and
 //! Ch. 3, as tables or JSON.
 
+use super::output::{self, write_json};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::analysis::{
@@ -9,6 +10,7 @@ use pumpwatch_core::analysis::{
 };
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::reproduction::table_3_1_params;
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -47,49 +49,59 @@ pub fn sensitivity(args: SensitivityArgs) -> anyhow::Result<()> {
         &|_| {},
         &AtomicBool::new(false),
     )?;
+    let mut out = output::stdout();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&table)?);
+        write_json(&mut out, &table)?;
     } else {
-        println!(
+        writeln!(
+            out,
             "relative sensitivities (∂F/∂p)(p/F) at the Table 2.1 operating point, relative step {:e}",
             table.relative_step
-        );
-        println!(
+        )?;
+        writeln!(
+            out,
             "{:<10} {}",
             "parameter",
             features
                 .iter()
                 .map(|f| format!("{:>14}", f.name()))
                 .collect::<String>()
-        );
+        )?;
         for row in &table.rows {
-            println!(
+            writeln!(
+                out,
                 "{:<10} {}",
                 row.parameter.symbol(),
                 row.sensitivity
                     .iter()
                     .map(|s| format!("{s:>14.4}"))
                     .collect::<String>()
-            );
+            )?;
         }
     }
     if args.step_study {
+        out.flush()?;
         let steps = [1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1];
-        println!(
+        writeln!(
+            out,
             "step-size study ({}): relative step → sensitivity",
             features[0].name()
-        );
+        )?;
         for &p in parameters {
             let s = step_study(&setup, p, features[0], &steps)?;
-            println!(
+            writeln!(
+                out,
                 "{:<10} {}",
                 p.symbol(),
                 s.iter()
                     .map(|(d, v)| format!(" {d:.0e}:{v:+.4}"))
                     .collect::<String>()
-            );
+            )?;
+            // Each parameter's study takes a while: show it when it is done.
+            out.flush()?;
         }
     }
+    out.flush()?;
     Ok(())
 }
 
@@ -132,8 +144,10 @@ pub fn poles(args: PolesArgs) -> anyhow::Result<()> {
         &|_| {},
         &AtomicBool::new(false),
     )?;
+    let mut out = output::stdout();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&study)?);
+        write_json(&mut out, &study)?;
+        out.flush()?;
         return Ok(());
     }
     let show = |vary: Vary| {
@@ -152,36 +166,41 @@ pub fn poles(args: PolesArgs) -> anyhow::Result<()> {
             continue;
         }
         for l in loci {
-            println!(
+            writeln!(
+                out,
                 "{} (P_L {:.2} MPa, K_load {:.4e} m²), dominant poles (1/s) as {label} varies:",
                 l.point.name,
                 l.point.p_load_pa / 1e6,
                 l.k_load_m2
-            );
+            )?;
             for (f, p) in l.factors.iter().zip(&l.poles) {
-                println!(
+                writeln!(
+                    out,
                     "  {label} {f:<5} {:>9.1} ± {:>8.1}j   next {:>9.1} ± {:>8.1}j",
                     p[0].re,
                     p[0].im.abs(),
                     p[2].re,
                     p[2].im.abs()
-                );
+                )?;
             }
         }
     }
-    println!(
+    writeln!(
+        out,
         "figure of merit: dominant-pole travel per unit leakage factor / per unit β_ps factor"
-    );
+    )?;
     for m in &study.merit {
-        println!(
+        writeln!(
+            out,
             "  {:<5} P_L {:>6.2} MPa  {:>7.2} 1/s per Y_rslope  {:>7.2} 1/s per Y_bps  ratio {:.2}",
             m.name,
             m.p_load_pa / 1e6,
             m.per_leakage,
             m.per_beta_ps,
             m.ratio
-        );
+        )?;
     }
-    println!("recommended test pressure: {}", study.recommended);
+    writeln!(out, "recommended test pressure: {}", study.recommended)?;
+    out.flush()?;
     Ok(())
 }

@@ -1,9 +1,11 @@
 //! `pumpwatch bench …`: wall-time medians of the core computations on one thread.
 
+use super::output;
 use clap::{Args, Subcommand};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::scenario::{StepTest, simulate};
 use pumpwatch_core::solve::Method;
+use std::io::Write;
 use std::time::{Duration, Instant};
 
 #[derive(Debug, Args)]
@@ -68,7 +70,7 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-fn bench_estimator(runs: usize) -> anyhow::Result<()> {
+fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     use pumpwatch_core::dataset::{DatasetConfig, generate};
     use pumpwatch_core::estimator::{GridSample, TrainConfig, design_matrix, train};
     use pumpwatch_core::pca::{Pca, Standardiser};
@@ -79,59 +81,65 @@ fn bench_estimator(runs: usize) -> anyhow::Result<()> {
         seed: 1,
         ..Default::default()
     };
-    println!(
+    writeln!(
+        out,
         "estimator benchmarks ({} rayon threads)",
         rayon::current_num_threads()
-    );
+    )?;
     let mut ds = None;
     let (med, min, max) = time_runs_n(runs, 1, || {
         ds = Some(generate(&config, &|_| {}, &no).expect("dataset"))
     });
     let ds = ds.expect("ran");
-    println!(
+    writeln!(
+        out,
         "dataset 1000 samples, all cores   median {:>9.3} ms  min {:>9.3}  max {:>9.3}",
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
     let tc = TrainConfig::default();
     let (x, _) = design_matrix(&ds, &tc);
     let (med, min, max) = time_runs_n(runs * 4, 1, || {
         let z = Standardiser::fit(x.as_ref()).transform(x.as_ref());
         std::hint::black_box(Pca::fit(z.as_ref()).expect("pca"));
     });
-    println!(
+    writeln!(
+        out,
         "PCA fit 1000 × 897                median {:>9.3} ms  min {:>9.3}  max {:>9.3}",
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
     let mut est = None;
     let (med, min, max) = time_runs_n(runs, 1, || {
         est = Some(train(&ds, &tc, &|_| {}, &no).expect("train"))
     });
-    println!(
+    writeln!(
+        out,
         "10-fold CV k = 1…100 + final fit   median {:>9.3} ms  min {:>9.3}  max {:>9.3}",
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
     let est = est.expect("ran");
     let sample = GridSample::from_dataset(&ds, 0);
     let (med, min, max) = time_runs(10_000, || {
         std::hint::black_box(est.predict(&sample).expect("predict"));
     });
-    println!(
+    writeln!(
+        out,
         "one prediction (k = {:>3})           median {:>9.4} ms  min {:>9.4}  max {:>9.4}",
         est.k,
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
+    out.flush()?;
     Ok(())
 }
 
-fn bench_analysis(runs: usize) -> anyhow::Result<()> {
+fn bench_analysis(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     use pumpwatch_core::analysis::{
         Feature, Parameter, SensitivitySetup, pole_study, sensitivity_table, table_3_1_points,
     };
@@ -139,33 +147,37 @@ fn bench_analysis(runs: usize) -> anyhow::Result<()> {
     use std::sync::atomic::AtomicBool;
     let no = AtomicBool::new(false);
     let setup = SensitivitySetup::table_2_1()?;
-    println!(
+    writeln!(
+        out,
         "analysis benchmarks ({} rayon threads)",
         rayon::current_num_threads()
-    );
+    )?;
     let (med, min, max) = time_runs_n(runs, 1, || {
         std::hint::black_box(
             sensitivity_table(&setup, &Parameter::TABLE_2_3, &Feature::ALL, &|_| {}, &no)
                 .expect("sensitivity"),
         );
     });
-    println!(
+    writeln!(
+        out,
         "sensitivity table 19 × 6 (39 transients)  median {:>8.2} ms  min {:>8.2}  max {:>8.2}",
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
     let params = table_3_1_params(&PumpParams::default());
     let points = table_3_1_points();
     let (med, min, max) = time_runs_n(runs, 1, || {
         std::hint::black_box(pole_study(&params, &points, &|_| {}, &no).expect("poles"));
     });
-    println!(
+    writeln!(
+        out,
         "pole study IC1–IC5 × (5 leakages + 3 β_ps)  median {:>8.2} ms  min {:>8.2}  max {:>8.2}",
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
+    out.flush()?;
     Ok(())
 }
 
@@ -215,7 +227,11 @@ fn rss_bytes() -> Option<(u64, u64)> {
     Some((field("VmRSS:")?, field("VmHWM:")?))
 }
 
-fn bench_log_memory(file: &std::path::Path, model: &std::path::Path) -> anyhow::Result<()> {
+fn bench_log_memory(
+    out: &mut impl Write,
+    file: &std::path::Path,
+    model: &std::path::Path,
+) -> anyhow::Result<()> {
     let est = super::predict::read_estimator(model)?;
     // Reset the peak to the current resident set (Linux ≥ 4.0), then one pass from the file.
     std::fs::write("/proc/self/clear_refs", "5")?;
@@ -225,11 +241,12 @@ fn bench_log_memory(file: &std::path::Path, model: &std::path::Path) -> anyhow::
     std::hint::black_box(&a);
     drop(bytes);
     let (_, peak) = rss_bytes().ok_or_else(|| anyhow::anyhow!("no /proc/self/status"))?;
-    println!("{}", peak.saturating_sub(base));
+    writeln!(out, "{}", peak.saturating_sub(base))?;
+    out.flush()?;
     Ok(())
 }
 
-fn bench_log(runs: usize) -> anyhow::Result<()> {
+fn bench_log(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     use pumpwatch_core::dataset::{DatasetConfig, generate};
     use pumpwatch_core::estimator::{NoiseConfig, TrainConfig, train};
     use pumpwatch_core::rig::{self, DaqDialect, PressureUnit, RigConfig};
@@ -265,22 +282,24 @@ fn bench_log(runs: usize) -> anyhow::Result<()> {
         &AtomicBool::new(false),
     )?;
     let first = log_pipeline("bench.csv", &csv, &est)?;
-    println!(
+    writeln!(
+        out,
         "60 s, 3 channels + time, 10 kHz rig log: {:.1} MB, {} steps found, {} used; one thread for the pipeline",
         csv.len() as f64 / 1e6,
         first.steps_found,
         first.steps.len()
-    );
+    )?;
     let params = PumpParams::default();
     let (med, min, max) = time_runs_n(runs, 1, || {
         std::hint::black_box(log_pipeline("bench.csv", &csv, &est).expect("ran once already"));
     });
-    println!(
+    writeln!(
+        out,
         "read + filter + spectra + steps + prediction  median {:>8.1} ms  min {:>8.1}  max {:>8.1}",
         ms(med),
         ms(min),
         ms(max)
-    );
+    )?;
     use pumpwatch_core::assessment::{AnalysisConfig, analyse};
     use pumpwatch_core::log::{ReadOptions, read_log};
     let (read_med, _, _) = time_runs_n(runs, 1, || {
@@ -292,43 +311,48 @@ fn bench_log(runs: usize) -> anyhow::Result<()> {
             analyse(&parsed, &params, &est.grid, &AnalysisConfig::default()).expect("analyses"),
         );
     });
-    println!(
+    writeln!(
+        out,
         "  of which reading {:.1} ms, filter + spectra + steps + windows {:.1} ms",
         ms(read_med),
         ms(analyse_med)
-    );
+    )?;
 
     let dir = std::env::temp_dir().join(format!("pumpwatch-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let (file, model) = (dir.join("bench.csv"), dir.join("model.json"));
     std::fs::write(&file, &csv)?;
     std::fs::write(&model, est.to_json())?;
-    let out = std::process::Command::new(std::env::current_exe()?)
+    let probe = std::process::Command::new(std::env::current_exe()?)
         .args(["bench", "log-memory"])
         .arg(&file)
         .arg(&model)
         .output()?;
     let _ = std::fs::remove_dir_all(&dir);
     anyhow::ensure!(
-        out.status.success(),
+        probe.status.success(),
         "memory probe failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+        String::from_utf8_lossy(&probe.stderr)
     );
-    let peak: f64 = String::from_utf8_lossy(&out.stdout).trim().parse()?;
-    println!(
+    let peak: f64 = String::from_utf8_lossy(&probe.stdout).trim().parse()?;
+    writeln!(
+        out,
         "peak memory of one pass (resident-set growth, file bytes included): {:.1} MB = {:.2} × the file",
         peak / 1e6,
         peak / csv.len() as f64
-    );
+    )?;
+    out.flush()?;
     Ok(())
 }
 
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
+    // Line-buffered: each figure shows as soon as it is measured.
+    let out = &mut output::stdout_lines();
     match args.what {
-        BenchTarget::Log { runs } => bench_log(runs)?,
-        BenchTarget::LogMemory { file, model } => bench_log_memory(&file, &model)?,
-        BenchTarget::Estimator { runs } => bench_estimator(runs)?,
-        BenchTarget::Analysis { runs } => bench_analysis(runs)?,
+        BenchTarget::Log { runs } => bench_log(out, runs)?,
+        BenchTarget::LogMemory { file, model } => bench_log_memory(out, &file, &model)?,
+        BenchTarget::Estimator { runs } => bench_estimator(out, runs)?,
+        BenchTarget::Analysis { runs } => bench_analysis(out, runs)?,
         BenchTarget::Simulate {
             method,
             runs,
@@ -344,12 +368,14 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 vec![method.parse().map_err(anyhow::Error::msg)?]
             };
             let params = PumpParams::default();
-            println!(
+            writeln!(
+                out,
                 "one standard step transient (0.05 → 0.4 s, 300 points, rtol {rtol:e}, atol {atol:e} × typical scale), one thread, {runs} runs"
-            );
-            println!(
+            )?;
+            writeln!(
+                out,
                 "error: largest deviation from a BDF run at 1e-4 × the tolerance, in Ps / Pcp (fraction of the step height) and phi (rad)"
-            );
+            )?;
             let base = pumpwatch_core::solve::SolverConfig {
                 rtol,
                 atol_relative_to_scale: atol,
@@ -362,10 +388,11 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     ..StepTest::default()
                 },
             )?;
-            println!(
+            writeln!(
+                out,
                 "{:<10} {:>10} {:>10} {:>10} {:>7} {:>6} {:>6} {:>6} {:>6}  error Ps / Pcp / phi",
                 "method", "median", "min", "max", "steps", "rej", "rhs", "jac", "lu"
-            );
+            )?;
             for m in methods {
                 let test = StepTest {
                     solver: base.with_method(m),
@@ -377,7 +404,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 let (median, min, max) = time_runs(runs, || {
                     std::hint::black_box(simulate(&params, &test).expect("ran once already"));
                 });
-                println!(
+                writeln!(
+                    out,
                     "{:<10} {:>8.3} ms {:>7.3} ms {:>7.3} ms {:>7} {:>6} {:>6} {:>6} {:>6}  {:.1e} / {:.1e} / {:.1e}",
                     m.name(),
                     median.as_secs_f64() * 1e3,
@@ -391,7 +419,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     error.ps_of_step,
                     error.pcp_of_step,
                     error.phi_rad,
-                );
+                )?;
             }
             // What of the transient is not integration: the two steady states (damped Newton).
             let test = StepTest::default();
@@ -401,11 +429,13 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                 std::hint::black_box(pumpwatch_core::steady::steady_state(&model).expect("steady"));
                 std::hint::black_box(pumpwatch_core::steady::steady_state(&after).expect("steady"));
             });
-            println!(
+            writeln!(
+                out,
                 "of which the steady states before and after the step: {:.1} µs",
                 median.as_secs_f64() * 1e6
-            );
+            )?;
         }
     }
+    out.flush()?;
     Ok(())
 }

@@ -2,10 +2,12 @@
 //! detected steps.
 
 use super::log_args::LogArgs;
+use super::output::{self, write_json};
 use clap::Args;
 use pumpwatch_core::assessment::analyse;
 use pumpwatch_core::grid::Grid;
 use pumpwatch_core::log::Channel;
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -23,6 +25,7 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
     let params = args.log_args.params()?;
     let log = args.log_args.read(&args.log, vec![Channel::Ps])?;
     let analysis = analyse(&log, &params, &Grid::default(), &args.log_args.analysis()?)?;
+    let mut out = output::stdout();
     if args.json {
         let channels: Vec<_> = log
             .channels
@@ -32,36 +35,39 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
                     "unit_read": c.unit.symbol(), "si_unit": c.channel.si_unit()})
             })
             .collect();
-        let out = serde_json::json!({
+        let json = serde_json::json!({
             "source": log.source, "sample_rate_hz": log.sample_rate_hz, "duration_s": log.duration_s(),
             "samples": log.len(), "channels": channels, "metadata": log.metadata, "warnings": log.warnings,
             "analysis": analysis,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        write_json(&mut out, &json)?;
+        out.flush()?;
         return Ok(());
     }
-    println!(
+    writeln!(
+        out,
         "{}: {} samples at {} Hz ({:.3} s)",
         log.source,
         log.len(),
         log.sample_rate_hz,
         log.duration_s()
-    );
+    )?;
     for (k, v) in &log.metadata {
         if v.is_empty() {
-            println!("  {k}");
+            writeln!(out, "  {k}")?;
         } else {
-            println!("  {k}: {v}");
+            writeln!(out, "  {k}: {v}")?;
         }
     }
-    println!("channels:");
+    writeln!(out, "channels:")?;
     for c in &log.channels {
         let v = &c.values;
         let (lo, hi) = v
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         let (scale, unit) = display_unit(c.channel);
-        println!(
+        writeln!(
+            out,
             "  {:<16} column {:>2} {:<32} read in {:<6} range {:.3} … {:.3} {unit}",
             c.channel.name(),
             c.column + 1,
@@ -69,13 +75,14 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             c.unit.symbol(),
             lo * scale,
             hi * scale
-        );
+        )?;
     }
     for w in &log.warnings {
-        println!("  warning: {w}");
+        writeln!(out, "  warning: {w}")?;
     }
     let f = analysis.frequencies;
-    println!(
+    writeln!(
+        out,
         "pump: shaft {:.2} Hz, piston {:.1} Hz ({:?}); low-pass {}",
         f.shaft_hz,
         f.piston_hz,
@@ -84,8 +91,8 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             "{c:.1} Hz (order {} × 2, zero phase)",
             args.log_args.filter_order
         ))
-    );
-    println!("spectral peaks of the raw signals (above 5 Hz):");
+    )?;
+    writeln!(out, "spectral peaks of the raw signals (above 5 Hz):")?;
     for s in &analysis.spectra {
         let (scale, unit) = display_unit(s.channel);
         let peaks: Vec<String> = s
@@ -93,15 +100,17 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             .iter()
             .map(|(hz, a)| format!("{hz:.1} Hz {:.4} {unit}", a * scale))
             .collect();
-        println!("  {:<4} {}", s.channel.name(), peaks.join(", "));
+        writeln!(out, "  {:<4} {}", s.channel.name(), peaks.join(", "))?;
     }
-    println!(
+    writeln!(
+        out,
         "steps: {} found, {} usable",
         analysis.steps.len(),
         analysis.usable_steps()
-    );
+    )?;
     for s in &analysis.steps {
-        println!(
+        writeln!(
+            out,
             "  #{:<3} {:<7} onset {:>8.4} s  {:>6.2} → {:>6.2} MPa  window {:.3}–{:.3} s  {}",
             s.number,
             format!("{:?}", s.direction).to_lowercase(),
@@ -118,8 +127,9 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
                 None => "used".into(),
                 Some(r) => format!("not used: {r}"),
             }
-        );
+        )?;
     }
+    out.flush()?;
     Ok(())
 }
 

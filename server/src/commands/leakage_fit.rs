@@ -2,10 +2,12 @@
 //! against pump pressure at several levels → R_slope and y_int, with R² and residuals.
 
 use super::log_args::read_file;
+use super::output::{self, write_json};
 use clap::Args;
 use pumpwatch_core::leakage::{LeakageFitOptions, fit_leakage};
 use pumpwatch_core::log::ReadOptions;
 use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
+use std::io::Write;
 use std::path::PathBuf;
 
 #[derive(Debug, Args)]
@@ -27,12 +29,15 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
     };
     let log = read_file(&args.log, &options)?;
     let fit = fit_leakage(&log, &LeakageFitOptions::default())?;
+    let mut out = output::stdout();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&fit)?);
+        write_json(&mut out, &fit)?;
+        out.flush()?;
         return Ok(());
     }
     let lpm = |q: f64| q * 60_000.0;
-    println!(
+    writeln!(
+        out,
         "{}: R_slope {:.4e} m³/(s·Pa) (Y_rslope {:.3}), y_int {:.4e} m³/s ({:.3} L/min), R² {:.4}, RMSE {:.4} L/min over {} levels",
         log.source,
         fit.r_slope_m3_s_pa,
@@ -42,10 +47,14 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
         fit.r_squared,
         lpm(fit.rmse_m3_s),
         fit.levels.len()
-    );
-    println!("  pressure        flow          residual     temperature  samples");
+    )?;
+    writeln!(
+        out,
+        "  pressure        flow          residual     temperature  samples"
+    )?;
     for l in &fit.levels {
-        println!(
+        writeln!(
+            out,
             "  {:>7.3} MPa  {:>8.4} L/min  {:>+8.4} L/min  {:>11}  {}",
             l.pressure_pa / 1e6,
             lpm(l.flow_m3_s),
@@ -53,7 +62,8 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
             l.temperature_k
                 .map_or("–".into(), |k| format!("{:.1} °C", k - 273.15)),
             l.samples
-        );
+        )?;
     }
+    out.flush()?;
     Ok(())
 }

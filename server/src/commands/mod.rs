@@ -1,7 +1,8 @@
 //! The model's command line: `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
 //! `rig`, `inspect`, `predict`, `calibrate`, `leakage-fit`, `reproduce`, `bench`.
 //!
-//! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments, call the core, print.
+//! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments, call the core, print
+//! through `output`.
 
 mod analysis;
 mod bench;
@@ -11,6 +12,7 @@ mod dataset_file;
 mod inspect;
 mod leakage_fit;
 mod log_args;
+mod output;
 mod params_file;
 mod predict;
 mod reproduce;
@@ -53,7 +55,8 @@ pub enum ModelCommand {
     Bench(bench::BenchArgs),
 }
 
-/// Run one model subcommand, printing to stdout.
+/// Run one model subcommand, printing to stdout. A closed stdout is an `io::Error` of kind
+/// `BrokenPipe` in the returned chain.
 pub fn run(command: ModelCommand) -> anyhow::Result<()> {
     match command {
         ModelCommand::Simulate(args) => simulate::run(args),

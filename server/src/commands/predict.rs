@@ -2,12 +2,14 @@
 //! test, with the case-drain flow and the service-limit class.
 
 use super::log_args::LogArgs;
+use super::output::{self, write_json};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::assessment::{Assessment, IntervalBasis, ServiceLimit, analyse, assess};
 use pumpwatch_core::estimator::Estimator;
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::Channel;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
@@ -61,6 +63,7 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     if !required.contains(&Channel::Ps) {
         required.insert(0, Channel::Ps);
     }
+    let mut out = output::stdout();
     let mut results: Vec<Assessment> = Vec::new();
     let mut failed = 0;
     for path in &args.logs {
@@ -72,7 +75,9 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
         match outcome {
             Ok(a) => {
                 if !args.json {
-                    print_human(&a);
+                    // Each log's lines before the next log's errors on stderr.
+                    print_human(&mut out, &a)?;
+                    out.flush()?;
                 }
                 results.push(a);
             }
@@ -83,7 +88,8 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&results)?);
+        write_json(&mut out, &results)?;
+        out.flush()?;
     }
     anyhow::ensure!(
         failed == 0,
@@ -93,16 +99,18 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn print_human(a: &Assessment) {
+fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
     let lpm = |q: f64| q * 60_000.0;
-    println!("{}:", a.source);
+    writeln!(out, "{}:", a.source)?;
     for s in &a.steps {
-        println!(
+        writeln!(
+            out,
             "  step #{:<3} onset {:>8.4} s  Y_rslope {:.3}  [{:.3}, {:.3}]",
             s.step, s.onset_s, s.prediction.value, s.prediction.lower, s.prediction.upper
-        );
+        )?;
     }
-    println!(
+    writeln!(
+        out,
         "  test: Y_rslope {:.3} (median of {} of {} steps, spread σ {:.3}), {:.0} % interval [{:.3}, {:.3}]{}",
         a.leakage_factor,
         a.steps.len(),
@@ -116,20 +124,23 @@ fn print_human(a: &Assessment) {
             IntervalBasis::SimulatedOnly =>
                 " (from simulated CV only: too narrow for real logs; run `pumpwatch calibrate`)",
         }
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  R_slope {:.3e} m³/(s·Pa); case drain {:.2} L/min at {:.2} MPa (operating), {:.2} L/min at {:.2} MPa (reference)",
         a.r_slope_m3_s_pa,
         lpm(a.case_drain_at_operating_m3_s),
         a.operating_pressure_pa / 1e6,
         lpm(a.case_drain_at_reference_m3_s),
         a.limit.reference_pressure_pa / 1e6
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "  {} (limit {:.2} L/min at {:.2} MPa, ±{:.0} % band)",
         a.class.label(),
         lpm(a.limit.case_drain_limit_m3_s),
         a.limit.reference_pressure_pa / 1e6,
         a.limit.band * 100.0
-    );
+    )?;
+    Ok(())
 }

@@ -12,6 +12,7 @@ use pumpwatch_core::reproduction::{
 use pumpwatch_core::scenario::StepTest;
 use pumpwatch_core::steady::steady_state;
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -45,7 +46,9 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Study::Analysis => ("analysis", analysis_tables()?),
         Study::Experimental => ("experimental", super::reproduce_experimental::tables()?),
     };
-    print!("{markdown}");
+    let mut out = super::output::stdout();
+    out.write_all(markdown.as_bytes())?;
+    out.flush()?;
     if !args.no_write {
         write_section(&args.out, name, &markdown)?;
         eprintln!("wrote section `{name}` of {}", args.out.display());

@@ -1,5 +1,6 @@
 //! `pumpwatch simulate`: one step-test transient as CSV or JSON.
 
+use super::output::{self, write_json};
 use super::params_file::ModelArgs;
 use clap::{Args, ValueEnum};
 use pumpwatch_core::scenario::{StepTest, Transient, simulate};
@@ -47,13 +48,12 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         ..defaults
     };
     let transient = simulate(&params, &test)?;
-    let stdout = std::io::stdout();
-    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut out = output::stdout();
     match args.format {
-        Format::Json => serde_json::to_writer_pretty(&mut out, &transient)?,
+        Format::Json => write_json(&mut out, &transient)?,
         Format::Csv => write_csv(&mut out, &transient)?,
     }
-    writeln!(out)?;
+    out.flush()?;
     Ok(())
 }
 

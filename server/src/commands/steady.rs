@@ -1,11 +1,13 @@
 //! `pumpwatch steady`: a steady state and its flow balance as JSON.
 
+use super::output::{self, write_json};
 use super::params_file::ModelArgs;
 use clap::Args;
 use pumpwatch_core::model::{PumpModel, STATE_NAMES};
 use pumpwatch_core::scenario::StepTest;
 use pumpwatch_core::steady::steady_state;
 use serde_json::json;
+use std::io::Write;
 
 #[derive(Debug, Args)]
 pub struct SteadyArgs {
@@ -58,6 +60,8 @@ pub fn run(args: SteadyArgs) -> anyhow::Result<()> {
         "relative_residual": ss.relative_residual,
         "newton_iterations": ss.iterations,
     });
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    let mut stdout = output::stdout();
+    write_json(&mut stdout, &out)?;
+    stdout.flush()?;
     Ok(())
 }

@@ -1,10 +1,12 @@
 //! `pumpwatch train`: fit the estimator on a dataset, print the CV table, write the artifact.
 
 use super::dataset_file;
+use super::output::{self, write_json};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::estimator::{Domain, NoiseConfig, TrainConfig, train};
 use pumpwatch_core::grid::parse_signal_set;
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -69,7 +71,9 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         .iter()
         .map(|p| serde_json::json!({"k": p.k, "rmse": p.rmse, "rmse_se": p.rmse_se, "interval_half_width": p.interval_half_width, "interval_coverage": p.interval_coverage}))
         .collect();
-    println!("{}", serde_json::to_string_pretty(&table)?);
+    let mut out = output::stdout();
+    write_json(&mut out, &table)?;
+    out.flush()?;
     let chosen = est.cv.at(est.k).context("chosen k is on the curve")?;
     eprintln!(
         "trained on {} samples ({}) in {:.2} s: k = {} ({}), CV RMSE of Y_rslope {:.4}, {:.0} % interval ± {:.4} (CV coverage {:.1} %); best k {} with RMSE {:.4}. Wrote {} (hash {}).",
