@@ -1,6 +1,8 @@
 //! `pumpwatch bench …`: wall-time medians of the core computations on one thread.
 
+use super::flags::positive;
 use super::output;
+use super::simulate::{RTOL, scenario_error};
 use clap::{Args, Subcommand};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::scenario::{StepTest, simulate};
@@ -25,11 +27,15 @@ pub enum BenchTarget {
         #[arg(long, default_value_t = 200)]
         runs: usize,
         /// Relative tolerance (default: the library's, 1e-6).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true, value_parser = positive(RTOL))]
         rtol: Option<f64>,
         /// Absolute tolerance as a fraction of each state's typical magnitude (default: the
         /// library's, 1e-5).
-        #[arg(long)]
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            value_parser = positive("a fraction of each state's typical magnitude")
+        )]
         atol: Option<f64>,
     },
     /// The analysis: the whole Table 2.3 sensitivity table (19 parameters × 6 features) and the
@@ -345,6 +351,12 @@ fn bench_log(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The solver settings that come from flags.
+const FLAGS: &[(&str, &str)] = &[
+    ("solver.rtol", "--rtol"),
+    ("solver.atol_relative_to_scale", "--atol"),
+];
+
 pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     // Line-buffered: each figure shows as soon as it is measured.
     let out = &mut output::stdout_lines();
@@ -387,7 +399,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     solver: base.tightened(1e-4),
                     ..StepTest::default()
                 },
-            )?;
+            )
+            .map_err(|err| scenario_error(FLAGS, err))?;
             writeln!(
                 out,
                 "{:<10} {:>10} {:>10} {:>10} {:>7} {:>6} {:>6} {:>6} {:>6}  error Ps / Pcp / phi",
@@ -398,7 +411,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
                     solver: base.with_method(m),
                     ..StepTest::default()
                 };
-                let tr = simulate(&params, &test)?;
+                let tr = simulate(&params, &test).map_err(|err| scenario_error(FLAGS, err))?;
                 let stats = tr.stats;
                 let error = tr.deviation_from(&reference);
                 let (median, min, max) = time_runs(runs, || {

@@ -1,10 +1,10 @@
 //! `pumpwatch dataset`: generate a Monte Carlo training set with a progress bar.
 
-use super::dataset_file;
+use super::{dataset_file, flags};
 use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use pumpwatch_core::dataset::{DatasetConfig, FactorRanges, generate};
+use pumpwatch_core::dataset::{DatasetConfig, DatasetError, FactorRanges, generate};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -46,12 +46,25 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
             .expect("static template"),
     );
     let started = std::time::Instant::now();
-    let ds = generate(
+    let generated = generate(
         &config,
         &|p| bar.set_position(p.done as u64),
         &AtomicBool::new(false),
-    )?;
+    );
     bar.finish_and_clear();
+    let ds = generated.map_err(|err| match &err {
+        DatasetError::InvalidConfig { field, reason } => {
+            if let Some(flag_err) = flags::core_field(&[("samples", "--samples")], field, reason) {
+                flag_err
+            } else if let (Some(path), true) = (&args.ranges, field.starts_with("ranges.")) {
+                // The range came from the file: say which.
+                anyhow::anyhow!("{}: {err}", path.display())
+            } else {
+                err.into()
+            }
+        }
+        _ => err.into(),
+    })?;
     dataset_file::write(&args.out, &ds)?;
     eprintln!(
         "{} samples in {:.2} s → {} ({} failed)",

@@ -1,6 +1,7 @@
 //! `pumpwatch leakage-fit LOG`: the steady-state leakage line of Appendix C.1 — case-drain flow
 //! against pump pressure at several levels → R_slope and y_int, with R² and residuals.
 
+use super::flags::positive;
 use super::log_args::read_file;
 use super::output::{self, write_json};
 use clap::Args;
@@ -18,7 +19,7 @@ pub struct LeakageFitArgs {
     #[arg(long)]
     pub json: bool,
     /// Sample rate, Hz, for a recording without a time column.
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true, value_parser = positive("Hz"))]
     pub rate: Option<f64>,
 }
 

@@ -1,6 +1,7 @@
 //! The options shared by the commands that read test logs (`inspect`, `predict`), and reading a
 //! log file through the core's reader.
 
+use super::flags::positive;
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::assessment::{AnalysisConfig, Cutoff, FilterConfig};
@@ -11,18 +12,23 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct LogArgs {
     /// Sample rate, Hz, for logs without a time column (overrides the preamble).
-    #[arg(long, value_name = "HZ")]
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true, value_parser = positive("Hz"))]
     pub rate: Option<f64>,
     /// Column mapping: a JSON list of {"column": name or 0-based index, "channel": ps|pcp|phi|…,
     /// "unit": …, "scale": {…}} (see docs/logs.md).
     #[arg(long, value_name = "FILE")]
     pub mapping: Option<PathBuf>,
     /// Shaft speed, rev/min (default: the log's speed channel, else the ripple line).
-    #[arg(long, value_name = "RPM")]
+    #[arg(
+        long,
+        value_name = "RPM",
+        allow_negative_numbers = true,
+        value_parser = positive("rev/min")
+    )]
     pub speed_rpm: Option<f64>,
     /// Low-pass cutoff, Hz, or `none` (default: 90 % of the piston frequency).
-    #[arg(long, value_name = "HZ|none")]
-    pub cutoff: Option<String>,
+    #[arg(long, value_name = "HZ|none", value_parser = cutoff)]
+    pub cutoff: Option<Cutoff>,
     /// Butterworth order of each filter pass.
     #[arg(long, default_value_t = 4)]
     pub filter_order: usize,
@@ -41,24 +47,15 @@ impl LogArgs {
     }
 
     /// How to analyse.
-    pub fn analysis(&self) -> anyhow::Result<AnalysisConfig> {
-        let cutoff = match self.cutoff.as_deref() {
-            None => FilterConfig::default().cutoff,
-            Some("none") => Cutoff::Unfiltered,
-            Some(text) => Cutoff::Fixed {
-                hz: text.parse().with_context(|| {
-                    format!("--cutoff `{text}`: expected a frequency in Hz or `none`")
-                })?,
-            },
-        };
-        Ok(AnalysisConfig {
+    pub fn analysis(&self) -> AnalysisConfig {
+        AnalysisConfig {
             filter: FilterConfig {
                 order: self.filter_order,
-                cutoff,
+                cutoff: self.cutoff.unwrap_or(FilterConfig::default().cutoff),
             },
             speed_rpm: self.speed_rpm,
             ..AnalysisConfig::default()
-        })
+        }
     }
 
     /// Read one log requiring `required` channels.
@@ -82,6 +79,16 @@ impl LogArgs {
     }
 }
 
+/// `--cutoff`: a frequency in Hz, or `none` for no filter.
+fn cutoff(text: &str) -> Result<Cutoff, String> {
+    if text == "none" {
+        return Ok(Cutoff::Unfiltered);
+    }
+    positive("Hz")(text)
+        .map(|hz| Cutoff::Fixed { hz })
+        .map_err(|_| "must be a positive finite frequency in Hz, or `none`".into())
+}
+
 /// Read a log file; the error names the file, line and column.
 pub fn read_file(path: &Path, options: &ReadOptions) -> anyhow::Result<Log> {
     let limit = options.limits.max_bytes as u64;
@@ -95,4 +102,22 @@ pub fn read_file(path: &Path, options: &ReadOptions) -> anyhow::Result<Log> {
     );
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     Ok(read_log(&path.display().to_string(), &bytes, options)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cutoff_is_a_frequency_or_none() {
+        assert_eq!(cutoff("250"), Ok(Cutoff::Fixed { hz: 250.0 }));
+        assert_eq!(cutoff("none"), Ok(Cutoff::Unfiltered));
+        for text in ["0", "-5", "nan", "inf", "off", ""] {
+            assert_eq!(
+                cutoff(text),
+                Err("must be a positive finite frequency in Hz, or `none`".to_string()),
+                "{text:?}"
+            );
+        }
+    }
 }

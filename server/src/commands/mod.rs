@@ -1,14 +1,15 @@
 //! The model's command line: `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
 //! `rig`, `inspect`, `predict`, `calibrate`, `leakage-fit`, `reproduce`, `bench`.
 //!
-//! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments, call the core, print
-//! through `output`.
+//! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments (numbers checked by
+//! `flags`), call the core, print through `output`.
 
 mod analysis;
 mod bench;
 mod calibrate;
 mod dataset;
 mod dataset_file;
+mod flags;
 mod inspect;
 mod leakage_fit;
 mod log_args;

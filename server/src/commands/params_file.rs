@@ -1,5 +1,6 @@
 //! Reading a parameter file (`--params FILE`, TOML or JSON by extension) and the factor flags.
 
+use super::flags::{FACTOR, positive};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::params::{Factors, PumpParams};
@@ -12,16 +13,40 @@ pub struct ModelArgs {
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Leakage factor Y_rslope on the median R_slope (5.965e-12 m³/(s·Pa)).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        value_parser = positive(FACTOR)
+    )]
     pub r_slope_factor: f64,
     /// Factor Y_bps on the median β_ps (1.75 GPa).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        value_parser = positive(FACTOR)
+    )]
     pub beta_ps_factor: f64,
     /// Factor Y_bl on the median β_l (1.4 GPa).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        value_parser = positive(FACTOR)
+    )]
     pub beta_l_factor: f64,
     /// Factor Y_bcp on the median β_cp (1.0 GPa).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        value_name = "F",
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        value_parser = positive(FACTOR)
+    )]
     pub beta_cp_factor: f64,
 }
 

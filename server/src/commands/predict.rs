@@ -1,11 +1,14 @@
 //! `pumpwatch predict --model MODEL LOG...`: the leakage of each log's pump, per step and per
 //! test, with the case-drain flow and the service-limit class.
 
+use super::flags::{self, positive};
 use super::log_args::LogArgs;
 use super::output::{self, write_json};
 use anyhow::Context;
 use clap::Args;
-use pumpwatch_core::assessment::{Assessment, IntervalBasis, ServiceLimit, analyse, assess};
+use pumpwatch_core::assessment::{
+    Assessment, AssessmentError, IntervalBasis, ServiceLimit, analyse, assess,
+};
 use pumpwatch_core::estimator::Estimator;
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::Channel;
@@ -24,10 +27,15 @@ pub struct PredictArgs {
     #[arg(long)]
     pub json: bool,
     /// Service limit: case-drain flow at the reference pressure, L/min (default 10.4 L/min).
-    #[arg(long, value_name = "L/MIN")]
+    #[arg(
+        long,
+        value_name = "L/MIN",
+        allow_negative_numbers = true,
+        value_parser = positive("L/min")
+    )]
     pub limit_l_min: Option<f64>,
     /// Reference pressure of the limit, MPa (default 19.3 MPa = 2800 psi).
-    #[arg(long, value_name = "MPA")]
+    #[arg(long, value_name = "MPA", allow_negative_numbers = true, value_parser = positive("MPa"))]
     pub reference_mpa: Option<f64>,
     #[command(flatten)]
     pub log_args: LogArgs,
@@ -49,9 +57,6 @@ fn channel(s: Signal) -> Channel {
 }
 
 pub fn run(args: PredictArgs) -> anyhow::Result<()> {
-    let est = read_estimator(&args.model)?;
-    let params = args.log_args.params()?;
-    let analysis_config = args.log_args.analysis()?;
     let mut limit = ServiceLimit::default();
     if let Some(p) = args.reference_mpa {
         limit.reference_pressure_pa = p * 1e6;
@@ -59,6 +64,20 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     if let Some(q) = args.limit_l_min {
         limit.case_drain_limit_m3_s = q / 60_000.0;
     }
+    // Once, before any log (a limit that overflowed on the way to SI, e.g. `--reference-mpa 1e308`).
+    limit.validate().map_err(|err| match &err {
+        AssessmentError::BadLimit { field, reason } => {
+            let flags = [
+                ("reference_pressure_pa", "--reference-mpa"),
+                ("case_drain_limit_m3_s", "--limit-l-min"),
+            ];
+            flags::core_field(&flags, field, reason).unwrap_or_else(|| err.into())
+        }
+        _ => err.into(),
+    })?;
+    let est = read_estimator(&args.model)?;
+    let params = args.log_args.params()?;
+    let analysis_config = args.log_args.analysis();
     let mut required: Vec<Channel> = est.signals.iter().map(|&s| channel(s)).collect();
     if !required.contains(&Channel::Ps) {
         required.insert(0, Channel::Ps);

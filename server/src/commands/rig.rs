@@ -1,9 +1,10 @@
 //! `pumpwatch rig`: write a labelled step-test log from the virtual test rig, and its truth.
 
+use super::flags::{self, positive};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
-use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
+use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig, RigError};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
@@ -11,12 +12,20 @@ pub struct RigArgs {
     /// The pump's true leakage conductance R_slope, m³/(s·Pa) (e.g. 1.06e-11, pump 165).
     #[arg(
         long,
+        value_name = "R",
         conflicts_with = "r_slope_factor",
-        required_unless_present = "r_slope_factor"
+        required_unless_present = "r_slope_factor",
+        allow_negative_numbers = true,
+        value_parser = positive("m³/(s·Pa)")
     )]
     pub r_slope: Option<f64>,
     /// Or its leakage factor Y_rslope (R_slope / 5.965e-12 m³/(s·Pa)).
-    #[arg(long)]
+    #[arg(
+        long,
+        value_name = "F",
+        allow_negative_numbers = true,
+        value_parser = positive(flags::FACTOR)
+    )]
     pub r_slope_factor: Option<f64>,
     /// Serial number written into the log.
     #[arg(long, default_value = "RIG-0001")]
@@ -28,13 +37,25 @@ pub struct RigArgs {
     #[arg(long, default_value_t = 5)]
     pub steps: usize,
     /// Sample rate, Hz.
-    #[arg(long, default_value_t = 10_000.0)]
+    #[arg(
+        long,
+        value_name = "HZ",
+        default_value_t = 10_000.0,
+        allow_negative_numbers = true,
+        value_parser = positive("Hz")
+    )]
     pub rate: f64,
     /// Log length, s (default: the steps plus 0.8 s).
-    #[arg(long)]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = positive("s"))]
     pub duration: Option<f64>,
     /// Time between consecutive (opposite) steps, s.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1.0,
+        allow_negative_numbers = true,
+        value_parser = positive("s")
+    )]
     pub half_period: f64,
     /// Pressure unit written: psi, bar or mpa.
     #[arg(long, default_value = "psi")]
@@ -64,6 +85,19 @@ pub fn truth_path(log: &Path) -> PathBuf {
 }
 
 pub fn run(args: RigArgs) -> anyhow::Result<()> {
+    // The rig config's fields that come from flags.
+    let r_slope_flag = if args.r_slope.is_some() {
+        "--r-slope"
+    } else {
+        "--r-slope-factor"
+    };
+    let flags = [
+        ("r_slope_factor", r_slope_flag),
+        ("sample_rate_hz", "--rate"),
+        ("steps", "--steps"),
+        ("duration_s", "--duration"),
+        ("half_period_s", "--half-period"),
+    ];
     let factor = match (args.r_slope, args.r_slope_factor) {
         (Some(r), _) => r / R_SLOPE_MEDIAN_M3_S_PA,
         (None, Some(f)) => f,
@@ -85,7 +119,12 @@ pub fn run(args: RigArgs) -> anyhow::Result<()> {
         nominal,
         ..RigConfig::default()
     };
-    let log = rig::run(&config)?;
+    let log = rig::run(&config).map_err(|err| match &err {
+        RigError::InvalidConfig { field, reason } => {
+            flags::core_field(&flags, field, reason).unwrap_or_else(|| err.into())
+        }
+        _ => err.into(),
+    })?;
     let csv = log.to_csv(args.dialect, args.units);
     std::fs::write(&args.out, &csv)
         .with_context(|| format!("cannot write {}", args.out.display()))?;

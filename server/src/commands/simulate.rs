@@ -1,9 +1,10 @@
 //! `pumpwatch simulate`: one step-test transient as CSV or JSON.
 
+use super::flags::{self, positive};
 use super::output::{self, write_json};
 use super::params_file::ModelArgs;
 use clap::{Args, ValueEnum};
-use pumpwatch_core::scenario::{StepTest, Transient, simulate};
+use pumpwatch_core::scenario::{SimulationError, StepTest, Transient, simulate};
 use pumpwatch_core::solve::Method;
 use std::io::Write;
 
@@ -18,7 +19,13 @@ pub struct SimulateArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// End of the window, s (the step is at 0.05 s).
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.4,
+        allow_negative_numbers = true,
+        value_parser = positive("s")
+    )]
     pub t_end: f64,
     /// Uniform output points over [0, t_end].
     #[arg(long, default_value_t = 300)]
@@ -30,8 +37,35 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "bdf")]
     pub method: Method,
     /// Relative tolerance of the integrator.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(
+        long,
+        default_value_t = 1e-6,
+        allow_negative_numbers = true,
+        value_parser = positive(RTOL)
+    )]
     pub rtol: f64,
+}
+
+/// What `--rtol` takes, for its error.
+pub const RTOL: &str = "a relative tolerance, e.g. 1e-6";
+
+/// The step test's fields that come from flags (the absolute tolerance scales with `--rtol`).
+const FLAGS: &[(&str, &str)] = &[
+    ("t_end_s", "--t-end"),
+    ("points", "--points"),
+    ("solver.rtol", "--rtol"),
+    ("solver.atol_relative_to_scale", "--rtol"),
+];
+
+/// A scenario the core rejects, worded by the flag that set the field when one did (`flags`:
+/// pairs of field and flag).
+pub fn scenario_error(flags: &[(&str, &str)], err: SimulationError) -> anyhow::Error {
+    match &err {
+        SimulationError::BadScenario { field, reason } => {
+            flags::core_field(flags, field, reason).unwrap_or_else(|| err.into())
+        }
+        _ => err.into(),
+    }
 }
 
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
@@ -47,7 +81,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         solver,
         ..defaults
     };
-    let transient = simulate(&params, &test)?;
+    let transient = simulate(&params, &test).map_err(|err| scenario_error(FLAGS, err))?;
     let mut out = output::stdout();
     match args.format {
         Format::Json => write_json(&mut out, &transient)?,

@@ -1,5 +1,6 @@
 //! `pumpwatch steady`: a steady state and its flow balance as JSON.
 
+use super::flags::positive;
 use super::output::{self, write_json};
 use super::params_file::ModelArgs;
 use clap::Args;
@@ -14,10 +15,10 @@ pub struct SteadyArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Load orifice constant K_load, m² (default: the step test's "before", 3.939e-6).
-    #[arg(long)]
+    #[arg(long, value_name = "M2", allow_negative_numbers = true, value_parser = positive("m²"))]
     pub k_load: Option<f64>,
     /// Load-sense orifice constant K_ls, m² (default 6.09e-6).
-    #[arg(long)]
+    #[arg(long, value_name = "M2", allow_negative_numbers = true, value_parser = positive("m²"))]
     pub k_ls: Option<f64>,
 }
 
@@ -28,10 +29,6 @@ pub fn run(args: SteadyArgs) -> anyhow::Result<()> {
         params.validate()?;
     }
     let k_load = args.k_load.unwrap_or(StepTest::default().k_load_before_m2);
-    anyhow::ensure!(
-        k_load.is_finite() && k_load > 0.0,
-        "--k-load must be a positive orifice constant in m² (got {k_load})"
-    );
     let ss = steady_state(&PumpModel::new(&params, k_load))?;
     let state: serde_json::Map<String, serde_json::Value> = STATE_NAMES
         .iter()

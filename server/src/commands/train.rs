@@ -1,10 +1,10 @@
 //! `pumpwatch train`: fit the estimator on a dataset, print the CV table, write the artifact.
 
-use super::dataset_file;
 use super::output::{self, write_json};
+use super::{dataset_file, flags};
 use anyhow::Context;
 use clap::Args;
-use pumpwatch_core::estimator::{Domain, NoiseConfig, TrainConfig, train};
+use pumpwatch_core::estimator::{Domain, EstimatorError, NoiseConfig, TrainConfig, train};
 use pumpwatch_core::grid::parse_signal_set;
 use std::io::Write;
 use std::path::PathBuf;
@@ -35,6 +35,13 @@ pub struct TrainArgs {
     pub out: PathBuf,
 }
 
+/// The train config's fields that come from flags.
+const FLAGS: &[(&str, &str)] = &[
+    ("signals", "--signals"),
+    ("folds", "--folds"),
+    ("max_pcs", "--max-pcs"),
+];
+
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     let ds = dataset_file::read(&args.dataset)?;
     let noise = match args.noise.as_deref() {
@@ -62,7 +69,12 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         ..TrainConfig::default()
     };
     let started = std::time::Instant::now();
-    let est = train(&ds, &config, &|_| {}, &AtomicBool::new(false))?;
+    let est = train(&ds, &config, &|_| {}, &AtomicBool::new(false)).map_err(|err| match &err {
+        EstimatorError::InvalidConfig { field, reason } => {
+            flags::core_field(FLAGS, field, reason).unwrap_or_else(|| err.into())
+        }
+        _ => err.into(),
+    })?;
     std::fs::write(&args.out, est.to_json())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     let table: Vec<_> = est

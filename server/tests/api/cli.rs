@@ -1,4 +1,5 @@
-//! The `pumpwatch` binary's command line at its edges: a reader that stops early.
+//! The `pumpwatch` binary's command line at its edges: a reader that stops early, numbers that
+//! are not numbers, and the messages that say which flag is at fault.
 
 use std::io::Read;
 use std::path::Path;
@@ -70,5 +71,227 @@ fn a_closed_stdout_ends_the_command_quietly_and_successfully() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
         assert_eq!(stderr, "", "{args:?}");
         assert!(output.status.success(), "{args:?}: {:?}", output.status);
+    }
+}
+
+#[test]
+fn numeric_flags_must_be_positive_and_finite_and_the_error_names_flag_value_and_unit() {
+    let model = "model.json"; // never read: the flags are checked first
+    for (args, flag, value, unit) in [
+        (
+            vec!["inspect", "log.csv", "--speed-rpm", "nan"],
+            "--speed-rpm <RPM>",
+            "nan",
+            "rev/min",
+        ),
+        (
+            vec!["predict", "--model", model, "log.csv", "--speed-rpm", "0"],
+            "--speed-rpm <RPM>",
+            "0",
+            "rev/min",
+        ),
+        (
+            vec!["inspect", "log.csv", "--rate", "-100"],
+            "--rate <HZ>",
+            "-100",
+            "Hz",
+        ),
+        (
+            vec![
+                "predict",
+                "--model",
+                model,
+                "log.csv",
+                "--limit-l-min",
+                "nan",
+            ],
+            "--limit-l-min <L/MIN>",
+            "nan",
+            "L/min",
+        ),
+        (
+            vec!["predict", "--model", model, "log.csv", "--limit-l-min", "0"],
+            "--limit-l-min <L/MIN>",
+            "0",
+            "L/min",
+        ),
+        (
+            vec![
+                "predict",
+                "--model",
+                model,
+                "log.csv",
+                "--limit-l-min",
+                "-5",
+            ],
+            "--limit-l-min <L/MIN>",
+            "-5",
+            "L/min",
+        ),
+        (
+            vec![
+                "predict",
+                "--model",
+                model,
+                "log.csv",
+                "--reference-mpa",
+                "nan",
+            ],
+            "--reference-mpa <MPA>",
+            "nan",
+            "MPa",
+        ),
+        (vec!["simulate", "--t-end", "0"], "--t-end <S>", "0", "s"),
+        (
+            vec!["simulate", "--rtol", "inf"],
+            "--rtol <RTOL>",
+            "inf",
+            "a relative tolerance, e.g. 1e-6",
+        ),
+        (
+            vec!["steady", "--k-load", "-3.9e6"],
+            "--k-load <M2>",
+            "-3.9e6",
+            "m²",
+        ),
+        (
+            vec!["steady", "--r-slope-factor", "0"],
+            "--r-slope-factor <F>",
+            "0",
+            "a factor on the median, 1 = nominal",
+        ),
+        (
+            vec![
+                "rig",
+                "--r-slope-factor",
+                "1",
+                "--rate",
+                "0",
+                "--out",
+                "x.csv",
+            ],
+            "--rate <HZ>",
+            "0",
+            "Hz",
+        ),
+        (
+            vec!["rig", "--r-slope", "nan", "--out", "x.csv"],
+            "--r-slope <R>",
+            "nan",
+            "m³/(s·Pa)",
+        ),
+        (
+            vec![
+                "rig",
+                "--r-slope-factor",
+                "1",
+                "--duration",
+                "0",
+                "--out",
+                "x.csv",
+            ],
+            "--duration <S>",
+            "0",
+            "s",
+        ),
+        (
+            vec!["leakage-fit", "levels.csv", "--rate", "nan"],
+            "--rate <HZ>",
+            "nan",
+            "Hz",
+        ),
+        (
+            vec!["bench", "simulate", "--atol", "0"],
+            "--atol <ATOL>",
+            "0",
+            "a fraction of each state's typical magnitude",
+        ),
+    ] {
+        let output = pumpwatch(&args);
+        let stderr = stderr(&output);
+        let expected = format!(
+            "invalid value '{value}' for '{flag}': must be a positive finite number ({unit})"
+        );
+        assert!(stderr.contains(&expected), "{args:?}: {stderr}");
+        assert_eq!(output.status.code(), Some(2), "{args:?}: a usage error");
+    }
+}
+
+#[test]
+fn cutoff_is_a_frequency_or_none() {
+    let output = pumpwatch(&["inspect", "log.csv", "--cutoff", "nan"]);
+    assert!(
+        stderr(&output).contains(
+            "invalid value 'nan' for '--cutoff <HZ|none>': must be a positive finite frequency in Hz, or `none`"
+        ),
+        "{}",
+        stderr(&output)
+    );
+    assert_eq!(output.status.code(), Some(2));
+}
+
+#[test]
+fn limits_the_core_knows_are_reported_by_the_flag_not_the_config_field() {
+    for (args, message, field) in [
+        (
+            vec!["simulate", "--t-end", "0.01"],
+            "invalid value for '--t-end': must be after the step at 0.05 s (got 0.01)",
+            "t_end_s",
+        ),
+        (
+            vec!["simulate", "--points", "1"],
+            "invalid value for '--points': must be between 2 and 1000000 (got 1)",
+            "step test field",
+        ),
+        (
+            vec!["simulate", "--rtol", "2"],
+            "invalid value for '--rtol': must be in (0, 1) (got 2)",
+            "solver.rtol",
+        ),
+        (
+            vec![
+                "rig",
+                "--r-slope-factor",
+                "1",
+                "--rate",
+                "50",
+                "--out",
+                "x.csv",
+            ],
+            "invalid value for '--rate': must be 100 Hz to 100 kHz (got 50 Hz)",
+            "sample_rate_hz",
+        ),
+        (
+            vec![
+                "rig",
+                "--r-slope-factor",
+                "1",
+                "--half-period",
+                "0.1",
+                "--out",
+                "x.csv",
+            ],
+            "invalid value for '--half-period': must be at least 0.5 s (got 0.1 s)",
+            "half_period_s",
+        ),
+        (
+            // 1e308 MPa is finite, but not in Pa.
+            vec![
+                "predict",
+                "--model",
+                "model.json",
+                "log.csv",
+                "--reference-mpa",
+                "1e308",
+            ],
+            "invalid value for '--reference-mpa': must be a positive pressure (got inf Pa)",
+            "reference_pressure_pa",
+        ),
+    ] {
+        let output = pumpwatch(&args);
+        let stderr = stderr(&output);
+        assert!(stderr.contains(message), "{args:?}: {stderr}");
+        assert!(!stderr.contains(field), "{args:?}: {stderr}");
+        assert_eq!(output.status.code(), Some(1), "{args:?}");
     }
 }
