@@ -2,7 +2,8 @@
 //!
 //! `corpus_files_read_as_expected` runs with the normal tests: every file of
 //! `core/fuzz-corpus/log_reader/` once (`ok_*` must be read, `err_*` rejected; `*leak*` with the
-//! leakage options).
+//! leakage options, `*headerless*` with a mapping by index: columns 1–3 Ps, Pcp in psi and φ in
+//! degrees, time in column 0).
 //!
 //! `fuzz_log_reader` is `#[ignore]`d: `cargo xtask fuzz [SECONDS]`, or
 //! `PUMPWATCH_FUZZ_SECONDS=60 cargo test -p pumpwatch-core --test fuzz_log_reader -- --ignored --nocapture`.
@@ -14,8 +15,8 @@
 
 use pumpwatch_core::leakage::{LeakageFitOptions, LeakageInput, fit_leakage};
 use pumpwatch_core::log::{
-    Channel, ColumnMapping, ColumnRef, Limits, LinearScale, Log, LogError, ReadOptions, TimeColumn,
-    Unit, read_log,
+    Channel, ColumnMapping, ColumnRef, DateOrder, Limits, LinearScale, Log, LogError, ReadOptions,
+    TimeColumn, Unit, read_log,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,6 +46,26 @@ fn corpus() -> Vec<(String, Vec<u8>)> {
 fn corpus_options(name: &str) -> ReadOptions {
     if name.contains("leak") {
         ReadOptions::for_leakage_fit()
+    } else if name.contains("headerless") {
+        let map = |i, channel, unit| ColumnMapping {
+            column: ColumnRef::Index(i),
+            channel,
+            unit: Some(unit),
+            scale: None,
+        };
+        ReadOptions {
+            min_samples: 4,
+            time_column: TimeColumn::Column {
+                column: ColumnRef::Index(0),
+                unit: Some(Unit::Seconds),
+            },
+            mapping: vec![
+                map(1, Channel::Ps, Unit::Psi),
+                map(2, Channel::Pcp, Unit::Psi),
+                map(3, Channel::Phi, Unit::Deg),
+            ],
+            ..ReadOptions::default()
+        }
     } else {
         ReadOptions {
             min_samples: 4,
@@ -254,6 +275,28 @@ const TOKENS: &[&str] = &[
     "0;1,5;2,5;3\n",
     "1e308,1e308,1e308,1e308\n",
     "-1e308,-1e308,-1e308,-1e308\n",
+    "2026-12-13 18:00:00.125",
+    "2026-12-13T18:00:00.125Z",
+    "2026-12-13T18:00:00.125+01:00",
+    "13.12.2026 18:00:00,125",
+    "12/13/2026 6:00:00.125 PM",
+    "03/04/2026 ",
+    "29.02.2026 ",
+    "23:59:59.999",
+    "00:00:00.000",
+    "24:00:00",
+    "18:00:00.123456789",
+    "18:00:00.1234567890",
+    ":",
+    "T",
+    "Z",
+    " AM",
+    "-05",
+    "Timestamp",
+    "Date/Time",
+    "Timestamp,Ps [psi],Pcp [psi],phi [deg]\n",
+    "2026-12-13 18:00:00.125,1,2,3\n",
+    "1,2,3,4\n",
 ];
 
 fn token(rng: &mut ChaCha8Rng) -> Vec<u8> {
@@ -372,9 +415,11 @@ fn mutate(rng: &mut ChaCha8Rng, input: &mut Vec<u8>, corpus: &[(String, Vec<u8>)
 }
 
 /// A synthetic export, valid more often than not: a random dialect, preamble, header names and
-/// units, a time base that is uniform, quantised, irregular, gappy or absent, and steady levels
-/// now and then (for the leakage fit). Returns the text and the channels it holds.
-fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>) {
+/// units (or no header), a time base that is uniform, quantised, irregular, gappy or absent, in
+/// numbers or date-time stamps (near midnight now and then), and steady levels now and then (for
+/// the leakage fit). Returns the text, the channels it holds and, for a file without a header,
+/// the mapping by index that reads it (with the time column's index).
+fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>, Option<Headerless>) {
     let delim = [",", ";", "\t"][rng.random_range(0..3)];
     let comma = delim != "," && rng.random_bool(0.5);
     let eol = if rng.random_bool(0.3) { "\r\n" } else { "\n" };
@@ -396,45 +441,79 @@ fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>) {
         out.push_str(preamble[rng.random_range(0..preamble.len())]);
         out.push_str(eol);
     }
-    let headers: [(&str, Option<Channel>); 16] = [
-        ("Ps [psi]", Some(Channel::Ps)),
-        ("Pump pressure (bar)", Some(Channel::Ps)),
-        ("P_s_MPa", Some(Channel::Ps)),
-        ("Pcp [MPa]", Some(Channel::Pcp)),
-        ("Control piston pressure (bar)", Some(Channel::Pcp)),
-        ("swash_deg", Some(Channel::Phi)),
-        ("phi (rad)", Some(Channel::Phi)),
-        ("Load pressure [bar]", Some(Channel::LoadPressure)),
-        ("Qcd_lpm", Some(Channel::CaseDrainFlow)),
-        ("Case drain flow [L/min]", Some(Channel::CaseDrainFlow)),
-        ("Temperature [°C]", Some(Channel::Temperature)),
-        ("oil_temp_C", Some(Channel::Temperature)),
-        ("Speed [rpm]", Some(Channel::Speed)),
-        ("Spare [V]", None),
-        ("Sample", None),
-        ("Ps", Some(Channel::Ps)),
+    let headers: [(&str, Option<Channel>, Option<Unit>); 16] = [
+        ("Ps [psi]", Some(Channel::Ps), Some(Unit::Psi)),
+        ("Pump pressure (bar)", Some(Channel::Ps), Some(Unit::Bar)),
+        ("P_s_MPa", Some(Channel::Ps), Some(Unit::MPa)),
+        ("Pcp [MPa]", Some(Channel::Pcp), Some(Unit::MPa)),
+        (
+            "Control piston pressure (bar)",
+            Some(Channel::Pcp),
+            Some(Unit::Bar),
+        ),
+        ("swash_deg", Some(Channel::Phi), Some(Unit::Deg)),
+        ("phi (rad)", Some(Channel::Phi), Some(Unit::Rad)),
+        (
+            "Load pressure [bar]",
+            Some(Channel::LoadPressure),
+            Some(Unit::Bar),
+        ),
+        ("Qcd_lpm", Some(Channel::CaseDrainFlow), Some(Unit::LPerMin)),
+        (
+            "Case drain flow [L/min]",
+            Some(Channel::CaseDrainFlow),
+            Some(Unit::LPerMin),
+        ),
+        (
+            "Temperature [°C]",
+            Some(Channel::Temperature),
+            Some(Unit::Celsius),
+        ),
+        (
+            "oil_temp_C",
+            Some(Channel::Temperature),
+            Some(Unit::Celsius),
+        ),
+        ("Speed [rpm]", Some(Channel::Speed), Some(Unit::Rpm)),
+        ("Spare [V]", None, None),
+        ("Sample", None, None),
+        ("Ps", Some(Channel::Ps), None),
     ];
     let mut cols: Vec<&str> = Vec::new();
     let mut channels = Vec::new();
+    let mut mapping = Vec::new();
     let time = rng.random_bool(0.8);
+    // Numbers in a unit, or stamps (scale 0) of one of the shapes DAQ loggers write.
     let time_unit = [
         ("Time [s]", 1.0),
         ("time_ms", 1e3),
         ("t [us]", 1e6),
         ("t", 1.0),
-    ][rng.random_range(0..4)];
+        ("Timestamp", 0.0),
+        ("Date/Time", 0.0),
+        ("Time", 0.0),
+    ][rng.random_range(0..7)];
+    let stamp_style = rng.random_range(0..6);
+    let midnight = rng.random_bool(0.3);
     if time {
         cols.push(time_unit.0);
     }
     for _ in 0..rng.random_range(1..6) {
-        let (h, c) = headers[rng.random_range(0..headers.len())];
+        let (h, c, unit) = headers[rng.random_range(0..headers.len())];
         if let Some(c) = c
             && !channels.contains(&c)
         {
             channels.push(c);
+            mapping.push(ColumnMapping {
+                column: ColumnRef::Index(cols.len()),
+                channel: c,
+                unit: if rng.random_bool(0.95) { unit } else { None },
+                scale: None,
+            });
         }
         cols.push(h);
     }
+    let headerless = rng.random_bool(0.15);
     let quote = rng.random_bool(0.2);
     let header: Vec<String> = cols
         .iter()
@@ -446,11 +525,13 @@ fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>) {
             }
         })
         .collect();
-    out.push_str(&header.join(delim));
-    if rng.random_bool(0.1) {
-        out.push_str(delim);
+    if !headerless {
+        out.push_str(&header.join(delim));
+        if rng.random_bool(0.1) {
+            out.push_str(delim);
+        }
+        out.push_str(eol);
     }
-    out.push_str(eol);
     let n = rng.random_range(0..400);
     let dt = 10f64.powf(rng.random_range(-4.0..0.0));
     let decimals = rng.random_range(0..7);
@@ -468,7 +549,12 @@ fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>) {
                 _ => t,
             };
             let digits = if timing == 3 { 2 } else { 9 };
-            fields.push(format!("{:.digits$}", stamp * time_unit.1));
+            if time_unit.1 == 0.0 {
+                let start = if midnight { 86_399.5 } else { 64_800.0 };
+                fields.push(date_time(start + stamp, stamp_style, digits.min(6), comma));
+            } else {
+                fields.push(format!("{:.digits$}", stamp * time_unit.1));
+            }
         }
         t += dt;
         walk += rng.random_range(-5.0..5.0);
@@ -489,7 +575,53 @@ fn generated(rng: &mut ChaCha8Rng) -> (Vec<u8>, Vec<Channel>) {
         out.push_str(&fields.join(delim));
         out.push_str(eol);
     }
-    (out.into_bytes(), channels)
+    let headerless = headerless.then(|| Headerless {
+        mapping,
+        time: time.then_some(0),
+    });
+    (out.into_bytes(), channels, headerless)
+}
+
+/// How to read a generated file without a header.
+struct Headerless {
+    mapping: Vec<ColumnMapping>,
+    /// The time column's index.
+    time: Option<usize>,
+}
+
+/// `seconds` into 13 December 2026 (past midnight into the 14th) as a stamp of one of the
+/// shapes DAQ loggers write, with `digits` of fraction.
+fn date_time(seconds: f64, style: usize, digits: usize, decimal_comma: bool) -> String {
+    let micros = (seconds.max(0.0) * 1e6).round() as u64;
+    let (day, rest) = (micros / 86_400_000_000, micros % 86_400_000_000);
+    let (s, frac) = (rest / 1_000_000, rest % 1_000_000);
+    let (h, m, s) = (s / 3600, (s / 60) % 60, s % 60);
+    let fraction = format!("{frac:06}");
+    let fraction = fraction.get(..digits).unwrap_or("");
+    let mark = if decimal_comma { "," } else { "." };
+    let f = if digits == 0 {
+        String::new()
+    } else {
+        format!("{mark}{fraction}")
+    };
+    let dd = 13 + day;
+    match style {
+        0 => format!("2026-12-{dd:02} {h:02}:{m:02}:{s:02}{f}"),
+        1 => format!("2026-12-{dd:02}T{h:02}:{m:02}:{s:02}{f}Z"),
+        2 => format!("{dd:02}.12.2026 {h:02}:{m:02}:{s:02}{f}"),
+        3 => format!("{h:02}:{m:02}:{s:02}{f}"),
+        4 => {
+            let (h12, half) = match h {
+                0 => (12, "AM"),
+                1..=11 => (h, "AM"),
+                12 => (12, "PM"),
+                _ => (h - 12, "PM"),
+            };
+            format!("12/{dd:02}/2026 {h12}:{m:02}:{s:02}{f} {half}")
+        }
+        // Ambiguous without `date_order` (unless the day is 12).
+        _ => format!("{:02}/12/2026 {h:02}:{m:02}:{s:02}{f}", dd - 2),
+    }
 }
 
 fn random_bytes(rng: &mut ChaCha8Rng) -> Vec<u8> {
@@ -576,6 +708,8 @@ fn random_options(rng: &mut ChaCha8Rng, name: &str) -> ReadOptions {
             ColumnRef::Name(names[rng.random_range(0..names.len())].into())
         }
     };
+    options.date_order =
+        [None, None, Some(DateOrder::Dmy), Some(DateOrder::Mdy)][rng.random_range(0..4)];
     options.time_column = match rng.random_range(0..10) {
         0 => TimeColumn::Ignore,
         1 => TimeColumn::Column {
@@ -686,6 +820,8 @@ fn fuzz_log_reader() {
     let mut iterations: u64 = 0;
     let mut accepted: u64 = 0;
     let mut resampled: u64 = 0;
+    let mut stamped: u64 = 0;
+    let mut headerless: u64 = 0;
     let mut fitted: u64 = 0;
     let mut kinds: BTreeMap<String, u64> = BTreeMap::new();
     while Instant::now() < deadline && iterations < max_iterations {
@@ -697,12 +833,24 @@ fn fuzz_log_reader() {
                 LeakageFitOptions::default(),
             )
         } else if rng.random_bool(0.3) {
-            let (mut input, channels) = generated(&mut rng);
+            let (mut input, channels, headerless) = generated(&mut rng);
             if rng.random_bool(0.3) {
                 mutate(&mut rng, &mut input, &corpus);
             }
             let mut options = random_options(&mut rng, "generated");
-            if rng.random_bool(0.7) {
+            if let Some(h) = headerless.filter(|_| rng.random_bool(0.8)) {
+                options.required = channels
+                    .into_iter()
+                    .filter(|c| [Channel::Ps, Channel::Pcp, Channel::Phi].contains(c))
+                    .collect();
+                options.mapping = h.mapping;
+                if let Some(i) = h.time {
+                    options.time_column = TimeColumn::Column {
+                        column: ColumnRef::Index(i),
+                        unit: rng.random_bool(0.5).then_some(Unit::Seconds),
+                    };
+                }
+            } else if rng.random_bool(0.7) {
                 options.required = channels
                     .into_iter()
                     .filter(|c| {
@@ -741,6 +889,8 @@ fn fuzz_log_reader() {
             Ok(Ok(Ok(log))) => {
                 accepted += 1;
                 resampled += u64::from(log.warnings.iter().any(|w| w.contains("resampled")));
+                stamped += u64::from(log.start_stamp.is_some());
+                headerless += u64::from(log.dialect.headerless);
                 fitted += u64::from(fit_leakage(&log, &fit).is_ok());
                 None
             }
@@ -768,6 +918,7 @@ fn fuzz_log_reader() {
     }
     println!(
         "fuzz: {iterations} iterations in {seconds} s, {accepted} logs accepted ({resampled} \
-         resampled, {fitted} leakage fits); rejections: {kinds:?}"
+         resampled, {stamped} with date-time stamps, {headerless} without a header, {fitted} \
+         leakage fits); rejections: {kinds:?}"
     );
 }
