@@ -5,8 +5,8 @@ use super::flags::positive;
 use super::log_args::read_file;
 use super::output::{self, write_json};
 use clap::Args;
-use pumpwatch_core::leakage::{LeakageFitOptions, fit_leakage};
-use pumpwatch_core::log::ReadOptions;
+use pumpwatch_core::leakage::{LeakageError, LeakageFitOptions, fit_leakage};
+use pumpwatch_core::log::{PSI_PA, ReadOptions};
 use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
 use std::io::Write;
 use std::path::PathBuf;
@@ -29,14 +29,15 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
         ..ReadOptions::for_leakage_fit()
     };
     let log = read_file(&args.log, &options)?;
-    let fit = fit_leakage(&log, &LeakageFitOptions::default())?;
+    let fit = fit_leakage(&log, &LeakageFitOptions::default()).map_err(|err| {
+        anyhow::anyhow!("{}: leakage fit: {}", args.log.display(), describe(&err))
+    })?;
     let mut out = output::stdout();
     if args.json {
         write_json(&mut out, &fit)?;
         out.flush()?;
         return Ok(());
     }
-    let lpm = |q: f64| q * 60_000.0;
     writeln!(
         out,
         "{}: R_slope {:.4e} m³/(s·Pa) (Y_rslope {:.3}), y_int {:.4e} m³/s ({:.3} L/min), R² {:.4}, RMSE {:.4} L/min over {} levels",
@@ -44,9 +45,9 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
         fit.r_slope_m3_s_pa,
         fit.r_slope_m3_s_pa / R_SLOPE_MEDIAN_M3_S_PA,
         fit.y_int_m3_s,
-        lpm(fit.y_int_m3_s),
+        l_min(fit.y_int_m3_s),
         fit.r_squared,
-        lpm(fit.rmse_m3_s),
+        l_min(fit.rmse_m3_s),
         fit.levels.len()
     )?;
     writeln!(
@@ -57,9 +58,9 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
         writeln!(
             out,
             "  {:>7.3} MPa  {:>8.4} L/min  {:>+8.4} L/min  {:>11}  {}",
-            l.pressure_pa / 1e6,
-            lpm(l.flow_m3_s),
-            lpm(l.residual_m3_s),
+            mpa(l.pressure_pa),
+            l_min(l.flow_m3_s),
+            l_min(l.residual_m3_s),
             l.temperature_k
                 .map_or("–".into(), |k| format!("{:.1} °C", k - 273.15)),
             l.samples
@@ -67,4 +68,99 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
     }
     out.flush()?;
     Ok(())
+}
+
+fn mpa(pa: f64) -> f64 {
+    pa / 1e6
+}
+
+fn l_min(m3_s: f64) -> f64 {
+    m3_s * 60_000.0
+}
+
+/// The fit's error for a person: pressures in MPa (and psi, the unit of the thesis's levels),
+/// flows in L/min. The core states them in whole Pa and m³/s; other errors read as the core's.
+fn describe(err: &LeakageError) -> String {
+    let psi = |pa: f64| pa / PSI_PA;
+    match *err {
+        LeakageError::TooFewLevels {
+            found,
+            needed,
+            min_plateau_s,
+            tolerance_pa,
+            min_pressure_pa,
+        } => format!(
+            "{found} pressure levels found; the fit needs at least {needed} (steady for {min_plateau_s} s \
+             within {:.3} MPa ({:.0} psi), above {:.3} MPa)",
+            mpa(tolerance_pa),
+            psi(tolerance_pa),
+            mpa(min_pressure_pa)
+        ),
+        LeakageError::NoPressureSpread {
+            min_pa,
+            max_pa,
+            needed_pa,
+        } => format!(
+            "the levels span {:.3} to {:.3} MPa; the fit needs a spread of at least {:.3} MPa",
+            mpa(min_pa),
+            mpa(max_pa),
+            mpa(needed_pa)
+        ),
+        LeakageError::NonPositiveFlow {
+            level,
+            pressure_pa,
+            flow_m3_s,
+        } => format!(
+            "level {level} (at {:.3} MPa, {:.0} psi) has a case-drain flow of {:.3} L/min; \
+             expected a positive flow",
+            mpa(pressure_pa),
+            psi(pressure_pa),
+            l_min(flow_m3_s)
+        ),
+        _ => err.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pressures_read_in_mpa_and_psi_and_flows_in_l_min() {
+        let flow = describe(&LeakageError::NonPositiveFlow {
+            level: 2,
+            pressure_pa: 1500.0 * PSI_PA,
+            flow_m3_s: -1e-6,
+        });
+        assert_eq!(
+            flow,
+            "level 2 (at 10.342 MPa, 1500 psi) has a case-drain flow of -0.060 L/min; expected a positive flow"
+        );
+        let levels = describe(&LeakageError::TooFewLevels {
+            found: 2,
+            needed: 3,
+            min_plateau_s: 3.0,
+            tolerance_pa: 50.0 * PSI_PA,
+            min_pressure_pa: 0.0,
+        });
+        assert_eq!(
+            levels,
+            "2 pressure levels found; the fit needs at least 3 (steady for 3 s within 0.345 MPa (50 psi), above 0.000 MPa)"
+        );
+        let spread = describe(&LeakageError::NoPressureSpread {
+            min_pa: 10.0e6,
+            max_pa: 10.05e6,
+            needed_pa: 1e5,
+        });
+        assert_eq!(
+            spread,
+            "the levels span 10.000 to 10.050 MPa; the fit needs a spread of at least 0.100 MPa"
+        );
+    }
+
+    #[test]
+    fn other_errors_read_as_the_core_words_them() {
+        let err = LeakageError::NotFinite;
+        assert_eq!(describe(&err), err.to_string());
+    }
 }

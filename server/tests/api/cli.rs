@@ -1,5 +1,5 @@
 //! The `pumpwatch` binary's command line at its edges: a reader that stops early, numbers that
-//! are not numbers, and the messages that say which flag is at fault.
+//! are not numbers, and the messages that say which flag or file is at fault.
 
 use std::io::Read;
 use std::path::Path;
@@ -294,4 +294,27 @@ fn limits_the_core_knows_are_reported_by_the_flag_not_the_config_field() {
         assert!(!stderr.contains(field), "{args:?}: {stderr}");
         assert_eq!(output.status.code(), Some(1), "{args:?}");
     }
+}
+
+#[test]
+fn a_failed_leakage_fit_names_the_file_and_speaks_mpa_and_l_min() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("levels.csv");
+    // Three levels, the second without flow: a sensor fault.
+    std::fs::write(
+        &table,
+        "Pump pressure (psi);Qcd_lpm;oil_temp_C\n1000;3;50\n1500;0;50\n2000;6;50\n",
+    )
+    .unwrap();
+
+    let output = pumpwatch(&["leakage-fit", &table.display().to_string()]);
+
+    let stderr = stderr(&output);
+    let expected = format!(
+        "{}: leakage fit: level 2 (at 10.342 MPa, 1500 psi) has a case-drain flow of 0.000 L/min; expected a positive flow",
+        table.display()
+    );
+    assert!(stderr.contains(&expected), "{stderr}");
+    assert!(!stderr.contains(" Pa)"), "{stderr}");
+    assert_eq!(output.status.code(), Some(1));
 }
