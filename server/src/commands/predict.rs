@@ -26,7 +26,7 @@ pub struct PredictArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-    /// Service limit: case-drain flow at the reference pressure, L/min (default 10.4 L/min).
+    /// Service limit: case-drain flow at the reference pressure, L/min (default 10.44 L/min).
     #[arg(
         long,
         value_name = "L/MIN",
@@ -34,7 +34,7 @@ pub struct PredictArgs {
         value_parser = positive("L/min")
     )]
     pub limit_l_min: Option<f64>,
-    /// Reference pressure of the limit, MPa (default 19.3 MPa = 2800 psi).
+    /// Reference pressure of the limit, MPa (default 19.31 MPa = 2800 psi).
     #[arg(long, value_name = "MPA", allow_negative_numbers = true, value_parser = positive("MPa"))]
     pub reference_mpa: Option<f64>,
     #[command(flatten)]
@@ -162,4 +162,31 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
         a.limit.band * 100.0
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Command;
+
+    fn help(id: &str) -> String {
+        let command = PredictArgs::augment_args(Command::new("predict"));
+        let arg = command
+            .get_arguments()
+            .find(|a| a.get_id() == id)
+            .unwrap_or_else(|| panic!("no argument {id}"));
+        arg.get_help().expect("documented").to_string()
+    }
+
+    #[test]
+    fn help_quotes_the_default_limit_as_the_output_prints_it() {
+        let limit = ServiceLimit::default();
+        let l_min = format!(
+            "default {:.2} L/min",
+            limit.case_drain_limit_m3_s * 60_000.0
+        );
+        assert!(help("limit_l_min").contains(&l_min), "{l_min}");
+        let mpa = format!("default {:.2} MPa", limit.reference_pressure_pa / 1e6);
+        assert!(help("reference_mpa").contains(&mpa), "{mpa}");
+    }
 }
