@@ -62,6 +62,7 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
 mod tests {
     use super::*;
     use anyhow::Context as _;
+    use clap::{ArgAction, CommandFactory};
     use std::io::{Error, ErrorKind, Write};
 
     /// A writer whose reader has gone.
@@ -95,5 +96,130 @@ mod tests {
         )));
         let full = anyhow::Error::from(Error::from(ErrorKind::StorageFull));
         assert!(!is_broken_pipe(&full));
+    }
+
+    /// The synopsis of a subcommand as README's command-line table writes it: required options
+    /// bare, the rest in `[…]`, a repeatable one followed by `…`, a choice of one `(a|b)`, the
+    /// possible values when clap knows them, else the value's name.
+    fn synopsis(command: &clap::Command) -> String {
+        let mut words = vec![command.get_name().to_string()];
+        let subcommands: Vec<&str> = command
+            .get_subcommands()
+            .filter(|c| !c.is_hide_set() && c.get_name() != "help")
+            .map(|c| c.get_name())
+            .collect();
+        if !subcommands.is_empty() {
+            words.push(subcommands.join("|"));
+        }
+        let choice_of_one: Vec<&clap::ArgGroup> = command
+            .get_groups()
+            .filter(|g| g.is_required_set() && !(*g).clone().is_multiple())
+            .collect();
+        let mut grouped_done = Vec::new();
+        for arg in command.get_arguments() {
+            let id = arg.get_id().as_str();
+            if id == "help" || id == "version" || arg.is_hide_set() {
+                continue;
+            }
+            if let Some(group) = choice_of_one
+                .iter()
+                .find(|g| g.get_args().any(|a| a == arg.get_id()))
+            {
+                if !grouped_done.contains(&group.get_id()) {
+                    grouped_done.push(group.get_id());
+                    let members: Vec<String> = group
+                        .get_args()
+                        .map(|a| {
+                            let member = command.get_arguments().find(|x| x.get_id() == a);
+                            one_arg(member.expect("a group member"))
+                        })
+                        .collect();
+                    words.push(format!("({})", members.join("|")));
+                }
+                continue;
+            }
+            let word = one_arg(arg);
+            let repeated = matches!(arg.get_action(), ArgAction::Append);
+            words.push(
+                match (arg.is_required_set(), arg.is_positional(), repeated) {
+                    (true, _, _) => word,
+                    (false, true, _) => format!("[{word}]"),
+                    (false, false, true) => format!("[{word}]…"),
+                    (false, false, false) => format!("[{word}]"),
+                },
+            );
+        }
+        words.join(" ")
+    }
+
+    /// `--flag VALUE`, `--flag`, or a positional's `VALUE` (`VALUE...` when it takes several).
+    fn one_arg(arg: &clap::Arg) -> String {
+        let choices: Vec<String> = arg
+            .get_possible_values()
+            .iter()
+            .filter(|v| !v.is_hide_set())
+            .map(|v| v.get_name().to_string())
+            .collect();
+        let value = if !choices.is_empty() {
+            choices.join("|")
+        } else {
+            arg.get_value_names()
+                .map(|names| {
+                    names
+                        .iter()
+                        .map(|n| n.to_string())
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                })
+                .unwrap_or_else(|| arg.get_id().as_str().to_uppercase())
+        };
+        match arg.get_long() {
+            None if arg.get_num_args().is_some_and(|n| n.max_values() > 1) => format!("{value}..."),
+            None => value,
+            Some(long) if arg.get_action().takes_values() => format!("--{long} {value}"),
+            Some(long) => format!("--{long}"),
+        }
+    }
+
+    #[test]
+    fn readme_command_table_is_the_command_line() {
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md"))
+            .expect("README.md");
+        let section = readme
+            .split("## The command line")
+            .nth(1)
+            .expect("README has a command-line section");
+        let table = section
+            .split("\n\n")
+            .find(|p| p.starts_with("| command"))
+            .expect("its table");
+        let documented: Vec<String> = table
+            .lines()
+            .skip(2)
+            .map(|row| {
+                let cell = row.trim_start_matches("| `");
+                cell[..cell.find("` |").expect("a code cell")].replace("\\|", "|")
+            })
+            .collect();
+        let mut cli = Cli::command();
+        cli.build();
+        let model = cli
+            .get_subcommands()
+            .filter(|c| !matches!(c.get_name(), "serve" | "help"));
+        let mut expected: Vec<String> = model.map(synopsis).collect();
+        // In any order (README's is by topic).
+        let mut documented = documented;
+        documented.sort();
+        expected.sort();
+        assert_eq!(
+            documented,
+            expected,
+            "README's command-line table is behind `--help`; its first column should read:\n{}",
+            expected
+                .iter()
+                .map(|e| format!("| `{}` |", e.replace('|', "\\|")))
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
     }
 }

@@ -14,10 +14,13 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
+/// The names of `Feature::ALL`, for the help.
+const FEATURES: &str = "ps-overshoot|ps-rise|phi-overshoot|phi-rise|phi-before|phi-after";
+
 #[derive(Debug, Args)]
 pub struct SensitivityArgs {
     /// Feature(s) to differentiate (repeatable; default: P_s overshoot and rise time).
-    #[arg(long)]
+    #[arg(long, value_name = FEATURES)]
     pub feature: Vec<Feature>,
     /// Use Table 2.3's 19 parameters (default: Table 2.2's 10).
     #[arg(long)]
@@ -203,4 +206,14 @@ pub fn poles(args: PolesArgs) -> anyhow::Result<()> {
     writeln!(out, "recommended test pressure: {}", study.recommended)?;
     out.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_help_names_every_feature() {
+        assert_eq!(FEATURES, Feature::ALL.map(Feature::name).join("|"));
+    }
 }

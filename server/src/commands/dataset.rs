@@ -11,16 +11,16 @@ use std::sync::atomic::AtomicBool;
 #[derive(Debug, Args)]
 pub struct DatasetArgs {
     /// Number of samples.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, value_name = "N", default_value_t = 1000)]
     pub samples: usize,
     /// Seed of the factor draws.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
     /// Factor ranges as JSON (`{"r_slope": {"min": 0.01, "max": 1.99}, …}`; default Table 4.2).
     #[arg(long, value_name = "FILE")]
     pub ranges: Option<PathBuf>,
     /// Output file: .json (native, read by `train`), .npz (NumPy, read by `train`) or .csv.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
 }
 

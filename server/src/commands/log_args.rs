@@ -30,7 +30,7 @@ pub struct LogArgs {
     #[arg(long, value_name = "HZ|none", value_parser = cutoff)]
     pub cutoff: Option<Cutoff>,
     /// Butterworth order of each filter pass.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, value_name = "N", default_value_t = 4)]
     pub filter_order: usize,
     /// Nominal pump parameters (TOML or JSON): pistons, speed, full-stroke angle, y_int.
     #[arg(long, value_name = "FILE")]

@@ -18,10 +18,10 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Args)]
 pub struct PredictArgs {
     /// The estimator (JSON from `pumpwatch train`, ideally calibrated by `pumpwatch calibrate`).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
     /// Log files.
-    #[arg(required = true)]
+    #[arg(value_name = "LOG", required = true)]
     pub logs: Vec<PathBuf>,
     /// Print JSON.
     #[arg(long)]

@@ -32,7 +32,7 @@ pub struct ReproduceArgs {
     /// Which study.
     pub study: Study,
     /// The document to update (its section for this study is replaced).
-    #[arg(long, default_value = "docs/reproduction.md")]
+    #[arg(long, value_name = "FILE", default_value = "docs/reproduction.md")]
     pub out: PathBuf,
     /// Only print; do not touch the document.
     #[arg(long)]

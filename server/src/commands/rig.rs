@@ -7,14 +7,19 @@ use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig, RigError};
 use std::path::{Path, PathBuf};
 
+/// What `--units`, `--dialect` and `--mismatch` take, for the help (the core parses them).
+const UNITS: &str = "psi|bar|mpa";
+const DIALECTS: &str = "comma|semicolon-decimal-comma|tab";
+const MISMATCHES: &str = "none|typical|harsh";
+
+/// The pump's true leakage, one way or the other.
 #[derive(Debug, Args)]
-pub struct RigArgs {
+#[group(required = true, multiple = false)]
+pub struct Leakage {
     /// The pump's true leakage conductance R_slope, m³/(s·Pa) (e.g. 1.06e-11, pump 165).
     #[arg(
         long,
         value_name = "R",
-        conflicts_with = "r_slope_factor",
-        required_unless_present = "r_slope_factor",
         allow_negative_numbers = true,
         value_parser = positive("m³/(s·Pa)")
     )]
@@ -27,14 +32,20 @@ pub struct RigArgs {
         value_parser = positive(flags::FACTOR)
     )]
     pub r_slope_factor: Option<f64>,
+}
+
+#[derive(Debug, Args)]
+pub struct RigArgs {
+    #[command(flatten)]
+    pub leakage: Leakage,
     /// Serial number written into the log.
-    #[arg(long, default_value = "RIG-0001")]
+    #[arg(long, value_name = "S", default_value = "RIG-0001")]
     pub serial: String,
     /// Seed of every random draw.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
     /// Rising load steps (each followed by a falling one).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, value_name = "K", default_value_t = 5)]
     pub steps: usize,
     /// Sample rate, Hz.
     #[arg(
@@ -57,20 +68,20 @@ pub struct RigArgs {
         value_parser = positive("s")
     )]
     pub half_period: f64,
-    /// Pressure unit written: psi, bar or mpa.
-    #[arg(long, default_value = "psi")]
+    /// Pressure unit written.
+    #[arg(long, value_name = UNITS, default_value = "psi")]
     pub units: PressureUnit,
-    /// CSV dialect: comma, semicolon-decimal-comma or tab.
-    #[arg(long, default_value = "comma")]
+    /// CSV dialect: `,` between fields; `;` between fields and `,` in numbers; or tabs.
+    #[arg(long, value_name = DIALECTS, default_value = "comma")]
     pub dialect: DaqDialect,
-    /// Distance of the rig's pump and instruments from the model: none, typical or harsh.
-    #[arg(long, default_value = "typical")]
+    /// Distance of the rig's pump and instruments from the model.
+    #[arg(long, value_name = MISMATCHES, default_value = "typical")]
     pub mismatch: Mismatch,
     /// Parameter file of the nominal pump (TOML or JSON).
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Where to write the log; the truth goes beside it as `<stem>.truth.json`.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
 }
 
@@ -86,7 +97,7 @@ pub fn truth_path(log: &Path) -> PathBuf {
 
 pub fn run(args: RigArgs) -> anyhow::Result<()> {
     // The rig config's fields that come from flags.
-    let r_slope_flag = if args.r_slope.is_some() {
+    let r_slope_flag = if args.leakage.r_slope.is_some() {
         "--r-slope"
     } else {
         "--r-slope-factor"
@@ -98,7 +109,7 @@ pub fn run(args: RigArgs) -> anyhow::Result<()> {
         ("duration_s", "--duration"),
         ("half_period_s", "--half-period"),
     ];
-    let factor = match (args.r_slope, args.r_slope_factor) {
+    let factor = match (args.leakage.r_slope, args.leakage.r_slope_factor) {
         (Some(r), _) => r / R_SLOPE_MEDIAN_M3_S_PA,
         (None, Some(f)) => f,
         (None, None) => anyhow::bail!("give --r-slope or --r-slope-factor"),
@@ -148,4 +159,22 @@ pub fn run(args: RigArgs) -> anyhow::Result<()> {
         t.mismatch
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_choices_the_help_names_are_what_the_core_reads() {
+        for name in UNITS.split('|') {
+            assert!(name.parse::<PressureUnit>().is_ok(), "{name}");
+        }
+        for name in DIALECTS.split('|') {
+            assert!(name.parse::<DaqDialect>().is_ok(), "{name}");
+        }
+        for name in MISMATCHES.split('|') {
+            assert!(name.parse::<Mismatch>().is_ok(), "{name}");
+        }
+    }
 }

@@ -28,13 +28,13 @@ pub struct SimulateArgs {
     )]
     pub t_end: f64,
     /// Uniform output points over [0, t_end].
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, value_name = "N", default_value_t = 300)]
     pub points: usize,
     /// Output format.
     #[arg(long, value_enum, default_value = "csv")]
     pub format: Format,
-    /// Integration method (bdf, tr-bdf2, esdirk34, radau5).
-    #[arg(long, default_value = "bdf")]
+    /// Integration method.
+    #[arg(long, value_name = METHODS, default_value = "bdf")]
     pub method: Method,
     /// Relative tolerance of the integrator.
     #[arg(
@@ -45,6 +45,9 @@ pub struct SimulateArgs {
     )]
     pub rtol: f64,
 }
+
+/// The names of `Method::ALL`, for the help.
+const METHODS: &str = "bdf|tr-bdf2|esdirk34|radau5";
 
 /// What `--rtol` takes, for its error.
 pub const RTOL: &str = "a relative tolerance, e.g. 1e-6";
@@ -98,4 +101,15 @@ fn write_csv(out: &mut impl Write, transient: &Transient) -> std::io::Result<()>
         writeln!(out, "{}", cells.join(","))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_help_names_every_method() {
+        let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        assert_eq!(METHODS, names.join("|"));
+    }
 }

@@ -13,7 +13,7 @@ use std::sync::atomic::AtomicBool;
 #[derive(Debug, Args)]
 pub struct TrainArgs {
     /// Dataset file (.json or .npz from `pumpwatch dataset`).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub dataset: PathBuf,
     /// Signals to use, comma-separated: ps, pcp, phi.
     #[arg(long, default_value = "ps,pcp,phi")]
@@ -22,16 +22,16 @@ pub struct TrainArgs {
     #[arg(long)]
     pub freq: bool,
     /// Folds of the cross-validation.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, value_name = "K", default_value_t = 10)]
     pub folds: usize,
     /// Largest number of components tried.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, value_name = "N", default_value_t = 100)]
     pub max_pcs: usize,
     /// Noise augmentation as JSON (fields of NoiseConfig; `default` for MODEL.md's defaults).
     #[arg(long, value_name = "FILE|default")]
     pub noise: Option<String>,
     /// Where to write the estimator (JSON).
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
 }
 
