@@ -1791,4 +1791,33 @@ fn parse_speed_of_a_60_s_10_khz_log() {
             (4 * 8 * 600_000) as f64 / 1e6
         );
     }
+    // The same log with ISO date-time stamps (`2026-12-13 18:00:00.0001`) for the time.
+    let text = String::from_utf8(bytes).unwrap();
+    let mut stamped = String::with_capacity(text.len() * 3 / 2);
+    stamped.push_str("Timestamp,Ps [psi],Pcp [psi],Swash [deg]\n");
+    for (i, line) in text.lines().skip(1).enumerate() {
+        let tenths_ms = i as u64;
+        let s = 64_800 + tenths_ms / 10_000;
+        let rest = line.split_once(',').map_or("", |(_, r)| r);
+        stamped.push_str(&format!(
+            "2026-12-13 {:02}:{:02}:{:02}.{:04},{rest}\n",
+            s / 3600,
+            (s / 60) % 60,
+            s % 60,
+            tenths_ms % 10_000
+        ));
+    }
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let start = std::time::Instant::now();
+        let log = read_log("speed.csv", stamped.as_bytes(), &ReadOptions::default()).unwrap();
+        best = best.min(start.elapsed().as_secs_f64());
+        assert!((log.sample_rate_hz - 10_000.0).abs() < 1e-6);
+    }
+    println!(
+        "with date-time stamps: {} MB, best of 5 {:.1} ms ({:.0} MB/s)",
+        stamped.len() / 1_000_000,
+        best * 1e3,
+        stamped.len() as f64 / best / 1e6
+    );
 }
