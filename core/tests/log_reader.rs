@@ -1180,9 +1180,9 @@ fn a_file_without_a_header_takes_its_time_column_by_index() {
         ..opts()
     };
     let (m, _) = rejected(text.as_bytes(), &options);
-    assert!(
-        m.starts_with("pump165.csv: no time column and no sample rate"),
-        "{m}"
+    assert_eq!(
+        m,
+        "pump165.csv: no time column and no sample rate; expected a time column (in a file without a header, by index: \"time_column\": {\"column\": {\"column\": 0, \"unit\": \"s\"}}), a preamble line like \"Sample rate: 10000 Hz\", or a sample rate in the options"
     );
 }
 

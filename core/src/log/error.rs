@@ -174,10 +174,18 @@ pub enum LogErrorKind {
     NeedsScaling { unit: Unit, channel: Channel },
     /// No time column and no sample rate anywhere.
     #[error(
-        "no time column and no sample rate; expected a time column (e.g. \"Time [s]\"), \
-         a preamble line like \"Sample rate: 10000 Hz\", or a sample rate in the options"
+        "no time column and no sample rate; expected a time column ({}), a preamble line like \
+         \"Sample rate: 10000 Hz\", or a sample rate in the options",
+        if *.headerless {
+            "in a file without a header, by index: \"time_column\": {\"column\": {\"column\": 0, \"unit\": \"s\"}}"
+        } else {
+            "e.g. \"Time [s]\""
+        }
     )]
-    NoSampleRate,
+    NoSampleRate {
+        /// The file has no header, so a time column must be given by index.
+        headerless: bool,
+    },
     /// A sample rate that is not a positive, finite frequency.
     #[error(
         "sample rate {} is not usable; expected a positive frequency such as \"10 kHz\" \
@@ -482,7 +490,7 @@ mod tests {
             e.to_string(),
             "a.csv:12:3 (column \"Ps [psi]\"): expected a number with a decimal point, found \"abc\""
         );
-        let e = LogError::new("a.csv", LogErrorKind::NoSampleRate);
+        let e = LogError::new("a.csv", LogErrorKind::NoSampleRate { headerless: false });
         assert!(e.to_string().starts_with("a.csv: no time column"));
         let e = LogError::new("a.csv", LogErrorKind::Empty).at_column(0, "t");
         assert!(e.to_string().starts_with("a.csv (column 1 \"t\"): "));

@@ -69,7 +69,11 @@ pub(crate) fn time_base(
                     ));
                     r
                 }
-                _ => return Err(err(LogErrorKind::NoSampleRate)),
+                _ => {
+                    return Err(err(LogErrorKind::NoSampleRate {
+                        headerless: sniffed.dialect.headerless,
+                    }));
+                }
             },
         };
         return Ok(Timed {
