@@ -183,6 +183,13 @@ pub enum AssessmentError {
         found: usize,
         reasons: Vec<String>,
     },
+    /// The shaft speed is not a positive finite number.
+    #[error("{file}: the shaft speed from {from} is {rpm} rev/min; expected a positive speed")]
+    BadSpeed {
+        file: String,
+        from: &'static str,
+        rpm: f64,
+    },
     /// The service limit is not usable.
     #[error("service limit field `{field}` {reason}")]
     BadLimit { field: &'static str, reason: String },
@@ -228,10 +235,18 @@ pub fn analyse(
         .map(|(_, v)| welch_spectrum(v, fs, segment))
         .collect();
 
-    let frequencies = if let Some(rpm) = config.speed_rpm {
+    let given_speed = config
+        .speed_rpm
+        .map(|rpm| ("the analysis options", rpm))
+        .or_else(|| {
+            let median_rev_s = log.get(Channel::Speed).and_then(median)?;
+            Some(("the log's speed channel (median)", median_rev_s * 60.0))
+        });
+    let frequencies = if let Some((from, rpm)) = given_speed {
+        if !(rpm.is_finite() && rpm > 0.0) {
+            return Err(AssessmentError::BadSpeed { file, from, rpm });
+        }
         PumpFrequencies::from_speed_rpm(rpm, params.n_pistons)
-    } else if let Some(speed) = log.get(Channel::Speed).and_then(median) {
-        PumpFrequencies::from_speed_rpm(speed * 60.0, params.n_pistons)
     } else {
         let band = (60.0, (0.45 * fs).min(2000.0));
         PumpFrequencies::from_spectrum(&raw_spectra[0], params.n_pistons, band, 10.0).unwrap_or(
@@ -386,7 +401,7 @@ pub struct ServiceLimit {
     /// Pump pressure at which the limit is stated, Pa (2800 psi, the top level of the
     /// Appendix C.1 leakage test).
     pub reference_pressure_pa: f64,
-    /// Largest acceptable case-drain flow at that pressure, m³/s (10.4 L/min: pump 167 of
+    /// Largest acceptable case-drain flow at that pressure, m³/s (10.44 L/min: pump 167 of
     /// Table C.1, classified "at service limit", with the median intercept).
     pub case_drain_limit_m3_s: f64,
     /// Relative half-width of the "at" band, – (±10 %).
@@ -709,6 +724,37 @@ mod tests {
             negative[1].to_string(),
             "the leakage factor -0.070 lies outside the 0.01–1.99 the estimator was trained on: \
              it is an extrapolation"
+        );
+    }
+
+    #[test]
+    fn a_speed_that_is_not_positive_is_an_error_naming_where_it_came_from() {
+        let mut text = String::from("t [s],Ps [MPa],Pcp [MPa],Swash [deg],Speed [rpm]\n");
+        for i in 0..1000 {
+            text.push_str(&format!("{:.3},10,6,9,0\n", f64::from(i) / 1000.0));
+        }
+        let log =
+            crate::log::read_log("stopped.csv", text.as_bytes(), &Default::default()).unwrap();
+        let params = PumpParams::default();
+        let err = analyse(&log, &params, &Grid::default(), &AnalysisConfig::default()).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "stopped.csv: the shaft speed from the log's speed channel (median) is 0 rev/min; expected a positive speed"
+        );
+        let config = AnalysisConfig {
+            speed_rpm: Some(f64::NAN),
+            ..Default::default()
+        };
+        let err = analyse(&log, &params, &Grid::default(), &config).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                AssessmentError::BadSpeed {
+                    from: "the analysis options",
+                    ..
+                }
+            ),
+            "{err}"
         );
     }
 

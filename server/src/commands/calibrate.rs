@@ -2,6 +2,7 @@
 //! (the CV interval covers simulated noise only, not model mismatch) and write it back.
 
 use super::predict::read_estimator;
+use super::rig::MISMATCHES;
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::estimator::LogCalibration;
@@ -14,22 +15,22 @@ use std::sync::atomic::AtomicBool;
 #[derive(Debug, Args)]
 pub struct CalibrateArgs {
     /// The estimator to calibrate.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
     /// Where to write the calibrated estimator.
-    #[arg(long)]
+    #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
-    /// Rig logs to calibrate on.
-    #[arg(long, default_value_t = 40)]
+    /// Rig logs to calibrate on (at least ⌈level / (1 − level)⌉: 9 at 0.9).
+    #[arg(long, value_name = "N", default_value_t = 40)]
     pub logs: usize,
     /// Their mismatch level: none, typical or harsh.
-    #[arg(long, default_value = "typical")]
+    #[arg(long, value_name = MISMATCHES, default_value = "typical")]
     pub mismatch: Mismatch,
     /// Seed of the first log (keep them apart from the logs you score on).
-    #[arg(long, default_value_t = 20_000)]
+    #[arg(long, value_name = "N", default_value_t = 20_000)]
     pub seed: u64,
-    /// Nominal coverage of the interval.
-    #[arg(long, default_value_t = 0.9)]
+    /// Nominal coverage of the interval, between 0 and 1.
+    #[arg(long, value_name = "LEVEL", default_value_t = 0.9)]
     pub level: f64,
 }
 

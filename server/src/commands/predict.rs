@@ -161,6 +161,9 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
         a.limit.reference_pressure_pa / 1e6,
         a.limit.band * 100.0
     )?;
+    for warning in &a.warnings {
+        writeln!(out, "  warning: {warning}")?;
+    }
     Ok(())
 }
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 /// What `--units`, `--dialect` and `--mismatch` take, for the help (the core parses them).
 const UNITS: &str = "psi|bar|mpa";
 const DIALECTS: &str = "comma|semicolon-decimal-comma|tab";
-const MISMATCHES: &str = "none|typical|harsh";
+pub(super) const MISMATCHES: &str = "none|typical|harsh";
 
 /// The pump's true leakage, one way or the other.
 #[derive(Debug, Args)]
