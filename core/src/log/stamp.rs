@@ -430,10 +430,10 @@ impl Clock {
                         }
                         o == DateOrder::Dmy
                     }
+                    Decided::Open if raw.first == 0 || raw.second == 0 => {
+                        return Err(StampError::Invalid("day or month 0".into()));
+                    }
                     Decided::Open if self.current.is_none() => {
-                        if raw.first == 0 || raw.second == 0 {
-                            return Err(StampError::Invalid("day or month 0".into()));
-                        }
                         // Both readings are dates; the rows that follow must share it.
                         self.current = Some((raw, 0));
                         return Ok(0);
@@ -667,6 +667,10 @@ mod tests {
             run(&["03/04/2026 23:59:59", "03/05/2026 00:00:00"], None),
             Err((1, StampError::Ambiguous))
         );
+        assert_eq!(
+            run(&["03/04/2026 23:59:59", "00/05/2026 00:00:00"], None),
+            Err((1, StampError::Invalid("day or month 0".into())))
+        );
         // The options decide it.
         let got = run(
             &["03/04/2026 23:59:59", "04/04/2026 00:00:00"],
@@ -711,6 +715,7 @@ mod tests {
             ("2026-12-13 10:60:00", "minute 60"),
             ("2026-12-13 10:00:60", "second 60"),
             ("13/14/2026 10:00:00", "neither 13 nor 14 is a month"),
+            ("00/05/2026 10:00:00", "day or month 0"),
             ("12/13/2026 0:00:00 AM", "hour 0 with AM/PM (expected 1–12)"),
             ("2026-12-13T10:00:00+24:00", "zone offset 24:00"),
         ] {
