@@ -233,6 +233,15 @@ impl Feature {
         }
     }
 
+    /// The unit of its value.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Feature::PsOvershoot | Feature::PhiOvershoot => "%",
+            Feature::PsRise | Feature::PhiRise => "s",
+            Feature::PhiBefore | Feature::PhiAfter => "rad",
+        }
+    }
+
     /// Command-line name.
     pub fn name(self) -> &'static str {
         match self {
@@ -309,7 +318,7 @@ impl SensitivitySetup {
 pub struct SensitivityRow {
     /// The parameter.
     pub parameter: Parameter,
-    /// Its nominal value (SI).
+    /// Its nominal value, SI (the parameter's unit in MODEL.md's Table A.1).
     pub nominal: f64,
     /// Relative sensitivity per feature, in the order of [`SensitivityTable::features`].
     pub sensitivity: Vec<f64>,
@@ -320,8 +329,10 @@ pub struct SensitivityRow {
 pub struct SensitivityTable {
     /// Features (columns).
     pub features: Vec<Feature>,
-    /// Base feature values.
+    /// Base feature values, each in its feature's unit (`units`).
     pub base: Vec<f64>,
+    /// The unit of each base value: `%`, `s` or `rad` ([`Feature::unit`]).
+    pub units: Vec<String>,
     /// Relative step used.
     pub relative_step: f64,
     /// One row per parameter.
@@ -396,6 +407,7 @@ pub fn sensitivity_table(
         .collect::<Result<Vec<_>, _>>()?;
     Ok(SensitivityTable {
         features: features.to_vec(),
+        units: features.iter().map(|f| f.unit().to_string()).collect(),
         base,
         relative_step: d,
         rows,
@@ -558,10 +570,10 @@ pub struct PoleMerit {
     /// Load pressure, Pa.
     pub p_load_pa: f64,
     /// |Δλ_dominant| per unit Y_rslope, 1/s.
-    pub per_leakage: f64,
+    pub leakage_travel_per_s: f64,
     /// |Δλ_dominant| per unit Y_bps, 1/s.
-    pub per_beta_ps: f64,
-    /// per_leakage / per_beta_ps.
+    pub beta_ps_travel_per_s: f64,
+    /// leakage_travel_per_s / beta_ps_travel_per_s.
     pub ratio: f64,
 }
 
@@ -637,14 +649,17 @@ pub fn pole_study(
                 dominant(locus.poles.last().expect("factors")),
             );
             let span = locus.factors.last().expect("factors") - locus.factors[0];
-            ((last.re - first.re).powi(2) + (last.im.abs() - first.im.abs()).powi(2)).sqrt() / span
+            ((last.re_per_s - first.re_per_s).powi(2)
+                + (last.im_rad_s.abs() - first.im_rad_s.abs()).powi(2))
+            .sqrt()
+                / span
         };
         let (pl, pb) = (travel(&l), travel(&b));
         merit.push(PoleMerit {
             name: point.name.clone(),
             p_load_pa: point.p_load_pa,
-            per_leakage: pl,
-            per_beta_ps: pb,
+            leakage_travel_per_s: pl,
+            beta_ps_travel_per_s: pb,
             ratio: pl / pb,
         });
         leakage.push(l);

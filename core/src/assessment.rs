@@ -86,8 +86,8 @@ pub struct ChannelSpectra {
     pub raw: Spectrum,
     /// Of the filtered signal.
     pub filtered: Spectrum,
-    /// The strongest lines of the raw signal above 5 Hz, `(Hz, amplitude)`.
-    pub peaks: Vec<(f64, f64)>,
+    /// The strongest lines of the raw signal above 5 Hz (amplitudes in `unit`).
+    pub peaks: Vec<crate::signal::Peak>,
 }
 
 /// Frequencies to mark on the spectra, Hz.
@@ -665,7 +665,7 @@ pub fn assess(
             .steps
             .iter()
             .filter(|s| s.is_usable())
-            .map(|s| s.levels.after)
+            .map(|s| s.levels.after_pa)
             .collect::<Vec<_>>(),
     )
     .unwrap_or(f64::NAN);

@@ -8,9 +8,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Pole {
     /// Real part, 1/s.
-    pub re: f64,
+    pub re_per_s: f64,
     /// Imaginary part, rad/s.
-    pub im: f64,
+    pub im_rad_s: f64,
 }
 
 /// The Jacobian `∂f/∂x` at `x` as a matrix.
@@ -31,9 +31,16 @@ pub fn poles(model: &PumpModel, x: &State) -> Vec<Pole> {
     let mut p: Vec<Pole> = balanced
         .complex_eigenvalues()
         .iter()
-        .map(|c| Pole { re: c.re, im: c.im })
+        .map(|c| Pole {
+            re_per_s: c.re,
+            im_rad_s: c.im,
+        })
         .collect();
-    p.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+    p.sort_by(|a, b| {
+        b.re_per_s
+            .total_cmp(&a.re_per_s)
+            .then(b.im_rad_s.total_cmp(&a.im_rad_s))
+    });
     p
 }
 
@@ -49,10 +56,10 @@ mod tests {
         let ss = steady_state(&model).unwrap();
         let p = poles(&model, &ss.state);
         assert_eq!(p.len(), N_STATES);
-        assert!(p.iter().all(|p| p.re < 0.0), "{p:?}");
+        assert!(p.iter().all(|p| p.re_per_s < 0.0), "{p:?}");
         // MODEL.md's independent implementation: dominant pair −22 ± 36j 1/s.
         assert!(
-            (p[0].re + 22.0).abs() < 2.0 && (p[0].im.abs() - 36.0).abs() < 3.0,
+            (p[0].re_per_s + 22.0).abs() < 2.0 && (p[0].im_rad_s.abs() - 36.0).abs() < 3.0,
             "{:?}",
             p[0]
         );

@@ -298,8 +298,8 @@ pub fn simulate_onset_aligned(
     let mut stats = solver.integrate(&model_after, &before.state, t0, &probe_t, &mut probe)?;
     let ps_probe: Vec<f64> = probe.iter().map(|x| x[P_S]).collect();
     let levels = crate::steps::Levels {
-        before: before.state[P_S],
-        after: after.state[P_S],
+        before_pa: before.state[P_S],
+        after_pa: after.state[P_S],
     };
     let onset = crate::steps::onset_time_s(&ps_probe, t0, ONSET_PROBE_SPACING_S, levels, fraction)
         .ok_or(SimulationError::NoOnset {

@@ -283,16 +283,27 @@ pub fn welch_spectrum(x: &[f64], sample_rate_hz: f64, segment_len: usize) -> Spe
     Spectrum { freq_hz, amplitude }
 }
 
+/// A line of a spectrum.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Peak {
+    /// Its frequency, Hz.
+    pub freq_hz: f64,
+    /// Its amplitude, in the signal's unit.
+    pub amplitude: f64,
+}
+
 impl Spectrum {
-    /// The `count` largest local maxima at or above `min_hz`, strongest first, as
-    /// `(frequency Hz, amplitude)`.
-    pub fn peaks(&self, min_hz: f64, count: usize) -> Vec<(f64, f64)> {
+    /// The `count` largest local maxima at or above `min_hz`, strongest first.
+    pub fn peaks(&self, min_hz: f64, count: usize) -> Vec<Peak> {
         let a = &self.amplitude;
-        let mut peaks: Vec<(f64, f64)> = (1..a.len().saturating_sub(1))
+        let mut peaks: Vec<Peak> = (1..a.len().saturating_sub(1))
             .filter(|&k| self.freq_hz[k] >= min_hz && a[k] > a[k - 1] && a[k] >= a[k + 1])
-            .map(|k| (self.freq_hz[k], a[k]))
+            .map(|k| Peak {
+                freq_hz: self.freq_hz[k],
+                amplitude: a[k],
+            })
             .collect();
-        peaks.sort_by(|p, q| q.1.total_cmp(&p.1));
+        peaks.sort_by(|p, q| q.amplitude.total_cmp(&p.amplitude));
         peaks.truncate(count);
         peaks
     }
@@ -559,7 +570,10 @@ mod tests {
             .collect();
         let s = welch_spectrum(&x, fs, 10_000);
         assert_eq!(s.amplitude.len(), 5001);
-        let (f, a) = s.peaks(100.0, 1)[0];
+        let Peak {
+            freq_hz: f,
+            amplitude: a,
+        } = s.peaks(100.0, 1)[0];
         assert_eq!(f, 270.0);
         // Welch segments straddling the step leak a little power into every bin.
         assert!((a - 0.1e6).abs() < 0.01e6, "{a}");
@@ -577,6 +591,6 @@ mod tests {
         assert!(PumpFrequencies::from_spectrum(&flat, 9, (10.0, 90.0), 10.0).is_none());
         let d = s.decimated(500);
         assert!(d.amplitude.len() <= 500);
-        assert_eq!(d.peaks(100.0, 1)[0].0, 270.0);
+        assert_eq!(d.peaks(100.0, 1)[0].freq_hz, 270.0);
     }
 }

@@ -26,19 +26,19 @@ pub const DEFAULT_ONSET_FRACTION: f64 = 0.1;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Levels {
     /// Level before the step, Pa.
-    pub before: f64,
+    pub before_pa: f64,
     /// Level after the step, Pa.
-    pub after: f64,
+    pub after_pa: f64,
 }
 
 impl Levels {
     /// `after − before`, Pa (negative for a falling step).
     pub fn height(&self) -> f64 {
-        self.after - self.before
+        self.after_pa - self.before_pa
     }
 
     fn at(&self, fraction: f64) -> f64 {
-        self.before + fraction * self.height()
+        self.before_pa + fraction * self.height()
     }
 }
 
@@ -395,8 +395,8 @@ pub fn detect_steps(
                 direction,
                 onset_s: t_cross,
                 levels: Levels {
-                    before: f64::NAN,
-                    after: f64::NAN,
+                    before_pa: f64::NAN,
+                    after_pa: f64::NAN,
                 },
                 window_start_s: t_cross - pre_s,
                 window_end_s: t_cross - pre_s + window_s,
@@ -441,13 +441,16 @@ pub fn detect_steps(
                     t_cross + window_s - pre_s - settle_s,
                     t_cross + window_s - pre_s,
                 ))
-                .map(|(before, after)| Levels { before, after });
+                .map(|(before_pa, after_pa)| Levels {
+                    before_pa,
+                    after_pa,
+                });
             let onset = rough.and_then(|levels| find_onset(levels, prev_s.max(t_cross - window_s)));
             let refined = onset.and_then(|(t0, rough)| {
                 let levels = Levels {
-                    before: level_before(t0 - pre_s, t0 - 0.005).unwrap_or(rough.before),
-                    after: level_after(t0 - pre_s + window_s - settle_s, t0 - pre_s + window_s)
-                        .unwrap_or(rough.after),
+                    before_pa: level_before(t0 - pre_s, t0 - 0.005).unwrap_or(rough.before_pa),
+                    after_pa: level_after(t0 - pre_s + window_s - settle_s, t0 - pre_s + window_s)
+                        .unwrap_or(rough.after_pa),
                 };
                 find_onset(levels, prev_s.max(t0 - pre_s))
             });

@@ -112,15 +112,15 @@ fn dominant_poles_move_more_per_unit_leakage_at_ic5_than_at_ic1() {
     for m in &study.merit {
         println!(
             "{}: {:.2} 1/s per unit Y_rslope, {:.2} per unit Y_bps, ratio {:.2}",
-            m.name, m.per_leakage, m.per_beta_ps, m.ratio
+            m.name, m.leakage_travel_per_s, m.beta_ps_travel_per_s, m.ratio
         );
     }
     let (ic1, ic5) = (&study.merit[0], &study.merit[4]);
     assert!(
-        ic5.per_leakage > ic1.per_leakage,
+        ic5.leakage_travel_per_s > ic1.leakage_travel_per_s,
         "IC5 {} vs IC1 {}",
-        ic5.per_leakage,
-        ic1.per_leakage
+        ic5.leakage_travel_per_s,
+        ic1.leakage_travel_per_s
     );
     println!("recommended: {}", study.recommended);
 }

@@ -33,8 +33,8 @@ fn aligned_window_equals_a_step_time_window_shifted_by_the_onset_delay() {
     let grid = test.grid_s();
     let dt = grid[1] - grid[0];
     let levels = Levels {
-        before: aligned.before.state[6],
-        after: aligned.after.state[6],
+        before_pa: aligned.before.state[6],
+        after_pa: aligned.after.state[6],
     };
     let t_on = onset_time_s(&aligned.ps_pa, 0.0, dt, levels, DEFAULT_ONSET_FRACTION).unwrap();
     // Linear interpolation on the 1.34 ms grid places it within a fraction of a sample.
@@ -153,8 +153,14 @@ fn steps_are_found_and_judged() {
         ]
     );
     let usable = &found[2];
-    assert!((usable.levels.before - 3.5e6).abs() < 0.03e6, "{usable:?}");
-    assert!((usable.levels.after - 15.5e6).abs() < 0.03e6, "{usable:?}");
+    assert!(
+        (usable.levels.before_pa - 3.5e6).abs() < 0.03e6,
+        "{usable:?}"
+    );
+    assert!(
+        (usable.levels.after_pa - 15.5e6).abs() < 0.03e6,
+        "{usable:?}"
+    );
 }
 
 /// The step at 1 s seen with the swash angle at its stop (0.3 rad) from 1.01 s for `contact_s`.

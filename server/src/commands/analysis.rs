@@ -180,10 +180,10 @@ pub fn poles(args: PolesArgs) -> anyhow::Result<()> {
                 writeln!(
                     out,
                     "  {label} {f:<5} {:>9.1} ± {:>8.1}j   next {:>9.1} ± {:>8.1}j",
-                    p[0].re,
-                    p[0].im.abs(),
-                    p[2].re,
-                    p[2].im.abs()
+                    p[0].re_per_s,
+                    p[0].im_rad_s.abs(),
+                    p[2].re_per_s,
+                    p[2].im_rad_s.abs()
                 )?;
             }
         }
@@ -198,8 +198,8 @@ pub fn poles(args: PolesArgs) -> anyhow::Result<()> {
             "  {:<5} P_L {:>6.2} MPa  {:>7.2} 1/s per Y_rslope  {:>7.2} 1/s per Y_bps  ratio {:.2}",
             m.name,
             m.p_load_pa / 1e6,
-            m.per_leakage,
-            m.per_beta_ps,
+            m.leakage_travel_per_s,
+            m.beta_ps_travel_per_s,
             m.ratio
         )?;
     }

@@ -98,7 +98,7 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
         let peaks: Vec<String> = s
             .peaks
             .iter()
-            .map(|(hz, a)| format!("{hz:.1} Hz {:.4} {unit}", a * scale))
+            .map(|p| format!("{:.1} Hz {:.4} {unit}", p.freq_hz, p.amplitude * scale))
             .collect();
         writeln!(out, "  {:<4} {}", s.channel.name(), peaks.join(", "))?;
     }
@@ -115,8 +115,8 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             s.number,
             format!("{:?}", s.direction).to_lowercase(),
             s.onset_s,
-            s.levels.before / 1e6,
-            s.levels.after / 1e6,
+            s.levels.before_pa / 1e6,
+            s.levels.after_pa / 1e6,
             s.window_start_s,
             s.window_end_s,
             match s.rejection {

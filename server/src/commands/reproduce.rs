@@ -173,12 +173,12 @@ fn model_tables() -> anyhow::Result<String> {
     let after = steady_state(&after_model)?;
     let pole_text: Vec<String> = poles(&after_model, &after.state)
         .iter()
-        .filter(|p| p.im >= 0.0)
+        .filter(|p| p.im_rad_s >= 0.0)
         .map(|p| {
-            if p.im > 0.0 {
-                format!("{:.0} ± {:.0}j", p.re, p.im)
+            if p.im_rad_s > 0.0 {
+                format!("{:.0} ± {:.0}j", p.re_per_s, p.im_rad_s)
             } else {
-                format!("{:.0}", p.re)
+                format!("{:.0}", p.re_per_s)
             }
         })
         .collect();
@@ -682,8 +682,8 @@ fn analysis_tables() -> anyhow::Result<String> {
             "| {} | {:.2} | {:.2} | {:.2} | {:.2} |",
             m.name,
             m.p_load_pa / 1e6,
-            m.per_leakage,
-            m.per_beta_ps,
+            m.leakage_travel_per_s,
+            m.beta_ps_travel_per_s,
             m.ratio
         )?;
     }
