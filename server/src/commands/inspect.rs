@@ -49,7 +49,10 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
         "{}: {} samples at {} Hz ({:.3} s)",
         log.source,
         log.len(),
-        log.sample_rate_hz,
+        // Rates from stamps carry rounding noise (10000.000000001943): three decimals at most.
+        format!("{:.3}", log.sample_rate_hz)
+            .trim_end_matches('0')
+            .trim_end_matches('.'),
         log.duration_s()
     )?;
     for (k, v) in &log.metadata {

@@ -14,8 +14,9 @@ pub struct LogArgs {
     /// Sample rate, Hz, for logs without a time column (overrides the preamble).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true, value_parser = positive("Hz"))]
     pub rate: Option<f64>,
-    /// Column mapping: a JSON list of {"column": name or 0-based index, "channel": ps|pcp|phi|…,
-    /// "unit": …, "scale": {…}} (see docs/logs.md).
+    /// How to read the log (see docs/logs.md): a JSON list of column mappings {"column": name
+    /// or 0-based index, "channel": ps|pcp|phi|…, "unit": …, "scale": {…}}, or a JSON object of
+    /// read options ("mapping", "time_column", "date_order", "sample_rate_hz", …).
     #[arg(long, value_name = "FILE")]
     pub mapping: Option<PathBuf>,
     /// Shaft speed, rev/min (default: the log's speed channel, else the ripple line).
@@ -60,22 +61,33 @@ impl LogArgs {
 
     /// Read one log requiring `required` channels.
     pub fn read(&self, path: &Path, required: Vec<Channel>) -> anyhow::Result<Log> {
-        let mapping: Vec<ColumnMapping> = match &self.mapping {
+        let mut options = match &self.mapping {
             Some(m) => {
                 let text = std::fs::read_to_string(m)
                     .with_context(|| format!("cannot read {}", m.display()))?;
-                serde_json::from_str(&text)
-                    .with_context(|| format!("{}: column mapping", m.display()))?
+                read_options(&text).with_context(|| format!("{}", m.display()))?
             }
-            None => Vec::new(),
+            None => ReadOptions::default(),
         };
-        let options = ReadOptions {
-            sample_rate_hz: self.rate,
-            mapping,
-            required,
-            ..ReadOptions::default()
-        };
+        // The command knows which channels it needs; `--rate` overrides the file's rate.
+        options.required = required;
+        options.sample_rate_hz = self.rate.or(options.sample_rate_hz);
         read_file(path, &options)
+    }
+}
+
+/// `--mapping`'s file: a list of column mappings, or an object of read options.
+fn read_options(text: &str) -> anyhow::Result<ReadOptions> {
+    if text.trim_start().starts_with('[') {
+        let mapping: Vec<ColumnMapping> =
+            serde_json::from_str(text).context("not a list of column mappings")?;
+        Ok(ReadOptions {
+            mapping,
+            ..ReadOptions::default()
+        })
+    } else {
+        serde_json::from_str(text)
+            .context("neither a list of column mappings nor an object of read options")
     }
 }
 
@@ -107,6 +119,29 @@ pub fn read_file(path: &Path, options: &ReadOptions) -> anyhow::Result<Log> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_mapping_file_is_a_list_or_the_read_options() {
+        let list = read_options(r#"[{"column": 1, "channel": "ps", "unit": "psi"}]"#).unwrap();
+        assert_eq!(list.mapping.len(), 1);
+        assert_eq!(list.time_column, ReadOptions::default().time_column);
+        let object = read_options(
+            r#"{"time_column": {"column": {"column": 0, "unit": "s"}}, "date_order": "dmy",
+                "mapping": [{"column": 1, "channel": "ps", "unit": "bar"}]}"#,
+        )
+        .unwrap();
+        assert_eq!(object.mapping.len(), 1);
+        assert_ne!(object.time_column, ReadOptions::default().time_column);
+        assert!(object.date_order.is_some());
+        let err = format!(
+            "{:#}",
+            read_options(r#"{"time_colum": "ignore"}"#).unwrap_err()
+        );
+        assert!(
+            err.starts_with("neither a list of column mappings nor an object of read options: unknown field `time_colum`"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn cutoff_is_a_frequency_or_none() {

@@ -318,3 +318,54 @@ fn a_failed_leakage_fit_names_the_file_and_speaks_mpa_and_l_min() {
     assert!(!stderr.contains(" Pa)"), "{stderr}");
     assert_eq!(output.status.code(), Some(1));
 }
+
+/// A file without a header, its time as European date-time stamps through midnight, read by
+/// `inspect` with `--mapping` holding the read options (time column and mappings by index).
+#[test]
+fn inspect_reads_a_headerless_stamped_log_with_read_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("bench7.csv");
+    let mut text = String::new();
+    for i in 0..8_000u32 {
+        // 1 kHz from 23:59:58.000; Ps steps from 3 to 15 MPa (435 → 2176 psi) at 1 s.
+        let ms = 58_000 + i;
+        let (day, s) = if ms >= 60_000 {
+            (14, ms - 60_000)
+        } else {
+            (13, ms)
+        };
+        let minute = if day == 13 { "23:59" } else { "00:00" };
+        let ps = if i < 1000 { "435,1" } else { "2175,6" };
+        text.push_str(&format!(
+            "{day}.12.2026 {minute}:{:02},{:03};{ps};900,0;9,0\n",
+            s / 1000,
+            s % 1000
+        ));
+    }
+    std::fs::write(&log, text).unwrap();
+    let options = dir.path().join("bench7.json");
+    std::fs::write(
+        &options,
+        r#"{"time_column": {"column": {"column": 0}},
+            "mapping": [{"column": 1, "channel": "ps", "unit": "psi"},
+                        {"column": 2, "channel": "pcp", "unit": "psi"},
+                        {"column": 3, "channel": "phi", "unit": "deg"}]}"#,
+    )
+    .unwrap();
+    let output = pumpwatch(&[
+        "inspect",
+        log.to_str().unwrap(),
+        "--mapping",
+        options.to_str().unwrap(),
+        "--speed-rpm",
+        "1740",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let first = stdout.lines().next().unwrap();
+    assert!(
+        first.ends_with("bench7.csv: 8000 samples at 1000 Hz (8.000 s)"),
+        "{first}"
+    );
+    assert!(stdout.contains("\"column 2\""), "{stdout}");
+}
