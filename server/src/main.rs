@@ -38,7 +38,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of our output has gone (`pumpwatch … | head`): nothing is wrong, and no one
         // is left to tell. The usual Unix tools end quietly here too.
-        Err(err) if is_broken_pipe(&err) => ExitCode::SUCCESS,
+        Err(err) if commands::output::is_broken_pipe(&err) => ExitCode::SUCCESS,
         Err(err) => {
             // As `main() -> anyhow::Result<()>` printed it: the message and its causes.
             eprintln!("Error: {err:?}");
@@ -47,56 +47,10 @@ fn main() -> ExitCode {
     }
 }
 
-/// Did writing to a closed pipe cause `err`?
-fn is_broken_pipe(err: &anyhow::Error) -> bool {
-    err.chain().any(|cause| {
-        let kind = cause
-            .downcast_ref::<std::io::Error>()
-            .map(std::io::Error::kind)
-            .or_else(|| cause.downcast_ref::<serde_json::Error>()?.io_error_kind());
-        kind == Some(std::io::ErrorKind::BrokenPipe)
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use anyhow::Context as _;
     use clap::{ArgAction, CommandFactory};
-    use std::io::{Error, ErrorKind, Write};
-
-    /// A writer whose reader has gone.
-    struct ClosedPipe;
-
-    impl Write for ClosedPipe {
-        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
-            Err(Error::from(ErrorKind::BrokenPipe))
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            Ok(())
-        }
-    }
-
-    #[test]
-    fn a_broken_pipe_is_recognised_through_context_and_serde_json() {
-        let direct = anyhow::Error::from(Error::from(ErrorKind::BrokenPipe));
-        assert!(is_broken_pipe(&direct));
-        let wrapped = Err::<(), _>(Error::from(ErrorKind::BrokenPipe))
-            .context("writing the table")
-            .unwrap_err();
-        assert!(is_broken_pipe(&wrapped));
-        let json = serde_json::to_writer(ClosedPipe, &[1.0, 2.0]).unwrap_err();
-        assert!(is_broken_pipe(&anyhow::Error::from(json)));
-    }
-
-    #[test]
-    fn other_errors_are_not_a_broken_pipe() {
-        assert!(!is_broken_pipe(&anyhow::anyhow!(
-            "--rate: must be positive"
-        )));
-        let full = anyhow::Error::from(Error::from(ErrorKind::StorageFull));
-        assert!(!is_broken_pipe(&full));
-    }
 
     /// The synopsis of a subcommand as README's command-line table writes it: required options
     /// bare, the rest in `[…]`, a repeatable one followed by `…`, a choice of one `(a|b)`, the

@@ -13,7 +13,7 @@ mod flags;
 mod inspect;
 mod leakage_fit;
 mod log_args;
-mod output;
+pub mod output;
 mod params_file;
 mod predict;
 mod reproduce;

@@ -24,9 +24,21 @@ pub fn write_json(out: &mut impl Write, value: &impl Serialize) -> std::io::Resu
     writeln!(out)
 }
 
+/// Did writing to a closed pipe cause `err`? (`main` ends quietly then.)
+pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
+    err.chain().any(|cause| {
+        let kind = cause
+            .downcast_ref::<std::io::Error>()
+            .map(std::io::Error::kind)
+            .or_else(|| cause.downcast_ref::<serde_json::Error>()?.io_error_kind());
+        kind == Some(std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use anyhow::Context as _;
     use std::io::{Error, ErrorKind};
 
     /// A writer whose reader has gone.
@@ -52,5 +64,26 @@ mod tests {
         let mut out = Vec::new();
         write_json(&mut out, &serde_json::json!({"a_s": 1})).unwrap();
         assert_eq!(String::from_utf8(out).unwrap(), "{\n  \"a_s\": 1\n}\n");
+    }
+
+    #[test]
+    fn a_broken_pipe_is_recognised_through_context_and_serde_json() {
+        let direct = anyhow::Error::from(Error::from(ErrorKind::BrokenPipe));
+        assert!(is_broken_pipe(&direct));
+        let wrapped = Err::<(), _>(Error::from(ErrorKind::BrokenPipe))
+            .context("writing the table")
+            .unwrap_err();
+        assert!(is_broken_pipe(&wrapped));
+        let json = serde_json::to_writer(ClosedPipe, &[1.0, 2.0]).unwrap_err();
+        assert!(is_broken_pipe(&anyhow::Error::from(json)));
+    }
+
+    #[test]
+    fn other_errors_are_not_a_broken_pipe() {
+        assert!(!is_broken_pipe(&anyhow::anyhow!(
+            "--rate: must be positive"
+        )));
+        let full = anyhow::Error::from(Error::from(ErrorKind::StorageFull));
+        assert!(!is_broken_pipe(&full));
     }
 }
