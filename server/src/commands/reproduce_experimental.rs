@@ -63,8 +63,9 @@ fn thesis_pumps() -> [f64; 3] {
     [1.06e-11, 8.75e-12, 1.33e-12].map(|r| r / R_SLOPE_MEDIAN_M3_S_PA)
 }
 
-/// Estimate − truth on one log of each thesis pump (seeds 30000–30002), under `config`.
-fn pump_errors(est: &Estimator, config: &TrialConfig) -> Vec<String> {
+/// Estimate − truth on one log of each thesis pump (seeds 30000–30002), under `config`, as the
+/// table's three cells (`+0.012 | –0.034 | –`).
+fn pump_errors(est: &Estimator, config: &TrialConfig) -> String {
     thesis_pumps()
         .into_iter()
         .enumerate()
@@ -79,7 +80,8 @@ fn pump_errors(est: &Estimator, config: &TrialConfig) -> Vec<String> {
                 .estimate
                 .map_or("–".into(), |e| format!("{:+.3}", e - y))
         })
-        .collect()
+        .collect::<Vec<String>>()
+        .join(" | ")
 }
 
 /// The RMSE cell, saying how many logs gave no estimate.
@@ -149,12 +151,9 @@ pub fn tables() -> anyhow::Result<String> {
         let per_pump = pump_errors(&all, &config);
         writeln!(
             md,
-            "| {name} | {} | {:+.3} | {} | {} | {} |",
+            "| {name} | {} | {:+.3} | {per_pump} |",
             rmse_cell(&r),
-            r.bias,
-            per_pump[0],
-            per_pump[1],
-            per_pump[2]
+            r.bias
         )?;
     }
 
@@ -260,13 +259,10 @@ pub fn tables() -> anyhow::Result<String> {
         let per_pump = pump_errors(&est, &config);
         writeln!(
             md,
-            "| {:.1} → {:.1} MPa | {} | {} | {} | {} |",
+            "| {:.1} → {:.1} MPa | {} | {per_pump} |",
             lo / 1e6,
             hi / 1e6,
-            rmse_cell(&r),
-            per_pump[0],
-            per_pump[1],
-            per_pump[2]
+            rmse_cell(&r)
         )?;
     }
     writeln!(
