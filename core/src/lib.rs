@@ -28,6 +28,7 @@
 //! | [`assessment`] | a log's filter, spectra, steps, and the test's leakage estimate (feature `solver`) |
 //! | [`estimator`] | PCA + correlation-ranked regression, CV, intervals, the artifact |
 //! | [`reproduction`] | the thesis's numbers next to the model's (feature `solver`) |
+//! | [`fleet`] | one pump's health from its estimates: status, Theil–Sen trend, projected limit times |
 
 #[cfg(feature = "solver")]
 pub mod analysis;
@@ -38,6 +39,7 @@ pub mod dataset;
 #[cfg(feature = "solver")]
 pub mod estimator;
 pub mod features;
+pub mod fleet;
 pub mod grid;
 pub mod leakage;
 pub mod linear;

@@ -594,3 +594,84 @@ mod tests {
         assert_eq!(d.peaks(100.0, 1)[0].freq_hz, 270.0);
     }
 }
+
+/// A signal reduced for plotting: per bucket of equal time span, its first time, smallest and
+/// largest value (so spikes and ripple envelopes survive decimation).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MinMaxBuckets {
+    /// Start of each bucket, s.
+    pub t_s: Vec<f64>,
+    /// Smallest value in each bucket, in the signal's unit.
+    pub min: Vec<f64>,
+    /// Largest value in each bucket.
+    pub max: Vec<f64>,
+}
+
+/// Samples `first..last` (indices into a signal sampled at `sample_rate_hz` from t = 0) reduced
+/// to at most `buckets` min/max buckets; with `buckets` at least the sample count every sample
+/// is its own bucket (min = max).
+///
+/// # Panics
+/// If `first > last` or `last > x.len()`.
+pub fn min_max_buckets(
+    x: &[f64],
+    sample_rate_hz: f64,
+    first: usize,
+    last: usize,
+    buckets: usize,
+) -> MinMaxBuckets {
+    assert!(first <= last && last <= x.len(), "bad sample range");
+    let n = last - first;
+    let buckets = buckets.max(1).min(n.max(1));
+    let mut out = MinMaxBuckets {
+        t_s: Vec::with_capacity(buckets),
+        min: Vec::with_capacity(buckets),
+        max: Vec::with_capacity(buckets),
+    };
+    if n == 0 {
+        return out;
+    }
+    for b in 0..buckets {
+        let lo = first + b * n / buckets;
+        let hi = first + (b + 1) * n / buckets;
+        if hi <= lo {
+            continue;
+        }
+        let (mn, mx) = x[lo..hi]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &v| (a.min(v), c.max(v)));
+        out.t_s.push(lo as f64 / sample_rate_hz);
+        out.min.push(mn);
+        out.max.push(mx);
+    }
+    out
+}
+
+#[cfg(test)]
+mod min_max_tests {
+    use super::*;
+
+    #[test]
+    fn buckets_keep_the_extremes() {
+        let mut x: Vec<f64> = (0..1000).map(|i| (i as f64 * 0.01).sin()).collect();
+        x[437] = 50.0;
+        x[801] = -50.0;
+        let b = min_max_buckets(&x, 100.0, 0, 1000, 10);
+        assert_eq!(b.t_s.len(), 10);
+        assert_eq!(b.t_s[4], 4.0);
+        assert_eq!(b.max[4], 50.0);
+        assert_eq!(b.min[8], -50.0);
+        let whole = b.max.iter().cloned().fold(f64::MIN, f64::max);
+        assert_eq!(whole, 50.0);
+    }
+
+    #[test]
+    fn few_samples_are_their_own_buckets() {
+        let x = [1.0, 3.0, 2.0];
+        let b = min_max_buckets(&x, 10.0, 1, 3, 100);
+        assert_eq!(b.t_s, vec![0.1, 0.2]);
+        assert_eq!(b.min, vec![3.0, 2.0]);
+        assert_eq!(b.max, b.min);
+        assert!(min_max_buckets(&x, 10.0, 2, 2, 5).t_s.is_empty());
+    }
+}

@@ -1,4 +1,4 @@
-//! Settings for `pumpwatch serve`, read from the command line.
+//! Settings for `pumpwatch serve`: each flag also from a `PUMPWATCH_…` environment variable.
 
 use std::{net::SocketAddr, path::PathBuf};
 
@@ -6,14 +6,55 @@ use std::{net::SocketAddr, path::PathBuf};
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {
     /// Address to listen on (port 0 picks a free port).
-    #[arg(long, default_value = "127.0.0.1:8080")]
+    #[arg(long, env = "PUMPWATCH_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
 
-    /// SQLite database URL; the file is created, and migrated, at start.
-    #[arg(long, default_value = "sqlite:pumpwatch.db")]
+    /// SQLite database URL; the file (and its folder) is created, and migrated, at start.
+    #[arg(long, env = "PUMPWATCH_DATABASE", default_value = "sqlite:pumpwatch.db")]
     pub database: String,
 
     /// Folder served at `/`: `index.html`, `style.css` and the frontend bundle in `pkg/`.
-    #[arg(long, default_value = "static")]
+    #[arg(long, env = "PUMPWATCH_STATIC_DIR", default_value = "static")]
     pub static_dir: PathBuf,
+
+    /// Largest request body, bytes (an uploaded log and its form): larger ones get 413.
+    #[arg(long, env = "PUMPWATCH_MAX_UPLOAD_BYTES", value_name = "BYTES", default_value_t = 64 << 20)]
+    pub max_upload_bytes: usize,
+
+    /// Job workers in this process (0: none, the queue waits for another process). Each runs
+    /// one job at a time; model runs never outnumber the cores whatever this is.
+    #[arg(long, env = "PUMPWATCH_WORKERS", value_name = "N", default_value_t = 2)]
+    pub workers: usize,
+
+    /// Longest a request may take, seconds, before it is answered 503 (SSE streams excepted).
+    #[arg(long, env = "PUMPWATCH_REQUEST_TIMEOUT", value_name = "SECONDS", default_value_t = 60)]
+    pub request_timeout_s: u64,
+
+    /// Most unfinished (queued or running) jobs one user may have: more get 429.
+    #[arg(long, env = "PUMPWATCH_MAX_JOBS_PER_USER", value_name = "N", default_value_t = 200)]
+    pub max_jobs_per_user: i64,
+
+    /// How long a job's lease lasts without a heartbeat, seconds: a job whose process died is
+    /// taken up again this long after its last heartbeat.
+    #[arg(long, env = "PUMPWATCH_JOB_LEASE", value_name = "SECONDS", default_value_t = 30)]
+    pub job_lease_s: u64,
+
+    /// Lifetime of a browser session, hours.
+    #[arg(long, env = "PUMPWATCH_SESSION_HOURS", value_name = "HOURS", default_value_t = 12)]
+    pub session_hours: u64,
+
+    /// Name of the admin account made on first start (an empty database).
+    #[arg(long, env = "PUMPWATCH_ADMIN_USER", value_name = "NAME", default_value = "admin")]
+    pub admin_user: String,
+
+    /// Password of that account (from the environment: flags show in `ps`). Without it a
+    /// password is generated and printed once to the log.
+    #[arg(long, env = "PUMPWATCH_ADMIN_PASSWORD", value_name = "PASSWORD", hide_env_values = true)]
+    pub admin_password: Option<String>,
+
+    /// On an empty database, seed a demo fleet (pump type, a dozen pumps at three sites with
+    /// 6–18 months of rig tests, a trained and calibrated estimator, one account per role, their
+    /// passwords printed at start) through the job queue.
+    #[arg(long, env = "PUMPWATCH_DEMO")]
+    pub demo: bool,
 }

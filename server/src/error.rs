@@ -9,6 +9,9 @@
 //!   [`crate::routes::extract::JsonObject`] as `BadBody` (not JSON, wrong content type) or
 //!   `BodyShape` (JSON of the wrong shape, with the JSON path as `field`).
 //! - `sqlx::Error` stays inside [`crate::db`] and becomes `ApiError::Database` through `?`.
+//! - A log the reader rejects becomes `ApiError::Log` (422 with the line, column and column name).
+//! - Who may do what is decided by the extractors in [`crate::auth`]: `Unauthenticated` (401) and
+//!   `Forbidden` (403).
 //! - `anyhow::Error` is for startup and the command line; in a handler it means "our bug" (a
 //!   panicked blocking task, a value that failed to serialise) and becomes `ApiError::Internal`.
 
@@ -46,6 +49,41 @@ pub enum ApiError {
     #[error("not found")]
     NotFound,
 
+    /// No such resource (404): `what` names it (`pump 12`).
+    #[error("{what} not found")]
+    Missing { what: String },
+
+    /// No valid session cookie or bearer token (401).
+    #[error("{0}")]
+    Unauthenticated(String),
+
+    /// Authenticated, but the role may not do this (403).
+    #[error("{0}")]
+    Forbidden(String),
+
+    /// The request conflicts with what is stored, e.g. a serial already taken (409).
+    #[error("{message}")]
+    Conflict { field: Option<String>, message: String },
+
+    /// An uploaded log the reader rejected (422), located in the file.
+    #[error("{0}")]
+    Log(pumpwatch_core::log::LogError),
+
+    /// The body is larger than the upload limit (413).
+    #[error("the body is larger than the {limit_bytes}-byte limit")]
+    TooLarge { limit_bytes: usize },
+
+    /// Too many requests of one kind: login attempts, queued jobs (429).
+    #[error("{message}")]
+    TooMany {
+        message: String,
+        retry_after_s: Option<u64>,
+    },
+
+    /// The request took longer than the server's request timeout (503).
+    #[error("the request took longer than {0} s")]
+    Timeout(u64),
+
     /// The store failed (500, logged).
     #[error(transparent)]
     Database(#[from] sqlx::Error),
@@ -70,14 +108,21 @@ impl ApiError {
                 StatusCode::UNPROCESSABLE_ENTITY
             }
             Self::BadBody { status, .. } => *status,
-            Self::NotFound => StatusCode::NOT_FOUND,
+            Self::NotFound | Self::Missing { .. } => StatusCode::NOT_FOUND,
+            Self::Unauthenticated(_) => StatusCode::UNAUTHORIZED,
+            Self::Forbidden(_) => StatusCode::FORBIDDEN,
+            Self::Conflict { .. } => StatusCode::CONFLICT,
+            Self::Log(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            Self::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
+            Self::TooMany { .. } => StatusCode::TOO_MANY_REQUESTS,
+            Self::Timeout(_) => StatusCode::SERVICE_UNAVAILABLE,
             Self::Database(_) | Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
 }
 
 /// The problem+json body.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Default, Serialize, utoipa::ToSchema)]
 pub struct Problem {
     #[serde(rename = "type")]
     pub kind: &'static str,
@@ -88,11 +133,27 @@ pub struct Problem {
     /// The offending request field, when one is to blame.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub field: Option<String>,
+    /// For a rejected log: the 1-based line of the file.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub line: Option<usize>,
+    /// For a rejected log: the 1-based column (field) number.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub column: Option<usize>,
+    /// For a rejected log: the column's header as written.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub column_name: Option<String>,
 }
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let status = self.status();
+        let mut retry_after = None;
+        let mut problem = Problem {
+            kind: "about:blank",
+            status: status.as_u16(),
+            ..Problem::default()
+        };
+        let message = self.to_string();
         let (title, detail, field) = match self {
             Self::Validation { field, message } => ("Invalid request", Some(message), Some(field)),
             Self::BadBody { message, .. } => ("Malformed request body", Some(message), None),
@@ -101,6 +162,25 @@ impl IntoResponse for ApiError {
             }
             Self::Simulation(message) => ("Simulation failed", Some(message), None),
             Self::NotFound => ("Not found", None, None),
+            Self::Missing { .. } => ("Not found", Some(message), None),
+            Self::Unauthenticated(message) => ("Unauthenticated", Some(message), None),
+            Self::Forbidden(message) => ("Forbidden", Some(message), None),
+            Self::Conflict { field, message } => ("Conflict", Some(message), field),
+            Self::Log(err) => {
+                problem.line = err.line;
+                problem.column = err.column;
+                problem.column_name = err.column_name.clone();
+                ("The log could not be read", Some(message), None)
+            }
+            Self::TooLarge { .. } => ("Payload too large", Some(message), None),
+            Self::TooMany {
+                message,
+                retry_after_s,
+            } => {
+                retry_after = retry_after_s;
+                ("Too many requests", Some(message), None)
+            }
+            Self::Timeout(_) => ("Request timed out", Some(message), None),
             Self::Database(err) => {
                 tracing::error!(error = %err, "database error");
                 ("Internal server error", None, None)
@@ -110,18 +190,41 @@ impl IntoResponse for ApiError {
                 ("Internal server error", None, None)
             }
         };
-        let problem = Problem {
-            kind: "about:blank",
-            title,
-            status: status.as_u16(),
-            detail,
-            field,
-        };
-        (
+        problem.title = title;
+        problem.detail = detail;
+        problem.field = field;
+        let mut response = (
             status,
             [(header::CONTENT_TYPE, "application/problem+json")],
             Json(problem),
         )
-            .into_response()
+            .into_response();
+        if let Some(seconds) = retry_after {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, seconds.into());
+        }
+        response
+    }
+}
+
+impl ApiError {
+    /// A 404 naming what is missing (`pump 12`).
+    pub fn missing(what: impl Into<String>) -> Self {
+        Self::Missing { what: what.into() }
+    }
+
+    /// A 409 naming the field at fault.
+    pub fn conflict(field: &str, message: impl Into<String>) -> Self {
+        Self::Conflict {
+            field: Some(field.to_owned()),
+            message: message.into(),
+        }
+    }
+}
+
+impl From<pumpwatch_core::log::LogError> for ApiError {
+    fn from(err: pumpwatch_core::log::LogError) -> Self {
+        Self::Log(err)
     }
 }

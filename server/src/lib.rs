@@ -1,11 +1,29 @@
-//! PumpWatch's service: the HTTP API, the SQLite store and the command line around `pumpwatch-core`.
+//! PumpWatch's service: the HTTP API, the SQLite store, the job queue and the command line
+//! around `pumpwatch-core`.
 //!
 //! `pumpwatch serve` goes through [`startup::serve`]; the model subcommands live in [`commands`].
+//!
+//! | module | room |
+//! |---|---|
+//! | [`routes`] | one module per resource, the router, the access matrix, OpenAPI |
+//! | [`auth`] | passwords, sessions, tokens, the role extractors, the login limit |
+//! | [`db`] | one module of named queries per table |
+//! | [`jobs`] | one module per job kind behind one trait, and the workers |
+//! | [`pipeline`] | stored rows to the core's inputs: parameters, limits, estimators, logs |
+//! | [`fleet`] | keeping each pump's health current |
+//! | [`demo`] | the demo fleet of `serve --demo` |
+//! | [`domain`] | values parsed at the edge: roles, serials, instants |
 
+pub mod auth;
 pub mod commands;
 pub mod config;
 pub mod db;
+pub mod demo;
+pub mod domain;
 pub mod error;
+pub mod fleet;
+pub mod jobs;
+pub mod pipeline;
 pub mod routes;
 pub mod startup;
 pub mod state;

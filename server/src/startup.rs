@@ -1,9 +1,14 @@
-//! Building the router and running the server.
+//! Building the router and running the server: the database, the first admin, the job workers,
+//! the demo fleet, and a graceful shutdown.
+
+use std::{net::SocketAddr, sync::Arc, sync::atomic::Ordering, time::Duration};
 
 use anyhow::Context as _;
 use axum::{
-    Router,
-    routing::{get, post},
+    Extension, Router,
+    extract::{DefaultBodyLimit, Request, State},
+    middleware::{self, Next},
+    response::{IntoResponse, Response},
 };
 use tokio::net::TcpListener;
 use tower_http::{
@@ -11,48 +16,129 @@ use tower_http::{
     trace::TraceLayer,
 };
 
-use crate::{config::ServeArgs, db, routes, state::AppState};
+use crate::{
+    auth::{password, secret},
+    config::ServeArgs,
+    db, demo,
+    domain::Role,
+    error::ApiError,
+    jobs::runner,
+    routes::{self, openapi},
+    state::{AppState, Settings},
+};
 
 /// The whole HTTP surface: the API, `/healthz`, and the frontend for every other path
 /// (unknown paths get `index.html`, so client-side routes survive a reload).
 pub fn app(state: AppState) -> Router {
+    let (router, mut doc) = routes::api().split_for_parts();
+    openapi::annotate(&mut doc);
+    let doc = serde_json::to_value(&doc).expect("the OpenAPI document serialises");
     let index = ServeFile::new(state.static_dir.join("index.html"));
     let frontend = ServeDir::new(&state.static_dir).fallback(index);
-    let api = Router::new()
-        .route("/simulate", post(routes::simulate::simulate))
-        .fallback(routes::api_not_found);
-    Router::new()
-        .route("/healthz", get(routes::health::healthz))
-        .nest("/api", api)
+    router
+        .layer(Extension(openapi::Document(Arc::new(doc))))
+        .layer(DefaultBodyLimit::max(state.settings.max_upload_bytes))
+        .layer(middleware::from_fn_with_state(state.clone(), request_timeout))
         .fallback_service(frontend)
         .layer(TraceLayer::new_for_http())
         .with_state(state)
 }
 
-/// Serve `app(state)` on `listener` until Ctrl-C or SIGTERM.
-pub async fn run(listener: TcpListener, state: AppState) -> std::io::Result<()> {
-    axum::serve(listener, app(state))
-        .with_graceful_shutdown(shutdown_signal())
-        .await
+/// Answer 503 (problem+json) when a request takes longer than the timeout; event streams are
+/// meant to last and are left alone.
+async fn request_timeout(State(state): State<AppState>, request: Request, next: Next) -> Response {
+    if request.uri().path().ends_with("/events") {
+        return next.run(request).await;
+    }
+    let limit = state.settings.request_timeout;
+    match tokio::time::timeout(limit, next.run(request)).await {
+        Ok(response) => response,
+        Err(_) => ApiError::Timeout(limit.as_secs()).into_response(),
+    }
 }
 
-/// `pumpwatch serve`: open and migrate the database, bind, serve.
+/// Serve `app(state)` on `listener` until Ctrl-C or SIGTERM.
+pub async fn run(listener: TcpListener, state: AppState) -> std::io::Result<()> {
+    axum::serve(
+        listener,
+        app(state).into_make_service_with_connect_info::<SocketAddr>(),
+    )
+    .with_graceful_shutdown(shutdown_signal())
+    .await
+}
+
+/// The first account on an empty database: `admin_user` with `admin_password`, or a generated
+/// password printed once to the log.
+pub async fn bootstrap_admin(
+    pool: &sqlx::SqlitePool,
+    admin_user: &str,
+    admin_password: Option<&str>,
+) -> anyhow::Result<()> {
+    if db::users::count(pool).await? > 0 {
+        return Ok(());
+    }
+    let (password, generated) = match admin_password {
+        Some(p) => {
+            password::check_new(p)
+                .map_err(|m| anyhow::anyhow!("PUMPWATCH_ADMIN_PASSWORD {m}"))?;
+            (p.to_owned(), false)
+        }
+        None => (secret::new_password(), true),
+    };
+    let hash = password::hash(&password)?;
+    db::users::insert(pool, admin_user, Role::Admin, &hash).await?;
+    if generated {
+        tracing::warn!(
+            "created the admin account {admin_user:?} with the generated password {password} \
+             (shown once: sign in and change it, or set PUMPWATCH_ADMIN_PASSWORD on a new database)"
+        );
+    } else {
+        tracing::info!("created the admin account {admin_user:?} (password from PUMPWATCH_ADMIN_PASSWORD)");
+    }
+    Ok(())
+}
+
+/// `pumpwatch serve`: open and migrate the database, make the first admin, start the workers
+/// (and the demo), bind, serve; at SIGINT/SIGTERM stop taking requests, let running jobs reach
+/// a safe point (they park as queued), and end.
 pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
-    let db = db::connect(&args.database)
+    let pool = db::connect(&args.database)
         .await
         .with_context(|| format!("opening the database {}", args.database))?;
+    bootstrap_admin(&pool, &args.admin_user, args.admin_password.as_deref()).await?;
     if !args.static_dir.join("index.html").is_file() {
         tracing::warn!(
             "no {}/index.html: the page will 404; `cargo xtask frontend` builds the bundle",
             args.static_dir.display()
         );
     }
+    let state = AppState::with_settings(pool, args.static_dir.clone(), Settings::from(&args));
+    let mut workers = runner::spawn_workers(&state, args.workers);
     let listener = TcpListener::bind(args.addr)
         .await
         .with_context(|| format!("binding {}", args.addr))?;
     let addr = listener.local_addr()?;
+    if args.demo {
+        let demo_state = state.clone();
+        tokio::spawn(async move {
+            if let Err(err) = demo::seed(&demo_state).await {
+                tracing::error!(error = ?err, "seeding the demo fleet failed");
+            }
+        });
+    }
     tracing::info!("listening on http://{addr}");
-    run(listener, AppState::new(db, args.static_dir)).await?;
+    run(listener, state.clone()).await?;
+    tracing::info!("stopping: running jobs park at their next safe point");
+    state.shutting_down.store(true, Ordering::SeqCst);
+    state.job_queued.notify_waiters();
+    let drained = tokio::time::timeout(Duration::from_secs(30), async {
+        while workers.join_next().await.is_some() {}
+    })
+    .await;
+    if drained.is_err() {
+        tracing::warn!("jobs did not stop within 30 s; their leases will expire");
+    }
+    state.db.close().await;
     tracing::info!("stopped");
     Ok(())
 }

@@ -1,14 +1,58 @@
-//! The application state shared by every handler.
+//! The application state shared by every handler and job.
 
-use std::{ops::Deref, path::PathBuf, sync::Arc, thread};
+use std::{
+    collections::HashMap,
+    ops::Deref,
+    path::PathBuf,
+    sync::{Arc, Mutex, atomic::AtomicBool},
+    thread,
+    time::Duration,
+};
 
 use axum::extract::FromRef;
+use pumpwatch_core::estimator::Estimator;
 use sqlx::SqlitePool;
-use tokio::sync::Semaphore;
+use tokio::sync::{Notify, Semaphore};
+
+use crate::{auth::rate_limit::LoginLimiter, config::ServeArgs};
 
 /// Cheap to clone: one `Arc` around everything the handlers share.
 #[derive(Debug, Clone)]
 pub struct AppState(pub Arc<App>);
+
+/// Limits and lifetimes, from [`ServeArgs`].
+#[derive(Debug, Clone)]
+pub struct Settings {
+    pub max_upload_bytes: usize,
+    pub request_timeout: Duration,
+    pub max_jobs_per_user: i64,
+    pub job_lease: Duration,
+    pub session_lifetime: Duration,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            max_upload_bytes: 64 << 20,
+            request_timeout: Duration::from_secs(60),
+            max_jobs_per_user: 200,
+            job_lease: Duration::from_secs(30),
+            session_lifetime: Duration::from_secs(12 * 3600),
+        }
+    }
+}
+
+impl From<&ServeArgs> for Settings {
+    fn from(args: &ServeArgs) -> Self {
+        Self {
+            max_upload_bytes: args.max_upload_bytes,
+            request_timeout: Duration::from_secs(args.request_timeout_s.max(1)),
+            max_jobs_per_user: args.max_jobs_per_user,
+            job_lease: Duration::from_secs(args.job_lease_s.max(1)),
+            session_lifetime: Duration::from_secs(args.session_hours.max(1) * 3600),
+        }
+    }
+}
 
 /// What the service holds for its lifetime.
 #[derive(Debug)]
@@ -19,15 +63,39 @@ pub struct App {
     pub static_dir: PathBuf,
     /// One permit per core: model runs on the blocking pool never outnumber the cores.
     pub cpu: Semaphore,
+    pub settings: Settings,
+    pub login_limiter: LoginLimiter,
+    /// Wakes idle job workers when a job is queued.
+    pub job_queued: Notify,
+    /// Raised at shutdown: workers stop claiming, running jobs park themselves as queued.
+    pub shutting_down: AtomicBool,
+    /// This process's name on the leases it takes (`pid…-random`).
+    pub worker_id: String,
+    /// Estimator artifacts parsed so far, by id (they never change once stored).
+    pub estimators: Mutex<HashMap<i64, Arc<Estimator>>>,
 }
 
 impl AppState {
     pub fn new(db: SqlitePool, static_dir: PathBuf) -> Self {
+        Self::with_settings(db, static_dir, Settings::default())
+    }
+
+    pub fn with_settings(db: SqlitePool, static_dir: PathBuf, settings: Settings) -> Self {
         let cores = thread::available_parallelism().map_or(1, |n| n.get());
         Self(Arc::new(App {
             db,
             static_dir,
             cpu: Semaphore::new(cores),
+            settings,
+            login_limiter: LoginLimiter::new(5, Duration::from_secs(15 * 60)),
+            job_queued: Notify::new(),
+            shutting_down: AtomicBool::new(false),
+            worker_id: format!(
+                "pid{}-{}",
+                std::process::id(),
+                crate::auth::secret::random_hex(4)
+            ),
+            estimators: Mutex::new(HashMap::new()),
         }))
     }
 }

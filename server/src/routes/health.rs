@@ -4,7 +4,7 @@ use axum::{Json, extract::State, http::StatusCode};
 use serde::Serialize;
 use sqlx::SqlitePool;
 
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, utoipa::ToSchema)]
 pub struct Health {
     /// `ok`, or `unavailable` when a dependency fails.
     pub status: &'static str,
@@ -14,6 +14,9 @@ pub struct Health {
     pub database: &'static str,
 }
 
+/// Is the process up, and can it reach its database?
+#[utoipa::path(get, path = "/healthz", tag = "service",
+    responses((status = 200, body = Health), (status = 503, body = Health)))]
 pub async fn healthz(State(db): State<SqlitePool>) -> (StatusCode, Json<Health>) {
     let version = env!("CARGO_PKG_VERSION");
     match sqlx::query("SELECT 1").execute(&db).await {

@@ -12,6 +12,7 @@ use pumpwatch_core::{
 use serde::{Deserialize, Serialize};
 
 use crate::{
+    auth::{Authorized, View},
     db::simulations::{self, NewSimulation},
     error::ApiError,
     routes::extract::{JsonObject, object},
@@ -26,11 +27,12 @@ pub const MAX_T_END_S: f64 = 5.0;
 pub const MAX_FACTOR: f64 = 10.0;
 
 /// The request body (a JSON object, read by [`JsonObject`]); every member is optional.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulateRequest {
     /// Multiplicative factors on the default parameters (1 = nominal; missing members are 1).
     #[serde(default, deserialize_with = "object")]
+    #[schema(value_type = Object)]
     pub factors: Factors,
     /// Number of output points on the uniform grid.
     #[serde(default = "default_points")]
@@ -116,15 +118,21 @@ fn simulation_error(err: SimulationError) -> ApiError {
 }
 
 /// The transient, and the id under which the run was recorded.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, utoipa::ToSchema)]
 pub struct SimulateResponse {
     pub id: i64,
+    /// The signals (`t_s`, `ps_pa`, `pcp_pa`, `phi_rad`, …, SI) and the solver statistics.
     #[serde(flatten)]
+    #[schema(value_type = Object)]
     pub transient: Transient,
 }
 
+/// One step-test transient of the pump model with the given factors; the run is recorded.
+#[utoipa::path(post, path = "/simulate", tag = "model", request_body = SimulateRequest,
+    responses((status = 200, body = SimulateResponse), (status = "4XX", body = crate::error::Problem)))]
 pub async fn simulate(
     State(state): State<AppState>,
+    _: Authorized<View>,
     JsonObject(request): JsonObject<SimulateRequest>,
 ) -> Result<Json<SimulateResponse>, ApiError> {
     let spec = request.to_spec()?;

@@ -1,0 +1,96 @@
+//! `assessments`: an estimator's verdict on a test; the newest per test counts.
+
+use sqlx::{SqliteExecutor, SqlitePool};
+
+#[derive(Debug, Clone)]
+pub struct AssessmentRow {
+    pub id: i64,
+    pub test_id: i64,
+    pub estimator_id: i64,
+    pub leakage_factor: f64,
+    pub leakage_lower: f64,
+    pub leakage_upper: f64,
+    pub r_slope_m3_s_pa: f64,
+    pub case_drain_ref_m3_s: f64,
+    pub result_json: String,
+    pub job_id: Option<i64>,
+    pub created_at: String,
+}
+
+#[derive(Debug)]
+pub struct NewAssessment<'a> {
+    pub test_id: i64,
+    pub estimator_id: i64,
+    pub leakage_factor: f64,
+    pub leakage_lower: f64,
+    pub leakage_upper: f64,
+    pub r_slope_m3_s_pa: f64,
+    pub case_drain_ref_m3_s: f64,
+    pub result_json: &'a str,
+    pub job_id: Option<i64>,
+}
+
+pub async fn insert(db: impl SqliteExecutor<'_>, a: &NewAssessment<'_>) -> Result<i64, sqlx::Error> {
+    let done = sqlx::query!(
+        "INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
+             leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+        a.test_id,
+        a.estimator_id,
+        a.leakage_factor,
+        a.leakage_lower,
+        a.leakage_upper,
+        a.r_slope_m3_s_pa,
+        a.case_drain_ref_m3_s,
+        a.result_json,
+        a.job_id
+    )
+    .execute(db)
+    .await?;
+    Ok(done.last_insert_rowid())
+}
+
+/// Every assessment of a test, newest first.
+pub async fn list_for_test(pool: &SqlitePool, test_id: i64) -> Result<Vec<AssessmentRow>, sqlx::Error> {
+    sqlx::query_as!(
+        AssessmentRow,
+        "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
+                r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
+         FROM assessments WHERE test_id = ?1 ORDER BY id DESC",
+        test_id
+    )
+    .fetch_all(pool)
+    .await
+}
+
+/// A pump's estimate history: per test its newest assessment (tests without one are left out),
+/// oldest test first.
+#[derive(Debug, Clone)]
+pub struct HistoryRow {
+    pub test_id: i64,
+    pub tested_at: String,
+    pub oil_temperature_c: Option<f64>,
+    pub assessment_id: i64,
+    pub estimator_id: i64,
+    pub leakage_factor: f64,
+    pub leakage_lower: f64,
+    pub leakage_upper: f64,
+    pub r_slope_m3_s_pa: f64,
+    pub case_drain_ref_m3_s: f64,
+}
+
+pub async fn history(db: impl SqliteExecutor<'_>, pump_id: i64) -> Result<Vec<HistoryRow>, sqlx::Error> {
+    sqlx::query_as!(
+        HistoryRow,
+        r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c, a.id AS "assessment_id!",
+                  a.estimator_id, a.leakage_factor, a.leakage_lower, a.leakage_upper,
+                  a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
+           FROM step_tests s
+           JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+           WHERE s.pump_id = ?1
+           ORDER BY s.tested_at, s.id"#,
+        pump_id
+    )
+    .fetch_all(db)
+    .await
+}

@@ -1,0 +1,97 @@
+//! `datasets`: Monte Carlo training sets (the `Dataset` JSON lives in `blobs`).
+
+use serde::Serialize;
+use sqlx::{SqliteExecutor, SqlitePool};
+
+/// A training set as a list shows it.
+#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
+pub struct DatasetRow {
+    pub id: i64,
+    pub name: String,
+    /// SHA-256 of the stored `Dataset` JSON.
+    pub blob_sha256: String,
+    /// Successful samples.
+    pub samples: i64,
+    /// Samples the solver could not simulate.
+    pub failures: i64,
+    /// The `DatasetConfig` it was made with (JSON).
+    #[schema(value_type = Object)]
+    pub config: serde_json::Value,
+    pub created_by: Option<i64>,
+    pub created_at: String,
+}
+
+#[derive(Debug)]
+pub struct NewDataset<'a> {
+    pub name: &'a str,
+    pub blob_sha256: &'a str,
+    pub samples: i64,
+    pub failures: i64,
+    pub config_json: &'a str,
+    pub created_by: Option<i64>,
+}
+
+pub async fn insert(db: impl SqliteExecutor<'_>, d: &NewDataset<'_>) -> Result<i64, sqlx::Error> {
+    let done = sqlx::query!(
+        "INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+        d.name,
+        d.blob_sha256,
+        d.samples,
+        d.failures,
+        d.config_json,
+        d.created_by
+    )
+    .execute(db)
+    .await?;
+    Ok(done.last_insert_rowid())
+}
+
+struct Row {
+    id: i64,
+    name: String,
+    blob_sha256: String,
+    samples: i64,
+    failures: i64,
+    config_json: String,
+    created_by: Option<i64>,
+    created_at: String,
+}
+
+impl From<Row> for DatasetRow {
+    fn from(r: Row) -> Self {
+        Self {
+            id: r.id,
+            name: r.name,
+            blob_sha256: r.blob_sha256,
+            samples: r.samples,
+            failures: r.failures,
+            config: serde_json::from_str(&r.config_json).unwrap_or_default(),
+            created_by: r.created_by,
+            created_at: r.created_at,
+        }
+    }
+}
+
+pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<DatasetRow>, sqlx::Error> {
+    let row = sqlx::query_as!(
+        Row,
+        "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+         FROM datasets WHERE id = ?1",
+        id
+    )
+    .fetch_optional(db)
+    .await?;
+    Ok(row.map(Into::into))
+}
+
+pub async fn list(pool: &SqlitePool) -> Result<Vec<DatasetRow>, sqlx::Error> {
+    let rows = sqlx::query_as!(
+        Row,
+        "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+         FROM datasets ORDER BY id DESC"
+    )
+    .fetch_all(pool)
+    .await?;
+    Ok(rows.into_iter().map(Into::into).collect())
+}

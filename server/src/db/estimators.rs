@@ -1,0 +1,80 @@
+//! `estimators`: trained estimators (the artifact JSON lives in `blobs`).
+
+use sqlx::{SqliteExecutor, SqlitePool};
+
+#[derive(Debug, Clone)]
+pub struct EstimatorRow {
+    pub id: i64,
+    pub name: String,
+    pub blob_sha256: String,
+    pub content_hash: String,
+    pub dataset_id: Option<i64>,
+    pub calibrated_from_id: Option<i64>,
+    pub signals: String,
+    pub k: i64,
+    pub cv_rmse: f64,
+    pub interval_half_width: f64,
+    pub calibrated: i64,
+    pub created_by: Option<i64>,
+    pub created_at: String,
+}
+
+#[derive(Debug)]
+pub struct NewEstimator<'a> {
+    pub name: &'a str,
+    pub blob_sha256: &'a str,
+    pub content_hash: &'a str,
+    pub dataset_id: Option<i64>,
+    pub calibrated_from_id: Option<i64>,
+    pub signals: &'a str,
+    pub k: i64,
+    pub cv_rmse: f64,
+    pub interval_half_width: f64,
+    pub calibrated: bool,
+    pub created_by: Option<i64>,
+}
+
+pub async fn insert(db: impl SqliteExecutor<'_>, e: &NewEstimator<'_>) -> Result<i64, sqlx::Error> {
+    let done = sqlx::query!(
+        "INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id, calibrated_from_id,
+             signals, k, cv_rmse, interval_half_width, calibrated, created_by)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+        e.name,
+        e.blob_sha256,
+        e.content_hash,
+        e.dataset_id,
+        e.calibrated_from_id,
+        e.signals,
+        e.k,
+        e.cv_rmse,
+        e.interval_half_width,
+        e.calibrated,
+        e.created_by
+    )
+    .execute(db)
+    .await?;
+    Ok(done.last_insert_rowid())
+}
+
+pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<EstimatorRow>, sqlx::Error> {
+    sqlx::query_as!(
+        EstimatorRow,
+        "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals, k,
+                cv_rmse, interval_half_width, calibrated, created_by, created_at
+         FROM estimators WHERE id = ?1",
+        id
+    )
+    .fetch_optional(db)
+    .await
+}
+
+pub async fn list(pool: &SqlitePool) -> Result<Vec<EstimatorRow>, sqlx::Error> {
+    sqlx::query_as!(
+        EstimatorRow,
+        "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals, k,
+                cv_rmse, interval_half_width, calibrated, created_by, created_at
+         FROM estimators ORDER BY id DESC"
+    )
+    .fetch_all(pool)
+    .await
+}

@@ -1,0 +1,109 @@
+//! `step_tests`: uploaded step-test logs (the bytes live in `blobs`).
+
+use sqlx::{SqliteExecutor, SqlitePool};
+
+#[derive(Debug, Clone)]
+pub struct StepTestRow {
+    pub id: i64,
+    pub pump_id: i64,
+    pub blob_sha256: String,
+    pub file_name: String,
+    pub tested_at: String,
+    pub operator: String,
+    pub oil_temperature_c: Option<f64>,
+    pub speed_rpm: Option<f64>,
+    pub read_options_json: String,
+    pub summary_json: String,
+    pub uploaded_by: Option<i64>,
+    pub created_at: String,
+}
+
+#[derive(Debug)]
+pub struct NewStepTest<'a> {
+    pub pump_id: i64,
+    pub blob_sha256: &'a str,
+    pub file_name: &'a str,
+    pub tested_at: &'a str,
+    pub operator: &'a str,
+    pub oil_temperature_c: Option<f64>,
+    pub speed_rpm: Option<f64>,
+    pub read_options_json: &'a str,
+    pub summary_json: &'a str,
+    pub uploaded_by: Option<i64>,
+}
+
+/// `Ok(None)` when this pump already has a test with these bytes.
+pub async fn insert(db: impl SqliteExecutor<'_>, t: &NewStepTest<'_>) -> Result<Option<i64>, sqlx::Error> {
+    let done = sqlx::query!(
+        "INSERT INTO step_tests (pump_id, blob_sha256, file_name, tested_at, operator,
+             oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)
+         ON CONFLICT (pump_id, blob_sha256) DO NOTHING",
+        t.pump_id,
+        t.blob_sha256,
+        t.file_name,
+        t.tested_at,
+        t.operator,
+        t.oil_temperature_c,
+        t.speed_rpm,
+        t.read_options_json,
+        t.summary_json,
+        t.uploaded_by
+    )
+    .execute(db)
+    .await?;
+    Ok((done.rows_affected() == 1).then(|| done.last_insert_rowid()))
+}
+
+pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<StepTestRow>, sqlx::Error> {
+    sqlx::query_as!(
+        StepTestRow,
+        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+         FROM step_tests WHERE id = ?1",
+        id
+    )
+    .fetch_optional(db)
+    .await
+}
+
+pub async fn find_by_blob(
+    db: impl SqliteExecutor<'_>,
+    pump_id: i64,
+    sha256: &str,
+) -> Result<Option<StepTestRow>, sqlx::Error> {
+    sqlx::query_as!(
+        StepTestRow,
+        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+         FROM step_tests WHERE pump_id = ?1 AND blob_sha256 = ?2",
+        pump_id,
+        sha256
+    )
+    .fetch_optional(db)
+    .await
+}
+
+/// A pump's tests, oldest first.
+pub async fn list_for_pump(pool: &SqlitePool, pump_id: i64) -> Result<Vec<StepTestRow>, sqlx::Error> {
+    sqlx::query_as!(
+        StepTestRow,
+        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+         FROM step_tests WHERE pump_id = ?1 ORDER BY tested_at, id",
+        pump_id
+    )
+    .fetch_all(pool)
+    .await
+}
+
+/// Ids of every test of a pump type's pumps.
+pub async fn ids_of_type(pool: &SqlitePool, pump_type_id: i64) -> Result<Vec<i64>, sqlx::Error> {
+    sqlx::query_scalar!(
+        "SELECT s.id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
+         WHERE p.pump_type_id = ?1 ORDER BY s.id",
+        pump_type_id
+    )
+    .fetch_all(pool)
+    .await
+}

@@ -1,0 +1,298 @@
+//! `serve --demo`: on an empty database, a living demo fleet, made through the same job queue
+//! and upload path a user's requests take — a pump type with MODEL.md's parameters, an
+//! estimator trained on a fresh training set and calibrated on labelled rig logs, twelve pumps
+//! at three sites with 6–18 months of virtual-rig step tests whose wear grows at different
+//! rates (some past the warning level, one beyond the limit), a measured leakage test on three
+//! of them, and one account per role.
+
+use std::time::Duration;
+
+use anyhow::Context as _;
+use chrono::{Duration as Days, Utc};
+use pumpwatch_core::{
+    params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA},
+    rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig},
+};
+use rayon::prelude::*;
+
+use crate::{
+    auth::{password, secret},
+    db,
+    domain::{Role, time},
+    jobs::{self, JobRequest, calibrate::CalibrateJob, dataset::DatasetJob, train::TrainJob},
+    routes::{
+        leakage_tests,
+        pump_types::LimitsView,
+        tests::{NewUpload, store_test},
+    },
+    state::AppState,
+};
+
+/// The demo accounts: (name, role). Their passwords are printed at start.
+pub const ACCOUNTS: [(&str, Role); 3] = [
+    ("technician", Role::Technician),
+    ("manager", Role::Manager),
+    ("engineer", Role::Engineer),
+];
+
+/// The demo's pump type.
+pub const PUMP_TYPE: &str = "PCLS-45 (MODEL.md)";
+
+/// One demo pump: serial, site, machine, months of history, leakage factor at the first test
+/// and its growth per month.
+struct DemoPump {
+    serial: &'static str,
+    site: &'static str,
+    location: &'static str,
+    months: u32,
+    start_factor: f64,
+    per_month: f64,
+}
+
+const PUMPS: [DemoPump; 12] = [
+    DemoPump { serial: "PW-1001", site: "Rotterdam yard", location: "reach stacker 3", months: 18, start_factor: 0.55, per_month: 0.012 },
+    DemoPump { serial: "PW-1002", site: "Rotterdam yard", location: "reach stacker 7", months: 15, start_factor: 0.80, per_month: 0.036 },
+    DemoPump { serial: "PW-1003", site: "Rotterdam yard", location: "straddle carrier 2", months: 12, start_factor: 0.60, per_month: 0.004 },
+    DemoPump { serial: "PW-1004", site: "Rotterdam yard", location: "crane 1 slew", months: 9, start_factor: 1.05, per_month: 0.045 },
+    DemoPump { serial: "PW-2001", site: "Hamburg mill", location: "press line A", months: 18, start_factor: 0.90, per_month: 0.042 },
+    DemoPump { serial: "PW-2002", site: "Hamburg mill", location: "press line B", months: 14, start_factor: 0.45, per_month: 0.010 },
+    DemoPump { serial: "PW-2003", site: "Hamburg mill", location: "coil handler", months: 10, start_factor: 0.70, per_month: 0.020 },
+    DemoPump { serial: "PW-2004", site: "Hamburg mill", location: "shear", months: 6, start_factor: 0.95, per_month: 0.008 },
+    DemoPump { serial: "PW-3001", site: "Gdansk port", location: "mobile harbour crane", months: 16, start_factor: 0.65, per_month: 0.045 },
+    DemoPump { serial: "PW-3002", site: "Gdansk port", location: "ship loader", months: 12, start_factor: 0.50, per_month: 0.015 },
+    DemoPump { serial: "PW-3003", site: "Gdansk port", location: "hatch cover winch", months: 8, start_factor: 0.85, per_month: 0.025 },
+    DemoPump { serial: "PW-3004", site: "Gdansk port", location: "conveyor drive", months: 7, start_factor: 0.40, per_month: 0.002 },
+];
+
+/// Days between two demo tests.
+const TEST_EVERY_DAYS: i64 = 45;
+
+/// Seed the demo on an empty database (no pump types); else only print the accounts.
+pub async fn seed(state: &AppState) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    if !db::pump_types::list(&state.db).await?.is_empty() {
+        tracing::info!("--demo: the database already holds data; not seeding a demo fleet");
+        return Ok(());
+    }
+    tracing::info!("--demo: seeding a demo fleet through the job queue");
+    let mut engineer_id = None;
+    let mut technician_id = None;
+    let mut printed = Vec::new();
+    for (name, role) in ACCOUNTS {
+        let pw = secret::new_password();
+        let hash = password::hash(&pw)?;
+        if let Some(id) = db::users::insert(&state.db, name, role, &hash).await? {
+            printed.push(format!("{name} / {pw} ({role})"));
+            match role {
+                Role::Engineer => engineer_id = Some(id),
+                Role::Technician => technician_id = Some(id),
+                _ => {}
+            }
+        }
+    }
+    tracing::warn!("demo accounts (shown once): {}", printed.join(", "));
+    let engineer = engineer_id.context("the demo engineer account exists already")?;
+    let technician = technician_id.context("the demo technician account exists already")?;
+
+    let limits = LimitsView::default();
+    let params_json = serde_json::to_string(&PumpParams::default())?;
+    let type_id = db::pump_types::insert(
+        &state.db,
+        &db::pump_types::PumpTypeValues {
+            name: PUMP_TYPE,
+            params_json: &params_json,
+            reference_pressure_pa: limits.reference_pressure_pa,
+            warning_m3_s: limits.warning_m3_s,
+            limit_m3_s: limits.limit_m3_s,
+        },
+    )
+    .await?
+    .context("the demo pump type exists")?;
+
+    let dataset = run_job(
+        state,
+        JobRequest::Dataset(DatasetJob {
+            name: Some("demo training set".into()),
+            pump_type_id: Some(type_id),
+            samples: 600,
+            seed: 1,
+            ranges: None,
+        }),
+        engineer,
+        "dataset_id",
+    )
+    .await?;
+    let mut config = pumpwatch_core::estimator::TrainConfig::default();
+    config.max_pcs = 60;
+    let trained = run_job(
+        state,
+        JobRequest::Train(TrainJob {
+            dataset_id: dataset,
+            name: Some("demo estimator".into()),
+            config,
+        }),
+        engineer,
+        "estimator_id",
+    )
+    .await?;
+    let calibrated = run_job(
+        state,
+        JobRequest::Calibrate(CalibrateJob {
+            estimator_id: trained,
+            logs: 20,
+            mismatch: Mismatch::Typical,
+            seed: 20_000,
+            level: 0.9,
+            pump_type_id: Some(type_id),
+            name: Some("demo estimator (calibrated)".into()),
+        }),
+        engineer,
+        "estimator_id",
+    )
+    .await?;
+    db::pump_types::set_active_estimator(&state.db, type_id, calibrated).await?;
+    tracing::info!(
+        "--demo: estimator {calibrated} trained and calibrated in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+
+    let now = Utc::now();
+    let mut uploads = Vec::new();
+    for (i, p) in PUMPS.iter().enumerate() {
+        let tests = (p.months as i64 * 30 / TEST_EVERY_DAYS).max(4);
+        let first = now - Days::days(tests * TEST_EVERY_DAYS) + Days::days(3 * i as i64);
+        let installed = first - Days::days(120);
+        let pump_id = db::pumps::insert(
+            &state.db,
+            &db::pumps::PumpValues {
+                serial: p.serial.into(),
+                pump_type_id: type_id,
+                site: p.site.into(),
+                location: p.location.into(),
+                installed_on: Some(installed.date_naive().to_string()),
+                limit: None,
+                notes: "demo pump (virtual test rig)".into(),
+            },
+        )
+        .await?
+        .context("demo serial taken")?;
+        for k in 0..=tests {
+            let at = first + Days::days(k * TEST_EVERY_DAYS);
+            let months = (at - first).num_days() as f64 / 30.44;
+            let factor = p.start_factor + p.per_month * months;
+            uploads.push((pump_id, i, k, at, factor));
+        }
+    }
+    // The logs, made in parallel on the CPU pool (a bench would post them as files).
+    let made = tokio::task::spawn_blocking(move || {
+        uploads
+            .into_par_iter()
+            .map(|(pump_id, i, k, at, factor)| {
+                let config = RigConfig {
+                    r_slope_factor: factor,
+                    serial: PUMPS[i].serial.into(),
+                    seed: 1000 * i as u64 + k as u64,
+                    steps: 2,
+                    sample_rate_hz: 2500.0,
+                    mismatch: Mismatch::Typical,
+                    ..RigConfig::default()
+                };
+                let log = rig::run(&config).map_err(|e| anyhow::anyhow!("rig: {e}"))?;
+                let csv = log.to_csv(DaqDialect::Comma, PressureUnit::Psi);
+                Ok((pump_id, i, k, at, csv))
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })
+    .await??;
+    let mut queued = 0;
+    for (pump_id, i, k, at, csv) in made {
+        let pump = db::pumps::find(&state.db, pump_id).await?.context("demo pump")?;
+        let upload = NewUpload {
+            file_name: format!("{}-{:02}.csv", PUMPS[i].serial, k + 1),
+            bytes: csv.into_bytes().into(),
+            tested_at: time::to_text(at),
+            operator: "demo bench".into(),
+            oil_temperature_c: Some(48.0 + (k % 3) as f64),
+            speed_rpm: None,
+            options: Default::default(),
+        };
+        store_test(state, &pump, upload, technician)
+            .await
+            .map_err(|e| anyhow::anyhow!("demo upload {}: {e}", PUMPS[i].serial))?;
+        queued += 1;
+    }
+    // A measured leakage line on three pumps, a week before their latest test.
+    let params = PumpParams::default();
+    for (i, p) in PUMPS.iter().enumerate().filter(|(i, _)| [0, 4, 8].contains(i)) {
+        let pump = db::pumps::find_by_serial(&state.db, p.serial).await?.context("demo pump")?;
+        let factor = p.start_factor + p.per_month * (p.months as f64 - 0.5);
+        let table = leakage_table(&params, factor, i as u64);
+        let at = now - Days::days(7);
+        leakage_tests::store(
+            state,
+            &pump,
+            &format!("{}-leakage.csv", p.serial),
+            table.into_bytes().into(),
+            &time::to_text(at),
+            Some(50.0),
+            technician,
+        )
+        .await
+        .map_err(|e| anyhow::anyhow!("demo leakage test {}: {e}", p.serial))?;
+    }
+    tracing::info!(
+        "--demo: {} pumps at 3 sites, {queued} tests uploaded and queued for assessment ({:.1} s so far)",
+        PUMPS.len(),
+        started.elapsed().as_secs_f64()
+    );
+    while db::jobs::count_in_state(&state.db, "queued").await?
+        + db::jobs::count_in_state(&state.db, "running").await?
+        > 0
+    {
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    tracing::info!(
+        "--demo: the demo fleet is ready ({:.1} s)",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// A steady-state leakage table as a bench writes it: six pressure levels in bar, case-drain
+/// flow in L/min, a little scatter.
+fn leakage_table(params: &PumpParams, factor: f64, seed: u64) -> String {
+    let mut out = String::from("Pump pressure [bar],Case drain flow [L/min]\n");
+    let r_slope = factor * R_SLOPE_MEDIAN_M3_S_PA;
+    for (j, bar) in [40.0, 70.0, 100.0, 130.0, 160.0, 190.0].iter().enumerate() {
+        let q = r_slope * bar * 1e5 + params.y_int_m3_s;
+        // Deterministic scatter of ±0.5 %.
+        let wobble = (((seed * 7 + j as u64 * 13) % 11) as f64 - 5.0) * 0.001;
+        out.push_str(&format!("{bar:.1},{:.4}\n", q * 60_000.0 * (1.0 + wobble)));
+    }
+    out
+}
+
+/// Queue `request` as `user`, wait for it, and return `result[key]`.
+async fn run_job(state: &AppState, request: JobRequest, user: i64, key: &str) -> anyhow::Result<i64> {
+    let kind = request.kind();
+    let id = jobs::enqueue(state, &request, Some(user))
+        .await
+        .map_err(|e| anyhow::anyhow!("queuing the demo {kind} job: {e}"))?;
+    loop {
+        let job = db::jobs::find(&state.db, id).await?.context("demo job vanished")?;
+        match job.state.as_str() {
+            "succeeded" => {
+                let result: serde_json::Value =
+                    serde_json::from_str(job.result_json.as_deref().unwrap_or("{}"))?;
+                return result
+                    .get(key)
+                    .and_then(|v| v.as_i64())
+                    .with_context(|| format!("the demo {kind} job gave no {key}"));
+            }
+            "failed" | "cancelled" => {
+                anyhow::bail!("the demo {kind} job {}: {}", job.state, job.error.unwrap_or_default())
+            }
+            _ => tokio::time::sleep(Duration::from_millis(200)).await,
+        }
+    }
+}

@@ -1,0 +1,125 @@
+//! `assess`: one test's leakage estimate (core `assessment::assess`) with its pump type's
+//! parameters and an estimator (by default the type's active one); the pump's health follows.
+
+use pumpwatch_core::assessment::Assessment;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use sqlx::{Sqlite, SqlitePool, Transaction};
+
+use super::{Done, Job, JobContext, JobError};
+use crate::{db, error::ApiError, fleet, pipeline};
+
+#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AssessJob {
+    /// The step test.
+    pub test_id: i64,
+    /// The estimator (default: the active one of the pump's type).
+    #[serde(default)]
+    pub estimator_id: Option<i64>,
+}
+
+/// The estimator a test is assessed with: the one asked for, else its type's active one.
+pub async fn resolve_estimator(
+    db: &SqlitePool,
+    test_id: i64,
+    asked: Option<i64>,
+) -> Result<i64, ApiError> {
+    let test = db::step_tests::find(db, test_id)
+        .await?
+        .ok_or_else(|| ApiError::validation("test_id", format!("no test {test_id}")))?;
+    if let Some(id) = asked {
+        return match db::estimators::find(db, id).await? {
+            Some(_) => Ok(id),
+            None => Err(ApiError::validation("estimator_id", format!("no estimator {id}"))),
+        };
+    }
+    let pump = db::pumps::find(db, test.pump_id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("pump {}", test.pump_id)))?;
+    let t = db::pump_types::find(db, pump.pump_type_id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("pump type {}", pump.pump_type_id)))?;
+    t.active_estimator_id.ok_or_else(|| {
+        ApiError::validation(
+            "estimator_id",
+            format!(
+                "pump type {} has no active estimator: train one and activate it, or name one",
+                t.name
+            ),
+        )
+    })
+}
+
+impl Job for AssessJob {
+    const KIND: &'static str = "assess";
+
+    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+        resolve_estimator(db, self.test_id, self.estimator_id).await.map(|_| ())
+    }
+
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        let estimator_id = resolve_estimator(&ctx.state.db, self.test_id, self.estimator_id)
+            .await
+            .map_err(|e| JobError::Failed(e.to_string()))?;
+        let estimator = pipeline::estimator(&ctx.state, estimator_id)
+            .await
+            .map_err(|e| JobError::Failed(e.to_string()))?;
+        let inputs = pipeline::test_inputs(&ctx.state.db, self.test_id)
+            .await
+            .map_err(|e| JobError::Failed(e.to_string()))?;
+        ctx.progress(0.1, "reading and filtering the log");
+        let pump_id = inputs.pump.id;
+        let assessment = ctx
+            .cpu(move |_| inputs.assess(&estimator))
+            .await?
+            .map_err(|e| JobError::Failed(e.to_string()))?;
+        ctx.progress(0.9, "storing the estimate");
+        let mut tx = ctx.begin().await?;
+        let id = store(&mut tx, self.test_id, estimator_id, &assessment, Some(ctx.job_id)).await?;
+        fleet::recompute(&mut tx, pump_id)
+            .await
+            .map_err(|e| JobError::Retry(format!("updating the pump's health: {e:#}")))?;
+        let message = format!(
+            "Y_rslope {:.3} [{:.3}, {:.3}] from {} of {} steps",
+            assessment.leakage_factor,
+            assessment.lower,
+            assessment.upper,
+            assessment.steps.len(),
+            assessment.steps_found
+        );
+        ctx.succeed(
+            tx,
+            message,
+            json!({ "assessment_id": id, "test_id": self.test_id }),
+        )
+        .await
+    }
+}
+
+/// Store one assessment.
+pub async fn store(
+    tx: &mut Transaction<'_, Sqlite>,
+    test_id: i64,
+    estimator_id: i64,
+    a: &Assessment,
+    job_id: Option<i64>,
+) -> Result<i64, JobError> {
+    let result_json =
+        serde_json::to_string(a).map_err(|e| JobError::Failed(format!("serialising: {e}")))?;
+    Ok(db::assessments::insert(
+        &mut **tx,
+        &db::assessments::NewAssessment {
+            test_id,
+            estimator_id,
+            leakage_factor: a.leakage_factor,
+            leakage_lower: a.lower,
+            leakage_upper: a.upper,
+            r_slope_m3_s_pa: a.r_slope_m3_s_pa,
+            case_drain_ref_m3_s: a.case_drain_at_reference_m3_s,
+            result_json: &result_json,
+            job_id,
+        },
+    )
+    .await?)
+}

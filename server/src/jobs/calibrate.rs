@@ -1,0 +1,180 @@
+//! `calibrate`: an estimator's test-level interval calibrated on labelled rig logs (core
+//! `trial::run`); stored as a new estimator, `calibrated_from` the old one.
+
+use pumpwatch_core::{
+    estimator::LogCalibration,
+    params::PumpParams,
+    rig::{Mismatch, RigConfig},
+    trial::{self, TrialConfig},
+};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use sqlx::SqlitePool;
+
+use super::{Done, Job, JobContext, JobError};
+use crate::{db, error::ApiError, pipeline, routes::estimators::store_estimator};
+
+#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrateJob {
+    /// The estimator to calibrate.
+    pub estimator_id: i64,
+    /// Labelled rig logs (at least ⌈level / (1 − level)⌉: 9 at 0.9), at most 500.
+    #[serde(default = "default_logs")]
+    pub logs: usize,
+    /// How far the rig's pumps are from the nominal model.
+    #[serde(default = "default_mismatch")]
+    #[schema(value_type = String, example = "typical")]
+    pub mismatch: Mismatch,
+    /// Seed of the first log.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Coverage of the calibrated interval, 0–1.
+    #[serde(default = "default_level")]
+    pub level: f64,
+    /// The rig's nominal pump: this type's parameters (default: MODEL.md's).
+    #[serde(default)]
+    pub pump_type_id: Option<i64>,
+    /// Name of the new estimator (default: the old one's, "calibrated").
+    #[serde(default)]
+    pub name: Option<String>,
+}
+
+fn default_logs() -> usize {
+    40
+}
+
+fn default_mismatch() -> Mismatch {
+    Mismatch::Typical
+}
+
+fn default_seed() -> u64 {
+    20_000
+}
+
+fn default_level() -> f64 {
+    0.9
+}
+
+impl Job for CalibrateJob {
+    const KIND: &'static str = "calibrate";
+
+    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+        if db::estimators::find(db, self.estimator_id).await?.is_none() {
+            return Err(ApiError::validation(
+                "estimator_id",
+                format!("no estimator {}", self.estimator_id),
+            ));
+        }
+        let needed = LogCalibration::min_tests(self.level)
+            .map_err(|e| ApiError::validation("level", e.to_string()))?;
+        if !(needed..=500).contains(&self.logs) {
+            return Err(ApiError::validation(
+                "logs",
+                format!(
+                    "a {:.0} % interval needs from {needed} to 500 labelled logs, got {}",
+                    self.level * 100.0,
+                    self.logs
+                ),
+            ));
+        }
+        if let Some(id) = self.pump_type_id
+            && db::pump_types::find(db, id).await?.is_none()
+        {
+            return Err(ApiError::validation("pump_type_id", format!("no pump type {id}")));
+        }
+        Ok(())
+    }
+
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        let est = pipeline::estimator(&ctx.state, self.estimator_id)
+            .await
+            .map_err(|e| JobError::Failed(e.to_string()))?;
+        let row = db::estimators::find(&ctx.state.db, self.estimator_id)
+            .await?
+            .ok_or_else(|| JobError::Failed(format!("estimator {} is gone", self.estimator_id)))?;
+        let params = match self.pump_type_id {
+            Some(id) => {
+                let t = db::pump_types::find(&ctx.state.db, id)
+                    .await?
+                    .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
+                pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))?
+            }
+            None => PumpParams::default(),
+        };
+        let defaults = TrialConfig::default();
+        let config = TrialConfig {
+            logs: self.logs,
+            seed: self.seed,
+            rig: RigConfig {
+                mismatch: self.mismatch,
+                nominal: params.clone(),
+                ..defaults.rig
+            },
+            ..defaults
+        };
+        let (logs, seed, level, mismatch) = (self.logs, self.seed, self.level, self.mismatch);
+        let calibrated = ctx
+            .cpu(move |signals| {
+                let report = trial::run(
+                    &est,
+                    &params,
+                    &config,
+                    &|done, total| {
+                        signals.progress(
+                            0.95 * done as f64 / total.max(1) as f64,
+                            format!("assessed {done} of {total} labelled rig logs"),
+                        )
+                    },
+                    signals.cancel_flag(),
+                );
+                if signals.is_cancelled() {
+                    return Err(JobError::Cancelled);
+                }
+                if report.failures > 0 {
+                    let first = report.logs.iter().find_map(|l| l.error.clone());
+                    return Err(JobError::Failed(format!(
+                        "{} of {logs} rig logs gave no estimate (first: {})",
+                        report.failures,
+                        first.unwrap_or_default()
+                    )));
+                }
+                let description = format!(
+                    "{logs} rig logs, mismatch {mismatch:?}, seeds {seed}–{}, Y_rslope {}–{}",
+                    seed + logs as u64 - 1,
+                    config.r_slope_range.0,
+                    config.r_slope_range.1
+                );
+                let cal = report
+                    .calibration(level, description)
+                    .map_err(|e| JobError::Failed(e.to_string()))?;
+                Ok((*est).clone().with_log_calibration(cal))
+            })
+            .await??;
+        let cal = calibrated
+            .log_calibration
+            .clone()
+            .expect("just calibrated");
+        let name = self
+            .name
+            .unwrap_or_else(|| format!("{} (calibrated)", row.name));
+        let mut tx = ctx.begin().await?;
+        let id = store_estimator(
+            &mut tx,
+            &calibrated,
+            &name,
+            row.dataset_id,
+            Some(row.id),
+            ctx.created_by,
+        )
+        .await?;
+        let message = format!(
+            "{} logs: RMSE {:.4}, {:.0} % interval ± {:.4}",
+            cal.logs,
+            cal.rmse,
+            cal.level * 100.0,
+            cal.half_width
+        );
+        ctx.succeed(tx, message, json!({ "estimator_id": id })).await
+    }
+}

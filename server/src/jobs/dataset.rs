@@ -1,0 +1,128 @@
+//! `dataset`: a Monte Carlo training set (core `dataset::generate`), stored as JSON in a blob.
+
+use pumpwatch_core::{
+    dataset::{self, DatasetConfig, DatasetError, FactorRanges},
+    params::PumpParams,
+};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use sqlx::SqlitePool;
+
+use super::{Done, Job, JobContext, JobError};
+use crate::{auth::secret, db, error::ApiError, pipeline};
+
+/// Largest training set one job may make.
+pub const MAX_SAMPLES: usize = 20_000;
+
+#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DatasetJob {
+    /// Shown in lists (default: "N samples, seed S").
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Simulate this type's parameter set (default: MODEL.md's).
+    #[serde(default)]
+    pub pump_type_id: Option<i64>,
+    /// Number of samples, 20–20 000.
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+    /// Seed of the factor draws.
+    #[serde(default = "default_seed")]
+    pub seed: u64,
+    /// Uniform ranges of the four factors (default: Table 4.2's box).
+    #[serde(default)]
+    #[schema(value_type = Option<Object>)]
+    pub ranges: Option<FactorRanges>,
+}
+
+fn default_samples() -> usize {
+    1000
+}
+
+fn default_seed() -> u64 {
+    1
+}
+
+impl Job for DatasetJob {
+    const KIND: &'static str = "dataset";
+
+    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+        if !(20..=MAX_SAMPLES).contains(&self.samples) {
+            return Err(ApiError::validation(
+                "samples",
+                format!("must be from 20 to {MAX_SAMPLES}, got {}", self.samples),
+            ));
+        }
+        if let Some(id) = self.pump_type_id
+            && db::pump_types::find(db, id).await?.is_none()
+        {
+            return Err(ApiError::validation("pump_type_id", format!("no pump type {id}")));
+        }
+        Ok(())
+    }
+
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        let params = match self.pump_type_id {
+            Some(id) => {
+                let t = db::pump_types::find(&ctx.state.db, id)
+                    .await?
+                    .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
+                pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))?
+            }
+            None => PumpParams::default(),
+        };
+        let config = DatasetConfig {
+            samples: self.samples,
+            seed: self.seed,
+            ranges: self.ranges.unwrap_or_default(),
+            params,
+            ..DatasetConfig::default()
+        };
+        let config_json = serde_json::to_string(&config).map_err(|e| JobError::Failed(e.to_string()))?;
+        let (ds, bytes) = ctx
+            .cpu(move |signals| {
+                let ds = dataset::generate(
+                    &config,
+                    &|p| {
+                        signals.progress(
+                            0.95 * p.fraction(),
+                            format!("simulated {} of {} samples", p.done, p.total),
+                        )
+                    },
+                    signals.cancel_flag(),
+                )?;
+                let bytes = serde_json::to_vec(&ds).expect("a dataset serialises");
+                Ok::<_, DatasetError>((ds, bytes))
+            })
+            .await?
+            .map_err(|e| match e {
+                DatasetError::Cancelled { .. } => JobError::Cancelled,
+                other => JobError::Failed(other.to_string()),
+            })?;
+        ctx.progress(0.97, "storing the training set");
+        let sha = secret::sha256_hex(&bytes);
+        let name = self
+            .name
+            .unwrap_or_else(|| format!("{} samples, seed {}", self.samples, self.seed));
+        let mut tx = ctx.begin().await?;
+        db::blobs::put(&mut *tx, &sha, &bytes).await?;
+        let id = db::datasets::insert(
+            &mut *tx,
+            &db::datasets::NewDataset {
+                name: &name,
+                blob_sha256: &sha,
+                samples: ds.len() as i64,
+                failures: ds.failures.len() as i64,
+                config_json: &config_json,
+                created_by: ctx.created_by,
+            },
+        )
+        .await?;
+        let message = format!(
+            "{} samples ({} failed to simulate)",
+            ds.len(),
+            ds.failures.len()
+        );
+        ctx.succeed(tx, message, json!({ "dataset_id": id })).await
+    }
+}

@@ -1,0 +1,156 @@
+//! Background jobs: one module per kind behind the [`Job`] trait, over the `jobs` table.
+//!
+//! A request ([`JobRequest`], tagged by `kind`) is checked and queued by [`enqueue`]; workers
+//! ([`runner`]) claim jobs from the table, run them with a [`JobContext`] (progress, cancellation,
+//! the CPU pool) and end them. A job writes its results and its end in one transaction
+//! ([`JobContext::succeed`]), so a cancelled, failed or interrupted job leaves nothing half-written.
+
+pub mod assess;
+pub mod calibrate;
+pub mod context;
+pub mod dataset;
+pub mod poles;
+pub mod reassess;
+pub mod runner;
+pub mod sensitivity;
+pub mod train;
+
+use std::future::Future;
+
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
+use sqlx::SqlitePool;
+
+pub use context::{Done, JobContext, JobError};
+
+use crate::{db, error::ApiError, state::AppState};
+
+/// One kind of job.
+pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
+    /// The `kind` in the table and in requests.
+    const KIND: &'static str;
+    /// Attempts before a job that keeps failing (or keeps being interrupted) is given up.
+    const MAX_ATTEMPTS: i64 = 3;
+
+    /// Check the request against the store before it is queued (ids exist, values in range):
+    /// a bad request is a 4xx, not a failed job.
+    fn validate(&self, db: &SqlitePool) -> impl Future<Output = Result<(), ApiError>> + Send;
+
+    /// Do the work; end by [`JobContext::succeed`], which writes the results.
+    fn run(self, ctx: JobContext) -> impl Future<Output = Result<Done, JobError>> + Send;
+}
+
+/// Any job, as a client asks for it: `{"kind": "train", …its fields}`.
+#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum JobRequest {
+    /// A Monte Carlo training set.
+    Dataset(dataset::DatasetJob),
+    /// Train an estimator on a training set.
+    Train(train::TrainJob),
+    /// Calibrate an estimator's test interval on labelled rig logs (a new estimator).
+    Calibrate(calibrate::CalibrateJob),
+    /// Assess one test with an estimator.
+    Assess(assess::AssessJob),
+    /// Assess every test of a pump type again (after activating a new estimator).
+    Reassess(reassess::ReassessJob),
+    /// Relative sensitivities of the step response (Tables 2.2/2.3).
+    Sensitivity(sensitivity::SensitivityJob),
+    /// Pole movement with leakage and β_ps at operating points.
+    Poles(poles::PolesJob),
+}
+
+macro_rules! each_kind {
+    ($request:expr, $job:ident => $body:expr) => {
+        match $request {
+            JobRequest::Dataset($job) => $body,
+            JobRequest::Train($job) => $body,
+            JobRequest::Calibrate($job) => $body,
+            JobRequest::Assess($job) => $body,
+            JobRequest::Reassess($job) => $body,
+            JobRequest::Sensitivity($job) => $body,
+            JobRequest::Poles($job) => $body,
+        }
+    };
+}
+
+fn kind_of<J: Job>(_: &J) -> &'static str {
+    J::KIND
+}
+
+fn max_attempts_of<J: Job>(_: &J) -> i64 {
+    J::MAX_ATTEMPTS
+}
+
+impl JobRequest {
+    pub fn kind(&self) -> &'static str {
+        each_kind!(self, job => kind_of(job))
+    }
+
+    pub fn max_attempts(&self) -> i64 {
+        each_kind!(self, job => max_attempts_of(job))
+    }
+
+    pub async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+        each_kind!(self, job => job.validate(db).await)
+    }
+
+    pub(crate) async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        each_kind!(self, job => job.run(ctx).await)
+    }
+
+    /// Every kind's name, for errors and the job list's filter.
+    pub const KINDS: [&'static str; 7] = [
+        dataset::DatasetJob::KIND,
+        train::TrainJob::KIND,
+        calibrate::CalibrateJob::KIND,
+        assess::AssessJob::KIND,
+        reassess::ReassessJob::KIND,
+        sensitivity::SensitivityJob::KIND,
+        poles::PolesJob::KIND,
+    ];
+}
+
+/// Check `request`, bound the user's queue, and queue it; wakes an idle worker.
+pub async fn enqueue(
+    state: &AppState,
+    request: &JobRequest,
+    created_by: Option<i64>,
+) -> Result<i64, ApiError> {
+    request.validate(&state.db).await?;
+    let mut tx = state.db.begin().await?;
+    if let Some(user) = created_by {
+        let open = db::jobs::open_for_user(&mut *tx, user).await?;
+        if open >= state.settings.max_jobs_per_user {
+            return Err(ApiError::TooMany {
+                message: format!(
+                    "you have {open} unfinished jobs, the most one user may have queued: wait \
+                     for some to finish"
+                ),
+                retry_after_s: Some(10),
+            });
+        }
+    }
+    let id = insert(&mut tx, request, created_by).await?;
+    tx.commit().await?;
+    state.job_queued.notify_waiters();
+    Ok(id)
+}
+
+/// Queue inside the caller's transaction (an upload and its assessment job commit together);
+/// the caller wakes the workers after commit (`state.job_queued.notify_waiters()`).
+pub async fn insert(
+    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    request: &JobRequest,
+    created_by: Option<i64>,
+) -> Result<i64, ApiError> {
+    let payload = serde_json::to_string(request)
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job request: {e}")))?;
+    Ok(db::jobs::insert(
+        &mut **tx,
+        request.kind(),
+        &payload,
+        request.max_attempts(),
+        created_by,
+    )
+    .await?)
+}

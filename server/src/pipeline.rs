@@ -1,0 +1,195 @@
+//! From stored rows to `core/`'s inputs and back: a pump type's parameters and limits, an
+//! estimator artifact (parsed once per process: artifacts never change), a stored log read as
+//! it was uploaded, and one test's assessment.
+
+use std::sync::Arc;
+
+use pumpwatch_core::{
+    assessment::{AnalysisConfig, Assessment, LogAnalysis, ServiceLimit, analyse, assess},
+    estimator::Estimator,
+    grid::Signal,
+    log::{Channel, Log, ReadOptions, read_log},
+    params::PumpParams,
+};
+use sqlx::SqlitePool;
+
+use crate::{
+    db::{
+        self,
+        pump_types::PumpTypeRow,
+        pumps::PumpRow,
+        step_tests::StepTestRow,
+    },
+    state::AppState,
+};
+
+/// Why a stored thing could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    #[error("{0} not found")]
+    Missing(String),
+    #[error("{0}")]
+    Unusable(String),
+    #[error(transparent)]
+    Database(#[from] sqlx::Error),
+}
+
+/// A pump type's parameter set.
+pub fn type_params(t: &PumpTypeRow) -> Result<PumpParams, PipelineError> {
+    PumpParams::from_json_str(&t.params_json)
+        .map_err(|e| PipelineError::Unusable(format!("pump type {}'s parameters: {e}", t.name)))
+}
+
+/// The limits that hold for a pump: its own, else its type's.
+pub fn effective_limits(pump: &PumpRow, t: &PumpTypeRow) -> pumpwatch_core::fleet::HealthLimits {
+    match (
+        pump.limit_reference_pressure_pa,
+        pump.limit_warning_m3_s,
+        pump.limit_m3_s,
+    ) {
+        (Some(reference_pressure_pa), Some(warning_m3_s), Some(limit_m3_s)) => {
+            pumpwatch_core::fleet::HealthLimits {
+                reference_pressure_pa,
+                warning_m3_s,
+                limit_m3_s,
+            }
+        }
+        _ => pumpwatch_core::fleet::HealthLimits {
+            reference_pressure_pa: t.reference_pressure_pa,
+            warning_m3_s: t.warning_m3_s,
+            limit_m3_s: t.limit_m3_s,
+        },
+    }
+}
+
+/// The core's service limit for an assessment: the limit at its reference pressure, with the
+/// band reaching down to the warning level.
+pub fn service_limit(limits: &pumpwatch_core::fleet::HealthLimits) -> ServiceLimit {
+    ServiceLimit {
+        reference_pressure_pa: limits.reference_pressure_pa,
+        case_drain_limit_m3_s: limits.limit_m3_s,
+        band: (1.0 - limits.warning_m3_s / limits.limit_m3_s).clamp(0.0, 0.99),
+    }
+}
+
+/// Estimator `id`, parsed and validated once and kept.
+pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Estimator>, PipelineError> {
+    if let Some(e) = state.estimators.lock().expect("estimator cache").get(&id) {
+        return Ok(e.clone());
+    }
+    let row = db::estimators::find(&state.db, id)
+        .await?
+        .ok_or_else(|| PipelineError::Missing(format!("estimator {id}")))?;
+    let bytes = db::blobs::get(&state.db, &row.blob_sha256)
+        .await?
+        .ok_or_else(|| PipelineError::Missing(format!("the artifact of estimator {id}")))?;
+    let parsed = tokio::task::spawn_blocking(move || {
+        let text = String::from_utf8(bytes).map_err(|e| e.to_string())?;
+        Estimator::from_json(&text).map_err(|e| e.to_string())
+    })
+    .await
+    .map_err(|e| PipelineError::Unusable(format!("reading estimator {id} panicked: {e}")))?
+    .map_err(|e| PipelineError::Unusable(format!("estimator {id}: {e}")))?;
+    let parsed = Arc::new(parsed);
+    state
+        .estimators
+        .lock()
+        .expect("estimator cache")
+        .insert(id, parsed.clone());
+    Ok(parsed)
+}
+
+/// The channels a log must have for `estimator`: P_s always (steps are found on it), and every
+/// signal it uses.
+pub fn required_channels(estimator: Option<&Estimator>) -> Vec<Channel> {
+    let signals = estimator.map_or(Signal::ALL.to_vec(), |e| e.signals.clone());
+    let mut required = vec![Channel::Ps];
+    for s in signals {
+        let c = match s {
+            Signal::Ps => Channel::Ps,
+            Signal::Pcp => Channel::Pcp,
+            Signal::Phi => Channel::Phi,
+        };
+        if !required.contains(&c) {
+            required.push(c);
+        }
+    }
+    required
+}
+
+/// The read options stored with a test.
+pub fn stored_read_options(test: &StepTestRow) -> Result<ReadOptions, PipelineError> {
+    serde_json::from_str(&test.read_options_json)
+        .map_err(|e| PipelineError::Unusable(format!("test {}'s read options: {e}", test.id)))
+}
+
+/// How a test's log is analysed: its shaft speed when the upload gave one.
+pub fn analysis_config(test: &StepTestRow) -> AnalysisConfig {
+    AnalysisConfig {
+        speed_rpm: test.speed_rpm,
+        ..AnalysisConfig::default()
+    }
+}
+
+/// Everything one test's assessment needs, loaded from the store.
+#[derive(Debug, Clone)]
+pub struct TestInputs {
+    pub test: StepTestRow,
+    pub pump: PumpRow,
+    pub pump_type: PumpTypeRow,
+    pub params: PumpParams,
+    pub bytes: Arc<Vec<u8>>,
+}
+
+pub async fn test_inputs(db: &SqlitePool, test_id: i64) -> Result<TestInputs, PipelineError> {
+    let test = db::step_tests::find(db, test_id)
+        .await?
+        .ok_or_else(|| PipelineError::Missing(format!("test {test_id}")))?;
+    let pump = db::pumps::find(db, test.pump_id)
+        .await?
+        .ok_or_else(|| PipelineError::Missing(format!("pump {}", test.pump_id)))?;
+    let pump_type = db::pump_types::find(db, pump.pump_type_id)
+        .await?
+        .ok_or_else(|| PipelineError::Missing(format!("pump type {}", pump.pump_type_id)))?;
+    let params = type_params(&pump_type)?;
+    let bytes = db::blobs::get(db, &test.blob_sha256)
+        .await?
+        .ok_or_else(|| PipelineError::Missing(format!("the file of test {test_id}")))?;
+    Ok(TestInputs {
+        test,
+        pump,
+        pump_type,
+        params,
+        bytes: Arc::new(bytes),
+    })
+}
+
+impl TestInputs {
+    /// The log, read as at upload (CPU: call on the blocking pool).
+    pub fn read(&self, required: Vec<Channel>) -> Result<Log, PipelineError> {
+        let mut options = stored_read_options(&self.test)?;
+        options.required = required;
+        read_log(&self.test.file_name, &self.bytes, &options)
+            .map_err(|e| PipelineError::Unusable(e.to_string()))
+    }
+
+    /// Filter, spectra and steps on `grid` (CPU).
+    pub fn analyse(
+        &self,
+        grid: &pumpwatch_core::grid::Grid,
+        required: Vec<Channel>,
+    ) -> Result<(Log, LogAnalysis), PipelineError> {
+        let log = self.read(required)?;
+        let analysis = analyse(&log, &self.params, grid, &analysis_config(&self.test))
+            .map_err(|e| PipelineError::Unusable(e.to_string()))?;
+        Ok((log, analysis))
+    }
+
+    /// The test's assessment by `estimator` (CPU).
+    pub fn assess(&self, estimator: &Estimator) -> Result<Assessment, PipelineError> {
+        let (_, analysis) = self.analyse(&estimator.grid, required_channels(Some(estimator)))?;
+        let limits = effective_limits(&self.pump, &self.pump_type);
+        assess(estimator, &analysis, &self.params, &service_limit(&limits))
+            .map_err(|e| PipelineError::Unusable(e.to_string()))
+    }
+}

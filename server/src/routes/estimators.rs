@@ -1,0 +1,215 @@
+//! `/api/estimators`: trained estimators — list, read (training config, training set, CV table,
+//! calibration, training range, hash), download the artifact, import one.
+
+use axum::{
+    Json,
+    body::Bytes,
+    extract::{Path, State},
+    http::{HeaderMap, StatusCode},
+    response::Response,
+};
+use pumpwatch_core::estimator::{CvReport, Estimator, LogCalibration, TrainConfig};
+use serde::Serialize;
+use sqlx::{Sqlite, Transaction};
+
+use crate::{
+    auth::{Authorized, Engineering, View, secret},
+    db::{self, estimators::EstimatorRow},
+    error::{ApiError, Problem},
+    pipeline,
+    routes::tests::{file_response, pipeline_error},
+    state::AppState,
+};
+
+/// Store an estimator's artifact and its row (inside the caller's transaction).
+pub async fn store_estimator(
+    tx: &mut Transaction<'_, Sqlite>,
+    est: &Estimator,
+    name: &str,
+    dataset_id: Option<i64>,
+    calibrated_from_id: Option<i64>,
+    created_by: Option<i64>,
+) -> Result<i64, sqlx::Error> {
+    let json = est.to_json();
+    let sha = secret::sha256_hex(json.as_bytes());
+    db::blobs::put(&mut **tx, &sha, json.as_bytes()).await?;
+    let signals: Vec<&str> = est.signals.iter().map(|s| s.name()).collect();
+    db::estimators::insert(
+        &mut **tx,
+        &db::estimators::NewEstimator {
+            name,
+            blob_sha256: &sha,
+            content_hash: &est.content_hash,
+            dataset_id,
+            calibrated_from_id,
+            signals: &signals.join(","),
+            k: est.k as i64,
+            cv_rmse: est.cv.at(est.k).map_or(f64::NAN, |p| p.rmse),
+            interval_half_width: est
+                .log_calibration
+                .as_ref()
+                .map_or(est.interval_half_width, |c| c.half_width),
+            calibrated: est.log_calibration.is_some(),
+            created_by,
+        },
+    )
+    .await
+}
+
+/// An estimator in a list.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct EstimatorSummary {
+    pub id: i64,
+    pub name: String,
+    /// SHA-256 of the artifact as stored (what `/artifact` returns).
+    pub artifact_sha256: String,
+    /// The artifact's own content hash.
+    pub content_hash: String,
+    pub dataset_id: Option<i64>,
+    pub calibrated_from_id: Option<i64>,
+    /// Signals it reads, e.g. ["Ps", "Pcp", "phi"].
+    pub signals: Vec<String>,
+    /// Principal components used.
+    pub k: i64,
+    /// Cross-validated RMSE of Y_rslope at k, –.
+    pub cv_rmse: f64,
+    /// Half-width of a test's interval, – (calibrated on logs when `calibrated`).
+    pub interval_half_width: f64,
+    pub calibrated: bool,
+    /// Pump types that have it active.
+    pub active_for: Vec<i64>,
+    pub created_by: Option<i64>,
+    pub created_at: String,
+}
+
+/// An estimator's full description.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct EstimatorDetail {
+    #[serde(flatten)]
+    pub summary: EstimatorSummary,
+    #[schema(value_type = Object)]
+    pub training: TrainConfig,
+    /// The cross-validation table: RMSE, interval half-width and coverage per k.
+    #[schema(value_type = Object)]
+    pub cv: CvReport,
+    #[schema(value_type = Option<Object>)]
+    pub log_calibration: Option<LogCalibration>,
+    /// Smallest and largest Y_rslope of the training set.
+    pub target_range: Option<(f64, f64)>,
+    /// The estimator's grid.
+    #[schema(value_type = Object)]
+    pub grid: pumpwatch_core::grid::Grid,
+}
+
+async fn summary(state: &AppState, row: EstimatorRow) -> Result<EstimatorSummary, ApiError> {
+    let active_for = db::pump_types::list(&state.db)
+        .await?
+        .into_iter()
+        .filter(|t| t.active_estimator_id == Some(row.id))
+        .map(|t| t.id)
+        .collect();
+    Ok(EstimatorSummary {
+        id: row.id,
+        name: row.name,
+        artifact_sha256: row.blob_sha256,
+        content_hash: row.content_hash,
+        dataset_id: row.dataset_id,
+        calibrated_from_id: row.calibrated_from_id,
+        signals: row.signals.split(',').map(str::to_owned).collect(),
+        k: row.k,
+        cv_rmse: row.cv_rmse,
+        interval_half_width: row.interval_half_width,
+        calibrated: row.calibrated != 0,
+        active_for,
+        created_by: row.created_by,
+        created_at: row.created_at,
+    })
+}
+
+#[utoipa::path(get, path = "/estimators", tag = "estimators",
+    responses((status = 200, body = Vec<EstimatorSummary>), (status = "4XX", body = Problem)))]
+pub async fn list(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+) -> Result<Json<Vec<EstimatorSummary>>, ApiError> {
+    let mut out = Vec::new();
+    for row in db::estimators::list(&state.db).await? {
+        out.push(summary(&state, row).await?);
+    }
+    Ok(Json(out))
+}
+
+#[utoipa::path(get, path = "/estimators/{id}", tag = "estimators",
+    params(("id" = i64, Path, description = "estimator id")),
+    responses((status = 200, body = EstimatorDetail), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn get(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<EstimatorDetail>, ApiError> {
+    let row = db::estimators::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("estimator {id}")))?;
+    let est = pipeline::estimator(&state, id).await.map_err(pipeline_error)?;
+    Ok(Json(EstimatorDetail {
+        summary: summary(&state, row).await?,
+        training: est.training.clone(),
+        cv: est.cv.clone(),
+        log_calibration: est.log_calibration.clone(),
+        target_range: est.target_range,
+        grid: est.grid.clone(),
+    }))
+}
+
+/// The artifact (the JSON `pumpwatch train` writes), byte for byte as stored.
+#[utoipa::path(get, path = "/estimators/{id}/artifact", tag = "estimators",
+    params(("id" = i64, Path, description = "estimator id")),
+    responses((status = 200, content_type = "application/json", body = Object), (status = 404, body = Problem),
+              (status = "4XX", body = Problem)))]
+pub async fn artifact(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Response, ApiError> {
+    let row = db::estimators::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("estimator {id}")))?;
+    let bytes = db::blobs::get(&state.db, &row.blob_sha256)
+        .await?
+        .ok_or_else(|| ApiError::missing("the artifact"))?;
+    Ok(file_response(bytes, &format!("estimator-{id}.json"), &row.blob_sha256))
+}
+
+/// Import an artifact (the body is the JSON `pumpwatch train` or `calibrate` wrote), validated
+/// as the command line validates it. `?name=` names it.
+#[utoipa::path(post, path = "/estimators", tag = "estimators",
+    request_body(content = Object, content_type = "application/json"),
+    params(("name" = Option<String>, Query, description = "name shown in lists")),
+    responses((status = 201, body = EstimatorSummary), (status = 422, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn import(
+    State(state): State<AppState>,
+    who: Authorized<Engineering>,
+    axum::extract::Query(q): axum::extract::Query<ImportQuery>,
+    _headers: HeaderMap,
+    body: Bytes,
+) -> Result<(StatusCode, Json<EstimatorSummary>), ApiError> {
+    let text = std::str::from_utf8(&body).map_err(|_| ApiError::BadBody {
+        status: StatusCode::BAD_REQUEST,
+        message: "the artifact is not UTF-8 text".into(),
+    })?;
+    let est = Estimator::from_json(text).map_err(|e| ApiError::validation("artifact", e.to_string()))?;
+    let name = q.name.unwrap_or_else(|| format!("imported, k = {}", est.k));
+    let mut tx = state.db.begin().await?;
+    let id = store_estimator(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
+    tx.commit().await?;
+    let row = db::estimators::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("estimator"))?;
+    Ok((StatusCode::CREATED, Json(summary(&state, row).await?)))
+}
+
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImportQuery {
+    pub name: Option<String>,
+}

@@ -1,0 +1,350 @@
+//! `/api/fleet`: every pump's health at a glance — latest estimate, status, trend, projected
+//! limit date — with counts per site, type and status, and the same as CSV for managers.
+
+use std::collections::BTreeMap;
+
+use axum::{
+    Json,
+    extract::{Query, State},
+    response::Response,
+};
+use pumpwatch_core::fleet::Trend;
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    auth::{Authorized, Export, View},
+    db::{self, pump_health::FleetRow},
+    error::{ApiError, Problem},
+    routes::{csv_response, pump_types::LimitsView},
+    state::AppState,
+};
+
+/// One pump of the fleet.
+#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
+pub struct PumpSummary {
+    pub id: i64,
+    pub serial: String,
+    pub pump_type_id: i64,
+    pub pump_type: String,
+    pub site: String,
+    pub location: String,
+    pub installed_on: Option<String>,
+    pub archived_at: Option<String>,
+    /// The limits that hold for this pump (its own, else its type's).
+    pub limits: LimitsView,
+    /// Whether the pump has limits of its own.
+    pub limit_overridden: bool,
+    /// `below`, `warning`, `beyond` (the latest estimate against the limits), or `no_data`.
+    pub status: String,
+    /// Tests with an estimate.
+    pub observations: i64,
+    pub latest_test_id: Option<i64>,
+    pub latest_tested_at: Option<String>,
+    /// The latest estimate of the leakage factor Y_rslope, –, and its interval.
+    pub leakage_factor: Option<f64>,
+    pub leakage_lower: Option<f64>,
+    pub leakage_upper: Option<f64>,
+    /// Case-drain flow at the reference pressure by the latest estimate, m³/s.
+    pub case_drain_ref_m3_s: Option<f64>,
+    /// Theil–Sen trend of that flow over the tests (slope in m³/s per second), with its
+    /// confidence interval; absent below three tests.
+    #[schema(value_type = Option<Object>)]
+    pub trend: Option<Trend>,
+    /// When the trend line reaches the limit (none when it does not rise, or the pump is beyond).
+    pub projected_limit_at: Option<String>,
+    /// When it reaches the warning level.
+    pub projected_warning_at: Option<String>,
+}
+
+impl From<FleetRow> for PumpSummary {
+    fn from(r: FleetRow) -> Self {
+        Self {
+            id: r.pump_id,
+            serial: r.serial,
+            pump_type_id: r.pump_type_id,
+            pump_type: r.pump_type,
+            site: r.site,
+            location: r.location,
+            installed_on: r.installed_on,
+            archived_at: r.archived_at,
+            limits: LimitsView {
+                reference_pressure_pa: r.reference_pressure_pa,
+                warning_m3_s: r.warning_m3_s,
+                limit_m3_s: r.limit_m3_s,
+            },
+            limit_overridden: r.limit_overridden,
+            status: r.status.unwrap_or_else(|| "no_data".into()),
+            observations: r.observations.unwrap_or(0),
+            latest_test_id: r.latest_test_id,
+            latest_tested_at: r.latest_tested_at,
+            leakage_factor: r.leakage_factor,
+            leakage_lower: r.leakage_lower,
+            leakage_upper: r.leakage_upper,
+            case_drain_ref_m3_s: r.case_drain_ref_m3_s,
+            trend: r.trend_json.and_then(|t| serde_json::from_str(&t).ok()),
+            projected_limit_at: r.projected_limit_at,
+            projected_warning_at: r.projected_warning_at,
+        }
+    }
+}
+
+/// Filters, search, sort and paging of pump lists.
+#[derive(Debug, Clone, Default, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct PumpQuery {
+    /// Only this site.
+    pub site: Option<String>,
+    /// Only this pump type.
+    pub pump_type_id: Option<i64>,
+    /// Only this status: below, warning, beyond, no_data.
+    pub status: Option<String>,
+    /// Serial numbers containing this (case-insensitive).
+    pub q: Option<String>,
+    /// serial (default), site, type, status, leakage, last_test, projected.
+    pub sort: Option<String>,
+    /// asc (default) or desc.
+    pub order: Option<String>,
+    /// Archived pumps too.
+    #[serde(default)]
+    pub include_archived: bool,
+    /// 1-based page (default 1).
+    pub page: Option<usize>,
+    /// Pumps per page (default: all for the fleet, 50 for /api/pumps; at most 10 000).
+    pub per_page: Option<usize>,
+}
+
+const STATUSES: [&str; 4] = ["below", "warning", "beyond", "no_data"];
+
+fn status_rank(s: &str) -> usize {
+    match s {
+        "beyond" => 3,
+        "warning" => 2,
+        "below" => 1,
+        _ => 0,
+    }
+}
+
+/// The pumps that pass `q`'s filters, in its order, and the total before paging.
+pub fn select(
+    rows: Vec<PumpSummary>,
+    q: &PumpQuery,
+    default_per_page: Option<usize>,
+) -> Result<(Vec<PumpSummary>, usize), ApiError> {
+    if let Some(s) = &q.status
+        && !STATUSES.contains(&s.as_str())
+    {
+        return Err(ApiError::validation(
+            "status",
+            format!("must be one of {}, got {s:?}", STATUSES.join(", ")),
+        ));
+    }
+    let needle = q.q.as_deref().map(str::to_lowercase);
+    let mut rows: Vec<PumpSummary> = rows
+        .into_iter()
+        .filter(|p| q.site.as_ref().is_none_or(|s| &p.site == s))
+        .filter(|p| q.pump_type_id.is_none_or(|t| p.pump_type_id == t))
+        .filter(|p| q.status.as_ref().is_none_or(|s| &p.status == s))
+        .filter(|p| {
+            needle
+                .as_ref()
+                .is_none_or(|n| p.serial.to_lowercase().contains(n.as_str()))
+        })
+        .collect();
+    let by_f64 = |a: Option<f64>, b: Option<f64>| {
+        a.unwrap_or(f64::NEG_INFINITY)
+            .total_cmp(&b.unwrap_or(f64::NEG_INFINITY))
+    };
+    match q.sort.as_deref().unwrap_or("serial") {
+        "serial" => rows.sort_by(|a, b| a.serial.cmp(&b.serial)),
+        "site" => rows.sort_by(|a, b| (&a.site, &a.serial).cmp(&(&b.site, &b.serial))),
+        "type" => rows.sort_by(|a, b| (&a.pump_type, &a.serial).cmp(&(&b.pump_type, &b.serial))),
+        "status" => rows.sort_by(|a, b| {
+            status_rank(&a.status)
+                .cmp(&status_rank(&b.status))
+                .then(by_f64(a.case_drain_ref_m3_s, b.case_drain_ref_m3_s))
+        }),
+        "leakage" => rows.sort_by(|a, b| by_f64(a.case_drain_ref_m3_s, b.case_drain_ref_m3_s)),
+        "last_test" => rows.sort_by(|a, b| a.latest_tested_at.cmp(&b.latest_tested_at)),
+        // Soonest first; pumps without a projection last.
+        "projected" => rows.sort_by(|a, b| match (&a.projected_limit_at, &b.projected_limit_at) {
+            (Some(x), Some(y)) => x.cmp(y),
+            (Some(_), None) => std::cmp::Ordering::Less,
+            (None, Some(_)) => std::cmp::Ordering::Greater,
+            (None, None) => a.serial.cmp(&b.serial),
+        }),
+        other => {
+            return Err(ApiError::validation(
+                "sort",
+                format!(
+                    "must be serial, site, type, status, leakage, last_test or projected, got {other:?}"
+                ),
+            ));
+        }
+    }
+    match q.order.as_deref().unwrap_or("asc") {
+        "asc" => {}
+        "desc" => rows.reverse(),
+        other => {
+            return Err(ApiError::validation(
+                "order",
+                format!("must be asc or desc, got {other:?}"),
+            ));
+        }
+    }
+    let total = rows.len();
+    let per_page = q.per_page.or(default_per_page).unwrap_or(total.max(1));
+    if !(1..=10_000).contains(&per_page) {
+        return Err(ApiError::validation("per_page", "must be from 1 to 10000"));
+    }
+    let page = q.page.unwrap_or(1);
+    if page == 0 {
+        return Err(ApiError::validation("page", "pages count from 1"));
+    }
+    let start = (page - 1).saturating_mul(per_page);
+    let rows = rows.into_iter().skip(start).take(per_page).collect();
+    Ok((rows, total))
+}
+
+/// Pumps per status.
+#[derive(Debug, Clone, Default, Serialize, utoipa::ToSchema)]
+pub struct StatusCounts {
+    pub total: usize,
+    pub below: usize,
+    pub warning: usize,
+    pub beyond: usize,
+    pub no_data: usize,
+}
+
+impl StatusCounts {
+    fn add(&mut self, status: &str) {
+        self.total += 1;
+        match status {
+            "below" => self.below += 1,
+            "warning" => self.warning += 1,
+            "beyond" => self.beyond += 1,
+            _ => self.no_data += 1,
+        }
+    }
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct FleetCounts {
+    pub all: StatusCounts,
+    pub by_site: BTreeMap<String, StatusCounts>,
+    pub by_type: BTreeMap<String, StatusCounts>,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Fleet {
+    /// The pumps that pass the filters (this page of them).
+    pub pumps: Vec<PumpSummary>,
+    /// How many pass the filters.
+    pub total: usize,
+    /// Counts over the whole fleet (filters not applied).
+    pub counts: FleetCounts,
+}
+
+fn counts(rows: &[PumpSummary]) -> FleetCounts {
+    let mut c = FleetCounts {
+        all: StatusCounts::default(),
+        by_site: BTreeMap::new(),
+        by_type: BTreeMap::new(),
+    };
+    for p in rows {
+        c.all.add(&p.status);
+        c.by_site.entry(p.site.clone()).or_default().add(&p.status);
+        c.by_type.entry(p.pump_type.clone()).or_default().add(&p.status);
+    }
+    c
+}
+
+async fn summaries(state: &AppState, include_archived: bool) -> Result<Vec<PumpSummary>, ApiError> {
+    Ok(db::pump_health::fleet(&state.db, include_archived)
+        .await?
+        .into_iter()
+        .map(PumpSummary::from)
+        .collect())
+}
+
+/// The fleet: every pump with its health, and counts per site, type and status.
+#[utoipa::path(get, path = "/fleet", tag = "fleet", params(PumpQuery),
+    responses((status = 200, body = Fleet), (status = "4XX", body = Problem)))]
+pub async fn fleet(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Query(q): Query<PumpQuery>,
+) -> Result<Json<Fleet>, ApiError> {
+    let all = summaries(&state, q.include_archived).await?;
+    let counts = counts(&all);
+    let (pumps, total) = select(all, &q, None)?;
+    Ok(Json(Fleet {
+        pumps,
+        total,
+        counts,
+    }))
+}
+
+const L_MIN: f64 = 60_000.0;
+const SECONDS_PER_MONTH: f64 = 30.4375 * 86_400.0;
+
+/// The fleet as CSV (filters as for `/api/fleet`); flows in L/min, pressures in MPa, the unit in
+/// each header.
+#[utoipa::path(get, path = "/fleet.csv", tag = "fleet", params(PumpQuery),
+    responses((status = 200, content_type = "text/csv", body = String), (status = "4XX", body = Problem)))]
+pub async fn fleet_csv(
+    State(state): State<AppState>,
+    _: Authorized<Export>,
+    Query(q): Query<PumpQuery>,
+) -> Result<Response, ApiError> {
+    let all = summaries(&state, q.include_archived).await?;
+    let (pumps, _) = select(all, &q, None)?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| ApiError::Internal(e.into());
+    w.write_record([
+        "serial",
+        "type",
+        "site",
+        "location",
+        "status",
+        "last test (UTC)",
+        "leakage factor Y_rslope [-]",
+        "Y_rslope lower [-]",
+        "Y_rslope upper [-]",
+        "case-drain flow at reference [L/min]",
+        "reference pressure [MPa]",
+        "warning level [L/min]",
+        "service limit [L/min]",
+        "trend [L/min per month]",
+        "trend lower [L/min per month]",
+        "trend upper [L/min per month]",
+        "projected limit date (UTC)",
+    ])
+    .map_err(csv_err)?;
+    let num = |v: Option<f64>, scale: f64| v.map_or(String::new(), |v| format!("{:.6}", v * scale));
+    for p in &pumps {
+        let t = p.trend.as_ref();
+        w.write_record([
+            p.serial.clone(),
+            p.pump_type.clone(),
+            p.site.clone(),
+            p.location.clone(),
+            p.status.clone(),
+            p.latest_tested_at.clone().unwrap_or_default(),
+            num(p.leakage_factor, 1.0),
+            num(p.leakage_lower, 1.0),
+            num(p.leakage_upper, 1.0),
+            num(p.case_drain_ref_m3_s, L_MIN),
+            num(Some(p.limits.reference_pressure_pa), 1e-6),
+            num(Some(p.limits.warning_m3_s), L_MIN),
+            num(Some(p.limits.limit_m3_s), L_MIN),
+            num(t.map(|t| t.slope_m3_s_per_s), L_MIN * SECONDS_PER_MONTH),
+            num(t.map(|t| t.slope_low_m3_s_per_s), L_MIN * SECONDS_PER_MONTH),
+            num(t.map(|t| t.slope_high_m3_s_per_s), L_MIN * SECONDS_PER_MONTH),
+            p.projected_limit_at.clone().unwrap_or_default(),
+        ])
+        .map_err(csv_err)?;
+    }
+    let bytes = w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
+    Ok(csv_response(bytes, "pumpwatch-fleet.csv"))
+}

@@ -1,0 +1,215 @@
+//! `/api/jobs`: create (training set, train, calibrate, assess, re-assess, sensitivity, poles),
+//! list, read, cancel; progress by polling or as Server-Sent Events.
+
+use std::{convert::Infallible, time::Duration};
+
+use axum::{
+    Json,
+    extract::{Path, Query, State},
+    http::StatusCode,
+    response::sse::{Event, KeepAlive, Sse},
+};
+use futures_util::stream::{self, Stream};
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    auth::{Authorized, Engineering, View},
+    db::{self, jobs::JobRow},
+    domain::time,
+    error::{ApiError, Problem},
+    jobs::{self, JobRequest},
+    routes::extract::JsonObject,
+    state::AppState,
+};
+
+/// A job: its state, progress, and once finished what it made.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Job {
+    #[serde(flatten)]
+    pub row: JobRow,
+    /// What was asked.
+    #[schema(value_type = Object)]
+    pub request: serde_json::Value,
+    /// What it made (ids of datasets, estimators, assessments; or the analysis itself).
+    #[schema(value_type = Option<Object>)]
+    pub result: Option<serde_json::Value>,
+    /// Links to what it made.
+    pub links: Vec<String>,
+}
+
+pub fn view(row: JobRow) -> Job {
+    let request = serde_json::from_str(&row.payload_json).unwrap_or_default();
+    let result: Option<serde_json::Value> =
+        row.result_json.as_deref().and_then(|r| serde_json::from_str(r).ok());
+    let mut links = Vec::new();
+    if let Some(r) = &result {
+        for (key, path) in [
+            ("dataset_id", "/api/datasets"),
+            ("estimator_id", "/api/estimators/"),
+            ("test_id", "/api/tests/"),
+        ] {
+            if let Some(id) = r.get(key).and_then(|v| v.as_i64()) {
+                links.push(if path.ends_with('/') {
+                    format!("{path}{id}")
+                } else {
+                    path.to_owned()
+                });
+            }
+        }
+    }
+    Job {
+        row,
+        request,
+        result,
+        links,
+    }
+}
+
+/// Queue a job. 429 when you already have the most unfinished jobs one user may have.
+#[utoipa::path(post, path = "/jobs", tag = "jobs", request_body = JobRequest,
+    responses((status = 202, body = Job), (status = 429, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn create(
+    State(state): State<AppState>,
+    who: Authorized<Engineering>,
+    JsonObject(request): JsonObject<JobRequest>,
+) -> Result<(StatusCode, Json<Job>), ApiError> {
+    let id = jobs::enqueue(&state, &request, Some(who.user_id())).await?;
+    let row = db::jobs::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("job"))?;
+    Ok((StatusCode::ACCEPTED, Json(view(row))))
+}
+
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct JobQuery {
+    /// queued, running, succeeded, failed, cancelled.
+    pub state: Option<String>,
+    /// dataset, train, calibrate, assess, reassess, sensitivity, poles.
+    pub kind: Option<String>,
+    /// At most this many (default 50, at most 500).
+    pub limit: Option<i64>,
+    /// Jobs older than this id (paging).
+    pub before_id: Option<i64>,
+}
+
+const STATES: [&str; 5] = ["queued", "running", "succeeded", "failed", "cancelled"];
+
+/// Jobs, newest first.
+#[utoipa::path(get, path = "/jobs", tag = "jobs", params(JobQuery),
+    responses((status = 200, body = Vec<Job>), (status = "4XX", body = Problem)))]
+pub async fn list(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Query(q): Query<JobQuery>,
+) -> Result<Json<Vec<Job>>, ApiError> {
+    if let Some(s) = &q.state
+        && !STATES.contains(&s.as_str())
+    {
+        return Err(ApiError::validation("state", format!("must be one of {}", STATES.join(", "))));
+    }
+    if let Some(k) = &q.kind
+        && !JobRequest::KINDS.contains(&k.as_str())
+    {
+        return Err(ApiError::validation(
+            "kind",
+            format!("must be one of {}", JobRequest::KINDS.join(", ")),
+        ));
+    }
+    let limit = q.limit.unwrap_or(50);
+    if !(1..=500).contains(&limit) {
+        return Err(ApiError::validation("limit", "must be from 1 to 500"));
+    }
+    let rows = db::jobs::list(&state.db, q.state.as_deref(), q.kind.as_deref(), limit, q.before_id).await?;
+    Ok(Json(rows.into_iter().map(view).collect()))
+}
+
+#[utoipa::path(get, path = "/jobs/{id}", tag = "jobs",
+    params(("id" = i64, Path, description = "job id")),
+    responses((status = 200, body = Job), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn get(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<Job>, ApiError> {
+    let row = db::jobs::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("job {id}")))?;
+    Ok(Json(view(row)))
+}
+
+/// Cancel: a queued job ends at once, a running one stops within a second and writes nothing.
+#[utoipa::path(post, path = "/jobs/{id}/cancel", tag = "jobs",
+    params(("id" = i64, Path, description = "job id")),
+    responses((status = 202, body = Job), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn cancel(
+    State(state): State<AppState>,
+    _: Authorized<Engineering>,
+    Path(id): Path<i64>,
+) -> Result<(StatusCode, Json<Job>), ApiError> {
+    let row = db::jobs::request_cancel(&state.db, id, &time::now_text())
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("job {id}")))?;
+    Ok((StatusCode::ACCEPTED, Json(view(row))))
+}
+
+/// How often the event stream looks at the job.
+const EVENT_POLL: Duration = Duration::from_millis(200);
+
+/// The job's progress as Server-Sent Events: a `progress` event whenever progress, message or
+/// state change, and a final `end` event (the whole job) when it has finished. Read from the
+/// store, so any process can answer, whichever runs the job.
+#[utoipa::path(get, path = "/jobs/{id}/events", tag = "jobs",
+    params(("id" = i64, Path, description = "job id")),
+    responses((status = 200, content_type = "text/event-stream", body = String,
+               description = "`event: progress` with {state, progress, message}; `event: end` with the job"),
+              (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn events(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Sse<impl Stream<Item = Result<Event, Infallible>>>, ApiError> {
+    if db::jobs::find(&state.db, id).await?.is_none() {
+        return Err(ApiError::missing(format!("job {id}")));
+    }
+    #[derive(Clone, PartialEq)]
+    struct Seen(String, f64, String);
+    let stream = stream::unfold(
+        (state, None::<Seen>, false),
+        move |(state, last, ended)| async move {
+            if ended {
+                return None;
+            }
+            let mut first = last.is_none();
+            loop {
+                if !first {
+                    tokio::time::sleep(EVENT_POLL).await;
+                }
+                first = false;
+                let row = match db::jobs::find(&state.db, id).await {
+                    Ok(Some(row)) => row,
+                    Ok(None) | Err(_) => {
+                        let e = Event::default().event("error").data("the job is gone");
+                        return Some((Ok(e), (state, last, true)));
+                    }
+                };
+                let seen = Seen(row.state.clone(), row.progress, row.message.clone());
+                if row.is_finished() && last.as_ref() == Some(&seen) {
+                    let body = serde_json::to_string(&view(row)).unwrap_or_default();
+                    let e = Event::default().event("end").data(body);
+                    return Some((Ok(e), (state, last, true)));
+                }
+                // A finished job's last progress goes out first, then `end` at the next turn.
+                if last.as_ref() != Some(&seen) {
+                    let data = serde_json::json!({
+                        "id": id, "state": row.state, "progress": row.progress, "message": row.message,
+                    });
+                    let e = Event::default().event("progress").data(data.to_string());
+                    return Some((Ok(e), (state, Some(seen), false)));
+                }
+            }
+        },
+    );
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+}

@@ -1,0 +1,135 @@
+//! `POST /api/logs/inspect`: what `pumpwatch inspect` prints — channels, units, rate, duration,
+//! pump frequencies, every step found and why any was rejected — and a decimated preview, for a
+//! log that is not stored.
+
+use axum::{
+    Json,
+    extract::{Multipart, State},
+};
+use pumpwatch_core::{
+    assessment::{AnalysisConfig, LogAnalysis, analyse},
+    grid::Grid,
+    log::Channel,
+    params::PumpParams,
+    signal::{MinMaxBuckets, min_max_buckets},
+};
+use serde::Serialize;
+
+use crate::{
+    auth::{Authorized, Upload},
+    db,
+    error::{ApiError, Problem},
+    pipeline,
+    routes::{
+        tests::{on_cpu, pipeline_error},
+        upload::{LogSummary, UploadForm, read_uploaded},
+    },
+    state::AppState,
+};
+
+/// The form of `POST /api/logs/inspect` (multipart/form-data).
+#[derive(Debug, utoipa::ToSchema)]
+#[allow(dead_code)]
+pub struct InspectForm {
+    /// The log file.
+    #[schema(format = Binary, value_type = String)]
+    pub file: Vec<u8>,
+    /// Analyse with this pump's type (its parameters and estimator grid); else MODEL.md's pump.
+    pub serial: Option<String>,
+    /// Shaft speed, rev/min.
+    pub speed_rpm: Option<f64>,
+    /// Read options, as for an upload.
+    pub read_options: Option<String>,
+    /// Sample rate, Hz, for logs without a time column.
+    pub sample_rate_hz: Option<f64>,
+    /// Preview buckets per channel (default 800).
+    pub points: Option<usize>,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct PreviewChannel {
+    #[schema(value_type = String)]
+    pub channel: Channel,
+    pub unit: String,
+    #[schema(value_type = Object)]
+    pub buckets: MinMaxBuckets,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Inspection {
+    /// What was read.
+    pub log: LogSummary,
+    /// Pump frequencies, spectra, every step found (usable or not, and why), the windows.
+    #[schema(value_type = Object)]
+    pub analysis: LogAnalysis,
+    /// Steps found / usable.
+    pub steps_found: usize,
+    pub steps_usable: usize,
+    /// The raw channels, min/max per bucket.
+    pub preview: Vec<PreviewChannel>,
+}
+
+/// Read and analyse a log without storing it.
+#[utoipa::path(post, path = "/logs/inspect", tag = "tests",
+    request_body(content = InspectForm, content_type = "multipart/form-data"),
+    responses((status = 200, body = Inspection), (status = 422, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn inspect(
+    State(state): State<AppState>,
+    _: Authorized<Upload>,
+    multipart: Multipart,
+) -> Result<Json<Inspection>, ApiError> {
+    let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
+    let (params, grid) = match form.text("serial") {
+        Some(serial) => {
+            let pump = db::pumps::find_by_serial(&state.db, serial)
+                .await?
+                .ok_or_else(|| ApiError::validation("serial", format!("no pump {serial}")))?;
+            let t = db::pump_types::find(&state.db, pump.pump_type_id)
+                .await?
+                .ok_or_else(|| ApiError::missing("pump type"))?;
+            let grid = match t.active_estimator_id {
+                Some(e) => pipeline::estimator(&state, e).await.map_err(pipeline_error)?.grid.clone(),
+                None => Grid::default(),
+            };
+            (pipeline::type_params(&t).map_err(pipeline_error)?, grid)
+        }
+        None => (PumpParams::default(), Grid::default()),
+    };
+    let points = form
+        .integer("points")?
+        .map_or(Ok(800), |p| {
+            usize::try_from(p)
+                .ok()
+                .filter(|p| (2..=20_000).contains(p))
+                .ok_or_else(|| ApiError::validation("points", "must be from 2 to 20000"))
+        })?;
+    let config = AnalysisConfig {
+        speed_rpm: form.positive("speed_rpm", "rev/min")?,
+        ..AnalysisConfig::default()
+    };
+    let mut options = form.read_options()?;
+    options.required = vec![Channel::Ps];
+    let log = read_uploaded(&state, form.file_name.clone(), form.bytes.clone(), options).await?;
+    let out = on_cpu(&state, move || -> Result<Inspection, ApiError> {
+        let analysis = analyse(&log, &params, &grid, &config)
+            .map_err(|e| ApiError::validation("file", e.to_string()))?;
+        let preview = log
+            .channels
+            .iter()
+            .map(|c| PreviewChannel {
+                channel: c.channel,
+                unit: c.channel.si_unit().to_owned(),
+                buckets: min_max_buckets(&c.values, log.sample_rate_hz, 0, c.values.len(), points),
+            })
+            .collect();
+        Ok(Inspection {
+            log: LogSummary::of(&log),
+            steps_found: analysis.steps.len(),
+            steps_usable: analysis.usable_steps(),
+            analysis,
+            preview,
+        })
+    })
+    .await??;
+    Ok(Json(out))
+}

@@ -1,0 +1,273 @@
+//! `/api/pump-types`: parameter sets, default limits, the active estimator.
+
+use axum::{
+    Json,
+    extract::{Path, State},
+    http::StatusCode,
+};
+use pumpwatch_core::{assessment::ServiceLimit, fleet::HealthLimits, params::PumpParams};
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    auth::{Authorized, Engineering, View},
+    db::{
+        self,
+        pump_types::{PumpTypeRow, PumpTypeValues},
+    },
+    error::{ApiError, Problem},
+    fleet,
+    jobs::{self, JobRequest, reassess::ReassessJob},
+    pipeline,
+    routes::extract::JsonObject,
+    state::AppState,
+};
+
+/// A pump type as the API shows it.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct PumpType {
+    pub id: i64,
+    pub name: String,
+    /// The parameter set (`PumpParams`, SI units).
+    #[schema(value_type = Object)]
+    pub params: PumpParams,
+    /// Number of pistons (from the parameters).
+    pub pistons: u32,
+    /// Rated shaft speed, rev/min (from the parameters).
+    pub rated_speed_rpm: f64,
+    /// Default limits of its pumps.
+    pub limits: LimitsView,
+    pub active_estimator_id: Option<i64>,
+    pub created_at: String,
+}
+
+/// Case-drain limits at a reference pressure.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsView {
+    /// Pa.
+    pub reference_pressure_pa: f64,
+    /// Case-drain flow at the reference pressure where a pump gets a warning, m³/s.
+    pub warning_m3_s: f64,
+    /// Case-drain flow at the reference pressure beyond which a pump is due, m³/s.
+    pub limit_m3_s: f64,
+}
+
+impl LimitsView {
+    pub fn to_core(self) -> HealthLimits {
+        HealthLimits {
+            reference_pressure_pa: self.reference_pressure_pa,
+            warning_m3_s: self.warning_m3_s,
+            limit_m3_s: self.limit_m3_s,
+        }
+    }
+
+    /// The checked limits; the error names `{prefix}.{field}`.
+    pub fn validate(self, prefix: &str) -> Result<HealthLimits, ApiError> {
+        let limits = self.to_core();
+        limits.validate().map_err(|e| match e {
+            pumpwatch_core::fleet::FleetError::BadLimits { field, reason } => {
+                ApiError::validation(format!("{prefix}.{field}"), reason)
+            }
+            other => ApiError::validation(prefix, other.to_string()),
+        })?;
+        Ok(limits)
+    }
+}
+
+impl Default for LimitsView {
+    /// The core's default service limit (10.44 L/min at 19.31 MPa = 2800 psi), warning at 90 %.
+    fn default() -> Self {
+        let limit = ServiceLimit::default();
+        Self {
+            reference_pressure_pa: limit.reference_pressure_pa,
+            warning_m3_s: limit.case_drain_limit_m3_s * (1.0 - limit.band),
+            limit_m3_s: limit.case_drain_limit_m3_s,
+        }
+    }
+}
+
+pub fn view(row: PumpTypeRow) -> Result<PumpType, ApiError> {
+    let params = pipeline::type_params(&row).map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(PumpType {
+        id: row.id,
+        name: row.name,
+        pistons: params.n_pistons,
+        rated_speed_rpm: params.shaft_speed_rpm,
+        params,
+        limits: LimitsView {
+            reference_pressure_pa: row.reference_pressure_pa,
+            warning_m3_s: row.warning_m3_s,
+            limit_m3_s: row.limit_m3_s,
+        },
+        active_estimator_id: row.active_estimator_id,
+        created_at: row.created_at,
+    })
+}
+
+/// A new type, or a type's new values.
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PumpTypeBody {
+    pub name: String,
+    /// Any subset of `PumpParams` (SI units); the rest keep MODEL.md's values.
+    #[serde(default)]
+    #[schema(value_type = Object)]
+    pub params: serde_json::Map<String, serde_json::Value>,
+    /// Default: 10.44 L/min at 19.31 MPa, warning at 90 % of it.
+    #[serde(default)]
+    pub limits: Option<LimitsView>,
+}
+
+impl PumpTypeBody {
+    fn checked(&self) -> Result<(String, String, HealthLimits), ApiError> {
+        let name = self.name.trim();
+        if name.is_empty() || name.chars().count() > 100 {
+            return Err(ApiError::validation("name", "must be 1–100 characters"));
+        }
+        let text = serde_json::Value::Object(self.params.clone()).to_string();
+        let params = PumpParams::from_json_str(&text).map_err(|e| {
+            use pumpwatch_core::params::ParamsError as E;
+            let field = match &e {
+                E::NotFinite { field, .. } | E::NotPositive { field, .. } | E::Negative { field, .. } => {
+                    format!("params.{field}")
+                }
+                _ => "params".to_owned(),
+            };
+            ApiError::validation(field, e.to_string())
+        })?;
+        let limits = self.limits.unwrap_or_default().validate("limits")?;
+        let params_json = serde_json::to_string(&params).map_err(|e| ApiError::Internal(e.into()))?;
+        Ok((name.to_owned(), params_json, limits))
+    }
+}
+
+#[utoipa::path(get, path = "/pump-types", tag = "pump types",
+    responses((status = 200, body = Vec<PumpType>), (status = "4XX", body = Problem)))]
+pub async fn list(State(state): State<AppState>, _: Authorized<View>) -> Result<Json<Vec<PumpType>>, ApiError> {
+    let rows = db::pump_types::list(&state.db).await?;
+    Ok(Json(rows.into_iter().map(view).collect::<Result<_, _>>()?))
+}
+
+#[utoipa::path(get, path = "/pump-types/{id}", tag = "pump types",
+    params(("id" = i64, Path, description = "pump type id")),
+    responses((status = 200, body = PumpType), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn get(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<PumpType>, ApiError> {
+    let row = db::pump_types::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("pump type {id}")))?;
+    Ok(Json(view(row)?))
+}
+
+#[utoipa::path(post, path = "/pump-types", tag = "pump types", request_body = PumpTypeBody,
+    responses((status = 201, body = PumpType), (status = 409, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn create(
+    State(state): State<AppState>,
+    _: Authorized<Engineering>,
+    JsonObject(body): JsonObject<PumpTypeBody>,
+) -> Result<(StatusCode, Json<PumpType>), ApiError> {
+    let (name, params_json, limits) = body.checked()?;
+    let id = db::pump_types::insert(
+        &state.db,
+        &PumpTypeValues {
+            name: &name,
+            params_json: &params_json,
+            reference_pressure_pa: limits.reference_pressure_pa,
+            warning_m3_s: limits.warning_m3_s,
+            limit_m3_s: limits.limit_m3_s,
+        },
+    )
+    .await?
+    .ok_or_else(|| ApiError::conflict("name", format!("a pump type {name:?} exists")))?;
+    let row = db::pump_types::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("pump type"))?;
+    Ok((StatusCode::CREATED, Json(view(row)?)))
+}
+
+/// Replace a type's name, parameters and default limits; its pumps' health is recomputed.
+#[utoipa::path(put, path = "/pump-types/{id}", tag = "pump types", request_body = PumpTypeBody,
+    params(("id" = i64, Path, description = "pump type id")),
+    responses((status = 200, body = PumpType), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn update(
+    State(state): State<AppState>,
+    _: Authorized<Engineering>,
+    Path(id): Path<i64>,
+    JsonObject(body): JsonObject<PumpTypeBody>,
+) -> Result<Json<PumpType>, ApiError> {
+    let (name, params_json, limits) = body.checked()?;
+    let mut tx = state.db.begin().await?;
+    let values = PumpTypeValues {
+        name: &name,
+        params_json: &params_json,
+        reference_pressure_pa: limits.reference_pressure_pa,
+        warning_m3_s: limits.warning_m3_s,
+        limit_m3_s: limits.limit_m3_s,
+    };
+    match db::pump_types::update(&mut *tx, id, &values).await {
+        Ok(true) => {}
+        Ok(false) => return Err(ApiError::missing(format!("pump type {id}"))),
+        Err(e) if db::is_unique_violation(&e) => {
+            return Err(ApiError::conflict("name", format!("a pump type {name:?} exists")));
+        }
+        Err(e) => return Err(e.into()),
+    }
+    for pump in db::pumps::ids_of_type(&mut *tx, id).await? {
+        fleet::recompute(&mut tx, pump).await?;
+    }
+    tx.commit().await?;
+    let row = db::pump_types::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("pump type"))?;
+    Ok(Json(view(row)?))
+}
+
+#[derive(Debug, Deserialize, utoipa::ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ActivateRequest {
+    pub estimator_id: i64,
+    /// Also queue a job that assesses every test of the type with it (old assessments are kept).
+    #[serde(default)]
+    pub reassess: bool,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Activated {
+    pub pump_type: PumpType,
+    /// The re-assessment job, when asked for.
+    pub reassess_job_id: Option<i64>,
+}
+
+/// Make an estimator the one new tests of this type are assessed with.
+#[utoipa::path(post, path = "/pump-types/{id}/activate", tag = "pump types", request_body = ActivateRequest,
+    params(("id" = i64, Path, description = "pump type id")),
+    responses((status = 200, body = Activated), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn activate(
+    State(state): State<AppState>,
+    who: Authorized<Engineering>,
+    Path(id): Path<i64>,
+    JsonObject(body): JsonObject<ActivateRequest>,
+) -> Result<Json<Activated>, ApiError> {
+    if db::estimators::find(&state.db, body.estimator_id).await?.is_none() {
+        return Err(ApiError::validation(
+            "estimator_id",
+            format!("no estimator {}", body.estimator_id),
+        ));
+    }
+    if !db::pump_types::set_active_estimator(&state.db, id, body.estimator_id).await? {
+        return Err(ApiError::missing(format!("pump type {id}")));
+    }
+    let reassess_job_id = if body.reassess {
+        let request = JobRequest::Reassess(ReassessJob {
+            pump_type_id: id,
+            estimator_id: Some(body.estimator_id),
+        });
+        Some(jobs::enqueue(&state, &request, Some(who.user_id())).await?)
+    } else {
+        None
+    };
+    let row = db::pump_types::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("pump type"))?;
+    Ok(Json(Activated {
+        pump_type: view(row)?,
+        reassess_job_id,
+    }))
+}

@@ -1,0 +1,715 @@
+//! `/api/tests`: step-test logs — upload (stored exactly as sent, assessed by a job), and
+//! everything a test page shows: the channels decimated for plotting, spectra, step windows,
+//! estimates, the simulated response of the estimated pump, and the original file.
+
+use axum::{
+    Json,
+    extract::{Multipart, Path, Query, State},
+    http::{StatusCode, header},
+    response::{IntoResponse, Response},
+};
+use pumpwatch_core::{
+    assessment::{Assessment, ChannelSpectra, Markers, StepWindow},
+    dataset::{DatasetConfig, simulate_sample},
+    grid::Grid,
+    log::Channel,
+    params::Factors,
+    signal::{MinMaxBuckets, PumpFrequencies, butterworth_lowpass, filtfilt, min_max_buckets},
+    steps::DetectedStep,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::{
+    auth::{Authorized, Upload, View, secret},
+    db::{self, step_tests::StepTestRow},
+    domain::{Serial, time},
+    error::{ApiError, Problem},
+    jobs::{self, JobRequest, assess::AssessJob},
+    pipeline::{self, PipelineError, TestInputs},
+    routes::upload::{LogSummary, UploadForm, read_uploaded},
+    state::AppState,
+};
+
+/// The form of `POST /api/tests` (multipart/form-data).
+#[derive(Debug, utoipa::ToSchema)]
+#[allow(dead_code)]
+pub struct TestUploadForm {
+    /// The log file, as the DAQ exported it.
+    #[schema(format = Binary, value_type = String)]
+    pub file: Vec<u8>,
+    /// The pump's serial number (or `pump_id`).
+    pub serial: Option<String>,
+    pub pump_id: Option<i64>,
+    /// When the test was run: RFC 3339, or a date (default: now).
+    pub tested_at: Option<String>,
+    pub operator: Option<String>,
+    /// Oil temperature during the test, °C.
+    pub oil_temperature_c: Option<f64>,
+    /// Shaft speed, rev/min (default: the log's speed channel, else the ripple line).
+    pub speed_rpm: Option<f64>,
+    /// How to read the log: a JSON list of column mappings, or an object of read options, as
+    /// `pumpwatch inspect --mapping` takes them.
+    pub read_options: Option<String>,
+    /// Sample rate, Hz, for logs without a time column.
+    pub sample_rate_hz: Option<f64>,
+}
+
+/// A stored test.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct StepTest {
+    pub id: i64,
+    pub pump_id: i64,
+    pub serial: String,
+    pub file_name: String,
+    /// SHA-256 of the file as uploaded.
+    pub sha256: String,
+    pub size_bytes: usize,
+    pub tested_at: String,
+    pub operator: String,
+    pub oil_temperature_c: Option<f64>,
+    pub speed_rpm: Option<f64>,
+    /// The read options the log was read with.
+    #[schema(value_type = Object)]
+    pub read_options: serde_json::Value,
+    /// What the reader made of the log.
+    pub summary: LogSummary,
+    pub uploaded_by: Option<i64>,
+    pub created_at: String,
+    /// The newest assessment, when there is one.
+    pub assessment: Option<AssessmentView>,
+}
+
+/// An estimator's verdict on a test.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct AssessmentView {
+    pub id: i64,
+    pub estimator_id: i64,
+    pub job_id: Option<i64>,
+    pub created_at: String,
+    /// Per-step and per-test estimates with intervals, R_slope, case-drain flow at operating
+    /// and reference pressure, the service class and warnings (core `Assessment`, SI units).
+    #[schema(value_type = Object)]
+    pub result: Assessment,
+}
+
+/// The answer to an upload.
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Uploaded {
+    pub test: StepTest,
+    /// The assessment job (none for a repeated upload, or when the type has no estimator).
+    pub job_id: Option<i64>,
+    /// True when these bytes were already stored for this pump: the existing test is returned.
+    pub duplicate: bool,
+}
+
+async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiError> {
+    let pump = db::pumps::find(&state.db, row.pump_id)
+        .await?
+        .ok_or_else(|| ApiError::missing("pump"))?;
+    let assessment = db::assessments::list_for_test(&state.db, row.id)
+        .await?
+        .into_iter()
+        .next()
+        .map(assessment_view)
+        .transpose()?;
+    let size = sqlx_blob_size(state, &row.blob_sha256).await?;
+    Ok(StepTest {
+        id: row.id,
+        pump_id: row.pump_id,
+        serial: pump.serial,
+        file_name: row.file_name,
+        sha256: row.blob_sha256,
+        size_bytes: size,
+        tested_at: row.tested_at,
+        operator: row.operator,
+        oil_temperature_c: row.oil_temperature_c,
+        speed_rpm: row.speed_rpm,
+        read_options: serde_json::from_str(&row.read_options_json).unwrap_or_default(),
+        summary: serde_json::from_str(&row.summary_json).map_err(|e| ApiError::Internal(e.into()))?,
+        uploaded_by: row.uploaded_by,
+        created_at: row.created_at,
+        assessment,
+    })
+}
+
+async fn sqlx_blob_size(state: &AppState, sha: &str) -> Result<usize, ApiError> {
+    Ok(db::blobs::get(&state.db, sha).await?.map_or(0, |b| b.len()))
+}
+
+fn assessment_view(row: db::assessments::AssessmentRow) -> Result<AssessmentView, ApiError> {
+    Ok(AssessmentView {
+        id: row.id,
+        estimator_id: row.estimator_id,
+        job_id: row.job_id,
+        created_at: row.created_at,
+        result: serde_json::from_str(&row.result_json).map_err(|e| ApiError::Internal(e.into()))?,
+    })
+}
+
+/// Upload a step-test log: it is read at once (a file the reader rejects gets a 422 with its
+/// line, column and channel, and nothing is stored), stored exactly as sent with its SHA-256,
+/// and an assessment job is queued with the pump type's active estimator. The same bytes again
+/// for the same pump answer 200 with the existing test.
+#[utoipa::path(post, path = "/tests", tag = "tests",
+    request_body(content = TestUploadForm, content_type = "multipart/form-data"),
+    responses((status = 201, body = Uploaded), (status = 200, description = "a repeated upload", body = Uploaded),
+              (status = 413, body = Problem), (status = 422, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn upload(
+    State(state): State<AppState>,
+    who: Authorized<Upload>,
+    multipart: Multipart,
+) -> Result<Response, ApiError> {
+    let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
+    let pump = match (form.text("serial"), form.integer("pump_id")?) {
+        (_, Some(id)) => db::pumps::find(&state.db, id)
+            .await?
+            .ok_or_else(|| ApiError::validation("pump_id", format!("no pump {id}")))?,
+        (Some(serial), None) => {
+            let serial = Serial::parse(serial).map_err(|m| ApiError::validation("serial", m))?;
+            db::pumps::find_by_serial(&state.db, serial.as_str())
+                .await?
+                .ok_or_else(|| {
+                    ApiError::validation(
+                        "serial",
+                        format!("no pump {}: register it first (POST /api/pumps)", serial.as_str()),
+                    )
+                })?
+        }
+        (None, None) => {
+            return Err(ApiError::validation("serial", "give the pump's `serial` (or `pump_id`)"));
+        }
+    };
+    if pump.archived_at.is_some() {
+        return Err(ApiError::validation(
+            "serial",
+            format!("pump {} is archived: restore it before adding tests", pump.serial),
+        ));
+    }
+    let tested_at = match form.text("tested_at") {
+        Some(t) => time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?),
+        None => time::now_text(),
+    };
+    let operator = form.text("operator").unwrap_or_default().to_owned();
+    if operator.chars().count() > 100 {
+        return Err(ApiError::validation("operator", "must be at most 100 characters"));
+    }
+    let oil = form.number("oil_temperature_c", "°C", (-40.0, 150.0))?;
+    let speed = form.positive("speed_rpm", "rev/min")?;
+    let options = form.read_options()?;
+    let (status, uploaded) = store_test(
+        &state,
+        &pump,
+        NewUpload {
+            file_name: form.file_name,
+            bytes: form.bytes,
+            tested_at,
+            operator,
+            oil_temperature_c: oil,
+            speed_rpm: speed,
+            options,
+        },
+        who.user_id(),
+    )
+    .await?;
+    Ok((status, Json(uploaded)).into_response())
+}
+
+/// A step-test log to store, checked at the edge.
+#[derive(Debug)]
+pub struct NewUpload {
+    pub file_name: String,
+    pub bytes: axum::body::Bytes,
+    /// Stored form (UTC text).
+    pub tested_at: String,
+    pub operator: String,
+    pub oil_temperature_c: Option<f64>,
+    pub speed_rpm: Option<f64>,
+    /// How to read it (the channels required are set here, from the type's estimator).
+    pub options: pumpwatch_core::log::ReadOptions,
+}
+
+/// Read, store and queue the assessment of an uploaded log for `pump` (the upload route and
+/// the demo fleet both come through here): 201 for a new test, 200 for bytes already stored.
+pub async fn store_test(
+    state: &AppState,
+    pump: &db::pumps::PumpRow,
+    upload: NewUpload,
+    user_id: i64,
+) -> Result<(StatusCode, Uploaded), ApiError> {
+    let NewUpload {
+        file_name,
+        bytes,
+        tested_at,
+        operator,
+        oil_temperature_c: oil,
+        speed_rpm: speed,
+        mut options,
+    } = upload;
+    let pump_type = db::pump_types::find(&state.db, pump.pump_type_id)
+        .await?
+        .ok_or_else(|| ApiError::missing("pump type"))?;
+    let estimator = match pump_type.active_estimator_id {
+        Some(id) => Some(pipeline::estimator(state, id).await.map_err(pipeline_error)?),
+        None => None,
+    };
+    options.required = pipeline::required_channels(estimator.as_deref());
+    let sha = secret::sha256_hex(&bytes);
+
+    if let Some(existing) = db::step_tests::find_by_blob(&state.db, pump.id, &sha).await? {
+        let test = test_view(state, existing).await?;
+        return Ok((StatusCode::OK, Uploaded { test, job_id: None, duplicate: true }));
+    }
+    let log = read_uploaded(state, file_name.clone(), bytes.clone(), options.clone()).await?;
+    let summary = serde_json::to_string(&LogSummary::of(&log)).map_err(|e| ApiError::Internal(e.into()))?;
+    let options_json = serde_json::to_string(&options).map_err(|e| ApiError::Internal(e.into()))?;
+
+    let mut tx = state.db.begin().await?;
+    if estimator.is_some() {
+        let open = db::jobs::open_for_user(&mut *tx, user_id).await?;
+        if open >= state.settings.max_jobs_per_user {
+            return Err(ApiError::TooMany {
+                message: format!("you have {open} unfinished jobs: wait for some to finish"),
+                retry_after_s: Some(10),
+            });
+        }
+    }
+    db::blobs::put(&mut *tx, &sha, &bytes).await?;
+    let inserted = db::step_tests::insert(
+        &mut *tx,
+        &db::step_tests::NewStepTest {
+            pump_id: pump.id,
+            blob_sha256: &sha,
+            file_name: &file_name,
+            tested_at: &tested_at,
+            operator: &operator,
+            oil_temperature_c: oil,
+            speed_rpm: speed,
+            read_options_json: &options_json,
+            summary_json: &summary,
+            uploaded_by: Some(user_id),
+        },
+    )
+    .await?;
+    let Some(test_id) = inserted else {
+        // The same bytes arrived concurrently and won: answer with that test.
+        tx.rollback().await?;
+        let existing = db::step_tests::find_by_blob(&state.db, pump.id, &sha)
+            .await?
+            .ok_or_else(|| ApiError::missing("test"))?;
+        let test = test_view(state, existing).await?;
+        return Ok((StatusCode::OK, Uploaded { test, job_id: None, duplicate: true }));
+    };
+    let job_id = match pump_type.active_estimator_id {
+        Some(estimator_id) => Some(
+            jobs::insert(
+                &mut tx,
+                &JobRequest::Assess(AssessJob {
+                    test_id,
+                    estimator_id: Some(estimator_id),
+                }),
+                Some(user_id),
+            )
+            .await?,
+        ),
+        None => None,
+    };
+    tx.commit().await?;
+    state.job_queued.notify_waiters();
+    tracing::info!(test_id, pump = %pump.serial, bytes = bytes.len(), "test uploaded");
+    let row = db::step_tests::find(&state.db, test_id)
+        .await?
+        .ok_or_else(|| ApiError::missing("test"))?;
+    let test = test_view(state, row).await?;
+    Ok((StatusCode::CREATED, Uploaded { test, job_id, duplicate: false }))
+}
+
+pub fn pipeline_error(e: PipelineError) -> ApiError {
+    match e {
+        PipelineError::Missing(what) => ApiError::missing(what),
+        PipelineError::Unusable(m) => ApiError::Internal(anyhow::anyhow!(m)),
+        PipelineError::Database(e) => ApiError::Database(e),
+    }
+}
+
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct TestListQuery {
+    /// The pump's tests.
+    pub pump_id: i64,
+}
+
+/// A pump's tests, oldest first, each with its newest assessment.
+#[utoipa::path(get, path = "/tests", tag = "tests", params(TestListQuery),
+    responses((status = 200, body = Vec<StepTest>), (status = "4XX", body = Problem)))]
+pub async fn list(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Query(q): Query<TestListQuery>,
+) -> Result<Json<Vec<StepTest>>, ApiError> {
+    if db::pumps::find(&state.db, q.pump_id).await?.is_none() {
+        return Err(ApiError::missing(format!("pump {}", q.pump_id)));
+    }
+    let mut out = Vec::new();
+    for row in db::step_tests::list_for_pump(&state.db, q.pump_id).await? {
+        out.push(test_view(&state, row).await?);
+    }
+    Ok(Json(out))
+}
+
+async fn find_test(state: &AppState, id: i64) -> Result<StepTestRow, ApiError> {
+    db::step_tests::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("test {id}")))
+}
+
+#[utoipa::path(get, path = "/tests/{id}", tag = "tests",
+    params(("id" = i64, Path, description = "test id")),
+    responses((status = 200, body = StepTest), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn get(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<StepTest>, ApiError> {
+    let row = find_test(&state, id).await?;
+    Ok(Json(test_view(&state, row).await?))
+}
+
+/// Every assessment of a test, newest first (re-assessments keep the old ones).
+#[utoipa::path(get, path = "/tests/{id}/assessments", tag = "tests",
+    params(("id" = i64, Path, description = "test id")),
+    responses((status = 200, body = Vec<AssessmentView>), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn assessments(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<Vec<AssessmentView>>, ApiError> {
+    find_test(&state, id).await?;
+    let rows = db::assessments::list_for_test(&state.db, id).await?;
+    Ok(Json(rows.into_iter().map(assessment_view).collect::<Result<_, _>>()?))
+}
+
+/// The original file, byte for byte.
+#[utoipa::path(get, path = "/tests/{id}/file", tag = "tests",
+    params(("id" = i64, Path, description = "test id")),
+    responses((status = 200, content_type = "application/octet-stream", body = Vec<u8>),
+              (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn file(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Response, ApiError> {
+    let row = find_test(&state, id).await?;
+    let bytes = db::blobs::get(&state.db, &row.blob_sha256)
+        .await?
+        .ok_or_else(|| ApiError::missing(format!("the file of test {id}")))?;
+    Ok(file_response(bytes, &row.file_name, &row.blob_sha256))
+}
+
+pub fn file_response(bytes: Vec<u8>, name: &str, sha: &str) -> Response {
+    let safe: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' })
+        .collect();
+    (
+        [
+            (header::CONTENT_TYPE, "application/octet-stream".to_owned()),
+            (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{safe}\"")),
+            (header::ETAG, format!("\"{sha}\"")),
+        ],
+        bytes,
+    )
+        .into_response()
+}
+
+async fn inputs_and_grid(state: &AppState, id: i64) -> Result<(TestInputs, Grid), ApiError> {
+    find_test(state, id).await?;
+    let inputs = pipeline::test_inputs(&state.db, id).await.map_err(pipeline_error)?;
+    let grid = match inputs.pump_type.active_estimator_id {
+        Some(e) => pipeline::estimator(state, e).await.map_err(pipeline_error)?.grid.clone(),
+        None => Grid::default(),
+    };
+    Ok((inputs, grid))
+}
+
+/// CPU work for a request, on the blocking pool behind the CPU semaphore.
+pub async fn on_cpu<T: Send + 'static>(
+    state: &AppState,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, ApiError> {
+    let _permit = state.cpu.acquire().await.map_err(|e| ApiError::Internal(e.into()))?;
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("a computation panicked: {e}")))
+}
+
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct ChannelQuery {
+    /// Start of the span, s (default: the log's start).
+    pub from_s: Option<f64>,
+    /// End of the span, s (default: its end).
+    pub to_s: Option<f64>,
+    /// Buckets (min/max pairs) per channel, 2–20 000 (default 1000).
+    pub points: Option<usize>,
+    /// The zero-phase low-pass filtered signals instead of the raw ones.
+    #[serde(default)]
+    pub filtered: bool,
+    /// Every sample of the span, not decimated (at most 2 000 000).
+    #[serde(default)]
+    pub full: bool,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct ChannelSeries {
+    #[schema(value_type = String)]
+    pub channel: Channel,
+    /// The SI unit of the values.
+    pub unit: String,
+    #[schema(value_type = Object)]
+    pub buckets: MinMaxBuckets,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Channels {
+    pub sample_rate_hz: f64,
+    pub duration_s: f64,
+    pub from_s: f64,
+    pub to_s: f64,
+    pub filtered: bool,
+    /// The low-pass cutoff, Hz, when filtered.
+    pub cutoff_hz: Option<f64>,
+    pub channels: Vec<ChannelSeries>,
+}
+
+/// The test's channels, decimated on the server to min/max buckets for plotting.
+#[utoipa::path(get, path = "/tests/{id}/channels", tag = "tests",
+    params(("id" = i64, Path, description = "test id"), ChannelQuery),
+    responses((status = 200, body = Channels), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn channels(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+    Query(q): Query<ChannelQuery>,
+) -> Result<Json<Channels>, ApiError> {
+    let points = q.points.unwrap_or(1000);
+    if !(2..=20_000).contains(&points) {
+        return Err(ApiError::validation("points", "must be from 2 to 20000"));
+    }
+    for (name, v) in [("from_s", q.from_s), ("to_s", q.to_s)] {
+        if v.is_some_and(|v| !v.is_finite()) {
+            return Err(ApiError::validation(name, "must be a finite time in s"));
+        }
+    }
+    let (inputs, grid) = inputs_and_grid(&state, id).await?;
+    let out = on_cpu(&state, move || -> Result<Channels, ApiError> {
+        let (log, analysis) = inputs
+            .analyse(&grid, vec![Channel::Ps])
+            .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
+        let fs = log.sample_rate_hz;
+        let n = log.len();
+        let from_s = q.from_s.unwrap_or(0.0).max(0.0);
+        let to_s = q.to_s.unwrap_or(log.duration_s()).min(n as f64 / fs);
+        if !(to_s > from_s) {
+            return Err(ApiError::validation(
+                "to_s",
+                format!("must be after from_s ({from_s} s) and inside the log (0–{:.3} s)", log.duration_s()),
+            ));
+        }
+        let first = ((from_s * fs).floor() as usize).min(n);
+        let last = ((to_s * fs).ceil() as usize).clamp(first, n);
+        if q.full && last - first > 2_000_000 {
+            return Err(ApiError::validation("full", "the span holds more than 2 000 000 samples: narrow it"));
+        }
+        let buckets = if q.full { last - first } else { points };
+        let cutoff_hz = analysis.markers.cutoff_hz.filter(|_| q.filtered);
+        let sos = match cutoff_hz {
+            Some(c) => Some(
+                butterworth_lowpass(4, c, fs).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
+            ),
+            None => None,
+        };
+        let mut series = Vec::new();
+        for c in &log.channels {
+            let values = match &sos {
+                Some(sos) => filtfilt(sos, &c.values).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
+                None => c.values.clone(),
+            };
+            series.push(ChannelSeries {
+                channel: c.channel,
+                unit: c.channel.si_unit().to_owned(),
+                buckets: min_max_buckets(&values, fs, first, last, buckets),
+            });
+        }
+        Ok(Channels {
+            sample_rate_hz: fs,
+            duration_s: log.duration_s(),
+            from_s,
+            to_s,
+            filtered: cutoff_hz.is_some(),
+            cutoff_hz,
+            channels: series,
+        })
+    })
+    .await??;
+    Ok(Json(out))
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Spectra {
+    /// Shaft, piston and cutoff frequencies to mark, Hz.
+    #[schema(value_type = Object)]
+    pub markers: Markers,
+    #[schema(value_type = Object)]
+    pub frequencies: PumpFrequencies,
+    /// Raw and filtered amplitude spectra per channel, with their peaks.
+    #[schema(value_type = Vec<Object>)]
+    pub spectra: Vec<ChannelSpectra>,
+}
+
+/// Amplitude spectra of the raw and filtered signals, with the shaft, piston and cutoff markers.
+#[utoipa::path(get, path = "/tests/{id}/spectra", tag = "tests",
+    params(("id" = i64, Path, description = "test id")),
+    responses((status = 200, body = Spectra), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn spectra(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<Spectra>, ApiError> {
+    let (inputs, grid) = inputs_and_grid(&state, id).await?;
+    let a = on_cpu(&state, move || inputs.analyse(&grid, vec![Channel::Ps]))
+        .await?
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
+        .1;
+    Ok(Json(Spectra {
+        markers: a.markers,
+        frequencies: a.frequencies,
+        spectra: a.spectra,
+    }))
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Steps {
+    /// Every step found, with why any was rejected.
+    #[schema(value_type = Vec<Object>)]
+    pub steps: Vec<DetectedStep>,
+    /// The usable steps' filtered signals on the estimator's grid.
+    #[schema(value_type = Vec<Object>)]
+    pub windows: Vec<StepWindow>,
+    /// The grid's times, s after the window's start.
+    pub grid_t_s: Vec<f64>,
+}
+
+/// The steps found in the log and the windows the estimator reads.
+#[utoipa::path(get, path = "/tests/{id}/steps", tag = "tests",
+    params(("id" = i64, Path, description = "test id")),
+    responses((status = 200, body = Steps), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn steps(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+) -> Result<Json<Steps>, ApiError> {
+    let (inputs, grid) = inputs_and_grid(&state, id).await?;
+    let a = on_cpu(&state, move || inputs.analyse(&grid, vec![Channel::Ps]))
+        .await?
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
+        .1;
+    Ok(Json(Steps {
+        grid_t_s: a.grid.times_s(),
+        steps: a.steps,
+        windows: a.windows,
+    }))
+}
+
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+#[into_params(parameter_in = Query)]
+pub struct SimulatedQuery {
+    /// The step's number (default: the first usable one).
+    pub step: Option<usize>,
+}
+
+#[derive(Debug, Serialize, utoipa::ToSchema)]
+pub struct Simulated {
+    pub step: usize,
+    /// The leakage factor simulated: the step's own estimate.
+    pub leakage_factor: f64,
+    /// The grid's times, s after the window's start.
+    pub grid_t_s: Vec<f64>,
+    /// The measured window (filtered, SI).
+    #[schema(value_type = Object)]
+    pub measured: StepWindow,
+    /// The model with the estimated leakage (nominal bulk moduli): P_s, Pa.
+    pub ps_pa: Vec<f64>,
+    /// P_cp, Pa.
+    pub pcp_pa: Vec<f64>,
+    /// φ, rad.
+    pub phi_rad: Vec<f64>,
+}
+
+/// The step response of the pump as estimated, on the estimator's grid, beside the measured
+/// window: for overlay.
+#[utoipa::path(get, path = "/tests/{id}/simulated", tag = "tests",
+    params(("id" = i64, Path, description = "test id"), SimulatedQuery),
+    responses((status = 200, body = Simulated), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+pub async fn simulated(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+    Path(id): Path<i64>,
+    Query(q): Query<SimulatedQuery>,
+) -> Result<Json<Simulated>, ApiError> {
+    let latest = db::assessments::list_for_test(&state.db, id)
+        .await?
+        .into_iter()
+        .next()
+        .ok_or_else(|| ApiError::missing(format!("an assessment of test {id}")))?;
+    let assessment: Assessment =
+        serde_json::from_str(&latest.result_json).map_err(|e| ApiError::Internal(e.into()))?;
+    let estimator = pipeline::estimator(&state, latest.estimator_id).await.map_err(pipeline_error)?;
+    let inputs = pipeline::test_inputs(&state.db, id).await.map_err(pipeline_error)?;
+    let step = match q.step {
+        Some(n) => assessment
+            .steps
+            .iter()
+            .find(|s| s.step == n)
+            .ok_or_else(|| ApiError::validation("step", format!("step {n} has no estimate")))?,
+        None => assessment
+            .steps
+            .first()
+            .ok_or_else(|| ApiError::missing("an estimated step"))?,
+    };
+    let (number, factor) = (step.step, step.prediction.value);
+    let out = on_cpu(&state, move || -> Result<Simulated, ApiError> {
+        let (_, analysis) = inputs
+            .analyse(&estimator.grid, pipeline::required_channels(Some(&estimator)))
+            .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
+        let measured = analysis
+            .windows
+            .into_iter()
+            .find(|w| w.step == number)
+            .ok_or_else(|| ApiError::missing(format!("the window of step {number}")))?;
+        let config = DatasetConfig {
+            params: inputs.params.clone(),
+            grid: estimator.grid.clone(),
+            ..DatasetConfig::default()
+        };
+        let factors = Factors {
+            r_slope: factor.max(1e-3),
+            ..Factors::default()
+        };
+        let row = simulate_sample(&config, &factors).map_err(ApiError::Simulation)?;
+        let n = estimator.grid.len();
+        Ok(Simulated {
+            step: number,
+            leakage_factor: factor,
+            grid_t_s: estimator.grid.times_s(),
+            measured,
+            ps_pa: row[..n].to_vec(),
+            pcp_pa: row[n..2 * n].to_vec(),
+            phi_rad: row[2 * n..3 * n].to_vec(),
+        })
+    })
+    .await??;
+    Ok(Json(out))
+}

@@ -1,0 +1,270 @@
+//! Reading an upload: the multipart form of a log (the file and its metadata), the read options
+//! as the command line takes them, and what the reader made of a log.
+
+use std::collections::HashMap;
+
+use axum::{
+    body::Bytes,
+    extract::{Multipart, multipart::MultipartError},
+    http::StatusCode,
+};
+use pumpwatch_core::log::{Channel, ColumnMapping, Log, ReadOptions, read_log};
+use serde::Serialize;
+
+use crate::{error::ApiError, state::AppState};
+
+/// The multipart form: one file part, the rest text fields.
+#[derive(Debug)]
+pub struct UploadForm {
+    pub file_name: String,
+    pub bytes: Bytes,
+    fields: HashMap<String, String>,
+}
+
+/// The form parts a log upload understands (documented in the OpenAPI schemas).
+const KNOWN: [&str; 12] = [
+    "file",
+    "serial",
+    "pump_id",
+    "tested_at",
+    "operator",
+    "oil_temperature_c",
+    "speed_rpm",
+    "read_options",
+    "sample_rate_hz",
+    "cutoff_hz",
+    "filter_order",
+    "estimator_id",
+];
+
+fn multipart_error(err: MultipartError, limit: usize) -> ApiError {
+    if err.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::TooLarge { limit_bytes: limit }
+    } else {
+        ApiError::BadBody {
+            status: StatusCode::BAD_REQUEST,
+            message: format!("the multipart form cannot be read: {}", err.body_text()),
+        }
+    }
+}
+
+impl UploadForm {
+    pub async fn read(mut multipart: Multipart, limit: usize) -> Result<Self, ApiError> {
+        let mut file = None;
+        let mut fields = HashMap::new();
+        while let Some(field) = multipart
+            .next_field()
+            .await
+            .map_err(|e| multipart_error(e, limit))?
+        {
+            let name = field.name().unwrap_or_default().to_owned();
+            if !KNOWN.contains(&name.as_str()) {
+                return Err(ApiError::validation(
+                    name.clone(),
+                    format!("unknown form field; expected {}", KNOWN.join(", ")),
+                ));
+            }
+            if name == "file" {
+                let file_name = field
+                    .file_name()
+                    .filter(|n| !n.is_empty())
+                    .unwrap_or("upload.csv")
+                    .to_owned();
+                let bytes = field.bytes().await.map_err(|e| multipart_error(e, limit))?;
+                file = Some((file_name, bytes));
+            } else {
+                let text = field.text().await.map_err(|e| multipart_error(e, limit))?;
+                fields.insert(name, text);
+            }
+        }
+        let (file_name, bytes) =
+            file.ok_or_else(|| ApiError::validation("file", "the form has no `file` part"))?;
+        // Keep only the last path component of what the browser sent.
+        let file_name = file_name
+            .rsplit(['/', '\\'])
+            .next()
+            .unwrap_or("upload.csv")
+            .chars()
+            .take(200)
+            .collect();
+        Ok(Self {
+            file_name,
+            bytes,
+            fields,
+        })
+    }
+
+    /// A text field, trimmed; `None` when absent or empty.
+    pub fn text(&self, name: &str) -> Option<&str> {
+        self.fields
+            .get(name)
+            .map(|s| s.trim())
+            .filter(|s| !s.is_empty())
+    }
+
+    /// A number field, finite and positive.
+    pub fn positive(&self, name: &str, unit: &str) -> Result<Option<f64>, ApiError> {
+        self.text(name)
+            .map(|t| match t.parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+                _ => Err(ApiError::validation(
+                    name,
+                    format!("must be a positive number in {unit}, got {t:?}"),
+                )),
+            })
+            .transpose()
+    }
+
+    /// A finite number field.
+    pub fn number(&self, name: &str, unit: &str, range: (f64, f64)) -> Result<Option<f64>, ApiError> {
+        self.text(name)
+            .map(|t| match t.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= range.0 && v <= range.1 => Ok(v),
+                _ => Err(ApiError::validation(
+                    name,
+                    format!("must be a number from {} to {} {unit}, got {t:?}", range.0, range.1),
+                )),
+            })
+            .transpose()
+    }
+
+    pub fn integer(&self, name: &str) -> Result<Option<i64>, ApiError> {
+        self.text(name)
+            .map(|t| {
+                t.parse::<i64>()
+                    .map_err(|_| ApiError::validation(name, format!("must be an integer, got {t:?}")))
+            })
+            .transpose()
+    }
+
+    /// The read options: the `read_options` field (a JSON list of column mappings, or an object
+    /// of read options, as `--mapping` takes them) and `sample_rate_hz`.
+    pub fn read_options(&self) -> Result<ReadOptions, ApiError> {
+        let mut options = match self.text("read_options") {
+            None => ReadOptions::default(),
+            Some(text) => parse_read_options(text)?,
+        };
+        if let Some(rate) = self.positive("sample_rate_hz", "Hz")? {
+            options.sample_rate_hz = Some(rate);
+        }
+        Ok(options)
+    }
+}
+
+/// `read_options`: a list of column mappings, or an object of read options; errors name the
+/// JSON path inside the field (`read_options[0].channel`).
+pub fn parse_read_options(text: &str) -> Result<ReadOptions, ApiError> {
+    let located = |err: serde_path_to_error::Error<serde_json::Error>| {
+        let path = err.path().to_string();
+        let field = if path == "." {
+            "read_options".to_owned()
+        } else if path.starts_with('[') {
+            format!("read_options{path}")
+        } else {
+            format!("read_options.{path}")
+        };
+        ApiError::validation(field, err.inner().to_string())
+    };
+    if text.trim_start().starts_with('[') {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let mapping: Vec<ColumnMapping> = serde_path_to_error::deserialize(&mut de).map_err(located)?;
+        Ok(ReadOptions {
+            mapping,
+            ..ReadOptions::default()
+        })
+    } else {
+        let mut de = serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(&mut de).map_err(located)
+    }
+}
+
+/// One channel as read.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct ChannelRead {
+    #[schema(value_type = String)]
+    pub channel: Channel,
+    /// 1-based column of the file.
+    pub column: usize,
+    /// The column's header as written.
+    pub header: String,
+    /// The unit the values were read in (converted to `si_unit`).
+    pub unit_read: String,
+    pub si_unit: String,
+}
+
+/// What the reader made of a log.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct LogSummary {
+    pub file_name: String,
+    pub samples: usize,
+    pub sample_rate_hz: f64,
+    pub duration_s: f64,
+    pub channels: Vec<ChannelRead>,
+    /// Key–value lines of the file's preamble.
+    #[schema(value_type = Vec<Vec<String>>)]
+    pub metadata: Vec<(String, String)>,
+    pub warnings: Vec<String>,
+}
+
+impl LogSummary {
+    pub fn of(log: &Log) -> Self {
+        Self {
+            file_name: log.source.clone(),
+            samples: log.len(),
+            sample_rate_hz: log.sample_rate_hz,
+            duration_s: log.duration_s(),
+            channels: log
+                .channels
+                .iter()
+                .map(|c| ChannelRead {
+                    channel: c.channel,
+                    column: c.column + 1,
+                    header: c.header.clone(),
+                    unit_read: c.unit.symbol().to_owned(),
+                    si_unit: c.channel.si_unit().to_owned(),
+                })
+                .collect(),
+            metadata: log.metadata.clone(),
+            warnings: log.warnings.clone(),
+        }
+    }
+}
+
+/// Read `bytes` as a log on the CPU pool; a rejected log is a 422 with its location.
+pub async fn read_uploaded(
+    state: &AppState,
+    file_name: String,
+    bytes: Bytes,
+    options: ReadOptions,
+) -> Result<Log, ApiError> {
+    let _permit = state
+        .cpu
+        .acquire()
+        .await
+        .map_err(|e| ApiError::Internal(e.into()))?;
+    tokio::task::spawn_blocking(move || read_log(&file_name, &bytes, &options))
+        .await
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("reading a log panicked: {e}")))?
+        .map_err(ApiError::from)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn read_options_errors_name_their_path() {
+        let err = parse_read_options(r#"[{"column": 1, "channel": "pressure"}]"#).unwrap_err();
+        match err {
+            ApiError::Validation { field, message } => {
+                assert_eq!(field, "read_options[0].channel");
+                assert!(message.contains("unknown variant"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let err = parse_read_options(r#"{"time_colum": "ignore"}"#).unwrap_err();
+        assert!(matches!(err, ApiError::Validation { ref field, .. } if field == "read_options.time_colum"), "{err:?}");
+        let ok = parse_read_options(r#"{"sample_rate_hz": 1000}"#).unwrap();
+        assert_eq!(ok.sample_rate_hz, Some(1000.0));
+    }
+}
