@@ -308,9 +308,7 @@ pub fn health(
         if !(applies && trend.slope_m3_s_per_s > 0.0) {
             return None;
         }
-        trend
-            .time_to_reach(flow_m3_s)
-            .map(|t| t.max(latest.t_s))
+        trend.time_to_reach(flow_m3_s).map(|t| t.max(latest.t_s))
     };
     Ok(PumpHealth {
         observations: obs.len(),
@@ -559,7 +557,10 @@ mod tests {
     fn obs(points: &[(f64, f64)]) -> Vec<Observation> {
         points
             .iter()
-            .map(|&(t_s, case_drain_m3_s)| Observation { t_s, case_drain_m3_s })
+            .map(|&(t_s, case_drain_m3_s)| Observation {
+                t_s,
+                case_drain_m3_s,
+            })
             .collect()
     }
 
@@ -771,7 +772,11 @@ mod tests {
         assert_eq!(count, 720.0);
         let (mut tc, mut yc) = (t, y);
         let var = kendall_variance(6, &Ties::of(&mut tc), &Ties::of(&mut yc));
-        assert!((var - sum_sq / count).abs() < 1e-9, "{var} vs {}", sum_sq / count);
+        assert!(
+            (var - sum_sq / count).abs() < 1e-9,
+            "{var} vs {}",
+            sum_sq / count
+        );
     }
 
     #[test]
@@ -866,7 +871,10 @@ mod tests {
         ] {
             assert_eq!(status.label(), label);
             assert_eq!(status.as_str(), name);
-            assert_eq!(serde_json::to_string(&status).unwrap(), format!("\"{name}\""));
+            assert_eq!(
+                serde_json::to_string(&status).unwrap(),
+                format!("\"{name}\"")
+            );
         }
     }
 
@@ -885,8 +893,16 @@ mod tests {
         assert_eq!(h.trend.unwrap().direction, Direction::Rising);
         let limit_t = h.projected_limit_t_s.unwrap();
         let warning_t = h.projected_warning_t_s.unwrap();
-        assert!((limit_t / DAY_S - 100.0).abs() < 1e-6, "{}", limit_t / DAY_S);
-        assert!((warning_t / DAY_S - 50.0).abs() < 1e-6, "{}", warning_t / DAY_S);
+        assert!(
+            (limit_t / DAY_S - 100.0).abs() < 1e-6,
+            "{}",
+            limit_t / DAY_S
+        );
+        assert!(
+            (warning_t / DAY_S - 50.0).abs() < 1e-6,
+            "{}",
+            warning_t / DAY_S
+        );
 
         // Once in the warning band, only the limit is projected.
         let points: Vec<_> = (0..10)

@@ -639,7 +639,9 @@ pub fn min_max_buckets(
         }
         let (mn, mx) = x[lo..hi]
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &v| (a.min(v), c.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, c), &v| {
+                (a.min(v), c.max(v))
+            });
         out.t_s.push(lo as f64 / sample_rate_hz);
         out.min.push(mn);
         out.max.push(mx);

@@ -10,7 +10,11 @@ pub struct ServeArgs {
     pub addr: SocketAddr,
 
     /// SQLite database URL; the file (and its folder) is created, and migrated, at start.
-    #[arg(long, env = "PUMPWATCH_DATABASE", default_value = "sqlite:pumpwatch.db")]
+    #[arg(
+        long,
+        env = "PUMPWATCH_DATABASE",
+        default_value = "sqlite:pumpwatch.db"
+    )]
     pub database: String,
 
     /// Folder served at `/`: `index.html`, `style.css` and the frontend bundle in `pkg/`.
@@ -27,29 +31,59 @@ pub struct ServeArgs {
     pub workers: usize,
 
     /// Longest a request may take, seconds, before it is answered 503 (SSE streams excepted).
-    #[arg(long, env = "PUMPWATCH_REQUEST_TIMEOUT", value_name = "SECONDS", default_value_t = 60)]
+    #[arg(
+        long,
+        env = "PUMPWATCH_REQUEST_TIMEOUT",
+        value_name = "SECONDS",
+        default_value_t = 60
+    )]
     pub request_timeout_s: u64,
 
     /// Most unfinished (queued or running) jobs one user may have: more get 429.
-    #[arg(long, env = "PUMPWATCH_MAX_JOBS_PER_USER", value_name = "N", default_value_t = 200)]
+    #[arg(
+        long,
+        env = "PUMPWATCH_MAX_JOBS_PER_USER",
+        value_name = "N",
+        default_value_t = 200
+    )]
     pub max_jobs_per_user: i64,
 
     /// How long a job's lease lasts without a heartbeat, seconds: a job whose process died is
     /// taken up again this long after its last heartbeat.
-    #[arg(long, env = "PUMPWATCH_JOB_LEASE", value_name = "SECONDS", default_value_t = 30)]
+    #[arg(
+        long,
+        env = "PUMPWATCH_JOB_LEASE",
+        value_name = "SECONDS",
+        default_value_t = 30
+    )]
     pub job_lease_s: u64,
 
     /// Lifetime of a browser session, hours.
-    #[arg(long, env = "PUMPWATCH_SESSION_HOURS", value_name = "HOURS", default_value_t = 12)]
+    #[arg(
+        long,
+        env = "PUMPWATCH_SESSION_HOURS",
+        value_name = "HOURS",
+        default_value_t = 12
+    )]
     pub session_hours: u64,
 
     /// Name of the admin account made on first start (an empty database).
-    #[arg(long, env = "PUMPWATCH_ADMIN_USER", value_name = "NAME", default_value = "admin")]
+    #[arg(
+        long,
+        env = "PUMPWATCH_ADMIN_USER",
+        value_name = "NAME",
+        default_value = "admin"
+    )]
     pub admin_user: String,
 
     /// Password of that account (from the environment: flags show in `ps`). Without it a
     /// password is generated and printed once to the log.
-    #[arg(long, env = "PUMPWATCH_ADMIN_PASSWORD", value_name = "PASSWORD", hide_env_values = true)]
+    #[arg(
+        long,
+        env = "PUMPWATCH_ADMIN_PASSWORD",
+        value_name = "PASSWORD",
+        hide_env_values = true
+    )]
     pub admin_password: Option<String>,
 
     /// On an empty database, seed a demo fleet (pump type, a dozen pumps at three sites with

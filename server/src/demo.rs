@@ -50,18 +50,102 @@ struct DemoPump {
 }
 
 const PUMPS: [DemoPump; 12] = [
-    DemoPump { serial: "PW-1001", site: "Rotterdam yard", location: "reach stacker 3", months: 18, start_factor: 0.55, per_month: 0.012 },
-    DemoPump { serial: "PW-1002", site: "Rotterdam yard", location: "reach stacker 7", months: 15, start_factor: 0.80, per_month: 0.036 },
-    DemoPump { serial: "PW-1003", site: "Rotterdam yard", location: "straddle carrier 2", months: 12, start_factor: 0.60, per_month: 0.004 },
-    DemoPump { serial: "PW-1004", site: "Rotterdam yard", location: "crane 1 slew", months: 9, start_factor: 1.05, per_month: 0.045 },
-    DemoPump { serial: "PW-2001", site: "Hamburg mill", location: "press line A", months: 18, start_factor: 0.90, per_month: 0.042 },
-    DemoPump { serial: "PW-2002", site: "Hamburg mill", location: "press line B", months: 14, start_factor: 0.45, per_month: 0.010 },
-    DemoPump { serial: "PW-2003", site: "Hamburg mill", location: "coil handler", months: 10, start_factor: 0.70, per_month: 0.020 },
-    DemoPump { serial: "PW-2004", site: "Hamburg mill", location: "shear", months: 6, start_factor: 0.95, per_month: 0.008 },
-    DemoPump { serial: "PW-3001", site: "Gdansk port", location: "mobile harbour crane", months: 16, start_factor: 0.65, per_month: 0.045 },
-    DemoPump { serial: "PW-3002", site: "Gdansk port", location: "ship loader", months: 12, start_factor: 0.50, per_month: 0.015 },
-    DemoPump { serial: "PW-3003", site: "Gdansk port", location: "hatch cover winch", months: 8, start_factor: 0.85, per_month: 0.025 },
-    DemoPump { serial: "PW-3004", site: "Gdansk port", location: "conveyor drive", months: 7, start_factor: 0.40, per_month: 0.002 },
+    DemoPump {
+        serial: "PW-1001",
+        site: "Rotterdam yard",
+        location: "reach stacker 3",
+        months: 18,
+        start_factor: 0.55,
+        per_month: 0.012,
+    },
+    DemoPump {
+        serial: "PW-1002",
+        site: "Rotterdam yard",
+        location: "reach stacker 7",
+        months: 15,
+        start_factor: 0.80,
+        per_month: 0.036,
+    },
+    DemoPump {
+        serial: "PW-1003",
+        site: "Rotterdam yard",
+        location: "straddle carrier 2",
+        months: 12,
+        start_factor: 0.60,
+        per_month: 0.004,
+    },
+    DemoPump {
+        serial: "PW-1004",
+        site: "Rotterdam yard",
+        location: "crane 1 slew",
+        months: 9,
+        start_factor: 1.05,
+        per_month: 0.045,
+    },
+    DemoPump {
+        serial: "PW-2001",
+        site: "Hamburg mill",
+        location: "press line A",
+        months: 18,
+        start_factor: 0.90,
+        per_month: 0.042,
+    },
+    DemoPump {
+        serial: "PW-2002",
+        site: "Hamburg mill",
+        location: "press line B",
+        months: 14,
+        start_factor: 0.45,
+        per_month: 0.010,
+    },
+    DemoPump {
+        serial: "PW-2003",
+        site: "Hamburg mill",
+        location: "coil handler",
+        months: 10,
+        start_factor: 0.70,
+        per_month: 0.020,
+    },
+    DemoPump {
+        serial: "PW-2004",
+        site: "Hamburg mill",
+        location: "shear",
+        months: 6,
+        start_factor: 0.95,
+        per_month: 0.008,
+    },
+    DemoPump {
+        serial: "PW-3001",
+        site: "Gdansk port",
+        location: "mobile harbour crane",
+        months: 16,
+        start_factor: 0.65,
+        per_month: 0.045,
+    },
+    DemoPump {
+        serial: "PW-3002",
+        site: "Gdansk port",
+        location: "ship loader",
+        months: 12,
+        start_factor: 0.50,
+        per_month: 0.015,
+    },
+    DemoPump {
+        serial: "PW-3003",
+        site: "Gdansk port",
+        location: "hatch cover winch",
+        months: 8,
+        start_factor: 0.85,
+        per_month: 0.025,
+    },
+    DemoPump {
+        serial: "PW-3004",
+        site: "Gdansk port",
+        location: "conveyor drive",
+        months: 7,
+        start_factor: 0.40,
+        per_month: 0.002,
+    },
 ];
 
 /// Days between two demo tests.
@@ -114,7 +198,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         JobRequest::Dataset(DatasetJob {
             name: Some("demo training set".into()),
             pump_type_id: Some(type_id),
-            samples: 600,
+            samples: 1000,
             seed: 1,
             ranges: None,
         }),
@@ -122,8 +206,11 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         "dataset_id",
     )
     .await?;
-    let mut config = pumpwatch_core::estimator::TrainConfig::default();
-    config.max_pcs = 60;
+    // Noise augmentation: an estimator trained on clean transients is far off on rig logs.
+    let config = pumpwatch_core::estimator::TrainConfig {
+        noise: Some(pumpwatch_core::estimator::NoiseConfig::default()),
+        ..Default::default()
+    };
     let trained = run_job(
         state,
         JobRequest::Train(TrainJob {
@@ -206,7 +293,9 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     .await??;
     let mut queued = 0;
     for (pump_id, i, k, at, csv) in made {
-        let pump = db::pumps::find(&state.db, pump_id).await?.context("demo pump")?;
+        let pump = db::pumps::find(&state.db, pump_id)
+            .await?
+            .context("demo pump")?;
         let upload = NewUpload {
             file_name: format!("{}-{:02}.csv", PUMPS[i].serial, k + 1),
             bytes: csv.into_bytes().into(),
@@ -223,8 +312,14 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     }
     // A measured leakage line on three pumps, a week before their latest test.
     let params = PumpParams::default();
-    for (i, p) in PUMPS.iter().enumerate().filter(|(i, _)| [0, 4, 8].contains(i)) {
-        let pump = db::pumps::find_by_serial(&state.db, p.serial).await?.context("demo pump")?;
+    for (i, p) in PUMPS
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| [0, 4, 8].contains(i))
+    {
+        let pump = db::pumps::find_by_serial(&state.db, p.serial)
+            .await?
+            .context("demo pump")?;
         let factor = p.start_factor + p.per_month * (p.months as f64 - 0.5);
         let table = leakage_table(&params, factor, i as u64);
         let at = now - Days::days(7);
@@ -273,13 +368,20 @@ fn leakage_table(params: &PumpParams, factor: f64, seed: u64) -> String {
 }
 
 /// Queue `request` as `user`, wait for it, and return `result[key]`.
-async fn run_job(state: &AppState, request: JobRequest, user: i64, key: &str) -> anyhow::Result<i64> {
+async fn run_job(
+    state: &AppState,
+    request: JobRequest,
+    user: i64,
+    key: &str,
+) -> anyhow::Result<i64> {
     let kind = request.kind();
     let id = jobs::enqueue(state, &request, Some(user))
         .await
         .map_err(|e| anyhow::anyhow!("queuing the demo {kind} job: {e}"))?;
     loop {
-        let job = db::jobs::find(&state.db, id).await?.context("demo job vanished")?;
+        let job = db::jobs::find(&state.db, id)
+            .await?
+            .context("demo job vanished")?;
         match job.state.as_str() {
             "succeeded" => {
                 let result: serde_json::Value =
@@ -290,7 +392,11 @@ async fn run_job(state: &AppState, request: JobRequest, user: i64, key: &str) ->
                     .with_context(|| format!("the demo {kind} job gave no {key}"));
             }
             "failed" | "cancelled" => {
-                anyhow::bail!("the demo {kind} job {}: {}", job.state, job.error.unwrap_or_default())
+                anyhow::bail!(
+                    "the demo {kind} job {}: {}",
+                    job.state,
+                    job.error.unwrap_or_default()
+                )
             }
             _ => tokio::time::sleep(Duration::from_millis(200)).await,
         }

@@ -63,7 +63,10 @@ pub enum ApiError {
 
     /// The request conflicts with what is stored, e.g. a serial already taken (409).
     #[error("{message}")]
-    Conflict { field: Option<String>, message: String },
+    Conflict {
+        field: Option<String>,
+        message: String,
+    },
 
     /// An uploaded log the reader rejected (422), located in the file.
     #[error("{0}")]

@@ -38,11 +38,16 @@ pub async fn recompute(tx: &mut Transaction<'_, Sqlite>, pump_id: i64) -> anyhow
     let history = db::assessments::history(&mut **tx, pump_id).await?;
     let mut observations = Vec::with_capacity(history.len());
     for h in &history {
-        let t_s = time::unix_s(&h.tested_at)
-            .ok_or_else(|| anyhow::anyhow!("test {} has a damaged time {:?}", h.test_id, h.tested_at))?;
+        let t_s = time::unix_s(&h.tested_at).ok_or_else(|| {
+            anyhow::anyhow!("test {} has a damaged time {:?}", h.test_id, h.tested_at)
+        })?;
         observations.push(Observation {
             t_s,
-            case_drain_m3_s: case_drain_at(&params, h.r_slope_m3_s_pa, limits.reference_pressure_pa),
+            case_drain_m3_s: case_drain_at(
+                &params,
+                h.r_slope_m3_s_pa,
+                limits.reference_pressure_pa,
+            ),
         });
     }
     let health = fleet::health(&observations, &limits, TREND_LEVEL)?;

@@ -27,7 +27,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Serve(args) => {
-            telemetry::init("info,sqlx=warn,diffsol=warn");
+            telemetry::init("info,sqlx=warn,diffsol=warn,tower_http=warn");
             tokio::runtime::Runtime::new()
                 .map_err(anyhow::Error::from)
                 .and_then(|runtime| runtime.block_on(startup::serve(args)))

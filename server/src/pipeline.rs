@@ -14,12 +14,7 @@ use pumpwatch_core::{
 use sqlx::SqlitePool;
 
 use crate::{
-    db::{
-        self,
-        pump_types::PumpTypeRow,
-        pumps::PumpRow,
-        step_tests::StepTestRow,
-    },
+    db::{self, pump_types::PumpTypeRow, pumps::PumpRow, step_tests::StepTestRow},
     state::AppState,
 };
 

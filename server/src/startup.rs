@@ -38,7 +38,10 @@ pub fn app(state: AppState) -> Router {
     router
         .layer(Extension(openapi::Document(Arc::new(doc))))
         .layer(DefaultBodyLimit::max(state.settings.max_upload_bytes))
-        .layer(middleware::from_fn_with_state(state.clone(), request_timeout))
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            request_timeout,
+        ))
         .fallback_service(frontend)
         .layer(TraceLayer::new_for_http())
         .with_state(state)
@@ -79,8 +82,7 @@ pub async fn bootstrap_admin(
     }
     let (password, generated) = match admin_password {
         Some(p) => {
-            password::check_new(p)
-                .map_err(|m| anyhow::anyhow!("PUMPWATCH_ADMIN_PASSWORD {m}"))?;
+            password::check_new(p).map_err(|m| anyhow::anyhow!("PUMPWATCH_ADMIN_PASSWORD {m}"))?;
             (p.to_owned(), false)
         }
         None => (secret::new_password(), true),
@@ -93,7 +95,9 @@ pub async fn bootstrap_admin(
              (shown once: sign in and change it, or set PUMPWATCH_ADMIN_PASSWORD on a new database)"
         );
     } else {
-        tracing::info!("created the admin account {admin_user:?} (password from PUMPWATCH_ADMIN_PASSWORD)");
+        tracing::info!(
+            "created the admin account {admin_user:?} (password from PUMPWATCH_ADMIN_PASSWORD)"
+        );
     }
     Ok(())
 }

@@ -64,10 +64,15 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, Ap
         let token = value
             .to_str()
             .ok()
-            .and_then(|v| v.strip_prefix("Bearer ").or_else(|| v.strip_prefix("bearer ")))
+            .and_then(|v| {
+                v.strip_prefix("Bearer ")
+                    .or_else(|| v.strip_prefix("bearer "))
+            })
             .map(str::trim)
             .ok_or_else(|| {
-                ApiError::Unauthenticated("the Authorization header must be `Bearer <token>`".into())
+                ApiError::Unauthenticated(
+                    "the Authorization header must be `Bearer <token>`".into(),
+                )
             })?;
         let found = api_tokens::find_live(&state.db, &secret::sha256_hex(token.as_bytes())).await?;
         let Some(found) = found else {
@@ -209,14 +214,26 @@ mod tests {
 
     #[test]
     fn csrf_rules() {
-        assert!(same_origin(&headers(&[("sec-fetch-site", "same-origin")]), "t"));
-        assert!(!same_origin(&headers(&[("sec-fetch-site", "cross-site")]), "t"));
         assert!(same_origin(
-            &headers(&[("origin", "http://127.0.0.1:8080"), ("host", "127.0.0.1:8080")]),
+            &headers(&[("sec-fetch-site", "same-origin")]),
             "t"
         ));
         assert!(!same_origin(
-            &headers(&[("origin", "http://evil.example"), ("host", "127.0.0.1:8080")]),
+            &headers(&[("sec-fetch-site", "cross-site")]),
+            "t"
+        ));
+        assert!(same_origin(
+            &headers(&[
+                ("origin", "http://127.0.0.1:8080"),
+                ("host", "127.0.0.1:8080")
+            ]),
+            "t"
+        ));
+        assert!(!same_origin(
+            &headers(&[
+                ("origin", "http://evil.example"),
+                ("host", "127.0.0.1:8080")
+            ]),
             "t"
         ));
         assert!(same_origin(&headers(&[("x-csrf-token", "t")]), "t"));

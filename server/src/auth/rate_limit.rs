@@ -92,8 +92,14 @@ mod tests {
             assert!(limiter.check("ann", Some(a)).is_ok());
             limiter.failed("ann", Some(a));
         }
-        assert!(limiter.check("ann", Some(b)).is_err(), "the account is locked");
-        assert!(limiter.check("bob", Some(a)).is_err(), "the address is locked");
+        assert!(
+            limiter.check("ann", Some(b)).is_err(),
+            "the account is locked"
+        );
+        assert!(
+            limiter.check("bob", Some(a)).is_err(),
+            "the address is locked"
+        );
         assert!(limiter.check("bob", Some(b)).is_ok());
         let wait = limiter.check("ANN", None).unwrap_err();
         assert!((1..=60).contains(&wait), "{wait}");

@@ -71,7 +71,10 @@ pub async fn revoke(
 }
 
 /// The live (not revoked, account enabled) token with this hash.
-pub async fn find_live(pool: &SqlitePool, token_hash: &str) -> Result<Option<TokenUser>, sqlx::Error> {
+pub async fn find_live(
+    pool: &SqlitePool,
+    token_hash: &str,
+) -> Result<Option<TokenUser>, sqlx::Error> {
     let row = sqlx::query!(
         r#"SELECT t.id AS "token_id!", t.last_used_at, u.id AS "user_id!", u.username, u.role,
                   u.created_at, u.disabled_at

@@ -30,7 +30,10 @@ pub struct NewAssessment<'a> {
     pub job_id: Option<i64>,
 }
 
-pub async fn insert(db: impl SqliteExecutor<'_>, a: &NewAssessment<'_>) -> Result<i64, sqlx::Error> {
+pub async fn insert(
+    db: impl SqliteExecutor<'_>,
+    a: &NewAssessment<'_>,
+) -> Result<i64, sqlx::Error> {
     let done = sqlx::query!(
         "INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
              leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
@@ -51,7 +54,10 @@ pub async fn insert(db: impl SqliteExecutor<'_>, a: &NewAssessment<'_>) -> Resul
 }
 
 /// Every assessment of a test, newest first.
-pub async fn list_for_test(pool: &SqlitePool, test_id: i64) -> Result<Vec<AssessmentRow>, sqlx::Error> {
+pub async fn list_for_test(
+    pool: &SqlitePool,
+    test_id: i64,
+) -> Result<Vec<AssessmentRow>, sqlx::Error> {
     sqlx::query_as!(
         AssessmentRow,
         "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
@@ -79,7 +85,10 @@ pub struct HistoryRow {
     pub case_drain_ref_m3_s: f64,
 }
 
-pub async fn history(db: impl SqliteExecutor<'_>, pump_id: i64) -> Result<Vec<HistoryRow>, sqlx::Error> {
+pub async fn history(
+    db: impl SqliteExecutor<'_>,
+    pump_id: i64,
+) -> Result<Vec<HistoryRow>, sqlx::Error> {
     sqlx::query_as!(
         HistoryRow,
         r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c, a.id AS "assessment_id!",

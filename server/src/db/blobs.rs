@@ -3,7 +3,11 @@
 use sqlx::{SqliteExecutor, SqlitePool};
 
 /// Store `bytes` under `sha256` (its hash, computed by the caller) if not already there.
-pub async fn put(db: impl SqliteExecutor<'_>, sha256: &str, bytes: &[u8]) -> Result<(), sqlx::Error> {
+pub async fn put(
+    db: impl SqliteExecutor<'_>,
+    sha256: &str,
+    bytes: &[u8],
+) -> Result<(), sqlx::Error> {
     let size = bytes.len() as i64;
     sqlx::query!(
         "INSERT INTO blobs (sha256, size_bytes, content) VALUES (?1, ?2, ?3)

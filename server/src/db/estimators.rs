@@ -56,7 +56,10 @@ pub async fn insert(db: impl SqliteExecutor<'_>, e: &NewEstimator<'_>) -> Result
     Ok(done.last_insert_rowid())
 }
 
-pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<EstimatorRow>, sqlx::Error> {
+pub async fn find(
+    db: impl SqliteExecutor<'_>,
+    id: i64,
+) -> Result<Option<EstimatorRow>, sqlx::Error> {
     sqlx::query_as!(
         EstimatorRow,
         "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals, k,

@@ -263,7 +263,10 @@ pub async fn list(
 
 /// Counts by state (for the health check and tests).
 pub async fn count_in_state(pool: &SqlitePool, state: &str) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar!(r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = ?1"#, state)
-        .fetch_one(pool)
-        .await
+    sqlx::query_scalar!(
+        r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = ?1"#,
+        state
+    )
+    .fetch_one(pool)
+    .await
 }

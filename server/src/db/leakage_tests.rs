@@ -35,7 +35,10 @@ pub struct NewLeakageTest<'a> {
 }
 
 /// `Ok(None)` when this pump already has a leakage test with these bytes.
-pub async fn insert(db: impl SqliteExecutor<'_>, t: &NewLeakageTest<'_>) -> Result<Option<i64>, sqlx::Error> {
+pub async fn insert(
+    db: impl SqliteExecutor<'_>,
+    t: &NewLeakageTest<'_>,
+) -> Result<Option<i64>, sqlx::Error> {
     let done = sqlx::query!(
         "INSERT INTO leakage_tests (pump_id, blob_sha256, file_name, tested_at, oil_temperature_c,
              r_slope_m3_s_pa, y_int_m3_s, r_squared, case_drain_ref_m3_s, fit_json, uploaded_by)
@@ -58,7 +61,10 @@ pub async fn insert(db: impl SqliteExecutor<'_>, t: &NewLeakageTest<'_>) -> Resu
     Ok((done.rows_affected() == 1).then(|| done.last_insert_rowid()))
 }
 
-pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<LeakageTestRow>, sqlx::Error> {
+pub async fn find(
+    db: impl SqliteExecutor<'_>,
+    id: i64,
+) -> Result<Option<LeakageTestRow>, sqlx::Error> {
     sqlx::query_as!(
         LeakageTestRow,
         "SELECT id, pump_id, blob_sha256, file_name, tested_at, oil_temperature_c, r_slope_m3_s_pa,
@@ -87,7 +93,10 @@ pub async fn find_by_blob(
     .await
 }
 
-pub async fn list_for_pump(pool: &SqlitePool, pump_id: i64) -> Result<Vec<LeakageTestRow>, sqlx::Error> {
+pub async fn list_for_pump(
+    pool: &SqlitePool,
+    pump_id: i64,
+) -> Result<Vec<LeakageTestRow>, sqlx::Error> {
     sqlx::query_as!(
         LeakageTestRow,
         "SELECT id, pump_id, blob_sha256, file_name, tested_at, oil_temperature_c, r_slope_m3_s_pa,

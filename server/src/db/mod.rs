@@ -57,3 +57,12 @@ pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../migrations");
 pub fn is_unique_violation(err: &sqlx::Error) -> bool {
     matches!(err, sqlx::Error::Database(e) if e.is_unique_violation())
 }
+
+/// A write transaction: `BEGIN IMMEDIATE` takes SQLite's write lock at the start, so a
+/// transaction that reads before it writes waits its turn (busy timeout) instead of failing with
+/// "database is locked" when another writer committed in between.
+pub async fn begin(
+    pool: &SqlitePool,
+) -> Result<sqlx::Transaction<'static, sqlx::Sqlite>, sqlx::Error> {
+    pool.begin_with("BEGIN IMMEDIATE").await
+}

@@ -88,7 +88,10 @@ pub struct FleetRow {
 }
 
 /// Every pump (archived ones too when asked), by serial.
-pub async fn fleet(pool: &SqlitePool, include_archived: bool) -> Result<Vec<FleetRow>, sqlx::Error> {
+pub async fn fleet(
+    pool: &SqlitePool,
+    include_archived: bool,
+) -> Result<Vec<FleetRow>, sqlx::Error> {
     sqlx::query_as!(
         FleetRow,
         r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,

@@ -63,7 +63,10 @@ pub async fn update(
     Ok(done.rows_affected() == 1)
 }
 
-pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<PumpTypeRow>, sqlx::Error> {
+pub async fn find(
+    db: impl SqliteExecutor<'_>,
+    id: i64,
+) -> Result<Option<PumpTypeRow>, sqlx::Error> {
     sqlx::query_as!(
         PumpTypeRow,
         "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
@@ -75,7 +78,10 @@ pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<PumpTyp
     .await
 }
 
-pub async fn find_by_name(pool: &SqlitePool, name: &str) -> Result<Option<PumpTypeRow>, sqlx::Error> {
+pub async fn find_by_name(
+    pool: &SqlitePool,
+    name: &str,
+) -> Result<Option<PumpTypeRow>, sqlx::Error> {
     sqlx::query_as!(
         PumpTypeRow,
         "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,

@@ -33,7 +33,10 @@ pub struct PumpValues {
 }
 
 /// `Ok(None)` when the serial is taken.
-pub async fn insert(db: impl SqliteExecutor<'_>, v: &PumpValues) -> Result<Option<i64>, sqlx::Error> {
+pub async fn insert(
+    db: impl SqliteExecutor<'_>,
+    v: &PumpValues,
+) -> Result<Option<i64>, sqlx::Error> {
     let (p, w, l) = split(v.limit);
     let done = sqlx::query!(
         "INSERT INTO pumps (serial, pump_type_id, site, location, installed_on,
@@ -137,8 +140,14 @@ pub async fn find_by_serial(
 }
 
 /// Ids of the pumps of a type (for re-assessing them).
-pub async fn ids_of_type(db: impl SqliteExecutor<'_>, pump_type_id: i64) -> Result<Vec<i64>, sqlx::Error> {
-    sqlx::query_scalar!("SELECT id FROM pumps WHERE pump_type_id = ?1 ORDER BY id", pump_type_id)
-        .fetch_all(db)
-        .await
+pub async fn ids_of_type(
+    db: impl SqliteExecutor<'_>,
+    pump_type_id: i64,
+) -> Result<Vec<i64>, sqlx::Error> {
+    sqlx::query_scalar!(
+        "SELECT id FROM pumps WHERE pump_type_id = ?1 ORDER BY id",
+        pump_type_id
+    )
+    .fetch_all(db)
+    .await
 }

@@ -33,7 +33,10 @@ pub struct NewStepTest<'a> {
 }
 
 /// `Ok(None)` when this pump already has a test with these bytes.
-pub async fn insert(db: impl SqliteExecutor<'_>, t: &NewStepTest<'_>) -> Result<Option<i64>, sqlx::Error> {
+pub async fn insert(
+    db: impl SqliteExecutor<'_>,
+    t: &NewStepTest<'_>,
+) -> Result<Option<i64>, sqlx::Error> {
     let done = sqlx::query!(
         "INSERT INTO step_tests (pump_id, blob_sha256, file_name, tested_at, operator,
              oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
@@ -55,7 +58,10 @@ pub async fn insert(db: impl SqliteExecutor<'_>, t: &NewStepTest<'_>) -> Result<
     Ok((done.rows_affected() == 1).then(|| done.last_insert_rowid()))
 }
 
-pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<StepTestRow>, sqlx::Error> {
+pub async fn find(
+    db: impl SqliteExecutor<'_>,
+    id: i64,
+) -> Result<Option<StepTestRow>, sqlx::Error> {
     sqlx::query_as!(
         StepTestRow,
         "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
@@ -85,7 +91,10 @@ pub async fn find_by_blob(
 }
 
 /// A pump's tests, oldest first.
-pub async fn list_for_pump(pool: &SqlitePool, pump_id: i64) -> Result<Vec<StepTestRow>, sqlx::Error> {
+pub async fn list_for_pump(
+    pool: &SqlitePool,
+    pump_id: i64,
+) -> Result<Vec<StepTestRow>, sqlx::Error> {
     sqlx::query_as!(
         StepTestRow,
         "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,

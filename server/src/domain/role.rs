@@ -5,9 +5,7 @@ use std::{fmt, str::FromStr};
 
 /// A user's role. Not a ranking: a manager may export but not upload, a technician the other way
 /// round; an admin may do everything.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// Uploads tests, views everything a pump's tests show.
@@ -46,7 +44,9 @@ impl FromStr for Role {
         Self::ALL
             .into_iter()
             .find(|r| r.as_str() == s)
-            .ok_or_else(|| format!("unknown role {s:?}: expected technician, manager, engineer or admin"))
+            .ok_or_else(|| {
+                format!("unknown role {s:?}: expected technician, manager, engineer or admin")
+            })
     }
 }
 

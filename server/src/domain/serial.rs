@@ -14,7 +14,10 @@ impl Serial {
             return Err("must not be empty".into());
         }
         if text.chars().count() > 64 {
-            return Err(format!("must be at most 64 characters (got {})", text.chars().count()));
+            return Err(format!(
+                "must be at most 64 characters (got {})",
+                text.chars().count()
+            ));
         }
         if let Some(c) = text
             .chars()
@@ -52,7 +55,10 @@ mod tests {
 
     #[test]
     fn serials_are_trimmed_and_checked() {
-        assert_eq!(Serial::parse(" PV-140/0012 ").unwrap().as_str(), "PV-140/0012");
+        assert_eq!(
+            Serial::parse(" PV-140/0012 ").unwrap().as_str(),
+            "PV-140/0012"
+        );
         assert!(Serial::parse("").unwrap_err().contains("empty"));
         assert!(Serial::parse("a;b").unwrap_err().contains("';'"));
         assert!(Serial::parse(&"x".repeat(65)).unwrap_err().contains("64"));

@@ -31,7 +31,10 @@ pub async fn resolve_estimator(
     if let Some(id) = asked {
         return match db::estimators::find(db, id).await? {
             Some(_) => Ok(id),
-            None => Err(ApiError::validation("estimator_id", format!("no estimator {id}"))),
+            None => Err(ApiError::validation(
+                "estimator_id",
+                format!("no estimator {id}"),
+            )),
         };
     }
     let pump = db::pumps::find(db, test.pump_id)
@@ -55,7 +58,9 @@ impl Job for AssessJob {
     const KIND: &'static str = "assess";
 
     async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
-        resolve_estimator(db, self.test_id, self.estimator_id).await.map(|_| ())
+        resolve_estimator(db, self.test_id, self.estimator_id)
+            .await
+            .map(|_| ())
     }
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
@@ -76,7 +81,14 @@ impl Job for AssessJob {
             .map_err(|e| JobError::Failed(e.to_string()))?;
         ctx.progress(0.9, "storing the estimate");
         let mut tx = ctx.begin().await?;
-        let id = store(&mut tx, self.test_id, estimator_id, &assessment, Some(ctx.job_id)).await?;
+        let id = store(
+            &mut tx,
+            self.test_id,
+            estimator_id,
+            &assessment,
+            Some(ctx.job_id),
+        )
+        .await?;
         fleet::recompute(&mut tx, pump_id)
             .await
             .map_err(|e| JobError::Retry(format!("updating the pump's health: {e:#}")))?;

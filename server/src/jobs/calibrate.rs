@@ -81,7 +81,10 @@ impl Job for CalibrateJob {
         if let Some(id) = self.pump_type_id
             && db::pump_types::find(db, id).await?.is_none()
         {
-            return Err(ApiError::validation("pump_type_id", format!("no pump type {id}")));
+            return Err(ApiError::validation(
+                "pump_type_id",
+                format!("no pump type {id}"),
+            ));
         }
         Ok(())
     }
@@ -151,10 +154,7 @@ impl Job for CalibrateJob {
                 Ok((*est).clone().with_log_calibration(cal))
             })
             .await??;
-        let cal = calibrated
-            .log_calibration
-            .clone()
-            .expect("just calibrated");
+        let cal = calibrated.log_calibration.clone().expect("just calibrated");
         let name = self
             .name
             .unwrap_or_else(|| format!("{} (calibrated)", row.name));
@@ -175,6 +175,7 @@ impl Job for CalibrateJob {
             cal.level * 100.0,
             cal.half_width
         );
-        ctx.succeed(tx, message, json!({ "estimator_id": id })).await
+        ctx.succeed(tx, message, json!({ "estimator_id": id }))
+            .await
     }
 }

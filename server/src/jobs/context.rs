@@ -57,8 +57,13 @@ pub struct Signals {
 impl Signals {
     /// Record progress (clamped to 0–1); cheap, callable from any thread.
     pub fn progress(&self, fraction: f64, message: impl Into<String>) {
-        let fraction = if fraction.is_finite() { fraction.clamp(0.0, 1.0) } else { 0.0 };
-        self.progress_bits.store(fraction.to_bits(), Ordering::Relaxed);
+        let fraction = if fraction.is_finite() {
+            fraction.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.progress_bits
+            .store(fraction.to_bits(), Ordering::Relaxed);
         *self.message.lock().expect("progress lock") = message.into();
     }
 
@@ -143,7 +148,7 @@ impl JobContext {
     }
 
     pub async fn begin(&self) -> Result<Transaction<'static, Sqlite>, JobError> {
-        Ok(self.state.db.begin().await?)
+        Ok(crate::db::begin(&self.state.db).await?)
     }
 
     /// Write the job's end into `tx` (which holds its results) and commit — only if this worker

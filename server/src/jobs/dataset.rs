@@ -56,7 +56,10 @@ impl Job for DatasetJob {
         if let Some(id) = self.pump_type_id
             && db::pump_types::find(db, id).await?.is_none()
         {
-            return Err(ApiError::validation("pump_type_id", format!("no pump type {id}")));
+            return Err(ApiError::validation(
+                "pump_type_id",
+                format!("no pump type {id}"),
+            ));
         }
         Ok(())
     }
@@ -78,7 +81,8 @@ impl Job for DatasetJob {
             params,
             ..DatasetConfig::default()
         };
-        let config_json = serde_json::to_string(&config).map_err(|e| JobError::Failed(e.to_string()))?;
+        let config_json =
+            serde_json::to_string(&config).map_err(|e| JobError::Failed(e.to_string()))?;
         let (ds, bytes) = ctx
             .cpu(move |signals| {
                 let ds = dataset::generate(

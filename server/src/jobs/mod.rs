@@ -117,7 +117,7 @@ pub async fn enqueue(
     created_by: Option<i64>,
 ) -> Result<i64, ApiError> {
     request.validate(&state.db).await?;
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     if let Some(user) = created_by {
         let open = db::jobs::open_for_user(&mut *tx, user).await?;
         if open >= state.settings.max_jobs_per_user {

@@ -28,7 +28,10 @@ impl Job for PolesJob {
     async fn validate(&self, _db: &SqlitePool) -> Result<(), ApiError> {
         if let Some(points) = &self.points {
             if points.is_empty() || points.len() > 20 {
-                return Err(ApiError::validation("points", "give from 1 to 20 operating points"));
+                return Err(ApiError::validation(
+                    "points",
+                    "give from 1 to 20 operating points",
+                ));
             }
             for (i, p) in points.iter().enumerate() {
                 if !(p.p_load_pa.is_finite() && p.p_load_pa > 0.0) {
@@ -66,6 +69,7 @@ impl Job for PolesJob {
             })?;
         let result = serde_json::to_value(&study).map_err(|e| JobError::Failed(e.to_string()))?;
         let tx = ctx.begin().await?;
-        ctx.succeed(tx, format!("{n} operating points"), result).await
+        ctx.succeed(tx, format!("{n} operating points"), result)
+            .await
     }
 }

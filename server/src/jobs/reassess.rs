@@ -25,11 +25,17 @@ impl ReassessJob {
         let t = db::pump_types::find(db, self.pump_type_id)
             .await?
             .ok_or_else(|| {
-                ApiError::validation("pump_type_id", format!("no pump type {}", self.pump_type_id))
+                ApiError::validation(
+                    "pump_type_id",
+                    format!("no pump type {}", self.pump_type_id),
+                )
             })?;
         match self.estimator_id.or(t.active_estimator_id) {
             Some(id) if db::estimators::find(db, id).await?.is_some() => Ok(id),
-            Some(id) => Err(ApiError::validation("estimator_id", format!("no estimator {id}"))),
+            Some(id) => Err(ApiError::validation(
+                "estimator_id",
+                format!("no estimator {id}"),
+            )),
             None => Err(ApiError::validation(
                 "estimator_id",
                 format!("pump type {} has no active estimator", t.name),

@@ -86,7 +86,10 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
     let request: JobRequest = match serde_json::from_str(&job.payload_json) {
         Ok(r) => r,
         Err(e) => {
-            let error = format!("the stored request of this {} job cannot be read: {e}", job.kind);
+            let error = format!(
+                "the stored request of this {} job cannot be read: {e}",
+                job.kind
+            );
             end(state, id, "failed", "failed", Some(&error)).await;
             return;
         }
@@ -156,7 +159,7 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
 /// End a job this worker holds, with no results.
 async fn end(state: &AppState, id: i64, job_state: &str, message: &str, error: Option<&str>) {
     let result = async {
-        let mut tx = state.db.begin().await?;
+        let mut tx = db::begin(&state.db).await?;
         db::jobs::finish(
             &mut tx,
             id,

@@ -37,7 +37,10 @@ impl Job for TrainJob {
             ));
         }
         if self.config.signals.is_empty() {
-            return Err(ApiError::validation("config.signals", "must name at least one signal"));
+            return Err(ApiError::validation(
+                "config.signals",
+                "must name at least one signal",
+            ));
         }
         if !(2..=50).contains(&self.config.folds) {
             return Err(ApiError::validation(
@@ -90,13 +93,21 @@ impl Job for TrainJob {
             .name
             .unwrap_or_else(|| format!("k = {} on training set {}", est.k, self.dataset_id));
         let mut tx = ctx.begin().await?;
-        let id = store_estimator(&mut tx, &est, &name, Some(self.dataset_id), None, ctx.created_by)
-            .await?;
+        let id = store_estimator(
+            &mut tx,
+            &est,
+            &name,
+            Some(self.dataset_id),
+            None,
+            ctx.created_by,
+        )
+        .await?;
         let message = format!(
             "k = {}, CV RMSE {:.4}",
             est.k,
             est.cv.at(est.k).map_or(f64::NAN, |p| p.rmse)
         );
-        ctx.succeed(tx, message, json!({ "estimator_id": id })).await
+        ctx.succeed(tx, message, json!({ "estimator_id": id }))
+            .await
     }
 }

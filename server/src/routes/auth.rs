@@ -10,10 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::net::SocketAddr;
 
 use crate::{
-    auth::{
-        CurrentUser, SESSION_COOKIE, View, extract::Credential, password, secret,
-        Authorized,
-    },
+    auth::{Authorized, CurrentUser, SESSION_COOKIE, View, extract::Credential, password, secret},
     db::{sessions, users::User},
     domain::time,
     error::{ApiError, Problem},
@@ -77,7 +74,9 @@ pub async fn login(
     };
     let Some(user) = user.filter(|_| ok) else {
         state.login_limiter.failed(&body.username, addr);
-        return Err(ApiError::Unauthenticated("wrong username or password".into()));
+        return Err(ApiError::Unauthenticated(
+            "wrong username or password".into(),
+        ));
     };
     state.login_limiter.succeeded(&body.username);
     let token = secret::random_hex(32);
@@ -86,8 +85,14 @@ pub async fn login(
     let expires = chrono::Utc::now()
         + chrono::Duration::from_std(lifetime).unwrap_or(chrono::Duration::hours(12));
     let expires_at = time::to_text(expires);
-    sessions::insert(&state.db, &secret::sha256_hex(token.as_bytes()), &csrf, user.id, &expires_at)
-        .await?;
+    sessions::insert(
+        &state.db,
+        &secret::sha256_hex(token.as_bytes()),
+        &csrf,
+        user.id,
+        &expires_at,
+    )
+    .await?;
     let _ = sessions::delete_expired(&state.db, &time::now_text()).await;
     let cookie = format!(
         "{SESSION_COOKIE}={token}; HttpOnly; SameSite=Strict; Path=/; Max-Age={}",
@@ -125,7 +130,9 @@ pub async fn logout(
     let mut headers = HeaderMap::new();
     headers.insert(
         header::SET_COOKIE,
-        HeaderValue::from_static("pumpwatch_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0"),
+        HeaderValue::from_static(
+            "pumpwatch_session=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0",
+        ),
     );
     Ok((axum::http::StatusCode::NO_CONTENT, headers).into_response())
 }

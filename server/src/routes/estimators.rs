@@ -150,7 +150,9 @@ pub async fn get(
     let row = db::estimators::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing(format!("estimator {id}")))?;
-    let est = pipeline::estimator(&state, id).await.map_err(pipeline_error)?;
+    let est = pipeline::estimator(&state, id)
+        .await
+        .map_err(pipeline_error)?;
     Ok(Json(EstimatorDetail {
         summary: summary(&state, row).await?,
         training: est.training.clone(),
@@ -177,7 +179,11 @@ pub async fn artifact(
     let bytes = db::blobs::get(&state.db, &row.blob_sha256)
         .await?
         .ok_or_else(|| ApiError::missing("the artifact"))?;
-    Ok(file_response(bytes, &format!("estimator-{id}.json"), &row.blob_sha256))
+    Ok(file_response(
+        bytes,
+        &format!("estimator-{id}.json"),
+        &row.blob_sha256,
+    ))
 }
 
 /// Import an artifact (the body is the JSON `pumpwatch train` or `calibrate` wrote), validated
@@ -197,9 +203,10 @@ pub async fn import(
         status: StatusCode::BAD_REQUEST,
         message: "the artifact is not UTF-8 text".into(),
     })?;
-    let est = Estimator::from_json(text).map_err(|e| ApiError::validation("artifact", e.to_string()))?;
+    let est =
+        Estimator::from_json(text).map_err(|e| ApiError::validation("artifact", e.to_string()))?;
     let name = q.name.unwrap_or_else(|| format!("imported, k = {}", est.k));
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     let id = store_estimator(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
     tx.commit().await?;
     let row = db::estimators::find(&state.db, id)

@@ -167,12 +167,14 @@ pub fn select(
         "leakage" => rows.sort_by(|a, b| by_f64(a.case_drain_ref_m3_s, b.case_drain_ref_m3_s)),
         "last_test" => rows.sort_by(|a, b| a.latest_tested_at.cmp(&b.latest_tested_at)),
         // Soonest first; pumps without a projection last.
-        "projected" => rows.sort_by(|a, b| match (&a.projected_limit_at, &b.projected_limit_at) {
-            (Some(x), Some(y)) => x.cmp(y),
-            (Some(_), None) => std::cmp::Ordering::Less,
-            (None, Some(_)) => std::cmp::Ordering::Greater,
-            (None, None) => a.serial.cmp(&b.serial),
-        }),
+        "projected" => rows.sort_by(
+            |a, b| match (&a.projected_limit_at, &b.projected_limit_at) {
+                (Some(x), Some(y)) => x.cmp(y),
+                (Some(_), None) => std::cmp::Ordering::Less,
+                (None, Some(_)) => std::cmp::Ordering::Greater,
+                (None, None) => a.serial.cmp(&b.serial),
+            },
+        ),
         other => {
             return Err(ApiError::validation(
                 "sort",
@@ -254,7 +256,10 @@ fn counts(rows: &[PumpSummary]) -> FleetCounts {
     for p in rows {
         c.all.add(&p.status);
         c.by_site.entry(p.site.clone()).or_default().add(&p.status);
-        c.by_type.entry(p.pump_type.clone()).or_default().add(&p.status);
+        c.by_type
+            .entry(p.pump_type.clone())
+            .or_default()
+            .add(&p.status);
     }
     c
 }
@@ -340,11 +345,16 @@ pub async fn fleet_csv(
             num(Some(p.limits.limit_m3_s), L_MIN),
             num(t.map(|t| t.slope_m3_s_per_s), L_MIN * SECONDS_PER_MONTH),
             num(t.map(|t| t.slope_low_m3_s_per_s), L_MIN * SECONDS_PER_MONTH),
-            num(t.map(|t| t.slope_high_m3_s_per_s), L_MIN * SECONDS_PER_MONTH),
+            num(
+                t.map(|t| t.slope_high_m3_s_per_s),
+                L_MIN * SECONDS_PER_MONTH,
+            ),
             p.projected_limit_at.clone().unwrap_or_default(),
         ])
         .map_err(csv_err)?;
     }
-    let bytes = w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
     Ok(csv_response(bytes, "pumpwatch-fleet.csv"))
 }

@@ -39,8 +39,10 @@ pub struct Job {
 
 pub fn view(row: JobRow) -> Job {
     let request = serde_json::from_str(&row.payload_json).unwrap_or_default();
-    let result: Option<serde_json::Value> =
-        row.result_json.as_deref().and_then(|r| serde_json::from_str(r).ok());
+    let result: Option<serde_json::Value> = row
+        .result_json
+        .as_deref()
+        .and_then(|r| serde_json::from_str(r).ok());
     let mut links = Vec::new();
     if let Some(r) = &result {
         for (key, path) in [
@@ -107,7 +109,10 @@ pub async fn list(
     if let Some(s) = &q.state
         && !STATES.contains(&s.as_str())
     {
-        return Err(ApiError::validation("state", format!("must be one of {}", STATES.join(", "))));
+        return Err(ApiError::validation(
+            "state",
+            format!("must be one of {}", STATES.join(", ")),
+        ));
     }
     if let Some(k) = &q.kind
         && !JobRequest::KINDS.contains(&k.as_str())
@@ -121,7 +126,14 @@ pub async fn list(
     if !(1..=500).contains(&limit) {
         return Err(ApiError::validation("limit", "must be from 1 to 500"));
     }
-    let rows = db::jobs::list(&state.db, q.state.as_deref(), q.kind.as_deref(), limit, q.before_id).await?;
+    let rows = db::jobs::list(
+        &state.db,
+        q.state.as_deref(),
+        q.kind.as_deref(),
+        limit,
+        q.before_id,
+    )
+    .await?;
     Ok(Json(rows.into_iter().map(view).collect()))
 }
 

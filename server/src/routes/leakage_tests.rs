@@ -87,7 +87,9 @@ pub async fn upload(
         .await?
         .ok_or_else(|| ApiError::validation("serial", format!("no pump {}", serial.as_str())))?;
     let tested_at = match form.text("tested_at") {
-        Some(t) => time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?),
+        Some(t) => {
+            time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?)
+        }
         None => time::now_text(),
     };
     let oil = form.number("oil_temperature_c", "°C", (-40.0, 150.0))?;
@@ -127,15 +129,17 @@ pub async fn store(
     }
     let options = pumpwatch_core::log::ReadOptions::for_leakage_fit();
     let log = read_uploaded(state, file_name.to_owned(), bytes.clone(), options).await?;
-    let fit = on_cpu(state, move || fit_leakage(&log, &LeakageFitOptions::default()))
-        .await?
-        .map_err(|e| ApiError::validation("file", e.to_string()))?;
+    let fit = on_cpu(state, move || {
+        fit_leakage(&log, &LeakageFitOptions::default())
+    })
+    .await?
+    .map_err(|e| ApiError::validation("file", e.to_string()))?;
     let summary = db::pump_health::fleet_row(&state.db, pump.id)
         .await?
         .ok_or_else(|| ApiError::missing("pump"))?;
     let reference = summary.reference_pressure_pa;
     let fit_json = serde_json::to_string(&fit).map_err(|e| ApiError::Internal(e.into()))?;
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     db::blobs::put(&mut *tx, &sha, &bytes).await?;
     let id = db::leakage_tests::insert(
         &mut *tx,

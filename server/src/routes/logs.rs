@@ -88,21 +88,23 @@ pub async fn inspect(
                 .await?
                 .ok_or_else(|| ApiError::missing("pump type"))?;
             let grid = match t.active_estimator_id {
-                Some(e) => pipeline::estimator(&state, e).await.map_err(pipeline_error)?.grid.clone(),
+                Some(e) => pipeline::estimator(&state, e)
+                    .await
+                    .map_err(pipeline_error)?
+                    .grid
+                    .clone(),
                 None => Grid::default(),
             };
             (pipeline::type_params(&t).map_err(pipeline_error)?, grid)
         }
         None => (PumpParams::default(), Grid::default()),
     };
-    let points = form
-        .integer("points")?
-        .map_or(Ok(800), |p| {
-            usize::try_from(p)
-                .ok()
-                .filter(|p| (2..=20_000).contains(p))
-                .ok_or_else(|| ApiError::validation("points", "must be from 2 to 20000"))
-        })?;
+    let points = form.integer("points")?.map_or(Ok(800), |p| {
+        usize::try_from(p)
+            .ok()
+            .filter(|p| (2..=20_000).contains(p))
+            .ok_or_else(|| ApiError::validation("points", "must be from 2 to 20000"))
+    })?;
     let config = AnalysisConfig {
         speed_rpm: form.positive("speed_rpm", "rev/min")?,
         ..AnalysisConfig::default()

@@ -8,7 +8,9 @@ use utoipa::{
     Modify, OpenApi,
     openapi::{
         self,
-        security::{ApiKey, ApiKeyValue, Http, HttpAuthScheme, SecurityRequirement, SecurityScheme},
+        security::{
+            ApiKey, ApiKeyValue, Http, HttpAuthScheme, SecurityRequirement, SecurityScheme,
+        },
     },
 };
 
@@ -38,7 +40,9 @@ impl Modify for Security {
         let components = doc.components.get_or_insert_with(Default::default);
         components.add_security_scheme(
             "session",
-            SecurityScheme::ApiKey(ApiKey::Cookie(ApiKeyValue::new(crate::auth::SESSION_COOKIE))),
+            SecurityScheme::ApiKey(ApiKey::Cookie(ApiKeyValue::new(
+                crate::auth::SESSION_COOKIE,
+            ))),
         );
         components.add_security_scheme(
             "bearer",
@@ -66,7 +70,9 @@ pub fn annotate(doc: &mut openapi::OpenApi) {
                 Access::Roles(roles) => roles.iter().map(|r| r.as_str()).collect(),
             };
             let ext: openapi::extensions::Extensions =
-                [("x-roles".to_owned(), serde_json::json!(roles))].into_iter().collect();
+                [("x-roles".to_owned(), serde_json::json!(roles))]
+                    .into_iter()
+                    .collect();
             match &mut op.extensions {
                 Some(e) => e.merge(ext),
                 None => op.extensions = Some(ext),

@@ -128,7 +128,9 @@ impl PumpTypeBody {
         let params = PumpParams::from_json_str(&text).map_err(|e| {
             use pumpwatch_core::params::ParamsError as E;
             let field = match &e {
-                E::NotFinite { field, .. } | E::NotPositive { field, .. } | E::Negative { field, .. } => {
+                E::NotFinite { field, .. }
+                | E::NotPositive { field, .. }
+                | E::Negative { field, .. } => {
                     format!("params.{field}")
                 }
                 _ => "params".to_owned(),
@@ -136,14 +138,18 @@ impl PumpTypeBody {
             ApiError::validation(field, e.to_string())
         })?;
         let limits = self.limits.unwrap_or_default().validate("limits")?;
-        let params_json = serde_json::to_string(&params).map_err(|e| ApiError::Internal(e.into()))?;
+        let params_json =
+            serde_json::to_string(&params).map_err(|e| ApiError::Internal(e.into()))?;
         Ok((name.to_owned(), params_json, limits))
     }
 }
 
 #[utoipa::path(get, path = "/pump-types", tag = "pump types",
     responses((status = 200, body = Vec<PumpType>), (status = "4XX", body = Problem)))]
-pub async fn list(State(state): State<AppState>, _: Authorized<View>) -> Result<Json<Vec<PumpType>>, ApiError> {
+pub async fn list(
+    State(state): State<AppState>,
+    _: Authorized<View>,
+) -> Result<Json<Vec<PumpType>>, ApiError> {
     let rows = db::pump_types::list(&state.db).await?;
     Ok(Json(rows.into_iter().map(view).collect::<Result<_, _>>()?))
 }
@@ -182,7 +188,9 @@ pub async fn create(
     )
     .await?
     .ok_or_else(|| ApiError::conflict("name", format!("a pump type {name:?} exists")))?;
-    let row = db::pump_types::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("pump type"))?;
+    let row = db::pump_types::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("pump type"))?;
     Ok((StatusCode::CREATED, Json(view(row)?)))
 }
 
@@ -197,7 +205,7 @@ pub async fn update(
     JsonObject(body): JsonObject<PumpTypeBody>,
 ) -> Result<Json<PumpType>, ApiError> {
     let (name, params_json, limits) = body.checked()?;
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     let values = PumpTypeValues {
         name: &name,
         params_json: &params_json,
@@ -209,7 +217,10 @@ pub async fn update(
         Ok(true) => {}
         Ok(false) => return Err(ApiError::missing(format!("pump type {id}"))),
         Err(e) if db::is_unique_violation(&e) => {
-            return Err(ApiError::conflict("name", format!("a pump type {name:?} exists")));
+            return Err(ApiError::conflict(
+                "name",
+                format!("a pump type {name:?} exists"),
+            ));
         }
         Err(e) => return Err(e.into()),
     }
@@ -217,7 +228,9 @@ pub async fn update(
         fleet::recompute(&mut tx, pump).await?;
     }
     tx.commit().await?;
-    let row = db::pump_types::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("pump type"))?;
+    let row = db::pump_types::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("pump type"))?;
     Ok(Json(view(row)?))
 }
 
@@ -247,7 +260,10 @@ pub async fn activate(
     Path(id): Path<i64>,
     JsonObject(body): JsonObject<ActivateRequest>,
 ) -> Result<Json<Activated>, ApiError> {
-    if db::estimators::find(&state.db, body.estimator_id).await?.is_none() {
+    if db::estimators::find(&state.db, body.estimator_id)
+        .await?
+        .is_none()
+    {
         return Err(ApiError::validation(
             "estimator_id",
             format!("no estimator {}", body.estimator_id),
@@ -265,7 +281,9 @@ pub async fn activate(
     } else {
         None
     };
-    let row = db::pump_types::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("pump type"))?;
+    let row = db::pump_types::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("pump type"))?;
     Ok(Json(Activated {
         pump_type: view(row)?,
         reassess_job_id,

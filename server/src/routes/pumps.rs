@@ -15,8 +15,7 @@ use crate::{
     db::{self, pumps::PumpValues},
     domain::{Serial, time},
     error::{ApiError, Problem},
-    fleet,
-    pipeline,
+    fleet, pipeline,
     routes::{
         csv_response,
         extract::JsonObject,
@@ -107,7 +106,10 @@ async fn checked_values(
     notes: &str,
 ) -> Result<PumpValues, ApiError> {
     let serial = Serial::parse(serial).map_err(|m| ApiError::validation("serial", m))?;
-    if db::pump_types::find(&state.db, pump_type_id).await?.is_none() {
+    if db::pump_types::find(&state.db, pump_type_id)
+        .await?
+        .is_none()
+    {
         return Err(ApiError::validation(
             "pump_type_id",
             format!("no pump type {pump_type_id}"),
@@ -118,10 +120,16 @@ async fn checked_values(
         return Err(ApiError::validation("site", "must be 1–100 characters"));
     }
     if location.chars().count() > 200 {
-        return Err(ApiError::validation("location", "must be at most 200 characters"));
+        return Err(ApiError::validation(
+            "location",
+            "must be at most 200 characters",
+        ));
     }
     if notes.chars().count() > 10_000 {
-        return Err(ApiError::validation("notes", "must be at most 10 000 characters"));
+        return Err(ApiError::validation(
+            "notes",
+            "must be at most 10 000 characters",
+        ));
     }
     let installed_on = installed_on
         .map(|d| time::parse_date(d).map(|d| d.to_string()))
@@ -194,7 +202,7 @@ pub async fn create(
         &b.notes,
     )
     .await?;
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     let id = db::pumps::insert(&mut *tx, &values).await?.ok_or_else(|| {
         ApiError::conflict("serial", format!("a pump {} is registered", values.serial))
     })?;
@@ -228,7 +236,11 @@ pub async fn update(
     let old = db::pumps::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing(format!("pump {id}")))?;
-    let old_limits = match (old.limit_reference_pressure_pa, old.limit_warning_m3_s, old.limit_m3_s) {
+    let old_limits = match (
+        old.limit_reference_pressure_pa,
+        old.limit_warning_m3_s,
+        old.limit_m3_s,
+    ) {
         (Some(reference_pressure_pa), Some(warning_m3_s), Some(limit_m3_s)) => Some(LimitsView {
             reference_pressure_pa,
             warning_m3_s,
@@ -242,12 +254,15 @@ pub async fn update(
         c.pump_type_id.unwrap_or(old.pump_type_id),
         c.site.as_deref().unwrap_or(&old.site),
         c.location.as_deref().unwrap_or(&old.location),
-        c.installed_on.clone().unwrap_or(old.installed_on.clone()).as_deref(),
+        c.installed_on
+            .clone()
+            .unwrap_or(old.installed_on.clone())
+            .as_deref(),
         c.limits.unwrap_or(old_limits),
         c.notes.as_deref().unwrap_or(&old.notes),
     )
     .await?;
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     match db::pumps::update(&mut *tx, id, &values, &time::now_text()).await {
         Ok(_) => {}
         Err(e) if db::is_unique_violation(&e) => {
@@ -471,6 +486,14 @@ pub async fn history_csv(
         ])
         .map_err(e)?;
     }
-    let bytes = w.into_inner().map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
-    Ok(csv_response(bytes, &format!("pumpwatch-{}-history.csv", h.pump.serial.replace(['/', ' ', '#'], "_"))))
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("{e}")))?;
+    Ok(csv_response(
+        bytes,
+        &format!(
+            "pumpwatch-{}-history.csv",
+            h.pump.serial.replace(['/', ' ', '#'], "_")
+        ),
+    ))
 }

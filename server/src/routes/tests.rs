@@ -125,7 +125,8 @@ async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiEr
         oil_temperature_c: row.oil_temperature_c,
         speed_rpm: row.speed_rpm,
         read_options: serde_json::from_str(&row.read_options_json).unwrap_or_default(),
-        summary: serde_json::from_str(&row.summary_json).map_err(|e| ApiError::Internal(e.into()))?,
+        summary: serde_json::from_str(&row.summary_json)
+            .map_err(|e| ApiError::Internal(e.into()))?,
         uploaded_by: row.uploaded_by,
         created_at: row.created_at,
         assessment,
@@ -171,27 +172,41 @@ pub async fn upload(
                 .ok_or_else(|| {
                     ApiError::validation(
                         "serial",
-                        format!("no pump {}: register it first (POST /api/pumps)", serial.as_str()),
+                        format!(
+                            "no pump {}: register it first (POST /api/pumps)",
+                            serial.as_str()
+                        ),
                     )
                 })?
         }
         (None, None) => {
-            return Err(ApiError::validation("serial", "give the pump's `serial` (or `pump_id`)"));
+            return Err(ApiError::validation(
+                "serial",
+                "give the pump's `serial` (or `pump_id`)",
+            ));
         }
     };
     if pump.archived_at.is_some() {
         return Err(ApiError::validation(
             "serial",
-            format!("pump {} is archived: restore it before adding tests", pump.serial),
+            format!(
+                "pump {} is archived: restore it before adding tests",
+                pump.serial
+            ),
         ));
     }
     let tested_at = match form.text("tested_at") {
-        Some(t) => time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?),
+        Some(t) => {
+            time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?)
+        }
         None => time::now_text(),
     };
     let operator = form.text("operator").unwrap_or_default().to_owned();
     if operator.chars().count() > 100 {
-        return Err(ApiError::validation("operator", "must be at most 100 characters"));
+        return Err(ApiError::validation(
+            "operator",
+            "must be at most 100 characters",
+        ));
     }
     let oil = form.number("oil_temperature_c", "°C", (-40.0, 150.0))?;
     let speed = form.positive("speed_rpm", "rev/min")?;
@@ -249,7 +264,11 @@ pub async fn store_test(
         .await?
         .ok_or_else(|| ApiError::missing("pump type"))?;
     let estimator = match pump_type.active_estimator_id {
-        Some(id) => Some(pipeline::estimator(state, id).await.map_err(pipeline_error)?),
+        Some(id) => Some(
+            pipeline::estimator(state, id)
+                .await
+                .map_err(pipeline_error)?,
+        ),
         None => None,
     };
     options.required = pipeline::required_channels(estimator.as_deref());
@@ -257,13 +276,21 @@ pub async fn store_test(
 
     if let Some(existing) = db::step_tests::find_by_blob(&state.db, pump.id, &sha).await? {
         let test = test_view(state, existing).await?;
-        return Ok((StatusCode::OK, Uploaded { test, job_id: None, duplicate: true }));
+        return Ok((
+            StatusCode::OK,
+            Uploaded {
+                test,
+                job_id: None,
+                duplicate: true,
+            },
+        ));
     }
     let log = read_uploaded(state, file_name.clone(), bytes.clone(), options.clone()).await?;
-    let summary = serde_json::to_string(&LogSummary::of(&log)).map_err(|e| ApiError::Internal(e.into()))?;
+    let summary =
+        serde_json::to_string(&LogSummary::of(&log)).map_err(|e| ApiError::Internal(e.into()))?;
     let options_json = serde_json::to_string(&options).map_err(|e| ApiError::Internal(e.into()))?;
 
-    let mut tx = state.db.begin().await?;
+    let mut tx = db::begin(&state.db).await?;
     if estimator.is_some() {
         let open = db::jobs::open_for_user(&mut *tx, user_id).await?;
         if open >= state.settings.max_jobs_per_user {
@@ -297,7 +324,14 @@ pub async fn store_test(
             .await?
             .ok_or_else(|| ApiError::missing("test"))?;
         let test = test_view(state, existing).await?;
-        return Ok((StatusCode::OK, Uploaded { test, job_id: None, duplicate: true }));
+        return Ok((
+            StatusCode::OK,
+            Uploaded {
+                test,
+                job_id: None,
+                duplicate: true,
+            },
+        ));
     };
     let job_id = match pump_type.active_estimator_id {
         Some(estimator_id) => Some(
@@ -320,7 +354,14 @@ pub async fn store_test(
         .await?
         .ok_or_else(|| ApiError::missing("test"))?;
     let test = test_view(state, row).await?;
-    Ok((StatusCode::CREATED, Uploaded { test, job_id, duplicate: false }))
+    Ok((
+        StatusCode::CREATED,
+        Uploaded {
+            test,
+            job_id,
+            duplicate: false,
+        },
+    ))
 }
 
 pub fn pipeline_error(e: PipelineError) -> ApiError {
@@ -386,7 +427,11 @@ pub async fn assessments(
 ) -> Result<Json<Vec<AssessmentView>>, ApiError> {
     find_test(&state, id).await?;
     let rows = db::assessments::list_for_test(&state.db, id).await?;
-    Ok(Json(rows.into_iter().map(assessment_view).collect::<Result<_, _>>()?))
+    Ok(Json(
+        rows.into_iter()
+            .map(assessment_view)
+            .collect::<Result<_, _>>()?,
+    ))
 }
 
 /// The original file, byte for byte.
@@ -409,12 +454,21 @@ pub async fn file(
 pub fn file_response(bytes: Vec<u8>, name: &str, sha: &str) -> Response {
     let safe: String = name
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     (
         [
             (header::CONTENT_TYPE, "application/octet-stream".to_owned()),
-            (header::CONTENT_DISPOSITION, format!("attachment; filename=\"{safe}\"")),
+            (
+                header::CONTENT_DISPOSITION,
+                format!("attachment; filename=\"{safe}\""),
+            ),
             (header::ETAG, format!("\"{sha}\"")),
         ],
         bytes,
@@ -424,9 +478,15 @@ pub fn file_response(bytes: Vec<u8>, name: &str, sha: &str) -> Response {
 
 async fn inputs_and_grid(state: &AppState, id: i64) -> Result<(TestInputs, Grid), ApiError> {
     find_test(state, id).await?;
-    let inputs = pipeline::test_inputs(&state.db, id).await.map_err(pipeline_error)?;
+    let inputs = pipeline::test_inputs(&state.db, id)
+        .await
+        .map_err(pipeline_error)?;
     let grid = match inputs.pump_type.active_estimator_id {
-        Some(e) => pipeline::estimator(state, e).await.map_err(pipeline_error)?.grid.clone(),
+        Some(e) => pipeline::estimator(state, e)
+            .await
+            .map_err(pipeline_error)?
+            .grid
+            .clone(),
         None => Grid::default(),
     };
     Ok((inputs, grid))
@@ -437,7 +497,11 @@ pub async fn on_cpu<T: Send + 'static>(
     state: &AppState,
     f: impl FnOnce() -> T + Send + 'static,
 ) -> Result<T, ApiError> {
-    let _permit = state.cpu.acquire().await.map_err(|e| ApiError::Internal(e.into()))?;
+    let _permit = state
+        .cpu
+        .acquire()
+        .await
+        .map_err(|e| ApiError::Internal(e.into()))?;
     tokio::task::spawn_blocking(f)
         .await
         .map_err(|e| ApiError::Internal(anyhow::anyhow!("a computation panicked: {e}")))
@@ -514,26 +578,35 @@ pub async fn channels(
         if !(to_s > from_s) {
             return Err(ApiError::validation(
                 "to_s",
-                format!("must be after from_s ({from_s} s) and inside the log (0–{:.3} s)", log.duration_s()),
+                format!(
+                    "must be after from_s ({from_s} s) and inside the log (0–{:.3} s)",
+                    log.duration_s()
+                ),
             ));
         }
         let first = ((from_s * fs).floor() as usize).min(n);
         let last = ((to_s * fs).ceil() as usize).clamp(first, n);
         if q.full && last - first > 2_000_000 {
-            return Err(ApiError::validation("full", "the span holds more than 2 000 000 samples: narrow it"));
+            return Err(ApiError::validation(
+                "full",
+                "the span holds more than 2 000 000 samples: narrow it",
+            ));
         }
         let buckets = if q.full { last - first } else { points };
         let cutoff_hz = analysis.markers.cutoff_hz.filter(|_| q.filtered);
         let sos = match cutoff_hz {
             Some(c) => Some(
-                butterworth_lowpass(4, c, fs).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
+                butterworth_lowpass(4, c, fs)
+                    .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
             ),
             None => None,
         };
         let mut series = Vec::new();
         for c in &log.channels {
             let values = match &sos {
-                Some(sos) => filtfilt(sos, &c.values).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
+                Some(sos) => {
+                    filtfilt(sos, &c.values).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
+                }
                 None => c.values.clone(),
             };
             series.push(ChannelSeries {
@@ -666,8 +739,12 @@ pub async fn simulated(
         .ok_or_else(|| ApiError::missing(format!("an assessment of test {id}")))?;
     let assessment: Assessment =
         serde_json::from_str(&latest.result_json).map_err(|e| ApiError::Internal(e.into()))?;
-    let estimator = pipeline::estimator(&state, latest.estimator_id).await.map_err(pipeline_error)?;
-    let inputs = pipeline::test_inputs(&state.db, id).await.map_err(pipeline_error)?;
+    let estimator = pipeline::estimator(&state, latest.estimator_id)
+        .await
+        .map_err(pipeline_error)?;
+    let inputs = pipeline::test_inputs(&state.db, id)
+        .await
+        .map_err(pipeline_error)?;
     let step = match q.step {
         Some(n) => assessment
             .steps
@@ -682,7 +759,10 @@ pub async fn simulated(
     let (number, factor) = (step.step, step.prediction.value);
     let out = on_cpu(&state, move || -> Result<Simulated, ApiError> {
         let (_, analysis) = inputs
-            .analyse(&estimator.grid, pipeline::required_channels(Some(&estimator)))
+            .analyse(
+                &estimator.grid,
+                pipeline::required_channels(Some(&estimator)),
+            )
             .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
         let measured = analysis
             .windows

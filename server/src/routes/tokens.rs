@@ -62,7 +62,9 @@ pub async fn list(
     State(state): State<AppState>,
     who: Authorized<View>,
 ) -> Result<Json<Vec<ApiToken>>, ApiError> {
-    Ok(Json(api_tokens::list_for_user(&state.db, who.user_id()).await?))
+    Ok(Json(
+        api_tokens::list_for_user(&state.db, who.user_id()).await?,
+    ))
 }
 
 /// Revoke one of your tokens: it stops working at once.

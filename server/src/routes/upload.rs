@@ -116,13 +116,21 @@ impl UploadForm {
     }
 
     /// A finite number field.
-    pub fn number(&self, name: &str, unit: &str, range: (f64, f64)) -> Result<Option<f64>, ApiError> {
+    pub fn number(
+        &self,
+        name: &str,
+        unit: &str,
+        range: (f64, f64),
+    ) -> Result<Option<f64>, ApiError> {
         self.text(name)
             .map(|t| match t.parse::<f64>() {
                 Ok(v) if v.is_finite() && v >= range.0 && v <= range.1 => Ok(v),
                 _ => Err(ApiError::validation(
                     name,
-                    format!("must be a number from {} to {} {unit}, got {t:?}", range.0, range.1),
+                    format!(
+                        "must be a number from {} to {} {unit}, got {t:?}",
+                        range.0, range.1
+                    ),
                 )),
             })
             .transpose()
@@ -131,8 +139,9 @@ impl UploadForm {
     pub fn integer(&self, name: &str) -> Result<Option<i64>, ApiError> {
         self.text(name)
             .map(|t| {
-                t.parse::<i64>()
-                    .map_err(|_| ApiError::validation(name, format!("must be an integer, got {t:?}")))
+                t.parse::<i64>().map_err(|_| {
+                    ApiError::validation(name, format!("must be an integer, got {t:?}"))
+                })
             })
             .transpose()
     }
@@ -167,7 +176,8 @@ pub fn parse_read_options(text: &str) -> Result<ReadOptions, ApiError> {
     };
     if text.trim_start().starts_with('[') {
         let mut de = serde_json::Deserializer::from_str(text);
-        let mapping: Vec<ColumnMapping> = serde_path_to_error::deserialize(&mut de).map_err(located)?;
+        let mapping: Vec<ColumnMapping> =
+            serde_path_to_error::deserialize(&mut de).map_err(located)?;
         Ok(ReadOptions {
             mapping,
             ..ReadOptions::default()
@@ -263,7 +273,10 @@ mod tests {
             other => panic!("{other:?}"),
         }
         let err = parse_read_options(r#"{"time_colum": "ignore"}"#).unwrap_err();
-        assert!(matches!(err, ApiError::Validation { ref field, .. } if field == "read_options.time_colum"), "{err:?}");
+        assert!(
+            matches!(err, ApiError::Validation { ref field, .. } if field == "read_options.time_colum"),
+            "{err:?}"
+        );
         let ok = parse_read_options(r#"{"sample_rate_hz": 1000}"#).unwrap();
         assert_eq!(ok.sample_rate_hz, Some(1000.0));
     }

@@ -42,7 +42,9 @@ pub struct UserChange {
 
 fn check_username(name: &str) -> Result<(), ApiError> {
     let ok = (1..=64).contains(&name.chars().count())
-        && name.chars().all(|c| c.is_alphanumeric() || "._-@".contains(c));
+        && name
+            .chars()
+            .all(|c| c.is_alphanumeric() || "._-@".contains(c));
     if ok {
         Ok(())
     } else {
@@ -55,7 +57,10 @@ fn check_username(name: &str) -> Result<(), ApiError> {
 
 #[utoipa::path(get, path = "/users", tag = "users",
     responses((status = 200, body = Vec<User>), (status = "4XX", body = Problem)))]
-pub async fn list(State(state): State<AppState>, _: Authorized<Admin>) -> Result<Json<Vec<User>>, ApiError> {
+pub async fn list(
+    State(state): State<AppState>,
+    _: Authorized<Admin>,
+) -> Result<Json<Vec<User>>, ApiError> {
     Ok(Json(users::list(&state.db).await?))
 }
 
@@ -72,7 +77,9 @@ pub async fn create(
     let id = users::insert(&state.db, &body.username, body.role, &hash)
         .await?
         .ok_or_else(|| ApiError::conflict("username", format!("{:?} is taken", body.username)))?;
-    let user = users::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("user"))?;
+    let user = users::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("user"))?;
     Ok((StatusCode::CREATED, Json(user)))
 }
 
@@ -85,7 +92,9 @@ pub async fn update(
     Path(id): Path<i64>,
     JsonObject(body): JsonObject<UserChange>,
 ) -> Result<Json<User>, ApiError> {
-    if id == who.user_id() && (body.disabled == Some(true) || body.role.is_some_and(|r| r != Role::Admin)) {
+    if id == who.user_id()
+        && (body.disabled == Some(true) || body.role.is_some_and(|r| r != Role::Admin))
+    {
         return Err(ApiError::validation(
             "role",
             "an admin cannot disable or demote themselves (another admin can)",
@@ -104,6 +113,8 @@ pub async fn update(
     if hash.is_some() || body.disabled == Some(true) {
         sessions::delete_for_user(&state.db, id).await?;
     }
-    let user = users::find(&state.db, id).await?.ok_or_else(|| ApiError::missing("user"))?;
+    let user = users::find(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::missing("user"))?;
     Ok(Json(user))
 }

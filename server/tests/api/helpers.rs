@@ -1,14 +1,30 @@
-//! `spawn_app()`: a real server on a random port with a fresh SQLite file, and a client for it.
+//! `spawn_app()`: a real server on a random port with a fresh SQLite file and its job workers,
+//! an admin signed in by API token, and helpers to make users, pump types, estimators and rig
+//! logs.
 //!
 //! Logs are quiet unless `TEST_LOG` is set (e.g. `TEST_LOG=1 cargo test -p pumpwatch-server`).
 
-use pumpwatch_server::{db, startup, state::AppState, telemetry};
+use std::time::Duration;
+
+use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
+use pumpwatch_server::{
+    db,
+    domain::Role,
+    jobs::runner,
+    startup,
+    state::{AppState, Settings},
+    telemetry,
+};
+use reqwest::header::{AUTHORIZATION, HeaderMap, HeaderValue};
+use serde_json::{Value, json};
 use sqlx::SqlitePool;
 use tempfile::TempDir;
 use tokio::net::TcpListener;
 
 /// The stub page the test server serves as its frontend.
 pub const INDEX_HTML: &str = "<!doctype html><title>PumpWatch test page</title>";
+/// The first admin's password in every test server.
+pub const ADMIN_PASSWORD: &str = "admin password for tests";
 
 #[derive(Debug)]
 pub struct TestApp {
@@ -16,14 +32,52 @@ pub struct TestApp {
     pub address: String,
     /// The same database the server uses, for checking what it stored.
     pub db: SqlitePool,
+    /// Signed in as the admin (bearer token).
     pub client: reqwest::Client,
+    /// Nobody signed in.
+    pub anon: reqwest::Client,
+    pub state: AppState,
     /// Holds the database file and the static folder until the test ends.
-    _dir: TempDir,
+    pub dir: TempDir,
+}
+
+/// A user of one role, with a client that carries its token.
+#[derive(Debug, Clone)]
+pub struct TestUser {
+    pub id: i64,
+    pub username: String,
+    pub password: String,
+    pub token: String,
+    pub client: reqwest::Client,
+}
+
+pub fn bearer_client(token: &str) -> reqwest::Client {
+    let mut headers = HeaderMap::new();
+    headers.insert(
+        AUTHORIZATION,
+        HeaderValue::from_str(&format!("Bearer {token}")).unwrap(),
+    );
+    reqwest::Client::builder()
+        .default_headers(headers)
+        .build()
+        .unwrap()
+}
+
+/// Short leases, so a test that kills a worker's job sees it taken over quickly.
+pub fn test_settings() -> Settings {
+    Settings {
+        job_lease: Duration::from_secs(2),
+        ..Settings::default()
+    }
 }
 
 pub async fn spawn_app() -> TestApp {
+    spawn_app_with(test_settings(), 2).await
+}
+
+pub async fn spawn_app_with(settings: Settings, workers: usize) -> TestApp {
     if std::env::var_os("TEST_LOG").is_some() {
-        telemetry::init("debug,sqlx=info");
+        telemetry::init("debug,sqlx=info,diffsol=warn");
     }
     let dir = tempfile::tempdir().expect("temp dir");
     let static_dir = dir.path().join("static");
@@ -31,37 +85,111 @@ pub async fn spawn_app() -> TestApp {
     std::fs::write(static_dir.join("index.html"), INDEX_HTML).expect("index.html");
 
     let url = format!("sqlite:{}", dir.path().join("pumpwatch.db").display());
-    let db = db::connect(&url)
+    let pool = db::connect(&url)
         .await
         .expect("open and migrate the test database");
+    startup::bootstrap_admin(&pool, "admin", Some(ADMIN_PASSWORD))
+        .await
+        .expect("the first admin");
+    let state = AppState::with_settings(pool.clone(), static_dir, settings);
+    // The workers live as long as the runtime of the test.
+    std::mem::forget(runner::spawn_workers(&state, workers));
 
     let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind");
     let address = format!("http://{}", listener.local_addr().expect("local addr"));
-    tokio::spawn(startup::run(
-        listener,
-        AppState::new(db.clone(), static_dir),
-    ));
+    tokio::spawn(startup::run(listener, state.clone()));
 
+    let anon = reqwest::Client::new();
+    let token = token_for(&anon, &address, "admin", ADMIN_PASSWORD).await;
     TestApp {
         address,
-        db,
-        client: reqwest::Client::new(),
-        _dir: dir,
+        db: pool,
+        client: bearer_client(&token),
+        anon,
+        state,
+        dir,
     }
 }
 
+/// Sign in and create an API token; returns the token.
+pub async fn token_for(
+    client: &reqwest::Client,
+    address: &str,
+    username: &str,
+    password: &str,
+) -> String {
+    let login = client
+        .post(format!("{address}/api/auth/login"))
+        .json(&json!({"username": username, "password": password}))
+        .send()
+        .await
+        .expect("login");
+    assert_eq!(login.status().as_u16(), 200, "login as {username}");
+    let cookie = login
+        .headers()
+        .get("set-cookie")
+        .expect("a session cookie")
+        .to_str()
+        .unwrap()
+        .split(';')
+        .next()
+        .unwrap()
+        .to_owned();
+    let body: Value = login.json().await.unwrap();
+    let csrf = body["csrf_token"].as_str().unwrap().to_owned();
+    let created = client
+        .post(format!("{address}/api/tokens"))
+        .header("cookie", cookie)
+        .header("x-csrf-token", csrf)
+        .json(&json!({"name": "tests"}))
+        .send()
+        .await
+        .expect("create a token");
+    assert_eq!(created.status().as_u16(), 201);
+    let body: Value = created.json().await.unwrap();
+    body["token"].as_str().unwrap().to_owned()
+}
+
 impl TestApp {
+    pub fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.address)
+    }
+
     pub async fn get(&self, path: &str) -> reqwest::Response {
         self.client
-            .get(format!("{}{path}", self.address))
+            .get(self.url(path))
             .send()
             .await
             .expect("GET request")
     }
 
-    pub async fn post_simulate(&self, body: &serde_json::Value) -> reqwest::Response {
+    /// GET `path` as the admin and read JSON, asserting 200.
+    pub async fn get_json(&self, path: &str) -> Value {
+        let response = self.get(path).await;
+        let status = response.status().as_u16();
+        let body = response.text().await.unwrap();
+        assert_eq!(status, 200, "GET {path}: {body}");
+        serde_json::from_str(&body).unwrap()
+    }
+
+    /// POST JSON as the admin, asserting `status`, and read the JSON answer.
+    pub async fn post_json(&self, path: &str, body: &Value, status: u16) -> Value {
+        let response = self
+            .client
+            .post(self.url(path))
+            .json(body)
+            .send()
+            .await
+            .unwrap();
+        let got = response.status().as_u16();
+        let text = response.text().await.unwrap();
+        assert_eq!(got, status, "POST {path}: {text}");
+        serde_json::from_str(&text).unwrap_or(Value::Null)
+    }
+
+    pub async fn post_simulate(&self, body: &Value) -> reqwest::Response {
         self.client
-            .post(format!("{}/api/simulate", self.address))
+            .post(self.url("/api/simulate"))
             .json(body)
             .send()
             .await
@@ -72,7 +200,7 @@ impl TestApp {
     /// or that are not JSON at all.
     pub async fn post_simulate_raw(&self, body: &str) -> reqwest::Response {
         self.client
-            .post(format!("{}/api/simulate", self.address))
+            .post(self.url("/api/simulate"))
             .header("content-type", "application/json")
             .body(body.to_owned())
             .send()
@@ -87,17 +215,171 @@ impl TestApp {
             .await
             .expect("count the simulations")
     }
+
+    /// `SELECT count(*) FROM table`.
+    pub async fn count(&self, table: &str) -> i64 {
+        sqlx::query_scalar(&format!("SELECT count(*) FROM {table}"))
+            .fetch_one(&self.db)
+            .await
+            .expect("count")
+    }
+
+    /// A new account of `role`, signed in with a token.
+    pub async fn user(&self, role: Role) -> TestUser {
+        let username = format!("{role}-{}", rand_suffix());
+        let password = format!("{username} password");
+        let body = self
+            .post_json(
+                "/api/users",
+                &json!({"username": username, "role": role, "password": password}),
+                201,
+            )
+            .await;
+        let token = token_for(&self.anon, &self.address, &username, &password).await;
+        TestUser {
+            id: body["id"].as_i64().unwrap(),
+            username,
+            password,
+            client: bearer_client(&token),
+            token,
+        }
+    }
+
+    /// A pump type with MODEL.md's parameters and the default limits; returns its id.
+    pub async fn pump_type(&self, name: &str) -> i64 {
+        let body = self
+            .post_json("/api/pump-types", &json!({"name": name}), 201)
+            .await;
+        body["id"].as_i64().unwrap()
+    }
+
+    /// Train (small, noise-augmented) and activate an estimator for `pump_type_id` through the
+    /// job API; returns the estimator's id.
+    pub async fn trained_estimator(&self, pump_type_id: i64) -> i64 {
+        let job = self
+            .post_json(
+                "/api/jobs",
+                &json!({"kind": "dataset", "samples": 300, "seed": 7, "pump_type_id": pump_type_id}),
+                202,
+            )
+            .await;
+        let done = self.wait_for_job(job["id"].as_i64().unwrap()).await;
+        assert_eq!(done["state"], "succeeded", "{done}");
+        let dataset_id = done["result"]["dataset_id"].as_i64().unwrap();
+        let job = self
+            .post_json(
+                "/api/jobs",
+                &json!({"kind": "train", "dataset_id": dataset_id,
+                        "config": {"noise": {}, "folds": 5, "max_pcs": 40}}),
+                202,
+            )
+            .await;
+        let done = self.wait_for_job(job["id"].as_i64().unwrap()).await;
+        assert_eq!(done["state"], "succeeded", "{done}");
+        let estimator_id = done["result"]["estimator_id"].as_i64().unwrap();
+        self.post_json(
+            &format!("/api/pump-types/{pump_type_id}/activate"),
+            &json!({"estimator_id": estimator_id}),
+            200,
+        )
+        .await;
+        estimator_id
+    }
+
+    /// Register a pump; returns its id.
+    pub async fn pump(&self, serial: &str, pump_type_id: i64, site: &str) -> i64 {
+        let body = self
+            .post_json(
+                "/api/pumps",
+                &json!({"serial": serial, "pump_type_id": pump_type_id, "site": site}),
+                201,
+            )
+            .await;
+        body["id"].as_i64().unwrap()
+    }
+
+    /// Upload `bytes` as a step test of `serial` with the extra form `fields`, as `client`.
+    pub async fn upload(
+        &self,
+        client: &reqwest::Client,
+        serial: &str,
+        file_name: &str,
+        bytes: Vec<u8>,
+        fields: &[(&str, &str)],
+    ) -> reqwest::Response {
+        let mut form = reqwest::multipart::Form::new()
+            .text("serial", serial.to_owned())
+            .part(
+                "file",
+                reqwest::multipart::Part::bytes(bytes).file_name(file_name.to_owned()),
+            );
+        for (k, v) in fields {
+            form = form.text(k.to_string(), v.to_string());
+        }
+        client
+            .post(self.url("/api/tests"))
+            .multipart(form)
+            .send()
+            .await
+            .expect("POST /api/tests")
+    }
+
+    /// Poll a job until it has finished (at most two minutes); returns it.
+    pub async fn wait_for_job(&self, id: i64) -> Value {
+        let start = std::time::Instant::now();
+        loop {
+            let job = self.get_json(&format!("/api/jobs/{id}")).await;
+            if ["succeeded", "failed", "cancelled"].contains(&job["state"].as_str().unwrap()) {
+                return job;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(120),
+                "job {id} still {} after 2 min: {job}",
+                job["state"]
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+}
+
+/// A labelled step-test log from the virtual rig (2 rising steps at 2.5 kHz, CSV in psi).
+pub fn rig_log(r_slope_factor: f64, seed: u64) -> Vec<u8> {
+    let config = RigConfig {
+        r_slope_factor,
+        seed,
+        steps: 2,
+        sample_rate_hz: 2500.0,
+        mismatch: Mismatch::Typical,
+        ..RigConfig::default()
+    };
+    rig::run(&config)
+        .expect("the rig runs")
+        .to_csv(DaqDialect::Comma, PressureUnit::Psi)
+        .into_bytes()
+}
+
+fn rand_suffix() -> String {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static N: AtomicU64 = AtomicU64::new(0);
+    format!(
+        "{}{}",
+        std::process::id() % 1000,
+        N.fetch_add(1, Ordering::Relaxed)
+    )
 }
 
 /// Assert an RFC 9457 problem response with `status`, and return its body.
 pub async fn problem(response: reqwest::Response, status: u16) -> serde_json::Value {
-    assert_eq!(response.status().as_u16(), status);
-    let content_type = response.headers()["content-type"]
-        .to_str()
-        .unwrap()
-        .to_owned();
-    assert_eq!(content_type, "application/problem+json");
-    let body: serde_json::Value = response.json().await.expect("problem JSON");
+    let got = response.status().as_u16();
+    let content_type = response
+        .headers()
+        .get("content-type")
+        .map(|v| v.to_str().unwrap().to_owned())
+        .unwrap_or_default();
+    let text = response.text().await.unwrap();
+    assert_eq!(got, status, "{text}");
+    assert_eq!(content_type, "application/problem+json", "{text}");
+    let body: serde_json::Value = serde_json::from_str(&text).expect("problem JSON");
     assert_eq!(body["status"], status);
     assert!(body["title"].is_string(), "{body}");
     body
