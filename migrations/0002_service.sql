@@ -205,7 +205,9 @@ CREATE TABLE jobs (
     created_by        INTEGER REFERENCES users (id),
     created_at        TEXT NOT NULL DEFAULT (strftime('%Y-%m-%dT%H:%M:%fZ', 'now')),
     started_at        TEXT,
-    finished_at       TEXT
+    finished_at       TEXT,
+    -- Runs cut short by the death of their process (counted apart from failed attempts).
+    interruptions     INTEGER NOT NULL DEFAULT 0
 ) STRICT;
 CREATE INDEX jobs_claim ON jobs (state, run_after_ms, id);
 CREATE INDEX jobs_creator ON jobs (created_by, state);

@@ -5,7 +5,8 @@
 //   PUMPWATCH_STATIC  the static folder with the built bundle (static/pkg/)
 //   CHROMIUM          the browser executable
 //   PUMPWATCH_SCREENSHOT  (optional) where to save a PNG of the page with its charts
-// The tests share one server, started on a random port with a fresh SQLite file.
+// The tests share one server, started on a random port with a fresh SQLite file; each page's
+// browser context signs in first (the API answers only signed-in users).
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
@@ -18,6 +19,7 @@ import { chromium } from "playwright-core";
 const BIN = process.env.PUMPWATCH_BIN ?? "target/debug/pumpwatch";
 const STATIC = process.env.PUMPWATCH_STATIC ?? "static";
 const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
+const ADMIN_PASSWORD = "browser test admin password";
 
 // Keep Chromium off the (closed) network: no background fetches, updates, sync or QUIC.
 const CHROMIUM_ARGS = [
@@ -34,7 +36,10 @@ function startServer(dir) {
   const child = spawn(
     BIN,
     ["serve", "--addr", "127.0.0.1:0", "--database", `sqlite:${join(dir, "pumpwatch.db")}`, "--static-dir", STATIC],
-    { stdio: ["ignore", "inherit", "pipe"], env: { ...process.env, RUST_LOG: "info,tower_http=warn,diffsol=warn" } },
+    {
+      stdio: ["ignore", "inherit", "pipe"],
+      env: { ...process.env, RUST_LOG: "info,tower_http=warn,diffsol=warn", PUMPWATCH_ADMIN_PASSWORD: ADMIN_PASSWORD },
+    },
   );
   let log = "";
   const address = new Promise((resolve, reject) => {
@@ -62,6 +67,16 @@ before(async () => {
   browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, chromiumSandbox: false, args: CHROMIUM_ARGS });
 });
 
+/** A page in a fresh context signed in as the admin (the session cookie is the context's). */
+async function signedInPage() {
+  const context = await browser.newContext();
+  const login = await context.request.post(`${base}/api/auth/login`, {
+    data: { username: "admin", password: ADMIN_PASSWORD },
+  });
+  assert.equal(login.status(), 200, await login.text());
+  return context.newPage();
+}
+
 after(async () => {
   await browser?.close();
   server?.child.kill("SIGTERM");
@@ -69,7 +84,7 @@ after(async () => {
 });
 
 test("the page loads with its title, the form and the Simulate button", async () => {
-  const page = await browser.newPage();
+  const page = await signedInPage();
   const errors = [];
   page.on("pageerror", (e) => errors.push(e.message));
   await page.goto(base);
@@ -81,11 +96,11 @@ test("the page loads with its title, the form and the Simulate button", async ()
   assert.equal(await page.locator("button#simulate").textContent(), "Simulate");
   assert.deepEqual(errors, []);
   if (process.env.PUMPWATCH_SCREENSHOT) await page.screenshot({ path: process.env.PUMPWATCH_SCREENSHOT, fullPage: true });
-  await page.close();
+  await page.context().close();
 });
 
 test("Simulate draws Ps, Pcp and swash-angle charts with units", async () => {
-  const page = await browser.newPage();
+  const page = await signedInPage();
   const errors = [];
   page.on("pageerror", (e) => errors.push(e.message));
   page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
@@ -114,5 +129,5 @@ test("Simulate draws Ps, Pcp and swash-angle charts with units", async () => {
   assert.match(await page.locator(".run").textContent(), /Run #1: 300 points from 0\.0 ms to 400\.0 ms/);
   assert.deepEqual(errors, []);
   if (process.env.PUMPWATCH_SCREENSHOT) await page.screenshot({ path: process.env.PUMPWATCH_SCREENSHOT, fullPage: true });
-  await page.close();
+  await page.context().close();
 });

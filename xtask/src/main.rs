@@ -2,7 +2,7 @@
 //!
 //! - `setup`        check, and install where missing, everything the other commands need
 //! - `frontend`     build the WebAssembly bundle into `static/pkg/`
-//! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve ARGS`
+//! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve --demo ARGS`
 //! - `test`         setup + every check and test: the one command CI runs
 //! - `lint`         fmt + clippy, native and for wasm32 (the frontend's UI code)
 //! - `fuzz [SECONDS]` the log reader's bounded fuzzer (default 60 s)
@@ -33,7 +33,7 @@ commands:
   setup                  check and install what the other commands need (wasm target,
                          wasm-bindgen CLI, Chromium, Node packages for the browser test)
   frontend               build the frontend bundle into static/pkg/
-  serve [ARGS...]        build everything and run `pumpwatch serve ARGS...` (release)
+  serve [ARGS...]        build everything and run `pumpwatch serve --demo ARGS...` (release)
   test                   run every check and test (what .ci/run does)
   lint                   cargo fmt --check, clippy (native and wasm32)
   fuzz [SECONDS]         fuzz the log reader for SECONDS (default 60); crashes go to
@@ -84,6 +84,11 @@ fn serve(args: &[String]) -> Result {
     frontend()?;
     let mut cmd = cargo();
     cmd.args(["run", "--release", "-p", "pumpwatch-server", "--", "serve"]);
+    // A newcomer's first start shows a living fleet; `--demo` does nothing on a database that
+    // already holds data.
+    if !args.iter().any(|a| a == "--demo") {
+        cmd.arg("--demo");
+    }
     cmd.args(args);
     run(&mut cmd)
 }

@@ -51,6 +51,8 @@ pub struct Claimed {
     pub payload_json: String,
     pub attempts: i64,
     pub max_attempts: i64,
+    /// Runs cut short by the death of their process, this claim's included.
+    pub interruptions: i64,
     pub cancel_requested: bool,
     pub created_by: Option<i64>,
 }
@@ -96,7 +98,9 @@ pub async fn claim(
     let lease_expires_ms = now_ms + lease_ms;
     sqlx::query_as!(
         Claimed,
-        r#"UPDATE jobs SET state = 'running', attempts = attempts + 1, lease_owner = ?1,
+        r#"UPDATE jobs SET state = 'running', lease_owner = ?1,
+               attempts = attempts + (state = 'queued'),
+               interruptions = interruptions + (state = 'running'),
                lease_expires_ms = ?2, heartbeat_at = ?3, started_at = coalesce(started_at, ?3),
                message = CASE WHEN state = 'running' THEN 'resumed after an interrupted run'
                               ELSE message END
@@ -104,7 +108,7 @@ pub async fn claim(
                        WHERE (state = 'queued' AND run_after_ms <= ?4)
                           OR (state = 'running' AND lease_expires_ms < ?4)
                        ORDER BY id LIMIT 1)
-           RETURNING id AS "id!", kind, payload_json, attempts, max_attempts,
+           RETURNING id AS "id!", kind, payload_json, attempts, max_attempts, interruptions,
                      cancel_requested AS "cancel_requested: bool", created_by"#,
         owner,
         lease_expires_ms,

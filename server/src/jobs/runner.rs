@@ -20,6 +20,9 @@ use crate::{
 
 /// How often a running job's progress is written and its lease renewed.
 pub const HEARTBEAT: Duration = Duration::from_millis(250);
+/// Runs a job may lose to the death of its process before it is given up (a job that crashes
+/// its process would otherwise take every restart down with it).
+pub const MAX_INTERRUPTIONS: i64 = 25;
 /// How often an idle worker looks for work queued by another process.
 const POLL: Duration = Duration::from_millis(500);
 
@@ -75,10 +78,10 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
         end(state, id, "cancelled", "cancelled", None).await;
         return;
     }
-    if job.attempts > job.max_attempts {
+    if job.interruptions > MAX_INTERRUPTIONS {
         let error = format!(
-            "gave up after {} attempts: each run was interrupted before it ended",
-            job.max_attempts
+            "gave up after {} interrupted runs: the process died each time (out of memory?)",
+            job.interruptions
         );
         end(state, id, "failed", "failed", Some(&error)).await;
         return;
