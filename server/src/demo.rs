@@ -49,6 +49,11 @@ struct DemoPump {
     per_month: f64,
 }
 
+/// The wear is chosen for the statuses the demo shows. The default limits are a leakage factor
+/// of about 1.47 (10.44 L/min at 19.31 MPa), the warning 1.32 (90 %); the demo estimator reads
+/// factors above 1.2 some 0.05–0.08 low on these rig logs. PW-2001 ends at 1.73 (beyond the
+/// limit), PW-1002 and PW-1004 at 1.45 and 1.46 (warning), PW-3001 at 1.43 (read just below the
+/// warning level, rising towards it); the rest stay below.
 const PUMPS: [DemoPump; 12] = [
     DemoPump {
         serial: "PW-1001",
@@ -64,7 +69,7 @@ const PUMPS: [DemoPump; 12] = [
         location: "reach stacker 7",
         months: 15,
         start_factor: 0.80,
-        per_month: 0.036,
+        per_month: 0.043,
     },
     DemoPump {
         serial: "PW-1003",
@@ -80,7 +85,7 @@ const PUMPS: [DemoPump; 12] = [
         location: "crane 1 slew",
         months: 9,
         start_factor: 1.05,
-        per_month: 0.045,
+        per_month: 0.046,
     },
     DemoPump {
         serial: "PW-2001",
@@ -88,7 +93,7 @@ const PUMPS: [DemoPump; 12] = [
         location: "press line A",
         months: 18,
         start_factor: 0.90,
-        per_month: 0.042,
+        per_month: 0.046,
     },
     DemoPump {
         serial: "PW-2002",
@@ -120,7 +125,7 @@ const PUMPS: [DemoPump; 12] = [
         location: "mobile harbour crane",
         months: 16,
         start_factor: 0.65,
-        per_month: 0.045,
+        per_month: 0.049,
     },
     DemoPump {
         serial: "PW-3002",
@@ -148,8 +153,10 @@ const PUMPS: [DemoPump; 12] = [
     },
 ];
 
-/// Days between two demo tests.
-const TEST_EVERY_DAYS: i64 = 45;
+/// Days between two demo tests, about.
+const TEST_EVERY_DAYS: f64 = 45.0;
+/// Days in a month of wear.
+const MONTH_DAYS: f64 = 30.44;
 
 /// Seed the demo on an empty database (no pump types); else only print the accounts.
 pub async fn seed(state: &AppState) -> anyhow::Result<()> {
@@ -246,8 +253,12 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     let now = Utc::now();
     let mut uploads = Vec::new();
     for (i, p) in PUMPS.iter().enumerate() {
-        let tests = (p.months as i64 * 30 / TEST_EVERY_DAYS).max(4);
-        let first = now - Days::days(tests * TEST_EVERY_DAYS) + Days::days(3 * i as i64);
+        // `months` of history ending a few days ago (a different day for each pump), in at
+        // least five tests about every 45 days.
+        let span_days = p.months as f64 * MONTH_DAYS;
+        let intervals = ((span_days / TEST_EVERY_DAYS).round() as i64).max(4);
+        let last = now - Days::days(2 + 3 * i as i64);
+        let first = last - seconds(span_days);
         let installed = first - Days::days(120);
         let pump_id = db::pumps::insert(
             &state.db,
@@ -263,11 +274,10 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         )
         .await?
         .context("demo serial taken")?;
-        for k in 0..=tests {
-            let at = first + Days::days(k * TEST_EVERY_DAYS);
-            let months = (at - first).num_days() as f64 / 30.44;
-            let factor = p.start_factor + p.per_month * months;
-            uploads.push((pump_id, i, k, at, factor));
+        for k in 0..=intervals {
+            let days = span_days * k as f64 / intervals as f64;
+            let factor = p.start_factor + p.per_month * days / MONTH_DAYS;
+            uploads.push((pump_id, i, k, first + seconds(days), factor));
         }
     }
     // The logs, made in parallel on the CPU pool (a bench would post them as files).
@@ -320,9 +330,9 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         let pump = db::pumps::find_by_serial(&state.db, p.serial)
             .await?
             .context("demo pump")?;
-        let factor = p.start_factor + p.per_month * (p.months as f64 - 0.5);
+        let factor = p.start_factor + p.per_month * (p.months as f64 - 7.0 / MONTH_DAYS);
         let table = leakage_table(&params, factor, i as u64);
-        let at = now - Days::days(7);
+        let at = now - Days::days(2 + 3 * i as i64 + 7);
         leakage_tests::store(
             state,
             &pump,
@@ -351,6 +361,11 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// `days` (fractional) as a duration, to the second.
+fn seconds(days: f64) -> Days {
+    Days::seconds((days * 86_400.0).round() as i64)
 }
 
 /// A steady-state leakage table as a bench writes it: six pressure levels in bar, case-drain

@@ -32,7 +32,7 @@ pub fn check_new(password: &str) -> Result<(), String> {
     if n < MIN_LEN {
         return Err(format!("must be at least {MIN_LEN} characters (got {n})"));
     }
-    if password.chars().all(|c| Some(c) == password.chars().next()) {
+    if password.chars().all(|c| password.starts_with(c)) {
         return Err("must not be one character repeated".into());
     }
     Ok(())

@@ -26,3 +26,10 @@ pub async fn get(pool: &SqlitePool, sha256: &str) -> Result<Option<Vec<u8>>, sql
         .fetch_optional(pool)
         .await
 }
+
+/// The size of a stored file, without reading it.
+pub async fn size(pool: &SqlitePool, sha256: &str) -> Result<Option<i64>, sqlx::Error> {
+    sqlx::query_scalar!("SELECT size_bytes FROM blobs WHERE sha256 = ?1", sha256)
+        .fetch_optional(pool)
+        .await
+}

@@ -145,18 +145,32 @@ pub async fn heartbeat(
     .await
 }
 
+/// How a job ended, for [`finish`].
+#[derive(Debug, Clone, Copy)]
+pub struct Ending<'a> {
+    /// succeeded, failed or cancelled.
+    pub state: &'a str,
+    pub message: &'a str,
+    pub error: Option<&'a str>,
+    /// What it made (JSON), for a job that succeeded.
+    pub result_json: Option<&'a str>,
+}
+
 /// End a job this worker holds, inside the transaction that wrote its results: `Ok(false)` (and
 /// the caller rolls back) when the lease was lost meanwhile.
 pub async fn finish(
     tx: &mut Transaction<'_, Sqlite>,
     id: i64,
     owner: &str,
-    state: &str,
-    message: &str,
-    error: Option<&str>,
-    result_json: Option<&str>,
+    ending: Ending<'_>,
     now: &str,
 ) -> Result<bool, sqlx::Error> {
+    let Ending {
+        state,
+        message,
+        error,
+        result_json,
+    } = ending;
     let done = sqlx::query!(
         "UPDATE jobs SET state = ?3, message = ?4, error = ?5, result_json = ?6, finished_at = ?7,
              progress = CASE WHEN ?3 = 'succeeded' THEN 1.0 ELSE progress END,

@@ -161,14 +161,17 @@ impl JobContext {
     ) -> Result<Done, JobError> {
         self.check_cancelled()?;
         let result = result.to_string();
+        let message = message.into();
         let held = db::jobs::finish(
             &mut tx,
             self.job_id,
             &self.owner,
-            "succeeded",
-            &message.into(),
-            None,
-            Some(&result),
+            db::jobs::Ending {
+                state: "succeeded",
+                message: &message,
+                error: None,
+                result_json: Some(&result),
+            },
             &time::now_text(),
         )
         .await?;

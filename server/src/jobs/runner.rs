@@ -167,10 +167,12 @@ async fn end(state: &AppState, id: i64, job_state: &str, message: &str, error: O
             &mut tx,
             id,
             &state.worker_id,
-            job_state,
-            message,
-            error,
-            None,
+            db::jobs::Ending {
+                state: job_state,
+                message,
+                error,
+                result_json: None,
+            },
             &time::now_text(),
         )
         .await?;

@@ -4,7 +4,7 @@
 use axum::{
     Json,
     body::Bytes,
-    extract::{Path, State},
+    extract::State,
     http::{HeaderMap, StatusCode},
     response::Response,
 };
@@ -17,7 +17,10 @@ use crate::{
     db::{self, estimators::EstimatorRow},
     error::{ApiError, Problem},
     pipeline,
-    routes::tests::{file_response, pipeline_error},
+    routes::{
+        extract::{Path, Query},
+        tests::{file_response, pipeline_error},
+    },
     state::AppState,
 };
 
@@ -67,7 +70,7 @@ pub struct EstimatorSummary {
     pub content_hash: String,
     pub dataset_id: Option<i64>,
     pub calibrated_from_id: Option<i64>,
-    /// Signals it reads, e.g. ["Ps", "Pcp", "phi"].
+    /// Signals it reads, e.g. ["ps", "pcp", "phi"].
     pub signals: Vec<String>,
     /// Principal components used.
     pub k: i64,
@@ -159,7 +162,7 @@ pub async fn get(
         cv: est.cv.clone(),
         log_calibration: est.log_calibration.clone(),
         target_range: est.target_range,
-        grid: est.grid.clone(),
+        grid: est.grid,
     }))
 }
 
@@ -195,7 +198,7 @@ pub async fn artifact(
 pub async fn import(
     State(state): State<AppState>,
     who: Authorized<Engineering>,
-    axum::extract::Query(q): axum::extract::Query<ImportQuery>,
+    Query(q): Query<ImportQuery>,
     _headers: HeaderMap,
     body: Bytes,
 ) -> Result<(StatusCode, Json<EstimatorSummary>), ApiError> {

@@ -5,11 +5,20 @@
 //! out of range (`1e400`) is a 422 whose `field` is the JSON path of the value at fault
 //! (`factors.r_slope`; `.` for the body itself). Objects are the only form a struct is read
 //! from, at any depth: serde would also take `[]` or `[1.2, 300]` for one, member by position.
+//!
+//! [`Path`], [`Query`] and [`multipart`] are axum's extractors with their rejections answered as
+//! problem+json like every other error (axum's own are plain text): a path or query value that
+//! does not parse is a 422 naming it, a body that is not `multipart/form-data` a 415.
 
 use axum::{
     body::Bytes,
-    extract::{FromRequest, Request},
-    http::{HeaderMap, StatusCode, header},
+    extract::{
+        FromRequest, FromRequestParts, Multipart, Request,
+        multipart::MultipartRejection,
+        path::ErrorKind,
+        rejection::{PathRejection, QueryRejection},
+    },
+    http::{HeaderMap, StatusCode, header, request::Parts},
 };
 use serde::de::{self, DeserializeOwned, Deserializer, IgnoredAny, MapAccess, Visitor};
 use std::{fmt, marker::PhantomData};
@@ -43,6 +52,82 @@ where
                 })?;
         parse_object(&bytes).map(Self)
     }
+}
+
+/// axum's `Path`, rejecting with a 422 that names the parameter.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Path<T>(pub T);
+
+impl<S, T> FromRequestParts<S> for Path<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned + Send,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        match axum::extract::Path::<T>::from_request_parts(parts, state).await {
+            Ok(axum::extract::Path(value)) => Ok(Self(value)),
+            Err(PathRejection::FailedToDeserializePathParams(e)) => {
+                let field = match e.kind() {
+                    ErrorKind::ParseErrorAtKey { key, .. }
+                    | ErrorKind::DeserializeError { key, .. }
+                    | ErrorKind::InvalidUtf8InPathParam { key } => key.clone(),
+                    // A lone parameter: every route's is `{id}`.
+                    _ => "id".to_owned(),
+                };
+                if e.status() == StatusCode::BAD_REQUEST {
+                    Err(ApiError::validation(field, e.body_text()))
+                } else {
+                    Err(ApiError::Internal(anyhow::anyhow!("{}", e.body_text())))
+                }
+            }
+            Err(other) => Err(ApiError::Internal(anyhow::anyhow!("{}", other.body_text()))),
+        }
+    }
+}
+
+/// axum's `Query`, rejecting with a 422 that names the parameter when serde does.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Query<T>(pub T);
+
+impl<S, T> FromRequestParts<S> for Query<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        match axum::extract::Query::<T>::from_request_parts(parts, state).await {
+            Ok(axum::extract::Query(value)) => Ok(Self(value)),
+            Err(rejection) => Err(query_error(&rejection)),
+        }
+    }
+}
+
+fn query_error(rejection: &QueryRejection) -> ApiError {
+    let message = rejection.body_text();
+    let inner = message
+        .strip_prefix("Failed to deserialize query string: ")
+        .unwrap_or(&message);
+    // serde names the parameter of a missing or unknown one (missing field `pump_id`).
+    let field = inner
+        .split_once("field `")
+        .and_then(|(_, rest)| rest.split_once('`'))
+        .map_or("query", |(name, _)| name);
+    ApiError::validation(field, format!("in the query string: {inner}"))
+}
+
+/// The multipart form of an upload, or a 415 (problem+json) for a body that is not one.
+pub fn multipart(form: Result<Multipart, MultipartRejection>) -> Result<Multipart, ApiError> {
+    form.map_err(|rejection| ApiError::BadBody {
+        status: StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        message: format!(
+            "expected a multipart/form-data body (the file and its fields): {}",
+            rejection.body_text()
+        ),
+    })
 }
 
 /// `application/json`, or another `application/…+json` type, with any parameters.

@@ -3,11 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use axum::{
-    Json,
-    extract::{Query, State},
-    response::Response,
-};
+use axum::{Json, extract::State, response::Response};
 use pumpwatch_core::fleet::Trend;
 use serde::{Deserialize, Serialize};
 
@@ -15,7 +11,7 @@ use crate::{
     auth::{Authorized, Export, View},
     db::{self, pump_health::FleetRow},
     error::{ApiError, Problem},
-    routes::{csv_response, pump_types::LimitsView},
+    routes::{csv_response, extract::Query, pump_types::LimitsView},
     state::AppState,
 };
 

@@ -5,7 +5,7 @@ use std::{convert::Infallible, time::Duration};
 
 use axum::{
     Json,
-    extract::{Path, Query, State},
+    extract::State,
     http::StatusCode,
     response::sse::{Event, KeepAlive, Sse},
 };
@@ -18,7 +18,7 @@ use crate::{
     domain::time,
     error::{ApiError, Problem},
     jobs::{self, JobRequest},
-    routes::extract::JsonObject,
+    routes::extract::{JsonObject, Path, Query},
     state::AppState,
 };
 

@@ -3,7 +3,7 @@
 
 use axum::{
     Json,
-    extract::{Multipart, Path, State},
+    extract::{Multipart, State, multipart::MultipartRejection},
     http::StatusCode,
     response::{IntoResponse, Response},
 };
@@ -17,6 +17,7 @@ use crate::{
     error::{ApiError, Problem},
     fleet,
     routes::{
+        extract::Path,
         tests::{file_response, on_cpu},
         upload::{UploadForm, read_uploaded},
     },
@@ -76,7 +77,7 @@ fn view(row: LeakageTestRow, duplicate: bool) -> Result<LeakageTest, ApiError> {
 pub async fn upload(
     State(state): State<AppState>,
     who: Authorized<Upload>,
-    multipart: Multipart,
+    multipart: Result<Multipart, MultipartRejection>,
 ) -> Result<Response, ApiError> {
     let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
     let serial = form
@@ -86,6 +87,15 @@ pub async fn upload(
     let pump = db::pumps::find_by_serial(&state.db, serial.as_str())
         .await?
         .ok_or_else(|| ApiError::validation("serial", format!("no pump {}", serial.as_str())))?;
+    if pump.archived_at.is_some() {
+        return Err(ApiError::validation(
+            "serial",
+            format!(
+                "pump {} is archived: restore it before adding tests",
+                pump.serial
+            ),
+        ));
+    }
     let tested_at = match form.text("tested_at") {
         Some(t) => {
             time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?)

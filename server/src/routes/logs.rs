@@ -4,7 +4,7 @@
 
 use axum::{
     Json,
-    extract::{Multipart, State},
+    extract::{Multipart, State, multipart::MultipartRejection},
 };
 use pumpwatch_core::{
     assessment::{AnalysisConfig, LogAnalysis, analyse},
@@ -76,7 +76,7 @@ pub struct Inspection {
 pub async fn inspect(
     State(state): State<AppState>,
     _: Authorized<Upload>,
-    multipart: Multipart,
+    multipart: Result<Multipart, MultipartRejection>,
 ) -> Result<Json<Inspection>, ApiError> {
     let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
     let (params, grid) = match form.text("serial") {
@@ -88,11 +88,12 @@ pub async fn inspect(
                 .await?
                 .ok_or_else(|| ApiError::missing("pump type"))?;
             let grid = match t.active_estimator_id {
-                Some(e) => pipeline::estimator(&state, e)
-                    .await
-                    .map_err(pipeline_error)?
-                    .grid
-                    .clone(),
+                Some(e) => {
+                    pipeline::estimator(&state, e)
+                        .await
+                        .map_err(pipeline_error)?
+                        .grid
+                }
                 None => Grid::default(),
             };
             (pipeline::type_params(&t).map_err(pipeline_error)?, grid)

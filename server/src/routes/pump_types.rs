@@ -1,10 +1,6 @@
 //! `/api/pump-types`: parameter sets, default limits, the active estimator.
 
-use axum::{
-    Json,
-    extract::{Path, State},
-    http::StatusCode,
-};
+use axum::{Json, extract::State, http::StatusCode};
 use pumpwatch_core::{assessment::ServiceLimit, fleet::HealthLimits, params::PumpParams};
 use serde::{Deserialize, Serialize};
 
@@ -18,7 +14,7 @@ use crate::{
     fleet,
     jobs::{self, JobRequest, reassess::ReassessJob},
     pipeline,
-    routes::extract::JsonObject,
+    routes::extract::{JsonObject, Path},
     state::AppState,
 };
 

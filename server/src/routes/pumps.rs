@@ -1,12 +1,7 @@
 //! `/api/pumps`: pumps by serial number — register, read, change, archive (never delete), list
 //! with filters, search, sort and paging — and each pump's history.
 
-use axum::{
-    Json,
-    extract::{Path, Query, State},
-    http::StatusCode,
-    response::Response,
-};
+use axum::{Json, extract::State, http::StatusCode, response::Response};
 use pumpwatch_core::{fleet::Trend, params::R_SLOPE_MEDIAN_M3_S_PA};
 use serde::{Deserialize, Serialize};
 
@@ -18,7 +13,7 @@ use crate::{
     fleet, pipeline,
     routes::{
         csv_response,
-        extract::JsonObject,
+        extract::{JsonObject, Path, Query},
         fleet::{PumpQuery, PumpSummary, select},
         pump_types::LimitsView,
     },
@@ -95,16 +90,18 @@ pub struct Pump {
     pub updated_at: String,
 }
 
-async fn checked_values(
-    state: &AppState,
-    serial: &str,
-    pump_type_id: i64,
-    site: &str,
-    location: &str,
-    installed_on: Option<&str>,
-    limits: Option<LimitsView>,
-    notes: &str,
-) -> Result<PumpValues, ApiError> {
+/// A pump's data checked into what the store takes (the fields named as in [`PumpBody`]).
+async fn checked_values(state: &AppState, b: &PumpBody) -> Result<PumpValues, ApiError> {
+    let PumpBody {
+        serial,
+        pump_type_id,
+        site,
+        location,
+        installed_on,
+        limits,
+        notes,
+    } = b;
+    let pump_type_id = *pump_type_id;
     let serial = Serial::parse(serial).map_err(|m| ApiError::validation("serial", m))?;
     if db::pump_types::find(&state.db, pump_type_id)
         .await?
@@ -132,6 +129,7 @@ async fn checked_values(
         ));
     }
     let installed_on = installed_on
+        .as_deref()
         .map(|d| time::parse_date(d).map(|d| d.to_string()))
         .transpose()
         .map_err(|m| ApiError::validation("installed_on", m))?;
@@ -146,7 +144,7 @@ async fn checked_values(
         location: location.trim().to_owned(),
         installed_on,
         limit,
-        notes: notes.to_owned(),
+        notes: notes.clone(),
     })
 }
 
@@ -191,17 +189,7 @@ pub async fn create(
     _: Authorized<CreatePumps>,
     JsonObject(b): JsonObject<PumpBody>,
 ) -> Result<(StatusCode, Json<Pump>), ApiError> {
-    let values = checked_values(
-        &state,
-        &b.serial,
-        b.pump_type_id,
-        &b.site,
-        &b.location,
-        b.installed_on.as_deref(),
-        b.limits,
-        &b.notes,
-    )
-    .await?;
+    let values = checked_values(&state, &b).await?;
     let mut tx = db::begin(&state.db).await?;
     let id = db::pumps::insert(&mut *tx, &values).await?.ok_or_else(|| {
         ApiError::conflict("serial", format!("a pump {} is registered", values.serial))
@@ -248,20 +236,16 @@ pub async fn update(
         }),
         _ => None,
     };
-    let values = checked_values(
-        &state,
-        c.serial.as_deref().unwrap_or(&old.serial),
-        c.pump_type_id.unwrap_or(old.pump_type_id),
-        c.site.as_deref().unwrap_or(&old.site),
-        c.location.as_deref().unwrap_or(&old.location),
-        c.installed_on
-            .clone()
-            .unwrap_or(old.installed_on.clone())
-            .as_deref(),
-        c.limits.unwrap_or(old_limits),
-        c.notes.as_deref().unwrap_or(&old.notes),
-    )
-    .await?;
+    let merged = PumpBody {
+        serial: c.serial.unwrap_or(old.serial),
+        pump_type_id: c.pump_type_id.unwrap_or(old.pump_type_id),
+        site: c.site.unwrap_or(old.site),
+        location: c.location.unwrap_or(old.location),
+        installed_on: c.installed_on.unwrap_or(old.installed_on),
+        limits: c.limits.unwrap_or(old_limits),
+        notes: c.notes.unwrap_or(old.notes),
+    };
+    let values = checked_values(&state, &merged).await?;
     let mut tx = db::begin(&state.db).await?;
     match db::pumps::update(&mut *tx, id, &values, &time::now_text()).await {
         Ok(_) => {}

@@ -4,7 +4,7 @@
 
 use axum::{
     Json,
-    extract::{Multipart, Path, Query, State},
+    extract::{Multipart, State, multipart::MultipartRejection},
     http::{StatusCode, header},
     response::{IntoResponse, Response},
 };
@@ -26,7 +26,10 @@ use crate::{
     error::{ApiError, Problem},
     jobs::{self, JobRequest, assess::AssessJob},
     pipeline::{self, PipelineError, TestInputs},
-    routes::upload::{LogSummary, UploadForm, read_uploaded},
+    routes::{
+        extract::{Path, Query},
+        upload::{LogSummary, UploadForm, read_uploaded},
+    },
     state::AppState,
 };
 
@@ -134,7 +137,8 @@ async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiEr
 }
 
 async fn sqlx_blob_size(state: &AppState, sha: &str) -> Result<usize, ApiError> {
-    Ok(db::blobs::get(&state.db, sha).await?.map_or(0, |b| b.len()))
+    let size = db::blobs::size(&state.db, sha).await?.unwrap_or(0);
+    Ok(usize::try_from(size).unwrap_or(0))
 }
 
 fn assessment_view(row: db::assessments::AssessmentRow) -> Result<AssessmentView, ApiError> {
@@ -158,13 +162,32 @@ fn assessment_view(row: db::assessments::AssessmentRow) -> Result<AssessmentView
 pub async fn upload(
     State(state): State<AppState>,
     who: Authorized<Upload>,
-    multipart: Multipart,
+    multipart: Result<Multipart, MultipartRejection>,
 ) -> Result<Response, ApiError> {
     let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
     let pump = match (form.text("serial"), form.integer("pump_id")?) {
-        (_, Some(id)) => db::pumps::find(&state.db, id)
-            .await?
-            .ok_or_else(|| ApiError::validation("pump_id", format!("no pump {id}")))?,
+        (serial, Some(id)) => {
+            let pump = db::pumps::find(&state.db, id)
+                .await?
+                .ok_or_else(|| ApiError::validation("pump_id", format!("no pump {id}")))?;
+            // Both given: they must name the same pump (a test filed under the wrong serial
+            // would be hard to find and to undo).
+            if let Some(serial) = serial {
+                let serial =
+                    Serial::parse(serial).map_err(|m| ApiError::validation("serial", m))?;
+                if serial.as_str() != pump.serial {
+                    return Err(ApiError::validation(
+                        "serial",
+                        format!(
+                            "names pump {}, but pump_id {id} is pump {}: give one of them",
+                            serial.as_str(),
+                            pump.serial
+                        ),
+                    ));
+                }
+            }
+            pump
+        }
         (Some(serial), None) => {
             let serial = Serial::parse(serial).map_err(|m| ApiError::validation("serial", m))?;
             db::pumps::find_by_serial(&state.db, serial.as_str())
@@ -482,11 +505,12 @@ async fn inputs_and_grid(state: &AppState, id: i64) -> Result<(TestInputs, Grid)
         .await
         .map_err(pipeline_error)?;
     let grid = match inputs.pump_type.active_estimator_id {
-        Some(e) => pipeline::estimator(state, e)
-            .await
-            .map_err(pipeline_error)?
-            .grid
-            .clone(),
+        Some(e) => {
+            pipeline::estimator(state, e)
+                .await
+                .map_err(pipeline_error)?
+                .grid
+        }
         None => Grid::default(),
     };
     Ok((inputs, grid))
@@ -771,7 +795,7 @@ pub async fn simulated(
             .ok_or_else(|| ApiError::missing(format!("the window of step {number}")))?;
         let config = DatasetConfig {
             params: inputs.params.clone(),
-            grid: estimator.grid.clone(),
+            grid: estimator.grid,
             ..DatasetConfig::default()
         };
         let factors = Factors {

@@ -1,11 +1,7 @@
 //! `/api/tokens`: a user's own API tokens for REST clients: created (shown once), listed,
 //! revoked.
 
-use axum::{
-    Json,
-    extract::{Path, State},
-    http::StatusCode,
-};
+use axum::{Json, extract::State, http::StatusCode};
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -13,7 +9,7 @@ use crate::{
     db::api_tokens::{self, ApiToken},
     domain::time,
     error::{ApiError, Problem},
-    routes::extract::JsonObject,
+    routes::extract::{JsonObject, Path},
     state::AppState,
 };
 

@@ -5,13 +5,18 @@ use std::collections::HashMap;
 
 use axum::{
     body::Bytes,
-    extract::{Multipart, multipart::MultipartError},
+    extract::{
+        Multipart,
+        multipart::{MultipartError, MultipartRejection},
+    },
     http::StatusCode,
 };
-use pumpwatch_core::log::{Channel, ColumnMapping, Log, ReadOptions, read_log};
+use pumpwatch_core::log::{
+    Channel, ColumnMapping, Log, LogError, LogErrorKind, ReadOptions, read_log,
+};
 use serde::Serialize;
 
-use crate::{error::ApiError, state::AppState};
+use crate::{error::ApiError, routes::extract, state::AppState};
 
 /// The multipart form: one file part, the rest text fields.
 #[derive(Debug)]
@@ -49,7 +54,12 @@ fn multipart_error(err: MultipartError, limit: usize) -> ApiError {
 }
 
 impl UploadForm {
-    pub async fn read(mut multipart: Multipart, limit: usize) -> Result<Self, ApiError> {
+    /// Read the form (a body that is not one is a 415); `limit` is the upload limit, for the 413.
+    pub async fn read(
+        multipart: Result<Multipart, MultipartRejection>,
+        limit: usize,
+    ) -> Result<Self, ApiError> {
+        let mut multipart = extract::multipart(multipart)?;
         let mut file = None;
         let mut fields = HashMap::new();
         while let Some(field) = multipart
@@ -240,7 +250,9 @@ impl LogSummary {
     }
 }
 
-/// Read `bytes` as a log on the CPU pool; a rejected log is a 422 with its location.
+/// Read `bytes` as a log on the CPU pool; a rejected log is a 422 with its location. A mapping
+/// (or time column) that does not fit the file is the `read_options` field's fault, and the 422
+/// names it.
 pub async fn read_uploaded(
     state: &AppState,
     file_name: String,
@@ -255,7 +267,15 @@ pub async fn read_uploaded(
     tokio::task::spawn_blocking(move || read_log(&file_name, &bytes, &options))
         .await
         .map_err(|e| ApiError::Internal(anyhow::anyhow!("reading a log panicked: {e}")))?
-        .map_err(ApiError::from)
+        .map_err(log_error)
+}
+
+fn log_error(err: LogError) -> ApiError {
+    if matches!(err.kind, LogErrorKind::BadMapping(_)) {
+        ApiError::validation("read_options", err.to_string())
+    } else {
+        ApiError::from(err)
+    }
 }
 
 #[cfg(test)]

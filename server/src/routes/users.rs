@@ -1,10 +1,6 @@
 //! `/api/users`: accounts, for admins.
 
-use axum::{
-    Json,
-    extract::{Path, State},
-    http::StatusCode,
-};
+use axum::{Json, extract::State, http::StatusCode};
 use serde::Deserialize;
 
 use crate::{
@@ -15,7 +11,7 @@ use crate::{
     },
     domain::Role,
     error::{ApiError, Problem},
-    routes::extract::JsonObject,
+    routes::extract::{JsonObject, Path},
     state::AppState,
 };
 

@@ -38,6 +38,7 @@ pub struct TestApp {
     pub anon: reqwest::Client,
     pub state: AppState,
     /// Holds the database file and the static folder until the test ends.
+    #[allow(dead_code, reason = "held for its Drop, which removes the files")]
     pub dir: TempDir,
 }
 
@@ -218,7 +219,7 @@ impl TestApp {
 
     /// `SELECT count(*) FROM table`.
     pub async fn count(&self, table: &str) -> i64 {
-        sqlx::query_scalar(&format!("SELECT count(*) FROM {table}"))
+        sqlx::query_scalar(sqlx::AssertSqlSafe(format!("SELECT count(*) FROM {table}")))
             .fetch_one(&self.db)
             .await
             .expect("count")
@@ -383,4 +384,80 @@ pub async fn problem(response: reqwest::Response, status: u16) -> serde_json::Va
     assert_eq!(body["status"], status);
     assert!(body["title"].is_string(), "{body}");
     body
+}
+
+/// A signed-in browser session: its cookie (`name=value`) and CSRF token.
+#[derive(Debug, Clone)]
+pub struct Session {
+    pub cookie: String,
+    pub csrf: String,
+    /// The login's answer (`user`, `csrf_token`, `expires_at`, …).
+    pub body: Value,
+}
+
+impl TestApp {
+    /// `POST /api/auth/login` as nobody.
+    pub async fn login(&self, username: &str, password: &str) -> reqwest::Response {
+        self.anon
+            .post(self.url("/api/auth/login"))
+            .json(&json!({"username": username, "password": password}))
+            .send()
+            .await
+            .expect("POST /api/auth/login")
+    }
+
+    /// Sign in by password; asserts 200 and a session cookie that is HttpOnly and
+    /// SameSite=Strict.
+    pub async fn session(&self, username: &str, password: &str) -> Session {
+        let response = self.login(username, password).await;
+        assert_eq!(response.status().as_u16(), 200, "login as {username}");
+        let set_cookie = response
+            .headers()
+            .get("set-cookie")
+            .expect("a session cookie")
+            .to_str()
+            .unwrap()
+            .to_owned();
+        assert!(set_cookie.contains("HttpOnly"), "{set_cookie}");
+        assert!(set_cookie.contains("SameSite=Strict"), "{set_cookie}");
+        let cookie = set_cookie.split(';').next().unwrap().to_owned();
+        let body: Value = response.json().await.unwrap();
+        Session {
+            cookie,
+            csrf: body["csrf_token"].as_str().expect("csrf_token").to_owned(),
+            body,
+        }
+    }
+
+    /// Poll job `id` (as the admin) until `done(job)` holds, at most `limit`; returns the job.
+    pub async fn wait_job_until(
+        &self,
+        id: i64,
+        limit: Duration,
+        done: impl Fn(&Value) -> bool,
+    ) -> Value {
+        let start = std::time::Instant::now();
+        loop {
+            let job = self.get_json(&format!("/api/jobs/{id}")).await;
+            if done(&job) {
+                return job;
+            }
+            assert!(
+                start.elapsed() < limit,
+                "job {id} not there after {limit:?}: {job}"
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+}
+
+/// A steady-state leakage table: six pump-pressure levels (50–300 bar) with the case-drain flow
+/// exactly on the line `y_int + R_slope·P` (both SI); the header carries the units.
+pub fn leakage_table(r_slope_m3_s_pa: f64, y_int_m3_s: f64) -> Vec<u8> {
+    let mut out = String::from("Pump pressure [bar],Case drain flow [L/min]\n");
+    for bar in [50.0, 100.0, 150.0, 200.0, 250.0, 300.0] {
+        let flow_m3_s = y_int_m3_s + r_slope_m3_s_pa * bar * 1e5;
+        out.push_str(&format!("{bar:.1},{:.6}\n", flow_m3_s * 60_000.0));
+    }
+    out.into_bytes()
 }
