@@ -32,7 +32,7 @@ pub struct ServeArgs {
 
     /// Longest a request may take, seconds, before it is answered 503 (SSE streams excepted).
     #[arg(
-        long,
+        long = "request-timeout",
         env = "PUMPWATCH_REQUEST_TIMEOUT",
         value_name = "SECONDS",
         default_value_t = 60
@@ -51,7 +51,7 @@ pub struct ServeArgs {
     /// How long a job's lease lasts without a heartbeat, seconds: a job whose process died is
     /// taken up again this long after its last heartbeat.
     #[arg(
-        long,
+        long = "job-lease",
         env = "PUMPWATCH_JOB_LEASE",
         value_name = "SECONDS",
         default_value_t = 30

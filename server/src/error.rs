@@ -83,9 +83,9 @@ pub enum ApiError {
         retry_after_s: Option<u64>,
     },
 
-    /// The request took longer than the server's request timeout (503).
-    #[error("the request took longer than {0} s")]
-    Timeout(u64),
+    /// The request took longer than the server's request timeout, seconds (503).
+    #[error("the request took longer than the server's limit of {0} s")]
+    Timeout(f64),
 
     /// The store failed (500, logged).
     #[error(transparent)]

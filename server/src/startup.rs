@@ -56,7 +56,7 @@ async fn request_timeout(State(state): State<AppState>, request: Request, next: 
     let limit = state.settings.request_timeout;
     match tokio::time::timeout(limit, next.run(request)).await {
         Ok(response) => response,
-        Err(_) => ApiError::Timeout(limit.as_secs()).into_response(),
+        Err(_) => ApiError::Timeout(limit.as_secs_f64()).into_response(),
     }
 }
 
