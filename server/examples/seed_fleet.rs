@@ -74,11 +74,17 @@ struct Args {
     #[arg(long, default_value_t = 76)]
     levels: usize,
     /// Sample rate of the tests' rig logs, Hz.
-    #[arg(long, default_value_t = 2000.0)]
+    #[arg(long, default_value_t = 1000.0)]
     log_rate_hz: f64,
     /// Rising steps (each followed by a falling one) in a test's rig log.
     #[arg(long, default_value_t = 1)]
     log_steps: usize,
+    /// Keep a test's rig log from this time, s (the rig's first step comes at about 0.8 s).
+    #[arg(long, default_value_t = 0.3)]
+    log_from_s: f64,
+    /// Keep it to this time, s (0: to its end).
+    #[arg(long, default_value_t = 1.35)]
+    log_to_s: f64,
     /// Seed of the fleet's draws and the rig logs.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -232,10 +238,8 @@ async fn main() -> anyhow::Result<()> {
                 est.k,
                 t.elapsed().as_secs_f64()
             );
-            (
-                est,
-                format!("seed_fleet: k = {} on {samples} samples, noise", est.k),
-            )
+            let name = format!("seed_fleet: k = {} on {samples} samples, noise", est.k);
+            (est, name)
         }
     };
     let mut tx = db::begin(&pool).await?;
@@ -257,6 +261,14 @@ async fn main() -> anyhow::Result<()> {
     };
     let read_options_json = serde_json::to_string(&read_options)?;
     let (levels, rate, steps, seed) = (args.levels, args.log_rate_hz, args.log_steps, args.seed);
+    let (from_s, to_s) = (
+        args.log_from_s,
+        if args.log_to_s > 0.0 {
+            args.log_to_s
+        } else {
+            f64::INFINITY
+        },
+    );
     let params_for_levels = pipeline::type_params(&type_row)?;
     let est_ref = &est;
     let options_ref = &read_options;
@@ -277,15 +289,20 @@ async fn main() -> anyhow::Result<()> {
                 };
                 let log = rig::run(&config).map_err(|e| anyhow::anyhow!("rig: {e}"))?;
                 let csv = log.to_csv(DaqDialect::Comma, PressureUnit::Psi);
-                // Keep the header and rows; each test writes its own preamble.
-                let body = csv.lines().skip_while(|l| !l.starts_with("Time [s]")).fold(
-                    String::with_capacity(csv.len()),
-                    |mut s, l| {
-                        s.push_str(l);
-                        s.push('\n');
-                        s
-                    },
-                );
+                // Keep the header and the rows from `from_s` to `to_s` (the first step and the
+                // time around it); each test writes its own preamble.
+                let mut body = String::with_capacity(csv.len());
+                for line in csv.lines().skip_while(|l| !l.starts_with("Time [s]")) {
+                    let t: f64 = line
+                        .split(',')
+                        .next()
+                        .and_then(|t| t.parse().ok())
+                        .unwrap_or(from_s);
+                    if (from_s..=to_s).contains(&t) {
+                        body.push_str(line);
+                        body.push('\n');
+                    }
+                }
                 let file = format!("level-{j:03}.csv");
                 let text = preamble(&config.serial, 0, rate) + &body;
                 let read = read_log(&file, text.as_bytes(), options_ref)?;
@@ -309,13 +326,16 @@ async fn main() -> anyhow::Result<()> {
         .iter()
         .map(|l| (l.assessment.leakage_factor - l.factor).abs())
         .fold(0.0, f64::max);
+    let used = levels
+        .iter()
+        .map(|l| l.assessment.steps.len())
+        .min()
+        .unwrap_or(0);
     eprintln!(
-        "{} rig logs ({} bytes each, {} Hz, {} steps), assessed: largest |estimate − truth| {:.3} ({:.1} s)",
+        "{} rig logs ({} bytes each, {rate} Hz), assessed ({used}+ steps used each): \
+         largest |estimate − truth| of Y_rslope {worst:.3} ({:.1} s)",
         levels.len(),
         levels[0].body.len(),
-        rate,
-        2 * steps,
-        worst,
         t.elapsed().as_secs_f64()
     );
 

@@ -84,7 +84,7 @@ curl -fsS -H "$AUTH" "$BASE/api/fleet" -o "$WORK/fleet.json"
 echo "== (a) GET /api/fleet: $(jq '.pumps | length' "$WORK/fleet.json") pumps, $(stat -c %s "$WORK/fleet.json") bytes," \
     "counts $(jq -c '.counts.all' "$WORK/fleet.json")"
 for _ in $(seq 20); do curl -fsS -o /dev/null -H "$AUTH" "$BASE/api/fleet"; done
-"$OHA" -z "$DURATION" -q "$RATE" --latency-correction --no-tui --output-format json \
+"$OHA" -z "$DURATION" -q "$RATE" --latency-correction -w --no-tui --output-format json \
     -H "$AUTH" "$BASE/api/fleet" >"$WORK/oha.json"
 jq -r --arg rate "$RATE" --arg d "$DURATION" '
     def ms: . * 1000 | . * 100 | round / 100;
@@ -96,9 +96,10 @@ jq -r --arg rate "$RATE" --arg d "$DURATION" '
     "$WORK/oha.json"
 echo "   after (a): $(rss)"
 
-# Rig logs: 10 s at 5 kHz, each with its own seed (distinct bytes).
-make_log() { "$BIN" rig --r-slope-factor "$2" --seed "$1" --duration 10 --rate 5000 \
-    --out "$WORK/log10s-$1.csv" >/dev/null; }
+# Rig logs: 10 s at 5 kHz (4 rising and 4 falling steps: the default 5 need 10.55 s), each with
+# its own seed (distinct bytes).
+make_log() { "$BIN" rig --r-slope-factor "$2" --seed "$1" --steps 4 --duration 10 --rate 5000 \
+    --out "$WORK/log10s-$1.csv" >/dev/null 2>&1; }
 for i in $(seq "$UPLOADS"); do make_log "$i" 1.0; done
 for i in $(seq 101 $((100 + CONCURRENT))); do make_log "$i" "0.$((60 + i % 30))"; done
 echo "   rig logs: $(stat -c %s "$WORK/log10s-1.csv") bytes each ($(($(wc -l <"$WORK/log10s-1.csv") - 4)) rows)"
@@ -161,17 +162,20 @@ echo "   client side, curl's total of one upload request: $(curl -sS -o /dev/nul
 # (c) Concurrent uploads of distinct logs to distinct pumps.
 TRACE0=$(($(grep 'uri=/api/tests ' "$WORK/server.log" | grep -c 'started processing request' || true) + 1))
 T0=$(date +%s.%N)
+UPLOADERS=()
 for i in $(seq 101 $((100 + CONCURRENT))); do
     upload "$WORK/log10s-$i.csv" "PW-B$(printf %05d "$i")" >"$WORK/c-$i.txt" &
+    UPLOADERS+=($!)
 done
-wait
+wait "${UPLOADERS[@]}"
 T1=$(date +%s.%N)
 CODES=$(cat "$WORK"/c-*.txt | awk '{print $1}' | sort | uniq -c | awk '{printf "%s×%s ", $1, $2}')
 mapfile -t CJOBS < <(cat "$WORK"/c-*.txt | awk '$2 != "none" {print $2}' | sort -n)
 STATES=$(for j in "${CJOBS[@]}"; do wait_job "$j"; done | sort | uniq -c | awk '{printf "%s×%s ", $1, $2}')
 T2=$(date +%s.%N)
-echo "== (c) $CONCURRENT concurrent uploads: HTTP ${CODES}(all answered in $(echo "$T1 - $T0" | bc) s);" \
-    "jobs: ${STATES}(all done $(echo "$T2 - $T0" | bc) s after the first request)"
+secs() { awk -v a="$1" -v b="$2" 'BEGIN {printf "%.2f", b - a}'; }
+echo "== (c) $CONCURRENT concurrent uploads: HTTP ${CODES}(all answered in $(secs "$T0" "$T1") s);" \
+    "jobs: ${STATES}(all done $(secs "$T0" "$T2") s after the first request was sent)"
 # Arrival order is not job order under concurrency: per job, the arrival of its own request is
 # not known, so these use the earliest arrival of the batch (an upper bound per job).
 grep 'uri=/api/tests ' "$WORK/server.log" | grep 'started processing request' | tail -n +"$TRACE0" |
@@ -186,7 +190,7 @@ echo "   claimed → finished per job: $(stats 2 <"$WORK/c.txt")"
 
 # (d) Memory after the load, and the fleet once more (the caches warm, the writers done).
 echo "== (d) memory after the load: $(rss)"
-"$OHA" -z 10s -q "$RATE" --latency-correction --no-tui --output-format json \
+"$OHA" -z 10s -q "$RATE" --latency-correction -w --no-tui --output-format json \
     -H "$AUTH" "$BASE/api/fleet" >"$WORK/oha-after.json"
 jq -r '"   GET /api/fleet again, 10 s: p50 \(.latencyPercentiles.p50 * 1000 | . * 100 | round / 100) ms," +
     " p99 \(.latencyPercentiles.p99 * 1000 | . * 100 | round / 100) ms, max \(.summary.slowest * 1000 | . * 100 | round / 100) ms," +

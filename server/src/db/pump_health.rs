@@ -1,7 +1,7 @@
 //! `pump_health`: each pump's current health (recomputed by [`crate::fleet`]), and the fleet
 //! rows that join it to the pumps and their types.
 
-use sqlx::{SqliteExecutor, SqlitePool};
+use sqlx::{SqliteConnection, SqliteExecutor, SqlitePool};
 
 #[derive(Debug, Clone, Default)]
 pub struct HealthValues {
@@ -115,6 +115,112 @@ pub async fn fleet(
     .await
 }
 
+/// Every pump, archived ones too, by serial — what [`fleet`] gives with `include_archived`, read
+/// as one row: SQLite builds the rows as one JSON text, so the whole fleet crosses from sqlx's
+/// SQLite thread to the executor at once instead of row by row (1000 pumps: a few milliseconds
+/// instead of 20–40). `quote()` writes each REAL with enough digits to read back the same
+/// double (SQLite's JSON numbers may not).
+pub async fn fleet_all(pool: &SqlitePool) -> Result<Vec<FleetRow>, sqlx::Error> {
+    // Not a `query!`: its one column is JSON text; the rows are checked as they are decoded.
+    let text: Option<String> = sqlx::query_scalar(
+        "SELECT json_group_array(json_array(
+                p.id, p.serial, p.pump_type_id, t.name, p.site, p.location, p.installed_on,
+                p.archived_at,
+                quote(coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa)),
+                quote(coalesce(p.limit_warning_m3_s, t.warning_m3_s)),
+                quote(coalesce(p.limit_m3_s, t.limit_m3_s)),
+                p.limit_m3_s IS NOT NULL,
+                h.observations, h.latest_test_id, h.latest_tested_at,
+                quote(h.leakage_factor), quote(h.leakage_lower), quote(h.leakage_upper),
+                quote(h.case_drain_ref_m3_s), h.status, h.trend_json, h.trend_direction,
+                h.projected_limit_at, h.projected_warning_at))
+         FROM pumps p
+         JOIN pump_types t ON t.id = p.pump_type_id
+         LEFT JOIN pump_health h ON h.pump_id = p.id",
+    )
+    .fetch_one(pool)
+    .await?;
+    let decode = |e: String| sqlx::Error::Decode(e.into());
+    let raw: Vec<RawFleetRow> = serde_json::from_str(text.as_deref().unwrap_or("[]"))
+        .map_err(|e| decode(format!("the fleet's rows: {e}")))?;
+    let mut rows = raw
+        .into_iter()
+        .map(|r| r.decode().map_err(decode))
+        .collect::<Result<Vec<_>, _>>()?;
+    rows.sort_by(|a, b| a.serial.cmp(&b.serial));
+    Ok(rows)
+}
+
+/// A row of [`fleet_all`]'s JSON (an array, read in field order), the REALs as `quote()` wrote
+/// them.
+#[derive(Debug, serde::Deserialize)]
+struct RawFleetRow {
+    pump_id: i64,
+    serial: String,
+    pump_type_id: i64,
+    pump_type: String,
+    site: String,
+    location: String,
+    installed_on: Option<String>,
+    archived_at: Option<String>,
+    reference_pressure_pa: String,
+    warning_m3_s: String,
+    limit_m3_s: String,
+    limit_overridden: i64,
+    observations: Option<i64>,
+    latest_test_id: Option<i64>,
+    latest_tested_at: Option<String>,
+    leakage_factor: String,
+    leakage_lower: String,
+    leakage_upper: String,
+    case_drain_ref_m3_s: String,
+    status: Option<String>,
+    trend_json: Option<String>,
+    trend_direction: Option<String>,
+    projected_limit_at: Option<String>,
+    projected_warning_at: Option<String>,
+}
+
+impl RawFleetRow {
+    fn decode(self) -> Result<FleetRow, String> {
+        let id = self.pump_id;
+        let real = |text: &str| {
+            text.parse::<f64>()
+                .map_err(|_| format!("pump {id}: {text:?} is not a number"))
+        };
+        let nullable = |text: &str| match text {
+            "NULL" => Ok(None),
+            _ => real(text).map(Some),
+        };
+        Ok(FleetRow {
+            pump_id: id,
+            reference_pressure_pa: real(&self.reference_pressure_pa)?,
+            warning_m3_s: real(&self.warning_m3_s)?,
+            limit_m3_s: real(&self.limit_m3_s)?,
+            limit_overridden: self.limit_overridden != 0,
+            leakage_factor: nullable(&self.leakage_factor)?,
+            leakage_lower: nullable(&self.leakage_lower)?,
+            leakage_upper: nullable(&self.leakage_upper)?,
+            case_drain_ref_m3_s: nullable(&self.case_drain_ref_m3_s)?,
+            serial: self.serial,
+            pump_type_id: self.pump_type_id,
+            pump_type: self.pump_type,
+            site: self.site,
+            location: self.location,
+            installed_on: self.installed_on,
+            archived_at: self.archived_at,
+            observations: self.observations,
+            latest_test_id: self.latest_test_id,
+            latest_tested_at: self.latest_tested_at,
+            status: self.status,
+            trend_json: self.trend_json,
+            trend_direction: self.trend_direction,
+            projected_limit_at: self.projected_limit_at,
+            projected_warning_at: self.projected_warning_at,
+        })
+    }
+}
+
 /// One pump's fleet row.
 pub async fn fleet_row(pool: &SqlitePool, pump_id: i64) -> Result<Option<FleetRow>, sqlx::Error> {
     sqlx::query_as!(
@@ -137,4 +243,14 @@ pub async fn fleet_row(pool: &SqlitePool, pump_id: i64) -> Result<Option<FleetRo
     )
     .fetch_optional(pool)
     .await
+}
+
+/// SQLite's `PRAGMA data_version` on `conn`: it changes whenever another connection — of this
+/// process or of any other on the same file — has committed, so on a connection that never
+/// writes it says whether anything a reader saw before may have changed (the fleet cache).
+pub async fn data_version(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
+    // A pragma: not a `query!` (nothing for the offline data to check).
+    sqlx::query_scalar("PRAGMA data_version")
+        .fetch_one(conn)
+        .await
 }

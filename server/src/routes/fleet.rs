@@ -1,15 +1,23 @@
 //! `/api/fleet`: every pump's health at a glance — latest estimate, status, trend, projected
 //! limit date — with counts per site, type and status, and the same as CSV for managers.
+//!
+//! The fleet's rows are read in one piece ([`crate::db::pump_health::fleet_all`]) and kept in memory
+//! between requests while the database is unchanged ([`cache`]).
 
 use std::collections::BTreeMap;
 
-use axum::{Json, extract::State, response::Response};
+use axum::{
+    body::Bytes,
+    extract::State,
+    http::header,
+    response::{IntoResponse, Response},
+};
 use pumpwatch_core::fleet::Trend;
 use serde::{Deserialize, Serialize};
 
 use crate::{
     auth::{Authorized, Export, View},
-    db::{self, pump_health::FleetRow},
+    db::pump_health::FleetRow,
     error::{ApiError, Problem},
     routes::{csv_response, extract::Query, pump_types::LimitsView},
     state::AppState,
@@ -260,12 +268,57 @@ fn counts(rows: &[PumpSummary]) -> FleetCounts {
     c
 }
 
+/// The pumps (archived ones too when asked), by serial, as of now.
 async fn summaries(state: &AppState, include_archived: bool) -> Result<Vec<PumpSummary>, ApiError> {
-    Ok(db::pump_health::fleet(&state.db, include_archived)
-        .await?
-        .into_iter()
-        .map(PumpSummary::from)
+    let snapshot = cache::snapshot(state).await?;
+    Ok(snapshot
+        .pumps
+        .iter()
+        .filter(|p| include_archived || p.archived_at.is_none())
+        .cloned()
         .collect())
+}
+
+/// A query with every member at its default: what the dashboard asks for.
+fn is_plain(q: &PumpQuery) -> bool {
+    let PumpQuery {
+        site,
+        pump_type_id,
+        status,
+        q,
+        sort,
+        order,
+        include_archived,
+        page,
+        per_page,
+    } = q;
+    site.is_none()
+        && pump_type_id.is_none()
+        && status.is_none()
+        && q.is_none()
+        && sort.is_none()
+        && order.is_none()
+        && !include_archived
+        && page.is_none()
+        && per_page.is_none()
+}
+
+/// The answer to `q` from every pump, serialised.
+fn answer(pumps: &[PumpSummary], q: &PumpQuery) -> Result<Bytes, ApiError> {
+    let all: Vec<PumpSummary> = pumps
+        .iter()
+        .filter(|p| q.include_archived || p.archived_at.is_none())
+        .cloned()
+        .collect();
+    let counts = counts(&all);
+    let (pumps, total) = select(all, q, None)?;
+    let body = serde_json::to_vec(&Fleet {
+        pumps,
+        total,
+        counts,
+    })
+    .map_err(|e| ApiError::Internal(e.into()))?;
+    Ok(Bytes::from(body))
 }
 
 /// The fleet: every pump with its health, and counts per site, type and status.
@@ -275,15 +328,147 @@ pub async fn fleet(
     State(state): State<AppState>,
     _: Authorized<View>,
     Query(q): Query<PumpQuery>,
-) -> Result<Json<Fleet>, ApiError> {
-    let all = summaries(&state, q.include_archived).await?;
-    let counts = counts(&all);
-    let (pumps, total) = select(all, &q, None)?;
-    Ok(Json(Fleet {
-        pumps,
-        total,
-        counts,
-    }))
+) -> Result<Response, ApiError> {
+    let snapshot = cache::snapshot(&state).await?;
+    let body = if is_plain(&q) {
+        match snapshot.plain.get() {
+            Some(body) => body.clone(),
+            None => {
+                let body = answer(&snapshot.pumps, &q)?;
+                let _ = snapshot.plain.set(body.clone());
+                body
+            }
+        }
+    } else {
+        answer(&snapshot.pumps, &q)?
+    };
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+}
+
+/// The fleet's rows kept between requests, per database, while nothing has been committed.
+///
+/// Whether anything was committed — by this process or any other on the same file — is
+/// SQLite's `PRAGMA data_version`, read on a connection of the cache's own that never writes:
+/// it changes with every commit of every other connection. A snapshot is read *after* the
+/// version it is kept under, so it holds at least everything committed up to then; while the
+/// version is unchanged nothing was committed since, and the snapshot is the database's state.
+/// Any commit (a job's heartbeat too) makes the next request read the rows again, once:
+/// requests that miss together wait for one read.
+pub mod cache {
+    use std::sync::{Arc, LazyLock, Mutex, OnceLock, Weak};
+
+    use axum::body::Bytes;
+    use sqlx::{ConnectOptions as _, SqliteConnection};
+
+    use super::PumpSummary;
+    use crate::{
+        db,
+        error::ApiError,
+        state::{App, AppState},
+    };
+
+    /// Every pump, archived ones too, by serial, as of one state of the database.
+    #[derive(Debug)]
+    pub struct Snapshot {
+        /// The probe's `data_version`, read before the rows (`None`: not kept).
+        version: Option<i64>,
+        pub pumps: Vec<PumpSummary>,
+        /// The answer to a plain `GET /api/fleet`, serialised at its first request.
+        pub plain: OnceLock<Bytes>,
+    }
+
+    /// One database's cache: the service state it belongs to (several live side by side in
+    /// the API tests' process), its probe connection and its snapshot.
+    #[derive(Debug)]
+    struct FleetCache {
+        app: Weak<App>,
+        probe: tokio::sync::Mutex<Option<SqliteConnection>>,
+        snapshot: Mutex<Option<Arc<Snapshot>>>,
+        reading: tokio::sync::Mutex<()>,
+    }
+
+    static CACHES: LazyLock<Mutex<Vec<Arc<FleetCache>>>> = LazyLock::new(Mutex::default);
+
+    fn of(state: &AppState) -> Arc<FleetCache> {
+        let me = Arc::downgrade(&state.0);
+        let mut caches = CACHES.lock().expect("fleet caches");
+        // A `Weak` keeps its allocation, so a dead state's address is not reused while its
+        // cache is listed; those caches (and their probe connections) are dropped here.
+        caches.retain(|c| c.app.strong_count() > 0);
+        if let Some(c) = caches.iter().find(|c| c.app.ptr_eq(&me)) {
+            return c.clone();
+        }
+        let c = Arc::new(FleetCache {
+            app: me,
+            probe: tokio::sync::Mutex::new(None),
+            snapshot: Mutex::new(None),
+            reading: tokio::sync::Mutex::new(()),
+        });
+        caches.push(c.clone());
+        c
+    }
+
+    impl FleetCache {
+        /// The database's `data_version` as the probe sees it; `None` when it cannot be read
+        /// (the rows are then read and not kept).
+        async fn version(&self, state: &AppState) -> Option<i64> {
+            let mut probe = self.probe.lock().await;
+            if probe.is_none() {
+                match state.db.connect_options().connect().await {
+                    Ok(conn) => *probe = Some(conn),
+                    Err(err) => {
+                        tracing::warn!(error = %err, "fleet cache: no probe connection");
+                        return None;
+                    }
+                }
+            }
+            let conn = probe.as_mut()?;
+            match db::pump_health::data_version(conn).await {
+                Ok(v) => Some(v),
+                Err(err) => {
+                    tracing::warn!(error = %err, "fleet cache: reading data_version failed");
+                    *probe = None;
+                    None
+                }
+            }
+        }
+
+        fn current(&self, version: Option<i64>) -> Option<Arc<Snapshot>> {
+            let kept = self.snapshot.lock().expect("fleet snapshot");
+            kept.as_ref()
+                .filter(|s| version.is_some() && s.version == version)
+                .cloned()
+        }
+    }
+
+    /// The fleet as of now: the kept snapshot while nothing was committed, else a fresh read.
+    pub async fn snapshot(state: &AppState) -> Result<Arc<Snapshot>, ApiError> {
+        let cache = of(state);
+        if let Some(s) = cache.current(cache.version(state).await) {
+            return Ok(s);
+        }
+        let _reading = cache.reading.lock().await;
+        // The version again: the rows must be read after it (and another request may have
+        // read them meanwhile).
+        let version = cache.version(state).await;
+        if let Some(s) = cache.current(version) {
+            return Ok(s);
+        }
+        let pumps = db::pump_health::fleet_all(&state.db)
+            .await?
+            .into_iter()
+            .map(PumpSummary::from)
+            .collect();
+        let s = Arc::new(Snapshot {
+            version,
+            pumps,
+            plain: OnceLock::new(),
+        });
+        if version.is_some() {
+            *cache.snapshot.lock().expect("fleet snapshot") = Some(s.clone());
+        }
+        Ok(s)
+    }
 }
 
 const L_MIN: f64 = 60_000.0;
