@@ -10,12 +10,14 @@
 //!     --database sqlite:/tmp/bench/pw.db --pumps 1000 --tests 20 --admin-password bench-password
 //! ```
 //!
-//! Every stored row is real: the tests' files are virtual-rig logs (`--levels` of them, one per
-//! leakage level, each assessed once by the estimator with the server's own pipeline), and each
-//! test stores its own copy of the log of the level nearest its pump's wear at that date, with
-//! the pump's serial and the test's number in the preamble — so every test has its own bytes
-//! (`step_tests` is unique per pump and SHA-256), reads as the upload path would read it, and
-//! its stored assessment is what the estimator gives for those samples.
+//! Every stored row is real: the tests' files are excerpts of virtual-rig logs around their
+//! first step (`--log-from-s` to `--log-to-s`, at `--log-rate-hz`: 32.7 kB by default, so 20 000
+//! of them make a 0.7 GB database), `--levels` of them, one per leakage level, each assessed once
+//! by the estimator as the assessment job does. Each test stores its own copy of the log of the
+//! level nearest its pump's wear at that date, with the pump's serial and the test's number in
+//! the preamble — so every test has its own bytes (`step_tests` is unique per pump and SHA-256),
+//! reads as the upload path would read it, and its stored assessment is what the estimator gives
+//! for those samples.
 
 use std::{path::PathBuf, sync::atomic::AtomicBool, time::Instant};
 

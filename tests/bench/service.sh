@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The service benchmarks of BENCHMARKS.md ("The service"), end to end, on a release build:
 #
-#   (a) GET /api/fleet at a fixed rate (oha) — p50 / p99 / max latency and errors;
+#   (a) GET /api/fleet at a fixed rate (oha) — p50 / p99 / max latency and errors, once with no
+#       minute boundary inside the run and once across one (the token's last-use write);
 #   (b) upload-to-assessment of 10 s, 5 kHz rig logs, one at a time — server-side, from the
 #       upload request's arrival (the server's request trace) to the assessment job's end
 #       (jobs.finished_at), median and max;
@@ -79,21 +80,41 @@ AUTH="Authorization: Bearer $TOKEN"
 ACTIVE=$(curl -fsS -H "$AUTH" "$BASE/api/pump-types" | jq -r '.[0].active_estimator_id')
 [[ $ACTIVE != null ]] || { echo "the seeded pump type has no active estimator" >&2; exit 1; }
 
-# (a) The fleet summary at a fixed rate.
+# (a) The fleet summary at a fixed rate, twice: once starting just after a minute boundary (no
+# boundary inside the run), once starting 15 s before one. At the first request of a minute the
+# token's `last_used_at` is written (auth/extract.rs: last use to the minute); that write, and
+# the requests that each write it before the first one commits, fall inside the second run.
 curl -fsS -H "$AUTH" "$BASE/api/fleet" -o "$WORK/fleet.json"
 echo "== (a) GET /api/fleet: $(jq '.pumps | length' "$WORK/fleet.json") pumps, $(stat -c %s "$WORK/fleet.json") bytes," \
     "counts $(jq -c '.counts.all' "$WORK/fleet.json")"
 for _ in $(seq 20); do curl -fsS -o /dev/null -H "$AUTH" "$BASE/api/fleet"; done
-"$OHA" -z "$DURATION" -q "$RATE" --latency-correction -w --no-tui --output-format json \
-    -H "$AUTH" "$BASE/api/fleet" >"$WORK/oha.json"
-jq -r --arg rate "$RATE" --arg d "$DURATION" '
-    def ms: . * 1000 | . * 100 | round / 100;
-    "   \($rate)/s for \($d): \(.summary.total // 0 | tostring) s, \(.summary.requestsPerSec | round) req/s;" +
-    " p50 \(.latencyPercentiles.p50 | ms) ms, p90 \(.latencyPercentiles.p90 | ms) ms," +
-    " p99 \(.latencyPercentiles.p99 | ms) ms, p99.9 \(.latencyPercentiles["p99.9"] | ms) ms," +
-    " max \(.summary.slowest | ms) ms; success rate \(.summary.successRate);" +
-    " status codes \(.statusCodeDistribution | tostring); errors \(.errorDistribution | tostring)"' \
-    "$WORK/oha.json"
+wait_until_second() { # wait_until_second S: sleep until the wall clock's seconds are S
+    local now; now=$(date +%S.%N)
+    sleep "$(awk -v n="$now" -v s="$1" 'BEGIN {w = s - n; if (w < 0) w += 60; print w}')"
+}
+fleet_load() { # fleet_load NAME: one oha run, its figures, and the server's slow answers
+    local from; from=$(($(wc -l <"$WORK/server.log") + 1))
+    local started; started=$(date -u +%H:%M:%S)
+    "$OHA" -z "$DURATION" -q "$RATE" --latency-correction -w --no-tui --output-format json \
+        -H "$AUTH" "$BASE/api/fleet" >"$WORK/oha-$1.json"
+    jq -r --arg rate "$RATE" --arg d "$DURATION" --arg t "$started" '
+        def ms: . * 1000 | . * 100 | round / 100;
+        "   \($rate)/s for \($d) from \($t) UTC: \(.summary.requestsPerSec | round) req/s;" +
+        " p50 \(.latencyPercentiles.p50 | ms) ms, p90 \(.latencyPercentiles.p90 | ms) ms," +
+        " p99 \(.latencyPercentiles.p99 | ms) ms, p99.9 \(.latencyPercentiles["p99.9"] | ms) ms," +
+        " max \(.summary.slowest | ms) ms; success rate \(.summary.successRate);" +
+        " status codes \(.statusCodeDistribution | tostring); errors \(.errorDistribution | tostring)"' \
+        "$WORK/oha-$1.json"
+    tail -n +"$from" "$WORK/server.log" | grep 'uri=/api/fleet ' | grep -o 'latency=[0-9]* ms' |
+        awk '{split($1, a, "="); n++; if (a[2] >= 20) slow++} END {
+            printf "   server side: %d answers, %d of them took 20 ms or more\n", n, slow}'
+}
+wait_until_second 1
+curl -fsS -o /dev/null -H "$AUTH" "$BASE/api/fleet"   # this minute's last-use write, before the run
+wait_until_second 3
+fleet_load steady
+wait_until_second 45
+fleet_load minute
 echo "   after (a): $(rss)"
 
 # Rig logs: 10 s at 5 kHz (4 rising and 4 falling steps: the default 5 need 10.55 s), each with
@@ -186,7 +207,9 @@ sqlite3 -separator ' ' "$DB" "SELECT printf('%.1f', (julianday(finished_at) - ju
     FROM jobs WHERE id IN ($(IFS=,; echo "${CJOBS[*]}"))" >"$WORK/c.txt"
 echo "   first arrival → each job finished: $(stats 1 <"$WORK/c.txt")"
 echo "   claimed → finished per job: $(stats 2 <"$WORK/c.txt")"
-[[ ${#CJOBS[@]} -eq $CONCURRENT ]] && ! grep -qv '^201 ' "$WORK"/c-*.txt || { echo "not every upload was a 201 with a job" >&2; exit 1; }
+[[ ${#CJOBS[@]} -eq $CONCURRENT ]] && ! grep -qv '^201 ' "$WORK"/c-*.txt ||
+    { echo "not every upload was a 201 with a job" >&2; exit 1; }
+[[ $STATES == "${CONCURRENT}×succeeded " ]] || { echo "not every assessment job succeeded" >&2; exit 1; }
 
 # (d) Memory after the load, and the fleet once more (the caches warm, the writers done).
 echo "== (d) memory after the load: $(rss)"
