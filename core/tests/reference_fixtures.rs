@@ -1,5 +1,6 @@
 //! Cross-check against an independent implementation of `MODEL.md` (SciPy Radau, rtol 1e-10):
-//! `../shared/fixtures/reference_transients.csv`. Every case must agree within 0.5 % of the step
+//! `core/tests/fixtures/reference_transients.csv` (a copy of the project's shared fixture, so a
+//! clone of the repository alone runs it). Every case must agree within 0.5 % of the step
 //! height in P_s and P_cp and 0.05° in φ (issue "the pump model").
 
 use pumpwatch_core::params::{Factors, PumpParams};
@@ -15,17 +16,13 @@ struct Case {
 }
 
 fn fixtures_path() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/fixtures/reference_transients.csv")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/reference_transients.csv")
 }
 
 fn read_cases() -> BTreeMap<String, Case> {
     let path = fixtures_path();
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "cannot read {} (../shared must sit beside the repo): {e}",
-            path.display()
-        )
-    });
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("cannot read the reference fixture {}: {e}", path.display()));
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
