@@ -19,7 +19,10 @@ use crate::{
     auth::{password, secret},
     db,
     domain::{Role, time},
-    jobs::{self, JobRequest, calibrate::CalibrateJob, dataset::DatasetJob, train::TrainJob},
+    jobs::{
+        self, Dispatch as _, JobRequest, calibrate::CalibrateJob, dataset::DatasetJob,
+        train::TrainJob,
+    },
     routes::{
         leakage_tests,
         pump_types::LimitsView,

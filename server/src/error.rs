@@ -20,7 +20,6 @@ use axum::{
     http::{StatusCode, header},
     response::{IntoResponse, Response},
 };
-use serde::Serialize;
 
 /// An error answered to an API client.
 #[derive(Debug, thiserror::Error)]
@@ -124,35 +123,14 @@ impl ApiError {
     }
 }
 
-/// The problem+json body.
-#[derive(Debug, Default, Serialize, utoipa::ToSchema)]
-pub struct Problem {
-    #[serde(rename = "type")]
-    pub kind: &'static str,
-    pub title: &'static str,
-    pub status: u16,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub detail: Option<String>,
-    /// The offending request field, when one is to blame.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub field: Option<String>,
-    /// For a rejected log: the 1-based line of the file.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub line: Option<usize>,
-    /// For a rejected log: the 1-based column (field) number.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub column: Option<usize>,
-    /// For a rejected log: the column's header as written.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub column_name: Option<String>,
-}
+pub use pumpwatch_wire::Problem;
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let status = self.status();
         let mut retry_after = None;
         let mut problem = Problem {
-            kind: "about:blank",
+            kind: "about:blank".into(),
             status: status.as_u16(),
             ..Problem::default()
         };
@@ -193,7 +171,7 @@ impl IntoResponse for ApiError {
                 ("Internal server error", None, None)
             }
         };
-        problem.title = title;
+        problem.title = title.into();
         problem.detail = detail;
         problem.field = field;
         let mut response = (

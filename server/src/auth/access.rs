@@ -1,4 +1,7 @@
-//! What each action needs: one marker type per kind of action, naming the roles that may take it.
+//! What each action needs: one marker type per kind of action, naming the roles that may take it
+//! (the table is [`Action`]'s, shared with the browser).
+
+use pumpwatch_wire::auth::Action;
 
 use crate::domain::Role;
 
@@ -11,42 +14,42 @@ pub trait Access: Send + Sync + 'static {
 }
 
 macro_rules! access {
-    ($(#[$doc:meta])* $name:ident, $action:literal, [$($role:ident),+]) => {
+    ($(#[$doc:meta])* $name:ident => $action:ident) => {
         $(#[$doc])*
         #[derive(Debug, Clone, Copy)]
         pub struct $name;
         impl Access for $name {
-            const ACTION: &'static str = $action;
-            const ROLES: &'static [Role] = &[$(Role::$role),+];
+            const ACTION: &'static str = Action::$action.describe();
+            const ROLES: &'static [Role] = Action::$action.roles();
         }
     };
 }
 
 access!(
     /// Read anything: pumps, tests, estimates, the fleet, models, jobs.
-    View, "view", [Technician, Manager, Engineer, Admin]
+    View => View
 );
 access!(
     /// Upload step-test and leakage-test logs, inspect logs.
-    Upload, "upload tests", [Technician, Engineer, Admin]
+    Upload => Upload
 );
 access!(
     /// Register a pump (a technician meets new serials at the bench).
-    CreatePumps, "register pumps", [Technician, Engineer, Admin]
+    CreatePumps => CreatePumps
 );
 access!(
     /// Change or archive a pump's data.
-    EditPumps, "edit pumps", [Engineer, Admin]
+    EditPumps => EditPumps
 );
 access!(
     /// CSV exports of the fleet and of pump histories.
-    Export, "export", [Manager, Engineer, Admin]
+    Export => Export
 );
 access!(
     /// Pump types, estimators, training, calibration, re-assessment and analysis jobs.
-    Engineering, "configure pump types, estimators and jobs", [Engineer, Admin]
+    Engineering => Engineering
 );
 access!(
     /// Accounts.
-    Admin, "manage accounts", [Admin]
+    Admin => Admin
 );

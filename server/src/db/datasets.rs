@@ -1,25 +1,8 @@
 //! `datasets`: Monte Carlo training sets (the `Dataset` JSON lives in `blobs`).
 
-use serde::Serialize;
 use sqlx::{SqliteExecutor, SqlitePool};
 
-/// A training set as a list shows it.
-#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
-pub struct DatasetRow {
-    pub id: i64,
-    pub name: String,
-    /// SHA-256 of the stored `Dataset` JSON.
-    pub blob_sha256: String,
-    /// Successful samples.
-    pub samples: i64,
-    /// Samples the solver could not simulate.
-    pub failures: i64,
-    /// The `DatasetConfig` it was made with (JSON).
-    #[schema(value_type = Object)]
-    pub config: serde_json::Value,
-    pub created_by: Option<i64>,
-    pub created_at: String,
-}
+pub use pumpwatch_wire::estimators::Dataset as DatasetRow;
 
 #[derive(Debug)]
 pub struct NewDataset<'a> {

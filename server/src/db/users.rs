@@ -1,20 +1,10 @@
 //! `users`: accounts and their password hashes.
 
-use serde::Serialize;
 use sqlx::{SqliteExecutor, SqlitePool};
 
 use crate::domain::Role;
 
-/// An account as the API shows it (never the hash).
-#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
-pub struct User {
-    pub id: i64,
-    pub username: String,
-    pub role: Role,
-    pub created_at: String,
-    /// Set when the account was disabled; a disabled account cannot sign in or use its tokens.
-    pub disabled_at: Option<String>,
-}
+pub use pumpwatch_wire::auth::User;
 
 /// An account with its hash, for signing in.
 #[derive(Debug)]

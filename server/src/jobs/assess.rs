@@ -2,22 +2,13 @@
 //! parameters and an estimator (by default the type's active one); the pump's health follows.
 
 use pumpwatch_core::assessment::Assessment;
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 use sqlx::{Sqlite, SqlitePool, Transaction};
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError, fleet, pipeline};
 
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct AssessJob {
-    /// The step test.
-    pub test_id: i64,
-    /// The estimator (default: the active one of the pump's type).
-    #[serde(default)]
-    pub estimator_id: Option<i64>,
-}
+pub use pumpwatch_wire::jobs::AssessJob;
 
 /// The estimator a test is assessed with: the one asked for, else its type's active one.
 pub async fn resolve_estimator(

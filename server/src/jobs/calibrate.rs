@@ -4,57 +4,16 @@
 use pumpwatch_core::{
     estimator::LogCalibration,
     params::PumpParams,
-    rig::{Mismatch, RigConfig},
+    rig::RigConfig,
     trial::{self, TrialConfig},
 };
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError, pipeline, routes::estimators::store_estimator};
 
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct CalibrateJob {
-    /// The estimator to calibrate.
-    pub estimator_id: i64,
-    /// Labelled rig logs (at least ⌈level / (1 − level)⌉: 9 at 0.9), at most 500.
-    #[serde(default = "default_logs")]
-    pub logs: usize,
-    /// How far the rig's pumps are from the nominal model.
-    #[serde(default = "default_mismatch")]
-    #[schema(value_type = String, example = "typical")]
-    pub mismatch: Mismatch,
-    /// Seed of the first log.
-    #[serde(default = "default_seed")]
-    pub seed: u64,
-    /// Coverage of the calibrated interval, 0–1.
-    #[serde(default = "default_level")]
-    pub level: f64,
-    /// The rig's nominal pump: this type's parameters (default: MODEL.md's).
-    #[serde(default)]
-    pub pump_type_id: Option<i64>,
-    /// Name of the new estimator (default: the old one's, "calibrated").
-    #[serde(default)]
-    pub name: Option<String>,
-}
-
-fn default_logs() -> usize {
-    40
-}
-
-fn default_mismatch() -> Mismatch {
-    Mismatch::Typical
-}
-
-fn default_seed() -> u64 {
-    20_000
-}
-
-fn default_level() -> f64 {
-    0.9
-}
+pub use pumpwatch_wire::jobs::CalibrateJob;
 
 impl Job for CalibrateJob {
     const KIND: &'static str = "calibrate";

@@ -1,47 +1,19 @@
 //! `dataset`: a Monte Carlo training set (core `dataset::generate`), stored as JSON in a blob.
 
 use pumpwatch_core::{
-    dataset::{self, DatasetConfig, DatasetError, FactorRanges},
+    dataset::{self, DatasetConfig, DatasetError},
     params::PumpParams,
 };
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{auth::secret, db, error::ApiError, pipeline};
 
+pub use pumpwatch_wire::jobs::DatasetJob;
+
 /// Largest training set one job may make.
 pub const MAX_SAMPLES: usize = 20_000;
-
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct DatasetJob {
-    /// Shown in lists (default: "N samples, seed S").
-    #[serde(default)]
-    pub name: Option<String>,
-    /// Simulate this type's parameter set (default: MODEL.md's).
-    #[serde(default)]
-    pub pump_type_id: Option<i64>,
-    /// Number of samples, 20–20 000.
-    #[serde(default = "default_samples")]
-    pub samples: usize,
-    /// Seed of the factor draws.
-    #[serde(default = "default_seed")]
-    pub seed: u64,
-    /// Uniform ranges of the four factors (default: Table 4.2's box).
-    #[serde(default)]
-    #[schema(value_type = Option<Object>)]
-    pub ranges: Option<FactorRanges>,
-}
-
-fn default_samples() -> usize {
-    1000
-}
-
-fn default_seed() -> u64 {
-    1
-}
 
 impl Job for DatasetJob {
     const KIND: &'static str = "dataset";

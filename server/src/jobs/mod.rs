@@ -17,12 +17,14 @@ pub mod train;
 
 use std::future::Future;
 
-use serde::{Deserialize, Serialize, de::DeserializeOwned};
+use serde::{Serialize, de::DeserializeOwned};
 use sqlx::SqlitePool;
 
 pub use context::{Done, JobContext, JobError};
 
 use crate::{db, error::ApiError, state::AppState};
+
+pub use pumpwatch_wire::jobs::JobRequest;
 
 /// One kind of job.
 pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
@@ -37,26 +39,6 @@ pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
 
     /// Do the work; end by [`JobContext::succeed`], which writes the results.
     fn run(self, ctx: JobContext) -> impl Future<Output = Result<Done, JobError>> + Send;
-}
-
-/// Any job, as a client asks for it: `{"kind": "train", …its fields}`.
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum JobRequest {
-    /// A Monte Carlo training set.
-    Dataset(dataset::DatasetJob),
-    /// Train an estimator on a training set.
-    Train(train::TrainJob),
-    /// Calibrate an estimator's test interval on labelled rig logs (a new estimator).
-    Calibrate(calibrate::CalibrateJob),
-    /// Assess one test with an estimator.
-    Assess(assess::AssessJob),
-    /// Assess every test of a pump type again (after activating a new estimator).
-    Reassess(reassess::ReassessJob),
-    /// Relative sensitivities of the step response (Tables 2.2/2.3).
-    Sensitivity(sensitivity::SensitivityJob),
-    /// Pole movement with leakage and β_ps at operating points.
-    Poles(poles::PolesJob),
 }
 
 macro_rules! each_kind {
@@ -81,33 +63,41 @@ fn max_attempts_of<J: Job>(_: &J) -> i64 {
     J::MAX_ATTEMPTS
 }
 
-impl JobRequest {
-    pub fn kind(&self) -> &'static str {
+/// What the server does with a [`JobRequest`] (the type is the API's, `pumpwatch_wire::jobs`).
+pub(crate) trait Dispatch {
+    fn kind(&self) -> &'static str;
+    fn max_attempts(&self) -> i64;
+    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError>;
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError>;
+}
+
+/// Every kind's name, for errors and the job list's filter.
+pub const KINDS: [&str; 7] = [
+    dataset::DatasetJob::KIND,
+    train::TrainJob::KIND,
+    calibrate::CalibrateJob::KIND,
+    assess::AssessJob::KIND,
+    reassess::ReassessJob::KIND,
+    sensitivity::SensitivityJob::KIND,
+    poles::PolesJob::KIND,
+];
+
+impl Dispatch for JobRequest {
+    fn kind(&self) -> &'static str {
         each_kind!(self, job => kind_of(job))
     }
 
-    pub fn max_attempts(&self) -> i64 {
+    fn max_attempts(&self) -> i64 {
         each_kind!(self, job => max_attempts_of(job))
     }
 
-    pub async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
         each_kind!(self, job => job.validate(db).await)
     }
 
-    pub(crate) async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
         each_kind!(self, job => job.run(ctx).await)
     }
-
-    /// Every kind's name, for errors and the job list's filter.
-    pub const KINDS: [&'static str; 7] = [
-        dataset::DatasetJob::KIND,
-        train::TrainJob::KIND,
-        calibrate::CalibrateJob::KIND,
-        assess::AssessJob::KIND,
-        reassess::ReassessJob::KIND,
-        sensitivity::SensitivityJob::KIND,
-        poles::PolesJob::KIND,
-    ];
 }
 
 /// Check `request`, bound the user's queue, and queue it; wakes an idle worker.

@@ -3,24 +3,16 @@
 //! the job's result.
 
 use pumpwatch_core::{
-    analysis::{AnalysisError, OperatingPoint, pole_study, table_3_1_points},
+    analysis::{AnalysisError, pole_study, table_3_1_points},
     params::PumpParams,
     reproduction::table_3_1_params,
 };
-use serde::{Deserialize, Serialize};
 use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::error::ApiError;
 
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PolesJob {
-    /// Operating points `{"name": …, "p_load_pa": …}` (default: Table 3.1's IC1–IC3).
-    #[serde(default)]
-    #[schema(value_type = Option<Vec<Object>>)]
-    pub points: Option<Vec<OperatingPoint>>,
-}
+pub use pumpwatch_wire::jobs::PolesJob;
 
 impl Job for PolesJob {
     const KIND: &'static str = "poles";

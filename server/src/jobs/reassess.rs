@@ -4,43 +4,31 @@
 
 use std::collections::BTreeSet;
 
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError, assess};
 use crate::{db, error::ApiError, fleet, pipeline};
 
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ReassessJob {
-    pub pump_type_id: i64,
-    /// Default: the type's active estimator.
-    #[serde(default)]
-    pub estimator_id: Option<i64>,
-}
+pub use pumpwatch_wire::jobs::ReassessJob;
 
-impl ReassessJob {
-    async fn estimator_id(&self, db: &SqlitePool) -> Result<i64, ApiError> {
-        let t = db::pump_types::find(db, self.pump_type_id)
-            .await?
-            .ok_or_else(|| {
-                ApiError::validation(
-                    "pump_type_id",
-                    format!("no pump type {}", self.pump_type_id),
-                )
-            })?;
-        match self.estimator_id.or(t.active_estimator_id) {
-            Some(id) if db::estimators::find(db, id).await?.is_some() => Ok(id),
-            Some(id) => Err(ApiError::validation(
-                "estimator_id",
-                format!("no estimator {id}"),
-            )),
-            None => Err(ApiError::validation(
-                "estimator_id",
-                format!("pump type {} has no active estimator", t.name),
-            )),
-        }
+/// The estimator `job` runs with: the one asked for, else the type's active one.
+async fn estimator_of(job: &ReassessJob, db: &SqlitePool) -> Result<i64, ApiError> {
+    let t = db::pump_types::find(db, job.pump_type_id)
+        .await?
+        .ok_or_else(|| {
+            ApiError::validation("pump_type_id", format!("no pump type {}", job.pump_type_id))
+        })?;
+    match job.estimator_id.or(t.active_estimator_id) {
+        Some(id) if db::estimators::find(db, id).await?.is_some() => Ok(id),
+        Some(id) => Err(ApiError::validation(
+            "estimator_id",
+            format!("no estimator {id}"),
+        )),
+        None => Err(ApiError::validation(
+            "estimator_id",
+            format!("pump type {} has no active estimator", t.name),
+        )),
     }
 }
 
@@ -48,12 +36,11 @@ impl Job for ReassessJob {
     const KIND: &'static str = "reassess";
 
     async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
-        self.estimator_id(db).await.map(|_| ())
+        estimator_of(self, db).await.map(|_| ())
     }
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
-        let estimator_id = self
-            .estimator_id(&ctx.state.db)
+        let estimator_id = estimator_of(&self, &ctx.state.db)
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
         let estimator = pipeline::estimator(&ctx.state, estimator_id)

@@ -9,7 +9,7 @@ use std::{
 use tokio::task::JoinSet;
 
 use super::{
-    JobRequest,
+    Dispatch as _, JobRequest,
     context::{JobContext, JobError, Signals, StopReason},
 };
 use crate::{

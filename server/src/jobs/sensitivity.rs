@@ -4,23 +4,12 @@
 use pumpwatch_core::analysis::{
     AnalysisError, Feature, Parameter, SensitivitySetup, sensitivity_table,
 };
-use serde::{Deserialize, Serialize};
 use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::error::ApiError;
 
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SensitivityJob {
-    /// Response features (default: ps-overshoot, ps-rise).
-    #[serde(default)]
-    #[schema(value_type = Vec<String>, example = json!(["ps-overshoot", "ps-rise"]))]
-    pub features: Vec<Feature>,
-    /// All 19 parameters of Table 2.3 instead of Table 2.2's ten.
-    #[serde(default)]
-    pub all_parameters: bool,
-}
+pub use pumpwatch_wire::jobs::SensitivityJob;
 
 impl Job for SensitivityJob {
     const KIND: &'static str = "sensitivity";

@@ -2,29 +2,15 @@
 
 use pumpwatch_core::{
     dataset::Dataset,
-    estimator::{self, EstimatorError, TrainConfig},
+    estimator::{self, EstimatorError},
 };
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError, routes::estimators::store_estimator};
 
-#[derive(Debug, Clone, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct TrainJob {
-    /// The training set.
-    pub dataset_id: i64,
-    /// Shown in lists (default: "k components on dataset N").
-    #[serde(default)]
-    pub name: Option<String>,
-    /// How to train (signals, domain, folds, max_pcs, noise, interval level, seed); every member
-    /// optional, defaults as `pumpwatch train`'s.
-    #[serde(default)]
-    #[schema(value_type = Object)]
-    pub config: TrainConfig,
-}
+pub use pumpwatch_wire::jobs::TrainJob;
 
 impl Job for TrainJob {
     const KIND: &'static str = "train";

@@ -6,37 +6,18 @@ use axum::{
     http::{HeaderMap, HeaderValue, header},
     response::{IntoResponse, Response},
 };
-use serde::{Deserialize, Serialize};
 use std::net::SocketAddr;
 
 use crate::{
     auth::{Authorized, CurrentUser, SESSION_COOKIE, View, extract::Credential, password, secret},
-    db::{sessions, users::User},
+    db::sessions,
     domain::time,
     error::{ApiError, Problem},
     routes::extract::JsonObject,
     state::AppState,
 };
 
-#[derive(Debug, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LoginRequest {
-    pub username: String,
-    pub password: String,
-}
-
-/// The signed-in user and what a browser needs besides the cookie.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct SessionInfo {
-    pub user: User,
-    /// Send back in `X-CSRF-Token` on state-changing requests when the browser does not send
-    /// `Sec-Fetch-Site`/`Origin` (every current browser does).
-    pub csrf_token: Option<String>,
-    /// When the session ends.
-    pub expires_at: Option<String>,
-    /// `session` or `token`.
-    pub authenticated_by: &'static str,
-}
+pub use pumpwatch_wire::auth::{LoginRequest, SessionInfo};
 
 /// Sign in: sets the `pumpwatch_session` cookie (HttpOnly, SameSite=Strict). Failed attempts are
 /// limited per account and per address (429 with Retry-After).
@@ -102,7 +83,7 @@ pub async fn login(
         user,
         csrf_token: Some(csrf),
         expires_at: Some(expires_at),
-        authenticated_by: "session",
+        authenticated_by: "session".into(),
     })
     .into_response();
     response.headers_mut().insert(
@@ -149,6 +130,6 @@ pub async fn me(current: CurrentUser, _: Authorized<View>) -> Json<SessionInfo> 
         user: current.user,
         csrf_token,
         expires_at: None,
-        authenticated_by: by,
+        authenticated_by: by.to_owned(),
     })
 }

@@ -8,8 +8,7 @@ use axum::{
     http::{HeaderMap, StatusCode},
     response::Response,
 };
-use pumpwatch_core::estimator::{CvReport, Estimator, LogCalibration, TrainConfig};
-use serde::Serialize;
+use pumpwatch_core::estimator::Estimator;
 use sqlx::{Sqlite, Transaction};
 
 use crate::{
@@ -23,6 +22,8 @@ use crate::{
     },
     state::AppState,
 };
+
+pub use pumpwatch_wire::estimators::{EstimatorDetail, EstimatorSummary};
 
 /// Store an estimator's artifact and its row (inside the caller's transaction).
 pub async fn store_estimator(
@@ -57,51 +58,6 @@ pub async fn store_estimator(
         },
     )
     .await
-}
-
-/// An estimator in a list.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct EstimatorSummary {
-    pub id: i64,
-    pub name: String,
-    /// SHA-256 of the artifact as stored (what `/artifact` returns).
-    pub artifact_sha256: String,
-    /// The artifact's own content hash.
-    pub content_hash: String,
-    pub dataset_id: Option<i64>,
-    pub calibrated_from_id: Option<i64>,
-    /// Signals it reads, e.g. ["ps", "pcp", "phi"].
-    pub signals: Vec<String>,
-    /// Principal components used.
-    pub k: i64,
-    /// Cross-validated RMSE of Y_rslope at k, –.
-    pub cv_rmse: f64,
-    /// Half-width of a test's interval, – (calibrated on logs when `calibrated`).
-    pub interval_half_width: f64,
-    pub calibrated: bool,
-    /// Pump types that have it active.
-    pub active_for: Vec<i64>,
-    pub created_by: Option<i64>,
-    pub created_at: String,
-}
-
-/// An estimator's full description.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct EstimatorDetail {
-    #[serde(flatten)]
-    pub summary: EstimatorSummary,
-    #[schema(value_type = Object)]
-    pub training: TrainConfig,
-    /// The cross-validation table: RMSE, interval half-width and coverage per k.
-    #[schema(value_type = Object)]
-    pub cv: CvReport,
-    #[schema(value_type = Option<Object>)]
-    pub log_calibration: Option<LogCalibration>,
-    /// Smallest and largest Y_rslope of the training set.
-    pub target_range: Option<(f64, f64)>,
-    /// The estimator's grid.
-    #[schema(value_type = Object)]
-    pub grid: pumpwatch_core::grid::Grid,
 }
 
 async fn summary(state: &AppState, row: EstimatorRow) -> Result<EstimatorSummary, ApiError> {

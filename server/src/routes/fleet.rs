@@ -12,8 +12,7 @@ use axum::{
     http::header,
     response::{IntoResponse, Response},
 };
-use pumpwatch_core::fleet::Trend;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::{
     auth::{Authorized, Export, View},
@@ -23,42 +22,7 @@ use crate::{
     state::AppState,
 };
 
-/// One pump of the fleet.
-#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
-pub struct PumpSummary {
-    pub id: i64,
-    pub serial: String,
-    pub pump_type_id: i64,
-    pub pump_type: String,
-    pub site: String,
-    pub location: String,
-    pub installed_on: Option<String>,
-    pub archived_at: Option<String>,
-    /// The limits that hold for this pump (its own, else its type's).
-    pub limits: LimitsView,
-    /// Whether the pump has limits of its own.
-    pub limit_overridden: bool,
-    /// `below`, `warning`, `beyond` (the latest estimate against the limits), or `no_data`.
-    pub status: String,
-    /// Tests with an estimate.
-    pub observations: i64,
-    pub latest_test_id: Option<i64>,
-    pub latest_tested_at: Option<String>,
-    /// The latest estimate of the leakage factor Y_rslope, –, and its interval.
-    pub leakage_factor: Option<f64>,
-    pub leakage_lower: Option<f64>,
-    pub leakage_upper: Option<f64>,
-    /// Case-drain flow at the reference pressure by the latest estimate, m³/s.
-    pub case_drain_ref_m3_s: Option<f64>,
-    /// Theil–Sen trend of that flow over the tests (slope in m³/s per second), with its
-    /// confidence interval; absent below three tests.
-    #[schema(value_type = Option<Object>)]
-    pub trend: Option<Trend>,
-    /// When the trend line reaches the limit (none when it does not rise, or the pump is beyond).
-    pub projected_limit_at: Option<String>,
-    /// When it reaches the warning level.
-    pub projected_warning_at: Option<String>,
-}
+pub use pumpwatch_wire::fleet::{Fleet, FleetCounts, PumpSummary, StatusCounts};
 
 impl From<FleetRow> for PumpSummary {
     fn from(r: FleetRow) -> Self {
@@ -210,45 +174,6 @@ pub fn select(
     let start = (page - 1).saturating_mul(per_page);
     let rows = rows.into_iter().skip(start).take(per_page).collect();
     Ok((rows, total))
-}
-
-/// Pumps per status.
-#[derive(Debug, Clone, Default, Serialize, utoipa::ToSchema)]
-pub struct StatusCounts {
-    pub total: usize,
-    pub below: usize,
-    pub warning: usize,
-    pub beyond: usize,
-    pub no_data: usize,
-}
-
-impl StatusCounts {
-    fn add(&mut self, status: &str) {
-        self.total += 1;
-        match status {
-            "below" => self.below += 1,
-            "warning" => self.warning += 1,
-            "beyond" => self.beyond += 1,
-            _ => self.no_data += 1,
-        }
-    }
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct FleetCounts {
-    pub all: StatusCounts,
-    pub by_site: BTreeMap<String, StatusCounts>,
-    pub by_type: BTreeMap<String, StatusCounts>,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Fleet {
-    /// The pumps that pass the filters (this page of them).
-    pub pumps: Vec<PumpSummary>,
-    /// How many pass the filters.
-    pub total: usize,
-    /// Counts over the whole fleet (filters not applied).
-    pub counts: FleetCounts,
 }
 
 fn counts(rows: &[PumpSummary]) -> FleetCounts {

@@ -10,7 +10,7 @@ use axum::{
     response::sse::{Event, KeepAlive, Sse},
 };
 use futures_util::stream::{self, Stream};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::{
     auth::{Authorized, Engineering, View},
@@ -22,20 +22,7 @@ use crate::{
     state::AppState,
 };
 
-/// A job: its state, progress, and once finished what it made.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Job {
-    #[serde(flatten)]
-    pub row: JobRow,
-    /// What was asked.
-    #[schema(value_type = Object)]
-    pub request: serde_json::Value,
-    /// What it made (ids of datasets, estimators, assessments; or the analysis itself).
-    #[schema(value_type = Option<Object>)]
-    pub result: Option<serde_json::Value>,
-    /// Links to what it made.
-    pub links: Vec<String>,
-}
+pub use pumpwatch_wire::jobs::{Job, JobProgress};
 
 pub fn view(row: JobRow) -> Job {
     let request = serde_json::from_str(&row.payload_json).unwrap_or_default();
@@ -60,7 +47,20 @@ pub fn view(row: JobRow) -> Job {
         }
     }
     Job {
-        row,
+        id: row.id,
+        kind: row.kind,
+        state: row.state,
+        progress: row.progress,
+        message: row.message,
+        attempts: row.attempts,
+        max_attempts: row.max_attempts,
+        heartbeat_at: row.heartbeat_at,
+        cancel_requested: row.cancel_requested,
+        error: row.error,
+        created_by: row.created_by,
+        created_at: row.created_at,
+        started_at: row.started_at,
+        finished_at: row.finished_at,
         request,
         result,
         links,
@@ -115,11 +115,11 @@ pub async fn list(
         ));
     }
     if let Some(k) = &q.kind
-        && !JobRequest::KINDS.contains(&k.as_str())
+        && !jobs::KINDS.contains(&k.as_str())
     {
         return Err(ApiError::validation(
             "kind",
-            format!("must be one of {}", JobRequest::KINDS.join(", ")),
+            format!("must be one of {}", jobs::KINDS.join(", ")),
         ));
     }
     let limit = q.limit.unwrap_or(50);
@@ -214,10 +214,14 @@ pub async fn events(
                 }
                 // A finished job's last progress goes out first, then `end` at the next turn.
                 if last.as_ref() != Some(&seen) {
-                    let data = serde_json::json!({
-                        "id": id, "state": row.state, "progress": row.progress, "message": row.message,
-                    });
-                    let e = Event::default().event("progress").data(data.to_string());
+                    let data = JobProgress {
+                        id,
+                        state: row.state.clone(),
+                        progress: row.progress,
+                        message: row.message.clone(),
+                    };
+                    let body = serde_json::to_string(&data).unwrap_or_default();
+                    let e = Event::default().event("progress").data(body);
                     return Some((Ok(e), (state, Some(seen), false)));
                 }
             }

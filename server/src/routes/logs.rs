@@ -7,13 +7,12 @@ use axum::{
     extract::{Multipart, State, multipart::MultipartRejection},
 };
 use pumpwatch_core::{
-    assessment::{AnalysisConfig, LogAnalysis, analyse},
+    assessment::{AnalysisConfig, analyse},
     grid::Grid,
     log::Channel,
     params::PumpParams,
-    signal::{MinMaxBuckets, min_max_buckets},
+    signal::min_max_buckets,
 };
-use serde::Serialize;
 
 use crate::{
     auth::{Authorized, Upload},
@@ -26,6 +25,8 @@ use crate::{
     },
     state::AppState,
 };
+
+pub use pumpwatch_wire::tests::{Inspection, PreviewChannel};
 
 /// The form of `POST /api/logs/inspect` (multipart/form-data).
 #[derive(Debug, utoipa::ToSchema)]
@@ -44,29 +45,6 @@ pub struct InspectForm {
     pub sample_rate_hz: Option<f64>,
     /// Preview buckets per channel (default 800).
     pub points: Option<usize>,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct PreviewChannel {
-    #[schema(value_type = String)]
-    pub channel: Channel,
-    pub unit: String,
-    #[schema(value_type = Object)]
-    pub buckets: MinMaxBuckets,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Inspection {
-    /// What was read.
-    pub log: LogSummary,
-    /// Pump frequencies, spectra, every step found (usable or not, and why), the windows.
-    #[schema(value_type = Object)]
-    pub analysis: LogAnalysis,
-    /// Steps found / usable.
-    pub steps_found: usize,
-    pub steps_usable: usize,
-    /// The raw channels, min/max per bucket.
-    pub preview: Vec<PreviewChannel>,
 }
 
 /// Read and analyse a log without storing it.

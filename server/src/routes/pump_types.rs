@@ -1,7 +1,7 @@
 //! `/api/pump-types`: parameter sets, default limits, the active estimator.
 
 use axum::{Json, extract::State, http::StatusCode};
-use pumpwatch_core::{assessment::ServiceLimit, fleet::HealthLimits, params::PumpParams};
+use pumpwatch_core::{fleet::HealthLimits, params::PumpParams};
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -18,68 +18,18 @@ use crate::{
     state::AppState,
 };
 
-/// A pump type as the API shows it.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct PumpType {
-    pub id: i64,
-    pub name: String,
-    /// The parameter set (`PumpParams`, SI units).
-    #[schema(value_type = Object)]
-    pub params: PumpParams,
-    /// Number of pistons (from the parameters).
-    pub pistons: u32,
-    /// Rated shaft speed, rev/min (from the parameters).
-    pub rated_speed_rpm: f64,
-    /// Default limits of its pumps.
-    pub limits: LimitsView,
-    pub active_estimator_id: Option<i64>,
-    pub created_at: String,
-}
+pub use pumpwatch_wire::{fleet::LimitsView, pumps::PumpType};
 
-/// Case-drain limits at a reference pressure.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LimitsView {
-    /// Pa.
-    pub reference_pressure_pa: f64,
-    /// Case-drain flow at the reference pressure where a pump gets a warning, m³/s.
-    pub warning_m3_s: f64,
-    /// Case-drain flow at the reference pressure beyond which a pump is due, m³/s.
-    pub limit_m3_s: f64,
-}
-
-impl LimitsView {
-    pub fn to_core(self) -> HealthLimits {
-        HealthLimits {
-            reference_pressure_pa: self.reference_pressure_pa,
-            warning_m3_s: self.warning_m3_s,
-            limit_m3_s: self.limit_m3_s,
+/// `limits` checked; the error names `{prefix}.{field}`.
+pub fn validated_limits(limits: LimitsView, prefix: &str) -> Result<HealthLimits, ApiError> {
+    let core = limits.to_core();
+    core.validate().map_err(|e| match e {
+        pumpwatch_core::fleet::FleetError::BadLimits { field, reason } => {
+            ApiError::validation(format!("{prefix}.{field}"), reason)
         }
-    }
-
-    /// The checked limits; the error names `{prefix}.{field}`.
-    pub fn validate(self, prefix: &str) -> Result<HealthLimits, ApiError> {
-        let limits = self.to_core();
-        limits.validate().map_err(|e| match e {
-            pumpwatch_core::fleet::FleetError::BadLimits { field, reason } => {
-                ApiError::validation(format!("{prefix}.{field}"), reason)
-            }
-            other => ApiError::validation(prefix, other.to_string()),
-        })?;
-        Ok(limits)
-    }
-}
-
-impl Default for LimitsView {
-    /// The core's default service limit (10.44 L/min at 19.31 MPa = 2800 psi), warning at 90 %.
-    fn default() -> Self {
-        let limit = ServiceLimit::default();
-        Self {
-            reference_pressure_pa: limit.reference_pressure_pa,
-            warning_m3_s: limit.case_drain_limit_m3_s * (1.0 - limit.band),
-            limit_m3_s: limit.case_drain_limit_m3_s,
-        }
-    }
+        other => ApiError::validation(prefix, other.to_string()),
+    })?;
+    Ok(core)
 }
 
 pub fn view(row: PumpTypeRow) -> Result<PumpType, ApiError> {
@@ -133,7 +83,7 @@ impl PumpTypeBody {
             };
             ApiError::validation(field, e.to_string())
         })?;
-        let limits = self.limits.unwrap_or_default().validate("limits")?;
+        let limits = validated_limits(self.limits.unwrap_or_default(), "limits")?;
         let params_json =
             serde_json::to_string(&params).map_err(|e| ApiError::Internal(e.into()))?;
         Ok((name.to_owned(), params_json, limits))

@@ -2,8 +2,7 @@
 //! with filters, search, sort and paging — and each pump's history.
 
 use axum::{Json, extract::State, http::StatusCode, response::Response};
-use pumpwatch_core::{fleet::Trend, params::R_SLOPE_MEDIAN_M3_S_PA};
-use serde::{Deserialize, Serialize};
+use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
 
 use crate::{
     auth::{Authorized, CreatePumps, EditPumps, Export, View},
@@ -15,80 +14,14 @@ use crate::{
         csv_response,
         extract::{JsonObject, Path, Query},
         fleet::{PumpQuery, PumpSummary, select},
-        pump_types::LimitsView,
+        pump_types::{self, LimitsView},
     },
     state::AppState,
 };
 
-/// A page of pumps.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct PumpPage {
-    pub pumps: Vec<PumpSummary>,
-    /// How many pass the filters.
-    pub total: usize,
-    pub page: usize,
-    pub per_page: usize,
-}
-
-/// A pump's data, as given when registering or changing it.
-#[derive(Debug, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PumpBody {
-    pub serial: String,
-    pub pump_type_id: i64,
-    pub site: String,
-    /// Machine or place in the plant.
-    #[serde(default)]
-    pub location: String,
-    /// A date, 2024-05-01.
-    #[serde(default)]
-    pub installed_on: Option<String>,
-    /// The pump's own limits (default: its type's).
-    #[serde(default)]
-    pub limits: Option<LimitsView>,
-    #[serde(default)]
-    pub notes: String,
-}
-
-/// Changes to a pump: only the members given change (`limits: null` returns to the type's).
-#[derive(Debug, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PumpChange {
-    pub serial: Option<String>,
-    pub pump_type_id: Option<i64>,
-    pub site: Option<String>,
-    pub location: Option<String>,
-    #[serde(default, with = "double_option")]
-    #[schema(value_type = Option<String>)]
-    pub installed_on: Option<Option<String>>,
-    #[serde(default, with = "double_option")]
-    #[schema(value_type = Option<LimitsView>)]
-    pub limits: Option<Option<LimitsView>>,
-    pub notes: Option<String>,
-}
-
-/// `null` (Some(None)) told apart from a missing member (None).
-mod double_option {
-    use serde::{Deserialize, Deserializer};
-
-    pub fn deserialize<'de, T, D>(d: D) -> Result<Option<Option<T>>, D::Error>
-    where
-        T: Deserialize<'de>,
-        D: Deserializer<'de>,
-    {
-        Option::<T>::deserialize(d).map(Some)
-    }
-}
-
-/// A pump's full record.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Pump {
-    #[serde(flatten)]
-    pub summary: PumpSummary,
-    pub notes: String,
-    pub created_at: String,
-    pub updated_at: String,
-}
+pub use pumpwatch_wire::pumps::{
+    History, HistoryEstimate, HistoryLeakageTest, Pump, PumpBody, PumpChange, PumpPage,
+};
 
 /// A pump's data checked into what the store takes (the fields named as in [`PumpBody`]).
 async fn checked_values(state: &AppState, b: &PumpBody) -> Result<PumpValues, ApiError> {
@@ -134,7 +67,7 @@ async fn checked_values(state: &AppState, b: &PumpBody) -> Result<PumpValues, Ap
         .transpose()
         .map_err(|m| ApiError::validation("installed_on", m))?;
     let limit = limits
-        .map(|l| l.validate("limits"))
+        .map(|l| pump_types::validated_limits(l, "limits"))
         .transpose()?
         .map(|l| (l.reference_pressure_pa, l.warning_m3_s, l.limit_m3_s));
     Ok(PumpValues {
@@ -292,50 +225,6 @@ pub async fn restore(
         return Err(ApiError::missing(format!("pump {id}")));
     }
     Ok(Json(full(&state, id).await?))
-}
-
-/// One point of a pump's estimate history.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct HistoryEstimate {
-    pub test_id: i64,
-    pub tested_at: String,
-    pub oil_temperature_c: Option<f64>,
-    pub assessment_id: i64,
-    pub estimator_id: i64,
-    /// Y_rslope, –, and its interval.
-    pub leakage_factor: f64,
-    pub leakage_lower: f64,
-    pub leakage_upper: f64,
-    pub r_slope_m3_s_pa: f64,
-    /// Case-drain flow at the pump's reference pressure, m³/s, and at the interval's ends.
-    pub case_drain_ref_m3_s: f64,
-    pub case_drain_ref_lower_m3_s: f64,
-    pub case_drain_ref_upper_m3_s: f64,
-}
-
-/// A measured (steady-state) leakage test in the history.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct HistoryLeakageTest {
-    pub leakage_test_id: i64,
-    pub tested_at: String,
-    pub oil_temperature_c: Option<f64>,
-    pub r_slope_m3_s_pa: f64,
-    pub y_int_m3_s: f64,
-    pub r_squared: f64,
-    /// The fitted line at the pump's reference pressure, m³/s.
-    pub case_drain_ref_m3_s: f64,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct History {
-    pub pump: PumpSummary,
-    /// Per test its newest estimate, oldest test first.
-    pub estimates: Vec<HistoryEstimate>,
-    pub leakage_tests: Vec<HistoryLeakageTest>,
-    /// The Theil–Sen line through the estimates' case-drain flows (flow = intercept + slope·t,
-    /// t in Unix seconds).
-    #[schema(value_type = Option<Object>)]
-    pub trend: Option<Trend>,
 }
 
 async fn history_of(state: &AppState, id: i64) -> Result<History, ApiError> {

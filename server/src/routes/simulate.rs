@@ -1,23 +1,24 @@
 //! `POST /api/simulate`: run one step-test transient of the pump model and record the run.
 //!
 //! The body is parsed once, here, into the core's types (`Factors`, `StepTest`, validated
-//! `PumpParams`); nothing past [`SimulateRequest::to_spec`] sees raw numbers from the client.
+//! `PumpParams`); nothing past [`to_spec`] sees raw numbers from the client.
 
 use anyhow::Context as _;
 use axum::{Json, extract::State};
 use pumpwatch_core::{
-    params::{Factors, PumpParams},
-    scenario::{self, SimulationError, StepTest, Transient},
+    params::PumpParams,
+    scenario::{self, SimulationError, StepTest},
 };
-use serde::{Deserialize, Serialize};
 
 use crate::{
     auth::{Authorized, View},
     db::simulations::{self, NewSimulation},
     error::ApiError,
-    routes::extract::{JsonObject, object},
+    routes::extract::JsonObject,
     state::AppState,
 };
+
+pub use pumpwatch_wire::simulate::{SimulateRequest, SimulateResponse};
 
 /// Largest grid a client may ask for.
 pub const MAX_POINTS: usize = 20_000;
@@ -26,30 +27,6 @@ pub const MAX_T_END_S: f64 = 5.0;
 /// Largest multiplicative factor on a default parameter (Table 4.2's box spans 0.01–1.99).
 pub const MAX_FACTOR: f64 = 10.0;
 
-/// The request body (a JSON object, read by [`JsonObject`]); every member is optional.
-#[derive(Debug, Clone, Deserialize, Serialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct SimulateRequest {
-    /// Multiplicative factors on the default parameters (1 = nominal; missing members are 1).
-    #[serde(default, deserialize_with = "object")]
-    #[schema(value_type = Object)]
-    pub factors: Factors,
-    /// Number of output points on the uniform grid.
-    #[serde(default = "default_points")]
-    pub points: usize,
-    /// End of the window, in seconds.
-    #[serde(default = "default_t_end_s")]
-    pub t_end_s: f64,
-}
-
-fn default_points() -> usize {
-    StepTest::default().points
-}
-
-fn default_t_end_s() -> f64 {
-    StepTest::default().t_end_s
-}
-
 /// A request checked and turned into what the core simulates.
 #[derive(Debug, Clone)]
 pub struct SimulationSpec {
@@ -57,55 +34,53 @@ pub struct SimulationSpec {
     pub test: StepTest,
 }
 
-impl SimulateRequest {
-    /// Check every value and build the model inputs; errors name the field at fault.
-    pub fn to_spec(&self) -> Result<SimulationSpec, ApiError> {
-        let f = &self.factors;
-        for (name, value) in [
-            ("factors.r_slope", f.r_slope),
-            ("factors.beta_ps", f.beta_ps),
-            ("factors.beta_l", f.beta_l),
-            ("factors.beta_cp", f.beta_cp),
-        ] {
-            if !(value.is_finite() && value > 0.0 && value <= MAX_FACTOR) {
-                return Err(ApiError::validation(
-                    name,
-                    format!("must be greater than 0 and at most {MAX_FACTOR}, got {value}"),
-                ));
-            }
-        }
-        if !(2..=MAX_POINTS).contains(&self.points) {
+/// Check every value of `request` and build the model inputs; errors name the field at fault.
+pub fn to_spec(request: &SimulateRequest) -> Result<SimulationSpec, ApiError> {
+    let f = &request.factors;
+    for (name, value) in [
+        ("factors.r_slope", f.r_slope),
+        ("factors.beta_ps", f.beta_ps),
+        ("factors.beta_l", f.beta_l),
+        ("factors.beta_cp", f.beta_cp),
+    ] {
+        if !(value.is_finite() && value > 0.0 && value <= MAX_FACTOR) {
             return Err(ApiError::validation(
-                "points",
-                format!("must be from 2 to {MAX_POINTS}, got {}", self.points),
+                name,
+                format!("must be greater than 0 and at most {MAX_FACTOR}, got {value}"),
             ));
         }
-        let defaults = StepTest::default();
-        if !(self.t_end_s.is_finite()
-            && self.t_end_s > defaults.t_step_s
-            && self.t_end_s <= MAX_T_END_S)
-        {
-            return Err(ApiError::validation(
-                "t_end_s",
-                format!(
-                    "must be after the step at {} s and at most {MAX_T_END_S} s, got {}",
-                    defaults.t_step_s, self.t_end_s
-                ),
-            ));
-        }
-        // Only the factors move the parameters off their (valid) defaults.
-        let params = PumpParams::default().with_factors(f);
-        params
-            .validate()
-            .map_err(|err| ApiError::validation("factors", err.to_string()))?;
-        let test = StepTest {
-            t_end_s: self.t_end_s,
-            points: self.points,
-            ..defaults
-        };
-        test.validate().map_err(simulation_error)?;
-        Ok(SimulationSpec { params, test })
     }
+    if !(2..=MAX_POINTS).contains(&request.points) {
+        return Err(ApiError::validation(
+            "points",
+            format!("must be from 2 to {MAX_POINTS}, got {}", request.points),
+        ));
+    }
+    let defaults = StepTest::default();
+    if !(request.t_end_s.is_finite()
+        && request.t_end_s > defaults.t_step_s
+        && request.t_end_s <= MAX_T_END_S)
+    {
+        return Err(ApiError::validation(
+            "t_end_s",
+            format!(
+                "must be after the step at {} s and at most {MAX_T_END_S} s, got {}",
+                defaults.t_step_s, request.t_end_s
+            ),
+        ));
+    }
+    // Only the factors move the parameters off their (valid) defaults.
+    let params = PumpParams::default().with_factors(f);
+    params
+        .validate()
+        .map_err(|err| ApiError::validation("factors", err.to_string()))?;
+    let test = StepTest {
+        t_end_s: request.t_end_s,
+        points: request.points,
+        ..defaults
+    };
+    test.validate().map_err(simulation_error)?;
+    Ok(SimulationSpec { params, test })
 }
 
 /// Inputs at fault name their field; a model that cannot be solved is a 422 of its own.
@@ -117,16 +92,6 @@ fn simulation_error(err: SimulationError) -> ApiError {
     }
 }
 
-/// The transient, and the id under which the run was recorded.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct SimulateResponse {
-    pub id: i64,
-    /// The signals (`t_s`, `ps_pa`, `pcp_pa`, `phi_rad`, …, SI) and the solver statistics.
-    #[serde(flatten)]
-    #[schema(value_type = Object)]
-    pub transient: Transient,
-}
-
 /// One step-test transient of the pump model with the given factors; the run is recorded.
 #[utoipa::path(post, path = "/simulate", tag = "model", request_body = SimulateRequest,
     responses((status = 200, body = SimulateResponse), (status = "4XX", body = crate::error::Problem)))]
@@ -135,7 +100,7 @@ pub async fn simulate(
     _: Authorized<View>,
     JsonObject(request): JsonObject<SimulateRequest>,
 ) -> Result<Json<SimulateResponse>, ApiError> {
-    let spec = request.to_spec()?;
+    let spec = to_spec(&request)?;
 
     let permit = state.cpu.acquire().await.context("CPU semaphore closed")?;
     let result = tokio::task::spawn_blocking(move || scenario::simulate(&spec.params, &spec.test))

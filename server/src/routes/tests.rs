@@ -9,15 +9,14 @@ use axum::{
     response::{IntoResponse, Response},
 };
 use pumpwatch_core::{
-    assessment::{Assessment, ChannelSpectra, Markers, StepWindow},
+    assessment::Assessment,
     dataset::{DatasetConfig, simulate_sample},
     grid::Grid,
     log::Channel,
     params::Factors,
-    signal::{MinMaxBuckets, PumpFrequencies, butterworth_lowpass, filtfilt, min_max_buckets},
-    steps::DetectedStep,
+    signal::{butterworth_lowpass, filtfilt, min_max_buckets},
 };
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::{
     auth::{Authorized, Upload, View, secret},
@@ -31,6 +30,10 @@ use crate::{
         upload::{LogSummary, UploadForm, read_uploaded},
     },
     state::AppState,
+};
+
+pub use pumpwatch_wire::tests::{
+    AssessmentView, ChannelSeries, Channels, Simulated, Spectra, StepTest, Steps, Uploaded,
 };
 
 /// The form of `POST /api/tests` (multipart/form-data).
@@ -55,54 +58,6 @@ pub struct TestUploadForm {
     pub read_options: Option<String>,
     /// Sample rate, Hz, for logs without a time column.
     pub sample_rate_hz: Option<f64>,
-}
-
-/// A stored test.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct StepTest {
-    pub id: i64,
-    pub pump_id: i64,
-    pub serial: String,
-    pub file_name: String,
-    /// SHA-256 of the file as uploaded.
-    pub sha256: String,
-    pub size_bytes: usize,
-    pub tested_at: String,
-    pub operator: String,
-    pub oil_temperature_c: Option<f64>,
-    pub speed_rpm: Option<f64>,
-    /// The read options the log was read with.
-    #[schema(value_type = Object)]
-    pub read_options: serde_json::Value,
-    /// What the reader made of the log.
-    pub summary: LogSummary,
-    pub uploaded_by: Option<i64>,
-    pub created_at: String,
-    /// The newest assessment, when there is one.
-    pub assessment: Option<AssessmentView>,
-}
-
-/// An estimator's verdict on a test.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct AssessmentView {
-    pub id: i64,
-    pub estimator_id: i64,
-    pub job_id: Option<i64>,
-    pub created_at: String,
-    /// Per-step and per-test estimates with intervals, R_slope, case-drain flow at operating
-    /// and reference pressure, the service class and warnings (core `Assessment`, SI units).
-    #[schema(value_type = Object)]
-    pub result: Assessment,
-}
-
-/// The answer to an upload.
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Uploaded {
-    pub test: StepTest,
-    /// The assessment job (none for a repeated upload, or when the type has no estimator).
-    pub job_id: Option<i64>,
-    /// True when these bytes were already stored for this pump: the existing test is returned.
-    pub duplicate: bool,
 }
 
 async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiError> {
@@ -549,28 +504,6 @@ pub struct ChannelQuery {
     pub full: bool,
 }
 
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct ChannelSeries {
-    #[schema(value_type = String)]
-    pub channel: Channel,
-    /// The SI unit of the values.
-    pub unit: String,
-    #[schema(value_type = Object)]
-    pub buckets: MinMaxBuckets,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Channels {
-    pub sample_rate_hz: f64,
-    pub duration_s: f64,
-    pub from_s: f64,
-    pub to_s: f64,
-    pub filtered: bool,
-    /// The low-pass cutoff, Hz, when filtered.
-    pub cutoff_hz: Option<f64>,
-    pub channels: Vec<ChannelSeries>,
-}
-
 /// The test's channels, decimated on the server to min/max buckets for plotting.
 #[utoipa::path(get, path = "/tests/{id}/channels", tag = "tests",
     params(("id" = i64, Path, description = "test id"), ChannelQuery),
@@ -653,18 +586,6 @@ pub async fn channels(
     Ok(Json(out))
 }
 
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Spectra {
-    /// Shaft, piston and cutoff frequencies to mark, Hz.
-    #[schema(value_type = Object)]
-    pub markers: Markers,
-    #[schema(value_type = Object)]
-    pub frequencies: PumpFrequencies,
-    /// Raw and filtered amplitude spectra per channel, with their peaks.
-    #[schema(value_type = Vec<Object>)]
-    pub spectra: Vec<ChannelSpectra>,
-}
-
 /// Amplitude spectra of the raw and filtered signals, with the shaft, piston and cutoff markers.
 #[utoipa::path(get, path = "/tests/{id}/spectra", tag = "tests",
     params(("id" = i64, Path, description = "test id")),
@@ -684,18 +605,6 @@ pub async fn spectra(
         frequencies: a.frequencies,
         spectra: a.spectra,
     }))
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Steps {
-    /// Every step found, with why any was rejected.
-    #[schema(value_type = Vec<Object>)]
-    pub steps: Vec<DetectedStep>,
-    /// The usable steps' filtered signals on the estimator's grid.
-    #[schema(value_type = Vec<Object>)]
-    pub windows: Vec<StepWindow>,
-    /// The grid's times, s after the window's start.
-    pub grid_t_s: Vec<f64>,
 }
 
 /// The steps found in the log and the windows the estimator reads.
@@ -725,24 +634,6 @@ pub async fn steps(
 pub struct SimulatedQuery {
     /// The step's number (default: the first usable one).
     pub step: Option<usize>,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Simulated {
-    pub step: usize,
-    /// The leakage factor simulated: the step's own estimate.
-    pub leakage_factor: f64,
-    /// The grid's times, s after the window's start.
-    pub grid_t_s: Vec<f64>,
-    /// The measured window (filtered, SI).
-    #[schema(value_type = Object)]
-    pub measured: StepWindow,
-    /// The model with the estimated leakage (nominal bulk moduli): P_s, Pa.
-    pub ps_pa: Vec<f64>,
-    /// P_cp, Pa.
-    pub pcp_pa: Vec<f64>,
-    /// φ, rad.
-    pub phi_rad: Vec<f64>,
 }
 
 /// The step response of the pump as estimated, on the estimator's grid, beside the measured

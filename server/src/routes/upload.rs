@@ -11,12 +11,11 @@ use axum::{
     },
     http::StatusCode,
 };
-use pumpwatch_core::log::{
-    Channel, ColumnMapping, Log, LogError, LogErrorKind, ReadOptions, read_log,
-};
-use serde::Serialize;
+use pumpwatch_core::log::{ColumnMapping, Log, LogError, LogErrorKind, ReadOptions, read_log};
 
 use crate::{error::ApiError, routes::extract, state::AppState};
+
+pub use pumpwatch_wire::tests::{ChannelRead, LogSummary};
 
 /// The multipart form: one file part, the rest text fields.
 #[derive(Debug)]
@@ -195,58 +194,6 @@ pub fn parse_read_options(text: &str) -> Result<ReadOptions, ApiError> {
     } else {
         let mut de = serde_json::Deserializer::from_str(text);
         serde_path_to_error::deserialize(&mut de).map_err(located)
-    }
-}
-
-/// One channel as read.
-#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
-pub struct ChannelRead {
-    #[schema(value_type = String)]
-    pub channel: Channel,
-    /// 1-based column of the file.
-    pub column: usize,
-    /// The column's header as written.
-    pub header: String,
-    /// The unit the values were read in (converted to `si_unit`).
-    pub unit_read: String,
-    pub si_unit: String,
-}
-
-/// What the reader made of a log.
-#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
-pub struct LogSummary {
-    pub file_name: String,
-    pub samples: usize,
-    pub sample_rate_hz: f64,
-    pub duration_s: f64,
-    pub channels: Vec<ChannelRead>,
-    /// Key–value lines of the file's preamble.
-    #[schema(value_type = Vec<Vec<String>>)]
-    pub metadata: Vec<(String, String)>,
-    pub warnings: Vec<String>,
-}
-
-impl LogSummary {
-    pub fn of(log: &Log) -> Self {
-        Self {
-            file_name: log.source.clone(),
-            samples: log.len(),
-            sample_rate_hz: log.sample_rate_hz,
-            duration_s: log.duration_s(),
-            channels: log
-                .channels
-                .iter()
-                .map(|c| ChannelRead {
-                    channel: c.channel,
-                    column: c.column + 1,
-                    header: c.header.clone(),
-                    unit_read: c.unit.symbol().to_owned(),
-                    si_unit: c.channel.si_unit().to_owned(),
-                })
-                .collect(),
-            metadata: log.metadata.clone(),
-            warnings: log.warnings.clone(),
-        }
     }
 }
 

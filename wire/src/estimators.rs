@@ -1,0 +1,73 @@
+//! `/api/estimators` and `/api/datasets`: training sets and the estimators trained on them.
+
+use pumpwatch_core::{
+    estimator::{CvReport, LogCalibration, TrainConfig},
+    grid::Grid,
+};
+use serde::{Deserialize, Serialize};
+
+/// A training set a job made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Dataset {
+    pub id: i64,
+    pub name: String,
+    /// SHA-256 of the stored `Dataset` JSON.
+    pub blob_sha256: String,
+    /// Successful samples.
+    pub samples: i64,
+    /// Samples the solver could not simulate.
+    pub failures: i64,
+    /// The `DatasetConfig` it was made with (JSON).
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub config: serde_json::Value,
+    pub created_by: Option<i64>,
+    pub created_at: String,
+}
+
+/// An estimator in a list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct EstimatorSummary {
+    pub id: i64,
+    pub name: String,
+    /// SHA-256 of the artifact as stored (what `/artifact` returns).
+    pub artifact_sha256: String,
+    /// The artifact's own content hash.
+    pub content_hash: String,
+    pub dataset_id: Option<i64>,
+    pub calibrated_from_id: Option<i64>,
+    /// Signals it reads, e.g. ["ps", "pcp", "phi"].
+    pub signals: Vec<String>,
+    /// Principal components used.
+    pub k: i64,
+    /// Cross-validated RMSE of Y_rslope at k, –.
+    pub cv_rmse: f64,
+    /// Half-width of a test's interval, – (calibrated on logs when `calibrated`).
+    pub interval_half_width: f64,
+    pub calibrated: bool,
+    /// Pump types that have it active.
+    pub active_for: Vec<i64>,
+    pub created_by: Option<i64>,
+    pub created_at: String,
+}
+
+/// An estimator's full description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct EstimatorDetail {
+    #[serde(flatten)]
+    pub summary: EstimatorSummary,
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub training: TrainConfig,
+    /// The cross-validation table: RMSE, interval half-width and coverage per k.
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub cv: CvReport,
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub log_calibration: Option<LogCalibration>,
+    /// Smallest and largest Y_rslope of the training set.
+    pub target_range: Option<(f64, f64)>,
+    /// The estimator's grid.
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub grid: Grid,
+}

@@ -1,0 +1,242 @@
+//! `/api/jobs`: what a client may ask the background workers to do, and a job as it runs.
+
+use pumpwatch_core::{
+    analysis::{Feature, OperatingPoint},
+    dataset::FactorRanges,
+    estimator::TrainConfig,
+    rig::Mismatch,
+};
+use serde::{Deserialize, Serialize};
+
+/// Any job, as a client asks for it: `{"kind": "train", …its fields}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum JobRequest {
+    /// A Monte Carlo training set.
+    Dataset(DatasetJob),
+    /// Train an estimator on a training set.
+    Train(TrainJob),
+    /// Calibrate an estimator's test interval on labelled rig logs (a new estimator).
+    Calibrate(CalibrateJob),
+    /// Assess one test with an estimator.
+    Assess(AssessJob),
+    /// Assess every test of a pump type again (after activating a new estimator).
+    Reassess(ReassessJob),
+    /// Relative sensitivities of the step response (Tables 2.2/2.3).
+    Sensitivity(SensitivityJob),
+    /// Pole movement with leakage and β_ps at operating points.
+    Poles(PolesJob),
+}
+
+/// The most samples one training set may have.
+pub const MAX_DATASET_SAMPLES: usize = 20_000;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct DatasetJob {
+    /// Shown in lists (default: "N samples, seed S").
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Simulate this type's parameter set (default: MODEL.md's).
+    #[serde(default)]
+    pub pump_type_id: Option<i64>,
+    /// Number of samples, 20–20 000.
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+    /// Seed of the factor draws.
+    #[serde(default = "default_dataset_seed")]
+    pub seed: u64,
+    /// Uniform ranges of the four factors (default: Table 4.2's box).
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub ranges: Option<FactorRanges>,
+}
+
+fn default_samples() -> usize {
+    1000
+}
+
+fn default_dataset_seed() -> u64 {
+    1
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct TrainJob {
+    /// The training set.
+    pub dataset_id: i64,
+    /// Shown in lists (default: "k components on dataset N").
+    #[serde(default)]
+    pub name: Option<String>,
+    /// How to train (signals, domain, folds, max_pcs, noise, interval level, seed); every member
+    /// optional, defaults as `pumpwatch train`'s.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub config: TrainConfig,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct CalibrateJob {
+    /// The estimator to calibrate.
+    pub estimator_id: i64,
+    /// Labelled rig logs (at least ⌈level / (1 − level)⌉: 9 at 0.9), at most 500.
+    #[serde(default = "default_logs")]
+    pub logs: usize,
+    /// How far the rig's pumps are from the nominal model.
+    #[serde(default = "default_mismatch")]
+    #[cfg_attr(feature = "openapi", schema(value_type = String, example = "typical"))]
+    pub mismatch: Mismatch,
+    /// Seed of the first log.
+    #[serde(default = "default_calibration_seed")]
+    pub seed: u64,
+    /// Coverage of the calibrated interval, 0–1.
+    #[serde(default = "default_level")]
+    pub level: f64,
+    /// The rig's nominal pump: this type's parameters (default: MODEL.md's).
+    #[serde(default)]
+    pub pump_type_id: Option<i64>,
+    /// Name of the new estimator (default: the old one's, "calibrated").
+    #[serde(default)]
+    pub name: Option<String>,
+}
+
+fn default_logs() -> usize {
+    40
+}
+
+fn default_mismatch() -> Mismatch {
+    Mismatch::Typical
+}
+
+fn default_calibration_seed() -> u64 {
+    20_000
+}
+
+fn default_level() -> f64 {
+    0.9
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct AssessJob {
+    /// The step test.
+    pub test_id: i64,
+    /// The estimator (default: the active one of the pump's type).
+    #[serde(default)]
+    pub estimator_id: Option<i64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct ReassessJob {
+    pub pump_type_id: i64,
+    /// Default: the type's active estimator.
+    #[serde(default)]
+    pub estimator_id: Option<i64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct SensitivityJob {
+    /// Response features (default: ps-overshoot, ps-rise).
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<String>, example = json!(["ps-overshoot", "ps-rise"])))]
+    pub features: Vec<Feature>,
+    /// All 19 parameters of Table 2.3 instead of Table 2.2's ten.
+    #[serde(default)]
+    pub all_parameters: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct PolesJob {
+    /// Operating points `{"name": …, "p_load_pa": …}` (default: Table 3.1's IC1–IC3).
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Vec<Object>>))]
+    pub points: Option<Vec<OperatingPoint>>,
+}
+
+/// A job: its state, progress, and once finished what it made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Job {
+    pub id: i64,
+    /// dataset, train, calibrate, assess, reassess, sensitivity or poles.
+    pub kind: String,
+    /// queued, running, succeeded, failed or cancelled.
+    pub state: String,
+    /// 0–1.
+    pub progress: f64,
+    pub message: String,
+    pub attempts: i64,
+    pub max_attempts: i64,
+    pub heartbeat_at: Option<String>,
+    pub cancel_requested: bool,
+    pub error: Option<String>,
+    pub created_by: Option<i64>,
+    pub created_at: String,
+    pub started_at: Option<String>,
+    pub finished_at: Option<String>,
+    /// What was asked.
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub request: serde_json::Value,
+    /// What it made (ids of datasets, estimators, assessments; or the analysis itself).
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub result: Option<serde_json::Value>,
+    /// Links to what it made.
+    pub links: Vec<String>,
+}
+
+/// The data of a `progress` event on `GET /api/jobs/{id}/events` (the `end` event carries the
+/// whole [`Job`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JobProgress {
+    pub id: i64,
+    pub state: String,
+    /// 0–1.
+    pub progress: f64,
+    pub message: String,
+}
+
+impl Job {
+    /// The job has ended (succeeded, failed or was cancelled): it will not change again.
+    pub fn is_finished(&self) -> bool {
+        matches!(self.state.as_str(), "succeeded" | "failed" | "cancelled")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requests_are_tagged_by_kind_and_fill_defaults() {
+        let r: JobRequest = serde_json::from_str(r#"{"kind":"dataset","samples":40}"#).unwrap();
+        assert_eq!(
+            r,
+            JobRequest::Dataset(DatasetJob {
+                name: None,
+                pump_type_id: None,
+                samples: 40,
+                seed: 1,
+                ranges: None,
+            })
+        );
+        let json = serde_json::to_value(JobRequest::Assess(AssessJob {
+            test_id: 3,
+            estimator_id: None,
+        }))
+        .unwrap();
+        assert_eq!(json["kind"], "assess");
+        assert_eq!(json["test_id"], 3);
+    }
+}

@@ -1,0 +1,189 @@
+//! `/api/pumps` and `/api/pump-types`: pumps by serial number, their data and history, and the
+//! types they belong to.
+
+use pumpwatch_core::{fleet::Trend, params::PumpParams};
+use serde::{Deserialize, Serialize};
+
+use crate::fleet::{LimitsView, PumpSummary};
+
+/// A pump type as the API shows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PumpType {
+    pub id: i64,
+    pub name: String,
+    /// The parameter set (`PumpParams`, SI units).
+    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
+    pub params: PumpParams,
+    /// Number of pistons (from the parameters).
+    pub pistons: u32,
+    /// Rated shaft speed, rev/min (from the parameters).
+    pub rated_speed_rpm: f64,
+    /// Default limits of its pumps.
+    pub limits: LimitsView,
+    pub active_estimator_id: Option<i64>,
+    pub created_at: String,
+}
+
+/// A page of pumps.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PumpPage {
+    pub pumps: Vec<PumpSummary>,
+    /// How many pass the filters.
+    pub total: usize,
+    pub page: usize,
+    pub per_page: usize,
+}
+
+/// A pump's data, as given when registering or changing it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct PumpBody {
+    pub serial: String,
+    pub pump_type_id: i64,
+    pub site: String,
+    /// Machine or place in the plant.
+    #[serde(default)]
+    pub location: String,
+    /// A date, 2024-05-01.
+    #[serde(default)]
+    pub installed_on: Option<String>,
+    /// The pump's own limits (default: its type's).
+    #[serde(default)]
+    pub limits: Option<LimitsView>,
+    #[serde(default)]
+    pub notes: String,
+}
+
+/// Changes to a pump: only the members given change (`limits: null` returns to the type's).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct PumpChange {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub serial: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pump_type_id: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub site: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub location: Option<String>,
+    #[serde(
+        default,
+        with = "double_option",
+        skip_serializing_if = "Option::is_none"
+    )]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<String>))]
+    pub installed_on: Option<Option<String>>,
+    #[serde(
+        default,
+        with = "double_option",
+        skip_serializing_if = "Option::is_none"
+    )]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<LimitsView>))]
+    pub limits: Option<Option<LimitsView>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub notes: Option<String>,
+}
+
+/// `null` (Some(None)) told apart from a missing member (None).
+mod double_option {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn deserialize<'de, T, D>(d: D) -> Result<Option<Option<T>>, D::Error>
+    where
+        T: Deserialize<'de>,
+        D: Deserializer<'de>,
+    {
+        Option::<T>::deserialize(d).map(Some)
+    }
+
+    pub fn serialize<T: Serialize, S: Serializer>(
+        v: &Option<Option<T>>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(inner) => inner.serialize(s),
+            None => s.serialize_none(),
+        }
+    }
+}
+
+/// A pump's full record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Pump {
+    #[serde(flatten)]
+    pub summary: PumpSummary,
+    pub notes: String,
+    pub created_at: String,
+    pub updated_at: String,
+}
+
+/// One point of a pump's estimate history.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct HistoryEstimate {
+    pub test_id: i64,
+    pub tested_at: String,
+    pub oil_temperature_c: Option<f64>,
+    pub assessment_id: i64,
+    pub estimator_id: i64,
+    /// Y_rslope, –, and its interval.
+    pub leakage_factor: f64,
+    pub leakage_lower: f64,
+    pub leakage_upper: f64,
+    pub r_slope_m3_s_pa: f64,
+    /// Case-drain flow at the pump's reference pressure, m³/s, and at the interval's ends.
+    pub case_drain_ref_m3_s: f64,
+    pub case_drain_ref_lower_m3_s: f64,
+    pub case_drain_ref_upper_m3_s: f64,
+}
+
+/// A measured (steady-state) leakage test in the history.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct HistoryLeakageTest {
+    pub leakage_test_id: i64,
+    pub tested_at: String,
+    pub oil_temperature_c: Option<f64>,
+    pub r_slope_m3_s_pa: f64,
+    pub y_int_m3_s: f64,
+    pub r_squared: f64,
+    /// The fitted line at the pump's reference pressure, m³/s.
+    pub case_drain_ref_m3_s: f64,
+}
+
+/// Body of `GET /api/pumps/{id}/history`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct History {
+    pub pump: PumpSummary,
+    /// Per test its newest estimate, oldest test first.
+    pub estimates: Vec<HistoryEstimate>,
+    pub leakage_tests: Vec<HistoryLeakageTest>,
+    /// The Theil–Sen line through the estimates' case-drain flows (flow = intercept + slope·t,
+    /// t in Unix seconds).
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub trend: Option<Trend>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_change_sends_only_what_changes_and_null_for_a_cleared_member() {
+        let change = PumpChange {
+            site: Some("Gdańsk".into()),
+            limits: Some(None),
+            ..PumpChange::default()
+        };
+        let json = serde_json::to_value(&change).unwrap();
+        assert_eq!(json, serde_json::json!({"site": "Gdańsk", "limits": null}));
+        let back: PumpChange = serde_json::from_value(json).unwrap();
+        assert_eq!(back, change);
+    }
+}
