@@ -6,16 +6,25 @@
 
 use crate::dataset::Progress;
 use crate::linear::{Pole, poles, state_matrix};
-use crate::model::{N_STATES, P_S, PumpModel, State, typical_scale};
+#[cfg(feature = "solver")]
+use crate::model::P_S;
+use crate::model::{N_STATES, PumpModel, State, typical_scale};
 use crate::operating_point::{OperatingPointError, k_load_for_load_pressure};
 use crate::params::PumpParams;
-use crate::reproduction::{ReproductionError, ResponseSummary, response};
-use crate::scenario::{SimulationError, StepTest, simulate};
+#[cfg(feature = "solver")]
+use crate::reproduction::response;
+use crate::reproduction::{ReproductionError, ResponseSummary};
+#[cfg(feature = "solver")]
+use crate::scenario::simulate;
+use crate::scenario::{SimulationError, StepTest};
 use crate::steady::{SteadyStateError, steady_state};
 use nalgebra::{SMatrix, SVector};
+#[cfg(feature = "solver")]
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+#[cfg(feature = "solver")]
+use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Bias-piston area A_bias, m² (MODEL.md: from C2 = 5.75e-7 m³); `B = A_bias − C2/L`.
 pub const A_BIAS_M2: f64 = 8.19e-5;
@@ -287,6 +296,7 @@ pub struct SensitivitySetup {
 /// 1e-2 on the nonlinearity does. 1e-4 sits in the middle of the plateau.
 pub const DEFAULT_RELATIVE_STEP: f64 = 1e-4;
 
+#[cfg(feature = "solver")]
 impl SensitivitySetup {
     /// The Table 2.1 operating point (R_slope 1e-12, y_int 4e-6, orifices for 17.4 L/min and
     /// P_s 3.5 → 16 MPa) with a solver 10⁴× tighter than the default.
@@ -339,6 +349,7 @@ pub struct SensitivityTable {
     pub rows: Vec<SensitivityRow>,
 }
 
+#[cfg(feature = "solver")]
 fn features_at(
     setup: &SensitivitySetup,
     params: &PumpParams,
@@ -360,6 +371,7 @@ fn features_at(
 }
 
 /// The sensitivity table for `parameters` × `features` (parallel over parameters).
+#[cfg(feature = "solver")]
 pub fn sensitivity_table(
     setup: &SensitivitySetup,
     parameters: &[Parameter],
@@ -415,6 +427,7 @@ pub fn sensitivity_table(
 }
 
 /// Sensitivity of one feature to one parameter for each relative step (Section 2.5.1).
+#[cfg(feature = "solver")]
 pub fn step_study(
     setup: &SensitivitySetup,
     parameter: Parameter,
@@ -471,6 +484,7 @@ pub fn linear_step_response(model: &PumpModel, x0: &State, dk: f64, times: &[f64
 }
 
 /// The Fig. 3.1 check: error of the linearised response for each relative load step.
+#[cfg(feature = "solver")]
 pub fn linearity_study(
     params: &PumpParams,
     k_load_m2: f64,

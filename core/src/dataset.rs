@@ -5,13 +5,19 @@
 //! sample draws its factors from its own generator, seeded from `(seed, index)`. Progress is
 //! reported through a callback and a shared flag cancels between samples.
 
-use crate::grid::{Alignment, Grid, Signal};
+#[cfg(feature = "solver")]
+use crate::grid::Alignment;
+use crate::grid::{Grid, Signal};
 use crate::params::{Factors, PumpParams};
-use crate::scenario::{StepTest, simulate, simulate_onset_aligned};
+use crate::scenario::StepTest;
+#[cfg(feature = "solver")]
+use crate::scenario::{simulate, simulate_onset_aligned};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+#[cfg(feature = "solver")]
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "solver")]
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// A closed interval of a factor, dimensionless.
@@ -220,6 +226,7 @@ impl DatasetConfig {
 
 /// Simulate one sample's signals on the grid (first point dropped), concatenated Ps, Pcp, φ,
 /// with the window placed by the grid's alignment rule.
+#[cfg(feature = "solver")]
 pub fn simulate_sample(config: &DatasetConfig, factors: &Factors) -> Result<Vec<f64>, String> {
     let params = config.params.with_factors(factors);
     let test = config.step_test();
@@ -238,6 +245,7 @@ pub fn simulate_sample(config: &DatasetConfig, factors: &Factors) -> Result<Vec<
 }
 
 /// Generate the dataset on the current rayon pool.
+#[cfg(feature = "solver")]
 pub fn generate(
     config: &DatasetConfig,
     progress: &(dyn Fn(Progress) + Sync),
@@ -413,6 +421,7 @@ impl Dataset {
 mod tests {
     use super::*;
 
+    #[cfg(feature = "solver")]
     #[test]
     fn validation_names_what_a_damaged_dataset_got_wrong() {
         let config = DatasetConfig {
@@ -464,6 +473,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "solver")]
     #[test]
     fn generation_is_the_same_on_one_thread_and_on_many_and_can_be_cancelled() {
         let config = DatasetConfig {
@@ -499,6 +509,7 @@ mod tests {
         ));
     }
 
+    #[cfg(feature = "solver")]
     #[test]
     fn a_failing_sample_is_reported_with_its_factors() {
         // A step limit no transient can meet: every sample fails, and each is reported.

@@ -3,9 +3,13 @@
 
 use crate::features::{StepFeatures, step_features};
 use crate::model::{P_CP, P_L, P_S, X_CP, X_LS};
-use crate::operating_point::{OperatingPointError, k_load_for_load_pressure, step_orifices};
+#[cfg(feature = "solver")]
+use crate::operating_point::step_orifices;
+use crate::operating_point::{OperatingPointError, k_load_for_load_pressure};
 use crate::params::{Factors, PumpParams};
-use crate::scenario::{SimulationError, StepTest, Transient, simulate};
+use crate::scenario::{SimulationError, Transient};
+#[cfg(feature = "solver")]
+use crate::scenario::{StepTest, simulate};
 use serde::{Deserialize, Serialize};
 
 /// A reproduction run failed.
@@ -21,6 +25,7 @@ pub enum ReproductionError {
 }
 
 /// Output points used for features: fine enough that rise times are not quantised by the grid.
+#[cfg(feature = "solver")]
 const FEATURE_POINTS: usize = 4001;
 
 /// Ps and φ features of a simulated step, with the exact steady states as the end values.
@@ -51,6 +56,7 @@ pub fn summarise(tr: &Transient) -> ResponseSummary {
 }
 
 /// Simulate the standard step test on a fine grid and summarise it.
+#[cfg(feature = "solver")]
 pub fn response(
     params: &PumpParams,
     test: &StepTest,
@@ -74,6 +80,7 @@ pub struct Table21 {
 }
 
 /// Table 2.1's conditions: R_slope 1e-12, y_int 4e-6, 17.4 L/min, P_s 3.5 → 16 MPa.
+#[cfg(feature = "solver")]
 pub fn table_2_1(base: &PumpParams) -> Result<Table21, ReproductionError> {
     let params = PumpParams {
         r_slope_m3_s_pa: 1e-12,
@@ -162,6 +169,7 @@ pub struct EffectRow {
 }
 
 /// Responses at the given factor settings (Section 4.1's leakage and bulk-modulus effects).
+#[cfg(feature = "solver")]
 pub fn effects(
     base: &PumpParams,
     factors: &[Factors],

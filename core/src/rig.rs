@@ -25,15 +25,22 @@
 //! Steps alternate up and down: the first rising step at about 0.8 s, one step every
 //! `half_period_s` (1 s) with ±0.1 s jitter; the valve switches instantly.
 
+#[cfg(feature = "solver")]
 use crate::model::{P_CP, P_S, PumpModel, State, X_CP};
 use crate::params::{Factors, PumpParams};
 use crate::scenario::StepTest;
+#[cfg(feature = "solver")]
 use crate::solve::StiffSolver;
+#[cfg(feature = "solver")]
 use crate::steady::steady_state;
+#[cfg(feature = "solver")]
 use rand::{Rng, SeedableRng};
+#[cfg(feature = "solver")]
 use rand_chacha::ChaCha8Rng;
+#[cfg(feature = "solver")]
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "solver")]
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
@@ -144,6 +151,7 @@ pub const PERTURBED: [&str; 17] = [
     "nu_m2_s",
 ];
 
+#[cfg(feature = "solver")]
 fn perturbed_field<'a>(p: &'a mut PumpParams, name: &str) -> &'a mut f64 {
     match name {
         "cd" => &mut p.cd,
@@ -441,6 +449,7 @@ pub enum RigError {
     Simulation(String),
 }
 
+#[cfg(feature = "solver")]
 impl RigConfig {
     fn validate(&self) -> Result<(), RigError> {
         let bad = |field, reason: String| Err(RigError::InvalidConfig { field, reason });
@@ -495,10 +504,12 @@ impl RigConfig {
     }
 }
 
+#[cfg(feature = "solver")]
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     Normal::new(0.0, 1.0).expect("unit normal").sample(rng)
 }
 
+#[cfg(feature = "solver")]
 fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
     if hi > lo {
         rng.random_range(lo..=hi)
@@ -508,6 +519,7 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 }
 
 /// Run the rig: draw the pump and the instruments, simulate the step sequence, record.
+#[cfg(feature = "solver")]
 pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
     config.validate()?;
     let spec = config.mismatch.spec();
@@ -690,6 +702,7 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
 }
 
 /// Clip to the transducer's range and round to the DAQ's levels.
+#[cfg(feature = "solver")]
 fn quantise(v: f64, tr: Transducer, bits: u32) -> f64 {
     let levels = f64::from((1u32 << bits) - 1);
     let lsb = (tr.max - tr.min) / levels;

@@ -5,10 +5,18 @@
 //! The discontinuity is handled exactly: the integrator starts at `t_step` from the steady state
 //! with the new orifice; grid samples at or before `t_step` are that steady state.
 
-use crate::model::{N_STATES, P_CP, P_L, P_S, PumpModel, State, V_CP, V_LS, X_CP, X_LS};
-use crate::params::{ParamsError, PumpParams};
-use crate::solve::{SolveError, SolverConfig, SolverStats, StiffSolver};
-use crate::steady::{SteadyState, SteadyStateError, steady_state};
+#[cfg(feature = "solver")]
+use crate::model::PumpModel;
+use crate::model::{N_STATES, P_CP, P_L, P_S, State, V_CP, V_LS, X_CP, X_LS};
+use crate::params::ParamsError;
+#[cfg(feature = "solver")]
+use crate::params::PumpParams;
+#[cfg(feature = "solver")]
+use crate::solve::StiffSolver;
+use crate::solve::{SolveError, SolverConfig, SolverStats};
+#[cfg(feature = "solver")]
+use crate::steady::steady_state;
+use crate::steady::{SteadyState, SteadyStateError};
 use serde::{Deserialize, Serialize};
 
 /// A load step test: orifice settings, timing and output grid.
@@ -235,11 +243,13 @@ pub enum SimulationError {
 }
 
 /// Simulate the step test with the solver named in `test.solver`.
+#[cfg(feature = "solver")]
 pub fn simulate(params: &PumpParams, test: &StepTest) -> Result<Transient, SimulationError> {
     simulate_with(params, test, &test.solver)
 }
 
 /// Simulate the step test with any [`StiffSolver`].
+#[cfg(feature = "solver")]
 pub fn simulate_with(
     params: &PumpParams,
     test: &StepTest,
@@ -269,9 +279,11 @@ pub fn simulate_with(
 }
 
 /// Spacing of the probe that locates the onset of a simulated step, s.
+#[cfg(feature = "solver")]
 const ONSET_PROBE_SPACING_S: f64 = 5e-5;
 /// Length of that probe after the step, s (the half-height crossing comes within ~15 ms over
 /// the whole factor box).
+#[cfg(feature = "solver")]
 const ONSET_PROBE_S: f64 = 0.04;
 
 /// Simulate the step test with its window placed by the onset rule of [`crate::steps`]: the
@@ -281,6 +293,7 @@ const ONSET_PROBE_S: f64 = 0.04;
 ///
 /// The first 40 ms after the step are integrated with output every 50 µs to find the onset (and to interpolate the window's samples there);
 /// the rest of the window is integrated on from the probe's end at the shifted times.
+#[cfg(feature = "solver")]
 pub fn simulate_onset_aligned(
     params: &PumpParams,
     test: &StepTest,
@@ -344,6 +357,7 @@ pub fn simulate_onset_aligned(
     ))
 }
 
+#[cfg(feature = "solver")]
 fn steady_states(
     params: &PumpParams,
     test: &StepTest,
@@ -363,6 +377,7 @@ fn steady_states(
     Ok((model_after, before, after))
 }
 
+#[cfg(feature = "solver")]
 impl Transient {
     fn from_states(
         params: &PumpParams,

@@ -5,11 +5,16 @@
 //! chosen by measurement (`pumpwatch bench simulate --method …`, see `BENCHMARKS.md`); all of them
 //! are available for cross-checks. The diffsol methods solve their Newton systems with the
 //! fixed-size solver of `solve/newton_matrix.rs` (17 % faster per transient than diffsol's own).
+//! Without the feature `solver` only the configuration and counter types and the trait remain.
 
-use crate::model::{N_STATES, PumpModel, State, typical_scale};
+#[cfg(feature = "solver")]
+use crate::model::{N_STATES, typical_scale};
+use crate::model::{PumpModel, State};
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "solver")]
 use std::cell::Cell;
 
+#[cfg(feature = "solver")]
 mod newton_matrix;
 
 /// Counters of one integration.
@@ -171,11 +176,13 @@ impl SolverConfig {
         Self { method, ..self }
     }
 
+    #[cfg(feature = "solver")]
     fn atol(&self) -> [f64; N_STATES] {
         std::array::from_fn(|i| self.atol_relative_to_scale * typical_scale(i))
     }
 }
 
+#[cfg(feature = "solver")]
 impl StiffSolver for SolverConfig {
     fn integrate(
         &self,
@@ -221,12 +228,14 @@ impl StiffSolver for SolverConfig {
     }
 }
 
+#[cfg(feature = "solver")]
 fn to_state(x: &[f64]) -> State {
     let mut s = [0.0; N_STATES];
     s.copy_from_slice(x);
     s
 }
 
+#[cfg(feature = "solver")]
 mod diffsol_glue {
     use super::*;
     use diffsol::{
@@ -360,6 +369,7 @@ mod diffsol_glue {
     }
 }
 
+#[cfg(feature = "solver")]
 mod radau {
     use super::*;
     use differential_equations::prelude::{IVP, ImplicitRungeKutta, Matrix, ODE};

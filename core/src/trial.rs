@@ -5,13 +5,23 @@
 //!
 //! Logs run in parallel (rayon); each is fully determined by its seed.
 
-use crate::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
-use crate::estimator::{CalibrationError, Estimator, LogCalibration};
+use crate::assessment::AnalysisConfig;
+#[cfg(feature = "solver")]
+use crate::assessment::{ServiceLimit, analyse, assess};
+#[cfg(feature = "solver")]
+use crate::estimator::Estimator;
+use crate::estimator::{CalibrationError, LogCalibration};
+#[cfg(feature = "solver")]
 use crate::log::{ReadOptions, read_log};
+#[cfg(feature = "solver")]
 use crate::params::PumpParams;
-use crate::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
+#[cfg(feature = "solver")]
+use crate::rig::{self, DaqDialect, PressureUnit};
+use crate::rig::{Mismatch, RigConfig};
+#[cfg(feature = "solver")]
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "solver")]
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Which logs to score.
@@ -101,6 +111,7 @@ impl TrialReport {
     }
 }
 
+#[cfg(feature = "solver")]
 const FORMATS: [(DaqDialect, PressureUnit); 3] = [
     (DaqDialect::Comma, PressureUnit::Psi),
     (DaqDialect::SemicolonDecimalComma, PressureUnit::Bar),
@@ -120,6 +131,7 @@ pub fn rig_config(config: &TrialConfig, i: usize) -> RigConfig {
 
 /// Score `estimator` on the trial's logs. `progress(done, total)` after each log; `cancel`
 /// stops between logs (the report then holds the logs done).
+#[cfg(feature = "solver")]
 pub fn run(
     estimator: &Estimator,
     params: &PumpParams,
@@ -163,6 +175,7 @@ pub fn run(
     report
 }
 
+#[cfg(feature = "solver")]
 fn one(estimator: &Estimator, params: &PumpParams, config: &TrialConfig, i: usize) -> TrialLog {
     let rc = rig_config(config, i);
     let mut out = TrialLog {
