@@ -25,6 +25,26 @@ pub struct PumpType {
     pub created_at: String,
 }
 
+/// Body of `POST /api/pump-types/{id}/activate`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct ActivateRequest {
+    pub estimator_id: i64,
+    /// Also queue a job that assesses every test of the type with it (old assessments are kept).
+    #[serde(default)]
+    pub reassess: bool,
+}
+
+/// The answer to an activation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Activated {
+    pub pump_type: PumpType,
+    /// The re-assessment job, when asked for.
+    pub reassess_job_id: Option<i64>,
+}
+
 /// A page of pumps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]

@@ -56,7 +56,8 @@ pub async fn inspect(
     _: Authorized<Upload>,
     multipart: Result<Multipart, MultipartRejection>,
 ) -> Result<Json<Inspection>, ApiError> {
-    let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
+    let form =
+        UploadForm::read_with(multipart, state.settings.max_upload_bytes, &["points"]).await?;
     let (params, grid) = match form.text("serial") {
         Some(serial) => {
             let pump = db::pumps::find_by_serial(&state.db, serial)

@@ -2,7 +2,7 @@
 
 use axum::{Json, extract::State, http::StatusCode};
 use pumpwatch_core::{fleet::HealthLimits, params::PumpParams};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::{
     auth::{Authorized, Engineering, View},
@@ -18,7 +18,10 @@ use crate::{
     state::AppState,
 };
 
-pub use pumpwatch_wire::{fleet::LimitsView, pumps::PumpType};
+pub use pumpwatch_wire::{
+    fleet::LimitsView,
+    pumps::{ActivateRequest, Activated, PumpType},
+};
 
 /// `limits` checked; the error names `{prefix}.{field}`.
 pub fn validated_limits(limits: LimitsView, prefix: &str) -> Result<HealthLimits, ApiError> {
@@ -178,22 +181,6 @@ pub async fn update(
         .await?
         .ok_or_else(|| ApiError::missing("pump type"))?;
     Ok(Json(view(row)?))
-}
-
-#[derive(Debug, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ActivateRequest {
-    pub estimator_id: i64,
-    /// Also queue a job that assesses every test of the type with it (old assessments are kept).
-    #[serde(default)]
-    pub reassess: bool,
-}
-
-#[derive(Debug, Serialize, utoipa::ToSchema)]
-pub struct Activated {
-    pub pump_type: PumpType,
-    /// The re-assessment job, when asked for.
-    pub reassess_job_id: Option<i64>,
 }
 
 /// Make an estimator the one new tests of this type are assessed with.

@@ -58,6 +58,16 @@ impl UploadForm {
         multipart: Result<Multipart, MultipartRejection>,
         limit: usize,
     ) -> Result<Self, ApiError> {
+        Self::read_with(multipart, limit, &[]).await
+    }
+
+    /// [`Self::read`], also accepting the text fields `extra` (a route's own, e.g. the
+    /// inspection's `points`).
+    pub async fn read_with(
+        multipart: Result<Multipart, MultipartRejection>,
+        limit: usize,
+        extra: &[&str],
+    ) -> Result<Self, ApiError> {
         let mut multipart = extract::multipart(multipart)?;
         let mut file = None;
         let mut fields = HashMap::new();
@@ -67,10 +77,11 @@ impl UploadForm {
             .map_err(|e| multipart_error(e, limit))?
         {
             let name = field.name().unwrap_or_default().to_owned();
-            if !KNOWN.contains(&name.as_str()) {
+            if !KNOWN.contains(&name.as_str()) && !extra.contains(&name.as_str()) {
+                let expected: Vec<&str> = KNOWN.iter().chain(extra).copied().collect();
                 return Err(ApiError::validation(
                     name.clone(),
-                    format!("unknown form field; expected {}", KNOWN.join(", ")),
+                    format!("unknown form field; expected {}", expected.join(", ")),
                 ));
             }
             if name == "file" {

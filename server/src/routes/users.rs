@@ -1,7 +1,6 @@
 //! `/api/users`: accounts, for admins.
 
 use axum::{Json, extract::State, http::StatusCode};
-use serde::Deserialize;
 
 use crate::{
     auth::{Admin, Authorized, password},
@@ -15,26 +14,7 @@ use crate::{
     state::AppState,
 };
 
-#[derive(Debug, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct NewUser {
-    pub username: String,
-    pub role: Role,
-    /// At least 10 characters.
-    pub password: String,
-}
-
-#[derive(Debug, Deserialize, utoipa::ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct UserChange {
-    #[serde(default)]
-    pub role: Option<Role>,
-    #[serde(default)]
-    pub password: Option<String>,
-    /// Disable (true) or enable (false): a disabled account's sessions end and its tokens stop.
-    #[serde(default)]
-    pub disabled: Option<bool>,
-}
+pub use pumpwatch_wire::auth::{NewUser, UserChange};
 
 fn check_username(name: &str) -> Result<(), ApiError> {
     let ok = (1..=64).contains(&name.chars().count())

@@ -87,6 +87,31 @@ async fn a_broken_log_is_rejected_with_its_location_and_nothing_is_stored() {
     );
     assert_eq!(stored(&app).await, before);
 
+    // Inspecting the intact log: the preview has at most `points` buckets per channel (the
+    // dashboard asks for fewer than the default), and nothing is stored.
+    let form = reqwest::multipart::Form::new()
+        .part(
+            "file",
+            reqwest::multipart::Part::bytes(good.clone()).file_name("good.csv"),
+        )
+        .text("points", "120");
+    let response = technician
+        .client
+        .post(app.url("/api/logs/inspect"))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status().as_u16(), 200);
+    let inspection: Value = response.json().await.unwrap();
+    let preview = inspection["preview"].as_array().unwrap();
+    assert!(!preview.is_empty(), "{inspection}");
+    for channel in preview {
+        let buckets = channel["buckets"]["t_s"].as_array().unwrap().len();
+        assert!((2..=120).contains(&buckets), "{buckets} buckets");
+    }
+    assert_eq!(stored(&app).await, before);
+
     // The intact log goes in.
     let response = app
         .upload(&technician.client, "BROKEN-1", "good.csv", good, &[])
