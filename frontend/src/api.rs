@@ -1,132 +1,301 @@
-//! The server's JSON API as the frontend sees it: request and response types, and (on wasm32) a
-//! typed client. Only the members the page uses are declared; the server may send more.
+//! The server's JSON API as the browser calls it: the paths (plain, tested natively) and, on
+//! wasm32, a typed client over the bodies of [`pumpwatch_wire`] — the same types the server
+//! serialises, so a renamed member fails to compile here too.
 
-use serde::{Deserialize, Serialize};
+pub use pumpwatch_wire::{Problem, auth::*, estimators::*, fleet::*, jobs::*, pumps::*, tests::*};
 
-/// Multiplicative factors on the model's default parameters (1 = nominal).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Factors {
-    /// Leakage conductance factor `Y_rslope` (scales `R_slope`).
-    pub r_slope: f64,
-    /// Bulk modulus factor of the pump volume.
-    pub beta_ps: f64,
-    /// Bulk modulus factor of the load volume.
-    pub beta_l: f64,
-    /// Bulk modulus factor of the control-piston volume.
-    pub beta_cp: f64,
+/// `/api/tests/{id}/channels` for a span (`None`: the whole log), `points` buckets per channel.
+pub fn channels_path(
+    test_id: i64,
+    span_s: Option<(f64, f64)>,
+    points: usize,
+    filtered: bool,
+) -> String {
+    let mut path = format!("/api/tests/{test_id}/channels?points={points}");
+    if let Some((from, to)) = span_s {
+        path += &format!("&from_s={from}&to_s={to}");
+    }
+    if filtered {
+        path += "&filtered=true";
+    }
+    path
 }
 
-impl Default for Factors {
-    fn default() -> Self {
-        Self {
-            r_slope: 1.0,
-            beta_ps: 1.0,
-            beta_l: 1.0,
-            beta_cp: 1.0,
-        }
+/// `/api/tests/{id}/simulated`, for one step or the first usable one.
+pub fn simulated_path(test_id: i64, step: Option<usize>) -> String {
+    match step {
+        Some(n) => format!("/api/tests/{test_id}/simulated?step={n}"),
+        None => format!("/api/tests/{test_id}/simulated"),
     }
 }
 
-/// Body of `POST /api/simulate`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SimulateRequest {
-    pub factors: Factors,
-    /// Output grid size.
-    pub points: usize,
-    /// End of the window (s).
-    pub t_end_s: f64,
+/// `/api/tests?pump_id=…`: a pump's tests.
+pub fn tests_of_pump_path(pump_id: i64) -> String {
+    format!("/api/tests?pump_id={pump_id}")
 }
 
-impl SimulateRequest {
-    /// The grid and window the page asks for: the server's defaults.
-    pub fn new(factors: Factors) -> Self {
-        Self {
-            factors,
-            points: 300,
-            t_end_s: 0.4,
+/// Where sign-in sends the user afterwards: a path of this app, never another site.
+pub fn safe_next(next: Option<&str>) -> String {
+    match next {
+        Some(n) if n.starts_with('/') && !n.starts_with("//") && !n.starts_with("/login") => {
+            n.to_owned()
         }
+        _ => "/".to_owned(),
     }
 }
 
-/// One simulated step test, in SI units, sampled on a uniform grid.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct Transient {
-    /// Id of the recorded run.
-    pub id: i64,
-    /// Time (s).
-    pub t_s: Vec<f64>,
-    /// Pump outlet pressure Ps (Pa).
-    pub ps_pa: Vec<f64>,
-    /// Control-piston pressure Pcp (Pa).
-    pub pcp_pa: Vec<f64>,
-    /// Swashplate angle φ (rad).
-    pub phi_rad: Vec<f64>,
-}
-
-/// An RFC 9457 problem answered by the server, or a failure to reach it.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct Problem {
-    pub title: String,
-    #[serde(default)]
-    pub status: u16,
-    #[serde(default)]
-    pub detail: Option<String>,
-    #[serde(default)]
-    pub field: Option<String>,
-}
-
-impl Problem {
-    /// A problem that never reached the server or whose answer could not be read.
-    pub fn transport(detail: impl Into<String>) -> Self {
-        Self {
-            title: "Could not reach the server".into(),
-            status: 0,
-            detail: Some(detail.into()),
-            field: None,
-        }
-    }
-}
-
-impl std::fmt::Display for Problem {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.title)?;
-        if let Some(field) = &self.field {
-            write!(f, " ({field})")?;
-        }
-        if let Some(detail) = &self.detail {
-            write!(f, ": {detail}")?;
-        }
-        Ok(())
-    }
-}
-
-/// `POST /api/simulate`.
 #[cfg(target_arch = "wasm32")]
-pub async fn simulate(request: &SimulateRequest) -> Result<Transient, Problem> {
-    use gloo_net::http::Request;
+pub use client::*;
 
-    let response = Request::post("/api/simulate")
-        .json(request)
-        .map_err(|e| Problem::transport(e.to_string()))?
-        .send()
-        .await
-        .map_err(|e| Problem::transport(e.to_string()))?;
-    if response.ok() {
-        response
-            .json::<Transient>()
-            .await
-            .map_err(|e| Problem::transport(e.to_string()))
-    } else {
+#[cfg(target_arch = "wasm32")]
+mod client {
+    use gloo_net::http::{Request, RequestBuilder, Response};
+    use serde::{Serialize, de::DeserializeOwned};
+    use wasm_bindgen::{JsCast, closure::Closure};
+
+    use super::*;
+
+    fn transport(e: impl std::fmt::Display) -> Problem {
+        Problem::transport(e.to_string())
+    }
+
+    /// A lost session sends the user to sign in, and back here afterwards.
+    fn to_sign_in() {
+        let Some(window) = web_sys::window() else {
+            return;
+        };
+        let location = window.location();
+        let here = format!(
+            "{}{}",
+            location.pathname().unwrap_or_default(),
+            location.search().unwrap_or_default()
+        );
+        if !here.starts_with("/login") {
+            let next = js_sys_encode(&here);
+            let _ = location.assign(&format!("/login?next={next}"));
+        }
+    }
+
+    /// Percent-encode a path for a query value.
+    fn js_sys_encode(text: &str) -> String {
+        let mut out = String::new();
+        for b in text.bytes() {
+            match b {
+                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' | b'/' => {
+                    out.push(b as char)
+                }
+                _ => out += &format!("%{b:02X}"),
+            }
+        }
+        out
+    }
+
+    async fn problem_of(response: Response) -> Problem {
         let status = response.status();
-        Err(response
+        let mut p = response
             .json::<Problem>()
             .await
             .unwrap_or_else(|_| Problem {
                 title: format!("HTTP {status}"),
-                status,
-                detail: None,
-                field: None,
-            }))
+                ..Problem::default()
+            });
+        p.status = status;
+        p
+    }
+
+    async fn answer<T: DeserializeOwned>(response: Response, url: &str) -> Result<T, Problem> {
+        if response.ok() {
+            response.json::<T>().await.map_err(transport)
+        } else {
+            if response.status() == 401 && !url.ends_with("/auth/login") {
+                to_sign_in();
+            }
+            Err(problem_of(response).await)
+        }
+    }
+
+    async fn send<T: DeserializeOwned>(request: RequestBuilder, url: &str) -> Result<T, Problem> {
+        let response = request.send().await.map_err(transport)?;
+        answer(response, url).await
+    }
+
+    async fn send_json<B: Serialize, T: DeserializeOwned>(
+        request: RequestBuilder,
+        url: &str,
+        body: &B,
+    ) -> Result<T, Problem> {
+        let response = request
+            .json(body)
+            .map_err(transport)?
+            .send()
+            .await
+            .map_err(transport)?;
+        answer(response, url).await
+    }
+
+    /// GET `url` (owned, so a resource's future may build it in place).
+    pub async fn get<T: DeserializeOwned>(url: impl Into<String>) -> Result<T, Problem> {
+        let url = url.into();
+        send(Request::get(&url), &url).await
+    }
+
+    pub async fn post<B: Serialize, T: DeserializeOwned>(
+        url: &str,
+        body: &B,
+    ) -> Result<T, Problem> {
+        send_json(Request::post(url), url, body).await
+    }
+
+    pub async fn patch<B: Serialize, T: DeserializeOwned>(
+        url: &str,
+        body: &B,
+    ) -> Result<T, Problem> {
+        send_json(Request::patch(url), url, body).await
+    }
+
+    /// A POST with a multipart form (no progress: for small bodies and the preview).
+    pub async fn post_form<T: DeserializeOwned>(
+        url: &str,
+        form: web_sys::FormData,
+    ) -> Result<T, Problem> {
+        let request = Request::post(url).body(form).map_err(transport)?;
+        let response = request.send().await.map_err(transport)?;
+        answer(response, url).await
+    }
+
+    pub async fn me() -> Result<SessionInfo, Problem> {
+        get("/api/auth/me").await
+    }
+
+    pub async fn login(username: String, password: String) -> Result<SessionInfo, Problem> {
+        post("/api/auth/login", &LoginRequest { username, password }).await
+    }
+
+    pub async fn logout() -> Result<(), Problem> {
+        let response = Request::post("/api/auth/logout")
+            .send()
+            .await
+            .map_err(transport)?;
+        if response.ok() || response.status() == 401 {
+            Ok(())
+        } else {
+            Err(problem_of(response).await)
+        }
+    }
+
+    /// Start a job.
+    pub async fn start_job(request: &JobRequest) -> Result<Job, Problem> {
+        post("/api/jobs", request).await
+    }
+
+    /// POST a multipart form with upload progress (0–1) reported to `on_progress`; resolves
+    /// with the parsed answer (201 or 200) or the problem.
+    pub async fn upload_with_progress<T: DeserializeOwned + 'static>(
+        url: &str,
+        form: web_sys::FormData,
+        on_progress: impl Fn(f64) + 'static,
+    ) -> Result<T, Problem> {
+        let xhr = web_sys::XmlHttpRequest::new().map_err(|e| transport(format!("{e:?}")))?;
+        xhr.open("POST", url)
+            .map_err(|e| transport(format!("{e:?}")))?;
+        let progress =
+            Closure::<dyn Fn(web_sys::ProgressEvent)>::new(move |e: web_sys::ProgressEvent| {
+                if e.length_computable() && e.total() > 0.0 {
+                    on_progress(e.loaded() / e.total());
+                }
+            });
+        if let Ok(upload) = xhr.upload() {
+            upload.set_onprogress(Some(progress.as_ref().unchecked_ref()));
+        }
+        let (tx, rx) = futures_channel::oneshot::channel::<()>();
+        let tx = std::cell::RefCell::new(Some(tx));
+        let done = Closure::<dyn Fn()>::new(move || {
+            if let Some(tx) = tx.borrow_mut().take() {
+                let _ = tx.send(());
+            }
+        });
+        xhr.set_onloadend(Some(done.as_ref().unchecked_ref()));
+        xhr.send_with_opt_form_data(Some(&form))
+            .map_err(|e| transport(format!("{e:?}")))?;
+        let _ = rx.await;
+        drop((progress, done));
+        let status = xhr.status().unwrap_or(0);
+        let text = xhr.response_text().ok().flatten().unwrap_or_default();
+        if status == 0 {
+            return Err(Problem::transport("the upload did not reach the server"));
+        }
+        if (200..300).contains(&status) {
+            serde_json::from_str(&text).map_err(transport)
+        } else {
+            if status == 401 {
+                to_sign_in();
+            }
+            let mut p: Problem = serde_json::from_str(&text).unwrap_or_else(|_| Problem {
+                title: format!("HTTP {status}"),
+                ..Problem::default()
+            });
+            p.status = status;
+            Err(p)
+        }
+    }
+
+    /// Follow a job's events: `on_progress` for each `progress`, `on_end` once with the finished
+    /// job. Dropping the returned handle closes the stream.
+    pub fn follow_job(
+        id: i64,
+        on_progress: impl Fn(JobProgress) + 'static,
+        on_end: impl Fn(Job) + 'static,
+    ) -> Option<JobStream> {
+        let source = web_sys::EventSource::new(&format!("/api/jobs/{id}/events")).ok()?;
+        let progress =
+            Closure::<dyn Fn(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
+                if let Some(text) = e.data().as_string()
+                    && let Ok(p) = serde_json::from_str::<JobProgress>(&text)
+                {
+                    on_progress(p);
+                }
+            });
+        let closer = source.clone();
+        let end = Closure::<dyn Fn(web_sys::MessageEvent)>::new(move |e: web_sys::MessageEvent| {
+            // The stream ends after `end`; without close() the browser would reconnect.
+            closer.close();
+            if let Some(text) = e.data().as_string()
+                && let Ok(job) = serde_json::from_str::<Job>(&text)
+            {
+                on_end(job);
+            }
+        });
+        source
+            .add_event_listener_with_callback("progress", progress.as_ref().unchecked_ref())
+            .ok()?;
+        source
+            .add_event_listener_with_callback("end", end.as_ref().unchecked_ref())
+            .ok()?;
+        Some(JobStream {
+            source,
+            _closures: (progress, end),
+        })
+    }
+
+    /// An open job event stream.
+    pub struct JobStream {
+        source: web_sys::EventSource,
+        _closures: (
+            Closure<dyn Fn(web_sys::MessageEvent)>,
+            Closure<dyn Fn(web_sys::MessageEvent)>,
+        ),
+    }
+
+    impl std::fmt::Debug for JobStream {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("JobStream")
+        }
+    }
+
+    impl Drop for JobStream {
+        fn drop(&mut self) {
+            self.source.close();
+        }
     }
 }
 
@@ -135,43 +304,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn request_serialises_as_the_server_expects() {
-        let body = serde_json::to_value(SimulateRequest::new(Factors {
-            r_slope: 1.5,
-            ..Factors::default()
-        }))
-        .unwrap();
+    fn channel_paths_carry_the_span_points_and_filter() {
         assert_eq!(
-            body,
-            serde_json::json!({
-                "factors": { "r_slope": 1.5, "beta_ps": 1.0, "beta_l": 1.0, "beta_cp": 1.0 },
-                "points": 300,
-                "t_end_s": 0.4
-            })
+            channels_path(7, None, 1200, false),
+            "/api/tests/7/channels?points=1200"
         );
+        assert_eq!(
+            channels_path(7, Some((1.5, 2.25)), 800, true),
+            "/api/tests/7/channels?points=800&from_s=1.5&to_s=2.25&filtered=true"
+        );
+        assert_eq!(simulated_path(3, Some(2)), "/api/tests/3/simulated?step=2");
+        assert_eq!(simulated_path(3, None), "/api/tests/3/simulated");
     }
 
     #[test]
-    fn transient_ignores_members_the_page_does_not_use() {
-        let t: Transient = serde_json::from_str(
-            r#"{"id":3,"t_s":[0.0,0.1],"ps_pa":[1.0,2.0],"pcp_pa":[3.0,4.0],"phi_rad":[0.1,0.2],
-                "x_ls_m":[0.0,0.0],"stats":{"steps":10}}"#,
-        )
-        .unwrap();
-        assert_eq!(t.id, 3);
-        assert_eq!(t.ps_pa, vec![1.0, 2.0]);
-    }
-
-    #[test]
-    fn problems_read_and_print_with_their_field() {
-        let p: Problem = serde_json::from_str(
-            r#"{"type":"about:blank","title":"Invalid request","status":422,
-                "detail":"must be a number from 0.1 to 10, got -1","field":"factors.r_slope"}"#,
-        )
-        .unwrap();
-        assert_eq!(
-            p.to_string(),
-            "Invalid request (factors.r_slope): must be a number from 0.1 to 10, got -1"
-        );
+    fn sign_in_returns_only_to_paths_of_this_app() {
+        assert_eq!(safe_next(Some("/pumps/3")), "/pumps/3");
+        assert_eq!(safe_next(Some("//evil.example")), "/");
+        assert_eq!(safe_next(Some("https://evil.example")), "/");
+        assert_eq!(safe_next(Some("/login?next=/x")), "/");
+        assert_eq!(safe_next(None), "/");
     }
 }

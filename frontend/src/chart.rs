@@ -1,58 +1,7 @@
-//! Chart maths: display units, axis ranges and the numbers printed beside each chart.
+//! Chart maths: axis ranges, ticks, dates on a time axis, the point under the pointer and the
+//! numbers printed beside each chart (display units are [`crate::units`]).
 //!
 //! Plain functions over slices, independent of the plotting library.
-
-/// A quantity as shown on screen: its SI series converted to the display unit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Quantity {
-    /// Time, shown in milliseconds.
-    Time,
-    /// A pressure, shown in megapascals.
-    Pressure,
-    /// An angle, shown in degrees.
-    Angle,
-}
-
-impl Quantity {
-    /// The display unit's symbol.
-    pub fn unit(self) -> &'static str {
-        match self {
-            Self::Time => "ms",
-            Self::Pressure => "MPa",
-            Self::Angle => "°",
-        }
-    }
-
-    /// Convert one SI value (s, Pa, rad) to the display unit.
-    pub fn display(self, si: f64) -> f64 {
-        match self {
-            Self::Time => si * 1e3,
-            Self::Pressure => si * 1e-6,
-            Self::Angle => si.to_degrees(),
-        }
-    }
-
-    /// Convert a series of SI values to the display unit.
-    pub fn display_all(self, si: &[f64]) -> Vec<f64> {
-        si.iter().map(|&v| self.display(v)).collect()
-    }
-
-    /// Decimals that suit a value of this quantity in its display unit.
-    pub fn decimals(self) -> usize {
-        match self {
-            Self::Time => 1,
-            Self::Pressure => 2,
-            Self::Angle => 2,
-        }
-    }
-
-    /// `"12.34 MPa"`: a display-unit value with its unit.
-    pub fn format(self, display_value: f64) -> String {
-        let unit = self.unit();
-        let separator = if unit == "°" { "" } else { " " };
-        format!("{display_value:.*}{separator}{unit}", self.decimals())
-    }
-}
 
 /// The closed range `[lo, hi]` of the finite values, or `None` when there are none.
 pub fn extent(values: &[f64]) -> Option<(f64, f64)> {
@@ -146,24 +95,64 @@ pub fn points(x: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Unix seconds of an RFC 3339 time (`2026-03-01T10:00:00Z`) or a date (`2026-03-01`, midnight UTC).
+pub fn unix_s(text: &str) -> Option<f64> {
+    if let Ok(t) = chrono::DateTime::parse_from_rfc3339(text) {
+        return Some(t.timestamp() as f64 + f64::from(t.timestamp_subsec_millis()) / 1e3);
+    }
+    let date = chrono::NaiveDate::parse_from_str(text, "%Y-%m-%d").ok()?;
+    Some(date.and_hms_opt(0, 0, 0)?.and_utc().timestamp() as f64)
+}
+
+/// `2026-03-01` for Unix seconds (UTC), or `""` outside the calendar.
+pub fn date(unix_s: f64) -> String {
+    if !unix_s.is_finite() {
+        return String::new();
+    }
+    chrono::DateTime::from_timestamp(unix_s.floor() as i64, 0)
+        .map(|t| t.format("%Y-%m-%d").to_string())
+        .unwrap_or_default()
+}
+
+/// The date of an RFC 3339 time as written by the API, or the text itself if it does not parse.
+pub fn date_of(text: &str) -> String {
+    unix_s(text).map_or_else(|| text.to_owned(), date)
+}
+
+/// Index of the point whose x is nearest `x` (points sorted by x), or `None` for no points.
+pub fn nearest(xs: &[f64], x: f64) -> Option<usize> {
+    if xs.is_empty() || !x.is_finite() {
+        return None;
+    }
+    let i = xs.partition_point(|&v| v < x);
+    match (i.checked_sub(1), xs.get(i)) {
+        (Some(lo), Some(&hi)) => Some(if (x - xs[lo]).abs() <= (hi - x).abs() {
+            lo
+        } else {
+            i
+        }),
+        (Some(lo), None) => Some(lo),
+        (None, _) => Some(0),
+    }
+}
+
+/// A range for a log-scaled axis: the positive values' extent widened to whole decades
+/// (`(1e-3, 1e1)`); `(1e-3, 1)` when there is no positive value.
+pub fn decade_range(values: &[f64]) -> (f64, f64) {
+    let positive: Vec<f64> = values.iter().copied().filter(|v| *v > 0.0).collect();
+    match extent(&positive) {
+        None => (1e-3, 1.0),
+        Some((lo, hi)) => {
+            let lo = 10f64.powf(lo.log10().floor());
+            let hi = 10f64.powf(hi.log10().ceil());
+            if hi > lo { (lo, hi) } else { (lo, lo * 10.0) }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn units_convert_from_si() {
-        assert_eq!(Quantity::Time.display(0.05), 50.0);
-        assert_eq!(Quantity::Pressure.display(16.5e6), 16.5);
-        assert!((Quantity::Angle.display(std::f64::consts::PI / 2.0) - 90.0).abs() < 1e-12);
-        assert_eq!(Quantity::Pressure.display_all(&[1e6, 2e6]), vec![1.0, 2.0]);
-    }
-
-    #[test]
-    fn values_print_with_their_unit() {
-        assert_eq!(Quantity::Pressure.format(16.456), "16.46 MPa");
-        assert_eq!(Quantity::Time.format(50.0), "50.0 ms");
-        assert_eq!(Quantity::Angle.format(12.345), "12.35°");
-    }
 
     #[test]
     fn extent_skips_non_finite_values() {
@@ -242,5 +231,36 @@ mod tests {
             points(&[0.0, 1.0, 2.0, 3.0], &[5.0, f64::NAN, 7.0]),
             vec![(0.0, 5.0), (2.0, 7.0)]
         );
+    }
+
+    #[test]
+    fn times_read_as_unix_seconds_and_print_as_dates() {
+        assert_eq!(unix_s("1970-01-02T00:00:00Z"), Some(86_400.0));
+        assert_eq!(unix_s("1970-01-01T01:00:00+01:00"), Some(0.0));
+        assert_eq!(unix_s("2026-03-01"), unix_s("2026-03-01T00:00:00Z"));
+        assert_eq!(unix_s("yesterday"), None);
+        assert_eq!(date(unix_s("2026-12-15T09:30:00Z").unwrap()), "2026-12-15");
+        assert_eq!(date_of("2026-12-15T23:59:59.5Z"), "2026-12-15");
+        assert_eq!(date_of("soon"), "soon");
+        assert_eq!(date(f64::NAN), "");
+    }
+
+    #[test]
+    fn nearest_finds_the_closest_point() {
+        let xs = [0.0, 1.0, 2.0, 4.0];
+        assert_eq!(nearest(&xs, -3.0), Some(0));
+        assert_eq!(nearest(&xs, 1.4), Some(1));
+        assert_eq!(nearest(&xs, 1.6), Some(2));
+        assert_eq!(nearest(&xs, 3.1), Some(3));
+        assert_eq!(nearest(&xs, 9.0), Some(3));
+        assert_eq!(nearest(&[], 1.0), None);
+        assert_eq!(nearest(&xs, f64::NAN), None);
+    }
+
+    #[test]
+    fn decade_ranges_cover_the_positive_values() {
+        assert_eq!(decade_range(&[0.002, 0.5, 0.0, -1.0]), (1e-3, 1.0));
+        assert_eq!(decade_range(&[10.0]), (10.0, 100.0));
+        assert_eq!(decade_range(&[]), (1e-3, 1.0));
     }
 }

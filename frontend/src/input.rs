@@ -1,4 +1,4 @@
-//! Reading numbers typed into the page's form.
+//! Reading numbers typed into the pages' forms.
 
 /// Parse a positive, finite factor such as `"1.25"` (surrounding spaces allowed; a decimal comma
 /// is accepted for locales that type one).
@@ -17,9 +17,37 @@ pub fn parse_factor(text: &str) -> Result<f64, String> {
     Ok(value)
 }
 
+/// Parse a whole number from `min` to `max` (`"500"`, `" 40 "`).
+pub fn parse_count(text: &str, min: usize, max: usize) -> Result<usize, String> {
+    let text = text.trim();
+    let value: usize = text
+        .parse()
+        .map_err(|_| format!("“{text}” is not a whole number"))?;
+    if !(min..=max).contains(&value) {
+        return Err(format!("must be from {min} to {max}, got {value}"));
+    }
+    Ok(value)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::parse_factor;
+    use super::{parse_count, parse_factor};
+
+    #[test]
+    fn counts_are_whole_numbers_in_their_range() {
+        assert_eq!(parse_count(" 40 ", 2, 50), Ok(40));
+        assert!(
+            parse_count("1", 2, 50)
+                .unwrap_err()
+                .contains("from 2 to 50")
+        );
+        assert!(
+            parse_count("4.5", 2, 50)
+                .unwrap_err()
+                .contains("whole number")
+        );
+        assert!(parse_count("", 2, 50).is_err());
+    }
 
     #[test]
     fn accepts_positive_numbers() {

@@ -1,11 +1,15 @@
-//! PumpWatch in the browser: a client-side Leptos app talking to the `pumpwatch` server's JSON API.
+//! PumpWatch in the browser: a client-side Leptos app on the `pumpwatch` server's JSON API.
 //!
-//! `api` (wire types and the typed client), `chart` (axis ranges, unit conversion, summaries) and
-//! `input` (form parsing) are plain Rust, unit-tested natively; the rest is UI and exists only on `wasm32`.
+//! `api` (the paths and, on wasm32, the typed client over the shared [`pumpwatch_wire`] bodies),
+//! `units` (the user's display units), `chart` (axis ranges, ticks, dates) and `input` (form
+//! parsing) are plain Rust, unit-tested natively; the pages and components exist only on
+//! `wasm32`. No business maths here: estimates, trends and statuses come from the server, which
+//! computes them with the core.
 
 pub mod api;
 pub mod chart;
 pub mod input;
+pub mod units;
 
 #[cfg(target_arch = "wasm32")]
 mod app;
@@ -13,6 +17,8 @@ mod app;
 mod components;
 #[cfg(target_arch = "wasm32")]
 mod pages;
+#[cfg(target_arch = "wasm32")]
+mod session;
 
 /// The entry point: wasm-bindgen calls it when `pkg/frontend.js` initialises the module.
 #[cfg(target_arch = "wasm32")]

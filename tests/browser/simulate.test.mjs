@@ -1,85 +1,40 @@
-// The page in headless Chromium against the real server: load, click Simulate, see three charts.
+// The simulate page in headless Chromium against the real server: load, click Simulate, see three
+// charts.
 //
-// Run by `cargo xtask test`, which sets:
-//   PUMPWATCH_BIN     the `pumpwatch` binary
-//   PUMPWATCH_STATIC  the static folder with the built bundle (static/pkg/)
-//   CHROMIUM          the browser executable
-//   PUMPWATCH_SCREENSHOT  (optional) where to save a PNG of the page with its charts
-// The tests share one server, started on a random port with a fresh SQLite file; each page's
-// browser context signs in first (the API answers only signed-in users).
+// Run by `cargo xtask test`, which sets PUMPWATCH_BIN, PUMPWATCH_STATIC, CHROMIUM and
+// PUMPWATCH_BROWSER_OUT (see lib.mjs; a screenshot of each test's page goes to
+// OUT/simulate.<test>.png). The tests share one server, started on a random port with a fresh
+// SQLite file; each page's browser context signs in first (the API answers only signed-in users).
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { spawn } from "node:child_process";
 import { mkdtempSync, rmSync, existsSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { chromium } from "playwright-core";
+import { WASM, launchBrowser, outDir, screenshot, signIn, startServer } from "./lib.mjs";
 
-const BIN = process.env.PUMPWATCH_BIN ?? "target/debug/pumpwatch";
-const STATIC = process.env.PUMPWATCH_STATIC ?? "static";
-const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 const ADMIN_PASSWORD = "browser test admin password";
-
-// Keep Chromium off the (closed) network: no background fetches, updates, sync or QUIC.
-const CHROMIUM_ARGS = [
-  "--disable-gpu",
-  "--disable-quic",
-  "--no-first-run",
-  "--disable-background-networking",
-  "--disable-component-update",
-  "--disable-sync",
-];
-
-/** Start `pumpwatch serve` on port 0 and resolve with its address once it logs it. */
-function startServer(dir) {
-  const child = spawn(
-    BIN,
-    ["serve", "--addr", "127.0.0.1:0", "--database", `sqlite:${join(dir, "pumpwatch.db")}`, "--static-dir", STATIC],
-    {
-      stdio: ["ignore", "inherit", "pipe"],
-      env: { ...process.env, RUST_LOG: "info,tower_http=warn,diffsol=warn", PUMPWATCH_ADMIN_PASSWORD: ADMIN_PASSWORD },
-    },
-  );
-  let log = "";
-  const address = new Promise((resolve, reject) => {
-    const timer = setTimeout(() => reject(new Error(`server did not start within 30 s:\n${log}`)), 30_000);
-    child.stderr.on("data", (chunk) => {
-      log += chunk;
-      const match = /listening on (http:\/\/[\d.]+:\d+)/.exec(log);
-      if (match) {
-        clearTimeout(timer);
-        resolve(match[1]);
-      }
-    });
-    child.on("exit", (code) => reject(new Error(`server exited with ${code} before listening:\n${log}`)));
-  });
-  return { child, address, log: () => log };
-}
 
 let dir, server, browser, base;
 
 before(async () => {
-  assert.ok(existsSync(join(STATIC, "pkg", "frontend_bg.wasm")), "no bundle: run `cargo xtask frontend`");
+  assert.ok(existsSync(WASM), "no bundle: run `cargo xtask frontend`");
   dir = mkdtempSync(join(tmpdir(), "pumpwatch-browser-"));
-  server = startServer(dir);
-  base = await server.address;
-  browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, chromiumSandbox: false, args: CHROMIUM_ARGS });
+  server = await startServer({ dir, adminPassword: ADMIN_PASSWORD, logFile: join(outDir(), "simulate.server.log") });
+  base = server.base;
+  browser = await launchBrowser();
 });
 
 /** A page in a fresh context signed in as the admin (the session cookie is the context's). */
 async function signedInPage() {
   const context = await browser.newContext();
-  const login = await context.request.post(`${base}/api/auth/login`, {
-    data: { username: "admin", password: ADMIN_PASSWORD },
-  });
-  assert.equal(login.status(), 200, await login.text());
+  await signIn(context, base, "admin", ADMIN_PASSWORD);
   return context.newPage();
 }
 
 after(async () => {
   await browser?.close();
-  server?.child.kill("SIGTERM");
+  await server?.stop();
   if (dir) rmSync(dir, { recursive: true, force: true });
 });
 
@@ -87,7 +42,7 @@ test("the page loads with its title, the form and the Simulate button", async ()
   const page = await signedInPage();
   const errors = [];
   page.on("pageerror", (e) => errors.push(e.message));
-  await page.goto(base);
+  await page.goto(`${base}/simulate`);
   await page.locator("h1", { hasText: "PumpWatch" }).waitFor({ timeout: 20_000 });
   assert.equal(await page.title(), "PumpWatch");
   for (const id of ["r_slope", "beta_ps", "beta_l", "beta_cp"]) {
@@ -95,7 +50,7 @@ test("the page loads with its title, the form and the Simulate button", async ()
   }
   assert.equal(await page.locator("button#simulate").textContent(), "Simulate");
   assert.deepEqual(errors, []);
-  if (process.env.PUMPWATCH_SCREENSHOT) await page.screenshot({ path: process.env.PUMPWATCH_SCREENSHOT, fullPage: true });
+  await screenshot(page, "simulate.page");
   await page.context().close();
 });
 
@@ -104,7 +59,7 @@ test("Simulate draws Ps, Pcp and swash-angle charts with units", async () => {
   const errors = [];
   page.on("pageerror", (e) => errors.push(e.message));
   page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
-  await page.goto(base);
+  await page.goto(`${base}/simulate`);
   await page.fill("#r_slope", "1.5");
   const response = page.waitForResponse((r) => r.url().endsWith("/api/simulate"));
   await page.click("button#simulate");
@@ -128,6 +83,6 @@ test("Simulate draws Ps, Pcp and swash-angle charts with units", async () => {
   }
   assert.match(await page.locator(".run").textContent(), /Run #1: 300 points from 0\.0 ms to 400\.0 ms/);
   assert.deepEqual(errors, []);
-  if (process.env.PUMPWATCH_SCREENSHOT) await page.screenshot({ path: process.env.PUMPWATCH_SCREENSHOT, fullPage: true });
+  await screenshot(page, "simulate.charts");
   await page.context().close();
 });

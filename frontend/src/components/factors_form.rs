@@ -2,7 +2,9 @@
 
 use leptos::{ev::SubmitEvent, prelude::*};
 
-use crate::{api::Factors, input::parse_factor};
+use pumpwatch_core::params::Factors;
+
+use crate::input::parse_factor;
 
 /// (input id, label, what it scales)
 const FIELDS: [(&str, &str, &str); 4] = [

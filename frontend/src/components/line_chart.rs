@@ -3,7 +3,7 @@
 use leptos::prelude::*;
 use plotters::prelude::*;
 
-use crate::chart::{self, Quantity};
+use crate::{chart, session::units, units::Quantity};
 
 const WIDTH: u32 = 720;
 const HEIGHT: u32 = 280;
@@ -25,9 +25,10 @@ pub fn LineChart(
     /// The signal in SI units.
     values_si: Vec<f64>,
 ) -> impl IntoView {
-    let t_ms = Quantity::Time.display_all(&t_s);
-    let values = quantity.display_all(&values_si);
-    let y_desc = format!("{symbol} ({})", quantity.unit());
+    let u = units();
+    let t_ms = Quantity::TimeMs.display_all(u, &t_s);
+    let values = quantity.display_all(u, &values_si);
+    let y_desc = format!("{symbol} ({})", quantity.unit(u));
     let svg = render_svg(&t_ms, &values, &y_desc).unwrap_or_else(|e| {
         leptos::logging::error!("chart {id}: {e}");
         String::new()
@@ -35,9 +36,9 @@ pub fn LineChart(
     let numbers = chart::summary(&values).map(|s| {
         format!(
             "start {} · end {} · peak {}",
-            quantity.format(s.start),
-            quantity.format(s.end),
-            quantity.format(s.peak)
+            quantity.format(u, s.start),
+            quantity.format(u, s.end),
+            quantity.format(u, s.peak)
         )
     });
 
@@ -74,7 +75,7 @@ fn render_svg(t_ms: &[f64], values: &[f64], y_desc: &str) -> Result<String, Stri
             .y_labels(Y_TICKS)
             .x_label_formatter(&|v| format!("{v:.x_decimals$}"))
             .y_label_formatter(&|v| format!("{v:.y_decimals$}"))
-            .x_desc(format!("t ({})", Quantity::Time.unit()))
+            .x_desc("t (ms)")
             .y_desc(y_desc)
             .label_style(("sans-serif", 16))
             .axis_desc_style(("sans-serif", 16))

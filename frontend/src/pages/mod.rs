@@ -1,3 +1,13 @@
-//! One module per page.
+//! One page per file, one route each (see `app.rs`).
 
+pub mod analysis;
+pub mod estimators;
+pub mod fleet;
+pub mod job;
+pub mod jobs;
+pub mod login;
+pub mod pump;
 pub mod simulate;
+pub mod test;
+pub mod upload;
+pub mod users;

@@ -1,17 +1,21 @@
 //! The simulation page: factors in, the step-test transient out.
 
 use leptos::prelude::*;
+use pumpwatch_core::params::Factors;
+use pumpwatch_wire::simulate::{SimulateRequest, SimulateResponse};
 
 use crate::{
-    api::{self, Factors, SimulateRequest},
-    components::{factors_form::FactorsForm, transient_charts::TransientCharts},
+    api,
+    components::{
+        factors_form::FactorsForm, problem::ProblemView, transient_charts::TransientCharts,
+    },
 };
 
 #[component]
 pub fn SimulatePage() -> impl IntoView {
     let run = Action::new_local(|request: &SimulateRequest| {
         let request = request.clone();
-        async move { api::simulate(&request).await }
+        async move { api::post::<_, SimulateResponse>("/api/simulate", &request).await }
     });
     let result = run.value();
     let on_submit = Callback::new(move |factors: Factors| {
@@ -29,10 +33,8 @@ pub fn SimulatePage() -> impl IntoView {
             <div class="results" aria-live="polite">
                 {move || match result.get() {
                     None => view! { <p class="hint">"No run yet."</p> }.into_any(),
-                    Some(Err(problem)) => {
-                        view! { <p class="error" role="alert">{problem.to_string()}</p> }.into_any()
-                    }
-                    Some(Ok(transient)) => view! { <TransientCharts transient/> }.into_any(),
+                    Some(Err(problem)) => view! { <ProblemView problem/> }.into_any(),
+                    Some(Ok(response)) => view! { <TransientCharts response/> }.into_any(),
                 }}
             </div>
         </section>

@@ -1,0 +1,489 @@
+//! Estimators: the trained ones with their cross-validation, compared two at a time, the one
+//! active per pump type; for engineers, the forms that start training-set, training and
+//! calibration jobs.
+
+use leptos::{ev::SubmitEvent, prelude::*};
+use leptos_router::hooks::use_navigate;
+use pumpwatch_core::{estimator::TrainConfig, grid::Signal, rig::Mismatch};
+use pumpwatch_wire::{
+    auth::Action,
+    estimators::{Dataset, EstimatorDetail, EstimatorSummary},
+    jobs::{CalibrateJob, DatasetJob, JobRequest, TrainJob},
+    pumps::{ActivateRequest, Activated, PumpType},
+};
+
+use crate::{
+    api, chart,
+    components::{
+        plot::{Layer, Plot, Spec, colour},
+        problem::ProblemView,
+    },
+    input::parse_count,
+    session::use_session,
+};
+
+#[component]
+pub fn EstimatorsPage() -> impl IntoView {
+    let session = use_session();
+    let estimators = LocalResource::new(|| api::get::<Vec<EstimatorSummary>>("/api/estimators"));
+    let types = LocalResource::new(|| api::get::<Vec<PumpType>>("/api/pump-types"));
+    let selected = RwSignal::new(None::<i64>);
+    let compare = RwSignal::new(None::<i64>);
+    let problem = RwSignal::new(None::<api::Problem>);
+    let activate = move |type_id: i64, estimator_id: i64| {
+        leptos::task::spawn_local(async move {
+            let body = ActivateRequest {
+                estimator_id,
+                reassess: true,
+            };
+            match api::post::<_, Activated>(&format!("/api/pump-types/{type_id}/activate"), &body)
+                .await
+            {
+                Ok(_) => {
+                    problem.set(None);
+                    estimators.refetch();
+                    types.refetch();
+                }
+                Err(p) => problem.set(Some(p)),
+            }
+        });
+    };
+    let table = move || match estimators.get() {
+        None => view! { <p class="hint loading">"Loading estimators…"</p> }.into_any(),
+        Some(Err(p)) => view! { <ProblemView problem=p/> }.into_any(),
+        Some(Ok(list)) if list.is_empty() => view! {
+            <p class="hint">"No estimator yet: make a training set, then train one."</p>
+        }
+        .into_any(),
+        Some(Ok(list)) => {
+            if selected.get_untracked().is_none() {
+                selected.set(list.first().map(|e| e.id));
+            }
+            let type_list = types.get().and_then(|t| t.ok()).unwrap_or_default();
+            let may = session.may(Action::Engineering);
+            let rows = list
+                .into_iter()
+                .map(|e| {
+                    let id = e.id;
+                    let active: Vec<String> = type_list
+                        .iter()
+                        .filter(|t| e.active_for.contains(&t.id))
+                        .map(|t| t.name.clone())
+                        .collect();
+                    let activations = may.then(|| {
+                        type_list
+                            .iter()
+                            .filter(|t| !e.active_for.contains(&t.id))
+                            .map(|t| {
+                                let tid = t.id;
+                                view! {
+                                    <button class="secondary small" data-action="activate"
+                                        on:click=move |_| activate(tid, id)>{format!("Activate for {}", t.name)}</button>
+                                }
+                            })
+                            .collect_view()
+                    });
+                    view! {
+                        <tr data-estimator-id=id.to_string() class:selected=move || selected.get() == Some(id)>
+                            <td><button class="link" on:click=move |_| selected.set(Some(id))>{e.name.clone()}</button></td>
+                            <td>{e.signals.join(", ")}</td>
+                            <td class="num">{e.k}</td>
+                            <td class="num">{format!("{:.4}", e.cv_rmse)}</td>
+                            <td class="num">{format!("±{:.3}", e.interval_half_width)}</td>
+                            <td>{if e.calibrated { "on labelled logs" } else { "simulated only" }}</td>
+                            <td>{if active.is_empty() { "–".to_owned() } else { active.join(", ") }}</td>
+                            <td>{chart::date_of(&e.created_at)}</td>
+                            <td>{activations}</td>
+                        </tr>
+                    }
+                })
+                .collect_view();
+            view! {
+                <div class="table-wrap">
+                    <table class="estimators">
+                        <thead><tr>
+                            <th>"Name"</th><th>"Signals"</th><th>"k"</th><th>"CV RMSE (–)"</th>
+                            <th>"Test interval"</th><th>"Interval from"</th><th>"Active for"</th><th>"Made"</th><th></th>
+                        </tr></thead>
+                        <tbody>{rows}</tbody>
+                    </table>
+                </div>
+            }
+            .into_any()
+        }
+    };
+    let options = move || {
+        estimators
+            .get()
+            .and_then(|e| e.ok())
+            .unwrap_or_default()
+            .into_iter()
+            .map(|e| view! { <option value=e.id.to_string()>{format!("{} (#{})", e.name, e.id)}</option> })
+            .collect_view()
+    };
+    view! {
+        <section class="estimators-page">
+            <h2>"Estimators"</h2>
+            {table}
+            {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+            <div class="toolbar">
+                <label>"Compare with "
+                    <select id="compare" on:change=move |e| compare.set(event_target_value(&e).parse().ok())>
+                        <option value="">"—"</option>
+                        {options}
+                    </select>
+                </label>
+            </div>
+            {move || selected.get().map(|id| view! { <EstimatorView id compare=compare.get()/> })}
+            {move || session.may(Action::Engineering).then(|| view! { <JobForms estimators/> })}
+        </section>
+    }
+}
+
+#[component]
+fn EstimatorView(id: i64, compare: Option<i64>) -> impl IntoView {
+    let detail =
+        LocalResource::new(move || api::get::<EstimatorDetail>(format!("/api/estimators/{id}")));
+    let other = LocalResource::new(move || async move {
+        match compare {
+            Some(c) if c != id => api::get::<EstimatorDetail>(format!("/api/estimators/{c}"))
+                .await
+                .map(Some),
+            _ => Ok(None),
+        }
+    });
+    move || match (detail.get(), other.get()) {
+        (Some(Ok(d)), o) => {
+            let o = o.and_then(|o| o.ok()).flatten();
+            view! { <CvCharts detail=d other=o/> }.into_any()
+        }
+        (Some(Err(p)), _) => view! { <ProblemView problem=p/> }.into_any(),
+        (None, _) => view! { <p class="hint loading">"Loading…"</p> }.into_any(),
+    }
+}
+
+/// An estimator's cross-validation (Figs. 4.5–4.7): RMSE against the number of components,
+/// the variance per component, the top components' correlation with the leakage factor, and
+/// the interval's coverage; with a second estimator's curve for comparison.
+#[component]
+pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl IntoView {
+    let d = &detail;
+    let curve = |e: &EstimatorDetail| -> Vec<(f64, f64)> {
+        e.cv.points.iter().map(|p| (p.k as f64, p.rmse)).collect()
+    };
+    let mut layers = vec![
+        Layer::Band {
+            label: "± standard error".into(),
+            colour: colour::BLUE,
+            points: d
+                .cv
+                .points
+                .iter()
+                .map(|p| (p.k as f64, p.rmse - p.rmse_se, p.rmse + p.rmse_se))
+                .collect(),
+        },
+        Layer::Line {
+            label: format!("{} ({})", d.summary.name, d.summary.signals.join(", ")),
+            colour: colour::BLUE,
+            points: curve(d),
+            dashed: false,
+        },
+        Layer::Marker {
+            label: format!("chosen k = {}", d.cv.chosen_k),
+            colour: colour::GREEN,
+            x: d.cv.chosen_k as f64,
+        },
+    ];
+    if let Some(o) = &other {
+        layers.push(Layer::Line {
+            label: format!("{} ({})", o.summary.name, o.summary.signals.join(", ")),
+            colour: colour::ORANGE,
+            points: curve(o),
+            dashed: true,
+        });
+    }
+    let cv = Spec {
+        x_desc: "principal components k".into(),
+        y_desc: "CV RMSE of Y_rslope (–)".into(),
+        y_log: true,
+        layers,
+        x_unit: "".into(),
+        y_unit: "–".into(),
+        ..Spec::default()
+    };
+    let bars = |values: &[f64], label: &str, c| Layer::Markers {
+        label: label.into(),
+        colour: c,
+        shape: crate::components::plot::Shape::Circle,
+        points: values
+            .iter()
+            .take(40)
+            .enumerate()
+            .map(|(i, v)| ((i + 1) as f64, *v))
+            .collect(),
+    };
+    let variance = Spec {
+        x_desc: "component".into(),
+        y_desc: "explained variance (–)".into(),
+        y_log: true,
+        layers: vec![bars(
+            &d.cv.explained_variance_ratio,
+            "fraction of variance",
+            colour::BLUE,
+        )],
+        y_unit: "–".into(),
+        ..Spec::default()
+    };
+    let correlation = Spec {
+        x_desc: "component (variance order)".into(),
+        y_desc: "|correlation| with Y_rslope (–)".into(),
+        layers: vec![bars(&d.cv.correlations, "|r|", colour::PURPLE)],
+        y_range: Some((0.0, 1.0)),
+        y_unit: "–".into(),
+        ..Spec::default()
+    };
+    let coverage = Spec {
+        x_desc: "principal components k".into(),
+        y_desc: "interval coverage (–)".into(),
+        layers: vec![
+            Layer::Line {
+                label: "held-out samples inside the interval".into(),
+                colour: colour::BLUE,
+                points: d
+                    .cv
+                    .points
+                    .iter()
+                    .map(|p| (p.k as f64, p.interval_coverage))
+                    .collect(),
+                dashed: false,
+            },
+            Layer::Level {
+                label: format!("nominal {:.0} %", d.training.interval_level * 100.0),
+                colour: colour::GREY,
+                y: d.training.interval_level,
+            },
+        ],
+        y_range: Some((0.0, 1.05)),
+        y_unit: "–".into(),
+        ..Spec::default()
+    };
+    let cal = d.log_calibration.as_ref().map(|c| format!("{c:?}"));
+    view! {
+        <div class="estimator-detail">
+            <h3>{format!("{} — k = {} of {} samples, CV RMSE {:.4}", d.summary.name, d.cv.chosen_k, d.cv.samples, d.summary.cv_rmse)}</h3>
+            <p class="hint">{format!("Rule: {}. Training range of Y_rslope: {}.", d.cv.rule,
+                d.target_range.map(|(a, b)| format!("{a:.2}–{b:.2}")).unwrap_or_else(|| "–".into()))}
+                {cal.map(|c| format!(" Log calibration: {c}"))}</p>
+            <div class="charts">
+                <Plot id="cv" title="Cross-validated RMSE against the number of components" spec=cv/>
+                <Plot id="variance" title="Variance per component" spec=variance/>
+                <Plot id="correlation" title="Top components' correlation with the leakage factor" spec=correlation/>
+                <Plot id="coverage" title="Interval coverage" spec=coverage/>
+            </div>
+        </div>
+    }
+}
+
+/// Start a training-set, training or calibration job.
+#[component]
+fn JobForms(
+    estimators: LocalResource<Result<Vec<EstimatorSummary>, api::Problem>>,
+) -> impl IntoView {
+    let navigate = use_navigate();
+    let datasets = LocalResource::new(|| api::get::<Vec<Dataset>>("/api/datasets"));
+    let problem = RwSignal::new(None::<api::Problem>);
+    let start = {
+        let navigate = navigate.clone();
+        move |request: JobRequest| {
+            let navigate = navigate.clone();
+            leptos::task::spawn_local(async move {
+                match api::start_job(&request).await {
+                    Ok(job) => navigate(&format!("/jobs/{}", job.id), Default::default()),
+                    Err(p) => problem.set(Some(p)),
+                }
+            });
+        }
+    };
+    // Training.
+    let dataset = RwSignal::new(String::new());
+    let folds = RwSignal::new("10".to_owned());
+    let max_pcs = RwSignal::new("40".to_owned());
+    let signals: [RwSignal<bool>; 3] = std::array::from_fn(|_| RwSignal::new(true));
+    let noise = RwSignal::new(false);
+    let train_name = RwSignal::new(String::new());
+    let form_error = RwSignal::new(None::<String>);
+    let train = {
+        let start = start.clone();
+        move |ev: SubmitEvent| {
+            ev.prevent_default();
+            let chosen: Vec<Signal> = Signal::ALL
+                .iter()
+                .zip(signals)
+                .filter(|(_, on)| on.get_untracked())
+                .map(|(s, _)| *s)
+                .collect();
+            let parsed = (|| -> Result<JobRequest, String> {
+                let dataset_id: i64 = dataset
+                    .get_untracked()
+                    .parse()
+                    .map_err(|_| "choose a training set".to_owned())?;
+                if chosen.is_empty() {
+                    return Err("choose at least one signal".into());
+                }
+                let config = TrainConfig {
+                    signals: chosen,
+                    folds: parse_count(&folds.get_untracked(), 2, 50)
+                        .map_err(|e| format!("folds: {e}"))?,
+                    max_pcs: parse_count(&max_pcs.get_untracked(), 1, 500)
+                        .map_err(|e| format!("components: {e}"))?,
+                    noise: noise.get_untracked().then(Default::default),
+                    ..TrainConfig::default()
+                };
+                let name = train_name.get_untracked();
+                Ok(JobRequest::Train(TrainJob {
+                    dataset_id,
+                    name: (!name.trim().is_empty()).then(|| name.trim().to_owned()),
+                    config,
+                }))
+            })();
+            match parsed {
+                Ok(r) => {
+                    form_error.set(None);
+                    start(r);
+                }
+                Err(e) => form_error.set(Some(e)),
+            }
+        }
+    };
+    // Training set.
+    let samples = RwSignal::new("500".to_owned());
+    let seed = RwSignal::new("1".to_owned());
+    let make_dataset = {
+        let start = start.clone();
+        move |ev: SubmitEvent| {
+            ev.prevent_default();
+            match (
+                parse_count(
+                    &samples.get_untracked(),
+                    20,
+                    pumpwatch_wire::jobs::MAX_DATASET_SAMPLES,
+                ),
+                seed.get_untracked().trim().parse::<u64>(),
+            ) {
+                (Ok(samples), Ok(seed)) => start(JobRequest::Dataset(DatasetJob {
+                    name: None,
+                    pump_type_id: None,
+                    samples,
+                    seed,
+                    ranges: None,
+                })),
+                (Err(e), _) => form_error.set(Some(format!("samples: {e}"))),
+                (_, Err(_)) => form_error.set(Some("seed: a whole number".into())),
+            }
+        }
+    };
+    // Calibration.
+    let cal_estimator = RwSignal::new(String::new());
+    let cal_logs = RwSignal::new("40".to_owned());
+    let cal_mismatch = RwSignal::new("typical".to_owned());
+    let calibrate = move |ev: SubmitEvent| {
+        ev.prevent_default();
+        let Ok(estimator_id) = cal_estimator.get_untracked().parse() else {
+            form_error.set(Some("choose the estimator to calibrate".into()));
+            return;
+        };
+        let logs = match parse_count(&cal_logs.get_untracked(), 9, 500) {
+            Ok(n) => n,
+            Err(e) => {
+                form_error.set(Some(format!("logs: {e}")));
+                return;
+            }
+        };
+        let mismatch = match cal_mismatch.get_untracked().as_str() {
+            "none" => Mismatch::None,
+            "harsh" => Mismatch::Harsh,
+            _ => Mismatch::Typical,
+        };
+        start(JobRequest::Calibrate(CalibrateJob {
+            estimator_id,
+            logs,
+            mismatch,
+            seed: 20_000,
+            level: 0.9,
+            pump_type_id: None,
+            name: None,
+        }));
+    };
+    let dataset_options = move || {
+        let list = datasets.get().and_then(|d| d.ok()).unwrap_or_default();
+        if dataset.get_untracked().is_empty()
+            && let Some(d) = list.last()
+        {
+            dataset.set(d.id.to_string());
+        }
+        list.into_iter()
+            .rev()
+            .map(|d| view! { <option value=d.id.to_string()>{format!("{} — {} samples (#{})", d.name, d.samples, d.id)}</option> })
+            .collect_view()
+    };
+    let estimator_options = move || {
+        estimators
+            .get()
+            .and_then(|e| e.ok())
+            .unwrap_or_default()
+            .into_iter()
+            .map(|e| view! { <option value=e.id.to_string()>{format!("{} (#{})", e.name, e.id)}</option> })
+            .collect_view()
+    };
+    view! {
+        <h3>"Start a job"</h3>
+        <div class="forms">
+            <form id="train-job" class="card stack" on:submit=train>
+                <h4>"Train an estimator"</h4>
+                <label for="dataset">"Training set"</label>
+                <select id="dataset" on:change=move |e| dataset.set(event_target_value(&e))>{dataset_options}</select>
+                <fieldset>
+                    <legend>"Signals"</legend>
+                    {Signal::ALL.iter().zip(signals).map(|(s, on)| view! {
+                        <label><input type="checkbox" id=format!("signal-{s:?}").to_lowercase() bind:checked=on/>{format!(" {s:?}")}</label>
+                    }).collect_view()}
+                </fieldset>
+                <label for="folds">"Cross-validation folds"</label>
+                <input id="folds" inputmode="numeric" bind:value=folds/>
+                <label for="max-pcs">"Most components tried"</label>
+                <input id="max-pcs" inputmode="numeric" bind:value=max_pcs/>
+                <label><input type="checkbox" id="noise" bind:checked=noise/>" noise augmentation (MODEL.md's defaults)"</label>
+                <label for="train-name">"Name"</label>
+                <input id="train-name" placeholder="default: k components on dataset N" bind:value=train_name/>
+                <button id="start-job" type="submit">"Train"</button>
+            </form>
+            <form id="dataset-job" class="card stack" on:submit=make_dataset>
+                <h4>"Make a training set"</h4>
+                <label for="samples">"Samples (Table 4.2's box)"</label>
+                <input id="samples" inputmode="numeric" bind:value=samples/>
+                <label for="seed">"Seed"</label>
+                <input id="seed" inputmode="numeric" bind:value=seed/>
+                <button id="start-dataset" type="submit">"Simulate"</button>
+            </form>
+            <form id="calibrate-job" class="card stack" on:submit=calibrate>
+                <h4>"Calibrate the interval on rig logs"</h4>
+                <label for="cal-estimator">"Estimator"</label>
+                <select id="cal-estimator" on:change=move |e| cal_estimator.set(event_target_value(&e))>
+                    <option value="">"—"</option>
+                    {estimator_options}
+                </select>
+                <label for="cal-logs">"Labelled logs"</label>
+                <input id="cal-logs" inputmode="numeric" bind:value=cal_logs/>
+                <label for="cal-mismatch">"Rig mismatch"</label>
+                <select id="cal-mismatch" on:change=move |e| cal_mismatch.set(event_target_value(&e))>
+                    <option value="typical">"typical"</option>
+                    <option value="none">"none"</option>
+                    <option value="harsh">"harsh"</option>
+                </select>
+                <button id="start-calibration" type="submit">"Calibrate"</button>
+            </form>
+        </div>
+        {move || form_error.get().map(|e| view! { <p class="error" role="alert">{e}</p> })}
+        {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+    }
+}

@@ -1,0 +1,83 @@
+//! Every job with its state, duration and error; cancel for engineers.
+
+use leptos::prelude::*;
+use leptos_router::components::A;
+use pumpwatch_wire::{auth::Action, jobs::Job};
+
+use crate::{api, chart, components::problem::ProblemView, session::use_session};
+
+/// `"12.3 s"` between two RFC 3339 times.
+pub fn duration(job: &Job) -> String {
+    match (
+        job.started_at.as_deref().and_then(chart::unix_s),
+        job.finished_at.as_deref().and_then(chart::unix_s),
+    ) {
+        (Some(a), Some(b)) => format!("{:.1} s", b - a),
+        (Some(_), None) => "running".into(),
+        _ => "–".into(),
+    }
+}
+
+#[component]
+pub fn JobsPage() -> impl IntoView {
+    let session = use_session();
+    let jobs = LocalResource::new(|| api::get::<Vec<Job>>("/api/jobs?limit=200"));
+    let problem = RwSignal::new(None::<api::Problem>);
+    let cancel = move |id: i64| {
+        leptos::task::spawn_local(async move {
+            match api::post::<_, Job>(&format!("/api/jobs/{id}/cancel"), &serde_json::json!({}))
+                .await
+            {
+                Ok(_) => jobs.refetch(),
+                Err(p) => problem.set(Some(p)),
+            }
+        });
+    };
+    let rows = move || match jobs.get() {
+        None => view! { <tr><td colspan="8" class="hint">"Loading jobs…"</td></tr> }.into_any(),
+        Some(Err(p)) => view! { <tr><td colspan="8"><ProblemView problem=p/></td></tr> }.into_any(),
+        Some(Ok(list)) if list.is_empty() => {
+            view! { <tr><td colspan="8" class="hint">"No jobs yet."</td></tr> }.into_any()
+        }
+        Some(Ok(list)) => {
+            let may = session.may(Action::Engineering);
+            list.into_iter()
+                .map(|j| {
+                    let id = j.id;
+                    let open = !j.is_finished();
+                    view! {
+                        <tr data-job-id=id.to_string() data-state=j.state.clone()>
+                            <td><A href=format!("/jobs/{id}")>{format!("#{id}")}</A></td>
+                            <td>{j.kind.clone()}</td>
+                            <td class=format!("job-{}", j.state)>{j.state.clone()}</td>
+                            <td class="num">{format!("{:.0} %", j.progress * 100.0)}</td>
+                            <td>{chart::date_of(&j.created_at)}</td>
+                            <td class="num">{duration(&j)}</td>
+                            <td>{j.error.clone().unwrap_or_else(|| j.message.clone())}</td>
+                            <td>{(may && open).then(|| view! {
+                                <button class="secondary small" data-action="cancel-job" on:click=move |_| cancel(id)>"Cancel"</button>
+                            })}</td>
+                        </tr>
+                    }
+                })
+                .collect_view()
+                .into_any()
+        }
+    };
+    view! {
+        <section class="jobs-page">
+            <div class="title-row">
+                <h2>"Jobs"</h2>
+                <button class="secondary" on:click=move |_| jobs.refetch()>"Refresh"</button>
+            </div>
+            {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+            <div class="table-wrap">
+                <table class="jobs">
+                    <thead><tr><th>"Job"</th><th>"Kind"</th><th>"State"</th><th>"Progress"</th><th>"Queued"</th>
+                        <th>"Took"</th><th>"Message or error"</th><th></th></tr></thead>
+                    <tbody>{rows}</tbody>
+                </table>
+            </div>
+        </section>
+    }
+}

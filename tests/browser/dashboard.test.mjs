@@ -1,0 +1,349 @@
+// The dashboard in headless Chromium against the real server with the demo fleet: sign in and
+// out, the fleet table and chart, a pump's history, uploading a rig log (preview, upload,
+// assessment), a test's signals and spectra, a training job, and what a technician is not shown.
+//
+// Run by `cargo xtask test` (step "browser test"), which sets PUMPWATCH_BIN, PUMPWATCH_STATIC,
+// CHROMIUM and PUMPWATCH_BROWSER_OUT (see lib.mjs). By hand, from the workspace root, after
+// `cargo xtask frontend` and a debug build of the server:
+//
+//   node --test --test-reporter=spec tests/browser/dashboard.test.mjs
+//
+// One server for the whole file, started with `--demo` on a fresh SQLite file (a debug build
+// seeds the fleet in 20–40 s). Every expected value (serials, statuses, history lengths) is read
+// from the API, not written here. Every test fails on an uncaught exception, a console error, a
+// failed request or an HTTP status >= 400 it does not expect, and leaves a full-page screenshot of
+// its last state in OUT/dashboard.<test>.png; the server's log is OUT/dashboard.server.log.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { existsSync, mkdtempSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import {
+  Stop,
+  WASM,
+  amend,
+  apiClient,
+  eventually,
+  launchBrowser,
+  outDir,
+  rigLog,
+  screenshot,
+  signIn,
+  startServer,
+  watchPage,
+} from "./lib.mjs";
+
+const ADMIN_PASSWORD = "dashboard test admin password";
+const STATUS_WORDS = { below: "below", warning: "warning", beyond: "beyond", no_data: "no data" };
+
+let dir, server, browser, base, admin, accounts;
+/** The demo fleet as `/api/fleet` answers it before any test changed anything. */
+let fleet;
+/** The step test the upload test made (the spectra test uses it when there is one). */
+let uploadedTestId = null;
+
+before(
+  async () => {
+    assert.ok(existsSync(WASM), `no ${WASM}: run \`cargo xtask frontend\``);
+    dir = mkdtempSync(join(tmpdir(), "pumpwatch-dashboard-"));
+    server = await startServer({
+      dir,
+      demo: true,
+      adminPassword: ADMIN_PASSWORD,
+      logFile: join(outDir(), "dashboard.server.log"),
+      readyTimeoutMs: 240_000,
+    });
+    base = server.base;
+    accounts = { ...server.accounts, admin: { password: ADMIN_PASSWORD, role: "admin" } };
+    for (const name of ["technician", "manager", "engineer"]) {
+      assert.equal(accounts[name]?.role, name, `demo account ${name}: ${JSON.stringify(server.accounts)}`);
+    }
+    admin = await apiClient(base, "admin", ADMIN_PASSWORD);
+    fleet = await admin.get("/api/fleet");
+    assert.ok(fleet.pumps.length >= 12, `the demo fleet has ${fleet.pumps.length} pumps`);
+    browser = await launchBrowser();
+  },
+  { timeout: 300_000 },
+);
+
+after(async () => {
+  await browser?.close();
+  await admin?.dispose();
+  await server?.stop();
+  if (dir) rmSync(dir, { recursive: true, force: true });
+});
+
+/**
+ * A test with a fresh browser context (base URL set, signed in as `as` through the API unless
+ * `as` is null), its page watched for problems, and a screenshot of its last state whatever
+ * happens.
+ */
+function browserTest(name, title, { as = "admin", timeout = 90_000 } = {}, body) {
+  test(`${name}: ${title}`, { timeout }, async () => {
+    const context = await browser.newContext({ baseURL: base, viewport: { width: 1280, height: 900 } });
+    try {
+      if (as) await signIn(context, base, as, accounts[as].password);
+      const page = await context.newPage();
+      page.setDefaultTimeout(30_000);
+      const watch = watchPage(page);
+      try {
+        await body({ page, context, watch });
+      } catch (e) {
+        throw watch.problems.length ? amend(e, "", `\n\nthe page also reported:\n  ${watch.problems.join("\n  ")}`) : e;
+      } finally {
+        await screenshot(page, `dashboard.${name}`);
+      }
+      watch.assertClean();
+    } finally {
+      await context.close();
+    }
+  });
+}
+
+const pathIs = (path) => (url) => url.pathname === path;
+
+/** The pathnames of the links in the page's `nav`. */
+async function navPaths(page) {
+  await page.locator("nav a").first().waitFor();
+  return page.locator("nav a").evaluateAll((links) => links.map((a) => new URL(a.href, location.href).pathname));
+}
+
+/** The serials of the fleet table's rows, sorted. */
+async function fleetSerials(page) {
+  const serials = await page.locator("table.fleet tbody tr[data-serial]").evaluateAll((rows) => rows.map((r) => r.dataset.serial));
+  return serials.sort();
+}
+
+const sorted = (list) => [...list].sort();
+const pumpBySerial = (serial) => fleet.pumps.find((p) => p.serial === serial);
+
+/** Wait for `[data-job-state]` to read "succeeded"; fail at once on failed or cancelled. */
+async function jobSucceeds(page, timeout) {
+  const state = page.locator("[data-job-state]").first();
+  await state.waitFor({ state: "attached" });
+  await eventually(
+    async () => {
+      const now = await state.getAttribute("data-job-state");
+      if (now === "failed" || now === "cancelled") throw new Stop(`the job ${now}: ${await state.textContent()}`);
+      assert.equal(now, "succeeded");
+    },
+    { timeout, interval: 500, what: "data-job-state" },
+  );
+}
+
+browserTest("sign-in", "/ sends a visitor to /login; the form signs in to the fleet; sign-out returns to /login", { as: null }, async ({ page, watch }) => {
+  // Not signed in, the app asks who is and is told 401: expected here (and after signing out).
+  watch.allow("/api/auth/me", 401);
+  await page.goto("/");
+  await page.waitForURL(/\/login/);
+  await page.fill("#username", "admin");
+  await page.fill("#password", ADMIN_PASSWORD);
+  await page.click("button#sign-in");
+  await page.waitForURL(pathIs("/"));
+  await page.locator("table.fleet").waitFor();
+
+  const user = page.locator("[data-user]").first();
+  await user.waitFor();
+  const shown = await user.textContent();
+  // The name and the role are both "admin" here; the technician test checks another account.
+  assert.match(shown, /admin/i, `[data-user] shows "${shown}"`);
+  assert.equal(await page.locator("button#sign-out").count(), 1, "a sign-out button");
+  // An admin is shown every part of the dashboard (the technician test checks the opposite).
+  const nav = await navPaths(page);
+  for (const path of ["/", "/upload", "/estimators", "/analysis", "/users"]) {
+    assert.ok(nav.includes(path), `the admin's nav links to ${path}: ${nav.join(", ")}`);
+  }
+
+  await page.click("button#sign-out");
+  await page.waitForURL(/\/login/);
+  await page.locator("#username").waitFor();
+  // The session is gone: the dashboard sends the visitor back to the form.
+  await page.goto("/");
+  await page.waitForURL(/\/login/);
+  await page.locator("button#sign-in").waitFor();
+});
+
+browserTest("fleet", "one row per demo pump with its status; the fleet chart; search filters; reload stays", {}, async ({ page }) => {
+  await page.goto("/");
+  const expected = sorted(fleet.pumps.map((p) => p.serial));
+  await eventually(async () => assert.deepEqual(await fleetSerials(page), expected), { what: "fleet rows" });
+
+  const rows = await page.locator("table.fleet tbody tr[data-serial]").evaluateAll((trs) =>
+    trs.map((tr) => {
+      const badge = tr.querySelector("[data-status]");
+      return { serial: tr.dataset.serial, status: badge?.dataset.status ?? null, text: badge?.textContent.trim() ?? null };
+    }),
+  );
+  for (const row of rows) {
+    const pump = pumpBySerial(row.serial);
+    assert.equal(row.status, pump.status, `${row.serial}: data-status`);
+    assert.ok(row.text?.toLowerCase().includes(STATUS_WORDS[pump.status]), `${row.serial}: status text "${row.text}" for ${pump.status}`);
+  }
+  await page.locator('figure[data-chart="fleet"] svg').waitFor();
+  // Managers, engineers and admins may export (the technician test checks the opposite).
+  assert.ok((await page.locator('[data-action="export-csv"]').count()) >= 1, "an export-csv action for the admin");
+
+  // Typing in the search box keeps the rows whose serial contains it (as the API's `q` does).
+  const query = "PW-10";
+  const matching = sorted((await admin.get(`/api/fleet?q=${encodeURIComponent(query)}`)).pumps.map((p) => p.serial));
+  assert.ok(matching.length > 0 && matching.length < expected.length, `"${query}" matches ${matching.length} pumps`);
+  await page.locator("#search").pressSequentially(query, { delay: 30 });
+  await eventually(async () => assert.deepEqual(await fleetSerials(page), matching), { what: `rows for "${query}"` });
+  await page.locator("#search").fill("");
+  await eventually(async () => assert.deepEqual(await fleetSerials(page), expected), { what: "rows after clearing the search" });
+
+  // Reloading keeps the session and the page.
+  await page.reload();
+  await eventually(async () => assert.deepEqual(await fleetSerials(page), expected), { what: "rows after a reload" });
+  assert.equal(new URL(page.url()).pathname, "/");
+});
+
+browserTest("pump", "the beyond pump's row opens its page: history chart with limits, one row per estimate; back returns", {}, async ({ page }) => {
+  const pump = fleet.pumps.find((p) => p.status === "beyond");
+  assert.ok(pump, "the demo has a pump beyond the limit");
+  const history = await admin.get(`/api/pumps/${pump.id}/history`);
+
+  await page.goto("/");
+  await page.locator(`table.fleet tbody tr[data-serial="${pump.serial}"] a`).first().click();
+  await page.waitForURL(pathIs(`/pumps/${pump.id}`));
+
+  const chart = page.locator('figure[data-chart="history"] svg');
+  const checkPage = async () => {
+    await chart.waitFor();
+    await eventually(async () => {
+      const text = (await chart.textContent()).toLowerCase();
+      assert.ok(text.includes("service limit"), `the history chart's legend names the service limit: ${text.slice(0, 300)}`);
+      assert.ok(text.includes("warning"), `the history chart's legend names the warning level: ${text.slice(0, 300)}`);
+    });
+    await eventually(async () => assert.equal(await page.locator("table.tests tbody tr").count(), history.estimates.length), {
+      what: "rows of table.tests",
+    });
+  };
+  await checkPage();
+  // Engineers and admins may edit a pump (the technician test checks the opposite).
+  assert.ok((await page.locator('[data-action="edit-pump"]').count()) >= 1, "an edit-pump action for the admin");
+
+  // A deep link survives a reload (the session and the route).
+  await page.reload();
+  assert.equal(new URL(page.url()).pathname, `/pumps/${pump.id}`);
+  await checkPage();
+
+  await page.goBack();
+  await page.waitForURL(pathIs("/"));
+  await page.locator("table.fleet tbody tr[data-serial]").first().waitFor();
+});
+
+browserTest("upload", "a rig log: preview, upload, assessment on /tests/<id>; the pump gains a test", { timeout: 240_000 }, async ({ page }) => {
+  const serial = "PW-1001";
+  const pump = pumpBySerial(serial);
+  assert.ok(pump, `${serial} in the demo fleet`);
+  const before = (await admin.get(`/api/pumps/${pump.id}/history`)).estimates.length;
+  const log = rigLog(join(dir, "rig.csv"), ["--r-slope-factor", "1.3", "--serial", serial, "--steps", "4", "--seed", "7"]);
+
+  await page.goto("/upload");
+  const option = page.locator(`select#pump option[value="${pump.id}"]`);
+  await option.waitFor({ state: "attached" });
+  assert.ok((await option.textContent()).includes(serial), `the option of pump ${pump.id} names ${serial}`);
+  await page.selectOption("select#pump", String(pump.id));
+  await page.setInputFiles("input#log-file", log);
+
+  await page.locator('figure[data-chart="preview"] svg').waitFor({ timeout: 60_000 });
+  await eventually(async () => {
+    const steps = await page.locator("table.steps tbody tr").count();
+    assert.ok(steps >= 4, `table.steps has ${steps} rows`);
+  });
+  assert.match(await page.locator("[data-log-summary]").first().textContent(), /Hz/, "the summary gives the sample rate");
+
+  await page.click("button#upload");
+  await page.waitForURL((url) => /^\/tests\/\d+$/.test(url.pathname), { timeout: 60_000 });
+  const testId = Number(/^\/tests\/(\d+)$/.exec(new URL(page.url()).pathname)[1]);
+  const stored = await admin.get(`/api/tests/${testId}`);
+  assert.equal(stored.pump_id, pump.id, `test ${testId} belongs to ${serial}`);
+  assert.equal(stored.file_name, "rig.csv");
+
+  await jobSucceeds(page, 120_000);
+  await eventually(async () => assert.match(await page.locator("[data-estimate]").first().textContent(), /\d/), { what: "[data-estimate]" });
+  uploadedTestId = testId;
+
+  await page.goto(`/pumps/${pump.id}`);
+  await eventually(async () => assert.equal(await page.locator("table.tests tbody tr").count(), before + 1), {
+    what: `rows of table.tests (${before} before the upload)`,
+  });
+});
+
+browserTest("spectra", "a test page shows the signals and spectra with shaft, piston and cutoff markers", {}, async ({ page }) => {
+  const testId = uploadedTestId ?? fleet.pumps.find((p) => p.latest_test_id).latest_test_id;
+  await page.goto(`/tests/${testId}`);
+  await page.locator('figure[data-chart="signals"] svg').waitFor();
+  const spectra = page.locator('figure[data-chart^="spectrum-"]');
+  await spectra.first().locator("svg").waitFor();
+  const texts = await spectra.evaluateAll((figures) =>
+    figures.map((f) => ({ chart: f.dataset.chart, text: (f.querySelector("svg")?.textContent ?? "").toLowerCase() })),
+  );
+  assert.ok(texts.length >= 1);
+  for (const { chart, text } of texts) {
+    for (const marker of ["shaft", "piston", "cutoff"]) {
+      assert.ok(text.includes(marker), `${chart} marks the ${marker} frequency: ${text.slice(0, 300)}`);
+    }
+  }
+});
+
+browserTest("training", "an engineer starts a training job on /estimators; it runs to 100 % and shows its CV chart", { as: "engineer", timeout: 300_000 }, async ({ page }) => {
+  const [dataset] = await admin.get("/api/datasets");
+  assert.ok(dataset, "the demo has a training set");
+  const estimators = await admin.get("/api/estimators");
+
+  await page.goto("/estimators");
+  await eventually(async () => assert.equal(await page.locator("table.estimators tbody tr").count(), estimators.length), {
+    what: "rows of table.estimators",
+  });
+  // The demo's uncalibrated estimator is not active: an engineer may activate it.
+  assert.ok((await page.locator('[data-action="activate"]').count()) >= 1, "an activate action for the engineer");
+
+  const form = page.locator("form#train-job");
+  await form.waitFor();
+  await form.locator(`select#dataset option[value="${dataset.id}"]`).waitFor({ state: "attached" });
+  await page.selectOption("select#dataset", String(dataset.id));
+  await page.fill("input#folds", "3");
+  const created = page.waitForResponse((r) => r.request().method() === "POST" && new URL(r.url()).pathname === "/api/jobs");
+  await page.click("button#start-job");
+  const response = await created;
+  assert.equal(response.status(), 202, await response.text());
+  const job = await response.json();
+  assert.equal(job.kind, "train");
+  assert.equal(job.request.dataset_id, dataset.id, "the job trains on the chosen set");
+  assert.equal(job.request.config?.folds, 3, "the job takes the form's folds");
+
+  await page.locator("progress[data-job-progress]").first().waitFor({ state: "attached" });
+  await jobSucceeds(page, 180_000);
+  const ratio = await page.locator("progress[data-job-progress]").first().evaluate((p) => p.value / p.max);
+  assert.ok(Math.abs(ratio - 1) < 1e-9, `progress at the end: ${ratio}`);
+  await page.locator('figure[data-chart="cv"] svg').waitFor({ timeout: 30_000 });
+  assert.equal((await admin.get(`/api/jobs/${job.id}`)).state, "succeeded");
+});
+
+browserTest("technician", "a technician is not shown exports, pump editing, analysis, users, training or activation", { as: "technician" }, async ({ page }) => {
+  const absent = async (selector) => assert.equal(await page.locator(selector).count(), 0, `${selector} is shown to a technician`);
+
+  await page.goto("/");
+  await page.locator("table.fleet tbody tr[data-serial]").first().waitFor();
+  assert.match(await page.locator("[data-user]").first().textContent(), /technician/i);
+  await absent('[data-action="export-csv"]');
+  const nav = await navPaths(page);
+  assert.ok(nav.includes("/upload"), `the technician's nav links to /upload: ${nav.join(", ")}`);
+  for (const path of ["/analysis", "/users"]) {
+    assert.ok(!nav.includes(path), `the technician's nav links to ${path}: ${nav.join(", ")}`);
+  }
+
+  const pump = fleet.pumps[0];
+  await page.goto(`/pumps/${pump.id}`);
+  await page.locator('figure[data-chart="history"] svg').waitFor();
+  await page.locator("table.tests tbody tr").first().waitFor();
+  await absent('[data-action="edit-pump"]');
+
+  await page.goto("/estimators");
+  await page.locator("table.estimators tbody tr").first().waitFor();
+  await absent("form#train-job");
+  await absent('[data-action="activate"]');
+});
