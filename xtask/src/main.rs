@@ -134,16 +134,6 @@ const DOC_CHECK: [&str; 6] = [
 fn doc_check() -> Result {
     run(cargo().args(DOC_CHECK).env("RUSTDOCFLAGS", "-D warnings"))
 }
-/// The core without its native solvers must build for the browser (DESIGN: core compiles to wasm32).
-const CORE_WASM_CHECK: [&str; 6] = [
-    "check",
-    "-p",
-    "pumpwatch-core",
-    "--no-default-features",
-    "--target",
-    WASM_TARGET,
-];
-
 fn test_steps(timer: &mut Timer) -> Result {
     timer.step("setup", || setup(Needs::Everything))?;
     timer.step("fmt", || run(cargo().args(FMT_CHECK)))?;
@@ -152,9 +142,10 @@ fn test_steps(timer: &mut Timer) -> Result {
     timer.step("API docs", doc_check)?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
     timer.step("fuzz log reader (60 s)", || fuzz(60))?;
-    timer.step("core for wasm32", || run(cargo().args(CORE_WASM_CHECK)))?;
     // Clippy on wasm32 would compile Leptos' proc macros once more (4–8 min cold), so here the UI
-    // code gets rustc's lints from the bundle build; `cargo xtask lint` runs clippy on it.
+    // code gets rustc's lints from the bundle build; `cargo xtask lint` runs clippy on it. The
+    // bundle builds the core without its solvers and the wire types for wasm32 too (DESIGN: the
+    // core compiles to wasm32), warnings in them failing likewise.
     timer.step("frontend bundle", || build_frontend(Warnings::Deny))?;
     timer.step("browser test", browser_test)
 }
@@ -182,7 +173,7 @@ fn lint() -> Result {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Warnings {
     Allow,
-    /// Fail when rustc warns about the frontend crate itself.
+    /// Fail when rustc warns about the frontend crate or the workspace crates it builds for wasm32.
     Deny,
 }
 
@@ -197,9 +188,16 @@ fn build_frontend(warnings: Warnings) -> Result {
     build.args(["--profile", WASM_PROFILE]);
     let stderr = run_teeing_stderr(&mut build)?;
     // Cargo repeats a crate's cached warnings on a no-op build, so this holds on warm builds too.
-    let ours = format!("warning: `{FRONTEND_CRATE}`");
-    if warnings == Warnings::Deny && stderr.lines().any(|l| l.starts_with(&ours)) {
-        return Err(format!("rustc warned about {FRONTEND_CRATE} (see above)"));
+    let ours =
+        [FRONTEND_CRATE, "pumpwatch-core", "pumpwatch-wire"].map(|c| format!("warning: `{c}`"));
+    if warnings == Warnings::Deny
+        && stderr
+            .lines()
+            .any(|l| ours.iter().any(|o| l.starts_with(o.as_str())))
+    {
+        return Err(format!(
+            "rustc warned about {FRONTEND_CRATE} or a workspace crate it builds (see above)"
+        ));
     }
     let wasm = target_dir()
         .join(WASM_TARGET)
@@ -213,6 +211,10 @@ fn build_frontend(warnings: Warnings) -> Result {
             "--no-typescript",
             "--out-name",
             "frontend",
+            // The symbol names were half the bundle (1.9 of 3.7 MB). `strip = true` in the
+            // profile would also drop the section wasm-bindgen reads the enabled features from.
+            "--remove-name-section",
+            "--remove-producers-section",
             "--out-dir",
         ])
         .arg(&out_dir)
@@ -225,9 +227,14 @@ fn build_frontend(warnings: Warnings) -> Result {
     Ok(())
 }
 
-/// The browser test: Node's test runner drives headless Chromium (playwright-core) against the
-/// real `pumpwatch serve`, started by the test on a random port with a scratch database.
+/// The browser tests: Node's test runner drives headless Chromium (playwright-core) against the
+/// real `pumpwatch serve`, which each test file starts on a random port with a scratch database
+/// (the dashboard's with the demo fleet). Screenshots and server logs go to target/browser-tests/.
 fn browser_test() -> Result {
+    // One after the other: each file runs its own server and browser, and the dashboard's seeds
+    // the demo fleet, on a 2-core machine.
+    const FILES: [&str; 2] = ["simulate.test.mjs", "dashboard.test.mjs"];
+    const OUT: &str = "browser-tests";
     // The binary `cargo test` just built (and uplifted to target/debug/). A separate `cargo build
     // --bin` would rebuild half the tree: without dev-dependencies, tokio and hyper get other features.
     let bin = target_dir().join("debug/pumpwatch");
@@ -238,12 +245,21 @@ fn browser_test() -> Result {
         ));
     }
     let chromium = find_chromium().ok_or("Chromium not found (run `cargo xtask setup`)")?;
-    run(Command::new("node")
-        .args(["--test", "--test-reporter=spec"])
-        .arg(root().join(BROWSER_TESTS).join("simulate.test.mjs"))
+    let out = target_dir().join(OUT);
+    fs::create_dir_all(&out).map_err(|e| format!("creating {}: {e}", out.display()))?;
+    let tests = root().join(BROWSER_TESTS);
+    let result = run(Command::new("node")
+        .args(["--test", "--test-reporter=spec", "--test-concurrency=1"])
+        .args(FILES.map(|file| tests.join(file)))
         .env("PUMPWATCH_BIN", &bin)
         .env("PUMPWATCH_STATIC", root().join("static"))
-        .env("CHROMIUM", &chromium))
+        .env("PUMPWATCH_BROWSER_OUT", &out)
+        .env("CHROMIUM", &chromium));
+    println!(
+        "xtask: browser-test screenshots (one per test) and server logs in {}",
+        out.display()
+    );
+    result
 }
 
 /// Regenerate `.sqlx/` (or, with `check`, regenerate into a scratch folder and compare).
