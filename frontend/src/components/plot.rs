@@ -433,6 +433,16 @@ pub fn Plot(
     #[prop(optional)]
     on_select: Option<Callback<(f64, f64)>>,
 ) -> impl IntoView {
+    let mut spec = spec;
+    // On a narrow screen (a tablet) a wide chart would be scaled down to small print: draw it at
+    // the half-page size instead, which fits such a screen at about its own scale.
+    let narrow = web_sys::window()
+        .and_then(|w| w.inner_width().ok())
+        .and_then(|w| w.as_f64())
+        .is_some_and(|w| w < 1000.0);
+    if narrow {
+        spec.wide = false;
+    }
     let drawn = spec.draw().unwrap_or_else(|e| {
         leptos::logging::error!("chart {id}: {e}");
         Drawn::default()

@@ -380,11 +380,25 @@ fn Preview(inspection: Inspection) -> impl IntoView {
                 .zip(b.min.iter().zip(&b.max))
                 .map(|(&t, (&lo, &hi))| (t, q.display(u, lo), q.display(u, hi)))
                 .collect();
+            // The band alone reads faintly at a glance; the line through the buckets' middles
+            // carries the shape, the band the extremes a bucket hides.
+            let middle = b
+                .t_s
+                .iter()
+                .zip(b.min.iter().zip(&b.max))
+                .map(|(&t, (&lo, &hi))| (t, q.display(u, 0.5 * (lo + hi))))
+                .collect();
             let mut l = layers.clone();
             l.push(Layer::Band {
-                label: format!("{} (min–max)", c.channel.name()),
+                label: "min–max per bucket".into(),
                 colour: colour::BLUE,
                 points: band,
+            });
+            l.push(Layer::Line {
+                label: c.channel.name().into(),
+                colour: colour::BLUE,
+                points: middle,
+                dashed: false,
             });
             let spec = Spec {
                 x_desc: "t (s)".into(),
