@@ -3,7 +3,7 @@
 //! (no unit, two candidates) is left out with a warning. In a file without a header only the
 //! mapping counts. The time column holds numbers or date-time stamps, by its first value.
 
-use super::dialect::{Sniffed, decode};
+use super::dialect::{LogFormat, Sniffed, decode};
 use super::error::MappingProblem;
 use super::names::{Guess, read_header};
 use super::number::{looks_numeric, trim};
@@ -111,10 +111,28 @@ pub(crate) fn plan(
                 .and_then(|r| r.get(i))
                 .filter(|u| !u.is_empty() && u.as_str() != "-")
                 .cloned();
+            // An LVM file states each channel's unit (`Y_Unit_Label`); its names are free text,
+            // where a bracket is part of the name (`Excitation (Trigger)`), not a unit.
+            let unit_text = if sniffed.dialect.format == LogFormat::LabviewLvm {
+                from_row.or(info.unit_text)
+            } else {
+                info.unit_text.or(from_row)
+            };
+            // An LVM file's X column is its time when it is written in seconds (lvm.rs); the
+            // further X columns of `X_Columns Multi` repeat it.
+            let guess = if sniffed.dialect.format != LogFormat::LabviewLvm {
+                info.guess
+            } else if h == "X_Value" {
+                (unit_text.as_deref() == Some("s")).then_some(Guess::Time)
+            } else if h.starts_with("X_Value ") {
+                None
+            } else {
+                info.guess
+            };
             Column {
                 header: h.clone(),
-                guess: info.guess,
-                unit_text: info.unit_text.or(from_row),
+                guess,
+                unit_text,
             }
         })
         .collect();

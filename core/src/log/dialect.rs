@@ -43,6 +43,32 @@ pub struct Dialect {
     /// mapping by index; the columns are called `column 1`, `column 2`, …
     #[serde(default)]
     pub headerless: bool,
+    /// The export format, recognised by the file's content.
+    #[serde(default)]
+    pub format: LogFormat,
+}
+
+/// Export formats the reader recognises by their content (not by the file name).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LogFormat {
+    /// Delimited text (CSV, TSV, `;` with decimal commas): a header, optionally a units row and
+    /// a preamble of key/value lines, sniffed.
+    #[default]
+    Delimited,
+    /// LabVIEW Measurement File (`.lvm`): its own header blocks give the separator, the decimal
+    /// mark, the units and the sample interval.
+    LabviewLvm,
+}
+
+impl LogFormat {
+    /// The name `inspect` prints: `delimited`, `labview-lvm`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Delimited => "delimited",
+            Self::LabviewLvm => "labview-lvm",
+        }
+    }
 }
 
 /// One line of the sniffed window: `text` without its terminator, `next` where the next begins.
@@ -563,6 +589,7 @@ pub(crate) fn sniff(
             units_line: found.units.map(|u| u + 1),
             bom,
             headerless: found.headerless,
+            format: LogFormat::Delimited,
         },
         headers,
         units_row,
@@ -683,7 +710,8 @@ pub(crate) fn preamble_rate(key: &str, value: &str) -> Option<Result<f64, String
         "samplingfreq",
         "samplefreq",
     ];
-    const INTERVAL: [&str; 10] = [
+    const INTERVAL: [&str; 11] = [
+        "deltax",
         "samplinginterval",
         "sampleinterval",
         "interval",

@@ -80,6 +80,9 @@ pub enum LogErrorKind {
     /// Binary data or a text encoding the reader does not read.
     #[error("not a text file ({reason}); expected a CSV or text export in UTF-8 or ASCII")]
     NotText { reason: String },
+    /// A LabVIEW measurement file whose header blocks do not read.
+    #[error("a LabVIEW measurement file (.lvm) whose header does not read: {reason}")]
+    BadLvm { reason: String },
     /// Over [`Limits::max_bytes`](super::Limits::max_bytes).
     #[error("the file has {bytes} bytes, more than the limit of {max_bytes}")]
     TooLarge { bytes: usize, max_bytes: usize },

@@ -27,13 +27,14 @@ mod body;
 mod columns;
 mod dialect;
 mod error;
+mod lvm;
 mod names;
 mod number;
 mod stamp;
 mod timing;
 mod units;
 
-pub use dialect::Dialect;
+pub use dialect::{Dialect, LogFormat};
 pub use error::{HeaderlessHint, LogError, LogErrorKind, MappingProblem, StampProblem};
 pub use units::{PSI_PA, Quantity, US_GALLON_M3, Unit};
 
@@ -406,16 +407,32 @@ pub fn read_log(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log
     }
     dialect::check_text(text).map_err(err)?;
     let headerless = columns::headerless_hint(options);
-    let sniffed =
-        dialect::sniff(text, bom, limits.max_columns, headerless).map_err(|(kind, line)| {
-            let e = err(kind);
-            match line {
-                Some(l) => e.at_line(l),
-                None => e,
-            }
-        })?;
-
+    let located = |(kind, line): dialect::SniffError| {
+        let e = err(kind);
+        match line {
+            Some(l) => e.at_line(l),
+            None => e,
+        }
+    };
     let mut warnings = Vec::new();
+    let (sniffed, text) = if lvm::is_lvm(text) {
+        let file = lvm::sniff(text, bom, limits.max_columns).map_err(located)?;
+        if file.segments > 1 {
+            warnings.push(format!(
+                "the LabVIEW file has {} segments; the first was read (its data end at line {})",
+                file.segments,
+                dialect::line_at(text, file.data_end).saturating_sub(1)
+            ));
+        }
+        // The first segment alone: the later segments' headers are not data.
+        (file.sniffed, text.get(..file.data_end).unwrap_or(text))
+    } else {
+        (
+            dialect::sniff(text, bom, limits.max_columns, headerless).map_err(located)?,
+            text,
+        )
+    };
+
     let plan = columns::plan(source, &sniffed, options, &mut warnings)?;
     let mut body = body::read(source, text, &sniffed, &plan, limits)?;
     let start_stamp = body.first_stamp.take();
