@@ -3,7 +3,7 @@
 
 use pumpwatch_core::{
     assessment::{Assessment, ChannelSpectra, LogAnalysis, Markers, StepWindow},
-    log::{Channel, Log},
+    log::{Channel, Log, LogFormat},
     signal::{MinMaxBuckets, PumpFrequencies},
     steps::DetectedStep,
 };
@@ -29,6 +29,10 @@ pub struct ChannelRead {
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct LogSummary {
     pub file_name: String,
+    /// The export format recognised by the content: `delimited`, `labview-lvm`.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = String))]
+    pub format: LogFormat,
     pub samples: usize,
     pub sample_rate_hz: f64,
     pub duration_s: f64,
@@ -43,6 +47,7 @@ impl LogSummary {
     pub fn of(log: &Log) -> Self {
         Self {
             file_name: log.source.clone(),
+            format: log.dialect.format,
             samples: log.len(),
             sample_rate_hz: log.sample_rate_hz,
             duration_s: log.duration_s(),

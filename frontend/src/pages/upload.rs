@@ -314,8 +314,12 @@ fn Preview(inspection: Inspection) -> impl IntoView {
         steps_usable,
         preview,
     } = inspection;
+    let format = match log.format {
+        pumpwatch_core::log::LogFormat::Delimited => "",
+        pumpwatch_core::log::LogFormat::LabviewLvm => " (a LabVIEW measurement file)",
+    };
     let summary = format!(
-        "{}: {} samples at {:.0} Hz, {:.2} s; {} steps found, {} usable",
+        "{}{format}: {} samples at {:.0} Hz, {:.2} s; {} steps found, {} usable",
         log.file_name, log.samples, log.sample_rate_hz, log.duration_s, steps_found, steps_usable
     );
     let channels = log

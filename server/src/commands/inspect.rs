@@ -36,13 +36,16 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             })
             .collect();
         let json = serde_json::json!({
-            "source": log.source, "sample_rate_hz": log.sample_rate_hz, "duration_s": log.duration_s(),
+            "source": log.source, "format": log.dialect.format, "sample_rate_hz": log.sample_rate_hz, "duration_s": log.duration_s(),
             "samples": log.len(), "channels": channels, "metadata": log.metadata, "warnings": log.warnings,
             "analysis": analysis,
         });
         write_json(&mut out, &json)?;
         out.flush()?;
         return Ok(());
+    }
+    if log.dialect.format != pumpwatch_core::log::LogFormat::Delimited {
+        writeln!(out, "format: {}", log.dialect.format.name())?;
     }
     writeln!(
         out,

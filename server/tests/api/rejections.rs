@@ -123,6 +123,43 @@ async fn a_broken_log_is_rejected_with_its_location_and_nothing_is_stored() {
 }
 
 #[tokio::test]
+async fn a_labview_measurement_file_is_inspected_as_one() {
+    let app = spawn_app().await;
+    let technician = app.user(Role::Technician).await;
+    let lvm: &[u8] = include_bytes!("../../../core/fuzz-corpus/log_reader/ok_labview_rig.lvm");
+    let form = reqwest::multipart::Form::new().part(
+        "file",
+        reqwest::multipart::Part::bytes(lvm.to_vec()).file_name("bench.lvm"),
+    );
+    let response = technician
+        .client
+        .post(app.url("/api/logs/inspect"))
+        .multipart(form)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status().as_u16(), 200);
+    let inspection: Value = response.json().await.unwrap();
+    assert_eq!(inspection["log"]["format"], "labview-lvm", "{inspection}");
+    assert_eq!(inspection["log"]["samples"], 1500);
+    assert_eq!(inspection["log"]["sample_rate_hz"], 10000.0);
+    let headers: Vec<&str> = inspection["log"]["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["header"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        headers,
+        [
+            "Pump pressure",
+            "Control piston pressure",
+            "Swashplate angle"
+        ]
+    );
+}
+
+#[tokio::test]
 async fn a_duplicate_upload_answers_the_existing_test() {
     let app = spawn_app().await;
     let technician = app.user(Role::Technician).await;
