@@ -22,16 +22,30 @@ use serde::{Deserialize, Serialize};
 /// The onset threshold as a fraction of the step height (10 %).
 pub const DEFAULT_ONSET_FRACTION: f64 = 0.1;
 
-/// Level of the pressure before and after a step, Pa.
+/// Level of the pressure before and after a step, Pa. NaN where a level could not be measured
+/// (too few samples around the crossing in a slow log); JSON writes that as `null`, which reads
+/// back as NaN.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Levels {
     /// Level before the step, Pa.
+    #[serde(deserialize_with = "nan_if_null")]
     pub before_pa: f64,
     /// Level after the step, Pa.
+    #[serde(deserialize_with = "nan_if_null")]
     pub after_pa: f64,
 }
 
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 impl Levels {
+    /// Both levels, when both were measured.
+    pub fn measured(&self) -> Option<(f64, f64)> {
+        (self.before_pa.is_finite() && self.after_pa.is_finite())
+            .then_some((self.before_pa, self.after_pa))
+    }
+
     /// `after − before`, Pa (negative for a falling step).
     pub fn height(&self) -> f64 {
         self.after_pa - self.before_pa

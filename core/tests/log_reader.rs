@@ -215,6 +215,41 @@ fn a_units_row_under_the_header() {
 }
 
 #[test]
+fn a_units_row_with_units_the_reader_does_not_know() {
+    // A testing machine's export: force in kN, travel in mm, a bridge in mV/V beside the bar and
+    // degree columns the pump needs. The row is still the units row, the unknown units are kept
+    // for the columns nobody reads, and a mapping by name finds the columns.
+    let text = "Time;Force;Travel;Bridge;Ps;Pcp;Swash\n\
+                s;kN;mm;mV/V;bar;bar;deg\n\
+                0;1,5;0,2;0,01;1;2;3\n0,5;1,5;0,2;0,01;1;2;3\n1;1,5;0,2;0,01;1;2;3\n";
+    let log = ok(text, &opts());
+    assert_eq!(log.dialect.units_line, Some(2));
+    assert_eq!(log.dialect.header_line, 1);
+    assert_eq!(log.get(Channel::Ps).unwrap()[0], 1e5);
+    assert!(close(log.sample_rate_hz, 2.0, 1e-12));
+
+    // A column in an unknown unit is an error only when it is read, and says so where.
+    let options = ReadOptions {
+        mapping: vec![ColumnMapping {
+            column: ColumnRef::Name("Force".into()),
+            channel: Channel::Ps,
+            unit: None,
+            scale: None,
+        }],
+        ..opts()
+    };
+    let (message, kind) = rejected(text.as_bytes(), &options);
+    assert!(
+        matches!(kind, LogErrorKind::UnknownUnit { .. }),
+        "{message}"
+    );
+    assert!(
+        message.contains("kN") && message.contains("Force"),
+        "{message}"
+    );
+}
+
+#[test]
 fn excel_sep_line_and_latin1_degree_sign() {
     let mut text = b"sep=;\nt [s];Ps [psi];Pcp [psi];phi [\xB0];Oil temp [\xB0C]\n".to_vec();
     for i in 0..4 {

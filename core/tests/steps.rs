@@ -207,3 +207,22 @@ fn a_saturated_step_is_rejected() {
     assert!(step.is_usable(), "{step:?}");
     assert!((step.stop_contact_s - 0.03).abs() < 1.5e-3, "{step:?}");
 }
+
+#[test]
+fn an_unmeasured_level_survives_json_and_is_not_shown_as_a_number() {
+    let levels = Levels {
+        before_pa: f64::NAN,
+        after_pa: 15e6,
+    };
+    assert_eq!(levels.measured(), None);
+    // serde_json writes NaN as null; it must read back (the browser reads these bodies).
+    let json = serde_json::to_string(&levels).unwrap();
+    assert_eq!(json, r#"{"before_pa":null,"after_pa":15000000.0}"#);
+    let back: Levels = serde_json::from_str(&json).unwrap();
+    assert!(back.before_pa.is_nan() && back.after_pa == 15e6);
+    let both = Levels {
+        before_pa: 3e6,
+        after_pa: 15e6,
+    };
+    assert_eq!(both.measured(), Some((3e6, 15e6)));
+}

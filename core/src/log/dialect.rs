@@ -255,6 +255,8 @@ struct Shape {
     /// Dates and times of day (`2026-11-03`, `18:00:00.125`): not words.
     stamps: usize,
     units: usize,
+    /// Short unit-shaped words the reader does not know (`kN`, `mV/V`, `[Nm]`).
+    unit_like: usize,
 }
 
 impl Shape {
@@ -278,6 +280,8 @@ impl Shape {
                 s.stamps += 1;
             } else if is_unit_cell(t) {
                 s.units += 1;
+            } else if is_unit_shaped(t) {
+                s.unit_like += 1;
             }
         }
         if raw_fields > fields.len() {
@@ -319,8 +323,38 @@ impl Shape {
             && self.numeric == 0
             && self.stamps == 0
             && self.fields <= header.fields
-            && self.units * 2 >= self.nonempty
+            && (self.units * 2 >= self.nonempty
+                || (self.units + self.unit_like) * 2 > self.nonempty)
     }
+}
+
+/// A unit the reader may not know, by its shape: at most 8 characters, optionally in brackets,
+/// letters in runs of at most 5 (`kN`, `mV/V`, `N·m`, `m/s^2`, `[Volts]`), no spaces. Counted
+/// towards a units row only beside at least one known unit, so a second line of names is not
+/// taken for one; an unknown unit is an error only for a column that is read (columns.rs).
+fn is_unit_shaped(t: &[u8]) -> bool {
+    let s = decode(t);
+    let s = s
+        .trim()
+        .trim_start_matches(['[', '('])
+        .trim_end_matches([']', ')']);
+    if s.is_empty() || s.chars().count() > 8 {
+        return false;
+    }
+    let mut run = 0;
+    for c in s.chars() {
+        if c.is_alphabetic() {
+            run += 1;
+            if run > 5 {
+                return false;
+            }
+        } else if c.is_ascii_digit() || "/^·*-%°µ'".contains(c) {
+            run = 0;
+        } else {
+            return false;
+        }
+    }
+    s.chars().any(char::is_alphabetic)
 }
 
 fn is_unit_cell(t: &[u8]) -> bool {
@@ -774,6 +808,23 @@ pub(crate) fn preamble_rate(key: &str, value: &str) -> Option<Result<f64, String
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unit_shaped_words() {
+        for u in ["kN", "N", "mm", "mV/V", "[Nm]", "m/s^2", "Volts", "%", "°C"] {
+            assert!(is_unit_shaped(u.as_bytes()), "{u}");
+        }
+        for w in [
+            "Pressure",
+            "Pump pressure",
+            "12.5",
+            "",
+            "Ps [bar]",
+            "Newtons",
+        ] {
+            assert!(!is_unit_shaped(w.as_bytes()), "{w}");
+        }
+    }
 
     #[test]
     fn line_breaks() {

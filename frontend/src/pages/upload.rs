@@ -352,7 +352,10 @@ fn Preview(inspection: Inspection) -> impl IntoView {
                         <td class="num">{s.number}</td>
                         <td>{format!("{:?}", s.direction).to_lowercase()}</td>
                         <td class="num">{format!("{:.3} s", s.onset_s)}</td>
-                        <td class="num">{format!("{} → {}", u.pressure(s.levels.before_pa), u.pressure(s.levels.after_pa))}</td>
+                        <td class="num">{match s.levels.measured() {
+                            Some((before, after)) => format!("{} → {}", u.pressure(before), u.pressure(after)),
+                            None => "not measured: too few samples around the step".into(),
+                        }}</td>
                         <td>{verdict}</td>
                     </tr>
                 }

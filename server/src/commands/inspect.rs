@@ -117,12 +117,15 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
     for s in &analysis.steps {
         writeln!(
             out,
-            "  #{:<3} {:<7} onset {:>8.4} s  {:>6.2} → {:>6.2} MPa  window {:.3}–{:.3} s  {}",
+            "  #{:<3} {:<7} onset {:>8.4} s  {}  window {:.3}–{:.3} s  {}",
             s.number,
             format!("{:?}", s.direction).to_lowercase(),
             s.onset_s,
-            s.levels.before_pa / 1e6,
-            s.levels.after_pa / 1e6,
+            match s.levels.measured() {
+                Some((before, after)) =>
+                    format!("{:>6.2} → {:>6.2} MPa", before / 1e6, after / 1e6),
+                None => "levels not measured (too few samples around the step)".into(),
+            },
             s.window_start_s,
             s.window_end_s,
             match s.rejection {
