@@ -354,7 +354,7 @@ fn is_unit_shaped(t: &[u8]) -> bool {
             return false;
         }
     }
-    s.chars().any(char::is_alphabetic)
+    s.chars().any(|c| c.is_alphabetic() || c == '%')
 }
 
 fn is_unit_cell(t: &[u8]) -> bool {
