@@ -2,7 +2,7 @@
 //! against pump pressure at several levels → R_slope and y_int, with R² and residuals.
 
 use super::flags::positive;
-use super::log_args::read_file;
+use super::log_args::{read_file, read_options_file};
 use super::output::{self, write_json};
 use clap::Args;
 use pumpwatch_core::leakage::{LeakageError, LeakageFitOptions, fit_leakage};
@@ -21,12 +21,37 @@ pub struct LeakageFitArgs {
     /// Sample rate, Hz, for a recording without a time column.
     #[arg(long, value_name = "HZ", allow_negative_numbers = true, value_parser = positive("Hz"))]
     pub rate: Option<f64>,
+    /// How to read the log, as for `inspect` (docs/logs.md): a JSON list of column mappings, or
+    /// an object of read options. Ps and the case-drain flow must be read; the fit's own
+    /// defaults (at least 3 rows, a table read at one row per second) stay unless it sets them.
+    #[arg(long, value_name = "FILE")]
+    pub mapping: Option<PathBuf>,
 }
 
 pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
-    let options = ReadOptions {
-        sample_rate_hz: args.rate,
-        ..ReadOptions::for_leakage_fit()
+    let fit_defaults = ReadOptions::for_leakage_fit();
+    let options = match &args.mapping {
+        Some(path) => {
+            let given = read_options_file(path)?;
+            let defaults = ReadOptions::default();
+            ReadOptions {
+                required: fit_defaults.required.clone(),
+                min_samples: if given.min_samples == defaults.min_samples {
+                    fit_defaults.min_samples
+                } else {
+                    given.min_samples
+                },
+                fallback_sample_rate_hz: given
+                    .fallback_sample_rate_hz
+                    .or(fit_defaults.fallback_sample_rate_hz),
+                sample_rate_hz: args.rate.or(given.sample_rate_hz),
+                ..given
+            }
+        }
+        None => ReadOptions {
+            sample_rate_hz: args.rate,
+            ..fit_defaults
+        },
     };
     let log = read_file(&args.log, &options)?;
     let fit = fit_leakage(&log, &LeakageFitOptions::default()).map_err(|err| {

@@ -1,5 +1,5 @@
-//! The options shared by the commands that read test logs (`inspect`, `predict`), and reading a
-//! log file through the core's reader.
+//! The options shared by the commands that read test logs (`inspect`, `predict`; `leakage-fit`
+//! takes `--mapping` too), and reading a log file through the core's reader.
 
 use super::flags::positive;
 use anyhow::Context;
@@ -62,11 +62,7 @@ impl LogArgs {
     /// Read one log requiring `required` channels.
     pub fn read(&self, path: &Path, required: Vec<Channel>) -> anyhow::Result<Log> {
         let mut options = match &self.mapping {
-            Some(m) => {
-                let text = std::fs::read_to_string(m)
-                    .with_context(|| format!("cannot read {}", m.display()))?;
-                read_options(&text).with_context(|| format!("{}", m.display()))?
-            }
+            Some(m) => read_options_file(m)?,
             None => ReadOptions::default(),
         };
         // The command knows which channels it needs; `--rate` overrides the file's rate.
@@ -74,6 +70,13 @@ impl LogArgs {
         options.sample_rate_hz = self.rate.or(options.sample_rate_hz);
         read_file(path, &options)
     }
+}
+
+/// `--mapping FILE`: the read options it holds.
+pub fn read_options_file(path: &Path) -> anyhow::Result<ReadOptions> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    read_options(&text).with_context(|| format!("{}", path.display()))
 }
 
 /// `--mapping`'s file: a list of column mappings, or an object of read options.

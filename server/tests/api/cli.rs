@@ -296,6 +296,49 @@ fn limits_the_core_knows_are_reported_by_the_flag_not_the_config_field() {
     }
 }
 
+/// A level table whose headers carry no units (`P1`, `Q_drain`): read with `--mapping`.
+#[test]
+fn leakage_fit_reads_a_table_without_units_through_a_mapping() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("levels.csv");
+    // Q = R·p + y_int with R = 2.4e-12 m³/(s·Pa) ≈ 1 L/min per 6.9 MPa: exactly on a line.
+    let mut text = String::from("Stufe;P1;Q_drain\n");
+    for (k, bar) in [60.0, 100.0, 140.0, 180.0].iter().enumerate() {
+        let q_l_min = (2.4e-12 * bar * 1e5 + 1e-6) * 60_000.0;
+        text += &format!("{};{};{}\n", k + 1, bar, q_l_min).replace('.', ",");
+    }
+    std::fs::write(&table, text).unwrap();
+    let table = table.display().to_string();
+
+    let without = pumpwatch(&["leakage-fit", &table]);
+    assert_eq!(without.status.code(), Some(1));
+    assert!(stderr(&without).contains("P1"), "{}", stderr(&without));
+
+    let mapping = dir.path().join("mapping.json");
+    std::fs::write(
+        &mapping,
+        r#"[{"column": "P1", "channel": "ps", "unit": "bar"},
+            {"column": "Q_drain", "channel": "case_drain_flow", "unit": "l/min"}]"#,
+    )
+    .unwrap();
+    let output = pumpwatch(&[
+        "leakage-fit",
+        &table,
+        "--mapping",
+        &mapping.display().to_string(),
+        "--json",
+    ]);
+    assert!(output.status.success(), "{}", stderr(&output));
+    let fit: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let r = fit["r_slope_m3_s_pa"].as_f64().unwrap();
+    assert!((r - 2.4e-12).abs() < 1e-15, "{fit}");
+    assert!(
+        (fit["y_int_m3_s"].as_f64().unwrap() - 1e-6).abs() < 1e-9,
+        "{fit}"
+    );
+    assert_eq!(fit["levels"].as_array().unwrap().len(), 4);
+}
+
 #[test]
 fn a_failed_leakage_fit_names_the_file_and_speaks_mpa_and_l_min() {
     let dir = tempfile::tempdir().unwrap();
