@@ -119,17 +119,6 @@ pub struct Uploaded {
     pub duplicate: bool,
 }
 
-/// One raw channel of a log being inspected, min/max per bucket.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
-pub struct PreviewChannel {
-    #[cfg_attr(feature = "openapi", schema(value_type = String))]
-    pub channel: Channel,
-    pub unit: String,
-    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
-    pub buckets: MinMaxBuckets,
-}
-
 /// Body of `POST /api/logs/inspect`: a log read and analysed, nothing stored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
@@ -143,10 +132,10 @@ pub struct Inspection {
     pub steps_found: usize,
     pub steps_usable: usize,
     /// The raw channels, min/max per bucket.
-    pub preview: Vec<PreviewChannel>,
+    pub preview: Vec<ChannelSeries>,
 }
 
-/// One channel of a stored test, decimated.
+/// One channel of a log (inspected or stored), decimated to min/max buckets, in SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct ChannelSeries {
@@ -156,6 +145,17 @@ pub struct ChannelSeries {
     pub unit: String,
     #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub buckets: MinMaxBuckets,
+}
+
+impl ChannelSeries {
+    /// `buckets` of `channel`'s SI values.
+    pub fn new(channel: Channel, buckets: MinMaxBuckets) -> Self {
+        Self {
+            channel,
+            unit: channel.si_unit().to_owned(),
+            buckets,
+        }
+    }
 }
 
 /// Body of `GET /api/tests/{id}/channels`.

@@ -26,7 +26,7 @@ use crate::{
     state::AppState,
 };
 
-pub use pumpwatch_wire::tests::{Inspection, PreviewChannel};
+pub use pumpwatch_wire::tests::{ChannelSeries, Inspection};
 
 /// The form of `POST /api/logs/inspect` (multipart/form-data).
 #[derive(Debug, utoipa::ToSchema)]
@@ -98,10 +98,10 @@ pub async fn inspect(
         let preview = log
             .channels
             .iter()
-            .map(|c| PreviewChannel {
-                channel: c.channel,
-                unit: c.channel.si_unit().to_owned(),
-                buckets: min_max_buckets(&c.values, log.sample_rate_hz, 0, c.values.len(), points),
+            .map(|c| {
+                let buckets =
+                    min_max_buckets(&c.values, log.sample_rate_hz, 0, c.values.len(), points);
+                ChannelSeries::new(c.channel, buckets)
             })
             .collect();
         Ok(Inspection {

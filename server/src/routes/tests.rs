@@ -566,11 +566,8 @@ pub async fn channels(
                 }
                 None => c.values.clone(),
             };
-            series.push(ChannelSeries {
-                channel: c.channel,
-                unit: c.channel.si_unit().to_owned(),
-                buckets: min_max_buckets(&values, fs, first, last, buckets),
-            });
+            let decimated = min_max_buckets(&values, fs, first, last, buckets);
+            series.push(ChannelSeries::new(c.channel, decimated));
         }
         Ok(Channels {
             sample_rate_hz: fs,
