@@ -150,9 +150,26 @@ pub fn decade_range(values: &[f64]) -> (f64, f64) {
     }
 }
 
+/// The `data-chart` name of a per-channel chart: `prefix` for Ps (the chart pages and tests look
+/// for first), `prefix-pcp`, `prefix-phi`, … for the others.
+pub fn channel_chart_id(prefix: &str, channel: pumpwatch_core::log::Channel) -> String {
+    if channel == pumpwatch_core::log::Channel::Ps {
+        prefix.to_owned()
+    } else {
+        format!("{prefix}-{}", channel.name())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn per_channel_chart_names() {
+        use pumpwatch_core::log::Channel;
+        assert_eq!(channel_chart_id("signals", Channel::Ps), "signals");
+        assert_eq!(channel_chart_id("preview", Channel::Phi), "preview-phi");
+    }
 
     #[test]
     fn extent_skips_non_finite_values() {

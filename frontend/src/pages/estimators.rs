@@ -112,15 +112,7 @@ pub fn EstimatorsPage() -> impl IntoView {
             .into_any()
         }
     };
-    let options = move || {
-        estimators
-            .get()
-            .and_then(|e| e.ok())
-            .unwrap_or_default()
-            .into_iter()
-            .map(|e| view! { <option value=e.id.to_string()>{format!("{} (#{})", e.name, e.id)}</option> })
-            .collect_view()
-    };
+    let options = move || estimator_options(estimators.get());
     view! {
         <section class="estimators-page">
             <h2>"Estimators"</h2>
@@ -426,15 +418,7 @@ fn JobForms(
             .map(|d| view! { <option value=d.id.to_string()>{format!("{} — {} samples (#{})", d.name, d.samples, d.id)}</option> })
             .collect_view()
     };
-    let estimator_options = move || {
-        estimators
-            .get()
-            .and_then(|e| e.ok())
-            .unwrap_or_default()
-            .into_iter()
-            .map(|e| view! { <option value=e.id.to_string()>{format!("{} (#{})", e.name, e.id)}</option> })
-            .collect_view()
-    };
+    let estimator_options = move || estimator_options(estimators.get());
     view! {
         <h3>"Start a job"</h3>
         <div class="forms">
@@ -486,4 +470,13 @@ fn JobForms(
         {move || form_error.get().map(|e| view! { <p class="error" role="alert">{e}</p> })}
         {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
     }
+}
+
+/// The `<option>`s of a select of estimators (none while they load or when they failed).
+fn estimator_options(list: Option<Result<Vec<EstimatorSummary>, api::Problem>>) -> impl IntoView {
+    list.and_then(Result::ok)
+        .unwrap_or_default()
+        .into_iter()
+        .map(|e| view! { <option value=e.id.to_string()>{format!("{} (#{})", e.name, e.id)}</option> })
+        .collect_view()
 }

@@ -284,11 +284,7 @@ fn Signals(test_id: i64) -> impl IntoView {
                     y_unit: q.unit(u).into(),
                     ..Spec::default()
                 };
-                let id = if c.channel == Channel::Ps {
-                    "signals".to_owned()
-                } else {
-                    format!("signals-{}", c.channel.name())
-                };
+                let id = chart::channel_chart_id("signals", c.channel);
                 Some(view! { <Plot id title=title.to_owned() spec on_select/> })
             })
             .collect_view()

@@ -14,7 +14,7 @@ use pumpwatch_wire::{
 };
 
 use crate::{
-    api,
+    api, chart,
     components::{
         plot::{Layer, Plot, Spec, colour},
         problem::ProblemView,
@@ -94,17 +94,15 @@ pub fn UploadPage() -> impl IntoView {
                 .map_err(|e| e.to_string())
         }
     };
+    // The mapping as read options, or its error shown under the mapping (and `None`).
+    let checked_options = move || read_options().map_err(|e| mapping_error.set(Some(e))).ok();
 
     let inspect = move || {
         let Some(f) = file.get_untracked() else {
             return;
         };
-        let options = match read_options() {
-            Ok(o) => o,
-            Err(e) => {
-                mapping_error.set(Some(e));
-                return;
-            }
+        let Some(options) = checked_options() else {
+            return;
         };
         mapping_error.set(None);
         let serial = serial_of(&pump_id.get_untracked());
@@ -165,12 +163,8 @@ pub fn UploadPage() -> impl IntoView {
                 }));
                 return;
             }
-            let options = match read_options() {
-                Ok(o) => o,
-                Err(e) => {
-                    mapping_error.set(Some(e));
-                    return;
-                }
+            let Some(options) = checked_options() else {
+                return;
             };
             let form = match web_sys::FormData::new() {
                 Ok(f) => f,
@@ -415,11 +409,7 @@ fn Preview(inspection: Inspection) -> impl IntoView {
                 y_unit: q.unit(u).into(),
                 ..Spec::default()
             };
-            let id = if c.channel == Channel::Ps {
-                "preview".to_owned()
-            } else {
-                format!("preview-{}", c.channel.name())
-            };
+            let id = chart::channel_chart_id("preview", c.channel);
             charts.push(view! { <Plot id title=format!("{} as read, step windows shaded", c.channel.name()) spec/> });
         }
         charts.collect_view()
