@@ -308,21 +308,46 @@ impl TestApp {
         bytes: Vec<u8>,
         fields: &[(&str, &str)],
     ) -> reqwest::Response {
-        let mut form = reqwest::multipart::Form::new()
-            .text("serial", serial.to_owned())
-            .part(
-                "file",
-                reqwest::multipart::Part::bytes(bytes).file_name(file_name.to_owned()),
-            );
+        let mut all = vec![("serial", serial)];
+        all.extend_from_slice(fields);
+        self.post_log(client, "/api/tests", file_name, bytes, &all)
+            .await
+    }
+
+    /// Inspect `bytes` (`POST /api/logs/inspect`, nothing stored) with the form `fields`.
+    pub async fn inspect(
+        &self,
+        client: &reqwest::Client,
+        file_name: &str,
+        bytes: Vec<u8>,
+        fields: &[(&str, &str)],
+    ) -> reqwest::Response {
+        self.post_log(client, "/api/logs/inspect", file_name, bytes, fields)
+            .await
+    }
+
+    /// POST a log file and text `fields` as a multipart form to `path`.
+    async fn post_log(
+        &self,
+        client: &reqwest::Client,
+        path: &str,
+        file_name: &str,
+        bytes: Vec<u8>,
+        fields: &[(&str, &str)],
+    ) -> reqwest::Response {
+        let mut form = reqwest::multipart::Form::new().part(
+            "file",
+            reqwest::multipart::Part::bytes(bytes).file_name(file_name.to_owned()),
+        );
         for (k, v) in fields {
             form = form.text(k.to_string(), v.to_string());
         }
         client
-            .post(self.url("/api/tests"))
+            .post(self.url(path))
             .multipart(form)
             .send()
             .await
-            .expect("POST /api/tests")
+            .unwrap_or_else(|e| panic!("POST {path}: {e}"))
     }
 
     /// Poll a job until it has finished (at most two minutes); returns it.

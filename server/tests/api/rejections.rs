@@ -69,17 +69,9 @@ async fn a_broken_log_is_rejected_with_its_location_and_nothing_is_stored() {
     assert_eq!(stored(&app).await, before, "nothing stored");
 
     // Inspecting it says the same, and stores nothing either.
-    let form = reqwest::multipart::Form::new().part(
-        "file",
-        reqwest::multipart::Part::bytes(broken).file_name("broken.csv"),
-    );
-    let response = technician
-        .client
-        .post(app.url("/api/logs/inspect"))
-        .multipart(form)
-        .send()
-        .await
-        .unwrap();
+    let response = app
+        .inspect(&technician.client, "broken.csv", broken, &[])
+        .await;
     let body = problem(response, 422).await;
     assert_eq!(
         (body["line"].clone(), body["column"].clone()),
@@ -89,19 +81,14 @@ async fn a_broken_log_is_rejected_with_its_location_and_nothing_is_stored() {
 
     // Inspecting the intact log: the preview has at most `points` buckets per channel (the
     // dashboard asks for fewer than the default), and nothing is stored.
-    let form = reqwest::multipart::Form::new()
-        .part(
-            "file",
-            reqwest::multipart::Part::bytes(good.clone()).file_name("good.csv"),
+    let response = app
+        .inspect(
+            &technician.client,
+            "good.csv",
+            good.clone(),
+            &[("points", "120")],
         )
-        .text("points", "120");
-    let response = technician
-        .client
-        .post(app.url("/api/logs/inspect"))
-        .multipart(form)
-        .send()
-        .await
-        .unwrap();
+        .await;
     assert_eq!(response.status().as_u16(), 200);
     let inspection: Value = response.json().await.unwrap();
     let preview = inspection["preview"].as_array().unwrap();
@@ -127,17 +114,9 @@ async fn a_labview_measurement_file_is_inspected_as_one() {
     let app = spawn_app().await;
     let technician = app.user(Role::Technician).await;
     let lvm: &[u8] = include_bytes!("../../../core/fuzz-corpus/log_reader/ok_labview_rig.lvm");
-    let form = reqwest::multipart::Form::new().part(
-        "file",
-        reqwest::multipart::Part::bytes(lvm.to_vec()).file_name("bench.lvm"),
-    );
-    let response = technician
-        .client
-        .post(app.url("/api/logs/inspect"))
-        .multipart(form)
-        .send()
-        .await
-        .unwrap();
+    let response = app
+        .inspect(&technician.client, "bench.lvm", lvm.to_vec(), &[])
+        .await;
     assert_eq!(response.status().as_u16(), 200);
     let inspection: Value = response.json().await.unwrap();
     assert_eq!(inspection["log"]["format"], "labview-lvm", "{inspection}");
