@@ -401,12 +401,9 @@ pub(crate) fn read(
     };
     // After an empty line the csv crate's position is that line's break: the record begins
     // after the breaks.
-    let raw_offset = |rec: &csv::ByteRecord| {
-        start.saturating_add(
-            rec.position()
-                .map_or(0, |p| usize::try_from(p.byte()).unwrap_or(usize::MAX)),
-        )
-    };
+    // (A record's byte lies inside `data`, so the sum stays inside `text`: no overflow.)
+    let raw_offset =
+        |rec: &csv::ByteRecord| start + rec.position().map_or(0, |p| p.byte() as usize);
     let place = |rec: &csv::ByteRecord| line_at(text, record_start(text, raw_offset(rec)));
     let mut done: Vec<Extent> = Vec::new();
     let mut current: Option<Extent> = None;
@@ -414,6 +411,12 @@ pub(crate) fn read(
     // A block begun by the clock starting again is one when a second row follows; until then
     // this is the error of time going back.
     let mut restart_error: Option<LogError> = None;
+    // Stamps carry dates, whose changes begin sessions: only a numeric clock (or none) takes
+    // the plain row's short way.
+    let plain_clock = !matches!(timer, Some((_, _, Clocked::Stamps { .. })));
+    // Whether the next row may take the short way: inside the block being read, no gap or
+    // unconfirmed restart pending. Set by the full path, which alone changes those.
+    let mut in_plain_block = false;
     loop {
         match rdr.read_byte_record(&mut rec) {
             Ok(true) => {}
@@ -434,6 +437,38 @@ pub(crate) fn read(
         // Where the record is, for the block's lines: made exact (past the breaks of empty
         // lines) only where a line is counted.
         let offset = raw_offset(&rec);
+
+        // Nearly every row is a plain one inside the block being read: as wide as the header,
+        // no word first, its time after the last. It is taken here without the bookkeeping of
+        // blocks, gaps and restarts; any row that is not (or fails to parse) goes the full way
+        // below, which parses it again and says what is wrong.
+        if in_plain_block
+            && rec.len() == ncols
+            && !(label_guard && rec.get(0).is_some_and(starts_with_letter))
+            && let Some(block) = current.as_mut()
+            && let Some(t) = plain_row(&rec, &timer, &sel, &mut cols, &mut mark, prev_t)
+        {
+            rows += 1;
+            if rows > limits.max_rows {
+                return Err(LogError::new(
+                    source,
+                    LogErrorKind::TooManyRows {
+                        max_rows: limits.max_rows,
+                    },
+                )
+                .at_line(place(&rec)));
+            }
+            block.rows += 1;
+            block.last_offset = offset;
+            if timer.is_some() {
+                prev_step = t - prev_t;
+                block.last_t = t;
+                prev_t = t;
+                times.push(t);
+            }
+            continue;
+        }
+        in_plain_block = false;
 
         // Whether the row is data, a line between blocks, or a bad row.
         let mut not_data: Option<NotData> = None;
@@ -749,6 +784,7 @@ pub(crate) fn read(
                 times.push(t_value);
             }
         }
+        in_plain_block = plain_clock && gap.is_none() && restart_error.is_none() && in_target;
     }
     if let Some(e) = restart_error {
         return Err(e);
@@ -794,6 +830,49 @@ pub(crate) fn read(
         blocks: done,
         trailing,
     })
+}
+
+/// A plain row's time (NaN without a time column) when it is a number after `prev_t` and every
+/// planned channel parses to a finite value, each pushed to its column; `None`, with the columns
+/// as they were, when the row needs the full path.
+#[inline]
+fn plain_row(
+    rec: &csv::ByteRecord,
+    timer: &Option<(usize, &str, Clocked)>,
+    sel: &[Sel],
+    cols: &mut [Vec<f64>],
+    mark: &mut DecimalMark,
+    prev_t: f64,
+) -> Option<f64> {
+    let t = match timer {
+        Some((column, _, Clocked::Numbers { gain })) => {
+            let t = parse_number(rec.get(*column)?, mark).ok()? * gain;
+            // Also false for NaN; an infinite time is refused on the full path.
+            if !(t > prev_t && t.is_finite()) {
+                return None;
+            }
+            t
+        }
+        Some((_, _, Clocked::Stamps { .. })) => return None,
+        None => f64::NAN,
+    };
+    for (k, (s, col)) in sel.iter().zip(cols.iter_mut()).enumerate() {
+        let v = rec
+            .get(s.column)
+            .and_then(|field| parse_number(field, mark).ok())
+            .map(|raw| raw * s.gain + s.offset)
+            .filter(|v| v.is_finite());
+        match v {
+            Some(v) => col.push(v),
+            None => {
+                for c in cols.iter_mut().take(k) {
+                    c.pop();
+                }
+                return None;
+            }
+        }
+    }
+    Some(t)
 }
 
 /// The error for a stamp `field` the clock did not read.

@@ -27,6 +27,11 @@ const POW10: [f64; 23] = [
 
 /// `b` without leading and trailing ASCII whitespace.
 pub(crate) fn trim(b: &[u8]) -> &[u8] {
+    // Nearly every field has no spaces around it.
+    match (b.first(), b.last()) {
+        (Some(f), Some(l)) if !f.is_ascii_whitespace() && !l.is_ascii_whitespace() => return b,
+        _ => {}
+    }
     let start = b.iter().position(|c| !c.is_ascii_whitespace());
     match start {
         None => &[],
@@ -77,39 +82,50 @@ fn accept_mark(seen: u8, mark: &mut DecimalMark) -> Result<(), NumberError> {
 /// `[+-]digits[mark digits]` with at most 15 significant digits and 22 decimals: exact as one
 /// correctly rounded division. Returns the value and the mark it used, or `None` to fall back.
 fn fast(f: &[u8]) -> Option<(f64, Option<u8>)> {
+    /// 10^15: one more significant digit than this and the mantissa may not be exact.
+    const MAX_MANTISSA: u64 = 1_000_000_000_000_000;
     let (neg, digits) = match f.first()? {
         b'-' => (true, f.get(1..)?),
         b'+' => (false, f.get(1..)?),
         _ => (false, f),
     };
+    // The integer part, then at most one mark and the fraction: two tight loops. Leading zeros
+    // leave the mantissa 0, so it reaches 10^15 exactly at the 16th significant digit.
     let mut m: u64 = 0;
-    let mut significant = 0u32;
-    let mut decimals = 0u32;
-    let mut any_digit = false;
+    let mut rest = digits.iter();
     let mut seen: Option<u8> = None;
-    for &c in digits {
-        match c {
-            b'0'..=b'9' => {
-                any_digit = true;
-                if m != 0 || c != b'0' {
-                    significant += 1;
-                    if significant > 15 {
-                        return None;
-                    }
-                }
-                m = m * 10 + u64::from(c - b'0');
-                if seen.is_some() {
-                    decimals += 1;
-                }
+    let mut int_digits = 0usize;
+    for &c in rest.by_ref() {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            if c != b'.' && c != b',' {
+                return None;
             }
-            b'.' | b',' if seen.is_none() => seen = Some(c),
-            _ => return None,
+            seen = Some(c);
+            break;
         }
+        m = m * 10 + u64::from(d);
+        if m >= MAX_MANTISSA {
+            return None;
+        }
+        int_digits += 1;
     }
-    if !any_digit {
+    let mut decimals = 0usize;
+    for &c in rest {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            return None;
+        }
+        m = m * 10 + u64::from(d);
+        if m >= MAX_MANTISSA {
+            return None;
+        }
+        decimals += 1;
+    }
+    if int_digits + decimals == 0 {
         return None;
     }
-    let scale = POW10.get(decimals as usize)?;
+    let scale = POW10.get(decimals)?;
     // m < 10^15 < 2^53: exact; the one division rounds correctly.
     let v = m as f64 / scale;
     Some((if neg { -v } else { v }, seen))
