@@ -3,9 +3,10 @@
 //! leakage from every usable step and combine them into the test's result, with the case-drain
 //! flow and the service-limit class ([`assess`]).
 
-use crate::estimator::{Estimator, PredictError, Prediction};
+use crate::estimator::{PredictError, Prediction, StepEstimator};
 use crate::grid::{Alignment, Grid, Signal};
 use crate::log::{Channel, Log};
+use crate::oil::{MAX_TEMPERATURE_K, MIN_TEMPERATURE_K, Oil, viscosity_ratio};
 use crate::params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA};
 use crate::signal::{
     PumpFrequencies, SignalError, Spectrum, butterworth_lowpass, filtfilt, welch_spectrum,
@@ -134,6 +135,9 @@ pub struct LogAnalysis {
     /// How the steps were found and judged.
     #[serde(default)]
     pub detection: StepDetectionConfig,
+    /// The oil's mean temperature over the log, K, when it has a temperature channel.
+    #[serde(default)]
+    pub oil_temperature_k: Option<f64>,
 }
 
 impl LogAnalysis {
@@ -176,6 +180,11 @@ pub enum AssessmentError {
         "{file}: no load step found: P_s never rose by at least {min_step_mpa} MPa and held for the detection's quiet time"
     )]
     NoStep { file: String, min_step_mpa: f64 },
+    /// The log's oil temperature is no temperature oil is used at.
+    #[error(
+        "{file}: the oil temperature channel averages {temperature_c:.1} °C, outside the −100 to 300 °C the viscosity formula holds for (check the channel and its unit)"
+    )]
+    OilTemperature { file: String, temperature_c: f64 },
     /// No step could be used.
     #[error("{file}: none of the {found} steps found is usable{}", reasons_suffix(.reasons))]
     NoUsableStep {
@@ -354,6 +363,10 @@ pub fn analyse(
         windows,
         grid: *grid,
         detection: config.detection,
+        oil_temperature_k: log
+            .get(Channel::Temperature)
+            .filter(|t| !t.is_empty())
+            .map(|t| t.iter().sum::<f64>() / t.len() as f64),
     })
 }
 
@@ -502,6 +515,12 @@ pub enum AssessmentWarning {
         /// The estimate, –.
         value: f64,
     },
+    /// The pump type's oil is known but the log has no oil temperature: the result is as
+    /// measured, not normalised, and not comparable with tests at other temperatures.
+    NoOilTemperature {
+        /// The type's reference temperature, K.
+        reference_temperature_k: f64,
+    },
 }
 
 impl std::fmt::Display for AssessmentWarning {
@@ -516,6 +535,15 @@ impl std::fmt::Display for AssessmentWarning {
                 f,
                 "the leakage factor {value:.3} is not positive, which no pump can be: the log \
                  does not look like the model (check its channels, units and test procedure)"
+            ),
+            Self::NoOilTemperature {
+                reference_temperature_k,
+            } => write!(
+                f,
+                "the log has no oil temperature, so the leakage is as measured and not \
+                 normalised to {:.0} °C: leakage rises as the oil warms, and tests at other \
+                 temperatures are not comparable with it",
+                reference_temperature_k - 273.15
             ),
         }
     }
@@ -537,6 +565,40 @@ fn warnings(factor: f64, target_range: Option<(f64, f64)>) -> Vec<AssessmentWarn
         });
     }
     warnings
+}
+
+/// A pump type's oil and the temperature its leakage is stated at: laminar leakage scales with
+/// 1/ν, so a test's leakage is normalised to `reference_temperature_k` before it is classed and
+/// trended (`docs/oil.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OilReference {
+    /// The oil.
+    pub oil: Oil,
+    /// Reference temperature, K.
+    pub reference_temperature_k: f64,
+}
+
+/// A test's leakage at the reference temperature.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NormalisedLeakage {
+    /// The oil's mean temperature during the test, K.
+    pub temperature_k: f64,
+    /// The temperature normalised to, K.
+    pub reference_temperature_k: f64,
+    /// ν(T)/ν(T_ref): what the measured leakage factor and R_slope were multiplied by, –.
+    pub viscosity_ratio: f64,
+    /// The leakage factor at the reference temperature, –.
+    pub leakage_factor: f64,
+    /// Its interval, –.
+    pub lower: f64,
+    /// See `lower`.
+    pub upper: f64,
+    /// R_slope at the reference temperature, m³/(s·Pa).
+    pub r_slope_m3_s_pa: f64,
+    /// Case-drain flow at the service limit's reference pressure and the reference
+    /// temperature, m³/s: what the class is judged on.
+    pub case_drain_at_reference_m3_s: f64,
 }
 
 /// The test's result.
@@ -578,19 +640,36 @@ pub struct Assessment {
     /// What to know before acting on the numbers (empty for a result inside the training set).
     #[serde(default)]
     pub warnings: Vec<AssessmentWarning>,
+    /// The leakage normalised to the oil's reference temperature, when the pump type's oil and
+    /// the test's temperature are known; the class is then judged on it, and the values above
+    /// are as measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalised: Option<NormalisedLeakage>,
 }
 
 /// Estimate the leakage from every usable step of an analysed log and combine them.
 /// `params.y_int_m3_s` is the leakage intercept used for the case-drain flows.
 pub fn assess(
-    estimator: &Estimator,
+    estimator: &dyn StepEstimator,
     analysis: &LogAnalysis,
     params: &PumpParams,
     limit: &ServiceLimit,
 ) -> Result<Assessment, AssessmentError> {
+    assess_with_oil(estimator, analysis, params, limit, None)
+}
+
+/// [`assess`], with the pump type's oil: when the log has an oil temperature the leakage is
+/// also given at the oil's reference temperature, and classed there.
+pub fn assess_with_oil(
+    estimator: &dyn StepEstimator,
+    analysis: &LogAnalysis,
+    params: &PumpParams,
+    limit: &ServiceLimit,
+    oil: Option<&OilReference>,
+) -> Result<Assessment, AssessmentError> {
     let file = analysis.source.clone();
     limit.validate()?;
-    if estimator.grid.alignment == Alignment::StepTime {
+    if estimator.grid().alignment == Alignment::StepTime {
         return Err(AssessmentError::StepTimeAlignedEstimator);
     }
     if analysis.steps.is_empty() {
@@ -600,7 +679,7 @@ pub fn assess(
         });
     }
     if let Some(first) = analysis.windows.first() {
-        for &s in &estimator.signals {
+        for &s in estimator.signals() {
             if first.sample.get(s).is_none() {
                 return Err(AssessmentError::MissingSignal { file, signal: s });
             }
@@ -650,14 +729,7 @@ pub fn assess(
     } else {
         0.0
     };
-    let (half, level, interval_basis) = match &estimator.log_calibration {
-        Some(c) => (c.half_width, c.level, IntervalBasis::CalibratedOnLogs),
-        None => (
-            estimator.interval_half_width,
-            estimator.training.interval_level,
-            IntervalBasis::SimulatedOnly,
-        ),
-    };
+    let (half, level, interval_basis) = estimator.test_interval(factor);
     let (lower, upper) = (factor - half, factor + half);
     let r_slope = factor * R_SLOPE_MEDIAN_M3_S_PA;
     let operating_pressure_pa = median(
@@ -671,7 +743,37 @@ pub fn assess(
     .unwrap_or(f64::NAN);
     let flow = |p: f64| r_slope * p + params.y_int_m3_s;
     let at_reference = flow(limit.reference_pressure_pa);
-    let warnings = warnings(factor, estimator.target_range);
+    let mut warnings = warnings(factor, estimator.target_range());
+    let normalised = match (oil, analysis.oil_temperature_k) {
+        (None, _) => None,
+        (Some(o), None) => {
+            warnings.push(AssessmentWarning::NoOilTemperature {
+                reference_temperature_k: o.reference_temperature_k,
+            });
+            None
+        }
+        (Some(o), Some(t)) => {
+            let ratio = viscosity_ratio(&o.oil, t, o.reference_temperature_k);
+            if !((MIN_TEMPERATURE_K..=MAX_TEMPERATURE_K).contains(&t) && ratio.is_finite()) {
+                return Err(AssessmentError::OilTemperature {
+                    file,
+                    temperature_c: t - 273.15,
+                });
+            }
+            let r = r_slope * ratio;
+            Some(NormalisedLeakage {
+                temperature_k: t,
+                reference_temperature_k: o.reference_temperature_k,
+                viscosity_ratio: ratio,
+                leakage_factor: factor * ratio,
+                lower: lower * ratio,
+                upper: upper * ratio,
+                r_slope_m3_s_pa: r,
+                case_drain_at_reference_m3_s: r * limit.reference_pressure_pa + params.y_int_m3_s,
+            })
+        }
+    };
+    let classed_flow = normalised.map_or(at_reference, |n| n.case_drain_at_reference_m3_s);
     Ok(Assessment {
         source: file,
         steps_found: analysis.steps.len(),
@@ -691,8 +793,9 @@ pub fn assess(
         case_drain_at_operating_m3_s: flow(operating_pressure_pa),
         case_drain_at_reference_m3_s: at_reference,
         limit: *limit,
-        class: limit.classify(at_reference),
+        class: limit.classify(classed_flow),
         warnings,
+        normalised,
     })
 }
 

@@ -75,6 +75,100 @@ pub struct DatasetConfig {
     pub test: StepTest,
     /// The estimator's grid.
     pub grid: Grid,
+    /// Draws of the parameters a real pump and test circuit vary in besides the four factors;
+    /// `None` (the default) is the thesis's training set, the nominal pump but for the factors.
+    pub nuisance: Option<NuisanceRanges>,
+}
+
+/// The spread of the parameters a real pump of the type and its test circuit differ in besides
+/// leakage and the bulk moduli (the lumped constants, the flow setting, the load orifices, the
+/// margin at high pressure), drawn per sample so that an estimator trained on the set learns to
+/// read leakage through them. Transducer gain and offset are the training noise's
+/// ([`crate::estimator::NoiseConfig`]). All dimensionless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct NuisanceRanges {
+    /// Relative σ of each lumped constant of [`crate::rig::PERTURBED`] (normal, the factor held
+    /// above 0.5).
+    pub parameter_sigma: f64,
+    /// Half-width of the uniform relative deviation of the load-sense orifice K_ls.
+    pub k_ls_half_width: f64,
+    /// Half-width of the uniform relative deviation of each load-orifice constant, before and
+    /// after the step, drawn apart.
+    pub k_load_half_width: f64,
+    /// Range of the uniform relative change of the margin after the (rising) step.
+    pub margin_shift: (f64, f64),
+}
+
+impl Default for NuisanceRanges {
+    /// The spread of the virtual rig's `typical` pump ([`crate::rig::Mismatch::Typical`]).
+    fn default() -> Self {
+        Self::of(crate::rig::Mismatch::Typical)
+    }
+}
+
+impl NuisanceRanges {
+    /// The spread the virtual rig draws its pumps from at `level`.
+    pub fn of(level: crate::rig::Mismatch) -> Self {
+        let m = level.spec();
+        Self {
+            parameter_sigma: m.parameter_sigma,
+            k_ls_half_width: m.k_ls_half_width,
+            k_load_half_width: m.k_load_half_width,
+            margin_shift: m.margin_shift,
+        }
+    }
+
+    fn validate(&self) -> Result<(), DatasetError> {
+        let bad = |field, reason: String| Err(DatasetError::InvalidConfig { field, reason });
+        for (field, v, max) in [
+            ("nuisance.parameter_sigma", self.parameter_sigma, 0.2),
+            ("nuisance.k_ls_half_width", self.k_ls_half_width, 0.3),
+            ("nuisance.k_load_half_width", self.k_load_half_width, 0.3),
+        ] {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return bad(field, format!("must be between 0 and {max} (got {v})"));
+            }
+        }
+        let (lo, hi) = self.margin_shift;
+        if !(lo.is_finite() && hi.is_finite() && -0.3 <= lo && lo <= hi && hi <= 0.3) {
+            return bad(
+                "nuisance.margin_shift",
+                format!("must satisfy −0.3 ≤ low ≤ high ≤ 0.3 (got {lo} … {hi})"),
+            );
+        }
+        Ok(())
+    }
+
+    /// The pump and step test of one sample: `params` and `test` with this spread drawn from
+    /// `rng`.
+    pub fn draw(
+        &self,
+        params: &PumpParams,
+        test: &StepTest,
+        rng: &mut ChaCha8Rng,
+    ) -> (PumpParams, StepTest) {
+        let mut params = params.clone();
+        let mut test = *test;
+        let normal = |rng: &mut ChaCha8Rng| -> f64 { rng.sample(rand_distr::StandardNormal) };
+        let uniform = |rng: &mut ChaCha8Rng, lo: f64, hi: f64| {
+            if hi > lo {
+                rng.random_range(lo..=hi)
+            } else {
+                lo
+            }
+        };
+        for name in crate::rig::PERTURBED {
+            let f = crate::rig::perturbed_field(&mut params, name);
+            *f *= (1.0 + self.parameter_sigma * normal(rng)).max(0.5);
+        }
+        let (k, l) = (self.k_ls_half_width, self.k_load_half_width);
+        params.k_ls_orifice_m2 *= uniform(rng, 1.0 - k, 1.0 + k);
+        test.k_load_before_m2 *= uniform(rng, 1.0 - l, 1.0 + l);
+        test.k_load_after_m2 *= uniform(rng, 1.0 - l, 1.0 + l);
+        test.margin_after_factor *= 1.0 + uniform(rng, self.margin_shift.0, self.margin_shift.1);
+        (params, test)
+    }
 }
 
 impl Default for DatasetConfig {
@@ -86,6 +180,7 @@ impl Default for DatasetConfig {
             params: PumpParams::default(),
             test: StepTest::default(),
             grid: Grid::default(),
+            nuisance: None,
         }
     }
 }
@@ -210,6 +305,9 @@ impl DatasetConfig {
                 );
             }
         }
+        if let Some(n) = &self.nuisance {
+            n.validate()?;
+        }
         Ok(())
     }
 
@@ -224,16 +322,61 @@ impl DatasetConfig {
     }
 }
 
-/// Simulate one sample's signals on the grid (first point dropped), concatenated Ps, Pcp, φ,
-/// with the window placed by the grid's alignment rule.
-#[cfg(feature = "solver")]
-pub fn simulate_sample(config: &DatasetConfig, factors: &Factors) -> Result<Vec<f64>, String> {
+/// The pump and step test sample `index` is simulated with: the nominal pump with its factors,
+/// and with nuisance ranges their own draw (from a stream of its own, so the factors are the
+/// same with and without).
+pub fn sample_setup(
+    config: &DatasetConfig,
+    factors: &Factors,
+    index: usize,
+) -> (PumpParams, StepTest) {
     let params = config.params.with_factors(factors);
     let test = config.step_test();
+    match &config.nuisance {
+        None => (params, test),
+        Some(n) => {
+            let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ NUISANCE_STREAM);
+            rng.set_stream(index as u64);
+            n.draw(&params, &test, &mut rng)
+        }
+    }
+}
+
+/// Seeds the nuisance draws apart from the factors'.
+const NUISANCE_STREAM: u64 = 0x6e75_6973_616e_6365;
+
+/// Simulate one sample's signals on the grid (first point dropped), concatenated Ps, Pcp, φ,
+/// with the window placed by the grid's alignment rule: the nominal pump with `factors`.
+#[cfg(feature = "solver")]
+pub fn simulate_sample(config: &DatasetConfig, factors: &Factors) -> Result<Vec<f64>, String> {
+    simulate_setup(
+        config,
+        &config.params.with_factors(factors),
+        &config.step_test(),
+    )
+}
+
+/// Simulate one sample as [`generate`] does: with its nuisance draw when the set has one.
+#[cfg(feature = "solver")]
+pub fn simulate_drawn(
+    config: &DatasetConfig,
+    factors: &Factors,
+    index: usize,
+) -> Result<Vec<f64>, String> {
+    let (params, test) = sample_setup(config, factors, index);
+    simulate_setup(config, &params, &test)
+}
+
+#[cfg(feature = "solver")]
+fn simulate_setup(
+    config: &DatasetConfig,
+    params: &PumpParams,
+    test: &StepTest,
+) -> Result<Vec<f64>, String> {
     let tr = match config.grid.alignment {
-        Alignment::StepTime => simulate(&params, &test),
+        Alignment::StepTime => simulate(params, test),
         Alignment::Onset { fraction } => {
-            simulate_onset_aligned(&params, &test, fraction).map(|(tr, _delay)| tr)
+            simulate_onset_aligned(params, test, fraction).map(|(tr, _delay)| tr)
         }
     }
     .map_err(|e| e.to_string())?;
@@ -263,7 +406,7 @@ pub fn generate(
                 return None;
             }
             let factors = draw_factors(&config.ranges, config.seed, index);
-            let row = simulate_sample(config, &factors);
+            let row = simulate_drawn(config, &factors, index);
             progress(Progress {
                 done: done.fetch_add(1, Ordering::Relaxed) + 1,
                 total,
@@ -306,6 +449,25 @@ pub fn generate(
 }
 
 impl Dataset {
+    /// The samples whose factors `keep` accepts, in order (failures are not kept).
+    pub fn select(&self, keep: impl Fn(&Factors) -> bool) -> Dataset {
+        let w = self.row_len();
+        let mut out = Dataset {
+            config: self.config.clone(),
+            factors: Vec::new(),
+            signals: Vec::new(),
+            failures: Vec::new(),
+        };
+        for (i, f) in self.factors.iter().enumerate() {
+            if keep(f) {
+                out.factors.push(*f);
+                out.signals.extend_from_slice(self.row(i));
+            }
+        }
+        debug_assert!(out.signals.len() == out.factors.len() * w);
+        out
+    }
+
     /// Check a dataset read from a file: a usable configuration, signals that fill the grid for
     /// every sample, and finite factors and signals (the first bad value is named by sample and
     /// column). [`generate`] only makes valid datasets.
@@ -471,6 +633,53 @@ mod tests {
             let f = draw_factors(&r, 1, i);
             assert!((0.01..=1.99).contains(&f.r_slope) && (0.8..=1.2).contains(&f.beta_cp));
         }
+    }
+
+    #[test]
+    fn nuisance_draws_leave_the_factors_alone_and_stay_in_their_ranges() {
+        let plain = DatasetConfig::default();
+        let config = DatasetConfig {
+            nuisance: Some(NuisanceRanges::of(crate::rig::Mismatch::Harsh)),
+            ..DatasetConfig::default()
+        };
+        let f = draw_factors(&config.ranges, config.seed, 5);
+        assert_eq!(f, draw_factors(&plain.ranges, plain.seed, 5));
+        let (p0, t0) = sample_setup(&plain, &f, 5);
+        assert_eq!(
+            (p0.clone(), t0),
+            (plain.params.with_factors(&f), plain.step_test())
+        );
+        let (p, t) = sample_setup(&config, &f, 5);
+        assert_eq!(
+            (p.clone(), t),
+            sample_setup(&config, &f, 5),
+            "deterministic"
+        );
+        assert_ne!(p, p0);
+        assert_ne!(sample_setup(&config, &f, 6).0, p);
+        // The leakage and bulk moduli are the factors' alone; the flow setting and the load
+        // orifices within their half-widths; the margin after the step within its shift.
+        assert_eq!(p.r_slope_m3_s_pa, p0.r_slope_m3_s_pa);
+        assert_eq!(p.beta_cp_pa, p0.beta_cp_pa);
+        let rel = |a: f64, b: f64| a / b - 1.0;
+        assert!(rel(p.k_ls_orifice_m2, p0.k_ls_orifice_m2).abs() <= 0.06);
+        assert!(rel(t.k_load_before_m2, t0.k_load_before_m2).abs() <= 0.04);
+        assert!(rel(t.k_load_after_m2, t0.k_load_after_m2).abs() <= 0.04);
+        assert!((-0.08..=0.02).contains(&rel(t.margin_after_factor, 1.0)));
+        let bad = DatasetConfig {
+            nuisance: Some(NuisanceRanges {
+                margin_shift: (0.1, -0.1),
+                ..NuisanceRanges::default()
+            }),
+            ..DatasetConfig::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(DatasetError::InvalidConfig {
+                field: "nuisance.margin_shift",
+                ..
+            })
+        ));
     }
 
     #[cfg(feature = "solver")]

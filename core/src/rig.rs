@@ -159,8 +159,8 @@ pub const PERTURBED: [&str; 17] = [
     "nu_m2_s",
 ];
 
-#[cfg(feature = "solver")]
-fn perturbed_field<'a>(p: &'a mut PumpParams, name: &str) -> &'a mut f64 {
+/// The field of `p` a name of [`PERTURBED`] stands for.
+pub(crate) fn perturbed_field<'a>(p: &'a mut PumpParams, name: &str) -> &'a mut f64 {
     match name {
         "cd" => &mut p.cd,
         "m_ls_kg" => &mut p.m_ls_kg,
@@ -352,6 +352,11 @@ pub struct RigConfig {
     pub sensors: SensorSpec,
     /// Ripple.
     pub ripple: RippleSpec,
+    /// The oil's temperature over the log, and the oil: the pump's leakage `r_slope_factor` is
+    /// then stated at the oil's reference temperature and scales as ν(T_ref)/ν(T) at the log's
+    /// mean temperature (a step test lasts seconds), and the log gains a temperature column.
+    /// `None`: the leakage as stated, no temperature column.
+    pub oil_temperature: Option<OilTemperature>,
 }
 
 impl Default for RigConfig {
@@ -369,6 +374,7 @@ impl Default for RigConfig {
             test: StepTest::default(),
             sensors: SensorSpec::default(),
             ripple: RippleSpec::default(),
+            oil_temperature: None,
         }
     }
 }
@@ -428,6 +434,17 @@ pub struct RigTruth {
     pub sensors: SensorSpec,
     /// Ripple.
     pub ripple: RippleSpec,
+    /// The oil's temperature, when the config set one.
+    #[serde(default)]
+    pub oil_temperature: Option<OilTemperature>,
+    /// ν(T_ref)/ν(T) at the log's mean temperature: the true R_slope over the one at the
+    /// reference temperature, – (1 without an oil temperature).
+    #[serde(default = "one")]
+    pub conductance_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// A recorded log: the measured signals (SI) and the truth.
@@ -443,6 +460,8 @@ pub struct RigLog {
     pub pcp_pa: Vec<f64>,
     /// Measured φ, rad.
     pub phi_rad: Vec<f64>,
+    /// Measured oil temperature, K (with an oil temperature in the config).
+    pub temperature_k: Option<Vec<f64>>,
 }
 
 /// The rig could not run.
@@ -461,6 +480,9 @@ pub enum RigError {
 impl RigConfig {
     fn validate(&self) -> Result<(), RigError> {
         let bad = |field, reason: String| Err(RigError::InvalidConfig { field, reason });
+        if let Some(t) = &self.oil_temperature {
+            t.validate()?;
+        }
         if !(self.r_slope_factor.is_finite() && self.r_slope_factor > 0.0) {
             return bad(
                 "r_slope_factor",
@@ -541,6 +563,10 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
         beta_cp: uniform(&mut rng, 1.0 - b, 1.0 + b),
     };
     let mut params = config.nominal.with_factors(&factors);
+    let conductance_factor = config
+        .oil_temperature
+        .map_or(1.0, |o| o.conductance_factor(o.at(0.5)));
+    params.r_slope_m3_s_pa *= conductance_factor;
     for name in PERTURBED {
         let f = perturbed_field(&mut params, name);
         *f *= (1.0 + spec.parameter_sigma * normal(&mut rng)).max(0.5);
@@ -700,7 +726,19 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
             calibration,
             sensors: config.sensors,
             ripple: config.ripple,
+            oil_temperature: config.oil_temperature,
+            conductance_factor,
         },
+        temperature_k: config.oil_temperature.map(|o| {
+            // A thermocouple read to 0.1 °C.
+            let last = time_s.len().saturating_sub(1).max(1) as f64;
+            (0..time_s.len())
+                .map(|i| {
+                    let celsius = o.at(i as f64 / last) - crate::oil::CELSIUS_ZERO_K;
+                    (celsius * 10.0).round() / 10.0 + crate::oil::CELSIUS_ZERO_K
+                })
+                .collect()
+        }),
         time_s,
         ps_pa,
         pcp_pa,
@@ -730,13 +768,22 @@ impl RigLog {
             PressureUnit::Bar => "bar",
             PressureUnit::Mpa => "MPa",
         };
-        let header = match dialect {
+        let mut header = match dialect {
             DaqDialect::Comma => format!("Time [s],Ps [{u}],Pcp [{u}],Swash angle [deg]"),
             DaqDialect::SemicolonDecimalComma => format!(
                 "time_s;Pump pressure ({u});Control piston pressure ({u});Swashplate angle [°]"
             ),
             DaqDialect::Tab => format!("t [s]\tPs [{u}]\tPcp [{u}]\tswash_deg"),
         };
+        let temperature = self.temperature_k.as_deref();
+        if temperature.is_some() {
+            header.push(sep);
+            header.push_str(match dialect {
+                DaqDialect::Comma => "Oil temperature [°C]",
+                DaqDialect::SemicolonDecimalComma => "Öltemperatur (°C)",
+                DaqDialect::Tab => "T_oil [°C]",
+            });
+        }
         let mut out = String::with_capacity(self.time_s.len() * 40 + 256);
         let _ = writeln!(out, "# PumpWatch virtual test rig");
         let _ = writeln!(out, "Serial: {}", self.truth.serial);
@@ -759,7 +806,15 @@ impl RigLog {
             push(&mut out, self.time_s[i], 6, false);
             push(&mut out, self.ps_pa[i] * k, d, false);
             push(&mut out, self.pcp_pa[i] * k, d, false);
-            push(&mut out, self.phi_rad[i].to_degrees(), 4, true);
+            push(
+                &mut out,
+                self.phi_rad[i].to_degrees(),
+                4,
+                temperature.is_none(),
+            );
+            if let Some(t) = temperature {
+                push(&mut out, t[i] - 273.15, 1, true);
+            }
         }
         out
     }
@@ -782,6 +837,29 @@ pub struct OilTemperature {
 }
 
 impl OilTemperature {
+    fn validate(&self) -> Result<(), RigError> {
+        self.oil.validate().map_err(|e| RigError::InvalidConfig {
+            field: "oil_temperature.oil",
+            reason: e.to_string(),
+        })?;
+        for (field, v) in [
+            (
+                "oil_temperature.reference_temperature_k",
+                self.reference_temperature_k,
+            ),
+            ("oil_temperature.start_k", self.start_k),
+            ("oil_temperature.end_k", self.end_k),
+        ] {
+            if !(crate::oil::MIN_TEMPERATURE_K..=crate::oil::MAX_TEMPERATURE_K).contains(&v) {
+                return Err(RigError::InvalidConfig {
+                    field,
+                    reason: format!("must be a temperature in K (got {v})"),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// A constant temperature.
     pub fn constant(oil: Oil, reference_temperature_k: f64, temperature_k: f64) -> Self {
         Self {
@@ -961,22 +1039,7 @@ impl LeakageTestConfig {
             );
         }
         if let Some(t) = &self.oil_temperature {
-            t.oil.validate().map_err(|e| RigError::InvalidConfig {
-                field: "oil_temperature.oil",
-                reason: e.to_string(),
-            })?;
-            for (field, v) in [
-                (
-                    "oil_temperature.reference_temperature_k",
-                    t.reference_temperature_k,
-                ),
-                ("oil_temperature.start_k", t.start_k),
-                ("oil_temperature.end_k", t.end_k),
-            ] {
-                if !(crate::oil::MIN_TEMPERATURE_K..=crate::oil::MAX_TEMPERATURE_K).contains(&v) {
-                    return bad(field, format!("must be a temperature in K (got {v})"));
-                }
-            }
+            t.validate()?;
         }
         Ok(())
     }

@@ -35,6 +35,10 @@ pub struct StepTest {
     pub points: usize,
     /// The integrator and its tolerances.
     pub solver: SolverConfig,
+    /// The pump's pressure margin after the step relative to before, dimensionless (1: the
+    /// nominal pump; Appendix C.5 saw the margin of a real pump fall at high pressure, which a
+    /// training set with nuisance draws varies here).
+    pub margin_after_factor: f64,
 }
 
 impl Default for StepTest {
@@ -46,6 +50,7 @@ impl Default for StepTest {
             t_end_s: 0.4,
             points: 300,
             solver: SolverConfig::default(),
+            margin_after_factor: 1.0,
         }
     }
 }
@@ -74,6 +79,17 @@ impl StepTest {
                     format!("must be a positive orifice constant in m² (got {v})"),
                 );
             }
+        }
+        if !(self.margin_after_factor.is_finite()
+            && (0.5..=1.5).contains(&self.margin_after_factor))
+        {
+            return bad(
+                "margin_after_factor",
+                format!(
+                    "must be between 0.5 and 1.5 (got {})",
+                    self.margin_after_factor
+                ),
+            );
         }
         if !(self.t_step_s.is_finite() && self.t_step_s >= 0.0) {
             return bad("t_step_s", format!("must be ≥ 0 s (got {})", self.t_step_s));
@@ -369,7 +385,13 @@ fn steady_states(
         which: "before",
         error,
     })?;
-    let model_after = model_before.with_k_load(test.k_load_after_m2);
+    let model_after = if test.margin_after_factor == 1.0 {
+        model_before.with_k_load(test.k_load_after_m2)
+    } else {
+        let mut after = params.clone();
+        after.p_margin_pa *= test.margin_after_factor;
+        PumpModel::new(&after, test.k_load_after_m2)
+    };
     let after = steady_state(&model_after).map_err(|error| SimulationError::SteadyState {
         which: "after",
         error,

@@ -9,7 +9,7 @@ use crate::assessment::AnalysisConfig;
 #[cfg(feature = "solver")]
 use crate::assessment::{ServiceLimit, analyse, assess};
 #[cfg(feature = "solver")]
-use crate::estimator::Estimator;
+use crate::estimator::StepEstimator;
 use crate::estimator::{CalibrationError, LogCalibration};
 #[cfg(feature = "solver")]
 use crate::log::{ReadOptions, read_log};
@@ -133,7 +133,7 @@ pub fn rig_config(config: &TrialConfig, i: usize) -> RigConfig {
 /// stops between logs (the report then holds the logs done).
 #[cfg(feature = "solver")]
 pub fn run(
-    estimator: &Estimator,
+    estimator: &(dyn StepEstimator + Sync),
     params: &PumpParams,
     config: &TrialConfig,
     progress: &(dyn Fn(usize, usize) + Sync),
@@ -176,7 +176,12 @@ pub fn run(
 }
 
 #[cfg(feature = "solver")]
-fn one(estimator: &Estimator, params: &PumpParams, config: &TrialConfig, i: usize) -> TrialLog {
+fn one(
+    estimator: &dyn StepEstimator,
+    params: &PumpParams,
+    config: &TrialConfig,
+    i: usize,
+) -> TrialLog {
     let rc = rig_config(config, i);
     let mut out = TrialLog {
         seed: rc.seed,
@@ -197,8 +202,8 @@ fn one(estimator: &Estimator, params: &PumpParams, config: &TrialConfig, i: usiz
             &ReadOptions::default(),
         )
         .map_err(|e| e.to_string())?;
-        let analysis =
-            analyse(&read, params, &estimator.grid, &config.analysis).map_err(|e| e.to_string())?;
+        let analysis = analyse(&read, params, &estimator.grid(), &config.analysis)
+            .map_err(|e| e.to_string())?;
         assess(estimator, &analysis, params, &ServiceLimit::default()).map_err(|e| e.to_string())
     })();
     match result {

@@ -209,3 +209,172 @@ fn the_rig_without_a_temperature_writes_no_temperature() {
         rig
     );
 }
+
+/// The estimator for the step tests below: trained on pumps that vary as the rig's `typical`
+/// ones do (nuisance draws), with local experts — the robust one of `docs/assessment.md`.
+fn step_estimator() -> &'static pumpwatch_core::estimator::Estimator {
+    use pumpwatch_core::dataset::{DatasetConfig, NuisanceRanges, generate};
+    use pumpwatch_core::estimator::{LocalConfig, NoiseConfig, TrainConfig, train};
+    use pumpwatch_core::rig::Mismatch;
+    use std::sync::OnceLock;
+    use std::sync::atomic::AtomicBool;
+    static EST: OnceLock<pumpwatch_core::estimator::Estimator> = OnceLock::new();
+    EST.get_or_init(|| {
+        let no = AtomicBool::new(false);
+        let config = DatasetConfig {
+            samples: 2000,
+            nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
+            ..DatasetConfig::default()
+        };
+        let ds = generate(&config, &|_| {}, &no).unwrap();
+        let config = TrainConfig {
+            noise: Some(NoiseConfig::default()),
+            local: Some(LocalConfig::default()),
+            ..TrainConfig::default()
+        };
+        train(&ds, &config, &|_| {}, &no).unwrap()
+    })
+}
+
+/// A step test of one pump (seed 31, leakage factor 0.8 at 50 °C) with the oil at `t_c`,
+/// through CSV and the reader, assessed with the type's oil.
+fn step_test_at(
+    t_c: f64,
+    mismatch: pumpwatch_core::rig::Mismatch,
+) -> (
+    pumpwatch_core::assessment::Assessment,
+    pumpwatch_core::rig::RigLog,
+) {
+    use pumpwatch_core::assessment::{
+        AnalysisConfig, OilReference, ServiceLimit, analyse, assess_with_oil,
+    };
+    use pumpwatch_core::params::PumpParams;
+    use pumpwatch_core::rig::{DaqDialect, PressureUnit, RigConfig, run};
+    let rig = run(&RigConfig {
+        r_slope_factor: 0.8,
+        seed: 31,
+        steps: 4,
+        sample_rate_hz: 5_000.0,
+        mismatch,
+        oil_temperature: Some(OilTemperature::constant(
+            oil(),
+            T_REF_K,
+            t_c + CELSIUS_ZERO_K,
+        )),
+        ..RigConfig::default()
+    })
+    .unwrap();
+    let csv = rig.to_csv(DaqDialect::Comma, PressureUnit::Bar);
+    let log = read_log("step.csv", csv.as_bytes(), &ReadOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let est = step_estimator();
+    let params = PumpParams::default();
+    let analysis = analyse(&log, &params, &est.grid, &AnalysisConfig::default()).unwrap();
+    let reference = OilReference {
+        oil: oil(),
+        reference_temperature_k: T_REF_K,
+    };
+    let a = assess_with_oil(
+        est,
+        &analysis,
+        &params,
+        &ServiceLimit::default(),
+        Some(&reference),
+    )
+    .unwrap();
+    (a, rig)
+}
+
+#[test]
+fn a_step_test_log_carries_its_oil_temperature_and_the_leakage_is_normalised() {
+    use pumpwatch_core::rig::Mismatch;
+    let (a, rig) = step_test_at(70.0, Mismatch::None);
+    // The rig's pump leaks more in thinner oil: the truth at 70 °C is 0.8·ν(50)/ν(70).
+    let truth_at_70 = 0.8 * rig.truth.conductance_factor;
+    assert!(
+        rig.truth.conductance_factor > 1.8,
+        "{}",
+        rig.truth.conductance_factor
+    );
+    let n = a.normalised.expect("the log has a temperature channel");
+    assert!(
+        (n.temperature_k - (70.0 + CELSIUS_ZERO_K)).abs() < 0.05,
+        "{n:?}"
+    );
+    assert!(
+        (a.leakage_factor - truth_at_70).abs() < 0.05,
+        "{} vs {truth_at_70}",
+        a.leakage_factor
+    );
+    assert!((n.leakage_factor - 0.8).abs() < 0.03, "{n:?}");
+    assert!((n.viscosity_ratio * rig.truth.conductance_factor - 1.0).abs() < 1e-3);
+    // The class is judged at the reference temperature.
+    assert_eq!(a.class, a.limit.classify(n.case_drain_at_reference_m3_s));
+
+    // Without the type's oil: as measured, no normalisation, no warning.
+    let plain = pumpwatch_core::assessment::assess(
+        step_estimator(),
+        &pumpwatch_core::assessment::analyse(
+            &read_log(
+                "step.csv",
+                rig.to_csv(
+                    pumpwatch_core::rig::DaqDialect::Tab,
+                    pumpwatch_core::rig::PressureUnit::Mpa,
+                )
+                .as_bytes(),
+                &ReadOptions::default(),
+            )
+            .unwrap(),
+            &pumpwatch_core::params::PumpParams::default(),
+            &step_estimator().grid,
+            &pumpwatch_core::assessment::AnalysisConfig::default(),
+        )
+        .unwrap(),
+        &pumpwatch_core::params::PumpParams::default(),
+        &pumpwatch_core::assessment::ServiceLimit::default(),
+    )
+    .unwrap();
+    assert!(plain.normalised.is_none() && plain.warnings.is_empty());
+}
+
+#[test]
+fn one_pump_step_tested_at_30_to_70_c_gives_one_leakage_once_normalised() {
+    use pumpwatch_core::rig::Mismatch;
+    let mut results = Vec::new();
+    for mismatch in [Mismatch::None, Mismatch::Typical] {
+        let mut measured = Vec::new();
+        let mut normalised = Vec::new();
+        let mut half_widths = Vec::new();
+        for t_c in [30.0, 40.0, 50.0, 60.0, 70.0] {
+            let (a, _) = step_test_at(t_c, mismatch);
+            let n = a.normalised.unwrap();
+            println!(
+                "{mismatch:?} {t_c} °C: measured {:.3}, normalised {:.3} [{:.3}, {:.3}]",
+                a.leakage_factor, n.leakage_factor, n.lower, n.upper
+            );
+            measured.push(a.leakage_factor);
+            normalised.push(n.leakage_factor);
+            half_widths.push((n.upper - n.lower) / 2.0);
+        }
+        let spread = |v: &[f64]| {
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - v.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        // The half-width of the test at the reference temperature (50 °C): a test in colder oil
+        // measures a smaller leakage, whose error grows by ν(T)/ν(T_ref) when normalised, and
+        // its interval with it.
+        let half = half_widths[2];
+        println!(
+            "{mismatch:?}: measured spread {:.3}, normalised spread {:.3}, half-width at 50 °C {half:.3}",
+            spread(&measured),
+            spread(&normalised)
+        );
+        // Measured, the leakage more than triples from 30 to 70 °C; normalised, it moves less
+        // than the reference test's half-width.
+        assert!(measured[4] > 3.0 * measured[0], "{measured:?}");
+        results.push((mismatch, spread(&normalised), half));
+    }
+    for (mismatch, spread, half) in results {
+        assert!(spread < half, "{mismatch:?}: spread {spread} vs ±{half}");
+    }
+}

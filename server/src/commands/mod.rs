@@ -18,6 +18,7 @@ mod params_file;
 mod predict;
 mod reproduce;
 mod reproduce_experimental;
+mod reproduce_robustness;
 mod rig;
 mod simulate;
 mod steady;

@@ -25,6 +25,8 @@ pub enum Study {
     Analysis,
     /// Chapter 5 on virtual-rig logs: filter cutoffs, noise augmentation, small steps (minutes).
     Experimental,
+    /// Each estimator × rig mismatch level × signal set on labelled rig logs (minutes).
+    Robustness,
 }
 
 #[derive(Debug, Args)]
@@ -45,6 +47,7 @@ pub fn run(args: ReproduceArgs) -> anyhow::Result<()> {
         Study::Estimator => ("estimator", estimator_tables()?),
         Study::Analysis => ("analysis", analysis_tables()?),
         Study::Experimental => ("experimental", super::reproduce_experimental::tables()?),
+        Study::Robustness => ("robustness", super::reproduce_robustness::tables()?),
     };
     let mut out = super::output::stdout();
     out.write_all(markdown.as_bytes())?;

@@ -79,7 +79,7 @@ impl Job for CalibrateJob {
         let calibrated = ctx
             .cpu(move |signals| {
                 let report = trial::run(
-                    &est,
+                    est.as_ref(),
                     &params,
                     &config,
                     &|done, total| {

@@ -9,6 +9,16 @@
 //! The trained [`Estimator`] is a value: everything prediction needs (grid, signals,
 //! normalisation, the used part of the basis, weights, interval) plus the training config and CV
 //! metrics, serialised as JSON with a SHA-256 content hash.
+//!
+//! Beside the thesis's estimator: local experts ([`local`]), the same estimator trained again on
+//! the samples near each of a few leakage levels and blended by the global estimate, which
+//! follows the curvature that one linear map over the whole factor box cannot; and the plateau
+//! baseline ([`plateau`]). All read a step's windows through [`StepEstimator`].
+
+pub mod local;
+pub mod plateau;
+
+pub use local::{LocalConfig, LocalExpert};
 
 use crate::dataset::{Dataset, Progress};
 use crate::grid::{Grid, Signal};
@@ -189,6 +199,10 @@ pub struct TrainConfig {
     pub noise: Option<NoiseConfig>,
     /// Nominal coverage of the prediction interval, 0–1.
     pub interval_level: f64,
+    /// Local experts to train beside the global estimator (`None`: the thesis's one linear
+    /// map).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub local: Option<LocalConfig>,
     /// Seed of the fold assignment.
     pub seed: u64,
 }
@@ -204,6 +218,7 @@ impl Default for TrainConfig {
             max_pcs: 100,
             noise: None,
             interval_level: 0.9,
+            local: None,
             seed: 1,
         }
     }
@@ -412,6 +427,10 @@ pub struct Estimator {
     /// [`Estimator::with_log_calibration`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub log_calibration: Option<LogCalibration>,
+    /// Local experts blended by this estimator's estimate (empty: this estimator alone, as the
+    /// thesis's).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub experts: Vec<LocalExpert>,
     /// SHA-256 of the JSON of everything else (hex).
     pub content_hash: String,
     /// The pipeline folded into one linear form `offset + coefficients·x` (derived, not stored).
@@ -500,6 +519,48 @@ impl LogCalibration {
             rmse: (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
             description,
         })
+    }
+}
+
+/// What a step estimator is to its callers: the assessment, the trials and the service read a
+/// test's windows through this, whichever method stands behind it.
+pub trait StepEstimator {
+    /// The window it reads.
+    fn grid(&self) -> Grid;
+    /// The signals it needs.
+    fn signals(&self) -> &[Signal];
+    /// One step's estimate of the target.
+    fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError>;
+    /// Half-width and level of a whole test's interval around its estimate `value`, and what
+    /// the width rests on.
+    fn test_interval(&self, value: f64) -> (f64, f64, crate::assessment::IntervalBasis);
+    /// The targets it was trained on, smallest and largest, when it was trained.
+    fn target_range(&self) -> Option<(f64, f64)>;
+}
+
+impl StepEstimator for Estimator {
+    fn grid(&self) -> Grid {
+        self.grid
+    }
+    fn signals(&self) -> &[Signal] {
+        &self.signals
+    }
+    fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
+        Estimator::predict(self, sample)
+    }
+    fn test_interval(&self, value: f64) -> (f64, f64, crate::assessment::IntervalBasis) {
+        use crate::assessment::IntervalBasis;
+        match &self.log_calibration {
+            Some(c) => (c.half_width, c.level, IntervalBasis::CalibratedOnLogs),
+            None => (
+                local::half_width_at(&self.experts, value).unwrap_or(self.interval_half_width),
+                self.training.interval_level,
+                IntervalBasis::SimulatedOnly,
+            ),
+        }
+    }
+    fn target_range(&self) -> Option<(f64, f64)> {
+        self.target_range
     }
 }
 
@@ -699,6 +760,9 @@ pub fn train(
     if config.max_pcs == 0 {
         return bad("max_pcs", "must be at least 1".into());
     }
+    if let Some(local) = &config.local {
+        local.validate()?;
+    }
     if !(config.interval_level > 0.0 && config.interval_level < 1.0) {
         return bad(
             "interval_level",
@@ -845,9 +909,13 @@ pub fn train(
             samples: n,
         },
         log_calibration: None,
+        experts: Vec::new(),
         content_hash: String::new(),
         folded: Default::default(),
     };
+    if let (Some(local), Some(range)) = (&config.local, est.target_range) {
+        est.experts = local::train_experts(ds, config, local, range, progress, cancel)?;
+    }
     est.content_hash = est.compute_hash();
     Ok(est)
 }
@@ -1008,6 +1076,31 @@ impl Estimator {
                 format!("is ({lo}, {hi}); expected min ≤ max"),
             );
         }
+        let mut previous = f64::NEG_INFINITY;
+        for e in &self.experts {
+            let same = e.estimator.grid == self.grid
+                && e.estimator.signals == self.signals
+                && e.estimator.domain == self.domain
+                && e.estimator.target == self.target
+                && e.estimator.experts.is_empty();
+            if !same {
+                return bad(
+                    "experts",
+                    format!(
+                        "the expert at {} reads other windows or signals than the estimator, or has experts of its own",
+                        e.centre
+                    ),
+                );
+            }
+            if !(e.centre.is_finite() && e.centre > previous) {
+                return bad(
+                    "experts",
+                    format!("centres must increase (got {} after {previous})", e.centre),
+                );
+            }
+            previous = e.centre;
+            e.estimator.check()?;
+        }
         Ok(())
     }
 
@@ -1038,7 +1131,11 @@ impl Estimator {
             &self.signals,
             self.domain,
         );
-        self.predict_features(&row)
+        let global = self.predict_features(&row)?;
+        if self.experts.is_empty() {
+            return Ok(global);
+        }
+        local::predict(&self.experts, &global, sample)
     }
 
     /// Estimate from a feature row already built by [`features`].

@@ -1,0 +1,167 @@
+//! The plateau baseline: a step's leakage read from its two steady levels alone, through the
+//! nominal pump's steady flow balance — no transient, no training on the window's shape.
+//!
+//! At a steady state the pump delivers the load-sense (load) flow, the case drain and the
+//! control leakages: `f_gain·φ = Q_ls + R_slope·P_s + y_int + Q_cp`. The load flow is set by the
+//! margin across the load-sense orifice, the same before and after a step, so across the step
+//!
+//! ```text
+//! f_gain·(φ_after − φ_before) = R_slope·(P_after − P_before) + Δ(the rest)
+//! ```
+//!
+//! and `R_slope = (f_gain·Δφ − f_gain·Δφ₀)/ΔP`, where Δφ₀ is the swash-angle change of the
+//! nominal pump with no leakage at all (the control leakage and regulation terms, from the
+//! model's steady states). `y_int` cancels; so do offsets of the swash and pressure
+//! transducers. What is left to err: the gain of the swash transducer, the pump's own
+//! `f_gain`, and a margin that differs after the step from before (Appendix C.5).
+//!
+//! It is the estimator to beat: [`crate::trial`] scores it beside the PCA estimator.
+
+use crate::estimator::{GridSample, PredictError, Prediction};
+use crate::grid::{Grid, Signal};
+use crate::model::PumpModel;
+use crate::params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA};
+use crate::scenario::StepTest;
+use crate::steady::{SteadyStateError, steady_state};
+use serde::{Deserialize, Serialize};
+
+/// Share of the window before the step onset averaged for the level before (the samples nearest
+/// the onset are left out: the step begins there).
+const BEFORE_SHARE: f64 = 0.8;
+/// Start of the averaged level after the step, fraction of the window after the step (the
+/// transient has settled by then over the factor box).
+const AFTER_FROM: f64 = 0.7;
+
+/// The plateau baseline for one pump type and step test.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateauEstimator {
+    /// The window it reads (the PCA estimator's grid, so both see the same samples).
+    pub grid: Grid,
+    /// The nominal pump's flow per swash angle, m³/(s·rad).
+    pub f_gain_m3_s_rad: f64,
+    /// Swash-angle change across the step of the nominal pump without leakage, rad.
+    pub dphi_no_leak_rad: f64,
+    /// Half-width of the interval at `interval_level`, leakage factor (from labelled samples,
+    /// see [`PlateauEstimator::with_interval`]; 0 until then).
+    pub interval_half_width: f64,
+    /// Nominal coverage of the interval, 0–1.
+    pub interval_level: f64,
+}
+
+/// The steady levels a step's window shows.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Plateaus {
+    /// Pump pressure before and after, Pa.
+    pub ps_pa: (f64, f64),
+    /// Swash angle before and after, rad.
+    pub phi_rad: (f64, f64),
+}
+
+impl PlateauEstimator {
+    /// The baseline for `params` stepping as `test` does, reading windows on `grid`.
+    pub fn new(params: &PumpParams, test: &StepTest, grid: Grid) -> Result<Self, SteadyStateError> {
+        let mut dry = params.clone();
+        dry.r_slope_m3_s_pa = 0.0;
+        let before = steady_state(&PumpModel::new(&dry, test.k_load_before_m2))?;
+        let after = steady_state(&PumpModel::new(&dry, test.k_load_after_m2))?;
+        Ok(Self {
+            grid,
+            f_gain_m3_s_rad: params.f_gain_m3_s_rad,
+            dphi_no_leak_rad: after.phi_rad - before.phi_rad,
+            interval_half_width: 0.0,
+            interval_level: 0.9,
+        })
+    }
+
+    /// The same with the split-conformal half-width of its absolute errors on labelled samples
+    /// (`errors` = estimate − truth) at `level`.
+    pub fn with_interval(mut self, errors: &[f64], level: f64) -> Self {
+        let mut abs: Vec<f64> = errors.iter().map(|e| e.abs()).collect();
+        self.interval_half_width = crate::estimator::conformal_half_width(&mut abs, level);
+        self.interval_level = level;
+        self
+    }
+
+    /// The plateaus of a window, or why not.
+    pub fn plateaus(&self, sample: &GridSample) -> Result<Plateaus, PredictError> {
+        let times = self.grid.times_s();
+        let step = self.grid.t_step_s;
+        let before_from = step * (1.0 - BEFORE_SHARE);
+        let after_from = step + AFTER_FROM * (self.grid.t_end_s - step);
+        let mean_where = |v: &[f64], keep: &dyn Fn(f64) -> bool| {
+            let (sum, n) = times
+                .iter()
+                .zip(v)
+                .filter(|(t, _)| keep(**t))
+                .fold((0.0, 0usize), |(s, n), (_, x)| (s + x, n + 1));
+            sum / n.max(1) as f64
+        };
+        let levels = |s: Signal| -> Result<(f64, f64), PredictError> {
+            let v = sample.get(s).ok_or(PredictError::MissingSignal(s))?;
+            if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                return Err(PredictError::NonFinite { signal: s, index });
+            }
+            if v.len() != times.len() {
+                return Err(PredictError::LengthMismatch {
+                    signal: s,
+                    expected: times.len(),
+                    got: v.len(),
+                });
+            }
+            Ok((
+                mean_where(v, &|t| t >= before_from && t < step),
+                mean_where(v, &|t| t >= after_from),
+            ))
+        };
+        Ok(Plateaus {
+            ps_pa: levels(Signal::Ps)?,
+            phi_rad: levels(Signal::Phi)?,
+        })
+    }
+
+    /// The leakage factor Y_rslope of one step's window.
+    pub fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
+        if sample.grid != self.grid {
+            return Err(PredictError::GridMismatch {
+                expected: self.grid,
+                got: sample.grid,
+            });
+        }
+        let p = self.plateaus(sample)?;
+        let dp = p.ps_pa.1 - p.ps_pa.0;
+        let dphi = p.phi_rad.1 - p.phi_rad.0;
+        // A window without a pressure step has no leakage in it: the steps module only passes
+        // steps of a few MPa.
+        let value =
+            self.f_gain_m3_s_rad * (dphi - self.dphi_no_leak_rad) / dp / R_SLOPE_MEDIAN_M3_S_PA;
+        Ok(Prediction {
+            value,
+            lower: value - self.interval_half_width,
+            upper: value + self.interval_half_width,
+            level: self.interval_level,
+        })
+    }
+}
+
+impl crate::estimator::StepEstimator for PlateauEstimator {
+    fn grid(&self) -> Grid {
+        self.grid
+    }
+    fn signals(&self) -> &[Signal] {
+        &[Signal::Ps, Signal::Phi]
+    }
+    fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
+        PlateauEstimator::predict(self, sample)
+    }
+    fn test_interval(&self, _value: f64) -> (f64, f64, crate::assessment::IntervalBasis) {
+        (
+            self.interval_half_width,
+            self.interval_level,
+            crate::assessment::IntervalBasis::SimulatedOnly,
+        )
+    }
+    fn target_range(&self) -> Option<(f64, f64)> {
+        None
+    }
+}

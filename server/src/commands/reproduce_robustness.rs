@@ -1,0 +1,200 @@
+//! `pumpwatch reproduce robustness`: how each estimator holds up when the pump is not the model
+//! — estimator × rig mismatch level × signal set, on labelled rig logs that no training or
+//! selection saw: RMSE, bias, interval coverage and width, and the time to assess a test.
+
+use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
+use pumpwatch_core::dataset::{Dataset, DatasetConfig, NuisanceRanges, generate};
+use pumpwatch_core::estimator::plateau::PlateauEstimator;
+use pumpwatch_core::estimator::{LocalConfig, NoiseConfig, StepEstimator, TrainConfig, train};
+use pumpwatch_core::grid::{Grid, Signal};
+use pumpwatch_core::log::{ReadOptions, read_log};
+use pumpwatch_core::params::PumpParams;
+use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
+use pumpwatch_core::scenario::StepTest;
+use pumpwatch_core::trial::{self, TrialConfig, TrialReport};
+use std::fmt::Write as _;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// Logs per cell.
+const LOGS: usize = 50;
+/// Seed of the first log of every cell. The estimators' settings were chosen on the seeds from
+/// 10000 (the trials' default); these logs were seen by nothing before the table.
+const SEED: u64 = 40_000;
+/// Training samples of every set.
+const SAMPLES: usize = 3000;
+
+fn dataset(nuisance: Option<NuisanceRanges>) -> anyhow::Result<Dataset> {
+    Ok(generate(
+        &DatasetConfig {
+            samples: SAMPLES,
+            nuisance,
+            ..DatasetConfig::default()
+        },
+        &|_| {},
+        &AtomicBool::new(false),
+    )?)
+}
+
+/// One estimator of the table, trained.
+struct Entry {
+    name: &'static str,
+    signals: Vec<Signal>,
+    estimator: Box<dyn StepEstimator + Sync>,
+    train_s: f64,
+}
+
+fn pca(
+    name: &'static str,
+    ds: &Dataset,
+    signals: &[Signal],
+    local: Option<LocalConfig>,
+) -> anyhow::Result<Entry> {
+    let started = Instant::now();
+    let est = train(
+        ds,
+        &TrainConfig {
+            signals: signals.to_vec(),
+            noise: Some(NoiseConfig::default()),
+            local,
+            ..TrainConfig::default()
+        },
+        &|_| {},
+        &AtomicBool::new(false),
+    )?;
+    Ok(Entry {
+        name,
+        signals: signals.to_vec(),
+        estimator: Box::new(est),
+        train_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+fn trial_config(level: Mismatch) -> TrialConfig {
+    let mut config = TrialConfig {
+        logs: LOGS,
+        seed: SEED,
+        ..TrialConfig::default()
+    };
+    config.rig.mismatch = level;
+    config
+}
+
+/// Median wall time of reading, analysing and assessing one 10-step rig log, ms.
+fn assess_ms(est: &(dyn StepEstimator + Sync)) -> anyhow::Result<f64> {
+    let log = rig::run(&rig::RigConfig {
+        steps: 10,
+        seed: SEED,
+        ..rig::RigConfig::default()
+    })?;
+    let csv = log.to_csv(DaqDialect::Comma, PressureUnit::Psi);
+    let params = PumpParams::default();
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let started = Instant::now();
+        let read = read_log("timing.csv", csv.as_bytes(), &ReadOptions::default())?;
+        let analysis = analyse(&read, &params, &est.grid(), &AnalysisConfig::default())?;
+        std::hint::black_box(assess(est, &analysis, &params, &ServiceLimit::default())?);
+        times.push(started.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times[times.len() / 2])
+}
+
+fn mean_half_width(r: &TrialReport) -> f64 {
+    let widths: Vec<f64> = r
+        .logs
+        .iter()
+        .filter_map(|l| l.interval.map(|(a, b)| (b - a) / 2.0))
+        .collect();
+    widths.iter().sum::<f64>() / widths.len().max(1) as f64
+}
+
+fn signals_name(signals: &[Signal]) -> String {
+    signals
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+pub fn tables() -> anyhow::Result<String> {
+    let started = Instant::now();
+    let thesis = dataset(None)?;
+    let nuisance = dataset(Some(NuisanceRanges::of(Mismatch::Typical)))?;
+    let three = Signal::ALL.to_vec();
+    let pressures = vec![Signal::Ps, Signal::Pcp];
+    let local = Some(LocalConfig::default());
+    let mut entries = Vec::new();
+    for signals in [&three, &pressures] {
+        entries.push(pca("PCA, thesis training set", &thesis, signals, None)?);
+        entries.push(pca("PCA, nuisance training set", &nuisance, signals, None)?);
+        entries.push(pca(
+            "PCA + local experts, nuisance training set (default)",
+            &nuisance,
+            signals,
+            local,
+        )?);
+    }
+    let plateau_started = Instant::now();
+    let plateau = PlateauEstimator::new(
+        &PumpParams::default(),
+        &StepTest::default(),
+        Grid::default(),
+    )?;
+    entries.push(Entry {
+        name: "plateau baseline (flow balance)",
+        signals: vec![Signal::Ps, Signal::Phi],
+        estimator: Box::new(plateau),
+        train_s: plateau_started.elapsed().as_secs_f64(),
+    });
+
+    let mut md = String::new();
+    writeln!(
+        md,
+        "## Robustness to model mismatch (`pumpwatch reproduce robustness`)\n\n\
+         Every estimator scored on the same labelled rig logs: {LOGS} per mismatch level (see \
+         `core/src/rig.rs` for what each level varies), true Y_rslope spread evenly over \
+         0.01–1.99, 4 rising steps at 5 kHz, seeds {SEED}–{}. The estimators' settings were \
+         chosen on other logs (seeds from 10000); none of these was seen by any training or \
+         choice. Training sets: {SAMPLES} simulated samples each — the thesis's (Table 4.2's \
+         box, the nominal pump otherwise) and one with nuisance draws of the rig's `typical` \
+         spread (17 lumped constants σ 2 %, K_ls ±3 %, load orifices ±2 %, margin after the \
+         step −4…0 %); MODEL.md's noise augmentation throughout. The interval is each \
+         estimator's own at 90 % (cross-validated, not calibrated on logs). Time: reading, \
+         analysing and assessing one 10-step, 10 kHz log, median of 5, one thread.\n\n\
+         | estimator | signals | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | assess ms | train s |\n\
+         |---|---|---|---|---|---|---|---|---|---|",
+        SEED + LOGS as u64 - 1
+    )?;
+    for e in &entries {
+        let ms = assess_ms(e.estimator.as_ref())?;
+        for level in [Mismatch::None, Mismatch::Typical, Mismatch::Harsh] {
+            let r = trial::run(
+                e.estimator.as_ref(),
+                &PumpParams::default(),
+                &trial_config(level),
+                &|_, _| {},
+                &AtomicBool::new(false),
+            );
+            writeln!(
+                md,
+                "| {} | {} | {level:?} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
+                e.name,
+                signals_name(&e.signals),
+                r.rmse,
+                r.bias,
+                100.0 * r.coverage,
+                mean_half_width(&r),
+                r.failures,
+                e.train_s
+            )?;
+        }
+    }
+    writeln!(
+        md,
+        "\nComputed in {:.0} s on this machine.\n",
+        started.elapsed().as_secs_f64()
+    )?;
+    Ok(md)
+}
