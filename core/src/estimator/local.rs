@@ -25,6 +25,9 @@ pub struct LocalConfig {
     pub experts: usize,
     /// Half-width of each expert's band of the target, target units.
     pub half_width: f64,
+    /// Largest k each expert's cross-validation tries (a band needs fewer components than the
+    /// whole box: on 3000 nuisance samples the experts chose 9 to 21 of 40).
+    pub max_pcs: usize,
 }
 
 impl Default for LocalConfig {
@@ -33,6 +36,7 @@ impl Default for LocalConfig {
         Self {
             experts: 8,
             half_width: 0.3,
+            max_pcs: 40,
         }
     }
 }
@@ -58,6 +62,9 @@ impl LocalConfig {
                 format!("must be between 2 and 50 (got {})", self.experts),
             );
         }
+        if self.max_pcs == 0 {
+            return bad("local.max_pcs", "must be at least 1".into());
+        }
         if !(self.half_width.is_finite() && self.half_width > 0.0) {
             return bad(
                 "local.half_width",
@@ -81,6 +88,7 @@ pub(super) fn train_experts(
     let (lo, hi) = target_range;
     let inner = TrainConfig {
         local: None,
+        max_pcs: local.max_pcs,
         ..config.clone()
     };
     let mut experts = Vec::with_capacity(local.experts);

@@ -47,6 +47,15 @@ pub struct PlateauEstimator {
     pub interval_half_width: f64,
     /// Nominal coverage of the interval, 0–1.
     pub interval_level: f64,
+    /// The straight line `a + b·ratio` from the flow-balance ratio to the leakage factor,
+    /// fitted on simulated samples ([`PlateauEstimator::calibrated`]); `(0, 1)`: the balance
+    /// as it stands.
+    #[serde(default = "identity")]
+    pub line: (f64, f64),
+}
+
+fn identity() -> (f64, f64) {
+    (0.0, 1.0)
 }
 
 /// The steady levels a step's window shows.
@@ -71,7 +80,42 @@ impl PlateauEstimator {
             dphi_no_leak_rad: after.phi_rad - before.phi_rad,
             interval_half_width: 0.0,
             interval_level: 0.9,
+            line: identity(),
         })
+    }
+
+    /// The baseline with its two constants fitted on a training set, as the PCA estimator is:
+    /// the line from the flow-balance ratio to the leakage factor by least squares over the
+    /// samples (which takes up what the balance leaves out), and the interval from the
+    /// split-conformal quantile of the residuals at `level`.
+    pub fn calibrated(
+        params: &PumpParams,
+        ds: &crate::dataset::Dataset,
+        level: f64,
+    ) -> Result<Self, SteadyStateError> {
+        let mut est = Self::new(params, &ds.config.step_test(), ds.config.grid)?;
+        let pairs: Vec<(f64, f64)> = (0..ds.len())
+            .filter_map(|i| {
+                let sample = GridSample::from_dataset(ds, i);
+                let ratio = est.predict(&sample).ok()?.value;
+                ratio.is_finite().then_some((ratio, ds.factors[i].r_slope))
+            })
+            .collect();
+        let n = pairs.len() as f64;
+        if n >= 2.0 {
+            let (mx, my) = pairs
+                .iter()
+                .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
+            let sxx: f64 = pairs.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+            let sxy: f64 = pairs.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+            if sxx > 0.0 {
+                let b = sxy / sxx;
+                est.line = (my - b * mx, b);
+            }
+        }
+        let (a, b) = est.line;
+        let errors: Vec<f64> = pairs.iter().map(|(x, y)| a + b * x - y).collect();
+        Ok(est.with_interval(&errors, level))
     }
 
     /// The same with the split-conformal half-width of its absolute errors on labelled samples
@@ -133,8 +177,9 @@ impl PlateauEstimator {
         let dphi = p.phi_rad.1 - p.phi_rad.0;
         // A window without a pressure step has no leakage in it: the steps module only passes
         // steps of a few MPa.
-        let value =
+        let ratio =
             self.f_gain_m3_s_rad * (dphi - self.dphi_no_leak_rad) / dp / R_SLOPE_MEDIAN_M3_S_PA;
+        let value = self.line.0 + self.line.1 * ratio;
         Ok(Prediction {
             value,
             lower: value - self.interval_half_width,

@@ -19,6 +19,11 @@ pub struct DatasetArgs {
     /// Factor ranges as JSON (`{"r_slope": {"min": 0.01, "max": 1.99}, …}`; default Table 4.2).
     #[arg(long, value_name = "FILE")]
     pub ranges: Option<PathBuf>,
+    /// Also draw what a real pump of the type varies besides leakage and bulk moduli (the
+    /// lumped constants, the flow setting, the load orifices, the margin after the step), with
+    /// the spread of the virtual rig's level of that name (`docs/assessment.md`).
+    #[arg(long, value_name = "typical|harsh")]
+    pub nuisance: Option<pumpwatch_core::rig::Mismatch>,
     /// Output file: .json (native, read by `train`), .npz (NumPy, read by `train`) or .csv.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -38,6 +43,9 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
         samples: args.samples,
         seed: args.seed,
         ranges,
+        nuisance: args
+            .nuisance
+            .map(pumpwatch_core::dataset::NuisanceRanges::of),
         ..Default::default()
     };
     let bar = ProgressBar::new(args.samples as u64);

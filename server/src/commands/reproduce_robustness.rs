@@ -6,11 +6,10 @@ use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::{Dataset, DatasetConfig, NuisanceRanges, generate};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
 use pumpwatch_core::estimator::{LocalConfig, NoiseConfig, StepEstimator, TrainConfig, train};
-use pumpwatch_core::grid::{Grid, Signal};
+use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
-use pumpwatch_core::scenario::StepTest;
 use pumpwatch_core::trial::{self, TrialConfig, TrialReport};
 use std::fmt::Write as _;
 use std::sync::atomic::AtomicBool;
@@ -137,13 +136,9 @@ pub fn tables() -> anyhow::Result<String> {
         )?);
     }
     let plateau_started = Instant::now();
-    let plateau = PlateauEstimator::new(
-        &PumpParams::default(),
-        &StepTest::default(),
-        Grid::default(),
-    )?;
+    let plateau = PlateauEstimator::calibrated(&PumpParams::default(), &nuisance, 0.9)?;
     entries.push(Entry {
-        name: "plateau baseline (flow balance)",
+        name: "plateau baseline (flow balance, its line fitted on the nuisance set)",
         signals: vec![Signal::Ps, Signal::Phi],
         estimator: Box::new(plateau),
         train_s: plateau_started.elapsed().as_secs_f64(),

@@ -33,6 +33,10 @@ pub struct TrainArgs {
     /// Where to write the estimator (JSON).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+    /// Train local experts too: N estimators, each on the samples of one band of the leakage,
+    /// blended by the global estimate (`docs/estimator.md`; 8 is the default estimator's).
+    #[arg(long, value_name = "N")]
+    pub local: Option<usize>,
 }
 
 /// The train config's fields that come from flags.
@@ -40,6 +44,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("signals", "--signals"),
     ("folds", "--folds"),
     ("max_pcs", "--max-pcs"),
+    ("local.experts", "--local"),
 ];
 
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
@@ -66,6 +71,12 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         folds: args.folds,
         max_pcs: args.max_pcs,
         noise,
+        local: args
+            .local
+            .map(|experts| pumpwatch_core::estimator::LocalConfig {
+                experts,
+                ..Default::default()
+            }),
         ..TrainConfig::default()
     };
     let started = std::time::Instant::now();
