@@ -405,6 +405,15 @@ pub(crate) fn read(
     let raw_offset =
         |rec: &csv::ByteRecord| start + rec.position().map_or(0, |p| p.byte() as usize);
     let place = |rec: &csv::ByteRecord| line_at(text, record_start(text, raw_offset(rec)));
+    let too_many_rows = |rec: &csv::ByteRecord| {
+        LogError::new(
+            source,
+            LogErrorKind::TooManyRows {
+                max_rows: limits.max_rows,
+            },
+        )
+        .at_line(place(rec))
+    };
     let mut done: Vec<Extent> = Vec::new();
     let mut current: Option<Extent> = None;
     let mut gap: Option<Gap> = None;
@@ -450,13 +459,7 @@ pub(crate) fn read(
         {
             rows += 1;
             if rows > limits.max_rows {
-                return Err(LogError::new(
-                    source,
-                    LogErrorKind::TooManyRows {
-                        max_rows: limits.max_rows,
-                    },
-                )
-                .at_line(place(&rec)));
+                return Err(too_many_rows(&rec));
             }
             block.rows += 1;
             block.last_offset = offset;
@@ -686,13 +689,7 @@ pub(crate) fn read(
         // A data row.
         rows += 1;
         if rows > limits.max_rows {
-            return Err(LogError::new(
-                source,
-                LogErrorKind::TooManyRows {
-                    max_rows: limits.max_rows,
-                },
-            )
-            .at_line(place(&rec)));
+            return Err(too_many_rows(&rec));
         }
         let line_of_last =
             |c: &Extent, counter: &mut LineCounter| counter.record_line(c.last_offset);
