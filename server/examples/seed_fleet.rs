@@ -244,9 +244,9 @@ async fn main() -> anyhow::Result<()> {
             (est, name)
         }
     };
-    let mut tx = db::begin(&pool).await?;
+    let mut tx = pool.begin().await?;
     let estimator_id = store_estimator(&mut tx, &est, &name, None, None, Some(admin)).await?;
-    db::pump_types::set_active_estimator(&mut *tx, type_id, estimator_id).await?;
+    db::pump_types::set_active_estimator(&mut tx, type_id, estimator_id).await?;
     tx.commit().await?;
 
     // The leakage levels: one rig log each, assessed as the assessment job would.
@@ -433,11 +433,11 @@ async fn main() -> anyhow::Result<()> {
         by_pump[test.pump_index].push(test);
     }
     for (b, chunk) in pumps.chunks(args.batch.max(1)).enumerate() {
-        let mut tx = db::begin(&pool).await?;
+        let mut tx = pool.begin().await?;
         for (j, (serial, site, location, first, _, _, _)) in chunk.iter().enumerate() {
             let i = b * args.batch.max(1) + j;
             let pump_id = db::pumps::insert(
-                &mut *tx,
+                &mut tx,
                 &db::pumps::PumpValues {
                     serial: serial.clone(),
                     pump_type_id: type_id,
@@ -452,9 +452,9 @@ async fn main() -> anyhow::Result<()> {
             .with_context(|| format!("serial {serial} is taken"))?;
             for test in &by_pump[i] {
                 let a = &levels[test.level].assessment;
-                db::blobs::put(&mut *tx, &test.sha256, &test.bytes).await?;
+                db::blobs::put(&mut tx, &test.sha256, &test.bytes).await?;
                 let test_id = db::step_tests::insert(
-                    &mut *tx,
+                    &mut tx,
                     &db::step_tests::NewStepTest {
                         pump_id,
                         blob_sha256: &test.sha256,
@@ -472,7 +472,7 @@ async fn main() -> anyhow::Result<()> {
                 .await?
                 .with_context(|| format!("{} stored twice", test.file_name))?;
                 db::assessments::insert(
-                    &mut *tx,
+                    &mut tx,
                     &db::assessments::NewAssessment {
                         test_id,
                         estimator_id,
@@ -497,11 +497,11 @@ async fn main() -> anyhow::Result<()> {
         tests.len(),
         t.elapsed().as_secs_f64()
     );
-    let statuses = sqlx::query_as::<_, (Option<String>, i64)>(
-        "SELECT status, count(*) FROM pump_health GROUP BY status ORDER BY status",
-    )
-    .fetch_all(&pool)
-    .await?;
+    let statuses_sql = "SELECT status, count(*) FROM pump_health GROUP BY status ORDER BY status";
+    let statuses: Vec<(Option<String>, i64)> = match &pool {
+        db::Db::Sqlite(p) => sqlx::query_as(statuses_sql).fetch_all(p).await?,
+        db::Db::Postgres(p) => sqlx::query_as(statuses_sql).fetch_all(p).await?,
+    };
     let statuses: Vec<String> = statuses
         .into_iter()
         .map(|(s, n)| format!("{} {n}", s.unwrap_or_else(|| "no data".into())))

@@ -1,4 +1,5 @@
-//! Settings for `pumpwatch serve`: each flag also from a `PUMPWATCH_…` environment variable.
+//! Settings for `pumpwatch serve` and `pumpwatch worker`: each flag also from a `PUMPWATCH_…`
+//! environment variable.
 
 use std::{net::SocketAddr, path::PathBuf};
 
@@ -9,7 +10,8 @@ pub struct ServeArgs {
     #[arg(long, env = "PUMPWATCH_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
 
-    /// SQLite database URL; the file (and its folder) is created, and migrated, at start.
+    /// The store: `sqlite:FILE` (the file and its folder are created) or
+    /// `postgres://USER@HOST/DB` (several processes may share it); migrated at start.
     #[arg(
         long,
         env = "PUMPWATCH_DATABASE",
@@ -91,4 +93,43 @@ pub struct ServeArgs {
     /// passwords printed at start) through the job queue.
     #[arg(long, env = "PUMPWATCH_DEMO")]
     pub demo: bool,
+}
+
+/// Options of `pumpwatch worker`: a process that runs jobs from the store's queue and serves no
+/// HTTP (next to `serve --workers 0` processes on the same PostgreSQL database).
+#[derive(Debug, Clone, clap::Args)]
+pub struct WorkerArgs {
+    /// The store: `postgres://USER@HOST/DB`, or `sqlite:FILE` beside a server on this machine.
+    #[arg(
+        long,
+        env = "PUMPWATCH_DATABASE",
+        default_value = "sqlite:pumpwatch.db"
+    )]
+    pub database: String,
+
+    /// Job workers in this process, each running one job at a time (model runs never
+    /// outnumber the cores whatever this is).
+    #[arg(long, env = "PUMPWATCH_WORKERS", value_name = "N", default_value_t = 2)]
+    pub workers: usize,
+
+    /// How long a job's lease lasts without a heartbeat, seconds (as for `serve`).
+    #[arg(
+        long = "job-lease",
+        env = "PUMPWATCH_JOB_LEASE",
+        value_name = "SECONDS",
+        default_value_t = 30
+    )]
+    pub job_lease_s: u64,
+}
+
+/// Options of `pumpwatch migrate-store`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct MigrateStoreArgs {
+    /// The store to copy: `sqlite:FILE` or `postgres://USER@HOST/DB` (read only).
+    #[arg(long, value_name = "URL")]
+    pub from: String,
+
+    /// The new store: created and migrated if need be, and holding no rows yet.
+    #[arg(long, value_name = "URL")]
+    pub to: String,
 }

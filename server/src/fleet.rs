@@ -1,11 +1,11 @@
 //! Keeping `pump_health` true: after anything that changes a pump's estimates or limits, its
 //! health is recomputed (by `core::fleet`) in the same transaction.
 
+use crate::db::Tx;
 use pumpwatch_core::{
     fleet::{self, Observation},
     params::PumpParams,
 };
-use sqlx::{Sqlite, Transaction};
 
 use crate::{
     db::{self, pump_health::HealthValues},
@@ -26,16 +26,16 @@ pub fn case_drain_at(params: &PumpParams, r_slope_m3_s_pa: f64, reference_pa: f6
 }
 
 /// Recompute and store pump `pump_id`'s health.
-pub async fn recompute(tx: &mut Transaction<'_, Sqlite>, pump_id: i64) -> anyhow::Result<()> {
-    let pump = db::pumps::find(&mut **tx, pump_id)
+pub async fn recompute(tx: &mut Tx, pump_id: i64) -> anyhow::Result<()> {
+    let pump = db::pumps::find(&mut *tx, pump_id)
         .await?
         .ok_or_else(|| anyhow::anyhow!("pump {pump_id} vanished"))?;
-    let pump_type = db::pump_types::find(&mut **tx, pump.pump_type_id)
+    let pump_type = db::pump_types::find(&mut *tx, pump.pump_type_id)
         .await?
         .ok_or_else(|| anyhow::anyhow!("pump type {} vanished", pump.pump_type_id))?;
     let params = pipeline::type_params(&pump_type)?;
     let limits = pipeline::effective_limits(&pump, &pump_type);
-    let history = db::assessments::history(&mut **tx, pump_id).await?;
+    let history = db::assessments::history(&mut *tx, pump_id).await?;
     let mut observations = Vec::with_capacity(history.len());
     for h in &history {
         let t_s = time::unix_s(&h.tested_at).ok_or_else(|| {
@@ -75,6 +75,6 @@ pub async fn recompute(tx: &mut Transaction<'_, Sqlite>, pump_id: i64) -> anyhow
         projected_limit_at: health.projected_limit_t_s.and_then(time::from_unix_s),
         projected_warning_at: health.projected_warning_t_s.and_then(time::from_unix_s),
     };
-    db::pump_health::upsert(&mut **tx, pump_id, &values, &time::now_text()).await?;
+    db::pump_health::upsert(&mut *tx, pump_id, &values, &time::now_text()).await?;
     Ok(())
 }

@@ -1,7 +1,11 @@
 //! `pumpwatch`: the service (`serve`) and the model's command line.
 
 use clap::{Parser, Subcommand};
-use pumpwatch_server::{commands, config::ServeArgs, startup, telemetry};
+use pumpwatch_server::{
+    commands,
+    config::{MigrateStoreArgs, ServeArgs, WorkerArgs},
+    startup, telemetry,
+};
 use std::process::ExitCode;
 
 #[derive(Debug, Parser)]
@@ -17,8 +21,13 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run the HTTP service: API, dashboard and the SQLite store.
+    /// Run the HTTP service: API, dashboard, job workers and the store (SQLite or PostgreSQL).
     Serve(ServeArgs),
+    /// Run job workers only, no HTTP: more of them, on other machines, share one store's queue.
+    Worker(WorkerArgs),
+    /// Copy a whole store (rows, files, accounts, the queue) into a new one, SQLite or
+    /// PostgreSQL, and check the copy table by table (row counts and SHA-256 of the rows).
+    MigrateStore(MigrateStoreArgs),
     #[command(flatten)]
     Model(commands::ModelCommand),
 }
@@ -31,6 +40,18 @@ fn main() -> ExitCode {
             tokio::runtime::Runtime::new()
                 .map_err(anyhow::Error::from)
                 .and_then(|runtime| runtime.block_on(startup::serve(args)))
+        }
+        Command::Worker(args) => {
+            telemetry::init("info,sqlx=warn,diffsol=warn");
+            tokio::runtime::Runtime::new()
+                .map_err(anyhow::Error::from)
+                .and_then(|runtime| runtime.block_on(startup::work(args)))
+        }
+        Command::MigrateStore(args) => {
+            telemetry::init("warn");
+            tokio::runtime::Runtime::new()
+                .map_err(anyhow::Error::from)
+                .and_then(|runtime| runtime.block_on(startup::migrate_store(args)))
         }
         Command::Model(command) => commands::run(command),
     };
@@ -159,7 +180,7 @@ mod tests {
         cli.build();
         let model = cli
             .get_subcommands()
-            .filter(|c| !matches!(c.get_name(), "serve" | "help"));
+            .filter(|c| !matches!(c.get_name(), "serve" | "worker" | "migrate-store" | "help"));
         let mut expected: Vec<String> = model.map(synopsis).collect();
         // In any order (README's is by topic).
         let mut documented = documented;

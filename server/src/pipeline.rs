@@ -4,6 +4,7 @@
 
 use std::sync::Arc;
 
+use crate::db::Db;
 use pumpwatch_core::{
     assessment::{AnalysisConfig, Assessment, LogAnalysis, ServiceLimit, analyse, assess},
     estimator::Estimator,
@@ -11,7 +12,6 @@ use pumpwatch_core::{
     log::{Channel, Log, ReadOptions, read_log},
     params::PumpParams,
 };
-use sqlx::SqlitePool;
 
 use crate::{
     db::{self, pump_types::PumpTypeRow, pumps::PumpRow, step_tests::StepTestRow},
@@ -136,7 +136,7 @@ pub struct TestInputs {
     pub bytes: Arc<Vec<u8>>,
 }
 
-pub async fn test_inputs(db: &SqlitePool, test_id: i64) -> Result<TestInputs, PipelineError> {
+pub async fn test_inputs(db: &Db, test_id: i64) -> Result<TestInputs, PipelineError> {
     let test = db::step_tests::find(db, test_id)
         .await?
         .ok_or_else(|| PipelineError::Missing(format!("test {test_id}")))?;

@@ -18,7 +18,7 @@ use tower_http::{
 
 use crate::{
     auth::{password, secret},
-    config::ServeArgs,
+    config::{MigrateStoreArgs, ServeArgs, WorkerArgs},
     db, demo,
     domain::Role,
     error::ApiError,
@@ -73,7 +73,7 @@ pub async fn run(listener: TcpListener, state: AppState) -> std::io::Result<()> 
 /// The first account on an empty database: `admin_user` with `admin_password`, or a generated
 /// password printed once to the log.
 pub async fn bootstrap_admin(
-    pool: &sqlx::SqlitePool,
+    pool: &db::Db,
     admin_user: &str,
     admin_password: Option<&str>,
 ) -> anyhow::Result<()> {
@@ -130,8 +130,66 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             }
         });
     }
-    tracing::info!("listening on http://{addr}");
+    tracing::info!(
+        backend = state.db.backend().name(),
+        "listening on http://{addr}"
+    );
     run(listener, state.clone()).await?;
+    stop(&state, &mut workers).await;
+    Ok(())
+}
+
+/// `pumpwatch worker`: open and migrate the store, run `args.workers` job workers until SIGINT
+/// or SIGTERM, then let running jobs reach a safe point (they park as queued) and end.
+pub async fn work(args: WorkerArgs) -> anyhow::Result<()> {
+    let pool = db::connect(&args.database)
+        .await
+        .with_context(|| format!("opening the database {}", args.database))?;
+    let settings = Settings {
+        job_lease: Duration::from_secs(args.job_lease_s.max(1)),
+        ..Settings::default()
+    };
+    let state = AppState::with_settings(pool, Default::default(), settings);
+    let mut workers = runner::spawn_workers(&state, args.workers);
+    tracing::info!(
+        backend = state.db.backend().name(),
+        workers = args.workers,
+        worker = %state.worker_id,
+        "running jobs"
+    );
+    shutdown_signal().await;
+    stop(&state, &mut workers).await;
+    Ok(())
+}
+
+/// `pumpwatch migrate-store`: copy `--from` into the empty `--to`, check it, and print each
+/// table's row count and hash (the same on both stores).
+pub async fn migrate_store(args: MigrateStoreArgs) -> anyhow::Result<()> {
+    let from = db::connect(&args.from)
+        .await
+        .with_context(|| format!("opening the database {}", args.from))?;
+    let to = db::connect(&args.to)
+        .await
+        .with_context(|| format!("opening the database {}", args.to))?;
+    let sums = db::copy::copy_store(&from, &to).await?;
+    println!("{:<14} {:>9}  sha256 of the rows", "table", "rows");
+    for sum in &sums {
+        println!("{:<14} {:>9}  {}", sum.table, sum.rows, sum.sha256);
+    }
+    println!(
+        "copied {} rows of {} tables from {} to {}: counts and hashes agree",
+        sums.iter().map(|s| s.rows).sum::<u64>(),
+        sums.len(),
+        from.backend().name(),
+        to.backend().name()
+    );
+    from.close().await;
+    to.close().await;
+    Ok(())
+}
+
+/// Stop claiming, let running jobs park at their next safe point, close the store.
+async fn stop(state: &AppState, workers: &mut tokio::task::JoinSet<()>) {
     tracing::info!("stopping: running jobs park at their next safe point");
     state.shutting_down.store(true, Ordering::SeqCst);
     state.job_queued.notify_waiters();
@@ -144,7 +202,6 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
     }
     state.db.close().await;
     tracing::info!("stopped");
-    Ok(())
 }
 
 async fn shutdown_signal() {

@@ -11,10 +11,9 @@ use std::{
 
 use axum::extract::FromRef;
 use pumpwatch_core::estimator::Estimator;
-use sqlx::SqlitePool;
 use tokio::sync::{Notify, Semaphore};
 
-use crate::{auth::rate_limit::LoginLimiter, config::ServeArgs};
+use crate::{auth::rate_limit::LoginLimiter, config::ServeArgs, db::Db};
 
 /// Cheap to clone: one `Arc` around everything the handlers share.
 #[derive(Debug, Clone)]
@@ -57,8 +56,8 @@ impl From<&ServeArgs> for Settings {
 /// What the service holds for its lifetime.
 #[derive(Debug)]
 pub struct App {
-    /// The SQLite pool (migrated).
-    pub db: SqlitePool,
+    /// The store's pool (migrated): SQLite or PostgreSQL.
+    pub db: Db,
     /// The folder served at `/` (frontend bundle and assets).
     pub static_dir: PathBuf,
     /// One permit per core: model runs on the blocking pool never outnumber the cores.
@@ -76,11 +75,11 @@ pub struct App {
 }
 
 impl AppState {
-    pub fn new(db: SqlitePool, static_dir: PathBuf) -> Self {
+    pub fn new(db: Db, static_dir: PathBuf) -> Self {
         Self::with_settings(db, static_dir, Settings::default())
     }
 
-    pub fn with_settings(db: SqlitePool, static_dir: PathBuf, settings: Settings) -> Self {
+    pub fn with_settings(db: Db, static_dir: PathBuf, settings: Settings) -> Self {
         let cores = thread::available_parallelism().map_or(1, |n| n.get());
         Self(Arc::new(App {
             db,
@@ -108,7 +107,7 @@ impl Deref for AppState {
     }
 }
 
-impl FromRef<AppState> for SqlitePool {
+impl FromRef<AppState> for Db {
     fn from_ref(state: &AppState) -> Self {
         state.db.clone()
     }

@@ -4,12 +4,14 @@
 //! - `frontend`     build the WebAssembly bundle into `static/pkg/`
 //! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve --demo ARGS`
 //! - `test`         setup + every check and test: the one command CI runs
+//! - `test-postgres` the API tests again, on a throwaway PostgreSQL server
 //! - `lint`         fmt + clippy, native and for wasm32 (the frontend's UI code)
 //! - `fuzz [SECONDS]` the log reader's bounded fuzzer (default 60 s)
 //! - `sqlx-prepare [--check]`  regenerate (or verify) the committed sqlx offline data in `.sqlx/`
 //!
 //! Every cargo command it runs sets `SQLX_OFFLINE=true`, so the build never needs a database,
-//! except `sqlx-prepare`, which builds against a scratch database made from `migrations/`.
+//! except `sqlx-prepare`, which builds against scratch databases made from `migrations/`: a
+//! SQLite file and a throwaway PostgreSQL server ([`PgServer`]).
 
 use std::{
     env, fs,
@@ -35,10 +37,13 @@ commands:
   frontend               build the frontend bundle into static/pkg/
   serve [ARGS...]        build everything and run `pumpwatch serve --demo ARGS...` (release)
   test                   run every check and test (what .ci/run does)
+  test-postgres          run the API tests against a throwaway PostgreSQL server (started on
+                         a free port in a temporary folder; installed with apt-get if missing)
   lint                   cargo fmt --check, clippy (native and wasm32)
   fuzz [SECONDS]         fuzz the log reader for SECONDS (default 60); crashes go to
                          target/fuzz-crashes/
-  sqlx-prepare [--check] regenerate .sqlx/ (or fail if it is stale); needs the sqlite3 CLI
+  sqlx-prepare [--check] regenerate .sqlx/ (or fail if it is stale) for both backends; needs
+                         the sqlite3 CLI and starts a scratch PostgreSQL
 ";
 
 fn main() -> ExitCode {
@@ -52,6 +57,7 @@ fn main() -> ExitCode {
         "frontend" => setup(Needs::Wasm).and_then(|()| frontend()),
         "serve" => serve(rest),
         "test" => test(),
+        "test-postgres" => api_tests_on_postgres(),
         "lint" => lint(),
         "fuzz" => match rest.first().map(|s| s.parse::<u64>()) {
             None => fuzz(60),
@@ -141,6 +147,7 @@ fn test_steps(timer: &mut Timer) -> Result {
     timer.step("clippy (native)", || run(cargo().args(CLIPPY_NATIVE)))?;
     timer.step("API docs", doc_check)?;
     timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
+    timer.step("API tests on PostgreSQL", api_tests_on_postgres)?;
     timer.step("fuzz log reader (60 s)", || fuzz(60))?;
     // Clippy on wasm32 would compile Leptos' proc macros once more (4–8 min cold), so here the UI
     // code gets rustc's lints from the bundle build; `cargo xtask lint` runs clippy on it. The
@@ -148,6 +155,22 @@ fn test_steps(timer: &mut Timer) -> Result {
     // core compiles to wasm32), warnings in them failing likewise.
     timer.step("frontend bundle", || build_frontend(Warnings::Deny))?;
     timer.step("browser test", browser_test)
+}
+
+/// The API tests that run a server in the test process, again, each on a fresh database of a
+/// throwaway PostgreSQL server: the same test binary `cargo test --workspace` built (`--workspace`
+/// resolves features as it did, so nothing is compiled again), `PUMPWATCH_TEST_POSTGRES` naming
+/// the server. Left out: the modules that start `pumpwatch` processes on a SQLite file of their
+/// own (`crash`, `demo`, `readme`) and the command line's (`cli`).
+fn api_tests_on_postgres() -> Result {
+    const SQLITE_ONLY: [&str; 4] = ["cli::", "crash::", "demo::", "readme::"];
+    let pg = PgServer::start()?;
+    let mut cmd = cargo();
+    cmd.args(["test", "--workspace", "--test", "api", "--"]);
+    for module in SQLITE_ONLY {
+        cmd.args(["--skip", module]);
+    }
+    run(cmd.env("PUMPWATCH_TEST_POSTGRES", pg.url("postgres")))
 }
 
 /// The log reader's fuzzer (`core/tests/fuzz_log_reader.rs`) for `seconds`. `--workspace`
@@ -291,12 +314,7 @@ fn sqlx_prepare(check: bool) -> Result {
     // A scratch database with the schema of migrations/.
     let db = scratch.join("schema.db");
     let mut sql = String::new();
-    let mut migrations = read_dir(&root.join("migrations"))?;
-    migrations.sort();
-    for path in migrations
-        .iter()
-        .filter(|p| p.extension().is_some_and(|e| e == "sql"))
-    {
+    for path in &sql_files(&root.join("migrations"))? {
         sql += &fs::read_to_string(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
         sql.push('\n');
     }
@@ -318,26 +336,37 @@ fn sqlx_prepare(check: bool) -> Result {
         return Err("sqlite3 failed to apply migrations/".into());
     }
 
-    let mut touched = 0;
-    for file in rust_files(&root.join("server"))? {
-        let text = fs::read_to_string(&file).unwrap_or_default();
-        if ["query!(", "query_as!(", "query_scalar!("]
-            .iter()
-            .any(|m| text.contains(m))
-        {
-            touch(&file)?;
-            touched += 1;
+    // A scratch PostgreSQL with the schema of migrations/postgres/.
+    let pg = PgServer::start()?;
+    pg.psql_files("postgres", &sql_files(&root.join("migrations/postgres"))?)?;
+
+    // sqlx reads one database URL per crate: one build per backend, each with the other
+    // backend's queries stood in (the server's `sqlx-prepare-*` features, `db::prepare`).
+    let passes = [
+        ("sqlite", format!("sqlite:{}", db.display())),
+        ("pg", pg.url("postgres")),
+    ];
+    for (backend, url) in passes {
+        let mut touched = 0;
+        for file in rust_files(&root.join("server"))? {
+            let text = fs::read_to_string(&file).unwrap_or_default();
+            if ["query!(", "query_as!(", "query_scalar!("]
+                .iter()
+                .any(|m| text.contains(m))
+            {
+                touch(&file)?;
+                touched += 1;
+            }
         }
+        println!("xtask: describing the {backend} queries of {touched} files against {url}");
+        run(Command::new(cargo_bin())
+            .args(["build", "-p", "pumpwatch-server", "--all-targets"])
+            .args(["--features", &format!("sqlx-prepare-{backend}")])
+            .env("DATABASE_URL", &url)
+            .env("SQLX_OFFLINE", "false")
+            .env("SQLX_OFFLINE_DIR", &out_dir))?;
     }
-    println!(
-        "xtask: describing the queries of {touched} files against {}",
-        db.display()
-    );
-    run(Command::new(cargo_bin())
-        .args(["build", "-p", "pumpwatch-server", "--all-targets"])
-        .env("DATABASE_URL", format!("sqlite:{}", db.display()))
-        .env("SQLX_OFFLINE", "false")
-        .env("SQLX_OFFLINE_DIR", &out_dir))?;
+    drop(pg);
 
     if check {
         let committed = json_files(&root.join(".sqlx"))?;
@@ -350,6 +379,157 @@ fn sqlx_prepare(check: bool) -> Result {
         println!("xtask: wrote {}", out_dir.display());
     }
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// A throwaway PostgreSQL server
+
+/// A PostgreSQL cluster of its own in a temporary folder, on a free loopback port, trusting
+/// local connections; stopped and removed when dropped. Debian's server binaries are used
+/// (`/usr/lib/postgresql/*/bin`), installed with apt-get when missing; as root the server runs
+/// as the `postgres` user (it refuses to run as root).
+#[derive(Debug)]
+struct PgServer {
+    bin: PathBuf,
+    dir: PathBuf,
+    port: u16,
+    as_postgres: bool,
+}
+
+impl PgServer {
+    fn start() -> Result<Self> {
+        let bin = match postgres_bin() {
+            Some(bin) => bin,
+            None => {
+                apt_install(
+                    &["postgresql"],
+                    "PostgreSQL (the server, for the store's tests)",
+                )?;
+                postgres_bin().ok_or(
+                    "PostgreSQL's initdb is still missing after installing `postgresql` \
+                     (looked in /usr/lib/postgresql/*/bin)",
+                )?
+            }
+        };
+        let as_postgres = capture(Command::new("id").arg("-u")).is_some_and(|u| u.trim() == "0");
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .map_err(|e| format!("finding a free port: {e}"))?
+            .port();
+        let dir = env::temp_dir().join(format!("pumpwatch-pg-{}-{port}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        let server = Self {
+            bin,
+            dir,
+            port,
+            as_postgres,
+        };
+        if as_postgres {
+            run(Command::new("chown").arg("postgres").arg(&server.dir))?;
+        }
+        let data = server.dir.join("data");
+        server.run_pg(
+            "initdb",
+            &[
+                "-D".as_ref(),
+                data.as_os_str(),
+                "-A".as_ref(),
+                "trust".as_ref(),
+                "-U".as_ref(),
+                "postgres".as_ref(),
+                "--no-locale".as_ref(),
+                "-E".as_ref(),
+                "UTF8".as_ref(),
+                "--no-sync".as_ref(),
+            ],
+        )?;
+        let options = format!(
+            "-p {port} -k {} -c listen_addresses=127.0.0.1 -c fsync=off -c max_connections=400",
+            server.dir.display()
+        );
+        server.run_pg(
+            "pg_ctl",
+            &[
+                "-D".as_ref(),
+                data.as_os_str(),
+                "-o".as_ref(),
+                options.as_ref(),
+                "-l".as_ref(),
+                server.dir.join("log").as_os_str(),
+                "-w".as_ref(),
+                "start".as_ref(),
+            ],
+        )?;
+        println!(
+            "xtask: PostgreSQL on 127.0.0.1:{port} (data in {})",
+            server.dir.display()
+        );
+        Ok(server)
+    }
+
+    /// Run one of the server's programs, as the `postgres` user when we are root.
+    fn run_pg(&self, program: &str, args: &[&std::ffi::OsStr]) -> Result {
+        let program = self.bin.join(program);
+        let mut cmd = if self.as_postgres {
+            let mut cmd = Command::new("runuser");
+            cmd.args(["-u", "postgres", "--"]).arg(&program);
+            cmd
+        } else {
+            Command::new(&program)
+        };
+        cmd.args(args).stdout(Stdio::null());
+        run(&mut cmd)
+    }
+
+    fn url(&self, database: &str) -> String {
+        format!("postgres://postgres@127.0.0.1:{}/{database}", self.port)
+    }
+
+    /// Apply SQL files to `database` with psql, stopping at the first error.
+    fn psql_files(&self, database: &str, files: &[PathBuf]) -> Result {
+        for file in files {
+            run(Command::new("psql")
+                .args(["-q", "-v", "ON_ERROR_STOP=1", "-d"])
+                .arg(self.url(database))
+                .arg("-f")
+                .arg(file))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for PgServer {
+    fn drop(&mut self) {
+        let data = self.dir.join("data");
+        let _ = self.run_pg(
+            "pg_ctl",
+            &[
+                "-D".as_ref(),
+                data.as_os_str(),
+                "-m".as_ref(),
+                "fast".as_ref(),
+                "-w".as_ref(),
+                "stop".as_ref(),
+            ],
+        );
+        let _ = fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// The newest `/usr/lib/postgresql/VERSION/bin` with an `initdb`.
+fn postgres_bin() -> Option<PathBuf> {
+    let mut found: Vec<(u32, PathBuf)> = fs::read_dir("/usr/lib/postgresql")
+        .ok()?
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let version = e.file_name().to_string_lossy().parse::<u32>().ok()?;
+            let bin = e.path().join("bin");
+            bin.join("initdb").is_file().then_some((version, bin))
+        })
+        .collect();
+    found.sort();
+    found.pop().map(|(_, bin)| bin)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -575,6 +755,16 @@ fn show(cmd: &Command) -> String {
 fn read_dir(dir: &Path) -> Result<Vec<PathBuf>> {
     let entries = fs::read_dir(dir).map_err(|e| format!("reading {}: {e}", dir.display()))?;
     Ok(entries.filter_map(|e| e.ok().map(|e| e.path())).collect())
+}
+
+/// The `*.sql` files of `dir` (not of its folders), sorted.
+fn sql_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = read_dir(dir)?
+        .into_iter()
+        .filter(|p| p.is_file() && p.extension().is_some_and(|e| e == "sql"))
+        .collect();
+    files.sort();
+    Ok(files)
 }
 
 fn rust_files(dir: &Path) -> Result<Vec<PathBuf>> {

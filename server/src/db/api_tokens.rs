@@ -1,9 +1,11 @@
 //! `api_tokens`: bearer tokens of REST clients, by the SHA-256 of the token.
 
 use serde::Serialize;
-use sqlx::SqlitePool;
 
-use super::users::{User, parse_role};
+use super::{
+    Db,
+    users::{User, parse_role},
+};
 
 /// A token as its owner sees it in the list (never the token itself).
 #[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
@@ -24,66 +26,122 @@ pub struct TokenUser {
 }
 
 pub async fn insert(
-    pool: &SqlitePool,
+    db: &Db,
     user_id: i64,
     name: &str,
     token_hash: &str,
 ) -> Result<ApiToken, sqlx::Error> {
-    sqlx::query_as!(
-        ApiToken,
-        r#"INSERT INTO api_tokens (user_id, name, token_hash) VALUES (?1, ?2, ?3)
-         RETURNING id AS "id!", name, created_at AS "created_at!", last_used_at, revoked_at"#,
-        user_id,
-        name,
-        token_hash
+    on!(
+        db,
+        |c| lite_query_as!(
+            ApiToken,
+            r#"INSERT INTO api_tokens (user_id, name, token_hash) VALUES (?1, ?2, ?3)
+             RETURNING id AS "id!", name, created_at AS "created_at!", last_used_at, revoked_at"#,
+            user_id,
+            name,
+            token_hash
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_as!(
+            ApiToken,
+            r#"INSERT INTO api_tokens (user_id, name, token_hash) VALUES ($1, $2, $3)
+             RETURNING id AS "id!", name, created_at AS "created_at!", last_used_at, revoked_at"#,
+            user_id,
+            name,
+            token_hash
+        )
+        .fetch_one(c)
+        .await,
     )
-    .fetch_one(pool)
-    .await
 }
 
-pub async fn list_for_user(pool: &SqlitePool, user_id: i64) -> Result<Vec<ApiToken>, sqlx::Error> {
-    sqlx::query_as!(
-        ApiToken,
-        "SELECT id, name, created_at, last_used_at, revoked_at FROM api_tokens
-         WHERE user_id = ?1 ORDER BY id",
-        user_id
+pub async fn list_for_user(db: &Db, user_id: i64) -> Result<Vec<ApiToken>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            ApiToken,
+            "SELECT id, name, created_at, last_used_at, revoked_at FROM api_tokens
+             WHERE user_id = ?1 ORDER BY id",
+            user_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_as!(
+            ApiToken,
+            "SELECT id, name, created_at, last_used_at, revoked_at FROM api_tokens
+             WHERE user_id = $1 ORDER BY id",
+            user_id
+        )
+        .fetch_all(c)
+        .await,
     )
-    .fetch_all(pool)
-    .await
 }
 
 /// Revoke a user's own token; `Ok(false)` when it is not theirs or does not exist.
-pub async fn revoke(
-    pool: &SqlitePool,
-    user_id: i64,
+pub async fn revoke(db: &Db, user_id: i64, token_id: i64, now: &str) -> Result<bool, sqlx::Error> {
+    let affected = on!(
+        db,
+        |c| lite_query!(
+            "UPDATE api_tokens SET revoked_at = coalesce(revoked_at, ?3)
+             WHERE id = ?1 AND user_id = ?2",
+            token_id,
+            user_id,
+            now
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE api_tokens SET revoked_at = coalesce(revoked_at, $3)
+             WHERE id = $1 AND user_id = $2",
+            token_id,
+            user_id,
+            now
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
+}
+
+#[derive(Debug)]
+struct Row {
     token_id: i64,
-    now: &str,
-) -> Result<bool, sqlx::Error> {
-    let done = sqlx::query!(
-        "UPDATE api_tokens SET revoked_at = coalesce(revoked_at, ?3) WHERE id = ?1 AND user_id = ?2",
-        token_id,
-        user_id,
-        now
-    )
-    .execute(pool)
-    .await?;
-    Ok(done.rows_affected() == 1)
+    last_used_at: Option<String>,
+    user_id: i64,
+    username: String,
+    role: String,
+    created_at: String,
+    disabled_at: Option<String>,
 }
 
 /// The live (not revoked, account enabled) token with this hash.
-pub async fn find_live(
-    pool: &SqlitePool,
-    token_hash: &str,
-) -> Result<Option<TokenUser>, sqlx::Error> {
-    let row = sqlx::query!(
-        r#"SELECT t.id AS "token_id!", t.last_used_at, u.id AS "user_id!", u.username, u.role,
-                  u.created_at, u.disabled_at
-           FROM api_tokens t JOIN users u ON u.id = t.user_id
-           WHERE t.token_hash = ?1 AND t.revoked_at IS NULL AND u.disabled_at IS NULL"#,
-        token_hash
-    )
-    .fetch_optional(pool)
-    .await?;
+pub async fn find_live(db: &Db, token_hash: &str) -> Result<Option<TokenUser>, sqlx::Error> {
+    let row = on!(
+        db,
+        |c| lite_query_as!(
+            Row,
+            r#"SELECT t.id AS "token_id!", t.last_used_at, u.id AS "user_id!", u.username, u.role,
+                      u.created_at, u.disabled_at
+               FROM api_tokens t JOIN users u ON u.id = t.user_id
+               WHERE t.token_hash = ?1 AND t.revoked_at IS NULL AND u.disabled_at IS NULL"#,
+            token_hash
+        )
+        .fetch_optional(c)
+        .await?,
+        |c| pg_query_as!(
+            Row,
+            r#"SELECT t.id AS "token_id!", t.last_used_at, u.id AS "user_id!", u.username, u.role,
+                      u.created_at, u.disabled_at
+               FROM api_tokens t JOIN users u ON u.id = t.user_id
+               WHERE t.token_hash = $1 AND t.revoked_at IS NULL AND u.disabled_at IS NULL"#,
+            token_hash
+        )
+        .fetch_optional(c)
+        .await?,
+    );
     row.map(|r| {
         Ok(TokenUser {
             token_id: r.token_id,
@@ -100,13 +158,24 @@ pub async fn find_live(
     .transpose()
 }
 
-pub async fn touch(pool: &SqlitePool, token_id: i64, now: &str) -> Result<(), sqlx::Error> {
-    sqlx::query!(
-        "UPDATE api_tokens SET last_used_at = ?2 WHERE id = ?1",
-        token_id,
-        now
+pub async fn touch(db: &Db, token_id: i64, now: &str) -> Result<(), sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!(
+            "UPDATE api_tokens SET last_used_at = ?2 WHERE id = ?1",
+            token_id,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop),
+        |c| pg_query!(
+            "UPDATE api_tokens SET last_used_at = $2 WHERE id = $1",
+            token_id,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop),
     )
-    .execute(pool)
-    .await?;
-    Ok(())
 }

@@ -1,6 +1,6 @@
 //! `assessments`: an estimator's verdict on a test; the newest per test counts.
 
-use sqlx::{SqliteExecutor, SqlitePool};
+use super::{Conn, Db};
 
 #[derive(Debug, Clone)]
 pub struct AssessmentRow {
@@ -30,43 +30,67 @@ pub struct NewAssessment<'a> {
     pub job_id: Option<i64>,
 }
 
-pub async fn insert(
-    db: impl SqliteExecutor<'_>,
-    a: &NewAssessment<'_>,
-) -> Result<i64, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
-             leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
-        a.test_id,
-        a.estimator_id,
-        a.leakage_factor,
-        a.leakage_lower,
-        a.leakage_upper,
-        a.r_slope_m3_s_pa,
-        a.case_drain_ref_m3_s,
-        a.result_json,
-        a.job_id
+pub async fn insert(db: impl Into<Conn<'_>>, a: &NewAssessment<'_>) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
+                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9) RETURNING id AS "id!""#,
+            a.test_id,
+            a.estimator_id,
+            a.leakage_factor,
+            a.leakage_lower,
+            a.leakage_upper,
+            a.r_slope_m3_s_pa,
+            a.case_drain_ref_m3_s,
+            a.result_json,
+            a.job_id
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
+                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING id AS "id!""#,
+            a.test_id,
+            a.estimator_id,
+            a.leakage_factor,
+            a.leakage_lower,
+            a.leakage_upper,
+            a.r_slope_m3_s_pa,
+            a.case_drain_ref_m3_s,
+            a.result_json,
+            a.job_id
+        )
+        .fetch_one(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok(done.last_insert_rowid())
 }
 
 /// Every assessment of a test, newest first.
-pub async fn list_for_test(
-    pool: &SqlitePool,
-    test_id: i64,
-) -> Result<Vec<AssessmentRow>, sqlx::Error> {
-    sqlx::query_as!(
-        AssessmentRow,
-        "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
-                r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
-         FROM assessments WHERE test_id = ?1 ORDER BY id DESC",
-        test_id
+pub async fn list_for_test(db: &Db, test_id: i64) -> Result<Vec<AssessmentRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            AssessmentRow,
+            "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
+                    r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
+             FROM assessments WHERE test_id = ?1 ORDER BY id DESC",
+            test_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_as!(
+            AssessmentRow,
+            "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
+                    r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
+             FROM assessments WHERE test_id = $1 ORDER BY id DESC",
+            test_id
+        )
+        .fetch_all(c)
+        .await,
     )
-    .fetch_all(pool)
-    .await
 }
 
 /// A pump's estimate history: per test its newest assessment (tests without one are left out),
@@ -86,20 +110,36 @@ pub struct HistoryRow {
 }
 
 pub async fn history(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     pump_id: i64,
 ) -> Result<Vec<HistoryRow>, sqlx::Error> {
-    sqlx::query_as!(
-        HistoryRow,
-        r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c, a.id AS "assessment_id!",
-                  a.estimator_id, a.leakage_factor, a.leakage_lower, a.leakage_upper,
-                  a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
-           FROM step_tests s
-           JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
-           WHERE s.pump_id = ?1
-           ORDER BY s.tested_at, s.id"#,
-        pump_id
+    on!(
+        db,
+        |c| lite_query_as!(
+            HistoryRow,
+            r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c,
+                      a.id AS "assessment_id!", a.estimator_id, a.leakage_factor, a.leakage_lower,
+                      a.leakage_upper, a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
+               FROM step_tests s
+               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+               WHERE s.pump_id = ?1
+               ORDER BY s.tested_at, s.id"#,
+            pump_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_as!(
+            HistoryRow,
+            r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c,
+                      a.id AS "assessment_id!", a.estimator_id, a.leakage_factor, a.leakage_lower,
+                      a.leakage_upper, a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
+               FROM step_tests s
+               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+               WHERE s.pump_id = $1
+               ORDER BY s.tested_at, s.id"#,
+            pump_id
+        )
+        .fetch_all(c)
+        .await,
     )
-    .fetch_all(db)
-    .await
 }

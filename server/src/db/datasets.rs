@@ -1,6 +1,6 @@
 //! `datasets`: Monte Carlo training sets (the `Dataset` JSON lives in `blobs`).
 
-use sqlx::{SqliteExecutor, SqlitePool};
+use super::{Conn, Db};
 
 pub use pumpwatch_wire::estimators::Dataset as DatasetRow;
 
@@ -14,22 +14,37 @@ pub struct NewDataset<'a> {
     pub created_by: Option<i64>,
 }
 
-pub async fn insert(db: impl SqliteExecutor<'_>, d: &NewDataset<'_>) -> Result<i64, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-        d.name,
-        d.blob_sha256,
-        d.samples,
-        d.failures,
-        d.config_json,
-        d.created_by
+pub async fn insert(db: impl Into<Conn<'_>>, d: &NewDataset<'_>) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6) RETURNING id AS "id!""#,
+            d.name,
+            d.blob_sha256,
+            d.samples,
+            d.failures,
+            d.config_json,
+            d.created_by
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
+               VALUES ($1, $2, $3, $4, $5, $6) RETURNING id AS "id!""#,
+            d.name,
+            d.blob_sha256,
+            d.samples,
+            d.failures,
+            d.config_json,
+            d.created_by
+        )
+        .fetch_one(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok(done.last_insert_rowid())
 }
 
+#[derive(Debug)]
 struct Row {
     id: i64,
     name: String,
@@ -56,25 +71,48 @@ impl From<Row> for DatasetRow {
     }
 }
 
-pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<DatasetRow>, sqlx::Error> {
-    let row = sqlx::query_as!(
-        Row,
-        "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
-         FROM datasets WHERE id = ?1",
-        id
-    )
-    .fetch_optional(db)
-    .await?;
+pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<DatasetRow>, sqlx::Error> {
+    let row = on!(
+        db,
+        |c| lite_query_as!(
+            Row,
+            "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+             FROM datasets WHERE id = ?1",
+            id
+        )
+        .fetch_optional(c)
+        .await?,
+        |c| pg_query_as!(
+            Row,
+            "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+             FROM datasets WHERE id = $1",
+            id
+        )
+        .fetch_optional(c)
+        .await?,
+    );
     Ok(row.map(Into::into))
 }
 
-pub async fn list(pool: &SqlitePool) -> Result<Vec<DatasetRow>, sqlx::Error> {
-    let rows = sqlx::query_as!(
-        Row,
-        "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
-         FROM datasets ORDER BY id DESC"
-    )
-    .fetch_all(pool)
-    .await?;
+pub async fn list(db: &Db) -> Result<Vec<DatasetRow>, sqlx::Error> {
+    let rows = on!(
+        db,
+        |c| lite_query_as!(
+            Row,
+            "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+             FROM datasets ORDER BY id DESC"
+        )
+        .fetch_all(c)
+        .await?,
+        |c| {
+            pg_query_as!(
+            Row,
+            "/* PostgreSQL */ SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+             FROM datasets ORDER BY id DESC"
+        )
+        .fetch_all(c)
+        .await?
+        },
+    );
     Ok(rows.into_iter().map(Into::into).collect())
 }

@@ -1,6 +1,6 @@
 //! `estimators`: trained estimators (the artifact JSON lives in `blobs`).
 
-use sqlx::{SqliteExecutor, SqlitePool};
+use super::{Conn, Db};
 
 #[derive(Debug, Clone)]
 pub struct EstimatorRow {
@@ -34,50 +34,95 @@ pub struct NewEstimator<'a> {
     pub created_by: Option<i64>,
 }
 
-pub async fn insert(db: impl SqliteExecutor<'_>, e: &NewEstimator<'_>) -> Result<i64, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id, calibrated_from_id,
-             signals, k, cv_rmse, interval_half_width, calibrated, created_by)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
-        e.name,
-        e.blob_sha256,
-        e.content_hash,
-        e.dataset_id,
-        e.calibrated_from_id,
-        e.signals,
-        e.k,
-        e.cv_rmse,
-        e.interval_half_width,
-        e.calibrated,
-        e.created_by
+pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64, sqlx::Error> {
+    let calibrated = i64::from(e.calibrated);
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
+                   calibrated_from_id, signals, k, cv_rmse, interval_half_width, calibrated,
+                   created_by)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11) RETURNING id AS "id!""#,
+            e.name,
+            e.blob_sha256,
+            e.content_hash,
+            e.dataset_id,
+            e.calibrated_from_id,
+            e.signals,
+            e.k,
+            e.cv_rmse,
+            e.interval_half_width,
+            calibrated,
+            e.created_by
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
+                   calibrated_from_id, signals, k, cv_rmse, interval_half_width, calibrated,
+                   created_by)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) RETURNING id AS "id!""#,
+            e.name,
+            e.blob_sha256,
+            e.content_hash,
+            e.dataset_id,
+            e.calibrated_from_id,
+            e.signals,
+            e.k,
+            e.cv_rmse,
+            e.interval_half_width,
+            calibrated,
+            e.created_by
+        )
+        .fetch_one(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok(done.last_insert_rowid())
 }
 
-pub async fn find(
-    db: impl SqliteExecutor<'_>,
-    id: i64,
-) -> Result<Option<EstimatorRow>, sqlx::Error> {
-    sqlx::query_as!(
-        EstimatorRow,
-        "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals, k,
-                cv_rmse, interval_half_width, calibrated, created_by, created_at
-         FROM estimators WHERE id = ?1",
-        id
+pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            EstimatorRow,
+            "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+             FROM estimators WHERE id = ?1",
+            id
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            EstimatorRow,
+            "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+             FROM estimators WHERE id = $1",
+            id
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(db)
-    .await
 }
 
-pub async fn list(pool: &SqlitePool) -> Result<Vec<EstimatorRow>, sqlx::Error> {
-    sqlx::query_as!(
-        EstimatorRow,
-        "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals, k,
-                cv_rmse, interval_half_width, calibrated, created_by, created_at
-         FROM estimators ORDER BY id DESC"
+pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            EstimatorRow,
+            "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+             FROM estimators ORDER BY id DESC"
+        )
+        .fetch_all(c)
+        .await,
+        |c| {
+            pg_query_as!(
+            EstimatorRow,
+            "/* PostgreSQL */ SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+             FROM estimators ORDER BY id DESC"
+        )
+        .fetch_all(c)
+        .await
+        },
     )
-    .fetch_all(pool)
-    .await
 }

@@ -2,8 +2,8 @@
 //! row, atomic under SQLite's single writer (PostgreSQL will take `FOR UPDATE SKIP LOCKED` in the
 //! same place); a worker holds a job by its lease, which it renews while the job runs.
 
+use super::{Conn, Db, Tx};
 use serde::Serialize;
-use sqlx::{Sqlite, SqliteExecutor, SqlitePool, Transaction};
 
 /// A job as the API shows it.
 #[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
@@ -58,71 +58,122 @@ pub struct Claimed {
 }
 
 pub async fn insert(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     kind: &str,
     payload_json: &str,
     max_attempts: i64,
     created_by: Option<i64>,
 ) -> Result<i64, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO jobs (kind, payload_json, max_attempts, created_by) VALUES (?1, ?2, ?3, ?4)",
-        kind,
-        payload_json,
-        max_attempts,
-        created_by
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by)
+               VALUES (?1, ?2, ?3, ?4) RETURNING id AS "id!""#,
+            kind,
+            payload_json,
+            max_attempts,
+            created_by
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by)
+               VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
+            kind,
+            payload_json,
+            max_attempts,
+            created_by
+        )
+        .fetch_one(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok(done.last_insert_rowid())
 }
 
 /// Jobs of a user that are not finished (for the per-user queue bound).
-pub async fn open_for_user(db: impl SqliteExecutor<'_>, user_id: i64) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar!(
-        r#"SELECT count(*) AS "n!: i64" FROM jobs
-           WHERE created_by = ?1 AND state IN ('queued', 'running')"#,
-        user_id
+pub async fn open_for_user(db: impl Into<Conn<'_>>, user_id: i64) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"SELECT count(*) AS "n!: i64" FROM jobs
+               WHERE created_by = ?1 AND state IN ('queued', 'running')"#,
+            user_id
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"SELECT count(*) AS "n!: i64" FROM jobs
+               WHERE created_by = $1 AND state IN ('queued', 'running')"#,
+            user_id
+        )
+        .fetch_one(c)
+        .await,
     )
-    .fetch_one(db)
-    .await
 }
 
-/// Claim the oldest job that is queued and due, or running with an expired lease.
+/// Claim the oldest job that is queued and due, or running with an expired lease (taking it
+/// over from a process that died counts an interruption, not an attempt).
 pub async fn claim(
-    pool: &SqlitePool,
+    db: &Db,
     owner: &str,
     now_ms: i64,
     lease_ms: i64,
     now: &str,
 ) -> Result<Option<Claimed>, sqlx::Error> {
     let lease_expires_ms = now_ms + lease_ms;
-    sqlx::query_as!(
-        Claimed,
-        r#"UPDATE jobs SET state = 'running', lease_owner = ?1,
-               attempts = attempts + (state = 'queued'),
-               interruptions = interruptions + (state = 'running'),
-               lease_expires_ms = ?2, heartbeat_at = ?3, started_at = coalesce(started_at, ?3),
-               message = CASE WHEN state = 'running' THEN 'resumed after an interrupted run'
-                              ELSE message END
-           WHERE id = (SELECT id FROM jobs
-                       WHERE (state = 'queued' AND run_after_ms <= ?4)
-                          OR (state = 'running' AND lease_expires_ms < ?4)
-                       ORDER BY id LIMIT 1)
-           RETURNING id AS "id!", kind, payload_json, attempts, max_attempts, interruptions,
-                     cancel_requested AS "cancel_requested: bool", created_by"#,
-        owner,
-        lease_expires_ms,
-        now,
-        now_ms
+    on!(
+        db,
+        |c| lite_query_as!(
+            Claimed,
+            r#"UPDATE jobs SET state = 'running', lease_owner = ?1,
+                   attempts = attempts + (state = 'queued'),
+                   interruptions = interruptions + (state = 'running'),
+                   lease_expires_ms = ?2, heartbeat_at = ?3, started_at = coalesce(started_at, ?3),
+                   message = CASE WHEN state = 'running' THEN 'resumed after an interrupted run'
+                                  ELSE message END
+               WHERE id = (SELECT id FROM jobs
+                           WHERE (state = 'queued' AND run_after_ms <= ?4)
+                              OR (state = 'running' AND lease_expires_ms < ?4)
+                           ORDER BY id LIMIT 1)
+               RETURNING id AS "id!", kind, payload_json, attempts, max_attempts, interruptions,
+                         cancel_requested AS "cancel_requested: bool", created_by"#,
+            owner,
+            lease_expires_ms,
+            now,
+            now_ms
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            Claimed,
+            r#"UPDATE jobs SET state = 'running', lease_owner = $1,
+                   attempts = attempts + CASE WHEN state = 'queued' THEN 1 ELSE 0 END,
+                   interruptions = interruptions + CASE WHEN state = 'running' THEN 1 ELSE 0 END,
+                   lease_expires_ms = $2, heartbeat_at = $3, started_at = coalesce(started_at, $3),
+                   message = CASE WHEN state = 'running' THEN 'resumed after an interrupted run'
+                                  ELSE message END
+               WHERE id = (SELECT id FROM jobs
+                           WHERE (state = 'queued' AND run_after_ms <= $4)
+                              OR (state = 'running' AND lease_expires_ms < $4)
+                           ORDER BY id LIMIT 1
+                           FOR UPDATE SKIP LOCKED)
+               RETURNING id AS "id!", kind AS "kind!", payload_json AS "payload_json!",
+                         attempts AS "attempts!", max_attempts AS "max_attempts!",
+                         interruptions AS "interruptions!",
+                         (cancel_requested <> 0) AS "cancel_requested!", created_by"#,
+            owner,
+            lease_expires_ms,
+            now,
+            now_ms
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(pool)
-    .await
 }
 
 /// Write progress and renew the lease; `Ok(None)` when the lease is lost (another worker took
 /// the job over, or it was finished), else whether cancellation was requested.
 pub async fn heartbeat(
-    pool: &SqlitePool,
+    db: &Db,
     id: i64,
     owner: &str,
     progress: f64,
@@ -130,19 +181,37 @@ pub async fn heartbeat(
     lease_expires_ms: i64,
     now: &str,
 ) -> Result<Option<bool>, sqlx::Error> {
-    sqlx::query_scalar!(
-        r#"UPDATE jobs SET progress = ?3, message = ?4, lease_expires_ms = ?5, heartbeat_at = ?6
-           WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'
-           RETURNING cancel_requested AS "cancel_requested: bool""#,
-        id,
-        owner,
-        progress,
-        message,
-        lease_expires_ms,
-        now
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"UPDATE jobs SET progress = ?3, message = ?4, lease_expires_ms = ?5,
+                   heartbeat_at = ?6
+               WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'
+               RETURNING cancel_requested AS "cancel_requested: bool""#,
+            id,
+            owner,
+            progress,
+            message,
+            lease_expires_ms,
+            now
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"UPDATE jobs SET progress = $3, message = $4, lease_expires_ms = $5,
+                   heartbeat_at = $6
+               WHERE id = $1 AND lease_owner = $2 AND state = 'running'
+               RETURNING (cancel_requested <> 0) AS "cancel_requested!""#,
+            id,
+            owner,
+            progress,
+            message,
+            lease_expires_ms,
+            now
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(pool)
-    .await
 }
 
 /// How a job ended, for [`finish`].
@@ -159,7 +228,7 @@ pub struct Ending<'a> {
 /// End a job this worker holds, inside the transaction that wrote its results: `Ok(false)` (and
 /// the caller rolls back) when the lease was lost meanwhile.
 pub async fn finish(
-    tx: &mut Transaction<'_, Sqlite>,
+    tx: &mut Tx,
     id: i64,
     owner: &str,
     ending: Ending<'_>,
@@ -171,28 +240,50 @@ pub async fn finish(
         error,
         result_json,
     } = ending;
-    let done = sqlx::query!(
-        "UPDATE jobs SET state = ?3, message = ?4, error = ?5, result_json = ?6, finished_at = ?7,
-             progress = CASE WHEN ?3 = 'succeeded' THEN 1.0 ELSE progress END,
-             lease_owner = NULL, lease_expires_ms = NULL
-         WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
-        id,
-        owner,
-        state,
-        message,
-        error,
-        result_json,
-        now
-    )
-    .execute(&mut **tx)
-    .await?;
-    Ok(done.rows_affected() == 1)
+    let affected = on!(
+        tx,
+        |c| lite_query!(
+            "UPDATE jobs SET state = ?3, message = ?4, error = ?5, result_json = ?6,
+                 finished_at = ?7,
+                 progress = CASE WHEN ?3 = 'succeeded' THEN 1.0 ELSE progress END,
+                 lease_owner = NULL, lease_expires_ms = NULL
+             WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
+            id,
+            owner,
+            state,
+            message,
+            error,
+            result_json,
+            now
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE jobs SET state = $3, message = $4, error = $5, result_json = $6,
+                 finished_at = $7,
+                 progress = CASE WHEN $3 = 'succeeded' THEN 1.0 ELSE progress END,
+                 lease_owner = NULL, lease_expires_ms = NULL
+             WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
+            id,
+            owner,
+            state,
+            message,
+            error,
+            result_json,
+            now
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
 }
 
 /// Put a held job back in the queue, due at `run_after_ms`: after a failed attempt (`attempts`
 /// kept) or at shutdown (`refund_attempt`: the interrupted run does not count).
 pub async fn requeue(
-    pool: &SqlitePool,
+    db: &Db,
     id: i64,
     owner: &str,
     message: &str,
@@ -200,91 +291,170 @@ pub async fn requeue(
     run_after_ms: i64,
     refund_attempt: bool,
 ) -> Result<bool, sqlx::Error> {
-    let done = sqlx::query!(
-        "UPDATE jobs SET state = 'queued', message = ?3, error = ?4, run_after_ms = ?5,
-             attempts = attempts - ?6, lease_owner = NULL, lease_expires_ms = NULL
-         WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
-        id,
-        owner,
-        message,
-        error,
-        run_after_ms,
-        refund_attempt
-    )
-    .execute(pool)
-    .await?;
-    Ok(done.rows_affected() == 1)
+    let refund = i64::from(refund_attempt);
+    let affected = on!(
+        db,
+        |c| lite_query!(
+            "UPDATE jobs SET state = 'queued', message = ?3, error = ?4, run_after_ms = ?5,
+                 attempts = attempts - ?6, lease_owner = NULL, lease_expires_ms = NULL
+             WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
+            id,
+            owner,
+            message,
+            error,
+            run_after_ms,
+            refund
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE jobs SET state = 'queued', message = $3, error = $4, run_after_ms = $5,
+                 attempts = attempts - $6, lease_owner = NULL, lease_expires_ms = NULL
+             WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
+            id,
+            owner,
+            message,
+            error,
+            run_after_ms,
+            refund
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
 }
 
 /// Cancel: a queued job ends at once; a running one is asked to stop (its worker sees the flag
 /// at the next heartbeat). `Ok(None)` when there is no such job.
-pub async fn request_cancel(
-    pool: &SqlitePool,
-    id: i64,
-    now: &str,
-) -> Result<Option<JobRow>, sqlx::Error> {
-    sqlx::query!(
-        "UPDATE jobs SET
-             state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
-             finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END,
-             message = CASE WHEN state = 'queued' THEN 'cancelled before it started' ELSE message END,
-             cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1 ELSE cancel_requested END
-         WHERE id = ?1",
-        id,
-        now
-    )
-    .execute(pool)
-    .await?;
-    find(pool, id).await
+pub async fn request_cancel(db: &Db, id: i64, now: &str) -> Result<Option<JobRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!(
+            "UPDATE jobs SET
+                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+                 finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END,
+                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
+                                ELSE message END,
+                 cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
+                                         ELSE cancel_requested END
+             WHERE id = ?1",
+            id,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop)?,
+        |c| pg_query!(
+            "UPDATE jobs SET
+                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+                 finished_at = CASE WHEN state = 'queued' THEN $2 ELSE finished_at END,
+                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
+                                ELSE message END,
+                 cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
+                                         ELSE cancel_requested END
+             WHERE id = $1",
+            id,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop)?,
+    );
+    find(db, id).await
 }
 
-pub async fn find(db: impl SqliteExecutor<'_>, id: i64) -> Result<Option<JobRow>, sqlx::Error> {
-    sqlx::query_as!(
-        JobRow,
-        r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
-                  run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
-                  cancel_requested AS "cancel_requested: bool", error, result_json, created_by,
-                  created_at, started_at, finished_at
-           FROM jobs WHERE id = ?1"#,
-        id
+pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<JobRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            JobRow,
+            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
+                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
+                      cancel_requested AS "cancel_requested: bool", error, result_json,
+                      created_by, created_at, started_at, finished_at
+               FROM jobs WHERE id = ?1"#,
+            id
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            JobRow,
+            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
+                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
+                      (cancel_requested <> 0) AS "cancel_requested!", error, result_json,
+                      created_by, created_at, started_at, finished_at
+               FROM jobs WHERE id = $1"#,
+            id
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(db)
-    .await
 }
 
 /// Newest first, filtered by state and kind when given.
 pub async fn list(
-    pool: &SqlitePool,
+    db: &Db,
     state: Option<&str>,
     kind: Option<&str>,
     limit: i64,
     before_id: Option<i64>,
 ) -> Result<Vec<JobRow>, sqlx::Error> {
-    sqlx::query_as!(
-        JobRow,
-        r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
-                  run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
-                  cancel_requested AS "cancel_requested: bool", error, result_json, created_by,
-                  created_at, started_at, finished_at
-           FROM jobs
-           WHERE (?1 IS NULL OR state = ?1) AND (?2 IS NULL OR kind = ?2)
-             AND (?4 IS NULL OR id < ?4)
-           ORDER BY id DESC LIMIT ?3"#,
-        state,
-        kind,
-        limit,
-        before_id
+    on!(
+        db,
+        |c| lite_query_as!(
+            JobRow,
+            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
+                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
+                      cancel_requested AS "cancel_requested: bool", error, result_json,
+                      created_by, created_at, started_at, finished_at
+               FROM jobs
+               WHERE (?1 IS NULL OR state = ?1) AND (?2 IS NULL OR kind = ?2)
+                 AND (?4 IS NULL OR id < ?4)
+               ORDER BY id DESC LIMIT ?3"#,
+            state,
+            kind,
+            limit,
+            before_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_as!(
+            JobRow,
+            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
+                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
+                      (cancel_requested <> 0) AS "cancel_requested!", error, result_json,
+                      created_by, created_at, started_at, finished_at
+               FROM jobs
+               WHERE ($1::text IS NULL OR state = $1) AND ($2::text IS NULL OR kind = $2)
+                 AND ($4::bigint IS NULL OR id < $4)
+               ORDER BY id DESC LIMIT $3"#,
+            state,
+            kind,
+            limit,
+            before_id
+        )
+        .fetch_all(c)
+        .await,
     )
-    .fetch_all(pool)
-    .await
 }
 
 /// Counts by state (for the health check and tests).
-pub async fn count_in_state(pool: &SqlitePool, state: &str) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar!(
-        r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = ?1"#,
-        state
+pub async fn count_in_state(db: &Db, state: &str) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = ?1"#,
+            state
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = $1"#,
+            state
+        )
+        .fetch_one(c)
+        .await,
     )
-    .fetch_one(pool)
-    .await
 }

@@ -1,7 +1,9 @@
 //! `pump_health`: each pump's current health (recomputed by [`crate::fleet`]), and the fleet
 //! rows that join it to the pumps and their types.
 
-use sqlx::{SqliteConnection, SqliteExecutor, SqlitePool};
+use sqlx::SqliteConnection;
+
+use super::{Conn, Db};
 
 #[derive(Debug, Clone, Default)]
 pub struct HealthValues {
@@ -20,42 +22,80 @@ pub struct HealthValues {
 }
 
 pub async fn upsert(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     pump_id: i64,
     h: &HealthValues,
     now: &str,
 ) -> Result<(), sqlx::Error> {
-    sqlx::query!(
-        "INSERT INTO pump_health (pump_id, observations, latest_test_id, latest_tested_at,
-             leakage_factor, leakage_lower, leakage_upper, case_drain_ref_m3_s, status, trend_json,
-             trend_direction, projected_limit_at, projected_warning_at, updated_at)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)
-         ON CONFLICT (pump_id) DO UPDATE SET observations = excluded.observations,
-             latest_test_id = excluded.latest_test_id, latest_tested_at = excluded.latest_tested_at,
-             leakage_factor = excluded.leakage_factor, leakage_lower = excluded.leakage_lower,
-             leakage_upper = excluded.leakage_upper,
-             case_drain_ref_m3_s = excluded.case_drain_ref_m3_s, status = excluded.status,
-             trend_json = excluded.trend_json, trend_direction = excluded.trend_direction,
-             projected_limit_at = excluded.projected_limit_at,
-             projected_warning_at = excluded.projected_warning_at, updated_at = excluded.updated_at",
-        pump_id,
-        h.observations,
-        h.latest_test_id,
-        h.latest_tested_at,
-        h.leakage_factor,
-        h.leakage_lower,
-        h.leakage_upper,
-        h.case_drain_ref_m3_s,
-        h.status,
-        h.trend_json,
-        h.trend_direction,
-        h.projected_limit_at,
-        h.projected_warning_at,
-        now
+    on!(
+        db,
+        |c| lite_query!(
+            "INSERT INTO pump_health (pump_id, observations, latest_test_id, latest_tested_at,
+                 leakage_factor, leakage_lower, leakage_upper, case_drain_ref_m3_s, status,
+                 trend_json, trend_direction, projected_limit_at, projected_warning_at, updated_at)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)
+             ON CONFLICT (pump_id) DO UPDATE SET observations = excluded.observations,
+                 latest_test_id = excluded.latest_test_id,
+                 latest_tested_at = excluded.latest_tested_at,
+                 leakage_factor = excluded.leakage_factor, leakage_lower = excluded.leakage_lower,
+                 leakage_upper = excluded.leakage_upper,
+                 case_drain_ref_m3_s = excluded.case_drain_ref_m3_s, status = excluded.status,
+                 trend_json = excluded.trend_json, trend_direction = excluded.trend_direction,
+                 projected_limit_at = excluded.projected_limit_at,
+                 projected_warning_at = excluded.projected_warning_at,
+                 updated_at = excluded.updated_at",
+            pump_id,
+            h.observations,
+            h.latest_test_id,
+            h.latest_tested_at,
+            h.leakage_factor,
+            h.leakage_lower,
+            h.leakage_upper,
+            h.case_drain_ref_m3_s,
+            h.status,
+            h.trend_json,
+            h.trend_direction,
+            h.projected_limit_at,
+            h.projected_warning_at,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop),
+        |c| pg_query!(
+            "INSERT INTO pump_health (pump_id, observations, latest_test_id, latest_tested_at,
+                 leakage_factor, leakage_lower, leakage_upper, case_drain_ref_m3_s, status,
+                 trend_json, trend_direction, projected_limit_at, projected_warning_at, updated_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)
+             ON CONFLICT (pump_id) DO UPDATE SET observations = excluded.observations,
+                 latest_test_id = excluded.latest_test_id,
+                 latest_tested_at = excluded.latest_tested_at,
+                 leakage_factor = excluded.leakage_factor, leakage_lower = excluded.leakage_lower,
+                 leakage_upper = excluded.leakage_upper,
+                 case_drain_ref_m3_s = excluded.case_drain_ref_m3_s, status = excluded.status,
+                 trend_json = excluded.trend_json, trend_direction = excluded.trend_direction,
+                 projected_limit_at = excluded.projected_limit_at,
+                 projected_warning_at = excluded.projected_warning_at,
+                 updated_at = excluded.updated_at",
+            pump_id,
+            h.observations,
+            h.latest_test_id,
+            h.latest_tested_at,
+            h.leakage_factor,
+            h.leakage_lower,
+            h.leakage_upper,
+            h.case_drain_ref_m3_s,
+            h.status,
+            h.trend_json,
+            h.trend_direction,
+            h.projected_limit_at,
+            h.projected_warning_at,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop),
     )
-    .execute(db)
-    .await?;
-    Ok(())
 }
 
 /// One pump of the fleet: its data, its type, its effective limits and its health.
@@ -88,13 +128,13 @@ pub struct FleetRow {
 }
 
 /// Every pump (archived ones too when asked), by serial.
-pub async fn fleet(
-    pool: &SqlitePool,
-    include_archived: bool,
-) -> Result<Vec<FleetRow>, sqlx::Error> {
-    sqlx::query_as!(
-        FleetRow,
-        r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
+pub async fn fleet(db: &Db, include_archived: bool) -> Result<Vec<FleetRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| {
+            lite_query_as!(
+            FleetRow,
+            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
                   p.location, p.installed_on, p.archived_at,
                   coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
                   coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
@@ -109,18 +149,47 @@ pub async fn fleet(
            LEFT JOIN pump_health h ON h.pump_id = p.id
            WHERE ?1 OR p.archived_at IS NULL
            ORDER BY p.serial"#,
-        include_archived
+            include_archived
+        )
+        .fetch_all(c)
+        .await
+        },
+        |c| {
+            pg_query_as!(
+            FleetRow,
+            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
+                  p.location, p.installed_on, p.archived_at,
+                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
+                  coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
+                  coalesce(p.limit_m3_s, t.limit_m3_s) AS "limit_m3_s!: f64",
+                  (p.limit_m3_s IS NOT NULL) AS "limit_overridden!: bool",
+                  h.observations AS "observations?", h.latest_test_id, h.latest_tested_at,
+                  h.leakage_factor, h.leakage_lower, h.leakage_upper, h.case_drain_ref_m3_s,
+                  h.status, h.trend_json, h.trend_direction, h.projected_limit_at,
+                  h.projected_warning_at
+           FROM pumps p
+           JOIN pump_types t ON t.id = p.pump_type_id
+           LEFT JOIN pump_health h ON h.pump_id = p.id
+           WHERE $1::boolean OR p.archived_at IS NULL
+           ORDER BY p.serial"#,
+            include_archived
+        )
+        .fetch_all(c)
+        .await
+        },
     )
-    .fetch_all(pool)
-    .await
 }
 
 /// Every pump, archived ones too, by serial — what [`fleet`] gives with `include_archived`, read
 /// as one row: SQLite builds the rows as one JSON text, so the whole fleet crosses from sqlx's
 /// SQLite thread to the executor at once instead of row by row (1000 pumps: a few milliseconds
 /// instead of 20–40). `quote()` writes each REAL with enough digits to read back the same
-/// double (SQLite's JSON numbers may not).
-pub async fn fleet_all(pool: &SqlitePool) -> Result<Vec<FleetRow>, sqlx::Error> {
+/// double (SQLite's JSON numbers may not). PostgreSQL sends rows as they come: [`fleet`].
+pub async fn fleet_all(db: &Db) -> Result<Vec<FleetRow>, sqlx::Error> {
+    let pool = match db {
+        Db::Sqlite(pool) => pool,
+        Db::Postgres(_) => return fleet(db, true).await,
+    };
     // Not a `query!`: its one column is JSON text; the rows are checked as they are decoded.
     let text: Option<String> = sqlx::query_scalar(
         "SELECT json_group_array(json_array(
@@ -222,10 +291,13 @@ impl RawFleetRow {
 }
 
 /// One pump's fleet row.
-pub async fn fleet_row(pool: &SqlitePool, pump_id: i64) -> Result<Option<FleetRow>, sqlx::Error> {
-    sqlx::query_as!(
-        FleetRow,
-        r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
+pub async fn fleet_row(db: &Db, pump_id: i64) -> Result<Option<FleetRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| {
+            lite_query_as!(
+            FleetRow,
+            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
                   p.location, p.installed_on, p.archived_at,
                   coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
                   coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
@@ -239,10 +311,34 @@ pub async fn fleet_row(pool: &SqlitePool, pump_id: i64) -> Result<Option<FleetRo
            JOIN pump_types t ON t.id = p.pump_type_id
            LEFT JOIN pump_health h ON h.pump_id = p.id
            WHERE p.id = ?1"#,
-        pump_id
+            pump_id
+        )
+        .fetch_optional(c)
+        .await
+        },
+        |c| {
+            pg_query_as!(
+            FleetRow,
+            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
+                  p.location, p.installed_on, p.archived_at,
+                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
+                  coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
+                  coalesce(p.limit_m3_s, t.limit_m3_s) AS "limit_m3_s!: f64",
+                  (p.limit_m3_s IS NOT NULL) AS "limit_overridden!: bool",
+                  h.observations AS "observations?", h.latest_test_id, h.latest_tested_at,
+                  h.leakage_factor, h.leakage_lower, h.leakage_upper, h.case_drain_ref_m3_s,
+                  h.status, h.trend_json, h.trend_direction, h.projected_limit_at,
+                  h.projected_warning_at
+           FROM pumps p
+           JOIN pump_types t ON t.id = p.pump_type_id
+           LEFT JOIN pump_health h ON h.pump_id = p.id
+           WHERE p.id = $1"#,
+            pump_id
+        )
+        .fetch_optional(c)
+        .await
+        },
     )
-    .fetch_optional(pool)
-    .await
 }
 
 /// SQLite's `PRAGMA data_version` on `conn`: it changes whenever another connection — of this

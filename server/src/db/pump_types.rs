@@ -1,6 +1,6 @@
 //! `pump_types`: a parameter set, default limits, and the active estimator.
 
-use sqlx::{SqliteExecutor, SqlitePool};
+use super::{Conn, Db};
 
 #[derive(Debug, Clone)]
 pub struct PumpTypeRow {
@@ -26,95 +26,170 @@ pub struct PumpTypeValues<'a> {
 
 /// `Ok(None)` when the name is taken.
 pub async fn insert(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     v: &PumpTypeValues<'_>,
 ) -> Result<Option<i64>, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s)
-         VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (name) DO NOTHING",
-        v.name,
-        v.params_json,
-        v.reference_pressure_pa,
-        v.warning_m3_s,
-        v.limit_m3_s
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
+                   limit_m3_s)
+               VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
+            v.name,
+            v.params_json,
+            v.reference_pressure_pa,
+            v.warning_m3_s,
+            v.limit_m3_s
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
+                   limit_m3_s)
+               VALUES ($1, $2, $3, $4, $5) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
+            v.name,
+            v.params_json,
+            v.reference_pressure_pa,
+            v.warning_m3_s,
+            v.limit_m3_s
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok((done.rows_affected() == 1).then(|| done.last_insert_rowid()))
 }
 
 pub async fn update(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     id: i64,
     v: &PumpTypeValues<'_>,
 ) -> Result<bool, sqlx::Error> {
-    let done = sqlx::query!(
-        "UPDATE pump_types SET name = ?2, params_json = ?3, reference_pressure_pa = ?4,
-             warning_m3_s = ?5, limit_m3_s = ?6 WHERE id = ?1",
-        id,
-        v.name,
-        v.params_json,
-        v.reference_pressure_pa,
-        v.warning_m3_s,
-        v.limit_m3_s
-    )
-    .execute(db)
-    .await?;
-    Ok(done.rows_affected() == 1)
+    let affected = on!(
+        db,
+        |c| lite_query!(
+            "UPDATE pump_types SET name = ?2, params_json = ?3, reference_pressure_pa = ?4,
+                 warning_m3_s = ?5, limit_m3_s = ?6 WHERE id = ?1",
+            id,
+            v.name,
+            v.params_json,
+            v.reference_pressure_pa,
+            v.warning_m3_s,
+            v.limit_m3_s
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE pump_types SET name = $2, params_json = $3, reference_pressure_pa = $4,
+                 warning_m3_s = $5, limit_m3_s = $6 WHERE id = $1",
+            id,
+            v.name,
+            v.params_json,
+            v.reference_pressure_pa,
+            v.warning_m3_s,
+            v.limit_m3_s
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
 }
 
-pub async fn find(
-    db: impl SqliteExecutor<'_>,
-    id: i64,
-) -> Result<Option<PumpTypeRow>, sqlx::Error> {
-    sqlx::query_as!(
-        PumpTypeRow,
-        "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                active_estimator_id, created_at
-         FROM pump_types WHERE id = ?1",
-        id
+pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<PumpTypeRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            PumpTypeRow,
+            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                    active_estimator_id, created_at
+             FROM pump_types WHERE id = ?1",
+            id
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            PumpTypeRow,
+            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                    active_estimator_id, created_at
+             FROM pump_types WHERE id = $1",
+            id
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(db)
-    .await
 }
 
-pub async fn find_by_name(
-    pool: &SqlitePool,
-    name: &str,
-) -> Result<Option<PumpTypeRow>, sqlx::Error> {
-    sqlx::query_as!(
-        PumpTypeRow,
-        "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                active_estimator_id, created_at
-         FROM pump_types WHERE name = ?1",
-        name
+pub async fn find_by_name(db: &Db, name: &str) -> Result<Option<PumpTypeRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            PumpTypeRow,
+            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                    active_estimator_id, created_at
+             FROM pump_types WHERE name = ?1",
+            name
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            PumpTypeRow,
+            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                    active_estimator_id, created_at
+             FROM pump_types WHERE name = $1",
+            name
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(pool)
-    .await
 }
 
-pub async fn list(pool: &SqlitePool) -> Result<Vec<PumpTypeRow>, sqlx::Error> {
-    sqlx::query_as!(
-        PumpTypeRow,
-        "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                active_estimator_id, created_at
-         FROM pump_types ORDER BY name"
+pub async fn list(db: &Db) -> Result<Vec<PumpTypeRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            PumpTypeRow,
+            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                    active_estimator_id, created_at
+             FROM pump_types ORDER BY name"
+        )
+        .fetch_all(c)
+        .await,
+        |c| {
+            pg_query_as!(
+            PumpTypeRow,
+            "/* PostgreSQL */ SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                    active_estimator_id, created_at
+             FROM pump_types ORDER BY name"
+        )
+        .fetch_all(c)
+        .await
+        },
     )
-    .fetch_all(pool)
-    .await
 }
 
 pub async fn set_active_estimator(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     id: i64,
     estimator_id: i64,
 ) -> Result<bool, sqlx::Error> {
-    let done = sqlx::query!(
-        "UPDATE pump_types SET active_estimator_id = ?2 WHERE id = ?1",
-        id,
-        estimator_id
-    )
-    .execute(db)
-    .await?;
-    Ok(done.rows_affected() == 1)
+    let affected = on!(
+        db,
+        |c| lite_query!(
+            "UPDATE pump_types SET active_estimator_id = ?2 WHERE id = ?1",
+            id,
+            estimator_id
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE pump_types SET active_estimator_id = $2 WHERE id = $1",
+            id,
+            estimator_id
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
 }

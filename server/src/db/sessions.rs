@@ -1,8 +1,10 @@
-//! `sessions`: browser sign-ins, by the SHA-256 of the cookie's token.
+//! `sessions`: browser sign-ins, by the SHA-256 of the cookie's token. They live in the store, so
+//! any process on it answers any request.
 
-use sqlx::SqlitePool;
-
-use super::users::{User, parse_role};
+use super::{
+    Db,
+    users::{User, parse_role},
+};
 
 /// The user behind a live session, and the session's CSRF token.
 #[derive(Debug)]
@@ -13,40 +15,79 @@ pub struct SessionUser {
 }
 
 pub async fn insert(
-    pool: &SqlitePool,
+    db: &Db,
     token_hash: &str,
     csrf_token: &str,
     user_id: i64,
     expires_at: &str,
 ) -> Result<i64, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO sessions (token_hash, csrf_token, user_id, expires_at) VALUES (?1, ?2, ?3, ?4)",
-        token_hash,
-        csrf_token,
-        user_id,
-        expires_at
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO sessions (token_hash, csrf_token, user_id, expires_at)
+               VALUES (?1, ?2, ?3, ?4) RETURNING id AS "id!""#,
+            token_hash,
+            csrf_token,
+            user_id,
+            expires_at
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO sessions (token_hash, csrf_token, user_id, expires_at)
+               VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
+            token_hash,
+            csrf_token,
+            user_id,
+            expires_at
+        )
+        .fetch_one(c)
+        .await,
     )
-    .execute(pool)
-    .await?;
-    Ok(done.last_insert_rowid())
+}
+
+#[derive(Debug)]
+struct Row {
+    session_id: i64,
+    csrf_token: String,
+    user_id: i64,
+    username: String,
+    role: String,
+    created_at: String,
+    disabled_at: Option<String>,
 }
 
 /// The live (unexpired, account enabled) session with this token hash.
 pub async fn find_live(
-    pool: &SqlitePool,
+    db: &Db,
     token_hash: &str,
     now: &str,
 ) -> Result<Option<SessionUser>, sqlx::Error> {
-    let row = sqlx::query!(
-        r#"SELECT s.id AS "session_id!", s.csrf_token, u.id AS "user_id!", u.username, u.role,
-                  u.created_at, u.disabled_at
-           FROM sessions s JOIN users u ON u.id = s.user_id
-           WHERE s.token_hash = ?1 AND s.expires_at > ?2 AND u.disabled_at IS NULL"#,
-        token_hash,
-        now
-    )
-    .fetch_optional(pool)
-    .await?;
+    let row = on!(
+        db,
+        |c| lite_query_as!(
+            Row,
+            r#"SELECT s.id AS "session_id!", s.csrf_token, u.id AS "user_id!", u.username, u.role,
+                      u.created_at, u.disabled_at
+               FROM sessions s JOIN users u ON u.id = s.user_id
+               WHERE s.token_hash = ?1 AND s.expires_at > ?2 AND u.disabled_at IS NULL"#,
+            token_hash,
+            now
+        )
+        .fetch_optional(c)
+        .await?,
+        |c| pg_query_as!(
+            Row,
+            r#"SELECT s.id AS "session_id!", s.csrf_token, u.id AS "user_id!", u.username, u.role,
+                      u.created_at, u.disabled_at
+               FROM sessions s JOIN users u ON u.id = s.user_id
+               WHERE s.token_hash = $1 AND s.expires_at > $2 AND u.disabled_at IS NULL"#,
+            token_hash,
+            now
+        )
+        .fetch_optional(c)
+        .await?,
+    );
     row.map(|r| {
         Ok(SessionUser {
             session_id: r.session_id,
@@ -63,25 +104,46 @@ pub async fn find_live(
     .transpose()
 }
 
-pub async fn delete(pool: &SqlitePool, session_id: i64) -> Result<(), sqlx::Error> {
-    sqlx::query!("DELETE FROM sessions WHERE id = ?1", session_id)
-        .execute(pool)
-        .await?;
-    Ok(())
+pub async fn delete(db: &Db, session_id: i64) -> Result<(), sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!("DELETE FROM sessions WHERE id = ?1", session_id)
+            .execute(c)
+            .await
+            .map(drop),
+        |c| pg_query!("DELETE FROM sessions WHERE id = $1", session_id)
+            .execute(c)
+            .await
+            .map(drop),
+    )
 }
 
 /// Sign a user out everywhere (after a password change or when disabled).
-pub async fn delete_for_user(pool: &SqlitePool, user_id: i64) -> Result<(), sqlx::Error> {
-    sqlx::query!("DELETE FROM sessions WHERE user_id = ?1", user_id)
-        .execute(pool)
-        .await?;
-    Ok(())
+pub async fn delete_for_user(db: &Db, user_id: i64) -> Result<(), sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!("DELETE FROM sessions WHERE user_id = ?1", user_id)
+            .execute(c)
+            .await
+            .map(drop),
+        |c| pg_query!("DELETE FROM sessions WHERE user_id = $1", user_id)
+            .execute(c)
+            .await
+            .map(drop),
+    )
 }
 
 /// Forget expired sessions.
-pub async fn delete_expired(pool: &SqlitePool, now: &str) -> Result<u64, sqlx::Error> {
-    let done = sqlx::query!("DELETE FROM sessions WHERE expires_at <= ?1", now)
-        .execute(pool)
-        .await?;
-    Ok(done.rows_affected())
+pub async fn delete_expired(db: &Db, now: &str) -> Result<u64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!("DELETE FROM sessions WHERE expires_at <= ?1", now)
+            .execute(c)
+            .await
+            .map(|d| d.rows_affected()),
+        |c| pg_query!("DELETE FROM sessions WHERE expires_at <= $1", now)
+            .execute(c)
+            .await
+            .map(|d| d.rows_affected()),
+    )
 }

@@ -1,6 +1,6 @@
 //! `simulations`: one row per step-test simulation run through the API.
 
-use sqlx::SqlitePool;
+use super::Db;
 
 /// A run to record: the request as the service understood it (defaults filled in) and the
 /// solver statistics of the result, both as JSON text.
@@ -11,13 +11,24 @@ pub struct NewSimulation<'a> {
 }
 
 /// Insert one run and return its id.
-pub async fn insert(pool: &SqlitePool, run: &NewSimulation<'_>) -> Result<i64, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO simulations (request_json, stats_json) VALUES (?1, ?2)",
-        run.request_json,
-        run.stats_json,
+pub async fn insert(db: &Db, run: &NewSimulation<'_>) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO simulations (request_json, stats_json) VALUES (?1, ?2)
+               RETURNING id AS "id!""#,
+            run.request_json,
+            run.stats_json,
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO simulations (request_json, stats_json) VALUES ($1, $2)
+               RETURNING id AS "id!""#,
+            run.request_json,
+            run.stats_json,
+        )
+        .fetch_one(c)
+        .await,
     )
-    .execute(pool)
-    .await?;
-    Ok(done.last_insert_rowid())
 }

@@ -1,6 +1,6 @@
 //! `step_tests`: uploaded step-test logs (the bytes live in `blobs`).
 
-use sqlx::{SqliteExecutor, SqlitePool};
+use super::{Conn, Db};
 
 #[derive(Debug, Clone)]
 pub struct StepTestRow {
@@ -36,88 +36,151 @@ pub struct NewStepTest<'a> {
 
 /// `Ok(None)` when this pump already has a test of this block of these bytes.
 pub async fn insert(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     t: &NewStepTest<'_>,
 ) -> Result<Option<i64>, sqlx::Error> {
-    let done = sqlx::query!(
-        "INSERT INTO step_tests (pump_id, blob_sha256, block, file_name, tested_at, operator,
-             oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)
-         ON CONFLICT (pump_id, blob_sha256, block) DO NOTHING",
-        t.pump_id,
-        t.blob_sha256,
-        t.block,
-        t.file_name,
-        t.tested_at,
-        t.operator,
-        t.oil_temperature_c,
-        t.speed_rpm,
-        t.read_options_json,
-        t.summary_json,
-        t.uploaded_by
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO step_tests (pump_id, blob_sha256, block, file_name, tested_at, operator,
+                   oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)
+               ON CONFLICT (pump_id, blob_sha256, block) DO NOTHING RETURNING id AS "id!""#,
+            t.pump_id,
+            t.blob_sha256,
+            t.block,
+            t.file_name,
+            t.tested_at,
+            t.operator,
+            t.oil_temperature_c,
+            t.speed_rpm,
+            t.read_options_json,
+            t.summary_json,
+            t.uploaded_by
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO step_tests (pump_id, blob_sha256, block, file_name, tested_at, operator,
+                   oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)
+               ON CONFLICT (pump_id, blob_sha256, block) DO NOTHING RETURNING id AS "id!""#,
+            t.pump_id,
+            t.blob_sha256,
+            t.block,
+            t.file_name,
+            t.tested_at,
+            t.operator,
+            t.oil_temperature_c,
+            t.speed_rpm,
+            t.read_options_json,
+            t.summary_json,
+            t.uploaded_by
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok((done.rows_affected() == 1).then(|| done.last_insert_rowid()))
 }
 
-pub async fn find(
-    db: impl SqliteExecutor<'_>,
-    id: i64,
-) -> Result<Option<StepTestRow>, sqlx::Error> {
-    sqlx::query_as!(
-        StepTestRow,
-        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-         FROM step_tests WHERE id = ?1",
-        id
+pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<StepTestRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            StepTestRow,
+            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+             FROM step_tests WHERE id = ?1",
+            id
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            StepTestRow,
+            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+             FROM step_tests WHERE id = $1",
+            id
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(db)
-    .await
 }
 
 pub async fn find_by_blob(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     pump_id: i64,
     sha256: &str,
     block: i64,
 ) -> Result<Option<StepTestRow>, sqlx::Error> {
-    sqlx::query_as!(
-        StepTestRow,
-        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-         FROM step_tests WHERE pump_id = ?1 AND blob_sha256 = ?2 AND block = ?3",
-        pump_id,
-        sha256,
-        block
+    on!(
+        db,
+        |c| lite_query_as!(
+            StepTestRow,
+            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+             FROM step_tests WHERE pump_id = ?1 AND blob_sha256 = ?2 AND block = ?3",
+            pump_id,
+            sha256,
+            block
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            StepTestRow,
+            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+             FROM step_tests WHERE pump_id = $1 AND blob_sha256 = $2 AND block = $3",
+            pump_id,
+            sha256,
+            block
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .fetch_optional(db)
-    .await
 }
 
 /// A pump's tests, oldest first.
-pub async fn list_for_pump(
-    pool: &SqlitePool,
-    pump_id: i64,
-) -> Result<Vec<StepTestRow>, sqlx::Error> {
-    sqlx::query_as!(
-        StepTestRow,
-        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-         FROM step_tests WHERE pump_id = ?1 ORDER BY tested_at, id",
-        pump_id
+pub async fn list_for_pump(db: &Db, pump_id: i64) -> Result<Vec<StepTestRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            StepTestRow,
+            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+             FROM step_tests WHERE pump_id = ?1 ORDER BY tested_at, id",
+            pump_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_as!(
+            StepTestRow,
+            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+             FROM step_tests WHERE pump_id = $1 ORDER BY tested_at, id",
+            pump_id
+        )
+        .fetch_all(c)
+        .await,
     )
-    .fetch_all(pool)
-    .await
 }
 
 /// Ids of every test of a pump type's pumps.
-pub async fn ids_of_type(pool: &SqlitePool, pump_type_id: i64) -> Result<Vec<i64>, sqlx::Error> {
-    sqlx::query_scalar!(
-        "SELECT s.id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
-         WHERE p.pump_type_id = ?1 ORDER BY s.id",
-        pump_type_id
+pub async fn ids_of_type(db: &Db, pump_type_id: i64) -> Result<Vec<i64>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            "SELECT s.id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
+             WHERE p.pump_type_id = ?1 ORDER BY s.id",
+            pump_type_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_scalar!(
+            "SELECT s.id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
+             WHERE p.pump_type_id = $1 ORDER BY s.id",
+            pump_type_id
+        )
+        .fetch_all(c)
+        .await,
     )
-    .fetch_all(pool)
-    .await
 }

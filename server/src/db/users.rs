@@ -1,7 +1,6 @@
 //! `users`: accounts and their password hashes.
 
-use sqlx::{SqliteExecutor, SqlitePool};
-
+use super::{Conn, Db};
 use crate::domain::Role;
 
 pub use pumpwatch_wire::auth::User;
@@ -13,6 +12,7 @@ pub struct Credentials {
     pub password_hash: String,
 }
 
+#[derive(Debug)]
 struct Row {
     id: i64,
     username: String,
@@ -39,54 +39,101 @@ pub fn parse_role(text: &str) -> Result<Role, sqlx::Error> {
         .map_err(|e| sqlx::Error::Decode(e.into()))
 }
 
-pub async fn count(pool: &SqlitePool) -> Result<i64, sqlx::Error> {
-    sqlx::query_scalar!(r#"SELECT count(*) AS "n!: i64" FROM users"#)
-        .fetch_one(pool)
-        .await
+pub async fn count(db: &Db) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(r#"SELECT count(*) AS "n!: i64" FROM users"#)
+            .fetch_one(c)
+            .await,
+        |c| pg_query_scalar!(r#"/* PostgreSQL */ SELECT count(*) AS "n!: i64" FROM users"#)
+            .fetch_one(c)
+            .await,
+    )
 }
 
-/// Insert an account; `Ok(None)` when the username is taken.
+/// Insert an account; `Ok(None)` when the username is taken (whatever its case).
 pub async fn insert(
-    db: impl SqliteExecutor<'_>,
+    db: impl Into<Conn<'_>>,
     username: &str,
     role: Role,
     password_hash: &str,
 ) -> Result<Option<i64>, sqlx::Error> {
     let role = role.as_str();
-    let done = sqlx::query!(
-        "INSERT INTO users (username, role, password_hash) VALUES (?1, ?2, ?3)
-         ON CONFLICT (username) DO NOTHING",
-        username,
-        role,
-        password_hash
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO users (username, role, password_hash) VALUES (?1, ?2, ?3)
+               ON CONFLICT (username) DO NOTHING RETURNING id AS "id!""#,
+            username,
+            role,
+            password_hash
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO users (username, role, password_hash) VALUES ($1, $2, $3)
+               ON CONFLICT ((lower(username))) DO NOTHING RETURNING id AS "id!""#,
+            username,
+            role,
+            password_hash
+        )
+        .fetch_optional(c)
+        .await,
     )
-    .execute(db)
-    .await?;
-    Ok((done.rows_affected() == 1).then(|| done.last_insert_rowid()))
 }
 
-pub async fn find(pool: &SqlitePool, id: i64) -> Result<Option<User>, sqlx::Error> {
-    let row = sqlx::query_as!(
-        Row,
-        "SELECT id, username, role, created_at, disabled_at FROM users WHERE id = ?1",
-        id
-    )
-    .fetch_optional(pool)
-    .await?;
+pub async fn find(db: &Db, id: i64) -> Result<Option<User>, sqlx::Error> {
+    let row = on!(
+        db,
+        |c| lite_query_as!(
+            Row,
+            "SELECT id, username, role, created_at, disabled_at FROM users WHERE id = ?1",
+            id
+        )
+        .fetch_optional(c)
+        .await?,
+        |c| pg_query_as!(
+            Row,
+            "SELECT id, username, role, created_at, disabled_at FROM users WHERE id = $1",
+            id
+        )
+        .fetch_optional(c)
+        .await?,
+    );
     row.map(Row::into_user).transpose()
 }
 
-pub async fn credentials(
-    pool: &SqlitePool,
-    username: &str,
-) -> Result<Option<Credentials>, sqlx::Error> {
-    let row = sqlx::query!(
-        "SELECT id, username, role, created_at, disabled_at, password_hash
-         FROM users WHERE username = ?1",
-        username
-    )
-    .fetch_optional(pool)
-    .await?;
+#[derive(Debug)]
+struct CredentialsRow {
+    id: i64,
+    username: String,
+    role: String,
+    created_at: String,
+    disabled_at: Option<String>,
+    password_hash: String,
+}
+
+/// The account named `username` (whatever its case) and its hash.
+pub async fn credentials(db: &Db, username: &str) -> Result<Option<Credentials>, sqlx::Error> {
+    let row = on!(
+        db,
+        |c| lite_query_as!(
+            CredentialsRow,
+            "SELECT id, username, role, created_at, disabled_at, password_hash
+             FROM users WHERE username = ?1",
+            username
+        )
+        .fetch_optional(c)
+        .await?,
+        |c| pg_query_as!(
+            CredentialsRow,
+            "SELECT id, username, role, created_at, disabled_at, password_hash
+             FROM users WHERE lower(username) = lower($1)",
+            username
+        )
+        .fetch_optional(c)
+        .await?,
+    );
     row.map(|r| {
         Ok(Credentials {
             user: Row {
@@ -103,19 +150,30 @@ pub async fn credentials(
     .transpose()
 }
 
-pub async fn list(pool: &SqlitePool) -> Result<Vec<User>, sqlx::Error> {
-    let rows = sqlx::query_as!(
-        Row,
-        "SELECT id, username, role, created_at, disabled_at FROM users ORDER BY id"
-    )
-    .fetch_all(pool)
-    .await?;
+pub async fn list(db: &Db) -> Result<Vec<User>, sqlx::Error> {
+    let rows = on!(
+        db,
+        |c| lite_query_as!(
+            Row,
+            "SELECT id, username, role, created_at, disabled_at FROM users ORDER BY id"
+        )
+        .fetch_all(c)
+        .await?,
+        |c| {
+            pg_query_as!(
+            Row,
+            "/* PostgreSQL */ SELECT id, username, role, created_at, disabled_at FROM users ORDER BY id"
+        )
+        .fetch_all(c)
+        .await?
+        },
+    );
     rows.into_iter().map(Row::into_user).collect()
 }
 
 /// Change what is given; `Ok(false)` when there is no such account.
 pub async fn update(
-    pool: &SqlitePool,
+    db: &Db,
     id: i64,
     role: Option<Role>,
     password_hash: Option<&str>,
@@ -123,20 +181,40 @@ pub async fn update(
 ) -> Result<bool, sqlx::Error> {
     let role = role.map(Role::as_str);
     let now = crate::domain::time::now_text();
-    let done = sqlx::query!(
-        "UPDATE users SET
-            role = coalesce(?2, role),
-            password_hash = coalesce(?3, password_hash),
-            disabled_at = CASE WHEN ?4 IS NULL THEN disabled_at
-                               WHEN ?4 THEN coalesce(disabled_at, ?5) ELSE NULL END
-         WHERE id = ?1",
-        id,
-        role,
-        password_hash,
-        disabled,
-        now
-    )
-    .execute(pool)
-    .await?;
-    Ok(done.rows_affected() == 1)
+    let affected = on!(
+        db,
+        |c| lite_query!(
+            "UPDATE users SET
+                role = coalesce(?2, role),
+                password_hash = coalesce(?3, password_hash),
+                disabled_at = CASE WHEN ?4 IS NULL THEN disabled_at
+                                   WHEN ?4 THEN coalesce(disabled_at, ?5) ELSE NULL END
+             WHERE id = ?1",
+            id,
+            role,
+            password_hash,
+            disabled,
+            now
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE users SET
+                role = coalesce($2, role),
+                password_hash = coalesce($3, password_hash),
+                disabled_at = CASE WHEN $4::boolean IS NULL THEN disabled_at
+                                   WHEN $4 THEN coalesce(disabled_at, $5) ELSE NULL END
+             WHERE id = $1",
+            id,
+            role,
+            password_hash,
+            disabled,
+            now
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
 }

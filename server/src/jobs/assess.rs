@@ -1,9 +1,9 @@
 //! `assess`: one test's leakage estimate (core `assessment::assess`) with its pump type's
 //! parameters and an estimator (by default the type's active one); the pump's health follows.
 
+use crate::db::{Db, Tx};
 use pumpwatch_core::assessment::Assessment;
 use serde_json::json;
-use sqlx::{Sqlite, SqlitePool, Transaction};
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError, fleet, pipeline};
@@ -11,11 +11,7 @@ use crate::{db, error::ApiError, fleet, pipeline};
 pub use pumpwatch_wire::jobs::AssessJob;
 
 /// The estimator a test is assessed with: the one asked for, else its type's active one.
-pub async fn resolve_estimator(
-    db: &SqlitePool,
-    test_id: i64,
-    asked: Option<i64>,
-) -> Result<i64, ApiError> {
+pub async fn resolve_estimator(db: &Db, test_id: i64, asked: Option<i64>) -> Result<i64, ApiError> {
     let test = db::step_tests::find(db, test_id)
         .await?
         .ok_or_else(|| ApiError::validation("test_id", format!("no test {test_id}")))?;
@@ -48,7 +44,7 @@ pub async fn resolve_estimator(
 impl Job for AssessJob {
     const KIND: &'static str = "assess";
 
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         resolve_estimator(db, self.test_id, self.estimator_id)
             .await
             .map(|_| ())
@@ -102,7 +98,7 @@ impl Job for AssessJob {
 
 /// Store one assessment.
 pub async fn store(
-    tx: &mut Transaction<'_, Sqlite>,
+    tx: &mut Tx,
     test_id: i64,
     estimator_id: i64,
     a: &Assessment,
@@ -111,7 +107,7 @@ pub async fn store(
     let result_json =
         serde_json::to_string(a).map_err(|e| JobError::Failed(format!("serialising: {e}")))?;
     Ok(db::assessments::insert(
-        &mut **tx,
+        &mut *tx,
         &db::assessments::NewAssessment {
             test_id,
             estimator_id,

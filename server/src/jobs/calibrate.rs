@@ -1,6 +1,7 @@
 //! `calibrate`: an estimator's test-level interval calibrated on labelled rig logs (core
 //! `trial::run`); stored as a new estimator, `calibrated_from` the old one.
 
+use crate::db::Db;
 use pumpwatch_core::{
     estimator::LogCalibration,
     params::PumpParams,
@@ -8,7 +9,6 @@ use pumpwatch_core::{
     trial::{self, TrialConfig},
 };
 use serde_json::json;
-use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError, pipeline, routes::estimators::store_estimator};
@@ -18,7 +18,7 @@ pub use pumpwatch_wire::jobs::CalibrateJob;
 impl Job for CalibrateJob {
     const KIND: &'static str = "calibrate";
 
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         if db::estimators::find(db, self.estimator_id).await?.is_none() {
             return Err(ApiError::validation(
                 "estimator_id",

@@ -6,7 +6,7 @@ use std::sync::{
     atomic::{AtomicBool, AtomicU8, AtomicU64, Ordering},
 };
 
-use sqlx::{Sqlite, Transaction};
+use crate::db::Tx;
 
 use crate::{db, domain::time, state::AppState};
 
@@ -147,15 +147,15 @@ impl JobContext {
             .map_err(|e| JobError::Failed(format!("the computation panicked: {e}")))
     }
 
-    pub async fn begin(&self) -> Result<Transaction<'static, Sqlite>, JobError> {
-        Ok(crate::db::begin(&self.state.db).await?)
+    pub async fn begin(&self) -> Result<Tx, JobError> {
+        Ok(self.state.db.begin().await?)
     }
 
     /// Write the job's end into `tx` (which holds its results) and commit — only if this worker
     /// still holds the job and it was not cancelled meanwhile.
     pub async fn succeed(
         &self,
-        mut tx: Transaction<'static, Sqlite>,
+        mut tx: Tx,
         message: impl Into<String>,
         result: serde_json::Value,
     ) -> Result<Done, JobError> {

@@ -1,11 +1,11 @@
 //! `dataset`: a Monte Carlo training set (core `dataset::generate`), stored as JSON in a blob.
 
+use crate::db::Db;
 use pumpwatch_core::{
     dataset::{self, DatasetConfig, DatasetError},
     params::PumpParams,
 };
 use serde_json::json;
-use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{auth::secret, db, error::ApiError, pipeline};
@@ -18,7 +18,7 @@ pub const MAX_SAMPLES: usize = 20_000;
 impl Job for DatasetJob {
     const KIND: &'static str = "dataset";
 
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         if !(20..=MAX_SAMPLES).contains(&self.samples) {
             return Err(ApiError::validation(
                 "samples",
@@ -81,9 +81,9 @@ impl Job for DatasetJob {
             .name
             .unwrap_or_else(|| format!("{} samples, seed {}", self.samples, self.seed));
         let mut tx = ctx.begin().await?;
-        db::blobs::put(&mut *tx, &sha, &bytes).await?;
+        db::blobs::put(&mut tx, &sha, &bytes).await?;
         let id = db::datasets::insert(
-            &mut *tx,
+            &mut tx,
             &db::datasets::NewDataset {
                 name: &name,
                 blob_sha256: &sha,

@@ -17,8 +17,8 @@ pub mod train;
 
 use std::future::Future;
 
+use crate::db::Db;
 use serde::{Serialize, de::DeserializeOwned};
-use sqlx::SqlitePool;
 
 pub use context::{Done, JobContext, JobError};
 
@@ -35,7 +35,7 @@ pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
 
     /// Check the request against the store before it is queued (ids exist, values in range):
     /// a bad request is a 4xx, not a failed job.
-    fn validate(&self, db: &SqlitePool) -> impl Future<Output = Result<(), ApiError>> + Send;
+    fn validate(&self, db: &Db) -> impl Future<Output = Result<(), ApiError>> + Send;
 
     /// Do the work; end by [`JobContext::succeed`], which writes the results.
     fn run(self, ctx: JobContext) -> impl Future<Output = Result<Done, JobError>> + Send;
@@ -67,7 +67,7 @@ fn max_attempts_of<J: Job>(_: &J) -> i64 {
 pub(crate) trait Dispatch {
     fn kind(&self) -> &'static str;
     fn max_attempts(&self) -> i64;
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError>;
+    async fn validate(&self, db: &Db) -> Result<(), ApiError>;
     async fn run(self, ctx: JobContext) -> Result<Done, JobError>;
 }
 
@@ -91,7 +91,7 @@ impl Dispatch for JobRequest {
         each_kind!(self, job => max_attempts_of(job))
     }
 
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         each_kind!(self, job => job.validate(db).await)
     }
 
@@ -107,9 +107,9 @@ pub async fn enqueue(
     created_by: Option<i64>,
 ) -> Result<i64, ApiError> {
     request.validate(&state.db).await?;
-    let mut tx = db::begin(&state.db).await?;
+    let mut tx = state.db.begin().await?;
     if let Some(user) = created_by {
-        let open = db::jobs::open_for_user(&mut *tx, user).await?;
+        let open = db::jobs::open_for_user(&mut tx, user).await?;
         if open >= state.settings.max_jobs_per_user {
             return Err(ApiError::TooMany {
                 message: format!(
@@ -129,14 +129,14 @@ pub async fn enqueue(
 /// Queue inside the caller's transaction (an upload and its assessment job commit together);
 /// the caller wakes the workers after commit (`state.job_queued.notify_waiters()`).
 pub async fn insert(
-    tx: &mut sqlx::Transaction<'_, sqlx::Sqlite>,
+    tx: &mut crate::db::Tx,
     request: &JobRequest,
     created_by: Option<i64>,
 ) -> Result<i64, ApiError> {
     let payload = serde_json::to_string(request)
         .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job request: {e}")))?;
     Ok(db::jobs::insert(
-        &mut **tx,
+        &mut *tx,
         request.kind(),
         &payload,
         request.max_attempts(),

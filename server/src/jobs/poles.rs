@@ -2,12 +2,12 @@
 //! `analysis::pole_study`), the figure of merit and the recommended test pressure; the study is
 //! the job's result.
 
+use crate::db::Db;
 use pumpwatch_core::{
     analysis::{AnalysisError, pole_study, table_3_1_points},
     params::PumpParams,
     reproduction::table_3_1_params,
 };
-use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::error::ApiError;
@@ -17,7 +17,7 @@ pub use pumpwatch_wire::jobs::PolesJob;
 impl Job for PolesJob {
     const KIND: &'static str = "poles";
 
-    async fn validate(&self, _db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, _db: &Db) -> Result<(), ApiError> {
         if let Some(points) = &self.points {
             if points.is_empty() || points.len() > 20 {
                 return Err(ApiError::validation(

@@ -4,8 +4,8 @@
 
 use std::collections::BTreeSet;
 
+use crate::db::Db;
 use serde_json::json;
-use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError, assess};
 use crate::{db, error::ApiError, fleet, pipeline};
@@ -13,7 +13,7 @@ use crate::{db, error::ApiError, fleet, pipeline};
 pub use pumpwatch_wire::jobs::ReassessJob;
 
 /// The estimator `job` runs with: the one asked for, else the type's active one.
-async fn estimator_of(job: &ReassessJob, db: &SqlitePool) -> Result<i64, ApiError> {
+async fn estimator_of(job: &ReassessJob, db: &Db) -> Result<i64, ApiError> {
     let t = db::pump_types::find(db, job.pump_type_id)
         .await?
         .ok_or_else(|| {
@@ -35,7 +35,7 @@ async fn estimator_of(job: &ReassessJob, db: &SqlitePool) -> Result<i64, ApiErro
 impl Job for ReassessJob {
     const KIND: &'static str = "reassess";
 
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         estimator_of(self, db).await.map(|_| ())
     }
 

@@ -162,7 +162,7 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
 /// End a job this worker holds, with no results.
 async fn end(state: &AppState, id: i64, job_state: &str, message: &str, error: Option<&str>) {
     let result = async {
-        let mut tx = db::begin(&state.db).await?;
+        let mut tx = state.db.begin().await?;
         db::jobs::finish(
             &mut tx,
             id,

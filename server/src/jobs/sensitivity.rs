@@ -1,10 +1,10 @@
 //! `sensitivity`: relative sensitivities of the step response to the parameters (core
 //! `analysis::sensitivity_table`, Tables 2.2/2.3); the table is the job's result.
 
+use crate::db::Db;
 use pumpwatch_core::analysis::{
     AnalysisError, Feature, Parameter, SensitivitySetup, sensitivity_table,
 };
-use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::error::ApiError;
@@ -14,7 +14,7 @@ pub use pumpwatch_wire::jobs::SensitivityJob;
 impl Job for SensitivityJob {
     const KIND: &'static str = "sensitivity";
 
-    async fn validate(&self, _db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, _db: &Db) -> Result<(), ApiError> {
         Ok(())
     }
 

@@ -1,11 +1,11 @@
 //! `train`: an estimator from a stored training set (core `estimator::train`).
 
+use crate::db::Db;
 use pumpwatch_core::{
     dataset::Dataset,
     estimator::{self, EstimatorError},
 };
 use serde_json::json;
-use sqlx::SqlitePool;
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError, routes::estimators::store_estimator};
@@ -15,7 +15,7 @@ pub use pumpwatch_wire::jobs::TrainJob;
 impl Job for TrainJob {
     const KIND: &'static str = "train";
 
-    async fn validate(&self, db: &SqlitePool) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         if db::datasets::find(db, self.dataset_id).await?.is_none() {
             return Err(ApiError::validation(
                 "dataset_id",

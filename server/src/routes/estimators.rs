@@ -1,6 +1,7 @@
 //! `/api/estimators`: trained estimators — list, read (training config, training set, CV table,
 //! calibration, training range, hash), download the artifact, import one.
 
+use crate::db::Tx;
 use axum::{
     Json,
     body::Bytes,
@@ -9,7 +10,6 @@ use axum::{
     response::Response,
 };
 use pumpwatch_core::estimator::Estimator;
-use sqlx::{Sqlite, Transaction};
 
 use crate::{
     auth::{Authorized, Engineering, View, secret},
@@ -27,7 +27,7 @@ pub use pumpwatch_wire::estimators::{EstimatorDetail, EstimatorSummary};
 
 /// Store an estimator's artifact and its row (inside the caller's transaction).
 pub async fn store_estimator(
-    tx: &mut Transaction<'_, Sqlite>,
+    tx: &mut Tx,
     est: &Estimator,
     name: &str,
     dataset_id: Option<i64>,
@@ -36,10 +36,10 @@ pub async fn store_estimator(
 ) -> Result<i64, sqlx::Error> {
     let json = est.to_json();
     let sha = secret::sha256_hex(json.as_bytes());
-    db::blobs::put(&mut **tx, &sha, json.as_bytes()).await?;
+    db::blobs::put(&mut *tx, &sha, json.as_bytes()).await?;
     let signals: Vec<&str> = est.signals.iter().map(|s| s.name()).collect();
     db::estimators::insert(
-        &mut **tx,
+        &mut *tx,
         &db::estimators::NewEstimator {
             name,
             blob_sha256: &sha,
@@ -165,7 +165,7 @@ pub async fn import(
     let est =
         Estimator::from_json(text).map_err(|e| ApiError::validation("artifact", e.to_string()))?;
     let name = q.name.unwrap_or_else(|| format!("imported, k = {}", est.k));
-    let mut tx = db::begin(&state.db).await?;
+    let mut tx = state.db.begin().await?;
     let id = store_estimator(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
     tx.commit().await?;
     let row = db::estimators::find(&state.db, id)

@@ -278,7 +278,8 @@ pub async fn fleet(
 /// version it is kept under, so it holds at least everything committed up to then; while the
 /// version is unchanged nothing was committed since, and the snapshot is the database's state.
 /// Any commit (a job's heartbeat too) makes the next request read the rows again, once:
-/// requests that miss together wait for one read.
+/// requests that miss together wait for one read. On PostgreSQL nothing is kept (another
+/// process may have committed at any time): each request reads the rows.
 pub mod cache {
     use std::sync::{Arc, LazyLock, Mutex, OnceLock, Weak};
 
@@ -339,7 +340,12 @@ pub mod cache {
         async fn version(&self, state: &AppState) -> Option<i64> {
             let mut probe = self.probe.lock().await;
             if probe.is_none() {
-                match state.db.connect_options().connect().await {
+                // PostgreSQL has no `data_version`: its rows are read for every request (the
+                // fleet summary is one indexed read either way).
+                let db::Db::Sqlite(pool) = &state.db else {
+                    return None;
+                };
+                match pool.connect_options().connect().await {
                     Ok(conn) => *probe = Some(conn),
                     Err(err) => {
                         tracing::warn!(error = %err, "fleet cache: no probe connection");

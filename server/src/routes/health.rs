@@ -1,8 +1,8 @@
 //! `GET /healthz`: is the process up and can it reach its database?
 
+use crate::db::Db;
 use axum::{Json, extract::State, http::StatusCode};
 use serde::Serialize;
-use sqlx::SqlitePool;
 
 #[derive(Debug, Serialize, utoipa::ToSchema)]
 pub struct Health {
@@ -17,9 +17,9 @@ pub struct Health {
 /// Is the process up, and can it reach its database?
 #[utoipa::path(get, path = "/healthz", tag = "service",
     responses((status = 200, body = Health), (status = 503, body = Health)))]
-pub async fn healthz(State(db): State<SqlitePool>) -> (StatusCode, Json<Health>) {
+pub async fn healthz(State(db): State<Db>) -> (StatusCode, Json<Health>) {
     let version = env!("CARGO_PKG_VERSION");
-    match sqlx::query("SELECT 1").execute(&db).await {
+    match db.ping().await {
         Ok(_) => (
             StatusCode::OK,
             Json(Health {

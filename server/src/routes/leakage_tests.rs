@@ -149,10 +149,10 @@ pub async fn store(
         .ok_or_else(|| ApiError::missing("pump"))?;
     let reference = summary.reference_pressure_pa;
     let fit_json = serde_json::to_string(&fit).map_err(|e| ApiError::Internal(e.into()))?;
-    let mut tx = db::begin(&state.db).await?;
-    db::blobs::put(&mut *tx, &sha, &bytes).await?;
+    let mut tx = state.db.begin().await?;
+    db::blobs::put(&mut tx, &sha, &bytes).await?;
     let id = db::leakage_tests::insert(
-        &mut *tx,
+        &mut tx,
         &db::leakage_tests::NewLeakageTest {
             pump_id: pump.id,
             blob_sha256: &sha,

@@ -154,7 +154,7 @@ pub async fn update(
     JsonObject(body): JsonObject<PumpTypeBody>,
 ) -> Result<Json<PumpType>, ApiError> {
     let (name, params_json, limits) = body.checked()?;
-    let mut tx = db::begin(&state.db).await?;
+    let mut tx = state.db.begin().await?;
     let values = PumpTypeValues {
         name: &name,
         params_json: &params_json,
@@ -162,7 +162,7 @@ pub async fn update(
         warning_m3_s: limits.warning_m3_s,
         limit_m3_s: limits.limit_m3_s,
     };
-    match db::pump_types::update(&mut *tx, id, &values).await {
+    match db::pump_types::update(&mut tx, id, &values).await {
         Ok(true) => {}
         Ok(false) => return Err(ApiError::missing(format!("pump type {id}"))),
         Err(e) if db::is_unique_violation(&e) => {
@@ -173,7 +173,7 @@ pub async fn update(
         }
         Err(e) => return Err(e.into()),
     }
-    for pump in db::pumps::ids_of_type(&mut *tx, id).await? {
+    for pump in db::pumps::ids_of_type(&mut tx, id).await? {
         fleet::recompute(&mut tx, pump).await?;
     }
     tx.commit().await?;

@@ -123,8 +123,8 @@ pub async fn create(
     JsonObject(b): JsonObject<PumpBody>,
 ) -> Result<(StatusCode, Json<Pump>), ApiError> {
     let values = checked_values(&state, &b).await?;
-    let mut tx = db::begin(&state.db).await?;
-    let id = db::pumps::insert(&mut *tx, &values).await?.ok_or_else(|| {
+    let mut tx = state.db.begin().await?;
+    let id = db::pumps::insert(&mut tx, &values).await?.ok_or_else(|| {
         ApiError::conflict("serial", format!("a pump {} is registered", values.serial))
     })?;
     fleet::recompute(&mut tx, id).await?;
@@ -179,8 +179,8 @@ pub async fn update(
         notes: c.notes.unwrap_or(old.notes),
     };
     let values = checked_values(&state, &merged).await?;
-    let mut tx = db::begin(&state.db).await?;
-    match db::pumps::update(&mut *tx, id, &values, &time::now_text()).await {
+    let mut tx = state.db.begin().await?;
+    match db::pumps::update(&mut tx, id, &values, &time::now_text()).await {
         Ok(_) => {}
         Err(e) if db::is_unique_violation(&e) => {
             return Err(ApiError::conflict(

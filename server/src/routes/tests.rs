@@ -277,9 +277,9 @@ pub async fn store_test(
         .block
         .map_or(0, |b| i64::try_from(b).unwrap_or(i64::MAX));
 
-    let mut tx = db::begin(&state.db).await?;
+    let mut tx = state.db.begin().await?;
     if estimator.is_some() {
-        let open = db::jobs::open_for_user(&mut *tx, user_id).await?;
+        let open = db::jobs::open_for_user(&mut tx, user_id).await?;
         if open >= state.settings.max_jobs_per_user {
             return Err(ApiError::TooMany {
                 message: format!("you have {open} unfinished jobs: wait for some to finish"),
@@ -287,9 +287,9 @@ pub async fn store_test(
             });
         }
     }
-    db::blobs::put(&mut *tx, &sha, &bytes).await?;
+    db::blobs::put(&mut tx, &sha, &bytes).await?;
     let inserted = db::step_tests::insert(
-        &mut *tx,
+        &mut tx,
         &db::step_tests::NewStepTest {
             pump_id: pump.id,
             blob_sha256: &sha,

@@ -1,6 +1,10 @@
-//! `spawn_app()`: a real server on a random port with a fresh SQLite file and its job workers,
-//! an admin signed in by API token, and helpers to make users, pump types, estimators and rig
-//! logs.
+//! `spawn_app()`: a real server on a random port with a fresh store and its job workers, an
+//! admin signed in by API token, and helpers to make users, pump types, estimators and rig logs.
+//!
+//! The store is a fresh SQLite file, or — when `PUMPWATCH_TEST_POSTGRES` holds the URL of a
+//! PostgreSQL server's maintenance database (`postgres://postgres@127.0.0.1:PORT/postgres`;
+//! `cargo xtask test` starts such a server) — a fresh PostgreSQL database on that server, one
+//! per test.
 //!
 //! Logs are quiet unless `TEST_LOG` is set (e.g. `TEST_LOG=1 cargo test -p pumpwatch-server`).
 
@@ -17,7 +21,6 @@ use pumpwatch_server::{
 };
 use reqwest::header::{AUTHORIZATION, HeaderMap, HeaderValue};
 use serde_json::{Value, json};
-use sqlx::SqlitePool;
 use tempfile::TempDir;
 use tokio::net::TcpListener;
 
@@ -30,8 +33,8 @@ pub const ADMIN_PASSWORD: &str = "admin password for tests";
 pub struct TestApp {
     /// `http://127.0.0.1:PORT`
     pub address: String,
-    /// The same database the server uses, for checking what it stored.
-    pub db: SqlitePool,
+    /// The same store the server uses, for checking what it stored ([`TestApp::one`]).
+    pub db: db::Db,
     /// Signed in as the admin (bearer token).
     pub client: reqwest::Client,
     /// Nobody signed in.
@@ -85,7 +88,10 @@ pub async fn spawn_app_with(settings: Settings, workers: usize) -> TestApp {
     std::fs::create_dir(&static_dir).expect("static dir");
     std::fs::write(static_dir.join("index.html"), INDEX_HTML).expect("index.html");
 
-    let url = format!("sqlite:{}", dir.path().join("pumpwatch.db").display());
+    let url = match std::env::var("PUMPWATCH_TEST_POSTGRES") {
+        Ok(server) if !server.is_empty() => fresh_postgres_database(&server).await,
+        _ => format!("sqlite:{}", dir.path().join("pumpwatch.db").display()),
+    };
     let pool = db::connect(&url)
         .await
         .expect("open and migrate the test database");
@@ -110,6 +116,24 @@ pub async fn spawn_app_with(settings: Settings, workers: usize) -> TestApp {
         state,
         dir,
     }
+}
+
+/// A new, empty database on the PostgreSQL server whose maintenance database is at `server`;
+/// its URL.
+pub async fn fresh_postgres_database(server: &str) -> String {
+    use sqlx::Connection as _;
+
+    let name = format!("pw_test_{}_{}", std::process::id(), rand_suffix());
+    let mut conn = sqlx::PgConnection::connect(server)
+        .await
+        .expect("connect to the test PostgreSQL server (PUMPWATCH_TEST_POSTGRES)");
+    sqlx::query(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+        .execute(&mut conn)
+        .await
+        .expect("create the test database");
+    let _ = conn.close().await;
+    let base = server.rsplit_once('/').map_or(server, |(base, _)| base);
+    format!("{base}/{name}")
 }
 
 /// Sign in and create an API token; returns the token.
@@ -209,20 +233,31 @@ impl TestApp {
             .expect("POST /api/simulate")
     }
 
+    /// The one row of `sql` (no parameters: SQL both backends read alike) on the server's store.
+    pub async fn one<T>(&self, sql: &str) -> T
+    where
+        T: Send
+            + Unpin
+            + for<'r> sqlx::FromRow<'r, sqlx::sqlite::SqliteRow>
+            + for<'r> sqlx::FromRow<'r, sqlx::postgres::PgRow>,
+    {
+        let query = sqlx::AssertSqlSafe(sql.to_owned());
+        match &self.db {
+            db::Db::Sqlite(pool) => sqlx::query_as(query).fetch_one(pool).await,
+            db::Db::Postgres(pool) => sqlx::query_as(query).fetch_one(pool).await,
+        }
+        .unwrap_or_else(|e| panic!("{sql}: {e}"))
+    }
+
     /// How many simulations the store holds.
     pub async fn stored_simulations(&self) -> i64 {
-        sqlx::query_scalar("SELECT count(*) FROM simulations")
-            .fetch_one(&self.db)
-            .await
-            .expect("count the simulations")
+        self.count("simulations").await
     }
 
     /// `SELECT count(*) FROM table`.
     pub async fn count(&self, table: &str) -> i64 {
-        sqlx::query_scalar(sqlx::AssertSqlSafe(format!("SELECT count(*) FROM {table}")))
-            .fetch_one(&self.db)
-            .await
-            .expect("count")
+        let (n,): (i64,) = self.one(&format!("SELECT count(*) FROM {table}")).await;
+        n
     }
 
     /// A new account of `role`, signed in with a token.

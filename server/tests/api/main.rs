@@ -1,14 +1,17 @@
-//! The server over real HTTP on a real SQLite file, and the `pumpwatch` binary's command line:
-//! one test binary, one module per resource (`cli` for the command line).
+//! The server over real HTTP on a real store (a SQLite file, or PostgreSQL: `helpers`), and the
+//! `pumpwatch` binary's processes and command line: one test binary, one module per resource
+//! (`cli` for the command line).
 
 mod access;
 mod cli;
 mod crash;
 mod demo;
+mod fleet_of_processes;
 mod flow;
 mod health;
 mod helpers;
 mod jobs;
+mod migrate_store;
 mod process;
 mod readme;
 mod rejections;

@@ -1,7 +1,7 @@
-//! The `pumpwatch` binary as a child process: `serve` on a random port over a SQLite file, its
-//! log (stderr) collected line by line, killed (SIGKILL) or stopped (SIGTERM) by the test. For
-//! the tests that need the real process rather than the in-process server of `helpers`: `crash`,
-//! `demo` and `readme`.
+//! The `pumpwatch` binary as a child process: `serve` on a random port over a SQLite file (or any
+//! store), or `worker`, its log (stderr) collected line by line, killed (SIGKILL) or stopped
+//! (SIGTERM) by the test. For the tests that need the real process rather than the in-process
+//! server of `helpers`: `crash`, `demo`, `readme` and `fleet_of_processes`.
 //!
 //! The server's log is echoed to the test's stderr when `TEST_LOG` is set.
 
@@ -43,19 +43,51 @@ impl Server {
         extra: &[&str],
         env: &[(&str, &str)],
     ) -> Self {
+        let url = format!("sqlite:{}", database.display());
+        Self::start_url(&url, static_dir, extra, env).await
+    }
+
+    /// As [`Server::start`], on the store at `url` (SQLite or PostgreSQL).
+    pub async fn start_url(
+        url: &str,
+        static_dir: &Path,
+        extra: &[&str],
+        env: &[(&str, &str)],
+    ) -> Self {
         let index = static_dir.join("index.html");
         if !index.exists() {
             std::fs::write(&index, helpers::INDEX_HTML).expect("index.html");
         }
+        let mut args: Vec<String> = ["serve", "--addr", "127.0.0.1:0", "--database", url]
+            .map(String::from)
+            .into();
+        args.push("--static-dir".into());
+        args.push(static_dir.display().to_string());
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let mut server = Self::launch(&args, env);
+        let line = server
+            .wait_for_line("listening on http://", Duration::from_secs(60))
+            .await;
+        let at = line.find("http://").unwrap();
+        server.address = line[at..].trim().to_owned();
+        server
+    }
+
+    /// `pumpwatch worker --database <url> <extra…>`: job workers and no HTTP (`address` is
+    /// empty); returns once it runs jobs (at most 60 s).
+    pub async fn start_worker(url: &str, extra: &[&str], env: &[(&str, &str)]) -> Self {
+        let mut args: Vec<String> = ["worker", "--database", url].map(String::from).into();
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let mut worker = Self::launch(&args, env);
+        worker
+            .wait_for_line("running jobs", Duration::from_secs(60))
+            .await;
+        worker
+    }
+
+    fn launch(args: &[String], env: &[(&str, &str)]) -> Self {
         let mut command = Command::new(BINARY);
-        command
-            .arg("serve")
-            .args(["--addr", "127.0.0.1:0"])
-            .arg("--database")
-            .arg(format!("sqlite:{}", database.display()))
-            .arg("--static-dir")
-            .arg(static_dir)
-            .args(extra);
+        command.args(args);
         for (name, _) in std::env::vars_os() {
             if name.to_string_lossy().starts_with("PUMPWATCH_") {
                 command.env_remove(name);
@@ -86,17 +118,11 @@ impl Server {
                 }
             });
         }
-        let mut server = Self {
+        Self {
             child,
             address: String::new(),
             log,
-        };
-        let line = server
-            .wait_for_line("listening on http://", Duration::from_secs(60))
-            .await;
-        let at = line.find("http://").unwrap();
-        server.address = line[at..].trim().to_owned();
-        server
+        }
     }
 
     pub fn pid(&self) -> u32 {

@@ -74,21 +74,19 @@ async fn each_run_is_recorded() {
         .unwrap();
     let id = body["id"].as_i64().unwrap();
 
-    let row = sqlx::query!(
-        "SELECT request_json, stats_json, created_at FROM simulations WHERE id = ?1",
-        id
-    )
-    .fetch_one(&app.db)
-    .await
-    .expect("the run was stored");
-    let request: Value = serde_json::from_str(&row.request_json).unwrap();
+    let (request_json, stats_json, created_at): (String, String, String) = app
+        .one(&format!(
+            "SELECT request_json, stats_json, created_at FROM simulations WHERE id = {id}"
+        ))
+        .await;
+    let request: Value = serde_json::from_str(&request_json).unwrap();
     assert_eq!(request["points"], 20);
     assert_eq!(request["t_end_s"], 0.4, "defaults are stored filled in");
     assert_eq!(request["factors"]["beta_l"], 0.8);
     assert_eq!(request["factors"]["r_slope"], 1.0);
-    let stats: Value = serde_json::from_str(&row.stats_json).unwrap();
+    let stats: Value = serde_json::from_str(&stats_json).unwrap();
     assert_eq!(stats, body["stats"]);
-    assert!(row.created_at.ends_with('Z'), "{}", row.created_at);
+    assert!(created_at.ends_with('Z'), "{}", created_at);
 }
 
 #[tokio::test]
@@ -108,10 +106,7 @@ async fn out_of_range_values_are_422_naming_the_field() {
             "{problem}"
         );
     }
-    let stored: i64 = sqlx::query_scalar("SELECT count(*) FROM simulations")
-        .fetch_one(&app.db)
-        .await
-        .unwrap();
+    let stored = app.stored_simulations().await;
     assert_eq!(stored, 0, "rejected requests are not recorded");
 }
 
