@@ -130,10 +130,9 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             }
         });
     }
-    tracing::info!(
-        backend = state.db.backend().name(),
-        "listening on http://{addr}"
-    );
+    tracing::info!(backend = state.db.backend().name(), "store open");
+    // Tests and scripts read the address from the end of this line: no fields after it.
+    tracing::info!("listening on http://{addr}");
     run(listener, state.clone()).await?;
     stop(&state, &mut workers).await;
     Ok(())
