@@ -146,7 +146,11 @@ fn test_steps(timer: &mut Timer) -> Result {
     timer.step("sqlx offline data", || sqlx_prepare(true))?;
     timer.step("clippy (native)", || run(cargo().args(CLIPPY_NATIVE)))?;
     timer.step("API docs", doc_check)?;
-    timer.step("cargo test", || run(cargo().args(["test", "--workspace"])))?;
+    // `migrate_store` moves the demo fleet SQLite → PostgreSQL → SQLite in the next step; here
+    // it would be SQLite → SQLite → SQLite, the same copy code for a minute more.
+    timer.step("cargo test", || {
+        run(cargo().args(["test", "--workspace", "--", "--skip", "migrate_store::"]))
+    })?;
     timer.step("API tests on PostgreSQL", api_tests_on_postgres)?;
     timer.step("fuzz log reader (60 s)", || fuzz(60))?;
     // Clippy on wasm32 would compile Leptos' proc macros once more (4–8 min cold), so here the UI

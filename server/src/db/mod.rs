@@ -4,7 +4,7 @@
 //! [`Db`] is the pool the service holds, [`Tx`] a write transaction, [`Conn`] either of them
 //! borrowed for one query. Each query function holds the query once per backend, both checked at
 //! compile time by sqlx (`.sqlx/` has the offline data of both; `cargo xtask sqlx-prepare`
-//! regenerates it), and [`on!`] picks the one of the backend at hand. The tables, columns and
+//! regenerates it), and `on!` picks the one of the backend at hand. The tables, columns and
 //! values are the same on both (`migrations/` and `migrations/postgres/`), so that a store moves
 //! from one to the other row for row (`pumpwatch migrate-store`).
 //!
@@ -17,7 +17,7 @@
 use std::{path::Path, str::FromStr, time::Duration};
 
 use sqlx::{
-    PgPool, Postgres, Sqlite, SqlitePool, Transaction,
+    ConnectOptions as _, Connection as _, PgPool, Postgres, Sqlite, SqlitePool, Transaction,
     postgres::{PgConnectOptions, PgConnection, PgPoolOptions},
     sqlite::{
         SqliteConnectOptions, SqliteConnection, SqliteJournalMode, SqlitePoolOptions,
@@ -87,8 +87,8 @@ impl<'c> From<&'c Db> for Conn<'c> {
 impl<'c> From<&'c mut Tx> for Conn<'c> {
     fn from(tx: &'c mut Tx) -> Self {
         match tx {
-            Tx::Sqlite(tx) => Self::Sqlite(&mut **tx),
-            Tx::Postgres(tx) => Self::Postgres(&mut **tx),
+            Tx::Sqlite(tx) => Self::Sqlite(tx),
+            Tx::Postgres(tx) => Self::Postgres(tx),
         }
     }
 }
@@ -97,15 +97,15 @@ impl<'c, 'd> From<&'c mut Conn<'d>> for Conn<'c> {
     fn from(conn: &'c mut Conn<'d>) -> Self {
         match conn {
             Conn::SqlitePool(pool) => Self::SqlitePool(pool),
-            Conn::Sqlite(c) => Self::Sqlite(&mut **c),
+            Conn::Sqlite(c) => Self::Sqlite(c),
             Conn::PostgresPool(pool) => Self::PostgresPool(pool),
-            Conn::Postgres(c) => Self::Postgres(&mut **c),
+            Conn::Postgres(c) => Self::Postgres(c),
         }
     }
 }
 
 /// `on!(db, |c| SQLITE, |c| POSTGRES)`: the expression of `db`'s backend, with `c` its executor
-/// (`db` is anything that is [`Into<Conn>`]); written like two closures so that rustfmt lays it
+/// (`db` is anything that is `Into<Conn>`); written like two closures so that rustfmt lays it
 /// out.
 macro_rules! on {
     ($db:expr, |$c:ident| $lite:expr, |$c2:ident| $pg:expr $(,)?) => {
@@ -244,11 +244,39 @@ async fn connect_sqlite(url: &str) -> Result<SqlitePool, sqlx::Error> {
     {
         std::fs::create_dir_all(folder).map_err(sqlx::Error::Io)?;
     }
+    let lock_file = match options.get_filename().to_str() {
+        Some(":memory:") | Some("") | None => None,
+        Some(file) => Some(format!("{file}-migrate-lock")),
+    };
     let pool = SqlitePoolOptions::new()
         .max_connections(8)
         .connect_with(options)
         .await?;
-    MIGRATOR.run(&pool).await?;
+    // sqlx takes no lock around SQLite migrations: processes starting at once on a new file
+    // would each apply the first migration, and all but one fail ("table … already exists").
+    // An exclusive transaction on a file beside the database (empty, it holds nothing) makes
+    // them migrate one after the other; the later ones find the migrations applied.
+    let mut lock = match &lock_file {
+        Some(file) => {
+            let mut conn = SqliteConnectOptions::new()
+                .filename(file)
+                .create_if_missing(true)
+                .busy_timeout(Duration::from_secs(120))
+                .connect()
+                .await?;
+            sqlx::query("BEGIN EXCLUSIVE").execute(&mut conn).await?;
+            Some(conn)
+        }
+        None => None,
+    };
+    let migrated = MIGRATOR.run(&pool).await;
+    if let Some(conn) = lock.as_mut() {
+        sqlx::query("COMMIT").execute(&mut *conn).await?;
+    }
+    if let Some(conn) = lock {
+        conn.close().await?;
+    }
+    migrated?;
     Ok(pool)
 }
 

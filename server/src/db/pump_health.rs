@@ -341,6 +341,19 @@ pub async fn fleet_row(db: &Db, pump_id: i64) -> Result<Option<FleetRow>, sqlx::
     )
 }
 
+/// PostgreSQL's fleet version: a counter that moves on with every committed change to the pumps,
+/// their types or their health (triggers, `migrations/postgres/0004_fleet_version.sql`); `None`
+/// on SQLite, whose stand-in is [`data_version`].
+pub async fn fleet_version(db: &Db) -> Result<Option<i64>, sqlx::Error> {
+    match db {
+        Db::Sqlite(_) => Ok(None),
+        Db::Postgres(pool) => pg_query_scalar!("SELECT n FROM fleet_version")
+            .fetch_one(pool)
+            .await
+            .map(Some),
+    }
+}
+
 /// SQLite's `PRAGMA data_version` on `conn`: it changes whenever another connection — of this
 /// process or of any other on the same file — has committed, so on a connection that never
 /// writes it says whether anything a reader saw before may have changed (the fleet cache).

@@ -278,8 +278,9 @@ pub async fn fleet(
 /// version it is kept under, so it holds at least everything committed up to then; while the
 /// version is unchanged nothing was committed since, and the snapshot is the database's state.
 /// Any commit (a job's heartbeat too) makes the next request read the rows again, once:
-/// requests that miss together wait for one read. On PostgreSQL nothing is kept (another
-/// process may have committed at any time): each request reads the rows.
+/// requests that miss together wait for one read. On PostgreSQL the version is a counter that
+/// triggers move on at every change to the pumps, their types and their health, in the writing
+/// transaction (`migrations/postgres/0004_fleet_version.sql`), whichever process wrote.
 pub mod cache {
     use std::sync::{Arc, LazyLock, Mutex, OnceLock, Weak};
 
@@ -335,16 +336,24 @@ pub mod cache {
     }
 
     impl FleetCache {
-        /// The database's `data_version` as the probe sees it; `None` when it cannot be read
-        /// (the rows are then read and not kept).
+        /// The database's `data_version` as the probe sees it (PostgreSQL: the fleet's version
+        /// counter, `db::pump_health::fleet_version`); `None` when it cannot be read (the rows
+        /// are then read and not kept).
         async fn version(&self, state: &AppState) -> Option<i64> {
+            let pool = match &state.db {
+                db::Db::Sqlite(pool) => pool,
+                db::Db::Postgres(_) => {
+                    return match db::pump_health::fleet_version(&state.db).await {
+                        Ok(v) => v,
+                        Err(err) => {
+                            tracing::warn!(error = %err, "fleet cache: reading fleet_version failed");
+                            None
+                        }
+                    };
+                }
+            };
             let mut probe = self.probe.lock().await;
             if probe.is_none() {
-                // PostgreSQL has no `data_version`: its rows are read for every request (the
-                // fleet summary is one indexed read either way).
-                let db::Db::Sqlite(pool) = &state.db else {
-                    return None;
-                };
                 match pool.connect_options().connect().await {
                     Ok(conn) => *probe = Some(conn),
                     Err(err) => {

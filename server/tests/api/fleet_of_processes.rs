@@ -207,3 +207,38 @@ async fn two_servers_and_two_workers_run_each_job_once_through_a_sigkill() {
     store.close().await;
     drop(second);
 }
+
+/// Processes starting at once on an empty store (several servers and workers rolled out
+/// together): each migrates it or finds it migrated, none fails, and every migration is applied
+/// once.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn processes_starting_at_once_migrate_the_store_once() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let url = match std::env::var("PUMPWATCH_TEST_POSTGRES") {
+        Ok(server) if !server.is_empty() => helpers::fresh_postgres_database(&server).await,
+        _ => format!("sqlite:{}", dir.path().join("pw.db").display()),
+    };
+    let opening: Vec<_> = (0..4)
+        .map(|_| {
+            let url = url.clone();
+            tokio::spawn(async move { db::connect(&url).await })
+        })
+        .collect();
+    let mut stores = Vec::new();
+    for open in opening {
+        stores.push(open.await.unwrap().expect("open and migrate the store"));
+    }
+    let sql = "SELECT count(*) FROM _sqlx_migrations";
+    let applied: i64 = match &stores[0] {
+        db::Db::Sqlite(pool) => sqlx::query_scalar(sql).fetch_one(pool).await.unwrap(),
+        db::Db::Postgres(pool) => sqlx::query_scalar(sql).fetch_one(pool).await.unwrap(),
+    };
+    let expected = match &stores[0] {
+        db::Db::Sqlite(_) => db::MIGRATOR.iter().count(),
+        db::Db::Postgres(_) => db::MIGRATOR_POSTGRES.iter().count(),
+    };
+    assert_eq!(applied as usize, expected);
+    for store in stores {
+        store.close().await;
+    }
+}
