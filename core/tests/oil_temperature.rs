@@ -138,6 +138,56 @@ fn a_warming_log_fits_only_when_normalised() {
     }
 }
 
+/// A test-stand recording as the issue's: the pressure cycled up, down and up again through the
+/// thesis's ten levels while the oil warms from 20 to 62 °C (28 holds of 10 s). The same pressure
+/// is held cold and hot, so one line through all of it fits badly — the situation where a
+/// trend of plain fits is noise.
+#[test]
+fn a_cycled_log_that_warms_fits_a_line_only_when_normalised() {
+    let psi = |p: f64| p * pumpwatch_core::log::PSI_PA;
+    let up: Vec<f64> = (0..10)
+        .map(|k| psi(1000.0 + 200.0 * f64::from(k)))
+        .collect();
+    let down: Vec<f64> = up.iter().rev().skip(1).copied().collect();
+    let again: Vec<f64> = up.iter().skip(1).copied().collect();
+    let levels_pa: Vec<f64> = up.iter().chain(&down).chain(&again).copied().collect();
+    assert_eq!(levels_pa.len(), 28);
+    let config = LeakageTestConfig {
+        seed: 11,
+        levels_pa,
+        oil_temperature: Some(OilTemperature {
+            oil: oil(),
+            reference_temperature_k: T_REF_K,
+            start_k: 20.0 + CELSIUS_ZERO_K,
+            end_k: 62.0 + CELSIUS_ZERO_K,
+        }),
+        ..LeakageTestConfig::default()
+    };
+    let rig = run_leakage_test(&config).unwrap();
+    let log = read_log(
+        "cycled.csv",
+        rig.to_csv().as_bytes(),
+        &ReadOptions::for_leakage_fit(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let options = LeakageFitOptions {
+        temperature_band_k: 15.0,
+        ..with_oil()
+    };
+    let fit = fit_leakage(&log, &options).unwrap();
+    print_fit("cycled, 20 → 62 °C", &fit);
+    assert_eq!(fit.levels.len(), 28, "every hold is a level");
+    let t = fit.temperature.as_ref().unwrap();
+    assert!(fit.r_squared < 0.8, "plain R² {}", fit.r_squared);
+    assert!(t.r_squared >= 0.95, "normalised R² {}", t.r_squared);
+    assert!(
+        rel(t.r_slope_m3_s_pa, rig.truth.r_slope_m3_s_pa) < 0.02,
+        "{} vs {}",
+        t.r_slope_m3_s_pa,
+        rig.truth.r_slope_m3_s_pa
+    );
+}
+
 #[test]
 fn without_the_oil_a_warming_log_warns_and_fits_as_before() {
     let (log, _) = rig_log(20.0, 62.0, 7);

@@ -15,7 +15,7 @@
 use super::{Estimator, EstimatorError, GridSample, PredictError, Prediction, TrainConfig};
 use crate::dataset::{Dataset, Progress};
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// How many experts, over which bands.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -82,7 +82,7 @@ pub(super) fn train_experts(
     config: &TrainConfig,
     local: &LocalConfig,
     target_range: (f64, f64),
-    progress: &dyn Fn(Progress),
+    progress: &(dyn Fn(Progress) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Vec<LocalExpert>, EstimatorError> {
     let (lo, hi) = target_range;
@@ -91,8 +91,10 @@ pub(super) fn train_experts(
         max_pcs: local.max_pcs,
         ..config.clone()
     };
-    let mut experts = Vec::with_capacity(local.experts);
-    for i in 0..local.experts {
+    let done = AtomicUsize::new(0);
+    // Each expert's training is independent of the others' (its band, its own folds), so they
+    // run side by side; the result is the same in any order.
+    super::in_parallel(local.experts, |i| {
         let centre = lo + (hi - lo) * (i as f64 + 0.5) / local.experts as f64;
         let band = (centre - local.half_width, centre + local.half_width);
         let part = ds.select(|f| (band.0..=band.1).contains(&config.target.of(f)));
@@ -106,17 +108,18 @@ pub(super) fn train_experts(
             },
             other => other,
         })?;
-        experts.push(LocalExpert {
+        progress(Progress {
+            done: done.fetch_add(1, Ordering::Relaxed) + 1,
+            total: local.experts,
+        });
+        Ok(LocalExpert {
             centre,
             band,
             estimator,
-        });
-        progress(Progress {
-            done: i + 1,
-            total: local.experts,
-        });
-    }
-    Ok(experts)
+        })
+    })
+    .into_iter()
+    .collect()
 }
 
 /// The two of the increasing `centres` that bracket `value` and the weight of the second

@@ -32,7 +32,7 @@ use rand_distr::{Distribution, Normal};
 use realfft::RealFftPlanner;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Version of the serialised [`Estimator`]; bumped on any incompatible change.
 pub const FORMAT_VERSION: u32 = 1;
@@ -665,6 +665,20 @@ struct Fit {
     correlations: Vec<f64>,
 }
 
+/// `f(0)`, …, `f(n − 1)` in order; on the rayon pool when the core is built with its solvers
+/// (natively), one after the other in the browser build.
+fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+    #[cfg(feature = "solver")]
+    {
+        use rayon::prelude::*;
+        (0..n).into_par_iter().map(f).collect()
+    }
+    #[cfg(not(feature = "solver"))]
+    {
+        (0..n).map(f).collect()
+    }
+}
+
 fn fit_all(
     x: &Mat<f64>,
     y: &[f64],
@@ -743,7 +757,7 @@ pub fn conformal_half_width(abs_residuals: &mut [f64], level: f64) -> f64 {
 pub fn train(
     ds: &Dataset,
     config: &TrainConfig,
-    progress: &dyn Fn(Progress),
+    progress: &(dyn Fn(Progress) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Estimator, EstimatorError> {
     let bad = |field, reason: String| Err(EstimatorError::InvalidConfig { field, reason });
@@ -779,7 +793,8 @@ pub fn train(
     }
     let (x, y) = design_matrix(ds, config);
     let n = y.len();
-    let total = config.folds + 1;
+    // Progress counts the folds, the final fit and each local expert.
+    let total = config.folds + 1 + config.local.map_or(0, |l| l.experts);
 
     let mut perm: Vec<usize> = (0..n).collect();
     perm.shuffle(&mut ChaCha8Rng::seed_from_u64(config.seed));
@@ -788,9 +803,10 @@ pub fn train(
         fold_of[i] = pos % config.folds;
     }
 
-    // Out-of-fold residuals per sample and k (k limited by the smallest fold's rank).
-    let mut residuals: Vec<Vec<f64>> = vec![Vec::new(); n];
-    for f in 0..config.folds {
+    // Out-of-fold residuals per sample and k (k limited by the smallest fold's rank). The folds
+    // are independent, so they run in parallel; each one's result does not depend on the order.
+    let folds_done = AtomicUsize::new(0);
+    let per_fold = in_parallel(config.folds, |f| {
         if cancel.load(Ordering::Relaxed) {
             return Err(EstimatorError::Cancelled);
         }
@@ -798,15 +814,27 @@ pub fn train(
         let xt = Mat::from_fn(train_idx.len(), x.ncols(), |i, j| x[(train_idx[i], j)]);
         let yt: Vec<f64> = train_idx.iter().map(|&i| y[i]).collect();
         let fit = fit_all(&xt, &yt, config.ranking, config.max_pcs)?;
-        for i in (0..n).filter(|&i| fold_of[i] == f) {
-            let row: Vec<f64> = (0..x.ncols()).map(|j| x[(i, j)]).collect();
-            residuals[i] = fit
-                .predict_all_k(&row)
-                .into_iter()
-                .map(|p| p - y[i])
-                .collect();
+        let held_out: Vec<(usize, Vec<f64>)> = (0..n)
+            .filter(|&i| fold_of[i] == f)
+            .map(|i| {
+                let row: Vec<f64> = (0..x.ncols()).map(|j| x[(i, j)]).collect();
+                let r = fit
+                    .predict_all_k(&row)
+                    .into_iter()
+                    .map(|p| p - y[i])
+                    .collect();
+                (i, r)
+            })
+            .collect();
+        let done = folds_done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(Progress { done, total });
+        Ok(held_out)
+    });
+    let mut residuals: Vec<Vec<f64>> = vec![Vec::new(); n];
+    for fold in per_fold {
+        for (i, r) in fold? {
+            residuals[i] = r;
         }
-        progress(Progress { done: f + 1, total });
     }
     let k_max = residuals.iter().map(Vec::len).min().unwrap_or(0);
     let mut points = Vec::with_capacity(k_max);
@@ -866,7 +894,10 @@ pub fn train(
         return Err(EstimatorError::Cancelled);
     }
     let fit = fit_all(&x, &y, config.ranking, config.max_pcs)?;
-    progress(Progress { done: total, total });
+    progress(Progress {
+        done: config.folds + 1,
+        total,
+    });
     let k = chosen.k.min(fit.order.len());
     let p = x.ncols();
     let used = &fit.order[..k];
@@ -914,7 +945,13 @@ pub fn train(
         folded: Default::default(),
     };
     if let (Some(local), Some(range)) = (&config.local, est.target_range) {
-        est.experts = local::train_experts(ds, config, local, range, progress, cancel)?;
+        let report = |p: Progress| {
+            progress(Progress {
+                done: config.folds + 1 + p.done,
+                total,
+            })
+        };
+        est.experts = local::train_experts(ds, config, local, range, &report, cancel)?;
     }
     est.content_hash = est.compute_hash();
     Ok(est)
