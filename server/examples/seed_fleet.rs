@@ -202,6 +202,7 @@ async fn main() -> anyhow::Result<()> {
             reference_pressure_pa: limits.reference_pressure_pa,
             warning_m3_s: limits.warning_m3_s,
             limit_m3_s: limits.limit_m3_s,
+            oil_json: None,
         },
     )
     .await?

@@ -10,9 +10,11 @@ use std::time::Duration;
 use anyhow::Context as _;
 use chrono::{Duration as Days, Utc};
 use pumpwatch_core::{
+    oil::CELSIUS_ZERO_K,
     params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA},
-    rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig},
+    rig::{self, DaqDialect, Mismatch, OilTemperature, PressureUnit, RigConfig},
 };
+use pumpwatch_wire::pumps::OilSpec;
 use rayon::prelude::*;
 
 use crate::{
@@ -30,6 +32,23 @@ use crate::{
     },
     state::AppState,
 };
+
+/// The demo type's oil: the thesis's ISO VG 68 (Table A.1), a mineral oil of VI 100, leakage
+/// normalised to 50 °C.
+fn demo_oil() -> OilSpec {
+    OilSpec {
+        iso_vg: Some(68),
+        viscosity_index: Some(100.0),
+        nu40_mm2_s: None,
+        nu100_mm2_s: None,
+        reference_temperature_c: 50.0,
+    }
+}
+
+/// The oil temperature of a pump's `k`-th demo test: 40, 46 or 52 °C in turn, °C.
+fn test_oil_temperature_c(k: i64) -> f64 {
+    40.0 + 6.0 * (k % 3) as f64
+}
 
 /// The demo accounts: (name, role). Their passwords are printed at start.
 pub const ACCOUNTS: [(&str, Role); 3] = [
@@ -190,6 +209,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
 
     let limits = LimitsView::default();
     let params_json = serde_json::to_string(&PumpParams::default())?;
+    let oil_json = serde_json::to_string(&demo_oil())?;
     let type_id = db::pump_types::insert(
         &state.db,
         &db::pump_types::PumpTypeValues {
@@ -198,6 +218,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             reference_pressure_pa: limits.reference_pressure_pa,
             warning_m3_s: limits.warning_m3_s,
             limit_m3_s: limits.limit_m3_s,
+            oil_json: Some(&oil_json),
         },
     )
     .await?
@@ -211,6 +232,9 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             samples: 1000,
             seed: 1,
             ranges: None,
+            // What docs/assessment.md recommends for real pumps: the rig's `typical` spread of
+            // what real pumps vary, and local experts (below).
+            nuisance: Some(Mismatch::Typical),
         }),
         engineer,
         "dataset_id",
@@ -219,6 +243,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     // Noise augmentation: an estimator trained on clean transients is far off on rig logs.
     let config = pumpwatch_core::estimator::TrainConfig {
         noise: Some(pumpwatch_core::estimator::NoiseConfig::default()),
+        local: Some(pumpwatch_core::estimator::LocalConfig::default()),
         ..Default::default()
     };
     let trained = run_job(
@@ -283,7 +308,12 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             uploads.push((pump_id, i, k, first + seconds(days), factor));
         }
     }
-    // The logs, made in parallel on the CPU pool (a bench would post them as files).
+    // The logs, made in parallel on the CPU pool (a bench would post them as files). Each test
+    // is taken at its own oil temperature (a bench runs cold or warm), logged in the file; the
+    // pump leaks accordingly, and the service normalises it back to the type's 50 °C.
+    let oil = demo_oil()
+        .reference()
+        .map_err(|(field, e)| anyhow::anyhow!("the demo oil's {field}: {e}"))?;
     let made = tokio::task::spawn_blocking(move || {
         uploads
             .into_par_iter()
@@ -295,6 +325,12 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
                     steps: 2,
                     sample_rate_hz: 2500.0,
                     mismatch: Mismatch::Typical,
+                    oil_temperature: Some(OilTemperature {
+                        oil: oil.oil,
+                        reference_temperature_k: oil.reference_temperature_k,
+                        start_k: test_oil_temperature_c(k) + CELSIUS_ZERO_K,
+                        end_k: test_oil_temperature_c(k) + 0.5 + CELSIUS_ZERO_K,
+                    }),
                     ..RigConfig::default()
                 };
                 let log = rig::run(&config).map_err(|e| anyhow::anyhow!("rig: {e}"))?;
@@ -314,7 +350,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             bytes: csv.into_bytes().into(),
             tested_at: time::to_text(at),
             operator: "demo bench".into(),
-            oil_temperature_c: Some(48.0 + (k % 3) as f64),
+            oil_temperature_c: Some(test_oil_temperature_c(k)),
             speed_rpm: None,
             options: Default::default(),
         };

@@ -6,12 +6,18 @@ use std::sync::Arc;
 
 use crate::db::Db;
 use pumpwatch_core::{
-    assessment::{AnalysisConfig, Assessment, LogAnalysis, ServiceLimit, analyse, assess},
+    assessment::{
+        AnalysisConfig, Assessment, LogAnalysis, OilReference, ServiceLimit, analyse,
+        assess_with_oil,
+    },
     estimator::Estimator,
     grid::Signal,
     log::{Channel, Log, ReadOptions, read_log},
+    oil::CELSIUS_ZERO_K,
     params::PumpParams,
 };
+
+use pumpwatch_wire::pumps::OilSpec;
 
 use crate::{
     db::{self, pump_types::PumpTypeRow, pumps::PumpRow, step_tests::StepTestRow},
@@ -33,6 +39,19 @@ pub enum PipelineError {
 pub fn type_params(t: &PumpTypeRow) -> Result<PumpParams, PipelineError> {
     PumpParams::from_json_str(&t.params_json)
         .map_err(|e| PipelineError::Unusable(format!("pump type {}'s parameters: {e}", t.name)))
+}
+
+/// A pump type's oil as given and as the core uses it, if the type has one.
+pub fn type_oil(t: &PumpTypeRow) -> Result<Option<(OilSpec, OilReference)>, PipelineError> {
+    let Some(text) = &t.oil_json else {
+        return Ok(None);
+    };
+    let unusable = |e: String| PipelineError::Unusable(format!("pump type {}'s oil: {e}", t.name));
+    let spec: OilSpec = serde_json::from_str(text).map_err(|e| unusable(e.to_string()))?;
+    let reference = spec
+        .reference()
+        .map_err(|(field, reason)| unusable(format!("{field}: {reason}")))?;
+    Ok(Some((spec, reference)))
 }
 
 /// The limits that hold for a pump: its own, else its type's.
@@ -180,11 +199,24 @@ impl TestInputs {
         Ok((log, analysis))
     }
 
-    /// The test's assessment by `estimator` (CPU).
+    /// The test's assessment by `estimator` (CPU). With the type's oil the leakage is also
+    /// normalised to its reference temperature, at the oil temperature of the log's channel or,
+    /// without one, the temperature given at upload.
     pub fn assess(&self, estimator: &Estimator) -> Result<Assessment, PipelineError> {
-        let (_, analysis) = self.analyse(&estimator.grid, required_channels(Some(estimator)))?;
+        let (_, mut analysis) =
+            self.analyse(&estimator.grid, required_channels(Some(estimator)))?;
         let limits = effective_limits(&self.pump, &self.pump_type);
-        assess(estimator, &analysis, &self.params, &service_limit(&limits))
-            .map_err(|e| PipelineError::Unusable(e.to_string()))
+        let oil = type_oil(&self.pump_type)?.map(|(_, reference)| reference);
+        if analysis.oil_temperature_k.is_none() {
+            analysis.oil_temperature_k = self.test.oil_temperature_c.map(|c| c + CELSIUS_ZERO_K);
+        }
+        assess_with_oil(
+            estimator,
+            &analysis,
+            &self.params,
+            &service_limit(&limits),
+            oil.as_ref(),
+        )
+        .map_err(|e| PipelineError::Unusable(e.to_string()))
     }
 }

@@ -52,6 +52,13 @@ pub struct DatasetJob {
     #[serde(default)]
     #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
     pub ranges: Option<FactorRanges>,
+    /// Also draw, per sample, what real pumps and rigs vary besides leakage and the bulk moduli
+    /// (the lumped constants, K_ls, the load orifices, the margin after the step) over the
+    /// virtual rig's spread at this level: `typical` (what docs/assessment.md recommends for
+    /// real pumps) or `harsh`. Default (or `none`): Table 4.2's set, the thesis's.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<String>))]
+    pub nuisance: Option<Mismatch>,
 }
 
 fn default_samples() -> usize {

@@ -1,7 +1,12 @@
 //! `/api/pumps` and `/api/pump-types`: pumps by serial number, their data and history, and the
 //! types they belong to.
 
-use pumpwatch_core::{fleet::Trend, params::PumpParams};
+use pumpwatch_core::{
+    assessment::OilReference,
+    fleet::Trend,
+    oil::{CELSIUS_ZERO_K, IsoVg, MM2_S, Oil},
+    params::PumpParams,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::fleet::{LimitsView, PumpSummary};
@@ -23,6 +28,126 @@ pub struct PumpType {
     pub limits: LimitsView,
     pub active_estimator_id: Option<i64>,
     pub created_at: String,
+    /// Its oil, as given; absent when unknown (leakage is then reported as measured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oil: Option<OilSpec>,
+    /// The oil's viscosity line (ASTM D341) that `oil` gives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oil_viscosity: Option<OilViscosity>,
+}
+
+/// A pump type's oil: an ISO VG grade with its viscosity index, or the datasheet's kinematic
+/// viscosities at 40 and 100 °C; and the oil temperature its pumps' leakage is normalised to.
+///
+/// Laminar leakage scales with 1/ν, so with an oil every test whose oil temperature is known
+/// (a temperature channel in the log, else the test's `oil_temperature_c`) is also reported at
+/// the reference temperature, and that value is the one classed and trended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct OilSpec {
+    /// ISO 3448 grade: 46 for ISO VG 46 (with `viscosity_index`; not with the viscosities).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iso_vg: Option<u32>,
+    /// Viscosity index of the grade (ASTM D2270), – (default 100).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscosity_index: Option<f64>,
+    /// Kinematic viscosity at 40 °C, mm²/s (with `nu100_mm2_s`, instead of a grade).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nu40_mm2_s: Option<f64>,
+    /// Kinematic viscosity at 100 °C, mm²/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nu100_mm2_s: Option<f64>,
+    /// The temperature leakage is normalised to, °C (default 50).
+    #[serde(default = "default_reference_temperature_c")]
+    pub reference_temperature_c: f64,
+}
+
+fn default_reference_temperature_c() -> f64 {
+    50.0
+}
+
+/// What an [`OilSpec`] gives: the viscosity line through 40 and 100 °C.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct OilViscosity {
+    /// At 40 °C, mm²/s.
+    pub nu40_mm2_s: f64,
+    /// At 100 °C, mm²/s.
+    pub nu100_mm2_s: f64,
+    /// At the reference temperature, mm²/s.
+    pub nu_reference_mm2_s: f64,
+    /// Viscosity index (ASTM D2270), –, when defined.
+    pub viscosity_index: Option<f64>,
+}
+
+impl OilSpec {
+    /// The core's oil and reference temperature; the error names the field at fault.
+    pub fn reference(&self) -> Result<OilReference, (&'static str, String)> {
+        let oil = match (self.iso_vg, self.nu40_mm2_s, self.nu100_mm2_s) {
+            (Some(n), None, None) => {
+                let grade = IsoVg::try_from(n).map_err(|e| ("iso_vg", e))?;
+                let vi = self.viscosity_index.unwrap_or(100.0);
+                Oil::from_iso_vg(grade, vi).map_err(|e| ("viscosity_index", e.to_string()))?
+            }
+            (None, Some(nu40), Some(nu100)) => {
+                if self.viscosity_index.is_some() {
+                    return Err((
+                        "viscosity_index",
+                        "goes with iso_vg; the viscosities give it already".into(),
+                    ));
+                }
+                Oil::from_datasheet_mm2_s(nu40, nu100).map_err(|e| ("nu40_mm2_s", e.to_string()))?
+            }
+            (Some(_), _, _) => {
+                return Err((
+                    "iso_vg",
+                    "give a grade or the two viscosities, not both".into(),
+                ));
+            }
+            (None, None, None) => {
+                return Err((
+                    "iso_vg",
+                    "give a grade (iso_vg, with viscosity_index) or nu40_mm2_s and nu100_mm2_s"
+                        .into(),
+                ));
+            }
+            (None, None, Some(_)) => {
+                return Err(("nu40_mm2_s", "needed with nu100_mm2_s".into()));
+            }
+            (None, Some(_), None) => {
+                return Err(("nu100_mm2_s", "needed with nu40_mm2_s".into()));
+            }
+        };
+        let t_c = self.reference_temperature_c;
+        if !(t_c.is_finite() && (-50.0..=150.0).contains(&t_c)) {
+            return Err((
+                "reference_temperature_c",
+                format!("must be an oil temperature from −50 to 150 °C (got {t_c})"),
+            ));
+        }
+        Ok(OilReference {
+            oil,
+            reference_temperature_k: t_c + CELSIUS_ZERO_K,
+        })
+    }
+}
+
+impl OilViscosity {
+    /// The line of `reference`.
+    pub fn of(reference: &OilReference) -> Self {
+        let mm2_s = |t_c: f64| reference.oil.kinematic_viscosity_m2_s(t_c + CELSIUS_ZERO_K) / MM2_S;
+        let (nu40, nu100) = (mm2_s(40.0), mm2_s(100.0));
+        Self {
+            nu40_mm2_s: nu40,
+            nu100_mm2_s: nu100,
+            nu_reference_mm2_s: reference
+                .oil
+                .kinematic_viscosity_m2_s(reference.reference_temperature_k)
+                / MM2_S,
+            viscosity_index: reference.oil.viscosity_index().ok(),
+        }
+    }
 }
 
 /// Body of `POST /api/pump-types/{id}/activate`.

@@ -302,6 +302,7 @@ fn JobForms(
     let max_pcs = RwSignal::new("40".to_owned());
     let signals: [RwSignal<bool>; 3] = std::array::from_fn(|_| RwSignal::new(true));
     let noise = RwSignal::new(false);
+    let local = RwSignal::new(false);
     let train_name = RwSignal::new(String::new());
     let form_error = RwSignal::new(None::<String>);
     let train = {
@@ -329,6 +330,7 @@ fn JobForms(
                     max_pcs: parse_count(&max_pcs.get_untracked(), 1, 500)
                         .map_err(|e| format!("components: {e}"))?,
                     noise: noise.get_untracked().then(Default::default),
+                    local: local.get_untracked().then(Default::default),
                     ..TrainConfig::default()
                 };
                 let name = train_name.get_untracked();
@@ -350,6 +352,7 @@ fn JobForms(
     // Training set.
     let samples = RwSignal::new("500".to_owned());
     let seed = RwSignal::new("1".to_owned());
+    let nuisance = RwSignal::new("none".to_owned());
     let make_dataset = {
         let start = start.clone();
         move |ev: SubmitEvent| {
@@ -368,6 +371,11 @@ fn JobForms(
                     samples,
                     seed,
                     ranges: None,
+                    nuisance: match nuisance.get_untracked().as_str() {
+                        "typical" => Some(Mismatch::Typical),
+                        "harsh" => Some(Mismatch::Harsh),
+                        _ => None,
+                    },
                 })),
                 (Err(e), _) => form_error.set(Some(format!("samples: {e}"))),
                 (_, Err(_)) => form_error.set(Some("seed: a whole number".into())),
@@ -437,6 +445,7 @@ fn JobForms(
                 <label for="max-pcs">"Most components tried"</label>
                 <input id="max-pcs" inputmode="numeric" bind:value=max_pcs/>
                 <label><input type="checkbox" id="noise" bind:checked=noise/>" noise augmentation (MODEL.md's defaults)"</label>
+                <label><input type="checkbox" id="local" bind:checked=local/>" 8 local experts (recommended with nuisance draws)"</label>
                 <label for="train-name">"Name"</label>
                 <input id="train-name" placeholder="default: k components on dataset N" bind:value=train_name/>
                 <button id="start-job" type="submit">"Train"</button>
@@ -447,6 +456,12 @@ fn JobForms(
                 <input id="samples" inputmode="numeric" bind:value=samples/>
                 <label for="seed">"Seed"</label>
                 <input id="seed" inputmode="numeric" bind:value=seed/>
+                <label for="nuisance">"What else real pumps vary"</label>
+                <select id="nuisance" on:change=move |e| nuisance.set(event_target_value(&e))>
+                    <option value="none">"nothing (the thesis's set)"</option>
+                    <option value="typical">"the rig's typical spread (recommended for real pumps)"</option>
+                    <option value="harsh">"the rig's harsh spread"</option>
+                </select>
                 <button id="start-dataset" type="submit">"Simulate"</button>
             </form>
             <form id="calibrate-job" class="card stack" on:submit=calibrate>

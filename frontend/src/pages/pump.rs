@@ -3,6 +3,7 @@
 
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::{components::A, hooks::use_params_map};
+use pumpwatch_core::oil::CELSIUS_ZERO_K;
 use pumpwatch_wire::{
     auth::Action,
     pumps::{History, Pump, PumpChange},
@@ -104,10 +105,21 @@ fn PumpView(
             list.into_iter()
                 .rev()
                 .map(|t| {
-                    let estimate = t.assessment.as_ref().map_or("pending".into(), |a| {
-                        format!("{:.3} ({:.2}–{:.2})", a.result.leakage_factor, a.result.lower, a.result.upper)
+                    // At the type's reference oil temperature where the test could be normalised
+                    // (what the class and the trend use), else as measured.
+                    let estimate = t.assessment.as_ref().map_or("pending".into(), |a| match &a.result.normalised {
+                        Some(n) => format!(
+                            "{:.3} ({:.2}–{:.2}) at {:.0} °C",
+                            n.leakage_factor,
+                            n.lower,
+                            n.upper,
+                            n.reference_temperature_k - CELSIUS_ZERO_K
+                        ),
+                        None => format!("{:.3} ({:.2}–{:.2})", a.result.leakage_factor, a.result.lower, a.result.upper),
                     });
-                    let flow = t.assessment.as_ref().map_or("–".into(), |a| u.flow(a.result.case_drain_at_reference_m3_s));
+                    let flow = t.assessment.as_ref().map_or("–".into(), |a| {
+                        u.flow(a.result.normalised.map_or(a.result.case_drain_at_reference_m3_s, |n| n.case_drain_at_reference_m3_s))
+                    });
                     view! {
                         <tr data-test-id=t.id.to_string()>
                             <td><A href=format!("/tests/{}", t.id)>{chart::date_of(&t.tested_at)}</A></td>

@@ -8,7 +8,7 @@ use leptos_router::{
     components::A,
     hooks::{use_params_map, use_query_map},
 };
-use pumpwatch_core::{assessment::Assessment, log::Channel};
+use pumpwatch_core::{assessment::Assessment, log::Channel, oil::CELSIUS_ZERO_K};
 use pumpwatch_wire::tests::{Channels, Simulated, Spectra, StepTest, Steps};
 
 use crate::{
@@ -153,6 +153,19 @@ fn Estimate(result: Assessment) -> impl IntoView {
                     <strong>{format!("{:.3}", r.leakage_factor)}</strong>
                     {format!(" ({:.0} % interval {:.3}–{:.3}; {basis})", r.level * 100.0, r.lower, r.upper)}
                 </p>
+                {r.normalised.map(|n| view! {
+                    <p class="big normalised" data-normalised=format!("{:.4}", n.leakage_factor)>
+                        {format!("At {:.0} °C ", n.reference_temperature_k - CELSIUS_ZERO_K)}
+                        <strong>{format!("{:.3}", n.leakage_factor)}</strong>
+                        {format!(
+                            " ({:.3}–{:.3}): the test ran at {:.1} °C, where the oil is {:.2}× as thin; classed and trended on this",
+                            n.lower,
+                            n.upper,
+                            n.temperature_k - CELSIUS_ZERO_K,
+                            n.viscosity_ratio
+                        )}
+                    </p>
+                })}
                 <dl class="facts">
                     <dt>"Service class"</dt><dd data-class=class.clone()>{class.clone()}</dd>
                     <dt>"R_slope"</dt><dd>{format!("{:.3e} m³/(s·Pa) ({:.3e}–{:.3e})", r.r_slope_m3_s_pa, r.r_slope_interval_m3_s_pa.0, r.r_slope_interval_m3_s_pa.1)}</dd>
@@ -160,6 +173,10 @@ fn Estimate(result: Assessment) -> impl IntoView {
                     <dd>{u.flow(r.case_drain_at_operating_m3_s)}</dd>
                     <dt>{format!("Case drain at the reference pressure {}", u.pressure(r.limit.reference_pressure_pa))}</dt>
                     <dd>{u.flow(r.case_drain_at_reference_m3_s)}</dd>
+                    {r.normalised.map(|n| view! {
+                        <dt>{format!("… at {:.0} °C", n.reference_temperature_k - CELSIUS_ZERO_K)}</dt>
+                        <dd>{u.flow(n.case_drain_at_reference_m3_s)}</dd>
+                    })}
                     <dt>"Steps used"</dt><dd>{format!("{} of {} found (spread {:.3})", r.steps.len(), r.steps_found, r.spread)}</dd>
                 </dl>
                 {(!r.warnings.is_empty()).then(|| view! { <ul class="warnings">{warnings}</ul> })}

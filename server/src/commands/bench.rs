@@ -59,7 +59,7 @@ pub enum BenchTarget {
         model: std::path::PathBuf,
     },
     /// The estimator: a 1000-sample dataset on all cores, one PCA fit, 10-fold CV over k = 1…100,
-    /// one prediction.
+    /// training the default estimator (3000 nuisance samples, 8 local experts), one prediction.
     Estimator {
         /// Timed runs of the dataset and the CV (the PCA and the prediction run 20× / 10000× more).
         #[arg(long, default_value_t = 5)]
@@ -77,9 +77,12 @@ fn ms(d: Duration) -> f64 {
 }
 
 fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
-    use pumpwatch_core::dataset::{DatasetConfig, generate};
-    use pumpwatch_core::estimator::{GridSample, TrainConfig, design_matrix, train};
+    use pumpwatch_core::dataset::{DatasetConfig, NuisanceRanges, generate};
+    use pumpwatch_core::estimator::{
+        GridSample, LocalConfig, NoiseConfig, TrainConfig, design_matrix, train,
+    };
     use pumpwatch_core::pca::{Pca, Standardiser};
+    use pumpwatch_core::rig::Mismatch;
     use std::sync::atomic::AtomicBool;
     let no = AtomicBool::new(false);
     let config = DatasetConfig {
@@ -129,6 +132,34 @@ fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
         ms(max)
     )?;
     let est = est.expect("ran");
+    // The recommended estimator of docs/assessment.md: 3000 samples with the rig's `typical`
+    // nuisance draws, noise augmentation, 8 local experts (issue 13's ≤ 10 s on 2 cores).
+    let nuisance = generate(
+        &DatasetConfig {
+            samples: 3000,
+            seed: 2,
+            nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
+            ..Default::default()
+        },
+        &|_| {},
+        &no,
+    )
+    .expect("nuisance dataset");
+    let default_training = TrainConfig {
+        noise: Some(NoiseConfig::default()),
+        local: Some(LocalConfig::default()),
+        ..TrainConfig::default()
+    };
+    let (med, min, max) = time_runs_n(runs.min(3), 0, || {
+        std::hint::black_box(train(&nuisance, &default_training, &|_| {}, &no).expect("train"));
+    });
+    writeln!(
+        out,
+        "default estimator, 3000 nuisance samples + 8 experts  median {:>9.1} ms  min {:>9.1}  max {:>9.1}",
+        ms(med),
+        ms(min),
+        ms(max)
+    )?;
     let sample = GridSample::from_dataset(&ds, 0);
     let (med, min, max) = time_runs(10_000, || {
         std::hint::black_box(est.predict(&sample).expect("predict"));

@@ -3,10 +3,12 @@
 
 use super::flags::positive;
 use super::log_args::{read_file, read_options_file};
+use super::oil_args::OilArgs;
 use super::output::{self, write_json};
 use clap::Args;
 use pumpwatch_core::leakage::{LeakageError, LeakageFitOptions, fit_leakage};
 use pumpwatch_core::log::{PSI_PA, ReadOptions};
+use pumpwatch_core::oil::CELSIUS_ZERO_K;
 use pumpwatch_core::params::R_SLOPE_MEDIAN_M3_S_PA;
 use std::io::Write;
 use std::path::PathBuf;
@@ -30,6 +32,11 @@ pub struct LeakageFitArgs {
     /// them).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub block: Option<u32>,
+    /// Temperature bands fitted on their own once normalised (with an oil), K wide.
+    #[arg(long, value_name = "K", default_value_t = 10.0, value_parser = positive("K"))]
+    pub temperature_band: f64,
+    #[command(flatten)]
+    pub oil: OilArgs,
 }
 
 pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
@@ -62,7 +69,17 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
         ..options
     };
     let log = read_file(&args.log, &options)?;
-    let fit = fit_leakage(&log, &LeakageFitOptions::default()).map_err(|err| {
+    let oil = args.oil.reference()?;
+    let fit_options = LeakageFitOptions {
+        oil: oil.map(|o| o.oil),
+        reference_temperature_k: oil
+            .map_or(LeakageFitOptions::default().reference_temperature_k, |o| {
+                o.reference_temperature_k
+            }),
+        temperature_band_k: args.temperature_band,
+        ..LeakageFitOptions::default()
+    };
+    let fit = fit_leakage(&log, &fit_options).map_err(|err| {
         anyhow::anyhow!("{}: leakage fit: {}", args.log.display(), describe(&err))
     })?;
     let mut out = output::stdout();
@@ -98,6 +115,49 @@ pub fn run(args: LeakageFitArgs) -> anyhow::Result<()> {
                 .map_or("–".into(), |k| format!("{:.1} °C", k - 273.15)),
             l.samples
         )?;
+    }
+    if let Some(t) = &fit.temperature {
+        let c = |k: f64| k - CELSIUS_ZERO_K;
+        writeln!(
+            out,
+            "normalised to {:.1} °C by the oil's viscosity ({:.1}–{:.1} °C in the log): R_slope {:.4e} m³/(s·Pa) (Y_rslope {:.3}), y_int {:.4e} m³/s ({:.3} L/min), R² {:.4}, RMSE {:.4} L/min",
+            c(t.reference_temperature_k),
+            c(t.temperature_range_k.0),
+            c(t.temperature_range_k.1),
+            t.r_slope_m3_s_pa,
+            t.r_slope_m3_s_pa / R_SLOPE_MEDIAN_M3_S_PA,
+            t.y_int_m3_s,
+            l_min(t.y_int_m3_s),
+            t.r_squared,
+            l_min(t.rmse_m3_s)
+        )?;
+        for b in &t.bands {
+            match &b.fit {
+                Some(f) => writeln!(
+                    out,
+                    "  {:.0}–{:.0} °C, {} levels (mean {:.1} °C): as measured R_slope {:.4e} m³/(s·Pa), R² {:.4}; normalised {:.4e} m³/(s·Pa) (Y_rslope {:.3}), R² {:.4}",
+                    c(b.lower_k),
+                    c(b.upper_k),
+                    b.levels.len(),
+                    c(b.mean_temperature_k),
+                    f.r_slope_m3_s_pa,
+                    f.r_squared,
+                    f.normalised_r_slope_m3_s_pa,
+                    f.normalised_r_slope_m3_s_pa / R_SLOPE_MEDIAN_M3_S_PA,
+                    f.normalised_r_squared
+                )?,
+                None => writeln!(
+                    out,
+                    "  {:.0}–{:.0} °C, {} levels: too few or too close in pressure for a line of their own",
+                    c(b.lower_k),
+                    c(b.upper_k),
+                    b.levels.len()
+                )?,
+            }
+        }
+    }
+    for w in &fit.warnings {
+        writeln!(out, "warning: {w}")?;
     }
     out.flush()?;
     Ok(())

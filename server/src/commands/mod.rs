@@ -13,6 +13,7 @@ mod flags;
 mod inspect;
 mod leakage_fit;
 mod log_args;
+mod oil_args;
 pub mod output;
 mod params_file;
 mod predict;

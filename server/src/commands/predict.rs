@@ -3,15 +3,17 @@
 
 use super::flags::{self, positive};
 use super::log_args::LogArgs;
+use super::oil_args::OilArgs;
 use super::output::{self, write_json};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::assessment::{
-    Assessment, AssessmentError, IntervalBasis, ServiceLimit, analyse, assess,
+    Assessment, AssessmentError, IntervalBasis, ServiceLimit, analyse, assess_with_oil,
 };
 use pumpwatch_core::estimator::Estimator;
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::Channel;
+use pumpwatch_core::oil::CELSIUS_ZERO_K;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -39,6 +41,12 @@ pub struct PredictArgs {
     pub reference_mpa: Option<f64>,
     #[command(flatten)]
     pub log_args: LogArgs,
+    #[command(flatten)]
+    pub oil: OilArgs,
+    /// The oil's temperature during the tests, °C, for logs without a temperature channel (a
+    /// log's own channel wins). Used with an oil.
+    #[arg(long, value_name = "CELSIUS", allow_negative_numbers = true)]
+    pub oil_temperature: Option<f64>,
 }
 
 /// Read an estimator artifact; the error names the file.
@@ -78,6 +86,17 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     let est = read_estimator(&args.model)?;
     let params = args.log_args.params()?;
     let analysis_config = args.log_args.analysis();
+    let oil = args.oil.reference()?;
+    if let Some(t_c) = args.oil_temperature {
+        anyhow::ensure!(
+            oil.is_some(),
+            "'--oil-temperature' needs the oil: give '--oil GRADE' or '--oil-viscosities NU40,NU100'"
+        );
+        anyhow::ensure!(
+            t_c.is_finite() && (-50.0..=150.0).contains(&t_c),
+            "invalid value for '--oil-temperature': {t_c} °C is not an oil temperature (−50 to 150 °C)"
+        );
+    }
     let mut required: Vec<Channel> = est.signals.iter().map(|&s| channel(s)).collect();
     if !required.contains(&Channel::Ps) {
         required.insert(0, Channel::Ps);
@@ -90,7 +109,12 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
             .log_args
             .read(path, required.clone())
             .and_then(|log| Ok(analyse(&log, &params, &est.grid, &analysis_config)?))
-            .and_then(|a| Ok(assess(&est, &a, &params, &limit)?));
+            .and_then(|mut a| {
+                if a.oil_temperature_k.is_none() {
+                    a.oil_temperature_k = args.oil_temperature.map(|c| c + CELSIUS_ZERO_K);
+                }
+                Ok(assess_with_oil(&est, &a, &params, &limit, oil.as_ref())?)
+            });
         match outcome {
             Ok(a) => {
                 if !args.json {
@@ -153,6 +177,21 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
         lpm(a.case_drain_at_reference_m3_s),
         a.limit.reference_pressure_pa / 1e6
     )?;
+    if let Some(n) = &a.normalised {
+        writeln!(
+            out,
+            "  at {:.1} °C (the test at {:.1} °C, ν ratio {:.3}): Y_rslope {:.3} [{:.3}, {:.3}], R_slope {:.3e} m³/(s·Pa), case drain {:.2} L/min at {:.2} MPa (reference) — classed on this",
+            n.reference_temperature_k - CELSIUS_ZERO_K,
+            n.temperature_k - CELSIUS_ZERO_K,
+            n.viscosity_ratio,
+            n.leakage_factor,
+            n.lower,
+            n.upper,
+            n.r_slope_m3_s_pa,
+            lpm(n.case_drain_at_reference_m3_s),
+            a.limit.reference_pressure_pa / 1e6
+        )?;
+    }
     writeln!(
         out,
         "  {} (limit {:.2} L/min at {:.2} MPa, ±{:.0} % band)",

@@ -125,6 +125,7 @@ pub const TABLES: &[Table] = &[
             ("limit_m3_s", Kind::Real),
             ("active_estimator_id", Kind::Int),
             ("created_at", Kind::Text),
+            ("oil_json", Kind::Text),
         ],
     },
     Table {

@@ -12,6 +12,8 @@ pub struct PumpTypeRow {
     pub limit_m3_s: f64,
     pub active_estimator_id: Option<i64>,
     pub created_at: String,
+    /// The oil as the API took it (`OilSpec` JSON), if known.
+    pub oil_json: Option<String>,
 }
 
 /// A type to insert or the new values of one (validated by the caller).
@@ -22,6 +24,7 @@ pub struct PumpTypeValues<'a> {
     pub reference_pressure_pa: f64,
     pub warning_m3_s: f64,
     pub limit_m3_s: f64,
+    pub oil_json: Option<&'a str>,
 }
 
 /// `Ok(None)` when the name is taken.
@@ -31,30 +34,36 @@ pub async fn insert(
 ) -> Result<Option<i64>, sqlx::Error> {
     on!(
         db,
-        |c| lite_query_scalar!(
+        |c| {
+            lite_query_scalar!(
             r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
-                   limit_m3_s)
-               VALUES (?1, ?2, ?3, ?4, ?5) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
+                   limit_m3_s, oil_json)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
             v.name,
             v.params_json,
             v.reference_pressure_pa,
             v.warning_m3_s,
-            v.limit_m3_s
+            v.limit_m3_s,
+            v.oil_json
         )
         .fetch_optional(c)
-        .await,
-        |c| pg_query_scalar!(
+        .await
+        },
+        |c| {
+            pg_query_scalar!(
             r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
-                   limit_m3_s)
-               VALUES ($1, $2, $3, $4, $5) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
+                   limit_m3_s, oil_json)
+               VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
             v.name,
             v.params_json,
             v.reference_pressure_pa,
             v.warning_m3_s,
-            v.limit_m3_s
+            v.limit_m3_s,
+            v.oil_json
         )
         .fetch_optional(c)
-        .await,
+        .await
+        },
     )
 }
 
@@ -67,26 +76,28 @@ pub async fn update(
         db,
         |c| lite_query!(
             "UPDATE pump_types SET name = ?2, params_json = ?3, reference_pressure_pa = ?4,
-                 warning_m3_s = ?5, limit_m3_s = ?6 WHERE id = ?1",
+                 warning_m3_s = ?5, limit_m3_s = ?6, oil_json = ?7 WHERE id = ?1",
             id,
             v.name,
             v.params_json,
             v.reference_pressure_pa,
             v.warning_m3_s,
-            v.limit_m3_s
+            v.limit_m3_s,
+            v.oil_json
         )
         .execute(c)
         .await?
         .rows_affected(),
         |c| pg_query!(
             "UPDATE pump_types SET name = $2, params_json = $3, reference_pressure_pa = $4,
-                 warning_m3_s = $5, limit_m3_s = $6 WHERE id = $1",
+                 warning_m3_s = $5, limit_m3_s = $6, oil_json = $7 WHERE id = $1",
             id,
             v.name,
             v.params_json,
             v.reference_pressure_pa,
             v.warning_m3_s,
-            v.limit_m3_s
+            v.limit_m3_s,
+            v.oil_json
         )
         .execute(c)
         .await?
@@ -101,7 +112,7 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<PumpTypeRow
         |c| lite_query_as!(
             PumpTypeRow,
             "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at
+                    active_estimator_id, created_at, oil_json
              FROM pump_types WHERE id = ?1",
             id
         )
@@ -110,7 +121,7 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<PumpTypeRow
         |c| pg_query_as!(
             PumpTypeRow,
             "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at
+                    active_estimator_id, created_at, oil_json
              FROM pump_types WHERE id = $1",
             id
         )
@@ -125,7 +136,7 @@ pub async fn find_by_name(db: &Db, name: &str) -> Result<Option<PumpTypeRow>, sq
         |c| lite_query_as!(
             PumpTypeRow,
             "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at
+                    active_estimator_id, created_at, oil_json
              FROM pump_types WHERE name = ?1",
             name
         )
@@ -134,7 +145,7 @@ pub async fn find_by_name(db: &Db, name: &str) -> Result<Option<PumpTypeRow>, sq
         |c| pg_query_as!(
             PumpTypeRow,
             "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at
+                    active_estimator_id, created_at, oil_json
              FROM pump_types WHERE name = $1",
             name
         )
@@ -149,7 +160,7 @@ pub async fn list(db: &Db) -> Result<Vec<PumpTypeRow>, sqlx::Error> {
         |c| lite_query_as!(
             PumpTypeRow,
             "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at
+                    active_estimator_id, created_at, oil_json
              FROM pump_types ORDER BY name"
         )
         .fetch_all(c)
@@ -158,7 +169,7 @@ pub async fn list(db: &Db) -> Result<Vec<PumpTypeRow>, sqlx::Error> {
             pg_query_as!(
             PumpTypeRow,
             "/* PostgreSQL */ SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at
+                    active_estimator_id, created_at, oil_json
              FROM pump_types ORDER BY name"
         )
         .fetch_all(c)

@@ -96,7 +96,7 @@ impl Job for AssessJob {
     }
 }
 
-/// Store one assessment.
+/// Store one assessment; the pump's health is not recomputed here.
 pub async fn store(
     tx: &mut Tx,
     test_id: i64,
@@ -106,16 +106,36 @@ pub async fn store(
 ) -> Result<i64, JobError> {
     let result_json =
         serde_json::to_string(a).map_err(|e| JobError::Failed(format!("serialising: {e}")))?;
+    // The columns are what the pump's class and trend rest on: the leakage at the type's
+    // reference oil temperature when it could be normalised, else as measured. `result_json`
+    // keeps both.
+    let (leakage_factor, leakage_lower, leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s) =
+        match &a.normalised {
+            Some(n) => (
+                n.leakage_factor,
+                n.lower,
+                n.upper,
+                n.r_slope_m3_s_pa,
+                n.case_drain_at_reference_m3_s,
+            ),
+            None => (
+                a.leakage_factor,
+                a.lower,
+                a.upper,
+                a.r_slope_m3_s_pa,
+                a.case_drain_at_reference_m3_s,
+            ),
+        };
     Ok(db::assessments::insert(
         &mut *tx,
         &db::assessments::NewAssessment {
             test_id,
             estimator_id,
-            leakage_factor: a.leakage_factor,
-            leakage_lower: a.lower,
-            leakage_upper: a.upper,
-            r_slope_m3_s_pa: a.r_slope_m3_s_pa,
-            case_drain_ref_m3_s: a.case_drain_at_reference_m3_s,
+            leakage_factor,
+            leakage_lower,
+            leakage_upper,
+            r_slope_m3_s_pa,
+            case_drain_ref_m3_s,
             result_json: &result_json,
             job_id,
         },

@@ -2,8 +2,9 @@
 
 use crate::db::Db;
 use pumpwatch_core::{
-    dataset::{self, DatasetConfig, DatasetError},
+    dataset::{self, DatasetConfig, DatasetError, NuisanceRanges},
     params::PumpParams,
+    rig::Mismatch,
 };
 use serde_json::json;
 
@@ -51,6 +52,10 @@ impl Job for DatasetJob {
             seed: self.seed,
             ranges: self.ranges.unwrap_or_default(),
             params,
+            nuisance: match self.nuisance {
+                None | Some(Mismatch::None) => None,
+                Some(level) => Some(NuisanceRanges::of(level)),
+            },
             ..DatasetConfig::default()
         };
         let config_json =

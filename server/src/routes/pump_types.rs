@@ -20,7 +20,7 @@ use crate::{
 
 pub use pumpwatch_wire::{
     fleet::LimitsView,
-    pumps::{ActivateRequest, Activated, PumpType},
+    pumps::{ActivateRequest, Activated, OilSpec, OilViscosity, PumpType},
 };
 
 /// `limits` checked; the error names `{prefix}.{field}`.
@@ -37,6 +37,7 @@ pub fn validated_limits(limits: LimitsView, prefix: &str) -> Result<HealthLimits
 
 pub fn view(row: PumpTypeRow) -> Result<PumpType, ApiError> {
     let params = pipeline::type_params(&row).map_err(|e| ApiError::Internal(e.into()))?;
+    let oil = pipeline::type_oil(&row).map_err(|e| ApiError::Internal(e.into()))?;
     Ok(PumpType {
         id: row.id,
         name: row.name,
@@ -50,6 +51,8 @@ pub fn view(row: PumpTypeRow) -> Result<PumpType, ApiError> {
         },
         active_estimator_id: row.active_estimator_id,
         created_at: row.created_at,
+        oil_viscosity: oil.as_ref().map(|(_, r)| OilViscosity::of(r)),
+        oil: oil.map(|(spec, _)| spec),
     })
 }
 
@@ -65,10 +68,34 @@ pub struct PumpTypeBody {
     /// Default: 10.44 L/min at 19.31 MPa, warning at 90 % of it.
     #[serde(default)]
     pub limits: Option<LimitsView>,
+    /// The oil its pumps run on, to normalise leakage to one temperature (default: none).
+    #[serde(default)]
+    pub oil: Option<OilSpec>,
+}
+
+/// A type's values, checked.
+struct CheckedType {
+    name: String,
+    params_json: String,
+    limits: HealthLimits,
+    oil_json: Option<String>,
+}
+
+impl CheckedType {
+    fn values(&self) -> PumpTypeValues<'_> {
+        PumpTypeValues {
+            name: &self.name,
+            params_json: &self.params_json,
+            reference_pressure_pa: self.limits.reference_pressure_pa,
+            warning_m3_s: self.limits.warning_m3_s,
+            limit_m3_s: self.limits.limit_m3_s,
+            oil_json: self.oil_json.as_deref(),
+        }
+    }
 }
 
 impl PumpTypeBody {
-    fn checked(&self) -> Result<(String, String, HealthLimits), ApiError> {
+    fn checked(&self) -> Result<CheckedType, ApiError> {
         let name = self.name.trim();
         if name.is_empty() || name.chars().count() > 100 {
             return Err(ApiError::validation("name", "must be 1–100 characters"));
@@ -89,7 +116,21 @@ impl PumpTypeBody {
         let limits = validated_limits(self.limits.unwrap_or_default(), "limits")?;
         let params_json =
             serde_json::to_string(&params).map_err(|e| ApiError::Internal(e.into()))?;
-        Ok((name.to_owned(), params_json, limits))
+        let oil_json = match &self.oil {
+            Some(spec) => {
+                spec.reference().map_err(|(field, reason)| {
+                    ApiError::validation(format!("oil.{field}"), reason)
+                })?;
+                Some(serde_json::to_string(spec).map_err(|e| ApiError::Internal(e.into()))?)
+            }
+            None => None,
+        };
+        Ok(CheckedType {
+            name: name.to_owned(),
+            params_json,
+            limits,
+            oil_json,
+        })
     }
 }
 
@@ -124,26 +165,21 @@ pub async fn create(
     _: Authorized<Engineering>,
     JsonObject(body): JsonObject<PumpTypeBody>,
 ) -> Result<(StatusCode, Json<PumpType>), ApiError> {
-    let (name, params_json, limits) = body.checked()?;
-    let id = db::pump_types::insert(
-        &state.db,
-        &PumpTypeValues {
-            name: &name,
-            params_json: &params_json,
-            reference_pressure_pa: limits.reference_pressure_pa,
-            warning_m3_s: limits.warning_m3_s,
-            limit_m3_s: limits.limit_m3_s,
-        },
-    )
-    .await?
-    .ok_or_else(|| ApiError::conflict("name", format!("a pump type {name:?} exists")))?;
+    let checked = body.checked()?;
+    let id = db::pump_types::insert(&state.db, &checked.values())
+        .await?
+        .ok_or_else(|| {
+            ApiError::conflict("name", format!("a pump type {:?} exists", checked.name))
+        })?;
     let row = db::pump_types::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing("pump type"))?;
     Ok((StatusCode::CREATED, Json(view(row)?)))
 }
 
-/// Replace a type's name, parameters and default limits; its pumps' health is recomputed.
+/// Replace a type's name, parameters, default limits and oil; its pumps' health is recomputed
+/// (a changed oil applies to tests assessed from now on: re-assess the type to apply it to
+/// stored ones).
 #[utoipa::path(put, path = "/pump-types/{id}", tag = "pump types", request_body = PumpTypeBody,
     params(("id" = i64, Path, description = "pump type id")),
     responses((status = 200, body = PumpType), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
@@ -153,16 +189,10 @@ pub async fn update(
     Path(id): Path<i64>,
     JsonObject(body): JsonObject<PumpTypeBody>,
 ) -> Result<Json<PumpType>, ApiError> {
-    let (name, params_json, limits) = body.checked()?;
+    let checked = body.checked()?;
+    let name = &checked.name;
     let mut tx = state.db.begin().await?;
-    let values = PumpTypeValues {
-        name: &name,
-        params_json: &params_json,
-        reference_pressure_pa: limits.reference_pressure_pa,
-        warning_m3_s: limits.warning_m3_s,
-        limit_m3_s: limits.limit_m3_s,
-    };
-    match db::pump_types::update(&mut tx, id, &values).await {
+    match db::pump_types::update(&mut tx, id, &checked.values()).await {
         Ok(true) => {}
         Ok(false) => return Err(ApiError::missing(format!("pump type {id}"))),
         Err(e) if db::is_unique_violation(&e) => {

@@ -1,0 +1,46 @@
+//! Training sets with the nuisance draws of real pumps, through the job API (issue 13).
+
+use crate::helpers::spawn_app;
+use serde_json::json;
+
+#[tokio::test]
+async fn a_dataset_job_draws_the_rigs_typical_nuisance_when_asked() {
+    let app = spawn_app().await;
+    let mut configs = Vec::new();
+    for nuisance in [json!(null), json!("typical"), json!("harsh")] {
+        let job = app
+            .post_json(
+                "/api/jobs",
+                &json!({"kind": "dataset", "samples": 40, "seed": 3, "nuisance": nuisance}),
+                202,
+            )
+            .await;
+        let done = app.wait_for_job(job["id"].as_i64().unwrap()).await;
+        assert_eq!(done["state"], "succeeded", "{done}");
+        let id = done["result"]["dataset_id"].as_i64().unwrap();
+        let list = app.get_json("/api/datasets").await;
+        let row = list
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|d| d["id"] == id)
+            .unwrap()
+            .clone();
+        configs.push(row["config"]["nuisance"].clone());
+    }
+    // Without: the thesis's set, no nuisance ranges stored.
+    assert!(configs[0].is_null(), "{:?}", configs[0]);
+    // With: the rig's spread at that level, stored with the set (and so with its estimators).
+    let sigma = |c: &serde_json::Value| c["parameter_sigma"].as_f64().unwrap();
+    assert!(sigma(&configs[1]) > 0.0, "{:?}", configs[1]);
+    assert!(sigma(&configs[2]) > sigma(&configs[1]));
+    // An unknown level is refused before anything is queued.
+    let response = app
+        .client
+        .post(app.url("/api/jobs"))
+        .json(&json!({"kind": "dataset", "samples": 40, "nuisance": "extreme"}))
+        .send()
+        .await
+        .unwrap();
+    assert!(response.status().is_client_error(), "{}", response.status());
+}
