@@ -140,7 +140,17 @@ pub struct ReassessJob {
     /// Default: the type's active estimator.
     #[serde(default)]
     pub estimator_id: Option<i64>,
+    /// Tests per part, 1–10 000 (default 250): the tests are assessed in parts, jobs of their
+    /// own (kind `reassess_part`) that the workers of every process share; a pump's tests are
+    /// never split between parts, so a part may hold more.
+    #[serde(default)]
+    pub chunk_tests: Option<usize>,
 }
+
+/// Tests per part of a re-assessment, unless the request says.
+pub const DEFAULT_REASSESS_CHUNK_TESTS: usize = 250;
+/// The most tests per part a request may ask for.
+pub const MAX_REASSESS_CHUNK_TESTS: usize = 10_000;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]

@@ -245,6 +245,8 @@ pub const TABLES: &[Table] = &[
             ("started_at", Kind::Text),
             ("finished_at", Kind::Text),
             ("interruptions", Kind::Int),
+            ("parent_id", Kind::Int),
+            ("waiting", Kind::Int),
         ],
     },
     Table {

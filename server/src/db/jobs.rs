@@ -89,20 +89,23 @@ pub async fn insert(
     )
 }
 
-/// Jobs of a user that are not finished (for the per-user queue bound).
+/// Jobs of a user that are not finished (for the per-user queue bound); the parts a job queued
+/// itself count as that one job.
 pub async fn open_for_user(db: impl Into<Conn<'_>>, user_id: i64) -> Result<i64, sqlx::Error> {
     on!(
         db,
         |c| lite_query_scalar!(
             r#"SELECT count(*) AS "n!: i64" FROM jobs
-               WHERE created_by = ?1 AND state IN ('queued', 'running')"#,
+               WHERE created_by = ?1 AND state IN ('queued', 'running')
+                 AND parent_id IS NULL"#,
             user_id
         )
         .fetch_one(c)
         .await,
         |c| pg_query_scalar!(
             r#"SELECT count(*) AS "n!: i64" FROM jobs
-               WHERE created_by = $1 AND state IN ('queued', 'running')"#,
+               WHERE created_by = $1 AND state IN ('queued', 'running')
+                 AND parent_id IS NULL"#,
             user_id
         )
         .fetch_one(c)
@@ -111,7 +114,8 @@ pub async fn open_for_user(db: impl Into<Conn<'_>>, user_id: i64) -> Result<i64,
 }
 
 /// Claim the oldest job that is queued and due, or running with an expired lease (taking it
-/// over from a process that died counts an interruption, not an attempt).
+/// over from a process that died counts an interruption, not an attempt), or waiting for its
+/// parts and due for a look at them (neither).
 pub async fn claim(
     db: &Db,
     owner: &str,
@@ -126,10 +130,11 @@ pub async fn claim(
             Claimed,
             r#"UPDATE jobs SET state = 'running', lease_owner = ?1,
                    attempts = attempts + (state = 'queued'),
-                   interruptions = interruptions + (state = 'running'),
+                   interruptions = interruptions + (state = 'running' AND waiting = 0),
                    lease_expires_ms = ?2, heartbeat_at = ?3, started_at = coalesce(started_at, ?3),
-                   message = CASE WHEN state = 'running' THEN 'resumed after an interrupted run'
-                                  ELSE message END
+                   message = CASE WHEN state = 'running' AND waiting = 0
+                                  THEN 'resumed after an interrupted run' ELSE message END,
+                   waiting = 0
                WHERE id = (SELECT id FROM jobs
                            WHERE (state = 'queued' AND run_after_ms <= ?4)
                               OR (state = 'running' AND lease_expires_ms < ?4)
@@ -147,10 +152,12 @@ pub async fn claim(
             Claimed,
             r#"UPDATE jobs SET state = 'running', lease_owner = $1,
                    attempts = attempts + CASE WHEN state = 'queued' THEN 1 ELSE 0 END,
-                   interruptions = interruptions + CASE WHEN state = 'running' THEN 1 ELSE 0 END,
+                   interruptions = interruptions
+                       + CASE WHEN state = 'running' AND waiting = 0 THEN 1 ELSE 0 END,
                    lease_expires_ms = $2, heartbeat_at = $3, started_at = coalesce(started_at, $3),
-                   message = CASE WHEN state = 'running' THEN 'resumed after an interrupted run'
-                                  ELSE message END
+                   message = CASE WHEN state = 'running' AND waiting = 0
+                                  THEN 'resumed after an interrupted run' ELSE message END,
+                   waiting = 0
                WHERE id = (SELECT id FROM jobs
                            WHERE (state = 'queued' AND run_after_ms <= $4)
                               OR (state = 'running' AND lease_expires_ms < $4)
@@ -241,7 +248,7 @@ pub async fn finish(
         result_json,
     } = ending;
     let affected = on!(
-        tx,
+        &mut *tx,
         |c| lite_query!(
             "UPDATE jobs SET state = ?3, message = ?4, error = ?5, result_json = ?6,
                  finished_at = ?7,
@@ -277,7 +284,283 @@ pub async fn finish(
         .await?
         .rows_affected(),
     );
+    if affected == 1 {
+        part_ended(tx, id, state != "succeeded", now).await?;
+    }
     Ok(affected == 1)
+}
+
+/// How far the parts of a job are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PartsTally {
+    pub total: i64,
+    /// Succeeded, failed or cancelled.
+    pub ended: i64,
+    /// Failed or cancelled.
+    pub unsuccessful: i64,
+}
+
+pub async fn parts_tally(
+    db: impl Into<Conn<'_>>,
+    parent_id: i64,
+) -> Result<PartsTally, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            PartsTally,
+            r#"SELECT count(*) AS "total!: i64",
+                      coalesce(sum(state IN ('succeeded', 'failed', 'cancelled')), 0)
+                          AS "ended!: i64",
+                      coalesce(sum(state IN ('failed', 'cancelled')), 0) AS "unsuccessful!: i64"
+               FROM jobs WHERE parent_id = ?1"#,
+            parent_id
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_as!(
+            PartsTally,
+            r#"SELECT count(*) AS "total!",
+                      count(*) FILTER (WHERE state IN ('succeeded', 'failed', 'cancelled'))
+                          AS "ended!",
+                      count(*) FILTER (WHERE state IN ('failed', 'cancelled')) AS "unsuccessful!"
+               FROM jobs WHERE parent_id = $1"#,
+            parent_id
+        )
+        .fetch_one(c)
+        .await,
+    )
+}
+
+/// A part of a job has ended (in the transaction that ended it): the parent, if it is waiting,
+/// shows how many parts have ended, and is woken (due at once) when this was the last one or it
+/// did not succeed.
+async fn part_ended(
+    tx: &mut Tx,
+    id: i64,
+    unsuccessful: bool,
+    now: &str,
+) -> Result<(), sqlx::Error> {
+    let parent = on!(
+        &mut *tx,
+        |c| lite_query_scalar!("SELECT parent_id FROM jobs WHERE id = ?1", id)
+            .fetch_one(c)
+            .await?,
+        |c| pg_query_scalar!("SELECT parent_id FROM jobs WHERE id = $1", id)
+            .fetch_one(c)
+            .await?,
+    );
+    let Some(parent) = parent else {
+        return Ok(());
+    };
+    let tally = parts_tally(&mut *tx, parent).await?;
+    let wake = unsuccessful || tally.ended >= tally.total;
+    let progress = parts_progress(tally);
+    let message = format!("{} of {} parts done", tally.ended, tally.total);
+    on!(
+        &mut *tx,
+        |c| lite_query!(
+            "UPDATE jobs SET progress = ?2, message = ?3, heartbeat_at = ?4,
+                 lease_expires_ms = CASE WHEN ?5 THEN 0 ELSE lease_expires_ms END
+             WHERE id = ?1 AND state = 'running' AND waiting = 1",
+            parent,
+            progress,
+            message,
+            now,
+            wake
+        )
+        .execute(c)
+        .await
+        .map(drop),
+        |c| pg_query!(
+            "UPDATE jobs SET progress = $2, message = $3, heartbeat_at = $4,
+                 lease_expires_ms = CASE WHEN $5 THEN 0 ELSE lease_expires_ms END
+             WHERE id = $1 AND state = 'running' AND waiting = 1",
+            parent,
+            progress,
+            message,
+            now,
+            wake
+        )
+        .execute(c)
+        .await
+        .map(drop),
+    )
+}
+
+/// A waiting job's progress from its parts: 2 % for queuing them, 96 % for the parts, the rest
+/// for the job's own end.
+pub fn parts_progress(tally: PartsTally) -> f64 {
+    0.02 + 0.96 * tally.ended as f64 / tally.total.max(1) as f64
+}
+
+/// Queue a part of job `parent_id` (in the parent's transaction).
+pub async fn insert_part(
+    tx: &mut Tx,
+    parent_id: i64,
+    kind: &str,
+    payload_json: &str,
+    max_attempts: i64,
+    created_by: Option<i64>,
+) -> Result<i64, sqlx::Error> {
+    on!(
+        tx,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by, parent_id)
+               VALUES (?1, ?2, ?3, ?4, ?5) RETURNING id AS "id!""#,
+            kind,
+            payload_json,
+            max_attempts,
+            created_by,
+            parent_id
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by, parent_id)
+               VALUES ($1, $2, $3, $4, $5) RETURNING id AS "id!""#,
+            kind,
+            payload_json,
+            max_attempts,
+            created_by,
+            parent_id
+        )
+        .fetch_one(c)
+        .await,
+    )
+}
+
+/// A part as its parent reads it.
+#[derive(Debug, Clone)]
+pub struct Part {
+    pub id: i64,
+    pub state: String,
+    pub error: Option<String>,
+    pub result_json: Option<String>,
+}
+
+/// The parts of job `parent_id`, in the order they were queued.
+pub async fn parts_of(db: impl Into<Conn<'_>>, parent_id: i64) -> Result<Vec<Part>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            Part,
+            r#"SELECT id AS "id!", state, error, result_json FROM jobs
+               WHERE parent_id = ?1 ORDER BY id"#,
+            parent_id
+        )
+        .fetch_all(c)
+        .await,
+        |c| pg_query_as!(
+            Part,
+            r#"SELECT id AS "id!", state, error, result_json FROM jobs
+               WHERE parent_id = $1 ORDER BY id"#,
+            parent_id
+        )
+        .fetch_all(c)
+        .await,
+    )
+}
+
+/// Hand the work of a held job to its parts (in the transaction that queued them, or after a
+/// look at them): the job stays running but holds no worker (no lease owner) and waits. It is
+/// due again at `recheck_ms`, or at once if its parts have all ended, one did not succeed, or it
+/// was asked to stop — so a part that ended before this commits is not missed. `Ok(false)` (and
+/// the caller rolls back) when the lease was lost meanwhile.
+pub async fn wait_for_parts(
+    tx: &mut Tx,
+    id: i64,
+    owner: &str,
+    progress: f64,
+    message: &str,
+    recheck_ms: i64,
+    now: &str,
+) -> Result<bool, sqlx::Error> {
+    let affected = on!(
+        tx,
+        |c| lite_query!(
+            "UPDATE jobs SET waiting = 1, lease_owner = NULL, progress = ?3, message = ?4,
+                 heartbeat_at = ?5,
+                 lease_expires_ms = CASE
+                     WHEN cancel_requested = 1
+                       OR NOT EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = ?1
+                                      AND c.state IN ('queued', 'running'))
+                       OR EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = ?1
+                                  AND c.state IN ('failed', 'cancelled'))
+                     THEN 0 ELSE ?6 END
+             WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
+            id,
+            owner,
+            progress,
+            message,
+            now,
+            recheck_ms
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+        |c| pg_query!(
+            "UPDATE jobs SET waiting = 1, lease_owner = NULL, progress = $3, message = $4,
+                 heartbeat_at = $5,
+                 lease_expires_ms = CASE
+                     WHEN cancel_requested = 1
+                       OR NOT EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = $1
+                                      AND c.state IN ('queued', 'running'))
+                       OR EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = $1
+                                  AND c.state IN ('failed', 'cancelled'))
+                     THEN 0 ELSE $6::bigint END
+             WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
+            id,
+            owner,
+            progress,
+            message,
+            now,
+            recheck_ms
+        )
+        .execute(c)
+        .await?
+        .rows_affected(),
+    );
+    Ok(affected == 1)
+}
+
+/// Stop the parts of job `parent_id` that have not ended: queued ones end cancelled at once,
+/// running ones are asked to stop (as [`request_cancel`] does).
+pub async fn cancel_parts(
+    db: impl Into<Conn<'_>>,
+    parent_id: i64,
+    now: &str,
+) -> Result<(), sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!(
+            "UPDATE jobs SET
+                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+                 finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END,
+                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
+                                ELSE message END,
+                 cancel_requested = 1
+             WHERE parent_id = ?1 AND state IN ('queued', 'running')",
+            parent_id,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop),
+        |c| pg_query!(
+            "UPDATE jobs SET
+                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+                 finished_at = CASE WHEN state = 'queued' THEN $2 ELSE finished_at END,
+                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
+                                ELSE message END,
+                 cancel_requested = 1
+             WHERE parent_id = $1 AND state IN ('queued', 'running')",
+            parent_id,
+            now
+        )
+        .execute(c)
+        .await
+        .map(drop),
+    )
 }
 
 /// Put a held job back in the queue, due at `run_after_ms`: after a failed attempt (`attempts`
@@ -327,7 +610,8 @@ pub async fn requeue(
 }
 
 /// Cancel: a queued job ends at once; a running one is asked to stop (its worker sees the flag
-/// at the next heartbeat). `Ok(None)` when there is no such job.
+/// at the next heartbeat; one waiting for its parts is due at once). Its parts are stopped too,
+/// and the parent of a part is woken to see it ended. `Ok(None)` when there is no such job.
 pub async fn request_cancel(db: &Db, id: i64, now: &str) -> Result<Option<JobRow>, sqlx::Error> {
     on!(
         db,
@@ -338,7 +622,9 @@ pub async fn request_cancel(db: &Db, id: i64, now: &str) -> Result<Option<JobRow
                  message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
                                 ELSE message END,
                  cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
-                                         ELSE cancel_requested END
+                                         ELSE cancel_requested END,
+                 lease_expires_ms = CASE WHEN state = 'running' AND waiting = 1 THEN 0
+                                         ELSE lease_expires_ms END
              WHERE id = ?1",
             id,
             now
@@ -353,10 +639,34 @@ pub async fn request_cancel(db: &Db, id: i64, now: &str) -> Result<Option<JobRow
                  message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
                                 ELSE message END,
                  cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
-                                         ELSE cancel_requested END
+                                         ELSE cancel_requested END,
+                 lease_expires_ms = CASE WHEN state = 'running' AND waiting = 1 THEN 0
+                                         ELSE lease_expires_ms END
              WHERE id = $1",
             id,
             now
+        )
+        .execute(c)
+        .await
+        .map(drop)?,
+    );
+    cancel_parts(db, id, now).await?;
+    on!(
+        db,
+        |c| lite_query!(
+            "UPDATE jobs SET lease_expires_ms = 0
+             WHERE id = (SELECT parent_id FROM jobs WHERE id = ?1)
+               AND state = 'running' AND waiting = 1",
+            id
+        )
+        .execute(c)
+        .await
+        .map(drop)?,
+        |c| pg_query!(
+            "UPDATE jobs SET lease_expires_ms = 0
+             WHERE id = (SELECT parent_id FROM jobs WHERE id = $1)
+               AND state = 'running' AND waiting = 1",
+            id
         )
         .execute(c)
         .await

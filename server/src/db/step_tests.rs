@@ -164,20 +164,29 @@ pub async fn list_for_pump(db: &Db, pump_id: i64) -> Result<Vec<StepTestRow>, sq
     )
 }
 
-/// Ids of every test of a pump type's pumps.
-pub async fn ids_of_type(db: &Db, pump_type_id: i64) -> Result<Vec<i64>, sqlx::Error> {
+/// A test and its pump.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TestOfPump {
+    pub id: i64,
+    pub pump_id: i64,
+}
+
+/// Every test of a pump type's pumps, a pump's tests together (by pump, then by id).
+pub async fn of_type_by_pump(db: &Db, pump_type_id: i64) -> Result<Vec<TestOfPump>, sqlx::Error> {
     on!(
         db,
-        |c| lite_query_scalar!(
-            "SELECT s.id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
-             WHERE p.pump_type_id = ?1 ORDER BY s.id",
+        |c| lite_query_as!(
+            TestOfPump,
+            "SELECT s.id, s.pump_id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
+             WHERE p.pump_type_id = ?1 ORDER BY s.pump_id, s.id",
             pump_type_id
         )
         .fetch_all(c)
         .await,
-        |c| pg_query_scalar!(
-            "SELECT s.id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
-             WHERE p.pump_type_id = $1 ORDER BY s.id",
+        |c| pg_query_as!(
+            TestOfPump,
+            "SELECT s.id, s.pump_id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
+             WHERE p.pump_type_id = $1 ORDER BY s.pump_id, s.id",
             pump_type_id
         )
         .fetch_all(c)

@@ -30,9 +30,27 @@ impl From<sqlx::Error> for JobError {
     }
 }
 
-/// Proof that a job ended through [`JobContext::succeed`].
+/// Proof that a job ended through [`JobContext::succeed`], or handed its work to its parts
+/// through [`JobContext::wait_for_parts`].
 #[derive(Debug)]
-pub struct Done(());
+pub struct Done(Outcome);
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    Succeeded,
+    WaitingForParts,
+}
+
+impl Done {
+    /// Whether the job is waiting for its parts (it runs again when they have ended).
+    pub fn is_waiting(&self) -> bool {
+        self.0 == Outcome::WaitingForParts
+    }
+}
+
+/// How long a job waiting for its parts may go without a look at them when no part wakes it (a
+/// part that ends wakes it when it is the last or did not succeed; this is the safety net).
+pub const PARTS_RECHECK: std::time::Duration = std::time::Duration::from_secs(15);
 
 /// Why the cancellation flag went up.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -181,6 +199,38 @@ impl JobContext {
             return Err(JobError::Cancelled);
         }
         tx.commit().await?;
-        Ok(Done(()))
+        Ok(Done(Outcome::Succeeded))
+    }
+
+    /// Hand the job's work to the parts queued in `tx` (or queued earlier) and commit: the job
+    /// stays running without holding this worker, which is free for other jobs (its parts
+    /// among them). The job's `run` is called again, by any worker of any process, when its
+    /// parts have all ended, one did not succeed, it was cancelled, or [`PARTS_RECHECK`] has
+    /// passed; it reads its parts from the store to see which.
+    pub async fn wait_for_parts(
+        &self,
+        mut tx: Tx,
+        progress: f64,
+        message: impl Into<String>,
+    ) -> Result<Done, JobError> {
+        self.check_cancelled()?;
+        let message = message.into();
+        let held = db::jobs::wait_for_parts(
+            &mut tx,
+            self.job_id,
+            &self.owner,
+            progress.clamp(0.0, 1.0),
+            &message,
+            time::now_ms() + PARTS_RECHECK.as_millis() as i64,
+            &time::now_text(),
+        )
+        .await?;
+        if !held {
+            tx.rollback().await?;
+            self.signals.stop(StopReason::LeaseLost);
+            return Err(JobError::Cancelled);
+        }
+        tx.commit().await?;
+        Ok(Done(Outcome::WaitingForParts))
     }
 }

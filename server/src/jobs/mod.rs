@@ -11,6 +11,7 @@ pub mod context;
 pub mod dataset;
 pub mod poles;
 pub mod reassess;
+pub mod reassess_part;
 pub mod runner;
 pub mod sensitivity;
 pub mod train;
@@ -71,13 +72,14 @@ pub(crate) trait Dispatch {
     async fn run(self, ctx: JobContext) -> Result<Done, JobError>;
 }
 
-/// Every kind's name, for errors and the job list's filter.
-pub const KINDS: [&str; 7] = [
+/// Every kind's name, for errors and the job list's filter (the parts' kinds included).
+pub const KINDS: [&str; 8] = [
     dataset::DatasetJob::KIND,
     train::TrainJob::KIND,
     calibrate::CalibrateJob::KIND,
     assess::AssessJob::KIND,
     reassess::ReassessJob::KIND,
+    reassess_part::ReassessPartJob::KIND,
     sensitivity::SensitivityJob::KIND,
     poles::PolesJob::KIND,
 ];
@@ -98,6 +100,87 @@ impl Dispatch for JobRequest {
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
         each_kind!(self, job => job.run(ctx).await)
     }
+}
+
+/// The kinds of job that only a job queues, as its parts ([`insert_part`]); a client cannot ask
+/// for them (they are not [`JobRequest`]s), but sees them in the job list.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum PartRequest {
+    /// Some tests of a re-assessment.
+    ReassessPart(reassess_part::ReassessPartJob),
+}
+
+impl Dispatch for PartRequest {
+    fn kind(&self) -> &'static str {
+        match self {
+            Self::ReassessPart(job) => kind_of(job),
+        }
+    }
+
+    fn max_attempts(&self) -> i64 {
+        match self {
+            Self::ReassessPart(job) => max_attempts_of(job),
+        }
+    }
+
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+        match self {
+            Self::ReassessPart(job) => job.validate(db).await,
+        }
+    }
+
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        match self {
+            Self::ReassessPart(job) => job.run(ctx).await,
+        }
+    }
+}
+
+/// A job as stored: a client's request, or a part a job queued.
+#[derive(Debug, Clone)]
+pub(crate) enum StoredJob {
+    Request(JobRequest),
+    Part(PartRequest),
+}
+
+impl StoredJob {
+    /// Read a stored job of `kind` from its payload.
+    pub(crate) fn from_stored(kind: &str, payload_json: &str) -> serde_json::Result<Self> {
+        if kind == reassess_part::ReassessPartJob::KIND {
+            serde_json::from_str(payload_json).map(Self::Part)
+        } else {
+            serde_json::from_str(payload_json).map(Self::Request)
+        }
+    }
+
+    pub(crate) async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        match self {
+            Self::Request(request) => request.run(ctx).await,
+            Self::Part(part) => part.run(ctx).await,
+        }
+    }
+}
+
+/// Queue a part of job `parent_id` inside its transaction (see [`JobContext::wait_for_parts`]);
+/// it belongs to the parent's user, but counts against no queue bound.
+pub async fn insert_part(
+    tx: &mut crate::db::Tx,
+    parent_id: i64,
+    part: &PartRequest,
+    created_by: Option<i64>,
+) -> Result<i64, ApiError> {
+    let payload = serde_json::to_string(part)
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job part: {e}")))?;
+    Ok(db::jobs::insert_part(
+        tx,
+        parent_id,
+        part.kind(),
+        &payload,
+        part.max_attempts(),
+        created_by,
+    )
+    .await?)
 }
 
 /// Check `request`, bound the user's queue, and queue it; wakes an idle worker.

@@ -9,7 +9,7 @@ use std::{
 use tokio::task::JoinSet;
 
 use super::{
-    Dispatch as _, JobRequest,
+    StoredJob,
     context::{JobContext, JobError, Signals, StopReason},
 };
 use crate::{
@@ -86,7 +86,7 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
         end(state, id, "failed", "failed", Some(&error)).await;
         return;
     }
-    let request: JobRequest = match serde_json::from_str(&job.payload_json) {
+    let request = match StoredJob::from_stored(&job.kind, &job.payload_json) {
         Ok(r) => r,
         Err(e) => {
             let error = format!(
@@ -115,6 +115,9 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
         Err(panic) => Err(JobError::Failed(format!("the job panicked: {panic}"))),
     };
     match outcome {
+        Ok(done) if done.is_waiting() => {
+            tracing::info!(job = id, "job waiting for its parts; this worker is free");
+        }
         Ok(_done) => tracing::info!(job = id, "job succeeded"),
         Err(JobError::Cancelled) => match signals.reason() {
             StopReason::Shutdown => {

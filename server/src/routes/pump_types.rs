@@ -209,6 +209,7 @@ pub async fn activate(
         let request = JobRequest::Reassess(ReassessJob {
             pump_type_id: id,
             estimator_id: Some(body.estimator_id),
+            chunk_tests: None,
         });
         Some(jobs::enqueue(&state, &request, Some(who.user_id())).await?)
     } else {

@@ -15,13 +15,18 @@ fn finished(job: &Value) -> bool {
 
 /// One Server-Sent Event.
 #[derive(Debug)]
-struct Event {
-    event: String,
-    data: Value,
+pub struct Event {
+    pub event: String,
+    pub data: Value,
 }
 
 /// Read `GET /api/jobs/{id}/events` until the stream ends (at most `limit`).
-async fn events(app: &TestApp, client: &reqwest::Client, id: i64, limit: Duration) -> Vec<Event> {
+pub async fn events(
+    app: &TestApp,
+    client: &reqwest::Client,
+    id: i64,
+    limit: Duration,
+) -> Vec<Event> {
     let started = Instant::now();
     let mut response = client
         .get(app.url(&format!("/api/jobs/{id}/events")))

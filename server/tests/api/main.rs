@@ -14,6 +14,7 @@ mod jobs;
 mod migrate_store;
 mod process;
 mod readme;
+mod reassess;
 mod rejections;
 mod simulate;
 mod static_files;
