@@ -17,7 +17,11 @@
 //! level nearest its pump's wear at that date, with the pump's serial and the test's number in
 //! the preamble — so every test has its own bytes (`step_tests` is unique per pump and SHA-256),
 //! reads as the upload path would read it, and its stored assessment is what the estimator gives
-//! for those samples.
+//! for those samples. With `--shared-files` the k-th tests of all pumps at one level share one
+//! file instead (only the test's number in its preamble), stored once: 10 000 pumps × 20 tests
+//! then make 200 000 tests over at most 76 × 20 stored files.
+//!
+//! `--database` is a SQLite or a PostgreSQL URL (`postgres://…`; the database must exist).
 
 use std::{path::PathBuf, sync::atomic::AtomicBool, time::Instant};
 
@@ -45,7 +49,8 @@ use rayon::prelude::*;
 #[derive(Debug, Parser)]
 #[command(about = "Seed a large fleet (pumps, tests, assessments, health) for the benchmarks")]
 struct Args {
-    /// SQLite database URL; it must hold no pump type yet (it is created and migrated).
+    /// The store's URL, `sqlite:FILE` or `postgres://…`; it must hold no pump type yet (it is
+    /// created and migrated).
     #[arg(long, default_value = "sqlite:/tmp/bench/pw.db")]
     database: String,
     /// Pumps.
@@ -93,6 +98,13 @@ struct Args {
     /// Pumps per write transaction.
     #[arg(long, default_value_t = 50)]
     batch: usize,
+    /// Store each distinct file once: a test's file is its level's log with only the test's
+    /// number in the preamble (no serial), so the k-th tests of every pump at the same level
+    /// share one stored file (blobs are content-addressed by SHA-256; `step_tests` is unique
+    /// per pump and SHA-256, which the test number keeps) — at most `--levels` × `--tests`
+    /// files instead of one per test. For fleets too large for a file per test.
+    #[arg(long)]
+    shared_files: bool,
 }
 
 const SITES: [&str; 12] = [
@@ -148,15 +160,21 @@ struct Level {
     assessment: Assessment,
 }
 
+/// One stored file (a test's own, or shared by tests: `--shared-files`).
+struct SeedFile {
+    bytes: Vec<u8>,
+    sha256: String,
+    summary_json: String,
+}
+
 /// One test to store.
 struct SeedTest {
     pump_index: usize,
     file_name: String,
     tested_at: String,
     oil_temperature_c: f64,
-    bytes: Vec<u8>,
-    sha256: String,
-    summary_json: String,
+    /// Its file, in the list of files.
+    file: usize,
     assessment_json: String,
     level: usize,
 }
@@ -392,15 +410,56 @@ async fn main() -> anyhow::Result<()> {
     }
     let pumps_ref = &pumps;
     let levels_ref = &levels;
+    let shared = args.shared_files;
+    // The files: one per test, or one per (level, test number) when shared.
+    let file_keys: Vec<(usize, usize, usize)> = if shared {
+        let mut keys: Vec<(usize, usize, usize)> = plan
+            .iter()
+            .map(|&(_, k, _, level, _)| (usize::MAX, k, level))
+            .collect();
+        keys.sort_unstable();
+        keys.dedup();
+        keys
+    } else {
+        plan.iter()
+            .map(|&(i, k, _, level, _)| (i, k, level))
+            .collect()
+    };
+    let files: Vec<SeedFile> = tokio::task::block_in_place(|| {
+        file_keys
+            .par_iter()
+            .map(|&(i, k, level)| -> anyhow::Result<SeedFile> {
+                let l = &levels_ref[level];
+                let serial = if i == usize::MAX {
+                    "(shared file)"
+                } else {
+                    &pumps_ref[i].0
+                };
+                let text = preamble(serial, k + 1, l.sample_rate_hz) + &l.body;
+                let log = read_log("seed.csv", text.as_bytes(), options_ref)?;
+                Ok(SeedFile {
+                    summary_json: serde_json::to_string(&LogSummary::of(&log))?,
+                    sha256: secret::sha256_hex(text.as_bytes()),
+                    bytes: text.into_bytes(),
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()
+    })?;
+    let file_keys_ref = &file_keys;
     let tests: Vec<SeedTest> = tokio::task::block_in_place(|| {
         plan.into_par_iter()
-            .map(|(i, k, at, level, oil)| -> anyhow::Result<SeedTest> {
+            .enumerate()
+            .map(|(n, (i, k, at, level, oil))| -> anyhow::Result<SeedTest> {
                 let serial = &pumps_ref[i].0;
                 let l = &levels_ref[level];
                 let file_name = format!("{serial}-{:02}.csv", k + 1);
-                let text = preamble(serial, k + 1, l.sample_rate_hz) + &l.body;
-                let log = read_log(&file_name, text.as_bytes(), options_ref)?;
-                let summary_json = serde_json::to_string(&LogSummary::of(&log))?;
+                let file = if shared {
+                    file_keys_ref
+                        .binary_search(&(usize::MAX, k, level))
+                        .expect("every shared file was made")
+                } else {
+                    n
+                };
                 let assessment = Assessment {
                     source: file_name.clone(),
                     ..l.assessment.clone()
@@ -409,9 +468,7 @@ async fn main() -> anyhow::Result<()> {
                     pump_index: i,
                     tested_at: time::to_text(at),
                     oil_temperature_c: (oil * 10.0).round() / 10.0,
-                    sha256: secret::sha256_hex(text.as_bytes()),
-                    bytes: text.into_bytes(),
-                    summary_json,
+                    file,
                     assessment_json: serde_json::to_string(&assessment)?,
                     file_name,
                     level,
@@ -420,7 +477,8 @@ async fn main() -> anyhow::Result<()> {
             .collect::<anyhow::Result<Vec<_>>>()
     })?;
     eprintln!(
-        "{} test files made and read ({:.1} s)",
+        "{} test files made and read for {} tests ({:.1} s)",
+        files.len(),
         tests.len(),
         t.elapsed().as_secs_f64()
     );
@@ -432,6 +490,7 @@ async fn main() -> anyhow::Result<()> {
     for test in &tests {
         by_pump[test.pump_index].push(test);
     }
+    let mut stored = vec![false; files.len()];
     for (b, chunk) in pumps.chunks(args.batch.max(1)).enumerate() {
         let mut tx = pool.begin().await?;
         for (j, (serial, site, location, first, _, _, _)) in chunk.iter().enumerate() {
@@ -452,12 +511,16 @@ async fn main() -> anyhow::Result<()> {
             .with_context(|| format!("serial {serial} is taken"))?;
             for test in &by_pump[i] {
                 let a = &levels[test.level].assessment;
-                db::blobs::put(&mut tx, &test.sha256, &test.bytes).await?;
+                let file = &files[test.file];
+                if !stored[test.file] {
+                    db::blobs::put(&mut tx, &file.sha256, &file.bytes).await?;
+                    stored[test.file] = true;
+                }
                 let test_id = db::step_tests::insert(
                     &mut tx,
                     &db::step_tests::NewStepTest {
                         pump_id,
-                        blob_sha256: &test.sha256,
+                        blob_sha256: &file.sha256,
                         block: 0,
                         file_name: &test.file_name,
                         tested_at: &test.tested_at,
@@ -465,7 +528,7 @@ async fn main() -> anyhow::Result<()> {
                         oil_temperature_c: Some(test.oil_temperature_c),
                         speed_rpm: None,
                         read_options_json: &read_options_json,
-                        summary_json: &test.summary_json,
+                        summary_json: &file.summary_json,
                         uploaded_by: Some(admin),
                     },
                 )
@@ -490,10 +553,19 @@ async fn main() -> anyhow::Result<()> {
             fleet::recompute(&mut tx, pump_id).await?;
         }
         tx.commit().await?;
+        if (b + 1) % 20 == 0 {
+            eprintln!(
+                "  {} of {} pumps stored ({:.1} s)",
+                ((b + 1) * args.batch.max(1)).min(pumps.len()),
+                pumps.len(),
+                t.elapsed().as_secs_f64()
+            );
+        }
     }
     eprintln!(
-        "stored {} pumps, {} tests and assessments, health recomputed ({:.1} s)",
+        "stored {} pumps, {} files, {} tests and assessments, health recomputed ({:.1} s)",
         pumps.len(),
+        files.len(),
         tests.len(),
         t.elapsed().as_secs_f64()
     );
