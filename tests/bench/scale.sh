@@ -214,7 +214,7 @@ reassess_once() { # reassess_once BACKEND PROCESSES SLOTS RUN
     local wall; wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN {printf "%.2f", b - a}')
     echo "   $backend, $procs worker process(es) × --workers $slots, run $run: $wall s from the POST to $state" \
         "($(awk -v n="$tests" -v w="$wall" 'BEGIN {printf "%.0f", n / w}') tests/s); $result; stored: $once;" \
-        "job row $server_side; parts retried: $by_worker"
+        "job row $server_side; parts retried: $by_worker; load after $(cut -d' ' -f1-3 /proc/loadavg)"
     echo "$backend $procs $slots $run $wall $tests" >>"$WORK/reassess-times.txt"
     stop_all
 }
