@@ -15,6 +15,7 @@ mod migrate_store;
 mod oil;
 mod process;
 mod readme;
+mod reassess;
 mod rejections;
 mod simulate;
 mod static_files;
