@@ -363,8 +363,11 @@ fn sqlx_prepare(check: bool) -> Result {
             }
         }
         println!("xtask: describing the {backend} queries of {touched} files against {url}");
+        // Every query lives in the library (`server/src/db/`), and the macros describe them while
+        // expanding: a check of the library alone writes the same data as a build of every
+        // target, in a fraction of the time.
         run(Command::new(cargo_bin())
-            .args(["build", "-p", "pumpwatch-server", "--all-targets"])
+            .args(["check", "-p", "pumpwatch-server", "--lib"])
             .args(["--features", &format!("sqlx-prepare-{backend}")])
             .env("DATABASE_URL", &url)
             .env("SQLX_OFFLINE", "false")
