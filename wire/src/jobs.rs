@@ -246,8 +246,19 @@ mod tests {
                 samples: 40,
                 seed: 1,
                 ranges: None,
+                nuisance: None,
             })
         );
+        let r: JobRequest =
+            serde_json::from_str(r#"{"kind":"dataset","samples":40,"nuisance":"typical"}"#)
+                .unwrap();
+        assert!(matches!(
+            r,
+            JobRequest::Dataset(DatasetJob {
+                nuisance: Some(Mismatch::Typical),
+                ..
+            })
+        ));
         let json = serde_json::to_value(JobRequest::Assess(AssessJob {
             test_id: 3,
             estimator_id: None,

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use axum::{
     body::Bytes,
     extract::State,
-    http::header,
+    http::{HeaderMap, header},
     response::{IntoResponse, Response},
 };
 use serde::Deserialize;
@@ -252,22 +252,81 @@ fn answer(pumps: &[PumpSummary], q: &PumpQuery) -> Result<Bytes, ApiError> {
 pub async fn fleet(
     State(state): State<AppState>,
     _: Authorized<View>,
+    headers: HeaderMap,
     Query(q): Query<PumpQuery>,
 ) -> Result<Response, ApiError> {
     let snapshot = cache::snapshot(&state).await?;
-    let body = if is_plain(&q) {
-        match snapshot.plain.get() {
-            Some(body) => body.clone(),
-            None => {
-                let body = answer(&snapshot.pumps, &q)?;
-                let _ = snapshot.plain.set(body.clone());
-                body
-            }
+    if !is_plain(&q) {
+        let body = answer(&snapshot.pumps, &q)?;
+        return Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response());
+    }
+    let body = match snapshot.plain.get() {
+        Some(body) => body.clone(),
+        None => {
+            let body = answer(&snapshot.pumps, &q)?;
+            let _ = snapshot.plain.set(body.clone());
+            body
         }
-    } else {
-        answer(&snapshot.pumps, &q)?
     };
-    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+    let vary = (header::VARY, "accept-encoding");
+    if !accepts_gzip(&headers) {
+        return Ok(([(header::CONTENT_TYPE, "application/json"), vary], body).into_response());
+    }
+    // The whole fleet is megabytes of JSON at thousands of pumps, and mostly repeated keys: it
+    // is compressed once per snapshot and the compressed bytes are kept beside the plain ones.
+    let gzipped = match snapshot.plain_gzip.get() {
+        Some(z) => z.clone(),
+        None => {
+            let z = tokio::task::spawn_blocking(move || gzip(&body))
+                .await
+                .map_err(|e| ApiError::Internal(e.into()))?
+                .map_err(|e| ApiError::Internal(e.into()))?;
+            let _ = snapshot.plain_gzip.set(z.clone());
+            z
+        }
+    };
+    Ok((
+        [
+            (header::CONTENT_TYPE, "application/json"),
+            (header::CONTENT_ENCODING, "gzip"),
+            vary,
+        ],
+        gzipped,
+    )
+        .into_response())
+}
+
+/// Whether the client takes a gzip body: `gzip` listed in `Accept-Encoding` (or, unlisted,
+/// `*`) and not at `q=0`.
+fn accepts_gzip(headers: &HeaderMap) -> bool {
+    let codings: Vec<(String, f64)> = headers
+        .get_all(header::ACCEPT_ENCODING)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .map(|coding| {
+            let mut parts = coding.split(';').map(str::trim);
+            let name = parts.next().unwrap_or("").to_ascii_lowercase();
+            let q = parts
+                .find_map(|p| p.strip_prefix("q="))
+                .and_then(|q| q.trim().parse::<f64>().ok())
+                .unwrap_or(1.0);
+            (name, q)
+        })
+        .collect();
+    let q_of = |name: &str| codings.iter().find(|(n, _)| n == name).map(|(_, q)| *q);
+    q_of("gzip").or_else(|| q_of("*")).is_some_and(|q| q > 0.0)
+}
+
+/// `body` gzipped at the fast level (a tenth of the size for the fleet's JSON).
+fn gzip(body: &[u8]) -> std::io::Result<Bytes> {
+    use std::io::Write as _;
+    let mut encoder = flate2::write::GzEncoder::new(
+        Vec::with_capacity(body.len() / 8),
+        flate2::Compression::fast(),
+    );
+    encoder.write_all(body)?;
+    Ok(Bytes::from(encoder.finish()?))
 }
 
 /// The fleet's rows kept between requests, per database, while nothing has been committed.
@@ -302,6 +361,8 @@ pub mod cache {
         pub pumps: Vec<PumpSummary>,
         /// The answer to a plain `GET /api/fleet`, serialised at its first request.
         pub plain: OnceLock<Bytes>,
+        /// The same gzipped, at its first request that accepts gzip.
+        pub plain_gzip: OnceLock<Bytes>,
     }
 
     /// One database's cache: the service state it belongs to (several live side by side in
@@ -403,6 +464,7 @@ pub mod cache {
             version,
             pumps,
             plain: OnceLock::new(),
+            plain_gzip: OnceLock::new(),
         });
         if version.is_some() {
             *cache.snapshot.lock().expect("fleet snapshot") = Some(s.clone());

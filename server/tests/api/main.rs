@@ -6,6 +6,7 @@ mod access;
 mod cli;
 mod crash;
 mod demo;
+mod fleet_gzip;
 mod fleet_of_processes;
 mod flow;
 mod health;
