@@ -42,6 +42,7 @@ TESTS=${TESTS:-20}
 RATES=${RATES:-"200 1000"}
 DURATION=${DURATION:-30s}
 FLEET_QUERY=${FLEET_QUERY:-}          # e.g. "?page=1&per_page=50"; the dashboard sends none
+ACCEPT_ENCODING=${ACCEPT_ENCODING-gzip} # what a browser sends; empty: no Accept-Encoding header
 PROCESSES=${PROCESSES:-"1 2"}         # worker processes per re-assessment run
 WORKER_SLOTS=${WORKER_SLOTS:-"1 2"}   # `pumpwatch worker --workers K`
 RUNS=${RUNS:-1}                       # re-assessment runs per setting
@@ -161,9 +162,13 @@ fleet() {
         echo "   GET /api/fleet$FLEET_QUERY: $(jq '.pumps | length' "$WORK/fleet.json") pumps, $(stat -c %s "$WORK/fleet.json") bytes;" \
             "one request $(curl -fsS -o /dev/null -w '%{time_total}' -H "Authorization: Bearer $token" "$url") s; server $(rss "$SERVER_PID")"
         for _ in $(seq 20); do curl -fsS -o /dev/null -H "Authorization: Bearer $token" "$url"; done
+        local encoding=()
+        [ -n "$ACCEPT_ENCODING" ] && encoding=(-H "Accept-Encoding: $ACCEPT_ENCODING")
+        echo "   Accept-Encoding: ${ACCEPT_ENCODING:-(none)}; the answer is" \
+            "$(curl -fsS -o /dev/null -w '%{size_download}' "${encoding[@]}" -H "Authorization: Bearer $token" "$url") bytes on the wire"
         for rate in $RATES; do
             "$OHA" -z "$DURATION" -q "$rate" --latency-correction -w --no-tui --output-format json \
-                -H "Authorization: Bearer $token" "$url" >"$WORK/oha-$backend-$rate.json"
+                "${encoding[@]}" -H "Authorization: Bearer $token" "$url" >"$WORK/oha-$backend-$rate.json"
             jq -r --arg rate "$rate" --arg d "$DURATION" '
                 def ms: . * 1000 | . * 100 | round / 100;
                 "   \($rate)/s for \($d): \(.summary.requestsPerSec | round) req/s answered;" +
