@@ -259,13 +259,30 @@ pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl
         y_unit: "–".into(),
         ..Spec::default()
     };
-    let cal = d.log_calibration.as_ref().map(|c| format!("{c:?}"));
+    let cal = d.log_calibration.as_ref().map(|c| {
+        format!(
+            "±{:.3} at {:.0} % from {} labelled logs ({}; their bias {:+.3}, RMSE {:.3})",
+            c.half_width,
+            c.level * 100.0,
+            c.logs,
+            c.description,
+            c.bias,
+            c.rmse
+        )
+    });
+    let experts = d.training.local.map(|l| {
+        format!(
+            " Local experts: {} over bands of ±{:.2}, blended by the global estimate.",
+            l.experts, l.half_width
+        )
+    });
     view! {
         <div class="estimator-detail">
             <h3>{format!("{} — k = {} of {} samples, CV RMSE {:.4}", d.summary.name, d.cv.chosen_k, d.cv.samples, d.summary.cv_rmse)}</h3>
             <p class="hint">{format!("Rule: {}. Training range of Y_rslope: {}.", d.cv.rule,
                 d.target_range.map(|(a, b)| format!("{a:.2}–{b:.2}")).unwrap_or_else(|| "–".into()))}
-                {cal.map(|c| format!(" Log calibration: {c}"))}</p>
+                {experts}
+                {cal.map(|c| format!(" Log calibration: {c}."))}</p>
             <div class="charts">
                 <Plot id="cv" title="Cross-validated RMSE against the number of components" spec=cv/>
                 <Plot id="variance" title="Variance per component" spec=variance/>

@@ -154,20 +154,21 @@ fn Estimate(result: Assessment) -> impl IntoView {
                     {format!(" ({:.0} % interval {:.3}–{:.3}; {basis})", r.level * 100.0, r.lower, r.upper)}
                 </p>
                 {r.normalised.map(|n| view! {
-                    <p class="big normalised" data-normalised=format!("{:.4}", n.leakage_factor)>
-                        {format!("At {:.0} °C ", n.reference_temperature_k - CELSIUS_ZERO_K)}
+                    <p class="normalised" data-normalised=format!("{:.4}", n.leakage_factor)>
+                        {format!("At the type's {:.0} °C: ", n.reference_temperature_k - CELSIUS_ZERO_K)}
                         <strong>{format!("{:.3}", n.leakage_factor)}</strong>
                         {format!(
-                            " ({:.3}–{:.3}): the test ran at {:.1} °C, where the oil is {:.2}× as thin; classed and trended on this",
+                            " ({:.3}–{:.3}). The test ran at {:.1} °C, where the oil's viscosity is {:.2}× that at {:.0} °C; the class and the trend use this value.",
                             n.lower,
                             n.upper,
                             n.temperature_k - CELSIUS_ZERO_K,
-                            n.viscosity_ratio
+                            n.viscosity_ratio,
+                            n.reference_temperature_k - CELSIUS_ZERO_K
                         )}
                     </p>
                 })}
                 <dl class="facts">
-                    <dt>"Service class"</dt><dd data-class=class.clone()>{class.clone()}</dd>
+                    <dt>"Service class"</dt><dd data-class=class.clone()>{r.class.label()}</dd>
                     <dt>"R_slope"</dt><dd>{format!("{:.3e} m³/(s·Pa) ({:.3e}–{:.3e})", r.r_slope_m3_s_pa, r.r_slope_interval_m3_s_pa.0, r.r_slope_interval_m3_s_pa.1)}</dd>
                     <dt>{format!("Case drain at the operating pressure {}", u.pressure(r.operating_pressure_pa))}</dt>
                     <dd>{u.flow(r.case_drain_at_operating_m3_s)}</dd>
