@@ -72,6 +72,9 @@ pub struct App {
     pub worker_id: String,
     /// Estimator artifacts parsed so far, by id (they never change once stored).
     pub estimators: Mutex<HashMap<i64, Arc<Estimator>>>,
+    /// API token id → the minute (`YYYY-MM-DDTHH:MM`) whose last use this process has written
+    /// or is writing, so requests arriving together at a minute boundary write it once.
+    pub token_minutes: Mutex<HashMap<i64, String>>,
 }
 
 impl AppState {
@@ -95,6 +98,7 @@ impl AppState {
                 crate::auth::secret::random_hex(4)
             ),
             estimators: Mutex::new(HashMap::new()),
+            token_minutes: Mutex::new(HashMap::new()),
         }))
     }
 }

@@ -59,6 +59,25 @@ impl FromRequestParts<AppState> for CurrentUser {
     }
 }
 
+/// Whether this request is the one to write `token_id`'s last use at `minute`: the first of this
+/// process to ask for that minute.
+fn claim_minute(
+    claims: &std::sync::Mutex<std::collections::HashMap<i64, String>>,
+    token_id: i64,
+    minute: &str,
+) -> bool {
+    let mut minutes = claims.lock().expect("token minutes");
+    if minutes.get(&token_id).is_some_and(|m| m == minute) {
+        return false;
+    }
+    // Claims of earlier minutes are spent: keep the map as small as the tokens in use.
+    if minutes.len() > 10_000 {
+        minutes.retain(|_, m| m == minute);
+    }
+    minutes.insert(token_id, minute.to_owned());
+    true
+}
+
 async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, ApiError> {
     if let Some(value) = parts.headers.get(header::AUTHORIZATION) {
         let token = value
@@ -80,14 +99,26 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, Ap
                 "the API token is unknown or revoked".into(),
             ));
         };
-        // Last use to the minute: a write per request would serialise every reader on SQLite's one writer.
+        // Last use to the minute: a write per request would serialise every reader on SQLite's one
+        // writer. And once per minute per process: the requests that read the old minute together
+        // would each write it otherwise, queueing for the writer (and on SQLite each commit makes
+        // the fleet's kept rows be read again).
         let now = time::now_text();
+        let minute = now.get(..16).unwrap_or(&now);
         if found
             .last_used_at
             .as_deref()
-            .is_none_or(|last| now.get(..16) != last.get(..16))
+            .is_none_or(|last| last.get(..16) != Some(minute))
+            && claim_minute(&state.token_minutes, found.token_id, minute)
+            && let Err(e) = api_tokens::touch(&state.db, found.token_id, &now).await
         {
-            api_tokens::touch(&state.db, found.token_id, &now).await?;
+            // Unclaimed, so the next request tries again.
+            state
+                .token_minutes
+                .lock()
+                .expect("token minutes")
+                .remove(&found.token_id);
+            return Err(e.into());
         }
         return Ok(CurrentUser {
             user: found.user,
@@ -195,6 +226,19 @@ impl<A: Access> FromRequestParts<AppState> for Authorized<A> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tokens_last_use_is_claimed_once_per_minute() {
+        let claims = std::sync::Mutex::default();
+        assert!(claim_minute(&claims, 1, "2026-12-20T00:07"));
+        assert!(!claim_minute(&claims, 1, "2026-12-20T00:07"));
+        assert!(
+            claim_minute(&claims, 2, "2026-12-20T00:07"),
+            "each token its own"
+        );
+        assert!(claim_minute(&claims, 1, "2026-12-20T00:08"));
+        assert!(!claim_minute(&claims, 1, "2026-12-20T00:08"));
+    }
 
     fn headers(pairs: &[(&'static str, &str)]) -> HeaderMap {
         let mut h = HeaderMap::new();
