@@ -343,7 +343,8 @@ pub async fn fleet_row(db: &Db, pump_id: i64) -> Result<Option<FleetRow>, sqlx::
 
 /// PostgreSQL's fleet version: a counter that moves on with every committed change to the pumps,
 /// their types or their health (triggers, `migrations/postgres/0004_fleet_version.sql`); `None`
-/// on SQLite, whose stand-in is [`data_version`].
+/// on SQLite, whose counter the fleet cache reads on a connection of its own
+/// ([`sqlite_fleet_version`]).
 pub async fn fleet_version(db: &Db) -> Result<Option<i64>, sqlx::Error> {
     match db {
         Db::Sqlite(_) => Ok(None),
@@ -354,12 +355,13 @@ pub async fn fleet_version(db: &Db) -> Result<Option<i64>, sqlx::Error> {
     }
 }
 
-/// SQLite's `PRAGMA data_version` on `conn`: it changes whenever another connection — of this
-/// process or of any other on the same file — has committed, so on a connection that never
-/// writes it says whether anything a reader saw before may have changed (the fleet cache).
-pub async fn data_version(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
-    // A pragma: not a `query!` (nothing for the offline data to check).
-    sqlx::query_scalar("PRAGMA data_version")
+/// SQLite's fleet version on `conn`: the counter that triggers move on in every transaction that
+/// changes the pumps, their types or their health, whichever connection, process or tool writes
+/// (`migrations/0007_fleet_version.sql`). Read outside a transaction, it is the last committed
+/// value.
+pub async fn sqlite_fleet_version(conn: &mut SqliteConnection) -> Result<i64, sqlx::Error> {
+    // Its own text: the offline data is keyed by the query text, and PostgreSQL has this one.
+    lite_query_scalar!("/* SQLite */ SELECT n FROM fleet_version")
         .fetch_one(conn)
         .await
 }

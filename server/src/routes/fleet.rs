@@ -329,17 +329,17 @@ fn gzip(body: &[u8]) -> std::io::Result<Bytes> {
     Ok(Bytes::from(encoder.finish()?))
 }
 
-/// The fleet's rows kept between requests, per database, while nothing has been committed.
+/// The fleet's rows kept between requests, per database, while the fleet has not changed.
 ///
-/// Whether anything was committed — by this process or any other on the same file — is
-/// SQLite's `PRAGMA data_version`, read on a connection of the cache's own that never writes:
-/// it changes with every commit of every other connection. A snapshot is read *after* the
-/// version it is kept under, so it holds at least everything committed up to then; while the
-/// version is unchanged nothing was committed since, and the snapshot is the database's state.
-/// Any commit (a job's heartbeat too) makes the next request read the rows again, once:
-/// requests that miss together wait for one read. On PostgreSQL the version is a counter that
-/// triggers move on at every change to the pumps, their types and their health, in the writing
-/// transaction (`migrations/postgres/0004_fleet_version.sql`), whichever process wrote.
+/// Whether it changed is the fleet version: a counter that triggers move on in every transaction
+/// that changes the pumps, their types or their health, whichever connection, process or tool
+/// writes (`migrations/0007_fleet_version.sql`, `migrations/postgres/0004_fleet_version.sql`).
+/// On SQLite it is read on a connection of the cache's own that never writes. A snapshot is read
+/// *after* the version it is kept under, so it holds at least everything committed up to then;
+/// while the version is unchanged the fleet's rows are as the snapshot has them. Commits that do
+/// not touch the fleet (a token's last use, a job's heartbeat, a session) leave it kept; the
+/// first request after a change reads the rows again, once: requests that miss together wait for
+/// one read.
 pub mod cache {
     use std::sync::{Arc, LazyLock, Mutex, OnceLock, Weak};
 
@@ -356,7 +356,7 @@ pub mod cache {
     /// Every pump, archived ones too, by serial, as of one state of the database.
     #[derive(Debug)]
     pub struct Snapshot {
-        /// The probe's `data_version`, read before the rows (`None`: not kept).
+        /// The fleet version, read before the rows (`None`: not kept).
         version: Option<i64>,
         pub pumps: Vec<PumpSummary>,
         /// The answer to a plain `GET /api/fleet`, serialised at its first request.
@@ -397,9 +397,8 @@ pub mod cache {
     }
 
     impl FleetCache {
-        /// The database's `data_version` as the probe sees it (PostgreSQL: the fleet's version
-        /// counter, `db::pump_health::fleet_version`); `None` when it cannot be read (the rows
-        /// are then read and not kept).
+        /// The fleet version (SQLite: read on the probe connection); `None` when it cannot be
+        /// read (the rows are then read and not kept).
         async fn version(&self, state: &AppState) -> Option<i64> {
             let pool = match &state.db {
                 db::Db::Sqlite(pool) => pool,
@@ -424,10 +423,10 @@ pub mod cache {
                 }
             }
             let conn = probe.as_mut()?;
-            match db::pump_health::data_version(conn).await {
+            match db::pump_health::sqlite_fleet_version(conn).await {
                 Ok(v) => Some(v),
                 Err(err) => {
-                    tracing::warn!(error = %err, "fleet cache: reading data_version failed");
+                    tracing::warn!(error = %err, "fleet cache: reading fleet_version failed");
                     *probe = None;
                     None
                 }
