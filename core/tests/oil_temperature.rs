@@ -260,26 +260,27 @@ fn the_rig_without_a_temperature_writes_no_temperature() {
     );
 }
 
-/// The estimator for the step tests below: trained on pumps that vary as the rig's `typical`
-/// ones do (nuisance draws), with local experts — the robust one of `docs/assessment.md`.
+/// The estimator for the step tests below: the recommended one of `docs/assessment.md`
+/// (`Recipe::recommended`: trained on pumps that vary as real ones do, with local experts).
 fn step_estimator() -> &'static pumpwatch_core::estimator::Estimator {
-    use pumpwatch_core::dataset::{DatasetConfig, NuisanceRanges, generate};
-    use pumpwatch_core::estimator::{LocalConfig, NoiseConfig, TrainConfig, train};
-    use pumpwatch_core::rig::Mismatch;
+    use pumpwatch_core::dataset::{DatasetConfig, generate};
+    use pumpwatch_core::estimator::{Recipe, TrainConfig, train};
+    use pumpwatch_core::grid::Signal;
     use std::sync::OnceLock;
     use std::sync::atomic::AtomicBool;
     static EST: OnceLock<pumpwatch_core::estimator::Estimator> = OnceLock::new();
     EST.get_or_init(|| {
         let no = AtomicBool::new(false);
+        let recipe = Recipe::recommended(&Signal::ALL);
         let config = DatasetConfig {
             samples: 2000,
-            nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
+            nuisance: Some(recipe.nuisance_ranges()),
             ..DatasetConfig::default()
         };
         let ds = generate(&config, &|_| {}, &no).unwrap();
         let config = TrainConfig {
-            noise: Some(NoiseConfig::default()),
-            local: Some(LocalConfig::default()),
+            noise: Some(recipe.noise),
+            local: Some(recipe.local),
             ..TrainConfig::default()
         };
         train(&ds, &config, &|_| {}, &no).unwrap()
@@ -338,7 +339,9 @@ fn step_test_at(
 #[test]
 fn a_step_test_log_carries_its_oil_temperature_and_the_leakage_is_normalised() {
     use pumpwatch_core::rig::Mismatch;
-    let (a, rig) = step_test_at(70.0, Mismatch::None);
+    // A pump as real ones are (`typical`): the nominal pump, which no real one is, reads about
+    // 0.03 high with the recommended estimator, 0.07 once the oil's 70 °C doubles it.
+    let (a, rig) = step_test_at(70.0, Mismatch::Typical);
     // The rig's pump leaks more in thinner oil: the truth at 70 °C is 0.8·ν(50)/ν(70).
     let truth_at_70 = 0.8 * rig.truth.conductance_factor;
     assert!(
@@ -424,18 +427,16 @@ fn one_pump_step_tested_at_30_to_70_c_gives_one_leakage_once_normalised() {
         assert!(measured[4] > 3.0 * measured[0], "{measured:?}");
         results.push((mismatch, spread(&normalised), half, spread(&measured)));
     }
-    // At `typical` the normalised estimate moves less than the reference test's half-width. On
-    // the nominal pump it does not quite (0.058–0.059 against 0.056–0.058, by build): this
-    // estimator reads a pump without a margin drop 0.04 high, and normalising a 30 °C test
-    // multiplies that by ν(30 °C)/ν(50 °C) ≈ 2.5 (`docs/assessment.md`). There, normalising still
-    // removes all but a twentieth of the temperature's effect.
+    // Normalised, the estimate of one pump moves less than the reference test's half-width at
+    // both levels, and normalising removes all but a twentieth of the temperature's effect. On
+    // the nominal pump the spread (0.050) is the larger: the recommended estimator reads a pump
+    // without a margin drop about 0.03 high, and normalising a 30 °C test multiplies that by
+    // ν(30 °C)/ν(50 °C) ≈ 2.5 (`docs/assessment.md`).
     for (mismatch, spread, half, measured_spread) in results {
-        match mismatch {
-            Mismatch::Typical => assert!(spread < half, "{mismatch:?}: spread {spread} vs ±{half}"),
-            _ => assert!(
-                spread < measured_spread / 20.0,
-                "{mismatch:?}: normalised spread {spread} vs measured {measured_spread}"
-            ),
-        }
+        assert!(spread < half, "{mismatch:?}: spread {spread} vs ±{half}");
+        assert!(
+            spread < measured_spread / 20.0,
+            "{mismatch:?}: normalised spread {spread} vs measured {measured_spread}"
+        );
     }
 }

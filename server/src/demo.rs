@@ -224,6 +224,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     .await?
     .context("the demo pump type exists")?;
 
+    let recipe = pumpwatch_core::estimator::Recipe::recommended(&pumpwatch_core::grid::Signal::ALL);
     let dataset = run_job(
         state,
         JobRequest::Dataset(DatasetJob {
@@ -232,9 +233,9 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             samples: 1000,
             seed: 1,
             ranges: None,
-            // What docs/assessment.md recommends for real pumps: the rig's `typical` spread of
-            // what real pumps vary, and local experts (below).
-            nuisance: Some(Mismatch::Typical),
+            // What docs/assessment.md recommends for real pumps (`Recipe::recommended`): the
+            // spread of what real pumps vary, and local experts (below).
+            nuisance: Some(recipe.nuisance),
         }),
         engineer,
         "dataset_id",
@@ -242,8 +243,8 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     .await?;
     // Noise augmentation: an estimator trained on clean transients is far off on rig logs.
     let config = pumpwatch_core::estimator::TrainConfig {
-        noise: Some(pumpwatch_core::estimator::NoiseConfig::default()),
-        local: Some(pumpwatch_core::estimator::LocalConfig::default()),
+        noise: Some(recipe.noise),
+        local: Some(recipe.local),
         ..Default::default()
     };
     let trained = run_job(

@@ -17,8 +17,10 @@
 
 pub mod local;
 pub mod plateau;
+pub mod recipe;
 
 pub use local::{LocalConfig, LocalExpert};
+pub use recipe::Recipe;
 
 use crate::dataset::{Dataset, Progress};
 use crate::grid::{Grid, Signal};

@@ -4,7 +4,11 @@
 
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::hooks::use_navigate;
-use pumpwatch_core::{estimator::TrainConfig, grid::Signal, rig::Mismatch};
+use pumpwatch_core::{
+    estimator::{NoiseConfig, TrainConfig},
+    grid::Signal,
+    rig::Mismatch,
+};
 use pumpwatch_wire::{
     auth::Action,
     estimators::{Dataset, EstimatorDetail, EstimatorSummary},
@@ -318,7 +322,7 @@ fn JobForms(
     let folds = RwSignal::new("10".to_owned());
     let max_pcs = RwSignal::new("40".to_owned());
     let signals: [RwSignal<bool>; 3] = std::array::from_fn(|_| RwSignal::new(true));
-    let noise = RwSignal::new(false);
+    let noise = RwSignal::new("none".to_owned());
     let local = RwSignal::new(false);
     let train_name = RwSignal::new(String::new());
     let form_error = RwSignal::new(None::<String>);
@@ -346,7 +350,11 @@ fn JobForms(
                         .map_err(|e| format!("folds: {e}"))?,
                     max_pcs: parse_count(&max_pcs.get_untracked(), 1, 500)
                         .map_err(|e| format!("components: {e}"))?,
-                    noise: noise.get_untracked().then(Default::default),
+                    noise: match noise.get_untracked().as_str() {
+                        "model" => Some(NoiseConfig::default()),
+                        "wide" => Some(NoiseConfig::wide_offsets()),
+                        _ => None,
+                    },
                     local: local.get_untracked().then(Default::default),
                     ..TrainConfig::default()
                 };
@@ -461,7 +469,12 @@ fn JobForms(
                 <input id="folds" inputmode="numeric" bind:value=folds/>
                 <label for="max-pcs">"Most components tried"</label>
                 <input id="max-pcs" inputmode="numeric" bind:value=max_pcs/>
-                <label><input type="checkbox" id="noise" bind:checked=noise/>" noise augmentation (MODEL.md's defaults)"</label>
+                <label for="noise">"Noise augmentation"</label>
+                <select id="noise" on:change=move |e| noise.set(event_target_value(&e))>
+                    <option value="none">"none (clean transients)"</option>
+                    <option value="model">{format!("MODEL.md's: {}", describe_noise(&NoiseConfig::default()))}</option>
+                    <option value="wide">{format!("wide offsets: {} (recommended with the harsh spread)", describe_noise(&NoiseConfig::wide_offsets()))}</option>
+                </select>
                 <label><input type="checkbox" id="local" bind:checked=local/>" 8 local experts (recommended with nuisance draws)"</label>
                 <label for="train-name">"Name"</label>
                 <input id="train-name" placeholder="default: k components on dataset N" bind:value=train_name/>
@@ -476,8 +489,8 @@ fn JobForms(
                 <label for="nuisance">"What else real pumps vary"</label>
                 <select id="nuisance" on:change=move |e| nuisance.set(event_target_value(&e))>
                     <option value="none">"nothing (the thesis's set)"</option>
-                    <option value="typical">"the rig's typical spread (recommended for real pumps)"</option>
-                    <option value="harsh">"the rig's harsh spread"</option>
+                    <option value="typical">"the rig's typical spread (recommended for pressures-only estimators)"</option>
+                    <option value="harsh">"the rig's harsh spread (recommended with the swash angle)"</option>
                 </select>
                 <button id="start-dataset" type="submit">"Simulate"</button>
             </form>
@@ -502,6 +515,18 @@ fn JobForms(
         {move || form_error.get().map(|e| view! { <p class="error" role="alert">{e}</p> })}
         {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
     }
+}
+
+/// A noise augmentation in words, with units (P_s's and φ's; P_cp's are P_s's in both recipes).
+fn describe_noise(n: &NoiseConfig) -> String {
+    format!(
+        "gain σ {:.0} %, offsets ±{:.2} MPa and ±{:.2}°, noise σ {:.2} MPa and {:.2}°",
+        100.0 * n.gain_sigma.ps,
+        n.bias_half_width.ps / 1e6,
+        n.bias_half_width.phi.to_degrees(),
+        n.noise_sigma.ps / 1e6,
+        n.noise_sigma.phi.to_degrees()
+    )
 }
 
 /// The `<option>`s of a select of estimators (none while they load or when they failed).

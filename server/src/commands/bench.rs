@@ -77,12 +77,10 @@ fn ms(d: Duration) -> f64 {
 }
 
 fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
-    use pumpwatch_core::dataset::{DatasetConfig, NuisanceRanges, generate};
-    use pumpwatch_core::estimator::{
-        GridSample, LocalConfig, NoiseConfig, TrainConfig, design_matrix, train,
-    };
+    use pumpwatch_core::dataset::{DatasetConfig, generate};
+    use pumpwatch_core::estimator::{GridSample, Recipe, TrainConfig, design_matrix, train};
+    use pumpwatch_core::grid::Signal;
     use pumpwatch_core::pca::{Pca, Standardiser};
-    use pumpwatch_core::rig::Mismatch;
     use std::sync::atomic::AtomicBool;
     let no = AtomicBool::new(false);
     let config = DatasetConfig {
@@ -132,13 +130,15 @@ fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
         ms(max)
     )?;
     let est = est.expect("ran");
-    // The recommended estimator of docs/assessment.md: 3000 samples with the rig's `typical`
-    // nuisance draws, noise augmentation, 8 local experts (issue 13's ≤ 10 s on 2 cores).
+    // The recommended estimator (`Recipe::recommended`, docs/assessment.md): 3000 samples with
+    // the rig's nuisance draws, noise augmentation, 8 local experts (issue 13's ≤ 10 s on 2
+    // cores).
+    let recipe = Recipe::recommended(&Signal::ALL);
     let nuisance = generate(
         &DatasetConfig {
             samples: 3000,
             seed: 2,
-            nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
+            nuisance: Some(recipe.nuisance_ranges()),
             ..Default::default()
         },
         &|_| {},
@@ -146,8 +146,8 @@ fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     )
     .expect("nuisance dataset");
     let default_training = TrainConfig {
-        noise: Some(NoiseConfig::default()),
-        local: Some(LocalConfig::default()),
+        noise: Some(recipe.noise),
+        local: Some(recipe.local),
         ..TrainConfig::default()
     };
     let (med, min, max) = time_runs_n(runs.min(3), 0, || {

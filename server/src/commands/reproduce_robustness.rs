@@ -5,7 +5,9 @@
 use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::{Dataset, DatasetConfig, NuisanceRanges, generate};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
-use pumpwatch_core::estimator::{LocalConfig, NoiseConfig, StepEstimator, TrainConfig, train};
+use pumpwatch_core::estimator::{
+    LocalConfig, NoiseConfig, Recipe, StepEstimator, TrainConfig, train,
+};
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
@@ -37,24 +39,25 @@ fn dataset(nuisance: Option<NuisanceRanges>) -> anyhow::Result<Dataset> {
 
 /// One estimator of the table, trained.
 struct Entry {
-    name: &'static str,
+    name: String,
     signals: Vec<Signal>,
     estimator: Box<dyn StepEstimator + Sync>,
     train_s: f64,
 }
 
 fn pca(
-    name: &'static str,
+    name: String,
     ds: &Dataset,
     signals: &[Signal],
     local: Option<LocalConfig>,
+    noise: NoiseConfig,
 ) -> anyhow::Result<Entry> {
     let started = Instant::now();
     let est = train(
         ds,
         &TrainConfig {
             signals: signals.to_vec(),
-            noise: Some(NoiseConfig::default()),
+            noise: Some(noise),
             local,
             ..TrainConfig::default()
         },
@@ -121,24 +124,60 @@ pub fn tables() -> anyhow::Result<String> {
     let started = Instant::now();
     let thesis = dataset(None)?;
     let nuisance = dataset(Some(NuisanceRanges::of(Mismatch::Typical)))?;
+    let harsh = dataset(Some(NuisanceRanges::of(Mismatch::Harsh)))?;
     let three = Signal::ALL.to_vec();
     let pressures = vec![Signal::Ps, Signal::Pcp];
     let local = Some(LocalConfig::default());
     let mut entries = Vec::new();
     for signals in [&three, &pressures] {
-        entries.push(pca("PCA, thesis training set", &thesis, signals, None)?);
-        entries.push(pca("PCA, nuisance training set", &nuisance, signals, None)?);
+        let noise = NoiseConfig::default();
+        let recommended = Recipe::recommended(signals);
+        let mark = |nuisance: Mismatch| {
+            if recommended.nuisance == nuisance {
+                " (default)"
+            } else {
+                ""
+            }
+        };
         entries.push(pca(
-            "PCA + local experts, nuisance training set (default)",
+            "PCA, thesis training set".into(),
+            &thesis,
+            signals,
+            None,
+            noise,
+        )?);
+        entries.push(pca(
+            "PCA, nuisance training set".into(),
+            &nuisance,
+            signals,
+            None,
+            noise,
+        )?);
+        entries.push(pca(
+            format!(
+                "PCA + local experts, nuisance training set{}",
+                mark(Mismatch::Typical)
+            ),
             &nuisance,
             signals,
             local,
+            noise,
+        )?);
+        entries.push(pca(
+            format!(
+                "PCA + local experts, harsh nuisance set, wide offsets{}",
+                mark(Mismatch::Harsh)
+            ),
+            &harsh,
+            signals,
+            local,
+            NoiseConfig::wide_offsets(),
         )?);
     }
     let plateau_started = Instant::now();
     let plateau = PlateauEstimator::calibrated(&PumpParams::default(), &nuisance, 0.9)?;
     entries.push(Entry {
-        name: "plateau baseline (flow balance, its line fitted on the nuisance set)",
+        name: "plateau baseline (flow balance, its line fitted on the nuisance set)".into(),
         signals: vec![Signal::Ps, Signal::Phi],
         estimator: Box::new(plateau),
         train_s: plateau_started.elapsed().as_secs_f64(),
@@ -155,7 +194,11 @@ pub fn tables() -> anyhow::Result<String> {
          choice. Training sets: {SAMPLES} simulated samples each — the thesis's (Table 4.2's \
          box, the nominal pump otherwise) and one with nuisance draws of the rig's `typical` \
          spread (17 lumped constants σ 2 %, K_ls ±3 %, load orifices ±2 %, margin after the \
-         step −4…0 %); MODEL.md's noise augmentation throughout. The interval is each \
+         step −4…0 %) and one of the rig's `harsh` spread (σ 5 %, ±6 %, ±4 %, −8…+2 %); \
+         MODEL.md's noise augmentation throughout, but for the harsh set, whose offsets are \
+         widened to ±0.5 MPa and ±0.35° (1.5 × the harsh rig's ±1 % of full scale). \
+         The row marked (default) is what `Recipe::recommended` trains for its signal set. \
+         The interval is each \
          estimator's own at 90 % (cross-validated, not calibrated on logs). Time: reading, \
          analysing and assessing one 10-step, 10 kHz log, median of 5, one thread.\n\n\
          | estimator | signals | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | assess ms | train s |\n\

@@ -1,0 +1,94 @@
+//! The recommended way to train an estimator for real pumps: which training set, which noise
+//! augmentation and which experts, per signal set — as measured on labelled rig logs in
+//! `docs/reproduction.md` ("Robustness to model mismatch") and argued in `docs/assessment.md`.
+//!
+//! The demo, the benchmarks and the dashboard's forms take their defaults from here, so the
+//! recommendation is written down once.
+
+use super::{LocalConfig, NoiseConfig};
+use crate::dataset::NuisanceRanges;
+use crate::grid::Signal;
+use crate::rig::Mismatch;
+
+/// How to make the training set and train on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recipe {
+    /// The spread of what real pumps vary to draw into the training set.
+    pub nuisance: Mismatch,
+    /// Noise augmentation of the training samples.
+    pub noise: NoiseConfig,
+    /// Local experts.
+    pub local: LocalConfig,
+}
+
+impl Recipe {
+    /// The recipe for an estimator reading `signals`.
+    ///
+    /// With the swash angle: the rig's `harsh` spread with offsets widened to
+    /// [`NoiseConfig::wide_offsets`]. On the seed-40000 rig logs it reads `harsh` pumps with an
+    /// RMSE of 0.057 where the `typical` set gives 0.076, and `typical` ones as well (0.029);
+    /// its interval covers 92 % of `harsh` tests where the `typical` set's covers 61 %.
+    ///
+    /// Pressures only: the `typical` spread with MODEL.md's noise. The `harsh` set reads
+    /// `typical` pumps worse there (0.118 against 0.079), as two pressures carry too little to
+    /// average a wider nuisance out.
+    pub fn recommended(signals: &[Signal]) -> Self {
+        if signals.contains(&Signal::Phi) {
+            Self {
+                nuisance: Mismatch::Harsh,
+                noise: NoiseConfig::wide_offsets(),
+                local: LocalConfig::default(),
+            }
+        } else {
+            Self {
+                nuisance: Mismatch::Typical,
+                noise: NoiseConfig::default(),
+                local: LocalConfig::default(),
+            }
+        }
+    }
+
+    /// The training set's nuisance ranges.
+    pub fn nuisance_ranges(&self) -> NuisanceRanges {
+        NuisanceRanges::of(self.nuisance)
+    }
+}
+
+impl NoiseConfig {
+    /// MODEL.md's noise augmentation with the transducer offsets widened to ±0.5 MPa and ±0.35°,
+    /// 1.5 × the `harsh` rig's ±1 % of full scale (5000 psi, 25°): MODEL.md's ±0.2 MPa is
+    /// narrower than a sloppy rig's offsets, and what an estimator never saw in training it
+    /// reads as leakage. Chosen on the rig logs from seed 10000 (50 per level), where it took
+    /// the harsh-set estimator's `harsh` RMSE from 0.070 to 0.060 and its `typical` one from
+    /// 0.031 to 0.029.
+    pub fn wide_offsets() -> Self {
+        let mut noise = Self::default();
+        noise.bias_half_width.ps = 0.5e6;
+        noise.bias_half_width.pcp = 0.5e6;
+        noise.bias_half_width.phi = 0.35f64.to_radians();
+        noise
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_swash_angle_decides_the_spread() {
+        assert_eq!(Recipe::recommended(&Signal::ALL).nuisance, Mismatch::Harsh);
+        assert_eq!(
+            Recipe::recommended(&[Signal::Ps, Signal::Pcp]).nuisance,
+            Mismatch::Typical
+        );
+    }
+
+    #[test]
+    fn wide_offsets_widen_only_the_offsets() {
+        let (wide, plain) = (NoiseConfig::wide_offsets(), NoiseConfig::default());
+        assert!(wide.bias_half_width.ps > plain.bias_half_width.ps);
+        assert!(wide.bias_half_width.phi > plain.bias_half_width.phi);
+        assert_eq!(wide.gain_sigma, plain.gain_sigma);
+        assert_eq!(wide.noise_sigma, plain.noise_sigma);
+    }
+}
