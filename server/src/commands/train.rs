@@ -27,8 +27,10 @@ pub struct TrainArgs {
     /// Largest number of components tried.
     #[arg(long, value_name = "N", default_value_t = 100)]
     pub max_pcs: usize,
-    /// Noise augmentation as JSON (fields of NoiseConfig; `default` for MODEL.md's defaults).
-    #[arg(long, value_name = "FILE|default")]
+    /// Noise augmentation: a JSON file of NoiseConfig's fields, `default` for MODEL.md's, or
+    /// `wide-offsets` for MODEL.md's with offsets of ±0.5 MPa and ±0.35° (recommended with a
+    /// `--nuisance harsh` training set).
+    #[arg(long, value_name = "FILE|default|wide-offsets")]
     pub noise: Option<String>,
     /// Where to write the estimator (JSON).
     #[arg(long, value_name = "FILE")]
@@ -52,6 +54,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     let noise = match args.noise.as_deref() {
         None => None,
         Some("default") => Some(NoiseConfig::default()),
+        Some("wide-offsets") => Some(NoiseConfig::wide_offsets()),
         Some(path) => {
             let text =
                 std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))?;
