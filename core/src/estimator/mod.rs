@@ -16,6 +16,8 @@
 //! baseline ([`plateau`]). All read a step's windows through [`StepEstimator`].
 
 pub mod local;
+#[cfg(feature = "solver")]
+pub mod model_fit;
 pub mod plateau;
 
 pub use local::{LocalConfig, LocalExpert};

@@ -1,0 +1,193 @@
+//! The model-based estimate (issue 13) scored on labelled rig logs beside the PCA estimate it
+//! starts from. `cargo run --release -p pumpwatch-core --example model_fit_trial`
+//!
+//! Environment (for choosing settings on other seeds): `LOGS` (50), `SEED` (40000), `LEVELS`
+//! (`none,typical,harsh`), `FIT` (the parameter set, see `fit_config`), `TIMING` (1: time one
+//! 10-step 10 kHz log's assessment).
+use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
+use pumpwatch_core::dataset::{DatasetConfig, NuisanceRanges, generate};
+use pumpwatch_core::estimator::model_fit::{
+    FitParameter, ModelFitConfig, ModelFitEstimator, Parameter,
+};
+use pumpwatch_core::estimator::{NoiseConfig, StepEstimator, TrainConfig, train};
+use pumpwatch_core::log::{ReadOptions, read_log};
+use pumpwatch_core::params::PumpParams;
+use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
+use pumpwatch_core::trial::{self, TrialConfig, TrialReport};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn fit_config(name: &str) -> ModelFitConfig {
+    let n = |p: Parameter, mean: f64, sigma: f64| FitParameter::nuisance(p, mean, sigma);
+    let lumped = |name: &str| Parameter::Lumped(name.into());
+    let base = ModelFitConfig::default();
+    let mut parameters = vec![
+        FitParameter::r_slope(),
+        n(Parameter::BetaPs, 1.0, 0.115),
+        n(Parameter::BetaL, 1.0, 0.115),
+        n(Parameter::BetaCp, 1.0, 0.115),
+    ];
+    let margin = |mean, sigma| n(Parameter::MarginAfter, mean, sigma);
+    match name {
+        "bulk" => {}
+        "base" => parameters.push(margin(1.0, 0.02)),
+        "main" | "main0" => {
+            parameters.push(if name == "main" {
+                margin(0.98, 0.0115)
+            } else {
+                margin(1.0, 0.02)
+            });
+            parameters.extend([
+                n(lumped("f_gain_m3_s_rad"), 1.0, 0.02),
+                n(Parameter::KLs, 1.0, 0.017),
+                n(Parameter::KLoadAfter, 1.0, 0.0115),
+                n(lumped("k_ls_n_m"), 1.0, 0.02),
+                n(lumped("cd"), 1.0, 0.02),
+            ]);
+        }
+        other => panic!("unknown FIT `{other}`"),
+    }
+    ModelFitConfig { parameters, ..base }
+}
+
+fn mean_half_width(r: &TrialReport) -> f64 {
+    let w: Vec<f64> = r
+        .logs
+        .iter()
+        .filter_map(|l| l.interval.map(|(a, b)| (b - a) / 2.0))
+        .collect();
+    w.iter().sum::<f64>() / w.len().max(1) as f64
+}
+
+fn row(name: &str, level: Mismatch, r: &TrialReport, secs: f64, extra: &str) {
+    println!(
+        "| {name} | {level:?} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {secs:.1} | {extra} |",
+        r.rmse,
+        r.bias,
+        100.0 * r.coverage,
+        mean_half_width(r),
+        r.failures
+    );
+}
+
+fn assess_ms(est: &(dyn StepEstimator + Sync)) -> f64 {
+    let log = rig::run(&rig::RigConfig {
+        steps: 10,
+        seed: 40_000,
+        ..rig::RigConfig::default()
+    })
+    .unwrap();
+    let csv = log.to_csv(DaqDialect::Comma, PressureUnit::Psi);
+    let params = PumpParams::default();
+    let mut times = Vec::new();
+    for _ in 0..3 {
+        let started = Instant::now();
+        let read = read_log("timing.csv", csv.as_bytes(), &ReadOptions::default()).unwrap();
+        let analysis = analyse(&read, &params, &est.grid(), &AnalysisConfig::default()).unwrap();
+        std::hint::black_box(assess(est, &analysis, &params, &ServiceLimit::default()).unwrap());
+        times.push(started.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
+fn main() {
+    let logs: usize = env("LOGS", 50);
+    let seed: u64 = env("SEED", 40_000);
+    let fit: String = env("FIT", "main".to_string());
+    let levels: String = env("LEVELS", "none,typical,harsh".to_string());
+    let levels: Vec<Mismatch> = levels.split(',').map(|s| s.parse().unwrap()).collect();
+    let started = Instant::now();
+    let setup = DatasetConfig {
+        samples: 3000,
+        nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
+        ..DatasetConfig::default()
+    };
+    let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
+    let inner = train(
+        &ds,
+        &TrainConfig {
+            noise: Some(NoiseConfig::default()),
+            ..TrainConfig::default()
+        },
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    eprintln!("trained in {:.1} s", started.elapsed().as_secs_f64());
+    let est = ModelFitEstimator::new(inner.clone(), setup.clone(), fit_config(&fit)).unwrap();
+    println!(
+        "{logs} logs per level from seed {seed}; fit `{fit}`: {}",
+        est.config
+            .parameters
+            .iter()
+            .map(|p| p.parameter.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    println!(
+        "\n| estimator | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | s | fallbacks |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for &level in &levels {
+        let mut config = TrialConfig {
+            logs,
+            seed,
+            ..TrialConfig::default()
+        };
+        config.rig.mismatch = level;
+        let params = PumpParams::default();
+        let t = Instant::now();
+        let r = trial::run(
+            &inner,
+            &params,
+            &config,
+            &|_, _| {},
+            &AtomicBool::new(false),
+        );
+        row(
+            "PCA, nuisance set (start)",
+            level,
+            &r,
+            t.elapsed().as_secs_f64(),
+            "",
+        );
+        let before = est.counts();
+        let t = Instant::now();
+        let r = trial::run(&est, &params, &config, &|_, _| {}, &AtomicBool::new(false));
+        let after = est.counts();
+        row(
+            &format!("model fit `{fit}`"),
+            level,
+            &r,
+            t.elapsed().as_secs_f64(),
+            &format!("{} of {}", after.1 - before.1, after.0 - before.0),
+        );
+        if env("VERBOSE", 0) == 1 {
+            for l in &r.logs {
+                println!(
+                    "  truth {:.3} est {:?} err {:+.3}",
+                    l.truth,
+                    l.estimate,
+                    l.estimate.map_or(f64::NAN, |e| e - l.truth)
+                );
+            }
+        }
+    }
+    for f in est.failures().iter().take(5) {
+        println!("fallback: {f}");
+    }
+    if env("TIMING", 0) == 1 {
+        println!(
+            "\nassessment of one 10-step 10 kHz log (median of 3, this process's threads): PCA {:.0} ms, model fit {:.0} ms",
+            assess_ms(&inner),
+            assess_ms(&est)
+        );
+    }
+}

@@ -1,0 +1,719 @@
+//! The model-based estimate (issue 13): each step's windows fitted by nonlinear least squares on
+//! the 7-state model — the leakage factor and the few nuisance parameters the data identify —
+//! started from the PCA estimate of an inner [`Estimator`], with the parameter covariance.
+//!
+//! The simulated window is made exactly as the training set's ([`crate::dataset`]): the nominal
+//! pump with the factors, the nuisance deviations applied in the order of
+//! [`crate::dataset::NuisanceRanges::draw`], the step test of [`DatasetConfig::step_test`] and the
+//! grid's alignment rule ([`simulate_onset_aligned`]), the first point dropped.
+//!
+//! The residual of one signal is `(measured − (g·simulated + o)) / σ`, with σ the signal's noise
+//! scale and the transducer gain `g` and offset `o` of each channel solved in closed form at every
+//! evaluation (a variable projection, ridge-penalised towards 1 and 0 by their prior spreads), so
+//! they cost no simulations. The nonlinear parameters carry Gaussian priors (prior residuals
+//! `(θ − μ)/σ_θ`), except the leakage factor's, which is flat. Levenberg–Marquardt with
+//! forward-difference sensitivities (one simulation per fitted parameter per iteration) and
+//! Marquardt's diagonal scaling; the covariance is `s²·(JᵀJ)⁻¹` at the solution, `s²` the
+//! reduced χ² of the data residuals (at least 1).
+//!
+//! Hand-written over nalgebra rather than the `levenberg-marquardt` crate: that crate (0.15)
+//! builds on nalgebra 0.34 where the workspace has 0.35 (a second copy, and its matrices are not
+//! ours), and its problem trait asks for residuals and Jacobian separately, where here a
+//! Jacobian is the expensive part (p simulations) and its columns are made from the residual
+//! already at hand.
+
+use crate::dataset::DatasetConfig;
+use crate::estimator::{Estimator, GridSample, PerSignal, PredictError, Prediction, StepEstimator};
+use crate::grid::{Alignment, Grid, Signal};
+use crate::params::{Factors, PumpParams};
+use crate::scenario::{StepTest, simulate, simulate_onset_aligned};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A parameter the fit can free. Every one is a factor on the nominal value (the leakage and
+/// bulk-modulus factors of [`Factors`]; the margin after the step as the step test's
+/// `margin_after_factor`; the others multiply the nominal pump's or test's constant).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Parameter {
+    /// Leakage factor Y_rslope.
+    RSlope,
+    /// Y_bps.
+    BetaPs,
+    /// Y_bl.
+    BetaL,
+    /// Y_bcp.
+    BetaCp,
+    /// The margin after the step relative to before.
+    MarginAfter,
+    /// The load-sense orifice K_ls.
+    KLs,
+    /// The load orifice before the step.
+    KLoadBefore,
+    /// The load orifice after the step.
+    KLoadAfter,
+    /// One of the lumped constants of [`crate::rig::PERTURBED`], by name.
+    Lumped(String),
+}
+
+impl Parameter {
+    /// A short name.
+    pub fn name(&self) -> String {
+        match self {
+            Self::RSlope => "y_rslope".into(),
+            Self::BetaPs => "y_bps".into(),
+            Self::BetaL => "y_bl".into(),
+            Self::BetaCp => "y_bcp".into(),
+            Self::MarginAfter => "margin_after".into(),
+            Self::KLs => "k_ls".into(),
+            Self::KLoadBefore => "k_load_before".into(),
+            Self::KLoadAfter => "k_load_after".into(),
+            Self::Lumped(n) => n.clone(),
+        }
+    }
+}
+
+/// A fitted parameter and its prior (a factor, –; `prior_sigma` infinite: a flat prior).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitParameter {
+    /// Which.
+    pub parameter: Parameter,
+    /// Prior mean and start of the fit, –.
+    pub prior_mean: f64,
+    /// Prior standard deviation, – (`f64::INFINITY`: flat).
+    pub prior_sigma: f64,
+    /// Forward-difference step, –.
+    pub step: f64,
+    /// The fit keeps the factor within these bounds, –.
+    pub bounds: (f64, f64),
+}
+
+impl FitParameter {
+    /// A nuisance factor around 1 with relative spread `sigma`.
+    pub fn nuisance(parameter: Parameter, mean: f64, sigma: f64) -> Self {
+        Self {
+            parameter,
+            prior_mean: mean,
+            prior_sigma: sigma,
+            step: 1e-3,
+            bounds: (mean - 6.0 * sigma, mean + 6.0 * sigma),
+        }
+    }
+
+    /// The leakage factor, flat prior.
+    pub fn r_slope() -> Self {
+        Self {
+            parameter: Parameter::RSlope,
+            prior_mean: 1.0,
+            prior_sigma: f64::INFINITY,
+            step: 5e-3,
+            bounds: (0.002, 3.0),
+        }
+    }
+}
+
+/// How the fit runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelFitConfig {
+    /// The nonlinear parameters (the leakage factor must be one of them).
+    pub parameters: Vec<FitParameter>,
+    /// Signals fitted.
+    pub signals: Vec<Signal>,
+    /// Noise scale of each signal's residual (Pa, Pa, rad).
+    pub noise_scale: PerSignal,
+    /// Prior σ of each channel's transducer gain (0: held at 1), –.
+    pub gain_sigma: PerSignal,
+    /// Prior σ of each channel's offset (0: held at 0), Pa, Pa, rad.
+    pub offset_sigma: PerSignal,
+    /// Most Levenberg–Marquardt iterations (Jacobians).
+    pub max_iterations: usize,
+    /// Stop when the relative decrease of the cost falls below this.
+    pub cost_tolerance: f64,
+    /// Stop when every scaled step falls below this (in units of the parameter's step).
+    pub step_tolerance: f64,
+    /// Nominal coverage of the step interval, 0–1.
+    pub interval_level: f64,
+}
+
+impl Default for ModelFitConfig {
+    fn default() -> Self {
+        Self {
+            parameters: vec![
+                FitParameter::r_slope(),
+                FitParameter::nuisance(Parameter::BetaPs, 1.0, 0.115),
+                FitParameter::nuisance(Parameter::BetaL, 1.0, 0.115),
+                FitParameter::nuisance(Parameter::BetaCp, 1.0, 0.115),
+                FitParameter::nuisance(Parameter::MarginAfter, 1.0, 0.02),
+            ],
+            signals: Signal::ALL.to_vec(),
+            noise_scale: PerSignal {
+                ps: 0.05e6,
+                pcp: 0.05e6,
+                phi: 0.05f64.to_radians(),
+            },
+            gain_sigma: PerSignal::all(0.01),
+            offset_sigma: PerSignal {
+                ps: 0.06e6,
+                pcp: 0.06e6,
+                phi: 0.045f64.to_radians(),
+            },
+            max_iterations: 12,
+            cost_tolerance: 1e-4,
+            step_tolerance: 0.05,
+            interval_level: 0.9,
+        }
+    }
+}
+
+/// A fit could not be made.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// The configuration is unusable.
+    #[error("model-fit config {0}")]
+    Config(String),
+    /// The window does not fit the grid or lacks a signal.
+    #[error(transparent)]
+    Sample(#[from] PredictError),
+    /// The model could not be simulated at the start.
+    #[error("simulation at the start of the fit failed: {0}")]
+    Simulation(String),
+    /// The normal equations are singular.
+    #[error("the fit's normal equations are singular")]
+    Singular,
+    /// The fit left the plausible range.
+    #[error("the fit diverged: {name} = {value:.4} reached its bound")]
+    Diverged { name: String, value: f64 },
+}
+
+/// One step's fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitResult {
+    /// The fitted factors, in the order of [`ModelFitConfig::parameters`], –.
+    pub values: Vec<f64>,
+    /// Their covariance, row-major.
+    pub covariance: Vec<f64>,
+    /// The leakage factor and its interval from the covariance.
+    pub prediction: Prediction,
+    /// The start (the inner estimator's estimate).
+    pub start: f64,
+    /// Each channel's fitted gain and offset, in [`ModelFitConfig::signals`] order.
+    pub channels: Vec<(f64, f64)>,
+    /// Final cost (½ of the squared residual norm, priors included) and the reduced χ² of the
+    /// data residuals.
+    pub cost: f64,
+    /// See `cost`.
+    pub reduced_chi2: f64,
+    /// Jacobians made.
+    pub iterations: usize,
+    /// Simulations run.
+    pub simulations: usize,
+}
+
+/// The model-based estimator: a PCA [`Estimator`] gives the start, the fit gives the estimate.
+#[derive(Debug)]
+pub struct ModelFitEstimator {
+    /// The start.
+    pub inner: Estimator,
+    /// The pump, step test and grid the simulations use (the inner estimator's training set's).
+    pub setup: DatasetConfig,
+    /// The fit.
+    pub config: ModelFitConfig,
+    /// Half-width of a whole test's interval, –, and its level (from
+    /// [`ModelFitEstimator::with_test_interval`]; until then the inner estimator's).
+    pub test_half_width: Option<(f64, f64)>,
+    fallbacks: AtomicUsize,
+    fits: AtomicUsize,
+    failures: Mutex<Vec<String>>,
+}
+
+const MAX_KEPT_FAILURES: usize = 32;
+
+impl ModelFitEstimator {
+    /// The estimator for `inner`'s grid, simulating as `setup` does. The nuisance draws of
+    /// `setup` are not used (the fit's parameters take their place).
+    pub fn new(
+        inner: Estimator,
+        setup: DatasetConfig,
+        config: ModelFitConfig,
+    ) -> Result<Self, FitError> {
+        if setup.grid != inner.grid {
+            return Err(FitError::Config(format!(
+                "grid {:?} differs from the inner estimator's {:?}",
+                setup.grid, inner.grid
+            )));
+        }
+        if !config
+            .parameters
+            .iter()
+            .any(|p| p.parameter == Parameter::RSlope)
+        {
+            return Err(FitError::Config("must fit the leakage factor".into()));
+        }
+        for p in &config.parameters {
+            if let Parameter::Lumped(name) = &p.parameter
+                && !crate::rig::PERTURBED.contains(&name.as_str())
+            {
+                return Err(FitError::Config(format!(
+                    "unknown lumped constant `{name}`"
+                )));
+            }
+            if !(p.step > 0.0 && p.bounds.0 < p.bounds.1 && p.prior_sigma > 0.0) {
+                return Err(FitError::Config(format!(
+                    "parameter {} needs a positive step and prior σ and ordered bounds",
+                    p.parameter.name()
+                )));
+            }
+        }
+        if config.signals.is_empty() {
+            return Err(FitError::Config("fits no signal".into()));
+        }
+        Ok(Self {
+            inner,
+            setup,
+            config,
+            test_half_width: None,
+            fallbacks: AtomicUsize::new(0),
+            fits: AtomicUsize::new(0),
+            failures: Mutex::new(Vec::new()),
+        })
+    }
+
+    /// With a whole test's interval half-width at `level`.
+    pub fn with_test_interval(mut self, half_width: f64, level: f64) -> Self {
+        self.test_half_width = Some((half_width, level));
+        self
+    }
+
+    /// Steps fitted and steps that fell back to the inner estimate, since made.
+    pub fn counts(&self) -> (usize, usize) {
+        (
+            self.fits.load(Ordering::Relaxed),
+            self.fallbacks.load(Ordering::Relaxed),
+        )
+    }
+
+    /// The first few fallbacks' reasons.
+    pub fn failures(&self) -> Vec<String> {
+        self.failures.lock().map(|f| f.clone()).unwrap_or_default()
+    }
+
+    fn index_of_r_slope(&self) -> usize {
+        self.config
+            .parameters
+            .iter()
+            .position(|p| p.parameter == Parameter::RSlope)
+            .expect("checked in new")
+    }
+
+    /// The pump and step test at factors `theta` (in the order of the fitted parameters; the
+    /// others nominal), built as [`crate::dataset::sample_setup`] builds a sample's.
+    pub fn setup_at(&self, theta: &[f64]) -> (PumpParams, StepTest) {
+        let ps = &self.config.parameters;
+        let get = |which: &Parameter| {
+            ps.iter()
+                .position(|p| &p.parameter == which)
+                .map(|i| theta[i])
+        };
+        let factors = Factors {
+            r_slope: get(&Parameter::RSlope).unwrap_or(1.0),
+            beta_ps: get(&Parameter::BetaPs).unwrap_or(1.0),
+            beta_l: get(&Parameter::BetaL).unwrap_or(1.0),
+            beta_cp: get(&Parameter::BetaCp).unwrap_or(1.0),
+        };
+        let mut params = self.setup.params.with_factors(&factors);
+        let mut test = self.setup.step_test();
+        for (p, &v) in ps.iter().zip(theta) {
+            match &p.parameter {
+                Parameter::Lumped(name) => *crate::rig::perturbed_field(&mut params, name) *= v,
+                Parameter::KLs => params.k_ls_orifice_m2 *= v,
+                Parameter::KLoadBefore => test.k_load_before_m2 *= v,
+                Parameter::KLoadAfter => test.k_load_after_m2 *= v,
+                Parameter::MarginAfter => test.margin_after_factor *= v,
+                _ => {}
+            }
+        }
+        (params, test)
+    }
+
+    /// The simulated window at `theta`: per fitted signal its values on the grid.
+    pub fn simulate_at(&self, theta: &[f64]) -> Result<Vec<Vec<f64>>, String> {
+        let (params, test) = self.setup_at(theta);
+        let tr = match self.setup.grid.alignment {
+            Alignment::StepTime => simulate(&params, &test),
+            Alignment::Onset { fraction } => {
+                simulate_onset_aligned(&params, &test, fraction).map(|(tr, _)| tr)
+            }
+        }
+        .map_err(|e| e.to_string())?;
+        Ok(self
+            .config
+            .signals
+            .iter()
+            .map(|s| {
+                let v = match s {
+                    Signal::Ps => &tr.ps_pa,
+                    Signal::Pcp => &tr.pcp_pa,
+                    Signal::Phi => &tr.phi_rad,
+                };
+                v[1..].to_vec()
+            })
+            .collect())
+    }
+
+    fn measured<'a>(&self, sample: &'a GridSample) -> Result<Vec<&'a [f64]>, PredictError> {
+        let grid: Grid = self.setup.grid;
+        if sample.grid != grid {
+            return Err(PredictError::GridMismatch {
+                expected: grid,
+                got: sample.grid,
+            });
+        }
+        self.config
+            .signals
+            .iter()
+            .map(|&s| {
+                let v = sample.get(s).ok_or(PredictError::MissingSignal(s))?;
+                if v.len() != grid.len() {
+                    return Err(PredictError::LengthMismatch {
+                        signal: s,
+                        expected: grid.len(),
+                        got: v.len(),
+                    });
+                }
+                if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+                    return Err(PredictError::NonFinite { signal: s, index });
+                }
+                Ok(v)
+            })
+            .collect()
+    }
+
+    /// The weighted residual of the data at `theta` (the channels' gains and offsets projected
+    /// out), the prior residuals after it; and the channels' gains and offsets.
+    fn residual(
+        &self,
+        measured: &[&[f64]],
+        theta: &[f64],
+    ) -> Result<(DVector<f64>, Vec<(f64, f64)>), String> {
+        let sim = self.simulate_at(theta)?;
+        let m = self.setup.grid.len();
+        let np = self.prior_count();
+        let mut r = DVector::zeros(measured.len() * (m + 2) + np);
+        let mut channels = Vec::with_capacity(measured.len());
+        let mut at = 0;
+        for ((&s, y), x) in self.config.signals.iter().zip(measured).zip(&sim) {
+            let sigma = self.config.noise_scale.get(s);
+            let sg = self.config.gain_sigma.get(s);
+            let so = self.config.offset_sigma.get(s);
+            let (g, o) = project(y, x, sigma, sg, so);
+            for k in 0..m {
+                r[at + k] = (y[k] - (g * x[k] + o)) / sigma;
+            }
+            at += m;
+            r[at] = if sg > 0.0 { (g - 1.0) / sg } else { 0.0 };
+            r[at + 1] = if so > 0.0 { o / so } else { 0.0 };
+            at += 2;
+            channels.push((g, o));
+        }
+        for (p, &v) in self.config.parameters.iter().zip(theta) {
+            if p.prior_sigma.is_finite() {
+                r[at] = (v - p.prior_mean) / p.prior_sigma;
+                at += 1;
+            }
+        }
+        if r.iter().any(|v| !v.is_finite()) {
+            return Err("non-finite residual".into());
+        }
+        Ok((r, channels))
+    }
+
+    fn prior_count(&self) -> usize {
+        self.config
+            .parameters
+            .iter()
+            .filter(|p| p.prior_sigma.is_finite())
+            .count()
+    }
+
+    /// The forward-difference Jacobian of the residual at `theta` (`r0` the residual there).
+    pub fn jacobian(&self, sample: &GridSample, theta: &[f64]) -> Result<DMatrix<f64>, FitError> {
+        let measured = self.measured(sample)?;
+        let (r0, _) = self
+            .residual(&measured, theta)
+            .map_err(FitError::Simulation)?;
+        self.jacobian_from(&measured, theta, &r0)
+            .map_err(FitError::Simulation)
+    }
+
+    fn jacobian_from(
+        &self,
+        measured: &[&[f64]],
+        theta: &[f64],
+        r0: &DVector<f64>,
+    ) -> Result<DMatrix<f64>, String> {
+        let p = theta.len();
+        let mut j = DMatrix::zeros(r0.len(), p);
+        for (k, fp) in self.config.parameters.iter().enumerate() {
+            let mut t = theta.to_vec();
+            // Step away from the upper bound.
+            let h = if t[k] + fp.step > fp.bounds.1 {
+                -fp.step
+            } else {
+                fp.step
+            };
+            t[k] += h;
+            let (r, _) = self.residual(measured, &t)?;
+            j.set_column(k, &((r - r0) / h));
+        }
+        Ok(j)
+    }
+
+    /// Fit one step's windows, starting from the inner estimate.
+    pub fn fit(&self, sample: &GridSample) -> Result<FitResult, FitError> {
+        let start = self.inner.predict(sample)?.value;
+        self.fit_from(sample, start)
+    }
+
+    /// Fit one step's windows from leakage factor `start` (the nuisance at their prior means).
+    pub fn fit_from(&self, sample: &GridSample, start: f64) -> Result<FitResult, FitError> {
+        let measured = self.measured(sample)?;
+        let ps = &self.config.parameters;
+        let ir = self.index_of_r_slope();
+        let mut theta: Vec<f64> = ps.iter().map(|p| p.prior_mean).collect();
+        theta[ir] = start.clamp(ps[ir].bounds.0, ps[ir].bounds.1);
+        let mut sims = 1;
+        let (mut r, mut channels) = self
+            .residual(&measured, &theta)
+            .map_err(FitError::Simulation)?;
+        let mut cost = 0.5 * r.norm_squared();
+        let p = theta.len();
+        let mut lambda = 1e-3;
+        let mut iterations = 0;
+        let mut jac;
+        loop {
+            jac = self
+                .jacobian_from(&measured, &theta, &r)
+                .map_err(FitError::Simulation)?;
+            sims += p;
+            iterations += 1;
+            let a = jac.transpose() * &jac;
+            let g = jac.transpose() * &r;
+            let diag: Vec<f64> = (0..p).map(|i| a[(i, i)].max(1e-12)).collect();
+            let mut accepted = false;
+            let mut small_step = false;
+            let mut decrease = 0.0;
+            for _ in 0..8 {
+                let mut damped = a.clone();
+                for (i, d) in diag.iter().enumerate() {
+                    damped[(i, i)] += lambda * d;
+                }
+                let Some(chol) = damped.cholesky() else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let delta = chol.solve(&(-&g));
+                let mut trial = theta.clone();
+                for (k, fp) in ps.iter().enumerate() {
+                    trial[k] = (theta[k] + delta[k]).clamp(fp.bounds.0, fp.bounds.1);
+                }
+                small_step = ps.iter().enumerate().all(|(k, fp)| {
+                    (trial[k] - theta[k]).abs() < self.config.step_tolerance * fp.step
+                });
+                sims += 1;
+                match self.residual(&measured, &trial) {
+                    Ok((rn, cn)) if 0.5 * rn.norm_squared() < cost => {
+                        let new_cost = 0.5 * rn.norm_squared();
+                        decrease = (cost - new_cost) / cost.max(f64::MIN_POSITIVE);
+                        theta = trial;
+                        r = rn;
+                        channels = cn;
+                        cost = new_cost;
+                        lambda = (lambda / 3.0).max(1e-9);
+                        accepted = true;
+                        break;
+                    }
+                    _ => {
+                        lambda *= 4.0;
+                        if small_step {
+                            break;
+                        }
+                    }
+                }
+            }
+            let converged = !accepted
+                || small_step
+                || decrease < self.config.cost_tolerance
+                || iterations >= self.config.max_iterations;
+            if converged {
+                break;
+            }
+        }
+        for (k, fp) in ps.iter().enumerate() {
+            let (lo, hi) = fp.bounds;
+            let span = 1e-9 * (hi - lo);
+            if theta[k] <= lo + span || theta[k] >= hi - span {
+                return Err(FitError::Diverged {
+                    name: fp.parameter.name(),
+                    value: theta[k],
+                });
+            }
+        }
+        // Covariance from the last Jacobian, scaled by the reduced χ² of the data residuals.
+        let a = jac.transpose() * &jac;
+        let inv = a.try_inverse().ok_or(FitError::Singular)?;
+        let n_data = self.config.signals.len() * self.setup.grid.len();
+        let data_ss: f64 = {
+            let m = self.setup.grid.len();
+            (0..self.config.signals.len())
+                .map(|c| {
+                    let from = c * (m + 2);
+                    r.rows(from, m).norm_squared()
+                })
+                .sum()
+        };
+        let reduced_chi2 = data_ss / (n_data.saturating_sub(p)).max(1) as f64;
+        let cov = inv * reduced_chi2.max(1.0);
+        let var = cov[(ir, ir)];
+        if !(var.is_finite() && var >= 0.0) {
+            return Err(FitError::Singular);
+        }
+        let z = normal_quantile(0.5 + 0.5 * self.config.interval_level);
+        let value = theta[ir];
+        let h = z * var.sqrt();
+        Ok(FitResult {
+            prediction: Prediction {
+                value,
+                lower: value - h,
+                upper: value + h,
+                level: self.config.interval_level,
+            },
+            covariance: cov.transpose().iter().copied().collect(),
+            values: theta,
+            start,
+            channels,
+            cost,
+            reduced_chi2,
+            iterations,
+            simulations: sims,
+        })
+    }
+}
+
+/// The gain and offset minimising `Σ((y − g·x − o)/σ)² + ((g − 1)/σ_g)² + (o/σ_o)²` (a σ of 0
+/// holds that one at 1 or 0).
+fn project(y: &[f64], x: &[f64], sigma: f64, sg: f64, so: f64) -> (f64, f64) {
+    let w = 1.0 / (sigma * sigma);
+    let n = x.len() as f64;
+    let (sx, sy) = (x.iter().sum::<f64>(), y.iter().sum::<f64>());
+    let sxx: f64 = x.iter().map(|v| v * v).sum();
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| a * b).sum();
+    match (sg > 0.0, so > 0.0) {
+        (false, false) => (1.0, 0.0),
+        (false, true) => {
+            let pg = 1.0 / (so * so);
+            (1.0, w * (sy - sx) / (w * n + pg))
+        }
+        (true, false) => {
+            let pg = 1.0 / (sg * sg);
+            ((w * sxy + pg) / (w * sxx + pg), 0.0)
+        }
+        (true, true) => {
+            let (pg, po) = (1.0 / (sg * sg), 1.0 / (so * so));
+            let (a11, a12, a22) = (w * sxx + pg, w * sx, w * n + po);
+            let (b1, b2) = (w * sxy + pg, w * sy);
+            let det = a11 * a22 - a12 * a12;
+            if !(det.is_finite() && det > 0.0) {
+                return (1.0, 0.0);
+            }
+            ((b1 * a22 - a12 * b2) / det, (a11 * b2 - a12 * b1) / det)
+        }
+    }
+}
+
+/// The standard normal quantile (Acklam's rational approximation, relative error < 1.2e-9).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383577518672690e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549671010352485,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let p = p.clamp(1e-300, 1.0 - 1e-16);
+    let tail = |q: f64| {
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    if p < 0.02425 {
+        tail((-2.0 * p.ln()).sqrt())
+    } else if p > 1.0 - 0.02425 {
+        -tail((-2.0 * (1.0 - p).ln()).sqrt())
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    }
+}
+
+impl StepEstimator for ModelFitEstimator {
+    fn grid(&self) -> Grid {
+        self.setup.grid
+    }
+    fn signals(&self) -> &[Signal] {
+        &self.config.signals
+    }
+    fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
+        let start = self.inner.predict(sample)?;
+        self.fits.fetch_add(1, Ordering::Relaxed);
+        match self.fit_from(sample, start.value) {
+            Ok(f) => Ok(f.prediction),
+            Err(FitError::Sample(e)) => Err(e),
+            Err(e) => {
+                self.fallbacks.fetch_add(1, Ordering::Relaxed);
+                if let Ok(mut f) = self.failures.lock()
+                    && f.len() < MAX_KEPT_FAILURES
+                {
+                    f.push(format!("start {:.3}: {e}", start.value));
+                }
+                Ok(start)
+            }
+        }
+    }
+    fn test_interval(&self, value: f64) -> (f64, f64, crate::assessment::IntervalBasis) {
+        match self.test_half_width {
+            Some((h, level)) => (h, level, crate::assessment::IntervalBasis::SimulatedOnly),
+            None => self.inner.test_interval(value),
+        }
+    }
+    fn target_range(&self) -> Option<(f64, f64)> {
+        self.inner.target_range()
+    }
+}
