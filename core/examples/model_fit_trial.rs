@@ -54,7 +54,23 @@ fn fit_config(name: &str) -> ModelFitConfig {
         }
         other => panic!("unknown FIT `{other}`"),
     }
-    ModelFitConfig { parameters, ..base }
+    let extra: String = env("EXTRA", String::new());
+    for name in extra.split(',').filter(|s| !s.is_empty()) {
+        parameters.push(match name {
+            "k_load_before" => n(Parameter::KLoadBefore, 1.0, 0.0115),
+            other => n(lumped(other), 1.0, 0.02),
+        });
+    }
+    let scale: f64 = env("NOISE_SCALE", 1.0);
+    let mut noise_scale = base.noise_scale;
+    noise_scale.ps *= scale;
+    noise_scale.pcp *= scale;
+    noise_scale.phi *= scale * env("PHI_SCALE", 1.0);
+    ModelFitConfig {
+        parameters,
+        noise_scale,
+        ..base
+    }
 }
 
 fn mean_half_width(r: &TrialReport) -> f64 {
@@ -110,17 +126,31 @@ fn main() {
         nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
         ..DatasetConfig::default()
     };
-    let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
-    let inner = train(
-        &ds,
-        &TrainConfig {
-            noise: Some(NoiseConfig::default()),
-            ..TrainConfig::default()
-        },
-        &|_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    // `CACHE`: a file to keep the trained inner estimator in between runs.
+    let cache: String = env("CACHE", String::new());
+    let cached = std::fs::read_to_string(&cache)
+        .ok()
+        .and_then(|t| pumpwatch_core::estimator::Estimator::from_json(&t).ok());
+    let inner = match cached {
+        Some(e) => e,
+        None => {
+            let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
+            let e = train(
+                &ds,
+                &TrainConfig {
+                    noise: Some(NoiseConfig::default()),
+                    ..TrainConfig::default()
+                },
+                &|_| {},
+                &AtomicBool::new(false),
+            )
+            .unwrap();
+            if !cache.is_empty() {
+                std::fs::write(&cache, e.to_json()).unwrap();
+            }
+            e
+        }
+    };
     eprintln!("trained in {:.1} s", started.elapsed().as_secs_f64());
     let est = ModelFitEstimator::new(inner.clone(), setup.clone(), fit_config(&fit)).unwrap();
     println!(
@@ -144,20 +174,22 @@ fn main() {
         config.rig.mismatch = level;
         let params = PumpParams::default();
         let t = Instant::now();
-        let r = trial::run(
-            &inner,
-            &params,
-            &config,
-            &|_, _| {},
-            &AtomicBool::new(false),
-        );
-        row(
-            "PCA, nuisance set (start)",
-            level,
-            &r,
-            t.elapsed().as_secs_f64(),
-            "",
-        );
+        if env("PCA", 1) == 1 {
+            let r = trial::run(
+                &inner,
+                &params,
+                &config,
+                &|_, _| {},
+                &AtomicBool::new(false),
+            );
+            row(
+                "PCA, nuisance set (start)",
+                level,
+                &r,
+                t.elapsed().as_secs_f64(),
+                "",
+            );
+        }
         let before = est.counts();
         let t = Instant::now();
         let r = trial::run(&est, &params, &config, &|_, _| {}, &AtomicBool::new(false));
