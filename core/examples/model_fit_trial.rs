@@ -9,7 +9,7 @@ use pumpwatch_core::dataset::{DatasetConfig, NuisanceRanges, generate};
 use pumpwatch_core::estimator::model_fit::{
     FitParameter, ModelFitConfig, ModelFitEstimator, Parameter,
 };
-use pumpwatch_core::estimator::{NoiseConfig, StepEstimator, TrainConfig, train};
+use pumpwatch_core::estimator::{NoiseConfig, PerSignal, StepEstimator, TrainConfig, train};
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
@@ -25,6 +25,25 @@ fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
 }
 
 fn fit_config(name: &str) -> ModelFitConfig {
+    if name == "default" {
+        let mut c = ModelFitConfig::default();
+        if let Some(m) = c
+            .parameters
+            .iter_mut()
+            .find(|p| p.parameter == Parameter::MarginAfter)
+        {
+            *m = FitParameter::nuisance(
+                Parameter::MarginAfter,
+                env("MARGIN_MEAN", m.prior_mean),
+                env("MARGIN_SIGMA", m.prior_sigma),
+            );
+        }
+        let scale: f64 = env("NOISE_SCALE", 1.0);
+        c.noise_scale.ps *= scale;
+        c.noise_scale.pcp *= scale;
+        c.noise_scale.phi *= scale;
+        return c;
+    }
     let n = |p: Parameter, mean: f64, sigma: f64| FitParameter::nuisance(p, mean, sigma);
     let lumped = |name: &str| Parameter::Lumped(name.into());
     let base = ModelFitConfig::default();
@@ -66,9 +85,25 @@ fn fit_config(name: &str) -> ModelFitConfig {
     noise_scale.ps *= scale;
     noise_scale.pcp *= scale;
     noise_scale.phi *= scale * env("PHI_SCALE", 1.0);
+    let gain_sigma = PerSignal::all(env("GAIN_SIGMA", base.gain_sigma.ps));
+    let k: f64 = env("OFFSET_SCALE", 1.0);
+    let offset_sigma = PerSignal {
+        ps: k * base.offset_sigma.ps,
+        pcp: k * base.offset_sigma.pcp,
+        phi: k * base.offset_sigma.phi,
+    };
+    if let Some(fg) = parameters
+        .iter_mut()
+        .find(|p| p.parameter == lumped("f_gain_m3_s_rad"))
+    {
+        let s: f64 = env("F_GAIN_SIGMA", 0.02);
+        *fg = n(lumped("f_gain_m3_s_rad"), 1.0, s);
+    }
     ModelFitConfig {
         parameters,
         noise_scale,
+        gain_sigma,
+        offset_sigma,
         ..base
     }
 }
@@ -117,7 +152,7 @@ fn assess_ms(est: &(dyn StepEstimator + Sync)) -> f64 {
 fn main() {
     let logs: usize = env("LOGS", 50);
     let seed: u64 = env("SEED", 40_000);
-    let fit: String = env("FIT", "main".to_string());
+    let fit: String = env("FIT", "default".to_string());
     let levels: String = env("LEVELS", "none,typical,harsh".to_string());
     let levels: Vec<Mismatch> = levels.split(',').map(|s| s.parse().unwrap()).collect();
     let started = Instant::now();
@@ -152,7 +187,43 @@ fn main() {
         }
     };
     eprintln!("trained in {:.1} s", started.elapsed().as_secs_f64());
-    let est = ModelFitEstimator::new(inner.clone(), setup.clone(), fit_config(&fit)).unwrap();
+    let mut est = ModelFitEstimator::new(inner.clone(), setup.clone(), fit_config(&fit)).unwrap();
+    // The test interval: conformal on simulated steps with the rig's `typical` spread of
+    // nuisance and transducer errors (gain σ 1 %, offset ±0.3 % of full scale) and white noise
+    // of the size of the filtered ripple (0.04 MPa, 0.02°); seeds apart from the trials'.
+    let cal: usize = env("CAL_SAMPLES", 100);
+    if cal > 0 {
+        let t = Instant::now();
+        let fs_pa = 5000.0 * 6894.757293168;
+        let noise = NoiseConfig {
+            gain_sigma: PerSignal::all(0.01),
+            bias_half_width: PerSignal {
+                ps: 0.003 * fs_pa,
+                pcp: 0.003 * fs_pa,
+                phi: 0.003 * 25f64.to_radians(),
+            },
+            noise_sigma: PerSignal {
+                ps: 0.04e6,
+                pcp: 0.04e6,
+                phi: 0.02f64.to_radians(),
+            },
+            seed: 99,
+        };
+        est = est
+            .with_simulated_test_interval(
+                NuisanceRanges::of(Mismatch::Typical),
+                &noise,
+                cal,
+                777,
+                0.9,
+            )
+            .unwrap();
+        println!(
+            "test interval: ±{:.3} from {cal} simulated steps ({:.1} s)",
+            est.test_half_width.unwrap().0,
+            t.elapsed().as_secs_f64()
+        );
+    }
     println!(
         "{logs} logs per level from seed {seed}; fit `{fit}`: {}",
         est.config

@@ -142,18 +142,12 @@ pub struct ModelFitConfig {
 impl Default for ModelFitConfig {
     fn default() -> Self {
         Self {
-            parameters: vec![
-                FitParameter::r_slope(),
-                FitParameter::nuisance(Parameter::BetaPs, 1.0, 0.115),
-                FitParameter::nuisance(Parameter::BetaL, 1.0, 0.115),
-                FitParameter::nuisance(Parameter::BetaCp, 1.0, 0.115),
-                FitParameter::nuisance(Parameter::MarginAfter, 1.0, 0.02),
-            ],
+            parameters: Self::typical_parameters(),
             signals: Signal::ALL.to_vec(),
             noise_scale: PerSignal {
-                ps: 0.05e6,
-                pcp: 0.05e6,
-                phi: 0.05f64.to_radians(),
+                ps: 0.15e6,
+                pcp: 0.15e6,
+                phi: 0.15f64.to_radians(),
             },
             gain_sigma: PerSignal::all(0.01),
             offset_sigma: PerSignal {
@@ -166,6 +160,32 @@ impl Default for ModelFitConfig {
             step_tolerance: 0.05,
             interval_level: 0.9,
         }
+    }
+}
+
+impl ModelFitConfig {
+    /// The parameters the fit frees by default, with priors of the virtual rig's `typical`
+    /// spread ([`crate::rig::Mismatch::Typical`]; bulk moduli Table 4.2's box): the leakage
+    /// factor (flat), the three bulk-modulus factors (σ 0.115), the margin after the step
+    /// (−2 % ± 1.15 %), and the nuisance that move the leakage estimate most when held
+    /// (`model_fit_study`): the flow gain f_gain (σ 5 %: wider than the 2 % spread, the one
+    /// strongly confounded with leakage), K_ls (σ 1.7 %), the load orifice after the step
+    /// (σ 1.15 %), the spool spring k_ls and the discharge coefficient C_d (σ 2 %).
+    pub fn typical_parameters() -> Vec<FitParameter> {
+        let n = FitParameter::nuisance;
+        let lumped = |name: &str| Parameter::Lumped(name.into());
+        vec![
+            FitParameter::r_slope(),
+            n(Parameter::BetaPs, 1.0, 0.115),
+            n(Parameter::BetaL, 1.0, 0.115),
+            n(Parameter::BetaCp, 1.0, 0.115),
+            n(Parameter::MarginAfter, 0.98, 0.0115),
+            n(lumped("f_gain_m3_s_rad"), 1.0, 0.05),
+            n(Parameter::KLs, 1.0, 0.017),
+            n(Parameter::KLoadAfter, 1.0, 0.0115),
+            n(lumped("k_ls_n_m"), 1.0, 0.02),
+            n(lumped("cd"), 1.0, 0.02),
+        ]
     }
 }
 
@@ -287,6 +307,62 @@ impl ModelFitEstimator {
     pub fn with_test_interval(mut self, half_width: f64, level: f64) -> Self {
         self.test_half_width = Some((half_width, level));
         self
+    }
+
+    /// With a whole test's interval from the split-conformal quantile at `level` of the fit's
+    /// errors on `samples` simulated steps: `nuisance` drawn as a training set's (seed
+    /// `seed`), the measurement errors of `noise` added (transducer gain and offset, white
+    /// noise). Simulated only: it covers the mismatch the draws hold, not more.
+    pub fn with_simulated_test_interval(
+        self,
+        nuisance: crate::dataset::NuisanceRanges,
+        noise: &crate::estimator::NoiseConfig,
+        samples: usize,
+        seed: u64,
+        level: f64,
+    ) -> Result<Self, FitError> {
+        use rand::SeedableRng;
+        let config = DatasetConfig {
+            samples,
+            seed,
+            nuisance: Some(nuisance),
+            ..self.setup.clone()
+        };
+        let ds =
+            crate::dataset::generate(&config, &|_| {}, &std::sync::atomic::AtomicBool::new(false))
+                .map_err(|e| FitError::Config(e.to_string()))?;
+        let errors: Vec<f64> = {
+            use rayon::prelude::*;
+            (0..ds.len())
+                .into_par_iter()
+                .filter_map(|i| {
+                    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(noise.seed);
+                    rng.set_stream(i as u64);
+                    let mut sample = GridSample::from_dataset(&ds, i);
+                    for s in Signal::ALL {
+                        let v = match s {
+                            Signal::Ps => sample.ps_pa.as_mut(),
+                            Signal::Pcp => sample.pcp_pa.as_mut(),
+                            Signal::Phi => sample.phi_rad.as_mut(),
+                        };
+                        if let Some(v) = v {
+                            noise.apply(s, v, &mut rng);
+                        }
+                    }
+                    let p = StepEstimator::predict(&self, &sample).ok()?;
+                    Some(p.value - ds.factors[i].r_slope)
+                })
+                .collect()
+        };
+        if errors.len() < 10 {
+            return Err(FitError::Config(format!(
+                "only {} of {samples} calibration samples gave an estimate",
+                errors.len()
+            )));
+        }
+        let mut abs: Vec<f64> = errors.iter().map(|e| e.abs()).collect();
+        let h = crate::estimator::conformal_half_width(&mut abs, level);
+        Ok(self.with_test_interval(h, level))
     }
 
     /// Steps fitted and steps that fell back to the inner estimate, since made.
