@@ -82,11 +82,11 @@ fn main() {
                 "\n## Y = {y}, {label}: column norms (per typical σ; Y per 0.1), corr with Y, Y bias if held (per +1σ)"
             );
             let mut rows = Vec::new();
-            for k in 0..cands.len() {
+            for (k, cand) in cands.iter().enumerate() {
                 let c = js.column(k);
                 let corr = c.dot(&jy) / (c.norm() * jy.norm());
                 let bias = -0.1 * c.dot(&jy) / jy.norm_squared();
-                rows.push((cands[k].0.name(), c.norm(), corr, bias));
+                rows.push((cand.0.name(), c.norm(), corr, bias));
             }
             rows.sort_by(|a, b| b.3.abs().total_cmp(&a.3.abs()));
             for (n, norm, corr, bias) in rows {
@@ -116,8 +116,8 @@ fn main() {
                 });
                 0.1 * m.try_inverse().map_or(f64::NAN, |v| v[(0, 0)].sqrt())
             };
-            for k in 1..p {
-                print!("{}:{:.4} ", cands[k].0.name(), sub(&[0, k], false));
+            for (k, cand) in cands.iter().enumerate().skip(1) {
+                print!("{}:{:.4} ", cand.0.name(), sub(&[0, k], false));
             }
             println!("  (σ_Y with Y and that one free, no prior)");
         }

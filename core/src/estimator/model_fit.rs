@@ -253,6 +253,9 @@ pub struct ModelFitEstimator {
 
 const MAX_KEPT_FAILURES: usize = 32;
 
+/// A residual vector and the channels' gains and offsets behind it.
+type Residual = (DVector<f64>, Vec<(f64, f64)>);
+
 impl ModelFitEstimator {
     /// The estimator for `inner`'s grid, simulating as `setup` does. The nuisance draws of
     /// `setup` are not used (the fit's parameters take their place).
@@ -471,11 +474,7 @@ impl ModelFitEstimator {
 
     /// The weighted residual of the data at `theta` (the channels' gains and offsets projected
     /// out), the prior residuals after it; and the channels' gains and offsets.
-    fn residual(
-        &self,
-        measured: &[&[f64]],
-        theta: &[f64],
-    ) -> Result<(DVector<f64>, Vec<(f64, f64)>), String> {
+    fn residual(&self, measured: &[&[f64]], theta: &[f64]) -> Result<Residual, String> {
         let sim = self.simulate_at(theta)?;
         let m = self.setup.grid.len();
         let np = self.prior_count();
@@ -717,7 +716,7 @@ pub fn normal_quantile(p: f64) -> f64 {
         -3.969683028665376e1,
         2.209460984245205e2,
         -2.759285104469687e2,
-        1.383577518672690e2,
+        1.383_577_518_672_69e2,
         -3.066479806614716e1,
         2.506628277459239,
     ];
@@ -791,5 +790,150 @@ impl StepEstimator for ModelFitEstimator {
     }
     fn target_range(&self) -> Option<(f64, f64)> {
         self.inner.target_range()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::generate;
+    use crate::estimator::{TrainConfig, train};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+    use std::sync::atomic::AtomicBool;
+
+    /// A small PCA start (its accuracy does not matter: the fits start from given values).
+    fn estimator(config: ModelFitConfig) -> ModelFitEstimator {
+        let setup = DatasetConfig {
+            samples: 60,
+            ..DatasetConfig::default()
+        };
+        let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
+        let inner = train(
+            &ds,
+            &TrainConfig {
+                folds: 5,
+                max_pcs: 10,
+                ..TrainConfig::default()
+            },
+            &|_| {},
+            &AtomicBool::new(false),
+        )
+        .unwrap();
+        ModelFitEstimator::new(inner, setup, config).unwrap()
+    }
+
+    fn window(est: &ModelFitEstimator, theta: &[f64]) -> GridSample {
+        let sim = est.simulate_at(theta).unwrap();
+        GridSample {
+            grid: est.setup.grid,
+            ps_pa: Some(sim[0].clone()),
+            pcp_pa: Some(sim[1].clone()),
+            phi_rad: Some(sim[2].clone()),
+        }
+    }
+
+    #[test]
+    fn a_noise_free_window_gives_back_its_leakage_from_a_wrong_start() {
+        // The nuisance at their prior means: the truth is the cost's minimum.
+        let est = estimator(ModelFitConfig::default());
+        let mut theta: Vec<f64> = est.config.parameters.iter().map(|p| p.prior_mean).collect();
+        theta[0] = 0.8;
+        let fit = est.fit_from(&window(&est, &theta), 1.3).unwrap();
+        let y = fit.prediction.value;
+        assert!((y - 0.8).abs() < 0.005, "fitted {y} from 1.3, truth 0.8");
+        assert!(fit.prediction.lower < y && y < fit.prediction.upper);
+        assert!(fit.reduced_chi2 < 0.01, "χ²/ν {}", fit.reduced_chi2);
+
+        // The nuisance off their means: with the default noise scale the priors pull them
+        // back and the leakage with them (by 0.016 here: the margin, 0.9σ off, is weakly
+        // seen); weighted as a clean window deserves, the data win.
+        theta[1] = 1.05;
+        theta[2] = 0.95;
+        theta[4] = 0.99;
+        theta[5] = 1.03;
+        let sharp = estimator(ModelFitConfig {
+            noise_scale: PerSignal {
+                ps: 0.005e6,
+                pcp: 0.005e6,
+                phi: 0.005f64.to_radians(),
+            },
+            ..ModelFitConfig::default()
+        });
+        let sample = window(&sharp, &theta);
+        let y = sharp.fit_from(&sample, 1.3).unwrap().prediction.value;
+        assert!((y - 0.8).abs() < 0.01, "fitted {y} from 1.3, truth 0.8");
+    }
+
+    #[test]
+    fn the_covariance_shrinks_with_less_noise() {
+        let est = estimator(ModelFitConfig {
+            noise_scale: PerSignal {
+                ps: 0.01e6,
+                pcp: 0.01e6,
+                phi: 0.01f64.to_radians(),
+            },
+            ..ModelFitConfig::default()
+        });
+        let mut theta: Vec<f64> = est.config.parameters.iter().map(|p| p.prior_mean).collect();
+        theta[0] = 1.0;
+        let clean = window(&est, &theta);
+        let noisy = |sigma_mpa: f64| {
+            let mut s = clean.clone();
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            let n = Normal::new(0.0, 1.0).unwrap();
+            for (v, scale) in [
+                (s.ps_pa.as_mut().unwrap(), sigma_mpa * 1e6),
+                (s.pcp_pa.as_mut().unwrap(), sigma_mpa * 1e6),
+                (s.phi_rad.as_mut().unwrap(), (sigma_mpa).to_radians()),
+            ] {
+                for x in v.iter_mut() {
+                    *x += scale * n.sample(&mut rng);
+                }
+            }
+            est.fit_from(&s, 1.0).unwrap()
+        };
+        let (loud, quiet) = (noisy(0.1), noisy(0.03));
+        let var = |f: &FitResult| f.covariance[0];
+        assert!(
+            var(&quiet) < 0.5 * var(&loud),
+            "σ_Y {} at 0.03 MPa vs {} at 0.1 MPa",
+            var(&quiet).sqrt(),
+            var(&loud).sqrt()
+        );
+        assert!((quiet.prediction.value - 1.0).abs() < (loud.prediction.value - 1.0).abs() + 0.02);
+    }
+
+    #[test]
+    fn a_failing_fit_falls_back_to_the_start_and_is_recorded() {
+        // A step limit no transient can meet: every simulation fails.
+        let mut est = estimator(ModelFitConfig::default());
+        let theta: Vec<f64> = est.config.parameters.iter().map(|p| p.prior_mean).collect();
+        let sample = window(&est, &theta);
+        est.setup.test.solver.max_steps = 5;
+        assert!(matches!(
+            est.fit_from(&sample, 1.0),
+            Err(FitError::Simulation(_))
+        ));
+        let start = est.inner.predict(&sample).unwrap();
+        let p = StepEstimator::predict(&est, &sample).unwrap();
+        assert_eq!(p, start);
+        assert_eq!(est.counts(), (1, 1));
+        assert_eq!(est.failures().len(), 1);
+        // A window off the grid is the caller's error, not a fallback.
+        let mut short = sample.clone();
+        short.ps_pa.as_mut().unwrap().pop();
+        assert!(StepEstimator::predict(&est, &short).is_err());
+    }
+
+    #[test]
+    fn the_projection_recovers_a_gain_and_offset() {
+        let x: Vec<f64> = (0..50).map(|i| 1e6 + 1e5 * i as f64).collect();
+        let y: Vec<f64> = x.iter().map(|v| 1.02 * v + 3e4).collect();
+        let (g, o) = project(&y, &x, 1e3, 1.0, 1e7);
+        assert!((g - 1.02).abs() < 1e-6 && (o - 3e4).abs() < 1.0, "{g} {o}");
+        assert_eq!(project(&y, &x, 1e3, 0.0, 0.0), (1.0, 0.0));
+        assert!((normal_quantile(0.95) - 1.644_853_6).abs() < 1e-6);
     }
 }
