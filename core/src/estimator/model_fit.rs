@@ -16,6 +16,14 @@
 //! Marquardt's diagonal scaling; the covariance is `s²·(JᵀJ)⁻¹` at the solution, `s²` the
 //! reduced χ² of the data residuals (at least 1).
 //!
+//! Measured (`examples/model_fit_trial.rs`, 50 rig logs per level, seeds 40000–40049, inner PCA
+//! on the 3000-sample nuisance set; settings chosen on seeds 10000–10119): RMSE / bias / 90 %
+//! coverage none 0.028 / +0.027 / 98 %, typical 0.030 / −0.004 / 88 %, harsh 0.073 / −0.019 /
+//! 59 % (its PCA start: 0.044, 0.033, 0.082); 4 of 596 steps fell back to the start. The none
+//! bias is the margin prior's (−2 %, the typical spread): the margin after the step is hardly
+//! seen, and centring its prior on 0 trades none (0.016) for typical (0.037) on the choosing
+//! seeds. About 65 ms per step (45–100 simulations) on one thread.
+//!
 //! Hand-written over nalgebra rather than the `levenberg-marquardt` crate: that crate (0.15)
 //! builds on nalgebra 0.34 where the workspace has 0.35 (a second copy, and its matrices are not
 //! ours), and its problem trait asks for residuals and Jacobian separately, where here a
