@@ -2,13 +2,16 @@
 //! — estimator × rig mismatch level × signal set, on labelled rig logs that no training or
 //! selection saw: RMSE, bias, interval coverage and width, and the time to assess a test.
 
+use anyhow::Context as _;
 use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::{Dataset, DatasetConfig, NuisanceRanges, generate};
+use pumpwatch_core::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
 use pumpwatch_core::estimator::{
-    LocalConfig, NoiseConfig, Recipe, StepEstimator, TrainConfig, train,
+    Estimator, LocalConfig, NoiseConfig, PerSignal, Recipe, StepEstimator, TrainConfig, train,
 };
 use pumpwatch_core::grid::Signal;
+use pumpwatch_core::log::PSI_PA;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
@@ -42,6 +45,8 @@ struct Entry {
     name: String,
     signals: Vec<Signal>,
     estimator: Box<dyn StepEstimator + Sync>,
+    /// The same estimator, when it is a PCA one (a model fit starts from it).
+    pca: Option<Estimator>,
     train_s: f64,
 }
 
@@ -67,8 +72,58 @@ fn pca(
     Ok(Entry {
         name,
         signals: signals.to_vec(),
-        estimator: Box::new(est),
+        estimator: Box::new(est.clone()),
+        pca: Some(est),
         train_s: started.elapsed().as_secs_f64(),
+    })
+}
+
+/// The model-based fit (`estimator::model_fit`, its default parameters and priors), started
+/// from `start`, the nuisance set's plain PCA. Its test interval is the split-conformal one of
+/// its errors on 100 simulated steps with the `typical` nuisance, a careful rig's transducer
+/// errors (gain σ 1 %, offsets ±0.3 % of 5000 psi and 25°) and white noise of the filtered
+/// ripple's size (0.04 MPa, 0.02°).
+fn model_fit(start: &Entry) -> anyhow::Result<Entry> {
+    let started = Instant::now();
+    let inner = start
+        .pca
+        .clone()
+        .context("the model fit starts from a PCA estimator")?;
+    let setup = DatasetConfig {
+        samples: SAMPLES,
+        nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
+        ..DatasetConfig::default()
+    };
+    let full_scale_pa = 5000.0 * PSI_PA;
+    let instruments = NoiseConfig {
+        gain_sigma: PerSignal::all(0.01),
+        bias_half_width: PerSignal {
+            ps: 0.003 * full_scale_pa,
+            pcp: 0.003 * full_scale_pa,
+            phi: 0.003 * 25f64.to_radians(),
+        },
+        noise_sigma: PerSignal {
+            ps: 0.04e6,
+            pcp: 0.04e6,
+            phi: 0.02f64.to_radians(),
+        },
+        seed: 99,
+    };
+    let est = ModelFitEstimator::new(inner, setup, ModelFitConfig::default())?
+        .with_simulated_test_interval(
+            NuisanceRanges::of(Mismatch::Typical),
+            &instruments,
+            100,
+            777,
+            0.9,
+        )?;
+    Ok(Entry {
+        name: "model fit (Levenberg–Marquardt on the model, 10 parameters), from the nuisance set's PCA"
+            .into(),
+        signals: Signal::ALL.to_vec(),
+        estimator: Box::new(est),
+        pca: None,
+        train_s: start.train_s + started.elapsed().as_secs_f64(),
     })
 }
 
@@ -174,12 +229,15 @@ pub fn tables() -> anyhow::Result<String> {
             NoiseConfig::wide_offsets(),
         )?);
     }
+    // Three signals' "PCA, nuisance training set".
+    entries.push(model_fit(&entries[1])?);
     let plateau_started = Instant::now();
     let plateau = PlateauEstimator::calibrated(&PumpParams::default(), &nuisance, 0.9)?;
     entries.push(Entry {
         name: "plateau baseline (flow balance, its line fitted on the nuisance set)".into(),
         signals: vec![Signal::Ps, Signal::Phi],
         estimator: Box::new(plateau),
+        pca: None,
         train_s: plateau_started.elapsed().as_secs_f64(),
     });
 
@@ -199,7 +257,9 @@ pub fn tables() -> anyhow::Result<String> {
          widened to ±0.5 MPa and ±0.35° (1.5 × the harsh rig's ±1 % of full scale). \
          The row marked (default) is what `Recipe::recommended` trains for its signal set. \
          The interval is each \
-         estimator's own at 90 % (cross-validated, not calibrated on logs). Time: reading, \
+         estimator's own at 90 % (cross-validated, not calibrated on logs; the model fit's is \
+         conformal on 100 simulated steps with the `typical` nuisance and a careful rig's \
+         instruments). Time: reading, \
          analysing and assessing one 10-step, 10 kHz log, median of 5, one thread.\n\n\
          | estimator | signals | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | assess ms | train s |\n\
          |---|---|---|---|---|---|---|---|---|---|",
