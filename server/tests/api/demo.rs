@@ -181,7 +181,9 @@ async fn the_demo_fleet_has_the_pumps_histories_statuses_and_trends_it_promises(
         spans.push(months);
 
         if pump["trend"]["direction"] == "rising" && !pump["projected_limit_at"].is_null() {
-            assert!(instant(&pump["projected_limit_at"]) > last, "{pump}");
+            // Never before the latest test: a trend line that passed the limit earlier makes
+            // the pump due at its latest test (`fleet::PumpHealth::projected_limit_t_s`).
+            assert!(instant(&pump["projected_limit_at"]) >= last, "{pump}");
             rising_with_date.push(serial.clone());
         }
         let leakage = history["leakage_tests"].as_array().unwrap();
