@@ -1,50 +1,21 @@
 //! One rig log's step fits against the rig's truth: each fitted factor beside its true value.
 //! `SEED=10003 LEVEL=typical FIT=main cargo run --release -p pumpwatch-core --example model_fit_diagnose`
 use pumpwatch_core::assessment::{AnalysisConfig, analyse};
-use pumpwatch_core::dataset::{DatasetConfig, generate};
 use pumpwatch_core::estimator::model_fit::{
     FitParameter, ModelFitConfig, ModelFitEstimator, Parameter,
 };
-use pumpwatch_core::estimator::{TrainConfig, train};
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
-use std::sync::atomic::AtomicBool;
 
-fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
+mod common;
+use common::{env, quick_inner};
 
 fn main() {
-    let setup = DatasetConfig {
-        samples: 300,
-        ..DatasetConfig::default()
-    };
-    let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
-    let inner = train(
-        &ds,
-        &TrainConfig::default(),
-        &|_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let (setup, inner) = quick_inner(300);
     let n = |p: Parameter, mean: f64, sigma: f64| FitParameter::nuisance(p, mean, sigma);
     let l = |s: &str| Parameter::Lumped(s.into());
-    let mut parameters = vec![
-        FitParameter::r_slope(),
-        n(Parameter::BetaPs, 1.0, 0.115),
-        n(Parameter::BetaL, 1.0, 0.115),
-        n(Parameter::BetaCp, 1.0, 0.115),
-        n(Parameter::MarginAfter, 0.98, 0.0115),
-        n(l("f_gain_m3_s_rad"), 1.0, 0.02),
-        n(Parameter::KLs, 1.0, 0.017),
-        n(Parameter::KLoadAfter, 1.0, 0.0115),
-        n(l("k_ls_n_m"), 1.0, 0.02),
-        n(l("cd"), 1.0, 0.02),
-    ];
+    let mut parameters = ModelFitConfig::typical_parameters();
     let extra: String = env("EXTRA", String::new());
     for name in extra.split(',').filter(|s| !s.is_empty()) {
         parameters.push(match name {

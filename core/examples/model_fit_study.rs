@@ -4,26 +4,15 @@
 //! leakage bias a one-σ deviation causes when the parameter is held, and the leakage's posterior
 //! σ with priors. `cargo run --release -p pumpwatch-core --example model_fit_study`
 use nalgebra::DMatrix;
-use pumpwatch_core::dataset::{DatasetConfig, generate};
+use pumpwatch_core::estimator::GridSample;
 use pumpwatch_core::estimator::model_fit::{
     FitParameter, ModelFitConfig, ModelFitEstimator, Parameter,
 };
-use pumpwatch_core::estimator::{GridSample, TrainConfig, train};
-use std::sync::atomic::AtomicBool;
+
+mod common;
 
 fn main() {
-    let setup = DatasetConfig {
-        samples: 200,
-        ..DatasetConfig::default()
-    };
-    let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
-    let inner = train(
-        &ds,
-        &TrainConfig::default(),
-        &|_| {},
-        &AtomicBool::new(false),
-    )
-    .unwrap();
+    let (setup, inner) = common::quick_inner(200);
     // (parameter, typical spread σ, mean)
     let mut cands: Vec<(Parameter, f64)> = vec![
         (Parameter::RSlope, 0.1),

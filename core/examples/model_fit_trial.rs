@@ -17,12 +17,8 @@ use pumpwatch_core::trial::{self, TrialConfig, TrialReport};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-fn env<T: std::str::FromStr>(name: &str, default: T) -> T {
-    std::env::var(name)
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
-}
+mod common;
+use common::env;
 
 fn fit_config(name: &str) -> ModelFitConfig {
     if name == "default" {
@@ -194,21 +190,7 @@ fn main() {
     let cal: usize = env("CAL_SAMPLES", 100);
     if cal > 0 {
         let t = Instant::now();
-        let fs_pa = 5000.0 * 6894.757293168;
-        let noise = NoiseConfig {
-            gain_sigma: PerSignal::all(0.01),
-            bias_half_width: PerSignal {
-                ps: 0.003 * fs_pa,
-                pcp: 0.003 * fs_pa,
-                phi: 0.003 * 25f64.to_radians(),
-            },
-            noise_sigma: PerSignal {
-                ps: 0.04e6,
-                pcp: 0.04e6,
-                phi: 0.02f64.to_radians(),
-            },
-            seed: 99,
-        };
+        let noise = NoiseConfig::rig_instruments(Mismatch::Typical);
         est = est
             .with_simulated_test_interval(
                 NuisanceRanges::of(Mismatch::Typical),

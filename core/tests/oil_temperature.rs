@@ -19,6 +19,14 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
+/// The normalised fit's R_slope within `tolerance` (relative) of the rig's truth.
+fn assert_r_slope_near(got_m3_s_pa: f64, truth_m3_s_pa: f64, tolerance: f64) {
+    assert!(
+        rel(got_m3_s_pa, truth_m3_s_pa) < tolerance,
+        "R_slope {got_m3_s_pa} vs the rig's {truth_m3_s_pa}"
+    );
+}
+
 /// The rig's leakage test (10 levels 1000–2800 psi, 10 s each, 200 Hz, 2 % flow noise) with
 /// the oil from `start_c` to `end_c`, written as CSV and read back.
 fn rig_log(start_c: f64, end_c: f64, seed: u64) -> (Log, pumpwatch_core::rig::LeakageTestLog) {
@@ -105,12 +113,7 @@ fn a_warming_log_fits_only_when_normalised() {
     // per sample, averaged over 1800 samples per level; the level's mean temperature stands for a
     // hold over which the oil warms 0.9 K).
     assert!(t.r_squared >= 0.999, "normalised R² {}", t.r_squared);
-    assert!(
-        rel(t.r_slope_m3_s_pa, rig.truth.r_slope_m3_s_pa) < 0.02,
-        "{} vs {}",
-        t.r_slope_m3_s_pa,
-        rig.truth.r_slope_m3_s_pa
-    );
+    assert_r_slope_near(t.r_slope_m3_s_pa, rig.truth.r_slope_m3_s_pa, 0.02);
     assert!(
         (t.y_int_m3_s - rig.truth.y_int_m3_s).abs() < 0.02 * fit.levels[9].flow_m3_s,
         "y_int {}",
@@ -180,12 +183,7 @@ fn a_cycled_log_that_warms_fits_a_line_only_when_normalised() {
     let t = fit.temperature.as_ref().unwrap();
     assert!(fit.r_squared < 0.8, "plain R² {}", fit.r_squared);
     assert!(t.r_squared >= 0.95, "normalised R² {}", t.r_squared);
-    assert!(
-        rel(t.r_slope_m3_s_pa, rig.truth.r_slope_m3_s_pa) < 0.02,
-        "{} vs {}",
-        t.r_slope_m3_s_pa,
-        rig.truth.r_slope_m3_s_pa
-    );
+    assert_r_slope_near(t.r_slope_m3_s_pa, rig.truth.r_slope_m3_s_pa, 0.02);
 }
 
 #[test]

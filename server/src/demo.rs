@@ -36,13 +36,7 @@ use crate::{
 /// The demo type's oil: the thesis's ISO VG 68 (Table A.1), a mineral oil of VI 100, leakage
 /// normalised to 50 °C.
 fn demo_oil() -> OilSpec {
-    OilSpec {
-        iso_vg: Some(68),
-        viscosity_index: Some(100.0),
-        nu40_mm2_s: None,
-        nu100_mm2_s: None,
-        reference_temperature_c: 50.0,
-    }
+    OilSpec::grade(68, 100.0, 50.0)
 }
 
 /// The oil temperature of a pump's `k`-th demo test: 40, 46 or 52 °C in turn, °C.

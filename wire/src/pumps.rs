@@ -82,6 +82,18 @@ pub struct OilViscosity {
 }
 
 impl OilSpec {
+    /// An ISO VG grade of viscosity index `viscosity_index`, normalised to
+    /// `reference_temperature_c` (°C).
+    pub fn grade(iso_vg: u32, viscosity_index: f64, reference_temperature_c: f64) -> Self {
+        Self {
+            iso_vg: Some(iso_vg),
+            viscosity_index: Some(viscosity_index),
+            nu40_mm2_s: None,
+            nu100_mm2_s: None,
+            reference_temperature_c,
+        }
+    }
+
     /// The core's oil and reference temperature; the error names the field at fault.
     pub fn reference(&self) -> Result<OilReference, (&'static str, String)> {
         let oil = match (self.iso_vg, self.nu40_mm2_s, self.nu100_mm2_s) {

@@ -8,10 +8,9 @@ use pumpwatch_core::dataset::{Dataset, DatasetConfig, NuisanceRanges, generate};
 use pumpwatch_core::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
 use pumpwatch_core::estimator::{
-    Estimator, LocalConfig, NoiseConfig, PerSignal, Recipe, StepEstimator, TrainConfig, train,
+    Estimator, LocalConfig, NoiseConfig, Recipe, StepEstimator, TrainConfig, train,
 };
 use pumpwatch_core::grid::Signal;
-use pumpwatch_core::log::PSI_PA;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
@@ -94,21 +93,7 @@ fn model_fit(start: &Entry) -> anyhow::Result<Entry> {
         nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
         ..DatasetConfig::default()
     };
-    let full_scale_pa = 5000.0 * PSI_PA;
-    let instruments = NoiseConfig {
-        gain_sigma: PerSignal::all(0.01),
-        bias_half_width: PerSignal {
-            ps: 0.003 * full_scale_pa,
-            pcp: 0.003 * full_scale_pa,
-            phi: 0.003 * 25f64.to_radians(),
-        },
-        noise_sigma: PerSignal {
-            ps: 0.04e6,
-            pcp: 0.04e6,
-            phi: 0.02f64.to_radians(),
-        },
-        seed: 99,
-    };
+    let instruments = NoiseConfig::rig_instruments(Mismatch::Typical);
     let est = ModelFitEstimator::new(inner, setup, ModelFitConfig::default())?
         .with_simulated_test_interval(
             NuisanceRanges::of(Mismatch::Typical),

@@ -17,13 +17,7 @@ fn f(v: &Value) -> f64 {
 }
 
 fn vg68() -> OilSpec {
-    OilSpec {
-        iso_vg: Some(68),
-        viscosity_index: Some(100.0),
-        nu40_mm2_s: None,
-        nu100_mm2_s: None,
-        reference_temperature_c: 50.0,
-    }
+    OilSpec::grade(68, 100.0, 50.0)
 }
 
 /// A rig log of a pump of leakage factor `factor` at 50 °C, tested with the oil at `t_c`
