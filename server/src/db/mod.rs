@@ -248,14 +248,13 @@ async fn connect_sqlite(url: &str) -> Result<SqlitePool, sqlx::Error> {
         Some(":memory:") | Some("") | None => None,
         Some(file) => Some(format!("{file}-migrate-lock")),
     };
-    let pool = SqlitePoolOptions::new()
-        .max_connections(8)
-        .connect_with(options)
-        .await?;
     // sqlx takes no lock around SQLite migrations: processes starting at once on a new file
     // would each apply the first migration, and all but one fail ("table … already exists").
     // An exclusive transaction on a file beside the database (empty, it holds nothing) makes
-    // them migrate one after the other; the later ones find the migrations applied.
+    // them open and migrate one after the other; the later ones find the migrations applied.
+    // The pool is opened under the lock too: a first connection to a new file switches it to
+    // WAL, and connections doing that at once can be refused outright ("database is locked",
+    // without waiting out the busy timeout).
     let mut lock = match &lock_file {
         Some(file) => {
             let mut conn = SqliteConnectOptions::new()
@@ -269,13 +268,21 @@ async fn connect_sqlite(url: &str) -> Result<SqlitePool, sqlx::Error> {
         }
         None => None,
     };
-    let migrated = MIGRATOR.run(&pool).await;
+    let pool = SqlitePoolOptions::new()
+        .max_connections(8)
+        .connect_with(options)
+        .await;
+    let migrated = match &pool {
+        Ok(pool) => MIGRATOR.run(pool).await.map_err(sqlx::Error::from),
+        Err(_) => Ok(()),
+    };
     if let Some(conn) = lock.as_mut() {
         sqlx::query("COMMIT").execute(&mut *conn).await?;
     }
     if let Some(conn) = lock {
         conn.close().await?;
     }
+    let pool = pool?;
     migrated?;
     Ok(pool)
 }
