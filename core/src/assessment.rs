@@ -729,7 +729,8 @@ pub fn assess_with_oil(
     } else {
         0.0
     };
-    let (half, level, interval_basis) = estimator.test_interval(factor);
+    let predictions: Vec<Prediction> = steps.iter().map(|s| s.prediction).collect();
+    let (half, level, interval_basis) = estimator.test_interval(&predictions, factor);
     let (lower, upper) = (factor - half, factor + half);
     let r_slope = factor * R_SLOPE_MEDIAN_M3_S_PA;
     let operating_pressure_pa = median(

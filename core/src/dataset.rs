@@ -78,6 +78,11 @@ pub struct DatasetConfig {
     /// Draws of the parameters a real pump and test circuit vary in besides the four factors;
     /// `None` (the default) is the thesis's training set, the nominal pump but for the factors.
     pub nuisance: Option<NuisanceRanges>,
+    /// Samples of the nominal pump (the factors drawn, no nuisance) made after the `samples`
+    /// with nuisance draws: the training set of the nominal-model branch
+    /// ([`crate::estimator::NominalBranch`]), which reads a pump that is its type's model with
+    /// the thesis's accuracy. Only with `nuisance`; 0 (the default) makes none.
+    pub nominal_samples: usize,
 }
 
 /// The spread of the parameters a real pump of the type and its test circuit differ in besides
@@ -181,6 +186,7 @@ impl Default for DatasetConfig {
             test: StepTest::default(),
             grid: Grid::default(),
             nuisance: None,
+            nominal_samples: 0,
         }
     }
 }
@@ -308,7 +314,18 @@ impl DatasetConfig {
         if let Some(n) = &self.nuisance {
             n.validate()?;
         }
+        if self.nominal_samples > 0 && self.nuisance.is_none() {
+            return bad(
+                "nominal_samples",
+                "needs nuisance ranges (without them every sample is of the nominal pump)".into(),
+            );
+        }
         Ok(())
+    }
+
+    /// Samples drawn in all: those with nuisance draws, then the nominal ones.
+    pub fn total_samples(&self) -> usize {
+        self.samples + self.nominal_samples
     }
 
     /// The step test of one sample: the configured orifices and solver on this grid's window.
@@ -334,6 +351,7 @@ pub fn sample_setup(
     let test = config.step_test();
     match &config.nuisance {
         None => (params, test),
+        Some(_) if index >= config.samples => (params, test),
         Some(n) => {
             let mut rng = ChaCha8Rng::seed_from_u64(config.seed ^ NUISANCE_STREAM);
             rng.set_stream(index as u64);
@@ -395,7 +413,7 @@ pub fn generate(
     cancel: &AtomicBool,
 ) -> Result<Dataset, DatasetError> {
     config.validate()?;
-    let total = config.samples;
+    let total = config.total_samples();
     let done = AtomicUsize::new(0);
     // None: skipped after cancellation.
     type Outcome = Option<(Factors, Result<Vec<f64>, String>)>;
@@ -548,6 +566,46 @@ impl Dataset {
             .collect()
     }
 
+    /// The samples with nuisance draws and the nominal pump's ([`DatasetConfig::nominal_samples`]),
+    /// each a dataset of its own (the nominal one without nuisance ranges, so a thesis's
+    /// training set). Failures go with their part.
+    pub fn split_nominal(&self) -> (Dataset, Dataset) {
+        let first_nominal = self.config.samples;
+        let part = |nuisance, samples| Dataset {
+            config: DatasetConfig {
+                samples,
+                nuisance,
+                nominal_samples: 0,
+                ..self.config.clone()
+            },
+            factors: Vec::new(),
+            signals: Vec::new(),
+            failures: Vec::new(),
+        };
+        let mut drawn = part(self.config.nuisance, self.config.samples);
+        let mut nominal = part(None, self.config.nominal_samples);
+        let mut failures = self.failures.iter().peekable();
+        let mut sample = 0;
+        for index in 0..self.config.total_samples() {
+            let (into, first) = if index < first_nominal {
+                (&mut drawn, 0)
+            } else {
+                (&mut nominal, first_nominal)
+            };
+            if let Some(f) = failures.next_if(|f| f.index == index) {
+                into.failures.push(SampleFailure {
+                    index: index - first,
+                    ..f.clone()
+                });
+            } else if sample < self.len() {
+                into.factors.push(self.factors[sample]);
+                into.signals.extend_from_slice(self.row(sample));
+                sample += 1;
+            }
+        }
+        (drawn, nominal)
+    }
+
     /// The first `n` samples and the rest (a hold-out split in draw order).
     pub fn split_at(&self, n: usize) -> (Dataset, Dataset) {
         let n = n.min(self.len());
@@ -677,6 +735,77 @@ mod tests {
             bad.validate(),
             Err(DatasetError::InvalidConfig {
                 field: "nuisance.margin_shift",
+                ..
+            })
+        ));
+    }
+
+    #[cfg(feature = "solver")]
+    #[test]
+    fn nominal_samples_follow_the_drawn_ones_without_nuisance_and_split_off() {
+        let drawn = DatasetConfig {
+            samples: 4,
+            nuisance: Some(NuisanceRanges::of(crate::rig::Mismatch::Harsh)),
+            ..DatasetConfig::default()
+        };
+        let config = DatasetConfig {
+            nominal_samples: 3,
+            ..drawn.clone()
+        };
+        let f = draw_factors(&config.ranges, config.seed, 5);
+        assert_eq!(
+            sample_setup(&config, &f, 5),
+            (config.params.with_factors(&f), config.step_test()),
+            "a nominal sample draws no nuisance"
+        );
+        assert_ne!(
+            sample_setup(&config, &f, 3).0,
+            config.params.with_factors(&f)
+        );
+
+        let ds = generate(&config, &|_| {}, &AtomicBool::new(false)).unwrap();
+        assert_eq!(ds.len(), 7);
+        let (with_nuisance, nominal) = ds.split_nominal();
+        // The drawn part is what the set without nominal samples holds.
+        let alone = generate(&drawn, &|_| {}, &AtomicBool::new(false)).unwrap();
+        assert_eq!(with_nuisance, alone);
+        assert_eq!((nominal.len(), nominal.config.nuisance), (3, None));
+        assert_eq!(
+            nominal.factors[0],
+            draw_factors(&config.ranges, config.seed, 4)
+        );
+        let thesis = DatasetConfig {
+            samples: 1,
+            ..DatasetConfig::default()
+        };
+        assert_eq!(
+            nominal.row(0),
+            simulate_sample(&thesis, &nominal.factors[0]).unwrap()
+        );
+
+        // A failed sample goes with its part, numbered within it.
+        let mut damaged = ds.clone();
+        damaged.failures.push(SampleFailure {
+            index: 5,
+            factors: damaged.factors[5],
+            error: "diverged".into(),
+        });
+        damaged.factors.remove(5);
+        let row = damaged.row_len();
+        damaged.signals.drain(5 * row..6 * row);
+        let (a, b) = damaged.split_nominal();
+        assert_eq!((a.len(), b.len()), (4, 2));
+        assert_eq!(b.failures[0].index, 1);
+        assert_eq!(b.factors[1], ds.factors[6]);
+
+        assert!(matches!(
+            DatasetConfig {
+                nominal_samples: 3,
+                ..DatasetConfig::default()
+            }
+            .validate(),
+            Err(DatasetError::InvalidConfig {
+                field: "nominal_samples",
                 ..
             })
         ));

@@ -261,8 +261,8 @@ fn the_rig_without_a_temperature_writes_no_temperature() {
 /// The estimator for the step tests below: the recommended one of `docs/assessment.md`
 /// (`Recipe::recommended`: trained on pumps that vary as real ones do, with local experts).
 fn step_estimator() -> &'static pumpwatch_core::estimator::Estimator {
-    use pumpwatch_core::dataset::{DatasetConfig, generate};
-    use pumpwatch_core::estimator::{Recipe, TrainConfig, train};
+    use pumpwatch_core::dataset::generate;
+    use pumpwatch_core::estimator::{Recipe, train};
     use pumpwatch_core::grid::Signal;
     use std::sync::OnceLock;
     use std::sync::atomic::AtomicBool;
@@ -270,18 +270,8 @@ fn step_estimator() -> &'static pumpwatch_core::estimator::Estimator {
     EST.get_or_init(|| {
         let no = AtomicBool::new(false);
         let recipe = Recipe::recommended(&Signal::ALL);
-        let config = DatasetConfig {
-            samples: 2000,
-            nuisance: Some(recipe.nuisance_ranges()),
-            ..DatasetConfig::default()
-        };
-        let ds = generate(&config, &|_| {}, &no).unwrap();
-        let config = TrainConfig {
-            noise: Some(recipe.noise),
-            local: Some(recipe.local),
-            ..TrainConfig::default()
-        };
-        train(&ds, &config, &|_| {}, &no).unwrap()
+        let ds = generate(&recipe.dataset(2000, 1), &|_| {}, &no).unwrap();
+        train(&ds, &recipe.train_config(), &|_| {}, &no).unwrap()
     })
 }
 

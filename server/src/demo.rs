@@ -230,6 +230,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             // What docs/assessment.md recommends for real pumps (`Recipe::recommended`): the
             // spread of what real pumps vary, and local experts (below).
             nuisance: Some(recipe.nuisance),
+            nominal_samples: 1000,
         }),
         engineer,
         "dataset_id",

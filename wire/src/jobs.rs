@@ -59,6 +59,11 @@ pub struct DatasetJob {
     #[serde(default)]
     #[cfg_attr(feature = "openapi", schema(value_type = Option<String>))]
     pub nuisance: Option<Mismatch>,
+    /// Also simulate this many samples of the nominal pump (no nuisance draws), 0–20 000, after
+    /// the others: an estimator trained on the set reads a pump that is its type's model by the
+    /// thesis's estimator (its nominal branch, docs/assessment.md). Only with `nuisance`.
+    #[serde(default)]
+    pub nominal_samples: usize,
 }
 
 fn default_samples() -> usize {
@@ -247,6 +252,7 @@ mod tests {
                 seed: 1,
                 ranges: None,
                 nuisance: None,
+                nominal_samples: 0,
             })
         );
         let r: JobRequest =

@@ -5,6 +5,7 @@
 use super::config::{Domain, Target, TrainConfig};
 use super::design::{GridSample, features};
 use super::local::{self, LocalExpert};
+use super::nominal::NominalBranch;
 use super::training::{CvReport, conformal_half_width};
 use super::{ArtifactError, PredictError, Prediction};
 use crate::grid::{Grid, Signal};
@@ -57,6 +58,10 @@ pub struct Estimator {
     /// thesis's).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub experts: Vec<LocalExpert>,
+    /// The thesis's estimator for steps that are the pump type's model to within the noise
+    /// ([`NominalBranch`]; absent: every step is read by this estimator).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal: Option<Box<NominalBranch>>,
     /// SHA-256 of the JSON of everything else (hex).
     pub content_hash: String,
     /// The pipeline folded into one linear form `offset + coefficients·x` (derived, not stored).
@@ -207,7 +212,7 @@ impl Estimator {
 
     /// The checks of [`Estimator::from_json`] past the hash (which anyone can recompute): sizes
     /// that fit the grid and signals, positive scales, finite numbers, levels in (0, 1).
-    fn check(&self) -> Result<(), ArtifactError> {
+    pub(super) fn check(&self) -> Result<(), ArtifactError> {
         let bad = |field, reason: String| Err(ArtifactError::Inconsistent { field, reason });
         let g = self.grid;
         if g.points < 3 || !(g.t_step_s >= 0.0 && g.t_end_s > g.t_step_s && g.t_end_s.is_finite()) {
@@ -329,6 +334,9 @@ impl Estimator {
             previous = e.centre;
             e.estimator.check()?;
         }
+        if let Some(branch) = &self.nominal {
+            branch.check(p)?;
+        }
         Ok(())
     }
 
@@ -359,6 +367,14 @@ impl Estimator {
             &self.signals,
             self.domain,
         );
+        if let Some(branch) = self.nominal.as_deref()
+            && branch.fits(&row)
+        {
+            return Ok(Prediction {
+                nominal_model: true,
+                ..branch.estimator.predict_features(&row)?
+            });
+        }
         let global = self.predict_features(&row)?;
         if self.experts.is_empty() {
             return Ok(global);
@@ -387,6 +403,7 @@ impl Estimator {
             lower: value - h,
             upper: value + h,
             level: self.training.interval_level,
+            nominal_model: false,
         })
     }
 

@@ -164,6 +164,7 @@ pub(super) fn predict(
         lower: value - half,
         upper: value + half,
         level: global.level,
+        nominal_model: false,
     })
 }
 

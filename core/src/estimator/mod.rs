@@ -13,8 +13,10 @@
 //! Beside the thesis's estimator: local experts ([`local`]), the same estimator trained again on
 //! the samples near each of a few leakage levels and blended by the global estimate, which
 //! follows the curvature that one linear map over the whole factor box cannot; the plateau
-//! baseline ([`plateau`]); and the model-based fit ([`model_fit`]), Levenberg–Marquardt on the
-//! pump model started from a PCA estimate. All read a step's windows through [`StepEstimator`].
+//! baseline ([`plateau`]); the model-based fit ([`model_fit`]), Levenberg–Marquardt on the
+//! pump model started from a PCA estimate; and the nominal branch ([`nominal`]), the thesis's
+//! estimator inside a nuisance-trained one for the steps the type's model explains to within
+//! the noise. All read a step's windows through [`StepEstimator`].
 //! [`recipe`] says which of them to train, and how, for real pumps.
 //!
 //! The code lies in files named for what they hold, all re-exported here: `config` (signals,
@@ -29,6 +31,7 @@ mod design;
 pub mod local;
 #[cfg(feature = "solver")]
 pub mod model_fit;
+pub mod nominal;
 pub mod plateau;
 pub mod recipe;
 mod training;
@@ -37,6 +40,7 @@ pub use artifact::{CalibrationError, Estimator, FORMAT_VERSION, LogCalibration};
 pub use config::{Domain, NoiseConfig, PerSignal, Ranking, Target, TrainConfig};
 pub use design::{GridSample, design_matrix, features};
 pub use local::{LocalConfig, LocalExpert};
+pub use nominal::NominalBranch;
 pub use recipe::Recipe;
 pub use training::{CvPoint, CvReport, conformal_half_width, evaluate, train};
 
@@ -126,6 +130,10 @@ pub struct Prediction {
     pub upper: f64,
     /// Nominal coverage of the interval.
     pub level: f64,
+    /// Read by the thesis's estimator because the step is the pump type's model to within the
+    /// noise ([`NominalBranch`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub nominal_model: bool,
 }
 
 impl Prediction {
@@ -144,9 +152,13 @@ pub trait StepEstimator {
     fn signals(&self) -> &[Signal];
     /// One step's estimate of the target.
     fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError>;
-    /// Half-width and level of a whole test's interval around its estimate `value`, and what
-    /// the width rests on.
-    fn test_interval(&self, value: f64) -> (f64, f64, crate::assessment::IntervalBasis);
+    /// Half-width and level of a whole test's interval around its estimate `value` (from the
+    /// step estimates `steps`), and what the width rests on.
+    fn test_interval(
+        &self,
+        steps: &[Prediction],
+        value: f64,
+    ) -> (f64, f64, crate::assessment::IntervalBasis);
     /// The targets it was trained on, smallest and largest, when it was trained.
     fn target_range(&self) -> Option<(f64, f64)>;
 }
@@ -161,11 +173,21 @@ impl StepEstimator for Estimator {
     fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
         Estimator::predict(self, sample)
     }
-    fn test_interval(&self, value: f64) -> (f64, f64, crate::assessment::IntervalBasis) {
+    fn test_interval(
+        &self,
+        steps: &[Prediction],
+        value: f64,
+    ) -> (f64, f64, crate::assessment::IntervalBasis) {
         use crate::assessment::IntervalBasis;
-        match &self.log_calibration {
-            Some(c) => (c.half_width, c.level, IntervalBasis::CalibratedOnLogs),
-            None => (
+        let nominal_steps = steps.iter().filter(|s| s.nominal_model).count();
+        match (&self.log_calibration, &self.nominal) {
+            (Some(c), _) => (c.half_width, c.level, IntervalBasis::CalibratedOnLogs),
+            // Most steps are the type's model: the test is read, and bounded, by the thesis's
+            // estimator.
+            (None, Some(branch)) if 2 * nominal_steps > steps.len() => {
+                branch.estimator.test_interval(steps, value)
+            }
+            (None, _) => (
                 local::half_width_at(&self.experts, value).unwrap_or(self.interval_half_width),
                 self.training.interval_level,
                 IntervalBasis::SimulatedOnly,

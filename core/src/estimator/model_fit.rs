@@ -674,6 +674,7 @@ impl ModelFitEstimator {
                 lower: value - h,
                 upper: value + h,
                 level: self.config.interval_level,
+                nominal_model: false,
             },
             covariance: cov.transpose().iter().copied().collect(),
             values: theta,
@@ -790,10 +791,14 @@ impl StepEstimator for ModelFitEstimator {
             }
         }
     }
-    fn test_interval(&self, value: f64) -> (f64, f64, crate::assessment::IntervalBasis) {
+    fn test_interval(
+        &self,
+        steps: &[Prediction],
+        value: f64,
+    ) -> (f64, f64, crate::assessment::IntervalBasis) {
         match self.test_half_width {
             Some((h, level)) => (h, level, crate::assessment::IntervalBasis::SimulatedOnly),
-            None => self.inner.test_interval(value),
+            None => self.inner.test_interval(steps, value),
         }
     }
     fn target_range(&self) -> Option<(f64, f64)> {

@@ -185,6 +185,7 @@ impl PlateauEstimator {
             lower: value - self.interval_half_width,
             upper: value + self.interval_half_width,
             level: self.interval_level,
+            nominal_model: false,
         })
     }
 }
@@ -199,7 +200,11 @@ impl crate::estimator::StepEstimator for PlateauEstimator {
     fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
         PlateauEstimator::predict(self, sample)
     }
-    fn test_interval(&self, _value: f64) -> (f64, f64, crate::assessment::IntervalBasis) {
+    fn test_interval(
+        &self,
+        _steps: &[Prediction],
+        _value: f64,
+    ) -> (f64, f64, crate::assessment::IntervalBasis) {
         (
             self.interval_half_width,
             self.interval_level,

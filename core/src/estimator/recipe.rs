@@ -6,7 +6,7 @@
 //! recommendation is written down once.
 
 use super::{LocalConfig, NoiseConfig, PerSignal};
-use crate::dataset::NuisanceRanges;
+use crate::dataset::{DatasetConfig, NuisanceRanges};
 use crate::grid::Signal;
 use crate::rig::{Mismatch, SensorSpec};
 
@@ -19,6 +19,9 @@ pub struct Recipe {
     pub noise: NoiseConfig,
     /// Local experts.
     pub local: LocalConfig,
+    /// Samples of the nominal pump beside the nuisance draws, for the nominal branch
+    /// ([`super::NominalBranch`]; 0: none).
+    pub nominal_samples: usize,
 }
 
 impl Recipe {
@@ -29,21 +32,29 @@ impl Recipe {
     /// RMSE of 0.057 where the `typical` set gives 0.076, and `typical` ones as well (0.029);
     /// its interval covers 92 % of `harsh` tests where the `typical` set's covers 61 %.
     ///
-    /// Pressures only: the `typical` spread with MODEL.md's noise. The `harsh` set reads
-    /// `typical` pumps worse there (0.118 against 0.079), as two pressures carry too little to
-    /// average a wider nuisance out.
+    /// With it, too, 3000 samples of the nominal pump (the thesis's training set) for the
+    /// nominal branch: a pump that is its type's model then reads with the thesis's accuracy
+    /// (0.005 on the rig's `none` logs from seed 10000, where the nuisance-trained estimator
+    /// alone reads +0.04 high), and no `typical` or `harsh` log of those took the branch.
+    ///
+    /// Pressures only: the `typical` spread with MODEL.md's noise, and no nominal branch (the
+    /// thesis's pressures-only estimator reads the nominal pump no better, 0.050 against
+    /// 0.040). The `harsh` set reads `typical` pumps worse there (0.118 against 0.079), as two
+    /// pressures carry too little to average a wider nuisance out.
     pub fn recommended(signals: &[Signal]) -> Self {
         if signals.contains(&Signal::Phi) {
             Self {
                 nuisance: Mismatch::Harsh,
                 noise: NoiseConfig::wide_offsets(),
                 local: LocalConfig::default(),
+                nominal_samples: 3000,
             }
         } else {
             Self {
                 nuisance: Mismatch::Typical,
                 noise: NoiseConfig::default(),
                 local: LocalConfig::default(),
+                nominal_samples: 0,
             }
         }
     }
@@ -51,6 +62,26 @@ impl Recipe {
     /// The training set's nuisance ranges.
     pub fn nuisance_ranges(&self) -> NuisanceRanges {
         NuisanceRanges::of(self.nuisance)
+    }
+
+    /// The training set: `samples` with the nuisance draws, and the nominal pump's.
+    pub fn dataset(&self, samples: usize, seed: u64) -> DatasetConfig {
+        DatasetConfig {
+            samples,
+            seed,
+            nuisance: Some(self.nuisance_ranges()),
+            nominal_samples: self.nominal_samples,
+            ..DatasetConfig::default()
+        }
+    }
+
+    /// The training config on that set.
+    pub fn train_config(&self) -> super::TrainConfig {
+        super::TrainConfig {
+            noise: Some(self.noise),
+            local: Some(self.local),
+            ..super::TrainConfig::default()
+        }
     }
 }
 

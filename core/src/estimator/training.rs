@@ -4,7 +4,7 @@
 use super::artifact::{Estimator, FORMAT_VERSION};
 use super::config::{NoiseConfig, Ranking, TrainConfig};
 use super::design::design_matrix;
-use super::{EstimatorError, local};
+use super::{EstimatorError, NominalBranch, local};
 use crate::dataset::{Dataset, Progress};
 use crate::pca::{Pca, Standardiser, pearson};
 use faer::Mat;
@@ -179,8 +179,33 @@ pub fn conformal_half_width(abs_residuals: &mut [f64], level: f64) -> f64 {
         .unwrap_or(0.0)
 }
 
-/// Train with K-fold CV over k, then refit on all samples at the chosen k.
+/// Train with K-fold CV over k, then refit on all samples at the chosen k. A set with nominal
+/// samples ([`crate::dataset::DatasetConfig::nominal_samples`]) trains on its nuisance draws
+/// and gives the nominal pump's samples to the estimator's [`NominalBranch`].
 pub fn train(
+    ds: &Dataset,
+    config: &TrainConfig,
+    progress: &(dyn Fn(Progress) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Estimator, EstimatorError> {
+    if ds.config.nominal_samples == 0 {
+        return train_one(ds, config, progress, cancel);
+    }
+    // The nuisance draws train this estimator, the nominal pump's samples its nominal branch.
+    ds.validate()?;
+    let (drawn, nominal) = ds.split_nominal();
+    let mut est = train_one(&drawn, config, progress, cancel)?;
+    est.nominal = Some(Box::new(NominalBranch::train(
+        &nominal,
+        config,
+        &|_| {},
+        cancel,
+    )?));
+    est.content_hash = est.compute_hash();
+    Ok(est)
+}
+
+fn train_one(
     ds: &Dataset,
     config: &TrainConfig,
     progress: &(dyn Fn(Progress) + Sync),
@@ -367,6 +392,7 @@ pub fn train(
         },
         log_calibration: None,
         experts: Vec::new(),
+        nominal: None,
         content_hash: String::new(),
         folded: Default::default(),
     };

@@ -378,6 +378,7 @@ fn JobForms(
     let samples = RwSignal::new("500".to_owned());
     let seed = RwSignal::new("1".to_owned());
     let nuisance = RwSignal::new("none".to_owned());
+    let nominal_samples = RwSignal::new("0".to_owned());
     let make_dataset = {
         let start = start.clone();
         move |ev: SubmitEvent| {
@@ -389,21 +390,30 @@ fn JobForms(
                     pumpwatch_wire::jobs::MAX_DATASET_SAMPLES,
                 ),
                 seed.get_untracked().trim().parse::<u64>(),
+                parse_count(
+                    &nominal_samples.get_untracked(),
+                    0,
+                    pumpwatch_wire::jobs::MAX_DATASET_SAMPLES,
+                ),
             ) {
-                (Ok(samples), Ok(seed)) => start(JobRequest::Dataset(DatasetJob {
-                    name: None,
-                    pump_type_id: None,
-                    samples,
-                    seed,
-                    ranges: None,
-                    nuisance: match nuisance.get_untracked().as_str() {
-                        "typical" => Some(Mismatch::Typical),
-                        "harsh" => Some(Mismatch::Harsh),
-                        _ => None,
-                    },
-                })),
-                (Err(e), _) => form_error.set(Some(format!("samples: {e}"))),
-                (_, Err(_)) => form_error.set(Some("seed: a whole number".into())),
+                (Ok(samples), Ok(seed), Ok(nominal_samples)) => {
+                    start(JobRequest::Dataset(DatasetJob {
+                        name: None,
+                        pump_type_id: None,
+                        samples,
+                        seed,
+                        ranges: None,
+                        nuisance: match nuisance.get_untracked().as_str() {
+                            "typical" => Some(Mismatch::Typical),
+                            "harsh" => Some(Mismatch::Harsh),
+                            _ => None,
+                        },
+                        nominal_samples,
+                    }))
+                }
+                (Err(e), _, _) => form_error.set(Some(format!("samples: {e}"))),
+                (_, Err(_), _) => form_error.set(Some("seed: a whole number".into())),
+                (_, _, Err(e)) => form_error.set(Some(format!("nominal pump's samples: {e}"))),
             }
         }
     };
@@ -492,6 +502,8 @@ fn JobForms(
                     <option value="typical">"the rig's typical spread (recommended for pressures-only estimators)"</option>
                     <option value="harsh">"the rig's harsh spread (recommended with the swash angle)"</option>
                 </select>
+                <label for="nominal-samples">"Samples of the nominal pump besides (with a spread; 3000 recommended with the swash angle)"</label>
+                <input id="nominal-samples" inputmode="numeric" bind:value=nominal_samples/>
                 <button id="start-dataset" type="submit">"Simulate"</button>
             </form>
             <form id="calibrate-job" class="card stack" on:submit=calibrate>

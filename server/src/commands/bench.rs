@@ -134,28 +134,14 @@ fn bench_estimator(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     // the rig's nuisance draws, noise augmentation, 8 local experts (issue 13's ≤ 10 s on 2
     // cores).
     let recipe = Recipe::recommended(&Signal::ALL);
-    let nuisance = generate(
-        &DatasetConfig {
-            samples: 3000,
-            seed: 2,
-            nuisance: Some(recipe.nuisance_ranges()),
-            ..Default::default()
-        },
-        &|_| {},
-        &no,
-    )
-    .expect("nuisance dataset");
-    let default_training = TrainConfig {
-        noise: Some(recipe.noise),
-        local: Some(recipe.local),
-        ..TrainConfig::default()
-    };
+    let nuisance = generate(&recipe.dataset(3000, 2), &|_| {}, &no).expect("nuisance dataset");
+    let default_training = recipe.train_config();
     let (med, min, max) = time_runs_n(runs.min(3), 0, || {
         std::hint::black_box(train(&nuisance, &default_training, &|_| {}, &no).expect("train"));
     });
     writeln!(
         out,
-        "default estimator, 3000 nuisance samples + 8 experts  median {:>9.1} ms  min {:>9.1}  max {:>9.1}",
+        "default estimator, 3000 nuisance + 3000 nominal samples, 8 experts, nominal branch  median {:>9.1} ms  min {:>9.1}  max {:>9.1}",
         ms(med),
         ms(min),
         ms(max)

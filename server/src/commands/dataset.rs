@@ -24,6 +24,11 @@ pub struct DatasetArgs {
     /// the spread of the virtual rig's level of that name (`docs/assessment.md`).
     #[arg(long, value_name = "typical|harsh")]
     pub nuisance: Option<pumpwatch_core::rig::Mismatch>,
+    /// With `--nuisance`: also simulate N samples of the nominal pump (no nuisance draws) after
+    /// the others, for the trained estimator's nominal branch (3000 recommended with the swash
+    /// angle, docs/assessment.md).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub nominal_samples: usize,
     /// Output file: .json (native, read by `train`), .npz (NumPy, read by `train`) or .csv.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -46,9 +51,10 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
         nuisance: args
             .nuisance
             .map(pumpwatch_core::dataset::NuisanceRanges::of),
+        nominal_samples: args.nominal_samples,
         ..Default::default()
     };
-    let bar = ProgressBar::new(args.samples as u64);
+    let bar = ProgressBar::new(config.total_samples() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} samples  {elapsed} (eta {eta})")
             .expect("static template"),
@@ -62,7 +68,14 @@ pub fn run(args: DatasetArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let ds = generated.map_err(|err| match &err {
         DatasetError::InvalidConfig { field, reason } => {
-            if let Some(flag_err) = flags::core_field(&[("samples", "--samples")], field, reason) {
+            if let Some(flag_err) = flags::core_field(
+                &[
+                    ("samples", "--samples"),
+                    ("nominal_samples", "--nominal-samples"),
+                ],
+                field,
+                reason,
+            ) {
                 flag_err
             } else if let (Some(path), true) = (&args.ranges, field.starts_with("ranges.")) {
                 // The range came from the file: say which.

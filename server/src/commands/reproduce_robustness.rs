@@ -27,11 +27,12 @@ const SEED: u64 = 40_000;
 /// Training samples of every set.
 const SAMPLES: usize = 3000;
 
-fn dataset(nuisance: Option<NuisanceRanges>) -> anyhow::Result<Dataset> {
+fn dataset(nuisance: Option<NuisanceRanges>, nominal_samples: usize) -> anyhow::Result<Dataset> {
     Ok(generate(
         &DatasetConfig {
             samples: SAMPLES,
             nuisance,
+            nominal_samples,
             ..DatasetConfig::default()
         },
         &|_| {},
@@ -162,9 +163,12 @@ fn signals_name(signals: &[Signal]) -> String {
 
 pub fn tables() -> anyhow::Result<String> {
     let started = Instant::now();
-    let thesis = dataset(None)?;
-    let nuisance = dataset(Some(NuisanceRanges::of(Mismatch::Typical)))?;
-    let harsh = dataset(Some(NuisanceRanges::of(Mismatch::Harsh)))?;
+    let thesis = dataset(None, 0)?;
+    let nuisance = dataset(Some(NuisanceRanges::of(Mismatch::Typical)), 0)?;
+    // The harsh set with the nominal pump's samples after it; its first part is the harsh set
+    // alone.
+    let harsh_nominal = dataset(Some(NuisanceRanges::of(Mismatch::Harsh)), SAMPLES)?;
+    let harsh = harsh_nominal.split_nominal().0;
     let three = Signal::ALL.to_vec();
     let pressures = vec![Signal::Ps, Signal::Pcp];
     let local = Some(LocalConfig::default());
@@ -172,8 +176,8 @@ pub fn tables() -> anyhow::Result<String> {
     for signals in [&three, &pressures] {
         let noise = NoiseConfig::default();
         let recommended = Recipe::recommended(signals);
-        let mark = |nuisance: Mismatch| {
-            if recommended.nuisance == nuisance {
+        let mark = |nuisance: Mismatch, nominal: bool| {
+            if recommended.nuisance == nuisance && (recommended.nominal_samples > 0) == nominal {
                 " (default)"
             } else {
                 ""
@@ -196,7 +200,7 @@ pub fn tables() -> anyhow::Result<String> {
         entries.push(pca(
             format!(
                 "PCA + local experts, nuisance training set{}",
-                mark(Mismatch::Typical)
+                mark(Mismatch::Typical, false)
             ),
             &nuisance,
             signals,
@@ -206,13 +210,25 @@ pub fn tables() -> anyhow::Result<String> {
         entries.push(pca(
             format!(
                 "PCA + local experts, harsh nuisance set, wide offsets{}",
-                mark(Mismatch::Harsh)
+                mark(Mismatch::Harsh, false)
             ),
             &harsh,
             signals,
             local,
             NoiseConfig::wide_offsets(),
         )?);
+        if recommended.nominal_samples > 0 {
+            entries.push(pca(
+                format!(
+                    "the same with a nominal branch ({SAMPLES} nominal samples){}",
+                    mark(Mismatch::Harsh, true)
+                ),
+                &harsh_nominal,
+                signals,
+                local,
+                NoiseConfig::wide_offsets(),
+            )?);
+        }
     }
     // Three signals' "PCA, nuisance training set".
     entries.push(model_fit(&entries[1])?);
@@ -240,6 +256,9 @@ pub fn tables() -> anyhow::Result<String> {
          step −4…0 %) and one of the rig's `harsh` spread (σ 5 %, ±6 %, ±4 %, −8…+2 %); \
          MODEL.md's noise augmentation throughout, but for the harsh set, whose offsets are \
          widened to ±0.5 MPa and ±0.35° (1.5 × the harsh rig's ±1 % of full scale). \
+         The nominal branch (`estimator::nominal`) reads a step the type's model explains to \
+         within the noise by the thesis's estimator, trained on {SAMPLES} more samples of the \
+         nominal pump. \
          The row marked (default) is what `Recipe::recommended` trains for its signal set. \
          The interval is each \
          estimator's own at 90 % (cross-validated, not calibrated on logs; the model fit's is \

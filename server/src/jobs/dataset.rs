@@ -26,6 +26,21 @@ impl Job for DatasetJob {
                 format!("must be from 20 to {MAX_SAMPLES}, got {}", self.samples),
             ));
         }
+        if self.nominal_samples > MAX_SAMPLES {
+            return Err(ApiError::validation(
+                "nominal_samples",
+                format!(
+                    "must be from 0 to {MAX_SAMPLES}, got {}",
+                    self.nominal_samples
+                ),
+            ));
+        }
+        if self.nominal_samples > 0 && matches!(self.nuisance, None | Some(Mismatch::None)) {
+            return Err(ApiError::validation(
+                "nominal_samples",
+                "needs a nuisance level (without one every sample is of the nominal pump)",
+            ));
+        }
         if let Some(id) = self.pump_type_id
             && db::pump_types::find(db, id).await?.is_none()
         {
@@ -56,6 +71,7 @@ impl Job for DatasetJob {
                 None | Some(Mismatch::None) => None,
                 Some(level) => Some(NuisanceRanges::of(level)),
             },
+            nominal_samples: self.nominal_samples,
             ..DatasetConfig::default()
         };
         let config_json =
