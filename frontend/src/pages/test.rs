@@ -129,6 +129,7 @@ fn Estimate(result: Assessment) -> impl IntoView {
                         <td class="num">{format!("{:.3} s", s.onset_s)}</td>
                         <td class="num">{format!("{:.3}", s.prediction.value)}</td>
                         <td class="num">{format!("{:.3}–{:.3}", s.prediction.lower, s.prediction.upper)}</td>
+                        <td>{if s.prediction.nominal_model { "the type's model, to within the noise: the thesis's estimator" } else { "the estimator" }}</td>
                     </tr>
                 }
             })
@@ -182,7 +183,7 @@ fn Estimate(result: Assessment) -> impl IntoView {
                 </dl>
                 {(!r.warnings.is_empty()).then(|| view! { <ul class="warnings">{warnings}</ul> })}
                 <table class="step-estimates">
-                    <thead><tr><th>"Step"</th><th>"Onset"</th><th>"Y_rslope"</th><th>"Interval"</th></tr></thead>
+                    <thead><tr><th>"Step"</th><th>"Onset"</th><th>"Y_rslope"</th><th>"Interval"</th><th>"Read by"</th></tr></thead>
                     <tbody>{steps}</tbody>
                 </table>
             </div>

@@ -148,8 +148,17 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
     for s in &a.steps {
         writeln!(
             out,
-            "  step #{:<3} onset {:>8.4} s  Y_rslope {:.3}  [{:.3}, {:.3}]",
-            s.step, s.onset_s, s.prediction.value, s.prediction.lower, s.prediction.upper
+            "  step #{:<3} onset {:>8.4} s  Y_rslope {:.3}  [{:.3}, {:.3}]{}",
+            s.step,
+            s.onset_s,
+            s.prediction.value,
+            s.prediction.lower,
+            s.prediction.upper,
+            if s.prediction.nominal_model {
+                "  (the type's model to within the noise: the thesis's estimator)"
+            } else {
+                ""
+            }
         )?;
     }
     writeln!(

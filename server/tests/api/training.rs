@@ -44,3 +44,45 @@ async fn a_dataset_job_draws_the_rigs_typical_nuisance_when_asked() {
         .unwrap();
     assert!(response.status().is_client_error(), "{}", response.status());
 }
+
+#[tokio::test]
+async fn a_dataset_with_nominal_samples_trains_an_estimator_with_a_nominal_branch() {
+    let app = spawn_app().await;
+    let job = app
+        .post_json(
+            "/api/jobs",
+            &json!({"kind": "dataset", "samples": 40, "nominal_samples": 40, "nuisance": "typical"}),
+            202,
+        )
+        .await;
+    let done = app.wait_for_job(job["id"].as_i64().unwrap()).await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    let dataset_id = done["result"]["dataset_id"].as_i64().unwrap();
+    let job = app
+        .post_json(
+            "/api/jobs",
+            &json!({"kind": "train", "dataset_id": dataset_id, "config": {"folds": 4, "max_pcs": 10}}),
+            202,
+        )
+        .await;
+    let done = app.wait_for_job(job["id"].as_i64().unwrap()).await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    let estimator_id = done["result"]["estimator_id"].as_i64().unwrap();
+    let artifact = app
+        .get_json(&format!("/api/estimators/{estimator_id}/artifact"))
+        .await;
+    assert_eq!(
+        artifact["cv"]["samples"], 40,
+        "the nuisance draws train the estimator"
+    );
+    assert_eq!(artifact["nominal"]["estimator"]["cv"]["samples"], 40);
+
+    // Nominal samples without a nuisance level, or too many, are refused by name.
+    for body in [
+        json!({"kind": "dataset", "samples": 40, "nominal_samples": 40}),
+        json!({"kind": "dataset", "samples": 40, "nominal_samples": 20_001, "nuisance": "harsh"}),
+    ] {
+        let problem = app.post_json("/api/jobs", &body, 422).await;
+        assert!(problem.to_string().contains("nominal_samples"), "{problem}");
+    }
+}
