@@ -70,4 +70,22 @@ pub struct EstimatorDetail {
     /// The estimator's grid.
     #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub grid: Grid,
+    /// Its nominal branch, when it has one: the thesis's estimator for steps that are the type's
+    /// model to within the noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub nominal_branch: Option<NominalBranchSummary>,
+}
+
+/// What the dashboard shows of an estimator's nominal branch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct NominalBranchSummary {
+    /// The nominal pump's samples it was trained on.
+    pub samples: usize,
+    /// Its components.
+    pub k: usize,
+    /// Its cross-validated RMSE of Y_rslope (–).
+    pub cv_rmse: f64,
+    /// Its interval half-width (–).
+    pub interval_half_width: f64,
 }

@@ -280,12 +280,19 @@ pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl
             l.experts, l.half_width
         )
     });
+    let branch = d.nominal_branch.map(|b| {
+        format!(
+            " Nominal branch: steps that are the type's model to within the noise are read by the thesis's estimator, trained on {} samples of the nominal pump (k = {}, CV RMSE {:.4}, interval ±{:.3}).",
+            b.samples, b.k, b.cv_rmse, b.interval_half_width
+        )
+    });
     view! {
         <div class="estimator-detail">
             <h3>{format!("{} — k = {} of {} samples, CV RMSE {:.4}", d.summary.name, d.cv.chosen_k, d.cv.samples, d.summary.cv_rmse)}</h3>
             <p class="hint">{format!("Rule: {}. Training range of Y_rslope: {}.", d.cv.rule,
                 d.target_range.map(|(a, b)| format!("{a:.2}–{b:.2}")).unwrap_or_else(|| "–".into()))}
                 {experts}
+                {branch}
                 {cal.map(|c| format!(" Log calibration: {c}."))}</p>
             <div class="charts">
                 <Plot id="cv" title="Cross-validated RMSE against the number of components" spec=cv/>

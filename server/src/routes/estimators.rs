@@ -23,7 +23,7 @@ use crate::{
     state::AppState,
 };
 
-pub use pumpwatch_wire::estimators::{EstimatorDetail, EstimatorSummary};
+pub use pumpwatch_wire::estimators::{EstimatorDetail, EstimatorSummary, NominalBranchSummary};
 
 /// Store an estimator's artifact and its row (inside the caller's transaction).
 pub async fn store_estimator(
@@ -119,6 +119,16 @@ pub async fn get(
         log_calibration: est.log_calibration.clone(),
         target_range: est.target_range,
         grid: est.grid,
+        nominal_branch: est.nominal.as_deref().map(|b| NominalBranchSummary {
+            samples: b.estimator.cv.samples,
+            k: b.estimator.k,
+            cv_rmse: b
+                .estimator
+                .cv
+                .at(b.estimator.k)
+                .map_or(f64::NAN, |p| p.rmse),
+            interval_half_width: b.estimator.interval_half_width,
+        }),
     }))
 }
 

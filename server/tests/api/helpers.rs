@@ -292,27 +292,19 @@ impl TestApp {
     /// Train (small, noise-augmented) and activate an estimator for `pump_type_id` through the
     /// job API; returns the estimator's id.
     pub async fn trained_estimator(&self, pump_type_id: i64) -> i64 {
-        let job = self
-            .post_json(
-                "/api/jobs",
+        let dataset_id = self
+            .job_result(
                 &json!({"kind": "dataset", "samples": 300, "seed": 7, "pump_type_id": pump_type_id}),
-                202,
             )
-            .await;
-        let done = self.wait_for_job(job["id"].as_i64().unwrap()).await;
-        assert_eq!(done["state"], "succeeded", "{done}");
-        let dataset_id = done["result"]["dataset_id"].as_i64().unwrap();
-        let job = self
-            .post_json(
-                "/api/jobs",
-                &json!({"kind": "train", "dataset_id": dataset_id,
-                        "config": {"noise": {}, "folds": 5, "max_pcs": 40}}),
-                202,
-            )
-            .await;
-        let done = self.wait_for_job(job["id"].as_i64().unwrap()).await;
-        assert_eq!(done["state"], "succeeded", "{done}");
-        let estimator_id = done["result"]["estimator_id"].as_i64().unwrap();
+            .await["dataset_id"]
+            .as_i64()
+            .unwrap();
+        let estimator_id = self
+            .job_result(&json!({"kind": "train", "dataset_id": dataset_id,
+                                "config": {"noise": {}, "folds": 5, "max_pcs": 40}}))
+            .await["estimator_id"]
+            .as_i64()
+            .unwrap();
         self.post_json(
             &format!("/api/pump-types/{pump_type_id}/activate"),
             &json!({"estimator_id": estimator_id}),
@@ -383,6 +375,14 @@ impl TestApp {
             .send()
             .await
             .unwrap_or_else(|e| panic!("POST {path}: {e}"))
+    }
+
+    /// Start a job, wait for it to succeed and return its result.
+    pub async fn job_result(&self, request: &Value) -> Value {
+        let job = self.post_json("/api/jobs", request, 202).await;
+        let done = self.wait_for_job(job["id"].as_i64().unwrap()).await;
+        assert_eq!(done["state"], "succeeded", "{request}: {done}");
+        done["result"].clone()
     }
 
     /// Poll a job until it has finished (at most two minutes); returns it.

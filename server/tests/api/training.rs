@@ -48,26 +48,16 @@ async fn a_dataset_job_draws_the_rigs_typical_nuisance_when_asked() {
 #[tokio::test]
 async fn a_dataset_with_nominal_samples_trains_an_estimator_with_a_nominal_branch() {
     let app = spawn_app().await;
-    let job = app
-        .post_json(
-            "/api/jobs",
-            &json!({"kind": "dataset", "samples": 40, "nominal_samples": 40, "nuisance": "typical"}),
-            202,
+    let dataset = app
+        .job_result(&json!({"kind": "dataset", "samples": 40, "nominal_samples": 40, "nuisance": "typical"}))
+        .await;
+    let trained = app
+        .job_result(
+            &json!({"kind": "train", "dataset_id": dataset["dataset_id"],
+                            "config": {"folds": 4, "max_pcs": 10}}),
         )
         .await;
-    let done = app.wait_for_job(job["id"].as_i64().unwrap()).await;
-    assert_eq!(done["state"], "succeeded", "{done}");
-    let dataset_id = done["result"]["dataset_id"].as_i64().unwrap();
-    let job = app
-        .post_json(
-            "/api/jobs",
-            &json!({"kind": "train", "dataset_id": dataset_id, "config": {"folds": 4, "max_pcs": 10}}),
-            202,
-        )
-        .await;
-    let done = app.wait_for_job(job["id"].as_i64().unwrap()).await;
-    assert_eq!(done["state"], "succeeded", "{done}");
-    let estimator_id = done["result"]["estimator_id"].as_i64().unwrap();
+    let estimator_id = trained["estimator_id"].as_i64().unwrap();
     let artifact = app
         .get_json(&format!("/api/estimators/{estimator_id}/artifact"))
         .await;
@@ -76,6 +66,12 @@ async fn a_dataset_with_nominal_samples_trains_an_estimator_with_a_nominal_branc
         "the nuisance draws train the estimator"
     );
     assert_eq!(artifact["nominal"]["estimator"]["cv"]["samples"], 40);
+    // The dashboard's description of it.
+    let detail = app
+        .get_json(&format!("/api/estimators/{estimator_id}"))
+        .await;
+    assert_eq!(detail["nominal_branch"]["samples"], 40, "{detail}");
+    assert!(detail["nominal_branch"]["cv_rmse"].as_f64().unwrap() > 0.0);
 
     // Nominal samples without a nuisance level, or too many, are refused by name.
     for body in [
