@@ -117,5 +117,15 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         args.out.display(),
         &est.content_hash[..12]
     );
+    if let Some(branch) = est.nominal.as_deref() {
+        let b = &branch.estimator;
+        eprintln!(
+            "nominal branch on {} samples of the nominal pump: k = {}, CV RMSE {:.4}, interval ± {:.4} (steps the type's model explains to within the noise are read by it).",
+            b.cv.samples,
+            b.k,
+            b.cv.at(b.k).map_or(f64::NAN, |p| p.rmse),
+            b.interval_half_width
+        );
+    }
     Ok(())
 }
