@@ -8,9 +8,9 @@
 //! `none` logs +0.04 where the thesis's estimator errs by 0.006). Whether a pump is its type's
 //! model shows plainly: the model's own variations (leakage, bulk moduli) span a subspace of
 //! the feature rows that leaves a nominal pump's step nothing outside it but noise, while a
-//! `typical` rig pump leaves about ten times more and a `harsh` one forty (measured on the rig
-//! logs from seed 10000: medians 0.0021, 0.17 and 0.89 in standardised units, the smallest
-//! `typical` log 0.019 against the largest `none` one 0.0027).
+//! `typical` rig pump leaves about a hundred times more and a `harsh` one five hundred (per step
+//! on the rig logs from seed 10000, 20 per level, in standardised units: `none` 0.0015–0.0018,
+//! `typical` from 0.025 with a median of 0.15, `harsh` from 0.19 with a median of 0.72).
 //!
 //! The residual is the mean square, per feature, of the standardised row (standardised as the
 //! branch's estimator does) outside the leading [`COMPONENTS`] principal directions of the
