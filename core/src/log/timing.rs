@@ -57,11 +57,14 @@ pub(crate) fn time_base(
     };
 
     let Some(time) = body.time else {
-        let rate_hz = match (option_rate, from_preamble) {
+        let rate_hz = match (option_rate, &from_preamble) {
             (Some(r), _) => r,
-            (None, Some((_, Ok(r)))) => r,
+            (None, Some((_, Ok(r)))) => *r,
             (None, Some((line, Err(found)))) => {
-                return Err(err(LogErrorKind::BadSampleRate { found }).at_line(line));
+                return Err(err(LogErrorKind::BadSampleRate {
+                    found: found.clone(),
+                })
+                .at_line(*line));
             }
             (None, None) => match options.fallback_sample_rate_hz {
                 Some(r) if r.is_finite() && r > 0.0 => {
@@ -78,6 +81,16 @@ pub(crate) fn time_base(
                 }
             },
         };
+        // A rate so small that the rows span no finite time (a subnormal `rate=1e-310 kHz`) is
+        // no rate: the log's duration would be infinite.
+        if !(body.rows as f64 / rate_hz).is_finite() {
+            let found = format!("{rate_hz:.3e} Hz");
+            let e = err(LogErrorKind::BadSampleRate { found });
+            return Err(match (option_rate, &from_preamble) {
+                (None, Some((line, _))) => e.at_line(*line),
+                _ => e,
+            });
+        }
         return Ok(Timed {
             rate_hz,
             start_s: 0.0,
