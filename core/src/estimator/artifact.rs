@@ -199,15 +199,21 @@ impl Estimator {
         }
         let est: Estimator =
             serde_json::from_str(text).map_err(|e| ArtifactError::Malformed(e.to_string()))?;
-        let computed = est.compute_hash();
-        if computed != est.content_hash {
+        est.verify()?;
+        Ok(est)
+    }
+
+    /// The checks of [`Estimator::from_json`] on an estimator already parsed (one inside
+    /// another artifact): its hash, then [`Estimator::check`]'s.
+    pub(super) fn verify(&self) -> Result<(), ArtifactError> {
+        let computed = self.compute_hash();
+        if computed != self.content_hash {
             return Err(ArtifactError::HashMismatch {
-                stored: est.content_hash.clone(),
+                stored: self.content_hash.clone(),
                 computed,
             });
         }
-        est.check()?;
-        Ok(est)
+        self.check()
     }
 
     /// The checks of [`Estimator::from_json`] past the hash (which anyone can recompute): sizes

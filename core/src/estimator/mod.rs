@@ -17,17 +17,20 @@
 //! pump model started from a PCA estimate; and the nominal branch ([`nominal`]), the thesis's
 //! estimator inside a nuisance-trained one for the steps the type's model explains to within
 //! the noise. All read a step's windows through [`StepEstimator`].
-//! [`recipe`] says which of them to train, and how, for real pumps.
+//! [`recipe`] says which of them to train, and how, for real pumps; [`Artifact`] is any of
+//! them as stored, saying which it holds ([`Method`]).
 //!
 //! The code lies in files named for what they hold, all re-exported here: `config` (signals,
 //! domain, target, ranking, noise, the training config), `design` (a sample on the grid, its
 //! feature row, the design matrix), `training` (cross-validation, the fit, the conformal
 //! half-width, scoring), `artifact` (the trained [`Estimator`], its test-level calibration,
-//! JSON, checks, prediction). This file holds the errors, [`Prediction`] and [`StepEstimator`].
+//! JSON, checks, prediction), `kind` (which method an artifact holds, and [`Artifact`], any of
+//! them as stored). This file holds the errors, [`Prediction`] and [`StepEstimator`].
 
 mod artifact;
 mod config;
 mod design;
+mod kind;
 pub mod local;
 #[cfg(feature = "solver")]
 pub mod model_fit;
@@ -39,6 +42,9 @@ mod training;
 pub use artifact::{CalibrationError, Estimator, FORMAT_VERSION, LogCalibration};
 pub use config::{Domain, NoiseConfig, PerSignal, Ranking, Target, TrainConfig};
 pub use design::{GridSample, design_matrix, features};
+#[cfg(feature = "solver")]
+pub use kind::Artifact;
+pub use kind::Method;
 pub use local::{LocalConfig, LocalExpert};
 pub use nominal::NominalBranch;
 pub use recipe::Recipe;

@@ -91,12 +91,31 @@ pub struct FitParameter {
     pub parameter: Parameter,
     /// Prior mean and start of the fit, –.
     pub prior_mean: f64,
-    /// Prior standard deviation, – (`f64::INFINITY`: flat).
+    /// Prior standard deviation, – (`f64::INFINITY`: flat; `null` in JSON, which has no
+    /// infinity).
+    #[serde(with = "flat_prior")]
     pub prior_sigma: f64,
     /// Forward-difference step, –.
     pub step: f64,
     /// The fit keeps the factor within these bounds, –.
     pub bounds: (f64, f64),
+}
+
+/// A flat prior's infinite σ as JSON's `null`, and back.
+mod flat_prior {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(sigma: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if sigma.is_finite() {
+            s.serialize_f64(*sigma)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
 }
 
 impl FitParameter {
@@ -261,6 +280,9 @@ pub struct ModelFitEstimator {
 
 const MAX_KEPT_FAILURES: usize = 32;
 
+/// Simulated steps behind [`ModelFitEstimator::standard`]'s test interval.
+pub const SIMULATED_INTERVAL_STEPS: usize = 100;
+
 /// A residual vector and the channels' gains and offsets behind it.
 type Residual = (DVector<f64>, Vec<(f64, f64)>);
 
@@ -312,6 +334,34 @@ impl ModelFitEstimator {
             fits: AtomicUsize::new(0),
             failures: Mutex::new(Vec::new()),
         })
+    }
+
+    /// The fit as the service and `pumpwatch train --method model-fit` build it: the default
+    /// [`ModelFitConfig`] started from `inner`, simulating as `setup` does, and a test interval
+    /// at `level` from [`SIMULATED_INTERVAL_STEPS`] simulated steps with `setup`'s nuisance
+    /// ranges (the rig's `typical` spread when it has none: a fit is for pumps that are not
+    /// the model) and a careful rig's instruments ([`crate::estimator::NoiseConfig::rig_instruments`]).
+    pub fn standard(
+        inner: Estimator,
+        setup: &DatasetConfig,
+        level: f64,
+        seed: u64,
+    ) -> Result<Self, FitError> {
+        use crate::rig::Mismatch;
+        let nuisance = setup
+            .nuisance
+            .unwrap_or_else(|| crate::dataset::NuisanceRanges::of(Mismatch::Typical));
+        let setup = DatasetConfig {
+            nominal_samples: 0,
+            ..setup.clone()
+        };
+        Self::new(inner, setup, ModelFitConfig::default())?.with_simulated_test_interval(
+            nuisance,
+            &crate::estimator::NoiseConfig::rig_instruments(Mismatch::Typical),
+            SIMULATED_INTERVAL_STEPS,
+            seed,
+            level,
+        )
     }
 
     /// With a whole test's interval half-width at `level`.

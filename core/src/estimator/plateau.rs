@@ -127,6 +127,43 @@ impl PlateauEstimator {
         self
     }
 
+    /// The checks on loading a stored baseline: a usable grid, finite constants, a flow gain
+    /// and a line slope that are not zero, a half-width ≥ 0 and a level in (0, 1).
+    pub fn check(&self) -> Result<(), String> {
+        let g = self.grid;
+        if g.points < 3 || !(g.t_step_s >= 0.0 && g.t_end_s > g.t_step_s && g.t_end_s.is_finite()) {
+            return Err(format!(
+                "grid needs ≥ 3 points and 0 ≤ t_step < t_end (got {g:?})"
+            ));
+        }
+        for (field, v) in [
+            ("f_gain_m3_s_rad", self.f_gain_m3_s_rad),
+            ("dphi_no_leak_rad", self.dphi_no_leak_rad),
+            ("line.0", self.line.0),
+            ("line.1", self.line.1),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("`{field}` is {v}, not a finite number"));
+            }
+        }
+        if self.f_gain_m3_s_rad == 0.0 || self.line.1 == 0.0 {
+            return Err("`f_gain_m3_s_rad` and the line's slope must not be 0".into());
+        }
+        if !(self.interval_half_width.is_finite() && self.interval_half_width >= 0.0) {
+            return Err(format!(
+                "`interval_half_width` must be finite and ≥ 0 (got {})",
+                self.interval_half_width
+            ));
+        }
+        if !(self.interval_level > 0.0 && self.interval_level < 1.0) {
+            return Err(format!(
+                "`interval_level` must be in (0, 1) (got {})",
+                self.interval_level
+            ));
+        }
+        Ok(())
+    }
+
     /// The plateaus of a window, or why not.
     pub fn plateaus(&self, sample: &GridSample) -> Result<Plateaus, PredictError> {
         let times = self.grid.times_s();
