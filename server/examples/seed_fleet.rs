@@ -31,7 +31,7 @@ use clap::Parser;
 use pumpwatch_core::{
     assessment::{AnalysisConfig, Assessment, analyse, assess},
     dataset::{self, DatasetConfig},
-    estimator::{self, Estimator, NoiseConfig, TrainConfig},
+    estimator::{self, Artifact, Estimator, NoiseConfig, StepEstimator, TrainConfig},
     log::{ReadOptions, read_log},
     params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA},
     rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig},
@@ -231,7 +231,7 @@ async fn main() -> anyhow::Result<()> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            let est = Estimator::from_json(&text)
+            let est = Artifact::from_json(&text)
                 .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             (est, format!("imported from {}", path.display()))
         }
@@ -260,7 +260,7 @@ async fn main() -> anyhow::Result<()> {
                 t.elapsed().as_secs_f64()
             );
             let name = format!("seed_fleet: k = {} on {samples} samples, noise", est.k);
-            (est, name)
+            (Artifact::Pca(est), name)
         }
     };
     let mut tx = pool.begin().await?;
@@ -330,7 +330,7 @@ async fn main() -> anyhow::Result<()> {
                 let analysis = analyse(
                     &read,
                     &params_for_levels,
-                    &est_ref.grid,
+                    &est_ref.grid(),
                     &AnalysisConfig::default(),
                 )?;
                 let assessment = assess(est_ref, &analysis, &params_for_levels, &service_limit)?;

@@ -248,6 +248,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             dataset_id: dataset,
             name: Some("demo estimator".into()),
             config,
+            method: Default::default(),
         }),
         engineer,
         "estimator_id",

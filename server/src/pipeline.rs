@@ -10,7 +10,7 @@ use pumpwatch_core::{
         AnalysisConfig, Assessment, LogAnalysis, OilReference, ServiceLimit, analyse,
         assess_with_oil,
     },
-    estimator::Estimator,
+    estimator::{Artifact, StepEstimator},
     grid::Signal,
     log::{Channel, Log, ReadOptions, read_log},
     oil::CELSIUS_ZERO_K,
@@ -87,7 +87,7 @@ pub fn service_limit(limits: &pumpwatch_core::fleet::HealthLimits) -> ServiceLim
 }
 
 /// Estimator `id`, parsed and validated once and kept.
-pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Estimator>, PipelineError> {
+pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Artifact>, PipelineError> {
     if let Some(e) = state.estimators.lock().expect("estimator cache").get(&id) {
         return Ok(e.clone());
     }
@@ -99,7 +99,7 @@ pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Estimator>, Pipe
         .ok_or_else(|| PipelineError::Missing(format!("the artifact of estimator {id}")))?;
     let parsed = tokio::task::spawn_blocking(move || {
         let text = String::from_utf8(bytes).map_err(|e| e.to_string())?;
-        Estimator::from_json(&text).map_err(|e| e.to_string())
+        Artifact::from_json(&text).map_err(|e| e.to_string())
     })
     .await
     .map_err(|e| PipelineError::Unusable(format!("reading estimator {id} panicked: {e}")))?
@@ -115,8 +115,8 @@ pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Estimator>, Pipe
 
 /// The channels a log must have for `estimator`: P_s always (steps are found on it), and every
 /// signal it uses.
-pub fn required_channels(estimator: Option<&Estimator>) -> Vec<Channel> {
-    let signals = estimator.map_or(Signal::ALL.to_vec(), |e| e.signals.clone());
+pub fn required_channels(estimator: Option<&Artifact>) -> Vec<Channel> {
+    let signals = estimator.map_or(Signal::ALL.to_vec(), |e| e.signals().to_vec());
     let mut required = vec![Channel::Ps];
     for s in signals {
         let c = match s {
@@ -202,9 +202,9 @@ impl TestInputs {
     /// The test's assessment by `estimator` (CPU). With the type's oil the leakage is also
     /// normalised to its reference temperature, at the oil temperature of the log's channel or,
     /// without one, the temperature given at upload.
-    pub fn assess(&self, estimator: &Estimator) -> Result<Assessment, PipelineError> {
+    pub fn assess(&self, estimator: &Artifact) -> Result<Assessment, PipelineError> {
         let (_, mut analysis) =
-            self.analyse(&estimator.grid, required_channels(Some(estimator)))?;
+            self.analyse(&estimator.grid(), required_channels(Some(estimator)))?;
         let limits = effective_limits(&self.pump, &self.pump_type);
         let oil = type_oil(&self.pump_type)?.map(|(_, reference)| reference);
         if analysis.oil_temperature_k.is_none() {

@@ -10,7 +10,7 @@ use std::{
 };
 
 use axum::extract::FromRef;
-use pumpwatch_core::estimator::Estimator;
+use pumpwatch_core::estimator::Artifact;
 use tokio::sync::{Notify, Semaphore};
 
 use crate::{auth::rate_limit::LoginLimiter, config::ServeArgs, db::Db};
@@ -71,7 +71,7 @@ pub struct App {
     /// This process's name on the leases it takes (`pid…-random`).
     pub worker_id: String,
     /// Estimator artifacts parsed so far, by id (they never change once stored).
-    pub estimators: Mutex<HashMap<i64, Arc<Estimator>>>,
+    pub estimators: Mutex<HashMap<i64, Arc<Artifact>>>,
     /// API token id → the minute (`YYYY-MM-DDTHH:MM`) whose last use this process has written
     /// or is writing, so requests arriving together at a minute boundary write it once.
     pub token_minutes: Mutex<HashMap<i64, String>>,

@@ -1,7 +1,7 @@
 //! `/api/estimators` and `/api/datasets`: training sets and the estimators trained on them.
 
 use pumpwatch_core::{
-    estimator::{CvReport, LogCalibration, TrainConfig},
+    estimator::{CvReport, LogCalibration, Method, TrainConfig},
     grid::Grid,
 };
 use serde::{Deserialize, Serialize};
@@ -37,11 +37,17 @@ pub struct EstimatorSummary {
     pub content_hash: String,
     pub dataset_id: Option<i64>,
     pub calibrated_from_id: Option<i64>,
+    /// Which estimator it is: `pca`, `model_fit` or `plateau`.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = String, example = "pca"))]
+    pub method: Method,
     /// Signals it reads, e.g. ["ps", "pcp", "phi"].
     pub signals: Vec<String>,
-    /// Principal components used.
+    /// Principal components used (of the PCA estimator a model fit starts from; 0 for a plateau
+    /// baseline).
     pub k: i64,
-    /// Cross-validated RMSE of Y_rslope at k, –.
+    /// Cross-validated RMSE of Y_rslope at k, – (a plateau baseline's: its RMSE on the training
+    /// set).
     pub cv_rmse: f64,
     /// Half-width of a test's interval, – (calibrated on logs when `calibrated`).
     pub interval_half_width: f64,
@@ -58,11 +64,14 @@ pub struct EstimatorSummary {
 pub struct EstimatorDetail {
     #[serde(flatten)]
     pub summary: EstimatorSummary,
-    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
-    pub training: TrainConfig,
-    /// The cross-validation table: RMSE, interval half-width and coverage per k.
-    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
-    pub cv: CvReport,
+    /// How its PCA estimator was trained (a model fit's: the one it starts from; absent for a
+    /// plateau baseline, which has none).
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub training: Option<TrainConfig>,
+    /// That PCA estimator's cross-validation table: RMSE, interval half-width and coverage per
+    /// k.
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
+    pub cv: Option<CvReport>,
     #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
     pub log_calibration: Option<LogCalibration>,
     /// Smallest and largest Y_rslope of the training set.
@@ -74,6 +83,37 @@ pub struct EstimatorDetail {
     /// model to within the noise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nominal_branch: Option<NominalBranchSummary>,
+    /// A model fit's settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model_fit: Option<ModelFitSummary>,
+    /// A plateau baseline's constants.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateau: Option<PlateauSummary>,
+}
+
+/// What the dashboard shows of a model fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct ModelFitSummary {
+    /// The parameters it fits, e.g. "Y_rslope", "K_ls".
+    pub parameters: Vec<String>,
+    /// The signals whose windows it fits.
+    pub signals: Vec<String>,
+    /// Most Levenberg–Marquardt iterations per step.
+    pub max_iterations: usize,
+    /// A whole test's interval from simulated steps: half-width (–) and level (0–1).
+    pub simulated_interval: Option<(f64, f64)>,
+}
+
+/// What the dashboard shows of a plateau baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PlateauSummary {
+    /// The line `a + b·ratio` from the flow-balance ratio to Y_rslope: a, b (–).
+    pub line: (f64, f64),
+    /// Its interval half-width (–) at `interval_level` (0–1).
+    pub interval_half_width: f64,
+    pub interval_level: f64,
 }
 
 /// What the dashboard shows of an estimator's nominal branch.

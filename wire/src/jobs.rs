@@ -3,7 +3,7 @@
 use pumpwatch_core::{
     analysis::{Feature, OperatingPoint},
     dataset::FactorRanges,
-    estimator::TrainConfig,
+    estimator::{Method, TrainConfig},
     rig::Mismatch,
 };
 use serde::{Deserialize, Serialize};
@@ -88,6 +88,13 @@ pub struct TrainJob {
     #[serde(default)]
     #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub config: TrainConfig,
+    /// Which estimator to make: `pca` (the default: the thesis's PCA estimator, trained as
+    /// `config` says), `model_fit` (a PCA estimator trained as `config` says, then the model
+    /// fit started from it, with a test interval from 100 simulated steps) or `plateau` (the
+    /// steady-state flow balance, its line fitted on the set; needs `ps` and `phi`).
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = String, example = "pca"))]
+    pub method: Method,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

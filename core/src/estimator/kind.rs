@@ -9,8 +9,6 @@
 //! `{"kind", "format_version", "estimator", "log_calibration"?, "content_hash"}`, the hash over
 //! the rest as the PCA artifact's is.
 
-use super::artifact::{Estimator, LogCalibration};
-use super::{ArtifactError, StepEstimator};
 use serde::{Deserialize, Serialize};
 
 /// The method behind a stored estimator.
@@ -78,15 +76,19 @@ mod stored {
     use super::*;
     use crate::assessment::IntervalBasis;
     use crate::dataset::DatasetConfig;
+    use crate::estimator::artifact::{Estimator, LogCalibration};
     use crate::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
     use crate::estimator::plateau::PlateauEstimator;
+    use crate::estimator::{ArtifactError, StepEstimator};
     use crate::estimator::{FORMAT_VERSION, GridSample, PredictError, Prediction};
     use crate::grid::{Grid, Signal};
     use serde_json::{Map, Value};
     use sha2::{Digest, Sha256};
 
     /// A trained estimator of any [`Method`], as stored.
-    #[derive(Debug)]
+    // One per stored estimator, kept behind an `Arc`: the variants' sizes do not matter.
+    #[allow(clippy::large_enum_variant)]
+    #[derive(Debug, Clone)]
     pub enum Artifact {
         /// The PCA estimator (its calibration on logs is its own field).
         Pca(Estimator),
@@ -398,6 +400,7 @@ mod tests {
     use crate::dataset::{DatasetConfig, generate};
     use crate::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
     use crate::estimator::plateau::PlateauEstimator;
+    use crate::estimator::{ArtifactError, Estimator, StepEstimator};
     use crate::estimator::{GridSample, TrainConfig, train};
     use std::sync::atomic::AtomicBool;
 

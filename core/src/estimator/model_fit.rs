@@ -278,6 +278,21 @@ pub struct ModelFitEstimator {
     failures: Mutex<Vec<String>>,
 }
 
+/// A copy with its own run counters, from zero.
+impl Clone for ModelFitEstimator {
+    fn clone(&self) -> Self {
+        Self {
+            inner: self.inner.clone(),
+            setup: self.setup.clone(),
+            config: self.config.clone(),
+            test_half_width: self.test_half_width,
+            fallbacks: AtomicUsize::new(0),
+            fits: AtomicUsize::new(0),
+            failures: Mutex::new(Vec::new()),
+        }
+    }
+}
+
 const MAX_KEPT_FAILURES: usize = 32;
 
 /// Simulated steps behind [`ModelFitEstimator::standard`]'s test interval.

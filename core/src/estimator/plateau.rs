@@ -52,6 +52,10 @@ pub struct PlateauEstimator {
     /// as it stands.
     #[serde(default = "identity")]
     pub line: (f64, f64),
+    /// RMSE of the line on the samples it was fitted on, leakage factor (absent until
+    /// [`PlateauEstimator::calibrated`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub training_rmse: Option<f64>,
 }
 
 fn identity() -> (f64, f64) {
@@ -81,6 +85,7 @@ impl PlateauEstimator {
             interval_half_width: 0.0,
             interval_level: 0.9,
             line: identity(),
+            training_rmse: None,
         })
     }
 
@@ -115,6 +120,10 @@ impl PlateauEstimator {
         }
         let (a, b) = est.line;
         let errors: Vec<f64> = pairs.iter().map(|(x, y)| a + b * x - y).collect();
+        if !errors.is_empty() {
+            est.training_rmse =
+                Some((errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt());
+        }
         Ok(est.with_interval(&errors, level))
     }
 

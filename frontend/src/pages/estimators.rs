@@ -5,7 +5,7 @@
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::hooks::use_navigate;
 use pumpwatch_core::{
-    estimator::{NoiseConfig, TrainConfig},
+    estimator::{CvReport, Method, NoiseConfig, TrainConfig},
     grid::Signal,
     rig::Mismatch,
 };
@@ -65,6 +65,11 @@ pub fn EstimatorsPage() -> impl IntoView {
             }
             let type_list = types.get().and_then(|t| t.ok()).unwrap_or_default();
             let may = session.may(Action::Engineering);
+            let footnote = list.iter().any(|e| e.method != Method::Pca).then(|| {
+                view! {
+                    <p class="hint">"* A model fit's k and CV RMSE are those of the PCA estimator it starts from; a plateau baseline has no components, and its RMSE is on its training set."</p>
+                }
+            });
             let rows = list
                 .into_iter()
                 .map(|e| {
@@ -90,9 +95,10 @@ pub fn EstimatorsPage() -> impl IntoView {
                     view! {
                         <tr data-estimator-id=id.to_string() class:selected=move || selected.get() == Some(id)>
                             <td><button class="link" on:click=move |_| selected.set(Some(id))>{e.name.clone()}</button></td>
+                            <td data-method=e.method.name() title=e.method.describe()>{method_label(e.method)}</td>
                             <td>{e.signals.join(", ")}</td>
-                            <td class="num">{e.k}</td>
-                            <td class="num">{format!("{:.4}", e.cv_rmse)}</td>
+                            <td class="num">{if e.method == Method::Plateau { "–".to_owned() } else { e.k.to_string() }}</td>
+                            <td class="num" title=rmse_note(e.method)>{fixed(e.cv_rmse, 4)}{(e.method != Method::Pca).then_some("*")}</td>
                             <td class="num">{format!("±{:.3}", e.interval_half_width)}</td>
                             <td>{if e.calibrated { "on labelled logs" } else { "simulated only" }}</td>
                             <td>{if active.is_empty() { "–".to_owned() } else { active.join(", ") }}</td>
@@ -106,12 +112,13 @@ pub fn EstimatorsPage() -> impl IntoView {
                 <div class="table-wrap">
                     <table class="estimators">
                         <thead><tr>
-                            <th>"Name"</th><th>"Signals"</th><th>"k"</th><th>"CV RMSE (–)"</th>
-                            <th>"Test interval"</th><th>"Interval from"</th><th>"Active for"</th><th>"Made"</th><th></th>
+                            <th>"Name"</th><th>"Method"</th><th>"Signals"</th><th>"k"</th><th>"CV RMSE (–)"</th>
+                            <th>"Test interval (–)"</th><th>"Interval from"</th><th>"Active for"</th><th>"Made"</th><th></th>
                         </tr></thead>
                         <tbody>{rows}</tbody>
                     </table>
                 </div>
+                {footnote}
             }
             .into_any()
         }
@@ -151,54 +158,195 @@ fn EstimatorView(id: i64, compare: Option<i64>) -> impl IntoView {
     move || match (detail.get(), other.get()) {
         (Some(Ok(d)), o) => {
             let o = o.and_then(|o| o.ok()).flatten();
-            view! { <CvCharts detail=d other=o/> }.into_any()
+            view! { <EstimatorDetailView detail=d other=o/> }.into_any()
         }
         (Some(Err(p)), _) => view! { <ProblemView problem=p/> }.into_any(),
         (None, _) => view! { <p class="hint loading">"Loading…"</p> }.into_any(),
     }
 }
 
-/// An estimator's cross-validation (Figs. 4.5–4.7): RMSE against the number of components,
-/// the variance per component, the top components' correlation with the leakage factor, and
-/// the interval's coverage; with a second estimator's curve for comparison.
+/// An estimator as its method has it: a PCA estimator's cross-validation; a model fit's
+/// settings and the cross-validation of the PCA estimator it starts from; a plateau baseline's
+/// line and interval. With a second estimator's CV curve for comparison, when it has one.
 #[component]
-pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl IntoView {
+pub fn EstimatorDetailView(
+    detail: EstimatorDetail,
+    other: Option<EstimatorDetail>,
+) -> impl IntoView {
     let d = &detail;
-    let curve = |e: &EstimatorDetail| -> Vec<(f64, f64)> {
-        e.cv.points.iter().map(|p| (p.k as f64, p.rmse)).collect()
+    let s = &d.summary;
+    let heading = match (s.method, &d.cv) {
+        (Method::Pca, Some(cv)) => format!(
+            "{} — k = {} of {} samples, CV RMSE {} (–)",
+            s.name,
+            cv.chosen_k,
+            cv.samples,
+            fixed(s.cv_rmse, 4)
+        ),
+        (m, _) => format!("{} — {}", s.name, m.describe()),
+    };
+    let cal = d.log_calibration.as_ref().map(|c| {
+        format!(
+            " Log calibration: ±{:.3} (–) at {} from {} labelled logs ({}; their bias {:+.3} (–), RMSE {:.3} (–)).",
+            c.half_width,
+            percent(c.level),
+            c.logs,
+            c.description,
+            c.bias,
+            c.rmse
+        )
+    });
+    let range = format!(
+        "Training range of Y_rslope: {}.",
+        d.target_range
+            .map(|(a, b)| format!("{a:.2} to {b:.2} (–)"))
+            .unwrap_or_else(|| "–".into())
+    );
+    let plateau = d.plateau.map(|p| {
+        view! {
+            <dl class="facts" data-plateau="">
+                <dt>"Reads"</dt>
+                <dd>{format!("the steady plateaus of {} through the flow balance (no components, no cross-validation)", s.signals.join(" and "))}</dd>
+                <dt>"Line"</dt>
+                <dd>"Y_rslope = a + b · r, r the flow-balance ratio (–)"</dd>
+                <dt>"Intercept a"</dt><dd>{format!("{:.4} (–)", p.line.0)}</dd>
+                <dt>"Slope b"</dt><dd>{format!("{:.4} (–)", p.line.1)}</dd>
+                <dt>"Interval"</dt>
+                <dd>{format!("±{:.3} (–) at {}", p.interval_half_width, percent(p.interval_level))}</dd>
+                <dt>"RMSE on the training set"</dt><dd>{format!("{} (–)", fixed(s.cv_rmse, 4))}</dd>
+            </dl>
+        }
+    });
+    let model_fit = d.model_fit.as_ref().map(|m| {
+        let interval = m.simulated_interval.map_or_else(
+            || "none: not simulated".to_owned(),
+            |(hw, level)| {
+                format!(
+                    "±{hw:.3} (–) at {} for a whole test, from simulated steps",
+                    percent(level)
+                )
+            },
+        );
+        view! {
+            <dl class="facts" data-model-fit="">
+                <dt>"Parameters fitted"</dt><dd>{m.parameters.join(", ")}</dd>
+                <dt>"Signals fitted"</dt><dd>{m.signals.join(", ")}</dd>
+                <dt>"Most iterations"</dt>
+                <dd>{format!("{} Levenberg–Marquardt iterations per step", m.max_iterations)}</dd>
+                <dt>"Simulated interval"</dt><dd>{interval}</dd>
+            </dl>
+        }
+    });
+    let pca = match (&d.cv, &d.training) {
+        (Some(cv), Some(training)) => {
+            let experts = training.local.map(|l| {
+                format!(
+                    " Local experts: {} over bands of ±{:.2} (–), blended by the global estimate.",
+                    l.experts, l.half_width
+                )
+            });
+            let branch = d.nominal_branch.map(|b| {
+                format!(
+                    " Nominal branch: steps that are the type's model to within the noise are read by the thesis's estimator, trained on {} samples of the nominal pump (k = {}, CV RMSE {} (–), interval ±{:.3} (–)).",
+                    b.samples, b.k, fixed(b.cv_rmse, 4), b.interval_half_width
+                )
+            });
+            let starts_from = (s.method != Method::Pca).then(|| {
+                view! {
+                    <h4>{format!(
+                        "The PCA estimator it starts from — k = {} of {} samples, CV RMSE {} (–)",
+                        s.k,
+                        cv.samples,
+                        fixed(s.cv_rmse, 4)
+                    )}</h4>
+                }
+            });
+            let other_cv = other.as_ref().and_then(|o| {
+                o.cv.clone().map(|cv| {
+                    let label = if o.summary.method == Method::Pca {
+                        format!("{} ({})", o.summary.name, o.summary.signals.join(", "))
+                    } else {
+                        format!("{}: the PCA estimator it starts from", o.summary.name)
+                    };
+                    (label, cv)
+                })
+            });
+            let label = if s.method == Method::Pca {
+                format!("{} ({})", s.name, s.signals.join(", "))
+            } else {
+                format!("{}: the PCA estimator it starts from", s.name)
+            };
+            Some(view! {
+                {starts_from}
+                <p class="hint">{format!("Rule: {}.", cv.rule)}{experts}{branch}</p>
+                <CvCharts label cv=cv.clone() interval_level=training.interval_level other=other_cv/>
+            })
+        }
+        _ => None,
+    };
+    let no_curve = other
+        .as_ref()
+        .filter(|o| o.cv.is_none() || d.cv.is_none())
+        .map(|o| {
+            let whose = if d.cv.is_none() { &s.name } else { &o.summary.name };
+            format!("Nothing to compare on the charts: {whose} is a plateau baseline, with no cross-validation curve.")
+        });
+    view! {
+        <div class="estimator-detail" data-method=s.method.name()>
+            <h3>{heading}</h3>
+            <p class="hint">{range}{cal}</p>
+            {plateau}
+            {model_fit}
+            {pca}
+            {no_curve.map(|n| view! { <p class="hint">{n}</p> })}
+        </div>
+    }
+}
+
+/// A PCA estimator's cross-validation (Figs. 4.5–4.7): RMSE against the number of components,
+/// the variance per component, the top components' correlation with the leakage factor, and
+/// the interval's coverage against its nominal level (0–1); with a second curve for comparison.
+#[component]
+fn CvCharts(
+    label: String,
+    cv: CvReport,
+    interval_level: f64,
+    other: Option<(String, CvReport)>,
+) -> impl IntoView {
+    let curve = |cv: &CvReport| -> Vec<(f64, f64)> {
+        cv.points.iter().map(|p| (p.k as f64, p.rmse)).collect()
     };
     let mut layers = vec![
         Layer::Band {
             label: "± standard error".into(),
             colour: colour::BLUE,
-            points: d
-                .cv
+            points: cv
                 .points
                 .iter()
                 .map(|p| (p.k as f64, p.rmse - p.rmse_se, p.rmse + p.rmse_se))
                 .collect(),
         },
         Layer::Line {
-            label: format!("{} ({})", d.summary.name, d.summary.signals.join(", ")),
+            label,
             colour: colour::BLUE,
-            points: curve(d),
+            points: curve(&cv),
             dashed: false,
         },
         Layer::Marker {
-            label: format!("chosen k = {}", d.cv.chosen_k),
+            label: format!("chosen k = {}", cv.chosen_k),
             colour: colour::GREEN,
-            x: d.cv.chosen_k as f64,
+            x: cv.chosen_k as f64,
         },
     ];
-    if let Some(o) = &other {
+    if let Some((label, o)) = &other {
         layers.push(Layer::Line {
-            label: format!("{} ({})", o.summary.name, o.summary.signals.join(", ")),
+            label: label.clone(),
             colour: colour::ORANGE,
             points: curve(o),
             dashed: true,
         });
     }
-    let cv = Spec {
+    let rmse = Spec {
         x_desc: "principal components k".into(),
         y_desc: "CV RMSE of Y_rslope (–)".into(),
         y_log: true,
@@ -223,7 +371,7 @@ pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl
         y_desc: "explained variance (–)".into(),
         y_log: true,
         layers: vec![bars(
-            &d.cv.explained_variance_ratio,
+            &cv.explained_variance_ratio,
             "fraction of variance",
             colour::BLUE,
         )],
@@ -233,7 +381,7 @@ pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl
     let correlation = Spec {
         x_desc: "component (variance order)".into(),
         y_desc: "|correlation| with Y_rslope (–)".into(),
-        layers: vec![bars(&d.cv.correlations, "|r|", colour::PURPLE)],
+        layers: vec![bars(&cv.correlations, "|r|", colour::PURPLE)],
         y_range: Some((0.0, 1.0)),
         y_unit: "–".into(),
         ..Spec::default()
@@ -245,8 +393,7 @@ pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl
             Layer::Line {
                 label: "held-out samples inside the interval".into(),
                 colour: colour::BLUE,
-                points: d
-                    .cv
+                points: cv
                     .points
                     .iter()
                     .map(|p| (p.k as f64, p.interval_coverage))
@@ -254,52 +401,21 @@ pub fn CvCharts(detail: EstimatorDetail, other: Option<EstimatorDetail>) -> impl
                 dashed: false,
             },
             Layer::Level {
-                label: format!("nominal {:.0} %", d.training.interval_level * 100.0),
+                label: format!("nominal {}", percent(interval_level)),
                 colour: colour::GREY,
-                y: d.training.interval_level,
+                y: interval_level,
             },
         ],
         y_range: Some((0.0, 1.05)),
         y_unit: "–".into(),
         ..Spec::default()
     };
-    let cal = d.log_calibration.as_ref().map(|c| {
-        format!(
-            "±{:.3} at {:.0} % from {} labelled logs ({}; their bias {:+.3}, RMSE {:.3})",
-            c.half_width,
-            c.level * 100.0,
-            c.logs,
-            c.description,
-            c.bias,
-            c.rmse
-        )
-    });
-    let experts = d.training.local.map(|l| {
-        format!(
-            " Local experts: {} over bands of ±{:.2}, blended by the global estimate.",
-            l.experts, l.half_width
-        )
-    });
-    let branch = d.nominal_branch.map(|b| {
-        format!(
-            " Nominal branch: steps that are the type's model to within the noise are read by the thesis's estimator, trained on {} samples of the nominal pump (k = {}, CV RMSE {:.4}, interval ±{:.3}).",
-            b.samples, b.k, b.cv_rmse, b.interval_half_width
-        )
-    });
     view! {
-        <div class="estimator-detail">
-            <h3>{format!("{} — k = {} of {} samples, CV RMSE {:.4}", d.summary.name, d.cv.chosen_k, d.cv.samples, d.summary.cv_rmse)}</h3>
-            <p class="hint">{format!("Rule: {}. Training range of Y_rslope: {}.", d.cv.rule,
-                d.target_range.map(|(a, b)| format!("{a:.2}–{b:.2}")).unwrap_or_else(|| "–".into()))}
-                {experts}
-                {branch}
-                {cal.map(|c| format!(" Log calibration: {c}."))}</p>
-            <div class="charts">
-                <Plot id="cv" title="Cross-validated RMSE against the number of components" spec=cv/>
-                <Plot id="variance" title="Variance per component" spec=variance/>
-                <Plot id="correlation" title="Top components' correlation with the leakage factor" spec=correlation/>
-                <Plot id="coverage" title="Interval coverage" spec=coverage/>
-            </div>
+        <div class="charts">
+            <Plot id="cv" title="Cross-validated RMSE against the number of components" spec=rmse/>
+            <Plot id="variance" title="Variance per component" spec=variance/>
+            <Plot id="correlation" title="Top components' correlation with the leakage factor" spec=correlation/>
+            <Plot id="coverage" title="Interval coverage" spec=coverage/>
         </div>
     }
 }
@@ -326,6 +442,7 @@ fn JobForms(
     };
     // Training.
     let dataset = RwSignal::new(String::new());
+    let method = RwSignal::new(Method::Pca);
     let folds = RwSignal::new("10".to_owned());
     let max_pcs = RwSignal::new("40".to_owned());
     let signals: [RwSignal<bool>; 3] = std::array::from_fn(|_| RwSignal::new(true));
@@ -351,11 +468,27 @@ fn JobForms(
                 if chosen.is_empty() {
                     return Err("choose at least one signal".into());
                 }
+                let method = method.get_untracked();
+                if method == Method::Plateau {
+                    if !(chosen.contains(&Signal::Ps) && chosen.contains(&Signal::Phi)) {
+                        return Err("the plateau baseline reads the pump pressure and the swash angle: tick Ps and Phi under Signals".into());
+                    }
+                    // Folds, components, noise and local experts do not apply to it.
+                    return Ok(JobRequest::Train(TrainJob {
+                        dataset_id,
+                        name: train_job_name(train_name.get_untracked()),
+                        config: TrainConfig {
+                            signals: chosen,
+                            ..TrainConfig::default()
+                        },
+                        method,
+                    }));
+                }
                 let config = TrainConfig {
                     signals: chosen,
                     folds: parse_count(&folds.get_untracked(), 2, 50)
                         .map_err(|e| format!("folds: {e}"))?,
-                    max_pcs: parse_count(&max_pcs.get_untracked(), 1, 500)
+                    max_pcs: parse_count(&max_pcs.get_untracked(), 1, 400)
                         .map_err(|e| format!("components: {e}"))?,
                     noise: match noise.get_untracked().as_str() {
                         "model" => Some(NoiseConfig::default()),
@@ -365,11 +498,11 @@ fn JobForms(
                     local: local.get_untracked().then(Default::default),
                     ..TrainConfig::default()
                 };
-                let name = train_name.get_untracked();
                 Ok(JobRequest::Train(TrainJob {
                     dataset_id,
-                    name: (!name.trim().is_empty()).then(|| name.trim().to_owned()),
+                    name: train_job_name(train_name.get_untracked()),
                     config,
+                    method,
                 }))
             })();
             match parsed {
@@ -469,6 +602,7 @@ fn JobForms(
             .collect_view()
     };
     let estimator_options = move || estimator_options(estimators.get());
+    let plateau = move || method.get() == Method::Plateau;
     view! {
         <h3>"Start a job"</h3>
         <div class="forms">
@@ -476,6 +610,17 @@ fn JobForms(
                 <h4>"Train an estimator"</h4>
                 <label for="dataset">"Training set"</label>
                 <select id="dataset" on:change=move |e| dataset.set(event_target_value(&e))>{dataset_options}</select>
+                <label for="method">"Method"</label>
+                <select id="method" on:change=move |e| {
+                    if let Ok(m) = event_target_value(&e).parse() {
+                        method.set(m);
+                    }
+                }>
+                    <option value=Method::Pca.name()>"PCA (the thesis's estimator)"</option>
+                    <option value=Method::ModelFit.name()>"model fit (slow)"</option>
+                    <option value=Method::Plateau.name()>"plateau baseline (Ps and Phi only)"</option>
+                </select>
+                <span class="help" id="method-hint">{move || method_hint(method.get())}</span>
                 <fieldset>
                     <legend>"Signals"</legend>
                     {Signal::ALL.iter().zip(signals).map(|(s, on)| view! {
@@ -483,18 +628,18 @@ fn JobForms(
                     }).collect_view()}
                 </fieldset>
                 <label for="folds">"Cross-validation folds"</label>
-                <input id="folds" inputmode="numeric" bind:value=folds/>
+                <input id="folds" inputmode="numeric" bind:value=folds disabled=plateau/>
                 <label for="max-pcs">"Most components tried"</label>
-                <input id="max-pcs" inputmode="numeric" bind:value=max_pcs/>
+                <input id="max-pcs" inputmode="numeric" bind:value=max_pcs disabled=plateau/>
                 <label for="noise">"Noise augmentation"</label>
-                <select id="noise" on:change=move |e| noise.set(event_target_value(&e))>
+                <select id="noise" on:change=move |e| noise.set(event_target_value(&e)) disabled=plateau>
                     <option value="none">"none (clean transients)"</option>
                     <option value="model">{format!("MODEL.md's: {}", describe_noise(&NoiseConfig::default()))}</option>
                     <option value="wide">{format!("wide offsets: {} (recommended with the harsh spread)", describe_noise(&NoiseConfig::wide_offsets()))}</option>
                 </select>
-                <label><input type="checkbox" id="local" bind:checked=local/>" 8 local experts (recommended with nuisance draws)"</label>
+                <label><input type="checkbox" id="local" bind:checked=local disabled=plateau/>" 8 local experts (recommended with nuisance draws)"</label>
                 <label for="train-name">"Name"</label>
-                <input id="train-name" placeholder="default: k components on dataset N" bind:value=train_name/>
+                <input id="train-name" placeholder=move || default_name(method.get()) bind:value=train_name/>
                 <button id="start-job" type="submit">"Train"</button>
             </form>
             <form id="dataset-job" class="card stack" on:submit=make_dataset>
@@ -553,6 +698,73 @@ fn estimator_options(list: Option<Result<Vec<EstimatorSummary>, api::Problem>>) 
     list.and_then(Result::ok)
         .unwrap_or_default()
         .into_iter()
-        .map(|e| view! { <option value=e.id.to_string()>{format!("{} (#{})", e.name, e.id)}</option> })
+        .map(|e| view! { <option value=e.id.to_string()>{format!("{} ({}, #{})", e.name, method_label(e.method), e.id)}</option> })
         .collect_view()
+}
+
+/// The name a training job is given: the form's, or the server's default when it is blank.
+fn train_job_name(name: String) -> Option<String> {
+    let name = name.trim();
+    (!name.is_empty()).then(|| name.to_owned())
+}
+
+/// What the server names an estimator of `method` when the form leaves the name blank.
+fn default_name(method: Method) -> &'static str {
+    match method {
+        Method::Pca => "default: k = K on training set N",
+        Method::ModelFit => "default: model fit from k = K on training set N",
+        Method::Plateau => "default: plateau baseline on training set N",
+    }
+}
+
+/// What training with `method` does, in one line.
+fn method_hint(method: Method) -> &'static str {
+    match method {
+        Method::Pca => {
+            "PCA of the time windows and least squares (thesis Ch. 4), its components chosen by cross-validation."
+        }
+        Method::ModelFit => {
+            "Trains the PCA estimator below, then fits the pump model (Levenberg–Marquardt) from its estimate: slow, about a minute to build and ~0.6 s per 10-step test."
+        }
+        Method::Plateau => {
+            "Reads the leakage off the steady plateaus of Ps and Phi only, through the flow balance; folds, components, noise and local experts do not apply."
+        }
+    }
+}
+
+/// A method in a table cell or a list.
+fn method_label(method: Method) -> &'static str {
+    match method {
+        Method::Pca => "PCA",
+        Method::ModelFit => "model fit",
+        Method::Plateau => "plateau baseline",
+    }
+}
+
+/// What an estimator list's RMSE is, for a method that has no cross-validation of its own.
+fn rmse_note(method: Method) -> &'static str {
+    match method {
+        Method::Pca => "cross-validated RMSE of Y_rslope at k",
+        Method::ModelFit => "cross-validated RMSE of the PCA estimator it starts from",
+        Method::Plateau => "RMSE on its training set (a plateau baseline has no cross-validation)",
+    }
+}
+
+/// `value` with `decimals` digits, or "–" when it is not a number (a missing RMSE).
+fn fixed(value: f64, decimals: usize) -> String {
+    if value.is_finite() {
+        format!("{value:.decimals$}")
+    } else {
+        "–".to_owned()
+    }
+}
+
+/// A level (0–1) as a percentage: "90 %", "97.5 %".
+fn percent(level: f64) -> String {
+    let p = level * 100.0;
+    if (p - p.round()).abs() < 0.05 {
+        format!("{p:.0} %")
+    } else {
+        format!("{p:.1} %")
+    }
 }

@@ -1,5 +1,6 @@
 //! One job: live progress, what was asked, and what it made — a training set, an estimator
-//! with its cross-validation, a sensitivity table or a pole map.
+//! as its method has it (a PCA estimator's cross-validation, a model fit's settings, a plateau
+//! baseline's line), a sensitivity table or a pole map.
 
 use leptos::prelude::*;
 use leptos_router::{components::A, hooks::use_params_map};
@@ -11,7 +12,7 @@ use crate::{
     components::{job_progress::JobProgress, problem::ProblemView},
     pages::{
         analysis::{PoleMap, SensitivityChart},
-        estimators::CvCharts,
+        estimators::EstimatorDetailView,
         jobs::duration,
     },
 };
@@ -105,6 +106,6 @@ fn MadeEstimator(id: i64) -> impl IntoView {
     move || match detail.get() {
         None => view! { <p class="hint loading">"Loading the estimator…"</p> }.into_any(),
         Some(Err(p)) => view! { <ProblemView problem=p/> }.into_any(),
-        Some(Ok(d)) => view! { <CvCharts detail=d other=None/> }.into_any(),
+        Some(Ok(d)) => view! { <EstimatorDetailView detail=d other=None/> }.into_any(),
     }
 }

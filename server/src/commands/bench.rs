@@ -224,13 +224,13 @@ fn time_runs_n(runs: usize, warmup: usize, mut f: impl FnMut()) -> (Duration, Du
 fn log_pipeline(
     name: &str,
     bytes: &[u8],
-    est: &pumpwatch_core::estimator::Estimator,
+    est: &dyn pumpwatch_core::estimator::StepEstimator,
 ) -> anyhow::Result<pumpwatch_core::assessment::Assessment> {
     use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
     use pumpwatch_core::log::{ReadOptions, read_log};
     let params = PumpParams::default();
     let log = read_log(name, bytes, &ReadOptions::default())?;
-    let analysis = analyse(&log, &params, &est.grid, &AnalysisConfig::default())?;
+    let analysis = analyse(&log, &params, &est.grid(), &AnalysisConfig::default())?;
     Ok(assess(est, &analysis, &params, &ServiceLimit::default())?)
 }
 

@@ -87,13 +87,14 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     );
     let cal = report.calibration(args.level, description)?;
     eprintln!(
-        "on {} rig logs: RMSE {:.4}, bias {:+.4}; {:.0} % test interval ± {:.4} (the CV interval was ± {:.4})",
+        "on {} rig logs: RMSE {:.4}, bias {:+.4}; {:.0} % test interval ± {:.4} (uncalibrated, the {} stated ± {:.4})",
         cal.logs,
         cal.rmse,
         cal.bias,
         cal.level * 100.0,
         cal.half_width,
-        est.interval_half_width
+        est.method().describe(),
+        est.stated_half_width()
     );
     let est = est.with_log_calibration(cal);
     std::fs::write(&args.out, est.to_json())

@@ -10,7 +10,7 @@ use clap::Args;
 use pumpwatch_core::assessment::{
     Assessment, AssessmentError, IntervalBasis, ServiceLimit, analyse, assess_with_oil,
 };
-use pumpwatch_core::estimator::Estimator;
+use pumpwatch_core::estimator::{Artifact, StepEstimator};
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::Channel;
 use pumpwatch_core::oil::CELSIUS_ZERO_K;
@@ -19,7 +19,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, Args)]
 pub struct PredictArgs {
-    /// The estimator (JSON from `pumpwatch train`, ideally calibrated by `pumpwatch calibrate`).
+    /// The estimator (JSON from `pumpwatch train`, any method, ideally calibrated by `pumpwatch
+    /// calibrate`).
     #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
     /// Log files.
@@ -49,11 +50,11 @@ pub struct PredictArgs {
     pub oil_temperature: Option<f64>,
 }
 
-/// Read an estimator artifact; the error names the file.
-pub fn read_estimator(path: &Path) -> anyhow::Result<Estimator> {
+/// Read an estimator artifact of any method; the error names the file.
+pub fn read_estimator(path: &Path) -> anyhow::Result<Artifact> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    Estimator::from_json(&text).with_context(|| format!("{}", path.display()))
+    Artifact::from_json(&text).with_context(|| format!("{}", path.display()))
 }
 
 fn channel(s: Signal) -> Channel {
@@ -97,7 +98,7 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
             "invalid value for '--oil-temperature': {t_c} °C is not an oil temperature (−50 to 150 °C)"
         );
     }
-    let mut required: Vec<Channel> = est.signals.iter().map(|&s| channel(s)).collect();
+    let mut required: Vec<Channel> = est.signals().iter().map(|&s| channel(s)).collect();
     if !required.contains(&Channel::Ps) {
         required.insert(0, Channel::Ps);
     }
@@ -108,7 +109,7 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
         let outcome = args
             .log_args
             .read(path, required.clone())
-            .and_then(|log| Ok(analyse(&log, &params, &est.grid, &analysis_config)?))
+            .and_then(|log| Ok(analyse(&log, &params, &est.grid(), &analysis_config)?))
             .and_then(|mut a| {
                 if a.oil_temperature_k.is_none() {
                     a.oil_temperature_k = args.oil_temperature.map(|c| c + CELSIUS_ZERO_K);

@@ -1,10 +1,15 @@
-//! `pumpwatch train`: fit the estimator on a dataset, print the CV table, write the artifact.
+//! `pumpwatch train`: fit an estimator on a dataset — the PCA estimator (printing its CV table),
+//! the model fit started from one, or the plateau baseline — and write the artifact.
 
 use super::output::{self, write_json};
 use super::{dataset_file, flags};
 use anyhow::Context;
 use clap::Args;
-use pumpwatch_core::estimator::{Domain, EstimatorError, NoiseConfig, TrainConfig, train};
+use pumpwatch_core::estimator::model_fit::{ModelFitEstimator, SIMULATED_INTERVAL_STEPS};
+use pumpwatch_core::estimator::plateau::PlateauEstimator;
+use pumpwatch_core::estimator::{
+    Artifact, Domain, EstimatorError, Method, NoiseConfig, TrainConfig, train,
+};
 use pumpwatch_core::grid::parse_signal_set;
 use std::io::Write;
 use std::path::PathBuf;
@@ -39,6 +44,17 @@ pub struct TrainArgs {
     /// blended by the global estimate (`docs/estimator.md`; 8 is the default estimator's).
     #[arg(long, value_name = "N")]
     pub local: Option<usize>,
+    /// Which estimator: `pca` (thesis Ch. 4), `model-fit` (the PCA estimator, then
+    /// Levenberg–Marquardt on the pump model started from it, its test interval from 100
+    /// simulated steps) or `plateau` (the steady-state flow balance; reads ps and phi).
+    #[arg(long, default_value = "pca", value_parser = method_parser())]
+    pub method: Method,
+}
+
+fn method_parser() -> impl clap::builder::TypedValueParser<Value = Method> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(["pca", "model-fit", "plateau"])
+        .map(|s| s.parse::<Method>().expect("one of the possible values"))
 }
 
 /// The train config's fields that come from flags.
@@ -51,6 +67,9 @@ const FLAGS: &[(&str, &str)] = &[
 
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
     let ds = dataset_file::read(&args.dataset)?;
+    if args.method == Method::Plateau {
+        return plateau(&args, &ds);
+    }
     let noise = match args.noise.as_deref() {
         None => None,
         Some("default") => Some(NoiseConfig::default()),
@@ -89,8 +108,6 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         }
         _ => err.into(),
     })?;
-    std::fs::write(&args.out, est.to_json())
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
     let table: Vec<_> = est
         .cv
         .points
@@ -117,6 +134,38 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
         args.out.display(),
         &est.content_hash[..12]
     );
+    let artifact = if args.method == Method::ModelFit {
+        eprintln!(
+            "the model fit from it: its test interval from fitting {SIMULATED_INTERVAL_STEPS} simulated steps …"
+        );
+        let fit_started = std::time::Instant::now();
+        let fit = ModelFitEstimator::standard(
+            est.clone(),
+            &ds.config,
+            config.interval_level,
+            config.seed,
+        )
+        .context("the model fit cannot be made")?;
+        let (h, level) = fit
+            .test_half_width
+            .unwrap_or((f64::NAN, config.interval_level));
+        let artifact = Artifact::ModelFit(Box::new(fit), None);
+        eprintln!(
+            "model fit ({} parameters) in {:.1} s: {:.0} % test interval ± {h:.4} on simulated steps. Wrote {} (hash {}).",
+            pumpwatch_core::estimator::model_fit::ModelFitConfig::default()
+                .parameters
+                .len(),
+            fit_started.elapsed().as_secs_f64(),
+            level * 100.0,
+            args.out.display(),
+            &artifact.content_hash()[..12]
+        );
+        artifact
+    } else {
+        Artifact::Pca(est.clone())
+    };
+    std::fs::write(&args.out, artifact.to_json())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
     if let Some(branch) = est.nominal.as_deref() {
         let b = &branch.estimator;
         eprintln!(
@@ -127,5 +176,34 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
             b.interval_half_width
         );
     }
+    Ok(())
+}
+
+/// `--method plateau`: the flow balance's line fitted on the set, and its interval.
+fn plateau(args: &TrainArgs, ds: &pumpwatch_core::dataset::Dataset) -> anyhow::Result<()> {
+    let signals = parse_signal_set(&args.signals).map_err(anyhow::Error::msg)?;
+    anyhow::ensure!(
+        signals.contains(&pumpwatch_core::grid::Signal::Ps)
+            && signals.contains(&pumpwatch_core::grid::Signal::Phi),
+        "invalid value for '--signals': the plateau baseline reads the pump pressure and the swash angle (ps and phi), got '{}'",
+        args.signals
+    );
+    let level = TrainConfig::default().interval_level;
+    let est = PlateauEstimator::calibrated(&ds.config.params, ds, level)
+        .context("the pump type's steady state cannot be found")?;
+    let artifact = Artifact::Plateau(est.clone(), None);
+    std::fs::write(&args.out, artifact.to_json())
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    eprintln!(
+        "plateau baseline on {} samples: Y_rslope = {:.4} + {:.4} × the flow-balance ratio, RMSE {:.4} on the set, {:.0} % interval ± {:.4}. Wrote {} (hash {}).",
+        ds.len(),
+        est.line.0,
+        est.line.1,
+        est.training_rmse.unwrap_or(f64::NAN),
+        est.interval_level * 100.0,
+        est.interval_half_width,
+        args.out.display(),
+        &artifact.content_hash()[..12]
+    );
     Ok(())
 }

@@ -111,6 +111,7 @@ pub const TABLES: &[Table] = &[
             ("calibrated", Kind::Int),
             ("created_by", Kind::Int),
             ("created_at", Kind::Text),
+            ("method", Kind::Text),
         ],
     },
     Table {

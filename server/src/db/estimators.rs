@@ -17,6 +17,8 @@ pub struct EstimatorRow {
     pub calibrated: i64,
     pub created_by: Option<i64>,
     pub created_at: String,
+    /// Which estimator the artifact holds (core `estimator::Method`'s name).
+    pub method: String,
 }
 
 #[derive(Debug)]
@@ -32,6 +34,7 @@ pub struct NewEstimator<'a> {
     pub interval_half_width: f64,
     pub calibrated: bool,
     pub created_by: Option<i64>,
+    pub method: &'a str,
 }
 
 pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64, sqlx::Error> {
@@ -41,8 +44,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
         |c| lite_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
                    calibrated_from_id, signals, k, cv_rmse, interval_half_width, calibrated,
-                   created_by)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11) RETURNING id AS "id!""#,
+                   created_by, method)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12) RETURNING id AS "id!""#,
             e.name,
             e.blob_sha256,
             e.content_hash,
@@ -53,15 +56,16 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.cv_rmse,
             e.interval_half_width,
             calibrated,
-            e.created_by
+            e.created_by,
+            e.method
         )
         .fetch_one(c)
         .await,
         |c| pg_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
                    calibrated_from_id, signals, k, cv_rmse, interval_half_width, calibrated,
-                   created_by)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11) RETURNING id AS "id!""#,
+                   created_by, method)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12) RETURNING id AS "id!""#,
             e.name,
             e.blob_sha256,
             e.content_hash,
@@ -72,7 +76,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.cv_rmse,
             e.interval_half_width,
             calibrated,
-            e.created_by
+            e.created_by,
+            e.method
         )
         .fetch_one(c)
         .await,
@@ -85,7 +90,7 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRo
         |c| lite_query_as!(
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
              FROM estimators WHERE id = ?1",
             id
         )
@@ -94,7 +99,7 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRo
         |c| pg_query_as!(
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
              FROM estimators WHERE id = $1",
             id
         )
@@ -109,7 +114,7 @@ pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
         |c| lite_query_as!(
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
              FROM estimators ORDER BY id DESC"
         )
         .fetch_all(c)
@@ -118,7 +123,7 @@ pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
             pg_query_as!(
             EstimatorRow,
             "/* PostgreSQL */ SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at
+                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
              FROM estimators ORDER BY id DESC"
         )
         .fetch_all(c)

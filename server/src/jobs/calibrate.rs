@@ -113,7 +113,10 @@ impl Job for CalibrateJob {
                 Ok((*est).clone().with_log_calibration(cal))
             })
             .await??;
-        let cal = calibrated.log_calibration.clone().expect("just calibrated");
+        let cal = calibrated
+            .log_calibration()
+            .cloned()
+            .expect("just calibrated");
         let name = self
             .name
             .unwrap_or_else(|| format!("{} (calibrated)", row.name));

@@ -1,9 +1,15 @@
-//! `train`: an estimator from a stored training set (core `estimator::train`).
+//! `train`: an estimator from a stored training set — the PCA estimator (core
+//! `estimator::train`), the model fit started from one (`ModelFitEstimator::standard`), or the
+//! plateau baseline (`PlateauEstimator::calibrated`), as the job's `method` says.
 
 use crate::db::Db;
 use pumpwatch_core::{
     dataset::Dataset,
-    estimator::{self, EstimatorError},
+    estimator::{
+        self, Artifact, EstimatorError, Method, model_fit::ModelFitEstimator,
+        plateau::PlateauEstimator,
+    },
+    grid::Signal,
 };
 use serde_json::json;
 
@@ -26,6 +32,23 @@ impl Job for TrainJob {
             return Err(ApiError::validation(
                 "config.signals",
                 "must name at least one signal",
+            ));
+        }
+        if self.method == Method::Plateau
+            && !(self.config.signals.contains(&Signal::Ps)
+                && self.config.signals.contains(&Signal::Phi))
+        {
+            return Err(ApiError::validation(
+                "config.signals",
+                "the plateau baseline reads the pump pressure and the swash angle: include ps and phi",
+            ));
+        }
+        if self.method == Method::ModelFit
+            && self.config.domain != pumpwatch_core::estimator::Domain::Time
+        {
+            return Err(ApiError::validation(
+                "config.domain",
+                "the model fit starts from a time-domain PCA estimator",
             ));
         }
         if !(2..=50).contains(&self.config.folds) {
@@ -51,18 +74,32 @@ impl Job for TrainJob {
             .await?
             .ok_or_else(|| JobError::Failed("the training set's file is missing".into()))?;
         ctx.progress(0.02, "reading the training set");
-        let config = self.config.clone();
+        let (config, method) = (self.config.clone(), self.method);
         let est = ctx
             .cpu(move |signals| {
                 let ds: Dataset = serde_json::from_slice(&bytes).map_err(|e| {
                     JobError::Failed(format!("the stored training set cannot be read: {e}"))
                 })?;
-                estimator::train(
+                if method == Method::Plateau {
+                    signals.progress(0.1, "fitting the flow balance's line");
+                    return PlateauEstimator::calibrated(
+                        &ds.config.params,
+                        &ds,
+                        config.interval_level,
+                    )
+                    .map(|p| Artifact::Plateau(p, None))
+                    .map_err(|e| {
+                        JobError::Failed(format!("the type's steady state cannot be found: {e}"))
+                    });
+                }
+                // A model fit spends most of its time on the simulated steps of its interval.
+                let pca_share = if method == Method::ModelFit { 0.3 } else { 0.9 };
+                let pca = estimator::train(
                     &ds,
                     &config,
                     &|p| {
                         signals.progress(
-                            0.05 + 0.9 * p.fraction(),
+                            0.05 + pca_share * p.fraction(),
                             format!("cross-validation: {} of {}", p.done, p.total),
                         )
                     },
@@ -71,13 +108,39 @@ impl Job for TrainJob {
                 .map_err(|e| match e {
                     EstimatorError::Cancelled => JobError::Cancelled,
                     other => JobError::Failed(other.to_string()),
-                })
+                })?;
+                if method == Method::Pca {
+                    return Ok(Artifact::Pca(pca));
+                }
+                signals.progress(
+                    0.4,
+                    format!(
+                        "the model fit's interval: fitting {} simulated steps",
+                        estimator::model_fit::SIMULATED_INTERVAL_STEPS
+                    ),
+                );
+                let fit = ModelFitEstimator::standard(
+                    pca,
+                    &ds.config,
+                    config.interval_level,
+                    config.seed,
+                )
+                .map_err(|e| JobError::Failed(format!("the model fit cannot be made: {e}")))?;
+                if signals.is_cancelled() {
+                    return Err(JobError::Cancelled);
+                }
+                Ok(Artifact::ModelFit(Box::new(fit), None))
             })
             .await??;
         ctx.progress(0.97, "storing the estimator");
-        let name = self
-            .name
-            .unwrap_or_else(|| format!("k = {} on training set {}", est.k, self.dataset_id));
+        let name = self.name.unwrap_or_else(|| match (&est, est.pca()) {
+            (Artifact::Pca(p), _) => format!("k = {} on training set {}", p.k, self.dataset_id),
+            (_, Some(p)) => format!(
+                "model fit from k = {} on training set {}",
+                p.k, self.dataset_id
+            ),
+            _ => format!("plateau baseline on training set {}", self.dataset_id),
+        });
         let mut tx = ctx.begin().await?;
         let id = store_estimator(
             &mut tx,
@@ -88,11 +151,20 @@ impl Job for TrainJob {
             ctx.created_by,
         )
         .await?;
-        let message = format!(
-            "k = {}, CV RMSE {:.4}",
-            est.k,
-            est.cv.at(est.k).map_or(f64::NAN, |p| p.rmse)
-        );
+        let message = match (&est, est.pca()) {
+            (Artifact::Pca(p), _) => format!(
+                "k = {}, CV RMSE {:.4}",
+                p.k,
+                p.cv.at(p.k).map_or(f64::NAN, |c| c.rmse)
+            ),
+            (_, Some(p)) => format!(
+                "model fit from k = {} (CV RMSE {:.4}), test interval ±{:.4}",
+                p.k,
+                p.cv.at(p.k).map_or(f64::NAN, |c| c.rmse),
+                est.stated_half_width()
+            ),
+            (_, None) => format!("plateau baseline, interval ±{:.4}", est.stated_half_width()),
+        };
         ctx.succeed(tx, message, json!({ "estimator_id": id }))
             .await
     }

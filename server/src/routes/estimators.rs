@@ -9,7 +9,7 @@ use axum::{
     http::{HeaderMap, StatusCode},
     response::Response,
 };
-use pumpwatch_core::estimator::Estimator;
+use pumpwatch_core::estimator::{Artifact, StepEstimator};
 
 use crate::{
     auth::{Authorized, Engineering, View, secret},
@@ -23,12 +23,14 @@ use crate::{
     state::AppState,
 };
 
-pub use pumpwatch_wire::estimators::{EstimatorDetail, EstimatorSummary, NominalBranchSummary};
+pub use pumpwatch_wire::estimators::{
+    EstimatorDetail, EstimatorSummary, ModelFitSummary, NominalBranchSummary, PlateauSummary,
+};
 
 /// Store an estimator's artifact and its row (inside the caller's transaction).
 pub async fn store_estimator(
     tx: &mut Tx,
-    est: &Estimator,
+    est: &Artifact,
     name: &str,
     dataset_id: Option<i64>,
     calibrated_from_id: Option<i64>,
@@ -37,24 +39,28 @@ pub async fn store_estimator(
     let json = est.to_json();
     let sha = secret::sha256_hex(json.as_bytes());
     db::blobs::put(&mut *tx, &sha, json.as_bytes()).await?;
-    let signals: Vec<&str> = est.signals.iter().map(|s| s.name()).collect();
+    let signals: Vec<&str> = est.signals().iter().map(|s| s.name()).collect();
+    let content_hash = est.content_hash();
+    let (k, cv_rmse) = match (est.pca(), est) {
+        (Some(pca), _) => (pca.k, pca.cv.at(pca.k).map_or(f64::NAN, |p| p.rmse)),
+        (None, Artifact::Plateau(p, _)) => (0, p.training_rmse.unwrap_or(f64::NAN)),
+        (None, _) => (0, f64::NAN),
+    };
     db::estimators::insert(
         &mut *tx,
         &db::estimators::NewEstimator {
             name,
             blob_sha256: &sha,
-            content_hash: &est.content_hash,
+            content_hash: &content_hash,
             dataset_id,
             calibrated_from_id,
             signals: &signals.join(","),
-            k: est.k as i64,
-            cv_rmse: est.cv.at(est.k).map_or(f64::NAN, |p| p.rmse),
-            interval_half_width: est
-                .log_calibration
-                .as_ref()
-                .map_or(est.interval_half_width, |c| c.half_width),
-            calibrated: est.log_calibration.is_some(),
+            k: k as i64,
+            cv_rmse,
+            interval_half_width: est.stated_half_width(),
+            calibrated: est.log_calibration().is_some(),
             created_by,
+            method: est.method().name(),
         },
     )
     .await
@@ -74,6 +80,9 @@ async fn summary(state: &AppState, row: EstimatorRow) -> Result<EstimatorSummary
         content_hash: row.content_hash,
         dataset_id: row.dataset_id,
         calibrated_from_id: row.calibrated_from_id,
+        method: row.method.parse().map_err(|e: String| {
+            ApiError::Internal(anyhow::anyhow!("estimator {}: {e}", row.id))
+        })?,
         signals: row.signals.split(',').map(str::to_owned).collect(),
         k: row.k,
         cv_rmse: row.cv_rmse,
@@ -112,23 +121,53 @@ pub async fn get(
     let est = pipeline::estimator(&state, id)
         .await
         .map_err(pipeline_error)?;
+    let pca = est.pca();
     Ok(Json(EstimatorDetail {
         summary: summary(&state, row).await?,
-        training: est.training.clone(),
-        cv: est.cv.clone(),
-        log_calibration: est.log_calibration.clone(),
-        target_range: est.target_range,
-        grid: est.grid,
-        nominal_branch: est.nominal.as_deref().map(|b| NominalBranchSummary {
-            samples: b.estimator.cv.samples,
-            k: b.estimator.k,
-            cv_rmse: b
-                .estimator
-                .cv
-                .at(b.estimator.k)
-                .map_or(f64::NAN, |p| p.rmse),
-            interval_half_width: b.estimator.interval_half_width,
-        }),
+        training: pca.map(|p| p.training.clone()),
+        cv: pca.map(|p| p.cv.clone()),
+        log_calibration: est.log_calibration().cloned(),
+        target_range: est.target_range(),
+        grid: est.grid(),
+        model_fit: match est.as_ref() {
+            Artifact::ModelFit(m, _) => Some(ModelFitSummary {
+                parameters: m
+                    .config
+                    .parameters
+                    .iter()
+                    .map(|p| p.parameter.name())
+                    .collect(),
+                signals: m
+                    .config
+                    .signals
+                    .iter()
+                    .map(|s| s.name().to_owned())
+                    .collect(),
+                max_iterations: m.config.max_iterations,
+                simulated_interval: m.test_half_width,
+            }),
+            _ => None,
+        },
+        plateau: match est.as_ref() {
+            Artifact::Plateau(p, _) => Some(PlateauSummary {
+                line: p.line,
+                interval_half_width: p.interval_half_width,
+                interval_level: p.interval_level,
+            }),
+            _ => None,
+        },
+        nominal_branch: pca
+            .and_then(|p| p.nominal.as_deref())
+            .map(|b| NominalBranchSummary {
+                samples: b.estimator.cv.samples,
+                k: b.estimator.k,
+                cv_rmse: b
+                    .estimator
+                    .cv
+                    .at(b.estimator.k)
+                    .map_or(f64::NAN, |p| p.rmse),
+                interval_half_width: b.estimator.interval_half_width,
+            }),
     }))
 }
 
@@ -173,8 +212,13 @@ pub async fn import(
         message: "the artifact is not UTF-8 text".into(),
     })?;
     let est =
-        Estimator::from_json(text).map_err(|e| ApiError::validation("artifact", e.to_string()))?;
-    let name = q.name.unwrap_or_else(|| format!("imported, k = {}", est.k));
+        Artifact::from_json(text).map_err(|e| ApiError::validation("artifact", e.to_string()))?;
+    let name = q.name.unwrap_or_else(|| match est.pca() {
+        Some(p) if est.method() == pumpwatch_core::estimator::Method::Pca => {
+            format!("imported, k = {}", p.k)
+        }
+        _ => format!("imported {}", est.method().describe()),
+    });
     let mut tx = state.db.begin().await?;
     let id = store_estimator(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
     tx.commit().await?;

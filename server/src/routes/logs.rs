@@ -6,6 +6,7 @@ use axum::{
     Json,
     extract::{Multipart, State, multipart::MultipartRejection},
 };
+use pumpwatch_core::estimator::StepEstimator as _;
 use pumpwatch_core::{
     assessment::{AnalysisConfig, analyse},
     grid::Grid,
@@ -67,12 +68,10 @@ pub async fn inspect(
                 .await?
                 .ok_or_else(|| ApiError::missing("pump type"))?;
             let grid = match t.active_estimator_id {
-                Some(e) => {
-                    pipeline::estimator(&state, e)
-                        .await
-                        .map_err(pipeline_error)?
-                        .grid
-                }
+                Some(e) => pipeline::estimator(&state, e)
+                    .await
+                    .map_err(pipeline_error)?
+                    .grid(),
                 None => Grid::default(),
             };
             (pipeline::type_params(&t).map_err(pipeline_error)?, grid)

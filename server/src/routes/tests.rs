@@ -8,6 +8,7 @@ use axum::{
     http::{StatusCode, header},
     response::{IntoResponse, Response},
 };
+use pumpwatch_core::estimator::StepEstimator as _;
 use pumpwatch_core::{
     assessment::Assessment,
     dataset::{DatasetConfig, simulate_sample},
@@ -470,12 +471,10 @@ async fn inputs_and_grid(state: &AppState, id: i64) -> Result<(TestInputs, Grid)
         .await
         .map_err(pipeline_error)?;
     let grid = match inputs.pump_type.active_estimator_id {
-        Some(e) => {
-            pipeline::estimator(state, e)
-                .await
-                .map_err(pipeline_error)?
-                .grid
-        }
+        Some(e) => pipeline::estimator(state, e)
+            .await
+            .map_err(pipeline_error)?
+            .grid(),
         None => Grid::default(),
     };
     Ok((inputs, grid))
@@ -682,7 +681,7 @@ pub async fn simulated(
     let out = on_cpu(&state, move || -> Result<Simulated, ApiError> {
         let (_, analysis) = inputs
             .analyse(
-                &estimator.grid,
+                &estimator.grid(),
                 pipeline::required_channels(Some(&estimator)),
             )
             .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
@@ -693,7 +692,7 @@ pub async fn simulated(
             .ok_or_else(|| ApiError::missing(format!("the window of step {number}")))?;
         let config = DatasetConfig {
             params: inputs.params.clone(),
-            grid: estimator.grid,
+            grid: estimator.grid(),
             ..DatasetConfig::default()
         };
         let factors = Factors {
@@ -701,11 +700,11 @@ pub async fn simulated(
             ..Factors::default()
         };
         let row = simulate_sample(&config, &factors).map_err(ApiError::Simulation)?;
-        let n = estimator.grid.len();
+        let n = estimator.grid().len();
         Ok(Simulated {
             step: number,
             leakage_factor: factor,
-            grid_t_s: estimator.grid.times_s(),
+            grid_t_s: estimator.grid().times_s(),
             measured,
             ps_pa: row[..n].to_vec(),
             pcp_pa: row[n..2 * n].to_vec(),

@@ -459,3 +459,78 @@ fn inspect_lists_the_blocks_of_a_file_of_two_sessions_and_block_chooses_one() {
     assert!(!output.status.success());
     assert!(stderr(&output).contains("--block"), "{}", stderr(&output));
 }
+
+/// `train --method plateau` writes the baseline, `predict` reads it like any artifact, and a
+/// signal set without the swash angle is refused by its flag.
+#[test]
+fn train_writes_the_method_it_was_asked_for_and_predict_reads_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let output = pumpwatch(&[
+        "dataset",
+        "--samples",
+        "40",
+        "--nuisance",
+        "typical",
+        "--out",
+        &path("set.json"),
+    ]);
+    assert!(output.status.success(), "dataset: {}", stderr(&output));
+    let output = pumpwatch(&[
+        "train",
+        "--dataset",
+        &path("set.json"),
+        "--method",
+        "plateau",
+        "--out",
+        &path("plateau.json"),
+    ]);
+    assert!(output.status.success(), "train: {}", stderr(&output));
+    assert!(
+        stderr(&output).contains("plateau baseline on 40 samples"),
+        "{}",
+        stderr(&output)
+    );
+    let artifact: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path("plateau.json")).unwrap()).unwrap();
+    assert_eq!(artifact["kind"], "plateau");
+    let log = rig_log(dir.path());
+    let output = pumpwatch(&["predict", "--model", &path("plateau.json"), &log, "--json"]);
+    assert!(output.status.success(), "predict: {}", stderr(&output));
+    let results: serde_json::Value = serde_json::from_slice(&output.stdout).unwrap();
+    let factor = results[0]["leakage_factor"].as_f64().unwrap();
+    assert!(
+        (0.6..1.4).contains(&factor),
+        "the rig pump leaks 1 × nominal: {factor}"
+    );
+
+    let output = pumpwatch(&[
+        "train",
+        "--dataset",
+        &path("set.json"),
+        "--method",
+        "plateau",
+        "--signals",
+        "ps,pcp",
+        "--out",
+        &path("x.json"),
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(
+        stderr(&output).contains("invalid value for '--signals'")
+            && stderr(&output).contains("ps and phi"),
+        "{}",
+        stderr(&output)
+    );
+    let output = pumpwatch(&[
+        "train",
+        "--dataset",
+        "d.json",
+        "--method",
+        "pls",
+        "--out",
+        "x",
+    ]);
+    assert_eq!(output.status.code(), Some(2), "clap refuses it");
+    assert!(stderr(&output).contains("model-fit"), "{}", stderr(&output));
+}

@@ -82,3 +82,149 @@ async fn a_dataset_with_nominal_samples_trains_an_estimator_with_a_nominal_branc
         assert!(problem.to_string().contains("nominal_samples"), "{problem}");
     }
 }
+
+/// Train one estimator of `method` on `dataset_id` and make it the type's active one.
+async fn train_and_activate(
+    app: &crate::helpers::TestApp,
+    dataset_id: &serde_json::Value,
+    method: &str,
+    type_id: i64,
+) -> i64 {
+    let trained = app
+        .job_result(
+            &json!({"kind": "train", "dataset_id": dataset_id, "method": method,
+                            "config": {"folds": 4, "max_pcs": 10, "noise": {}}}),
+        )
+        .await;
+    let id = trained["estimator_id"].as_i64().unwrap();
+    app.post_json(
+        &format!("/api/pump-types/{type_id}/activate"),
+        &json!({"estimator_id": id}),
+        200,
+    )
+    .await;
+    id
+}
+
+/// The leakage factor the assessment of a fresh upload of `log` to `serial` gives.
+async fn assessed_factor(app: &crate::helpers::TestApp, serial: &str, log: Vec<u8>) -> f64 {
+    let response = app.upload(&app.client, serial, "t.csv", log, &[]).await;
+    let status = response.status();
+    let uploaded: serde_json::Value = response.json().await.unwrap();
+    assert_eq!(status, 201, "{uploaded}");
+    let job = app.wait_for_job(uploaded["job_id"].as_i64().unwrap()).await;
+    assert_eq!(job["state"], "succeeded", "{job}");
+    let test = app
+        .get_json(&format!("/api/tests/{}", uploaded["test"]["id"]))
+        .await;
+    test["assessment"]["result"]["leakage_factor"]
+        .as_f64()
+        .unwrap_or_else(|| panic!("an estimate: {test}"))
+}
+
+#[tokio::test]
+async fn the_model_fit_and_the_plateau_baseline_train_store_and_assess_like_the_pca_estimator() {
+    let app = spawn_app().await;
+    let type_id = app.pump_type("methods").await;
+    app.pump("M-001", type_id, "Plant West").await;
+    let dataset = app
+        .job_result(
+            &json!({"kind": "dataset", "samples": 80, "seed": 5, "nuisance": "typical",
+                            "pump_type_id": type_id}),
+        )
+        .await["dataset_id"]
+        .clone();
+    let log = crate::helpers::rig_log(1.2, 11);
+
+    // The plateau baseline: no PCA behind it, its line and interval instead.
+    let plateau = train_and_activate(&app, &dataset, "plateau", type_id).await;
+    let detail = app.get_json(&format!("/api/estimators/{plateau}")).await;
+    assert_eq!(detail["method"], "plateau", "{detail}");
+    assert_eq!(detail["k"], 0);
+    assert!(
+        detail["training"].is_null() && detail["cv"].is_null(),
+        "{detail}"
+    );
+    assert!(
+        detail["plateau"]["line"][1].as_f64().unwrap() != 0.0,
+        "{detail}"
+    );
+    assert!(
+        detail["cv_rmse"].as_f64().unwrap() > 0.0,
+        "its RMSE on the set: {detail}"
+    );
+    let artifact = app
+        .get_json(&format!("/api/estimators/{plateau}/artifact"))
+        .await;
+    assert_eq!(artifact["kind"], "plateau");
+    let by_plateau = assessed_factor(&app, "M-001", log).await;
+
+    // The model fit: the PCA estimator it starts from, the fit's settings and its simulated
+    // interval.
+    let fit = train_and_activate(&app, &dataset, "model_fit", type_id).await;
+    let detail = app.get_json(&format!("/api/estimators/{fit}")).await;
+    assert_eq!(detail["method"], "model_fit", "{detail}");
+    assert_eq!(detail["cv"]["samples"], 80, "its start's CV: {detail}");
+    let parameters = detail["model_fit"]["parameters"].as_array().unwrap();
+    assert!(parameters.len() > 1, "{detail}");
+    let (half, level) = (
+        detail["model_fit"]["simulated_interval"][0]
+            .as_f64()
+            .unwrap(),
+        detail["model_fit"]["simulated_interval"][1]
+            .as_f64()
+            .unwrap(),
+    );
+    assert!(half > 0.0 && level == 0.9, "{detail}");
+    assert_eq!(detail["interval_half_width"].as_f64().unwrap(), half);
+    let artifact = app
+        .get_json(&format!("/api/estimators/{fit}/artifact"))
+        .await;
+    assert_eq!(artifact["kind"], "model_fit");
+    assert_eq!(artifact["estimator"]["inner"]["cv"]["samples"], 80);
+    // (Another recording of the same pump: the same file again would be a duplicate.)
+    let by_fit = assessed_factor(&app, "M-001", crate::helpers::rig_log(1.2, 12)).await;
+
+    // Both read the rig pump's leakage (1.2 × nominal) roughly, and differently: each test is
+    // assessed by the estimator active when it arrives.
+    for (name, v) in [("plateau", by_plateau), ("model fit", by_fit)] {
+        assert!((0.8..1.6).contains(&v), "{name}: Y_rslope {v}");
+    }
+    assert_ne!(by_plateau, by_fit);
+
+    // A stored artifact of either kind imports again, as what it is.
+    let imported = app
+        .client
+        .post(app.url("/api/estimators"))
+        .body(artifact.to_string())
+        .header("content-type", "application/json")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(imported.status(), 201);
+    let imported: serde_json::Value = imported.json().await.unwrap();
+    assert_eq!(imported["method"], "model_fit", "{imported}");
+    assert_eq!(imported["content_hash"], detail["content_hash"]);
+
+    // The plateau baseline reads the pump pressure and the swash angle; without them it is
+    // refused by field, before anything is queued.
+    let problem = app
+        .post_json(
+            "/api/jobs",
+            &json!({"kind": "train", "dataset_id": dataset, "method": "plateau",
+                    "config": {"signals": ["ps", "pcp"]}}),
+            422,
+        )
+        .await;
+    assert!(problem.to_string().contains("config.signals"), "{problem}");
+    let response = app
+        .client
+        .post(app.url("/api/jobs"))
+        .json(&json!({"kind": "train", "dataset_id": dataset, "method": "neural"}))
+        .send()
+        .await
+        .unwrap();
+    assert!(response.status().is_client_error(), "{}", response.status());
+    let text = response.text().await.unwrap();
+    assert!(text.contains("neural"), "{text}");
+}
