@@ -724,7 +724,7 @@ fn method_hint(method: Method) -> &'static str {
             "PCA of the time windows and least squares (thesis Ch. 4), its components chosen by cross-validation."
         }
         Method::ModelFit => {
-            "Trains the PCA estimator below, then fits the pump model (Levenberg–Marquardt) from its estimate: slow, about a minute to build and ~0.6 s per 10-step test."
+            "Trains the PCA estimator below, then fits the pump model (Levenberg–Marquardt) from its estimate: about 8 s more to build (100 simulated steps) and ~0.6 s per 10-step test, against ~0.1 s."
         }
         Method::Plateau => {
             "Reads the leakage off the steady plateaus of Ps and Phi only, through the flow balance; folds, components, noise and local experts do not apply."
