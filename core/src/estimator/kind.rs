@@ -397,36 +397,10 @@ mod stored {
 #[cfg(all(test, feature = "solver"))]
 mod tests {
     use super::*;
-    use crate::dataset::{DatasetConfig, generate};
     use crate::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
     use crate::estimator::plateau::PlateauEstimator;
-    use crate::estimator::{ArtifactError, Estimator, StepEstimator};
-    use crate::estimator::{GridSample, TrainConfig, train};
-    use std::sync::atomic::AtomicBool;
-
-    fn small() -> (crate::dataset::Dataset, Estimator) {
-        let ds = generate(
-            &DatasetConfig {
-                samples: 60,
-                ..DatasetConfig::default()
-            },
-            &|_| {},
-            &AtomicBool::new(false),
-        )
-        .unwrap();
-        let est = train(
-            &ds,
-            &TrainConfig {
-                folds: 5,
-                max_pcs: 10,
-                ..TrainConfig::default()
-            },
-            &|_| {},
-            &AtomicBool::new(false),
-        )
-        .unwrap();
-        (ds, est)
-    }
+    use crate::estimator::small_for_tests as small;
+    use crate::estimator::{ArtifactError, GridSample, LogCalibration, StepEstimator};
 
     #[test]
     fn method_names_parse_both_spellings() {
@@ -471,6 +445,33 @@ mod tests {
         let legacy = Artifact::from_json(&est.to_json()).unwrap();
         assert_eq!(legacy.method(), Method::Pca);
         assert_eq!(legacy.content_hash(), est.content_hash);
+    }
+
+    #[test]
+    fn a_calibration_on_logs_is_the_test_interval_of_every_kind() {
+        use crate::assessment::IntervalBasis;
+        let (ds, est) = small();
+        let plateau = PlateauEstimator::calibrated(&ds.config.params, &ds, 0.9).unwrap();
+        let calibration = LogCalibration {
+            half_width: 0.07,
+            level: 0.9,
+            logs: 20,
+            bias: 0.0,
+            rmse: 0.04,
+            description: "20 rig logs".into(),
+        };
+        for artifact in [Artifact::Pca(est), Artifact::Plateau(plateau, None)] {
+            let (_, _, basis) = artifact.test_interval(&[], 1.0);
+            assert_eq!(basis, IntervalBasis::SimulatedOnly);
+            let calibrated = artifact.with_log_calibration(calibration.clone());
+            assert_eq!(
+                calibrated.test_interval(&[], 1.0),
+                (0.07, 0.9, IntervalBasis::CalibratedOnLogs)
+            );
+            assert_eq!(calibrated.stated_half_width(), 0.07);
+            let back = Artifact::from_json(&calibrated.to_json()).unwrap();
+            assert_eq!(back.log_calibration(), Some(&calibration));
+        }
     }
 
     #[test]

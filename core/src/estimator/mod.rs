@@ -169,6 +169,25 @@ pub trait StepEstimator {
     fn target_range(&self) -> Option<(f64, f64)>;
 }
 
+/// A small PCA estimator and its training set for unit tests: 60 samples of the thesis's set,
+/// 5 folds, at most 10 components (its accuracy does not matter to them).
+#[cfg(all(test, feature = "solver"))]
+pub(crate) fn small_for_tests() -> (crate::dataset::Dataset, Estimator) {
+    let no = std::sync::atomic::AtomicBool::new(false);
+    let config = crate::dataset::DatasetConfig {
+        samples: 60,
+        ..crate::dataset::DatasetConfig::default()
+    };
+    let ds = crate::dataset::generate(&config, &|_| {}, &no).expect("the thesis's set simulates");
+    let config = TrainConfig {
+        folds: 5,
+        max_pcs: 10,
+        ..TrainConfig::default()
+    };
+    let est = train(&ds, &config, &|_| {}, &no).expect("60 samples train");
+    (ds, est)
+}
+
 impl StepEstimator for Estimator {
     fn grid(&self) -> Grid {
         self.grid

@@ -874,32 +874,14 @@ impl StepEstimator for ModelFitEstimator {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::generate;
-    use crate::estimator::{TrainConfig, train};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};
-    use std::sync::atomic::AtomicBool;
 
     /// A small PCA start (its accuracy does not matter: the fits start from given values).
     fn estimator(config: ModelFitConfig) -> ModelFitEstimator {
-        let setup = DatasetConfig {
-            samples: 60,
-            ..DatasetConfig::default()
-        };
-        let ds = generate(&setup, &|_| {}, &AtomicBool::new(false)).unwrap();
-        let inner = train(
-            &ds,
-            &TrainConfig {
-                folds: 5,
-                max_pcs: 10,
-                ..TrainConfig::default()
-            },
-            &|_| {},
-            &AtomicBool::new(false),
-        )
-        .unwrap();
-        ModelFitEstimator::new(inner, setup, config).unwrap()
+        let (ds, inner) = crate::estimator::small_for_tests();
+        ModelFitEstimator::new(inner, ds.config, config).unwrap()
     }
 
     fn window(est: &ModelFitEstimator, theta: &[f64]) -> GridSample {

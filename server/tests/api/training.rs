@@ -158,6 +158,32 @@ async fn the_model_fit_and_the_plateau_baseline_train_store_and_assess_like_the_
         .await;
     assert_eq!(artifact["kind"], "plateau");
     let by_plateau = assessed_factor(&app, "M-001", log).await;
+    // Its interval calibrated on labelled rig logs, as a PCA estimator's is: a new estimator
+    // of the same kind whose interval rests on the logs.
+    let calibrated = app
+        .job_result(
+            &json!({"kind": "calibrate", "estimator_id": plateau, "logs": 12,
+                            "pump_type_id": type_id}),
+        )
+        .await["estimator_id"]
+        .as_i64()
+        .unwrap();
+    let detail = app.get_json(&format!("/api/estimators/{calibrated}")).await;
+    assert_eq!(detail["method"], "plateau", "{detail}");
+    assert_eq!(detail["calibrated"], true);
+    assert_eq!(detail["calibrated_from_id"], plateau);
+    assert_eq!(detail["log_calibration"]["logs"], 12, "{detail}");
+    assert_eq!(
+        detail["interval_half_width"],
+        detail["log_calibration"]["half_width"]
+    );
+    let artifact = app
+        .get_json(&format!("/api/estimators/{calibrated}/artifact"))
+        .await;
+    assert_eq!(
+        artifact["log_calibration"]["logs"], 12,
+        "the wrapper keeps it"
+    );
 
     // The model fit: the PCA estimator it starts from, the fit's settings and its simulated
     // interval.
