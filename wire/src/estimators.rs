@@ -95,7 +95,8 @@ pub struct EstimatorDetail {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct ModelFitSummary {
-    /// The parameters it fits, e.g. "Y_rslope", "K_ls".
+    /// The parameters it fits, each a factor on the nominal value (–), as a person reads them:
+    /// e.g. "Y_rslope (leakage)", "K_ls (load-sense orifice)", "cd".
     pub parameters: Vec<String>,
     /// The signals whose windows it fits.
     pub signals: Vec<String>,

@@ -81,6 +81,22 @@ impl Parameter {
             Self::Lumped(n) => n.clone(),
         }
     }
+
+    /// What a person reads: the thesis's symbol and what it is (every parameter is a factor on
+    /// the nominal value, –).
+    pub fn label(&self) -> String {
+        match self {
+            Self::RSlope => "Y_rslope (leakage)".into(),
+            Self::BetaPs => "Y_bps (bulk modulus, pump volume)".into(),
+            Self::BetaL => "Y_bl (bulk modulus, load volume)".into(),
+            Self::BetaCp => "Y_bcp (bulk modulus, control piston)".into(),
+            Self::MarginAfter => "margin after the step".into(),
+            Self::KLs => "K_ls (load-sense orifice)".into(),
+            Self::KLoadBefore => "K_load before the step".into(),
+            Self::KLoadAfter => "K_load after the step".into(),
+            Self::Lumped(n) => n.clone(),
+        }
+    }
 }
 
 /// A fitted parameter and its prior (a factor, –; `prior_sigma` infinite: a flat prior).

@@ -229,7 +229,7 @@ pub fn EstimatorDetailView(
         );
         view! {
             <dl class="facts" data-model-fit="">
-                <dt>"Parameters fitted"</dt><dd>{m.parameters.join(", ")}</dd>
+                <dt>"Parameters fitted (factors on the nominal, –)"</dt><dd>{m.parameters.join(", ")}</dd>
                 <dt>"Signals fitted"</dt><dd>{m.signals.join(", ")}</dd>
                 <dt>"Most iterations"</dt>
                 <dd>{format!("{} Levenberg–Marquardt iterations per step", m.max_iterations)}</dd>

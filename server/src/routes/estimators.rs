@@ -135,7 +135,7 @@ pub async fn get(
                     .config
                     .parameters
                     .iter()
-                    .map(|p| p.parameter.name())
+                    .map(|p| p.parameter.label())
                     .collect(),
                 signals: m
                     .config

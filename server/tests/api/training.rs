@@ -193,6 +193,7 @@ async fn the_model_fit_and_the_plateau_baseline_train_store_and_assess_like_the_
     assert_eq!(detail["cv"]["samples"], 80, "its start's CV: {detail}");
     let parameters = detail["model_fit"]["parameters"].as_array().unwrap();
     assert!(parameters.len() > 1, "{detail}");
+    assert_eq!(parameters[0], "Y_rslope (leakage)", "as a person reads it");
     let (half, level) = (
         detail["model_fit"]["simulated_interval"][0]
             .as_f64()
