@@ -5,7 +5,7 @@
 use anyhow::Context as _;
 use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::{Dataset, DatasetConfig, NuisanceRanges, generate};
-use pumpwatch_core::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
+use pumpwatch_core::estimator::model_fit::ModelFitEstimator;
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
 use pumpwatch_core::estimator::{
     Estimator, LocalConfig, NoiseConfig, Recipe, StepEstimator, TrainConfig, train,
@@ -79,10 +79,11 @@ fn pca(
 }
 
 /// The model-based fit (`estimator::model_fit`, its default parameters and priors), started
-/// from `start`, the nuisance set's plain PCA. Its test interval is the split-conformal one of
-/// its errors on 100 simulated steps with the `typical` nuisance, a careful rig's transducer
-/// errors (gain σ 1 %, offsets ±0.3 % of 5000 psi and 25°) and white noise of the filtered
-/// ripple's size (0.04 MPa, 0.02°).
+/// from `start`, the nuisance set's plain PCA, made as the service and `pumpwatch train
+/// --method model-fit` make it (`ModelFitEstimator::standard`). Its test interval is the
+/// split-conformal one of its errors on 100 simulated steps with the set's `typical` nuisance,
+/// a careful rig's transducer errors (gain σ 1 %, offsets ±0.3 % of 5000 psi and 25°) and white
+/// noise of the filtered ripple's size (0.04 MPa, 0.02°).
 fn model_fit(start: &Entry) -> anyhow::Result<Entry> {
     let started = Instant::now();
     let inner = start
@@ -94,15 +95,7 @@ fn model_fit(start: &Entry) -> anyhow::Result<Entry> {
         nuisance: Some(NuisanceRanges::of(Mismatch::Typical)),
         ..DatasetConfig::default()
     };
-    let instruments = NoiseConfig::rig_instruments(Mismatch::Typical);
-    let est = ModelFitEstimator::new(inner, setup, ModelFitConfig::default())?
-        .with_simulated_test_interval(
-            NuisanceRanges::of(Mismatch::Typical),
-            &instruments,
-            100,
-            777,
-            0.9,
-        )?;
+    let est = ModelFitEstimator::standard(inner, &setup, 0.9, 777)?;
     Ok(Entry {
         name: "model fit (Levenberg–Marquardt on the model, 10 parameters), from the nuisance set's PCA"
             .into(),
