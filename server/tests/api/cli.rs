@@ -476,15 +476,14 @@ fn train_writes_the_method_it_was_asked_for_and_predict_reads_it() {
         &path("set.json"),
     ]);
     assert!(output.status.success(), "dataset: {}", stderr(&output));
-    let output = pumpwatch(&[
-        "train",
-        "--dataset",
-        &path("set.json"),
-        "--method",
-        "plateau",
-        "--out",
-        &path("plateau.json"),
-    ]);
+    let set = path("set.json");
+    let train_plateau = |extra: &[&str], out: &str| {
+        let mut args = vec!["train", "--dataset", &set, "--method", "plateau"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        pumpwatch(&args)
+    };
+    let output = train_plateau(&[], &path("plateau.json"));
     assert!(output.status.success(), "train: {}", stderr(&output));
     assert!(
         stderr(&output).contains("plateau baseline on 40 samples"),
@@ -504,17 +503,7 @@ fn train_writes_the_method_it_was_asked_for_and_predict_reads_it() {
         "the rig pump leaks 1 × nominal: {factor}"
     );
 
-    let output = pumpwatch(&[
-        "train",
-        "--dataset",
-        &path("set.json"),
-        "--method",
-        "plateau",
-        "--signals",
-        "ps,pcp",
-        "--out",
-        &path("x.json"),
-    ]);
+    let output = train_plateau(&["--signals", "ps,pcp"], &path("x.json"));
     assert_eq!(output.status.code(), Some(1));
     assert!(
         stderr(&output).contains("invalid value for '--signals'")
