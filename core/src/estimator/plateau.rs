@@ -56,6 +56,10 @@ pub struct PlateauEstimator {
     /// [`PlateauEstimator::calibrated`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub training_rmse: Option<f64>,
+    /// Smallest and largest leakage factor of those samples, –: estimates outside it
+    /// extrapolate the line (absent until [`PlateauEstimator::calibrated`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub target_range: Option<(f64, f64)>,
 }
 
 fn identity() -> (f64, f64) {
@@ -86,6 +90,7 @@ impl PlateauEstimator {
             interval_level: 0.9,
             line: identity(),
             training_rmse: None,
+            target_range: None,
         })
     }
 
@@ -123,6 +128,10 @@ impl PlateauEstimator {
         if !errors.is_empty() {
             est.training_rmse =
                 Some((errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt());
+            est.target_range = pairs.iter().map(|&(_, y)| y).fold(None, |r, y| match r {
+                None => Some((y, y)),
+                Some((lo, hi)) => Some((f64::min(lo, y), f64::max(hi, y))),
+            });
         }
         Ok(est.with_interval(&errors, level))
     }
@@ -258,6 +267,53 @@ impl crate::estimator::StepEstimator for PlateauEstimator {
         )
     }
     fn target_range(&self) -> Option<(f64, f64)> {
-        None
+        self.target_range
+    }
+}
+
+#[cfg(all(test, feature = "solver"))]
+mod tests {
+    use super::*;
+    use crate::estimator::StepEstimator;
+
+    #[test]
+    fn on_the_nominal_pump_the_plateaus_read_the_leakage_and_say_their_range() {
+        // The steady state does not depend on the bulk moduli, so on the thesis's set (only
+        // leakage and bulk moduli drawn) the flow balance alone nearly reads the leakage.
+        let (ds, _) = crate::estimator::small_for_tests();
+        let est = PlateauEstimator::calibrated(&ds.config.params, &ds, 0.9).unwrap();
+        let rmse = est.training_rmse.unwrap();
+        assert!(
+            rmse < 0.015,
+            "RMSE {rmse} on the thesis's set (0.007 when written)"
+        );
+        assert!((est.line.1 - 1.0).abs() < 0.1, "line {:?}", est.line);
+        let (lo, hi) = StepEstimator::target_range(&est).unwrap();
+        let factors: Vec<f64> = ds.factors.iter().map(|f| f.r_slope).collect();
+        assert_eq!(lo, factors.iter().copied().fold(f64::INFINITY, f64::min));
+        assert_eq!(
+            hi,
+            factors.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        );
+        assert!(est.interval_half_width > 0.0 && est.check().is_ok());
+        let sample = GridSample::from_dataset(&ds, 7);
+        let p = est.predict(&sample).unwrap();
+        assert!((p.value - ds.factors[7].r_slope).abs() < 0.03, "{p:?}");
+    }
+
+    #[test]
+    fn a_damaged_baseline_is_refused_by_field() {
+        let (ds, _) = crate::estimator::small_for_tests();
+        let est = PlateauEstimator::calibrated(&ds.config.params, &ds, 0.9).unwrap();
+        let broken = PlateauEstimator {
+            line: (f64::NAN, 1.0),
+            ..est.clone()
+        };
+        assert!(broken.check().unwrap_err().contains("line.0"));
+        let broken = PlateauEstimator {
+            interval_level: 1.0,
+            ..est
+        };
+        assert!(broken.check().unwrap_err().contains("interval_level"));
     }
 }
