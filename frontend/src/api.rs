@@ -277,13 +277,14 @@ mod client {
         })
     }
 
+    /// A stream's message handler, kept alive as long as the stream.
+    type Handler = Closure<dyn Fn(web_sys::MessageEvent)>;
+
     /// An open job event stream.
     pub struct JobStream {
         source: web_sys::EventSource,
-        _closures: (
-            Closure<dyn Fn(web_sys::MessageEvent)>,
-            Closure<dyn Fn(web_sys::MessageEvent)>,
-        ),
+        /// The progress and end handlers.
+        _closures: (Handler, Handler),
     }
 
     impl std::fmt::Debug for JobStream {

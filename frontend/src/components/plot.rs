@@ -461,7 +461,7 @@ pub fn Plot(
         }
         let px = (f64::from(e.client_x()) - rect.left()) * width / rect.width();
         let f = (px - f64::from(left)) / f64::from(right - left);
-        (0.0..=1.0).contains(&f).then(|| x0 + f * (x1 - x0))
+        (0.0..=1.0).contains(&f).then_some(x0 + f * (x1 - x0))
     };
     let spec_for_readout = spec.clone();
     let svg = drawn.svg;

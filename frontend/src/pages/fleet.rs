@@ -228,7 +228,9 @@ pub fn FleetPage() -> impl IntoView {
 fn fleet_chart(pumps: &[PumpSummary]) -> impl IntoView + use<> {
     let u = units();
     let flow = Quantity::Flow;
-    let mut by_status: [(String, Vec<(f64, f64)>, plotters::style::RGBColor); 3] = [
+    // (status, points, colour) per status.
+    type Group = (String, Vec<(f64, f64)>, plotters::style::RGBColor);
+    let mut by_status: [Group; 3] = [
         ("below".into(), vec![], colour::GREEN),
         ("warning".into(), vec![], colour::ORANGE),
         ("beyond".into(), vec![], colour::RED),
