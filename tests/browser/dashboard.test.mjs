@@ -299,6 +299,12 @@ browserTest("training", "an engineer starts a training job on /estimators; it ru
   await eventually(async () => assert.equal(await page.locator("table.estimators tbody tr").count(), estimators.length), {
     what: "rows of table.estimators",
   });
+  // An estimator with local experts states the range its test interval moves in, not one width.
+  const ranged = estimators.find((e) => e.interval_half_width_narrowest != null);
+  assert.ok(ranged, `a demo estimator with local experts: ${JSON.stringify(estimators)}`);
+  const cell = page.locator(`tr[data-estimator-id="${ranged.id}"] td[title^="Its local experts"]`);
+  const expected = `±${ranged.interval_half_width_narrowest.toFixed(3)}–${ranged.interval_half_width.toFixed(3)}`;
+  assert.equal((await cell.textContent()).trim(), expected);
   // The demo's uncalibrated estimator is not active: an engineer may activate it.
   assert.ok((await page.locator('[data-action="activate"]').count()) >= 1, "an activate action for the engineer");
 

@@ -49,8 +49,13 @@ pub struct EstimatorSummary {
     /// Cross-validated RMSE of Y_rslope at k, – (a plateau baseline's: its RMSE on the training
     /// set).
     pub cv_rmse: f64,
-    /// Half-width of a test's interval, – (calibrated on logs when `calibrated`).
+    /// Half-width of a test's interval, – (calibrated on logs when `calibrated`); the widest it
+    /// gives, when it gives more than one.
     pub interval_half_width: f64,
+    /// The narrowest half-width of a test's interval, –, when it depends on the estimate (a PCA
+    /// estimator with local experts: a tight pump's is narrower than a worn one's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interval_half_width_narrowest: Option<f64>,
     pub calibrated: bool,
     /// Pump types that have it active.
     pub active_for: Vec<i64>,

@@ -232,17 +232,36 @@ mod stored {
         }
 
         /// The half-width of a test's interval it states before seeing a test (the calibrated
-        /// one when calibrated), target units: what lists show.
+        /// one when calibrated; the widest of [`Self::stated_half_widths`]), target units: what
+        /// lists show.
         pub fn stated_half_width(&self) -> f64 {
+            self.stated_half_widths().1
+        }
+
+        /// The narrowest and the widest half-width of a test's interval it states before
+        /// seeing a test, target units. They differ for a PCA estimator with local experts and
+        /// no calibration on logs, whose interval is the blend of its experts' at the estimate
+        /// (narrower for a tight pump than for a worn one); the thesis's interval that a test
+        /// of nominal steps takes instead is its nominal branch's, stated there.
+        pub fn stated_half_widths(&self) -> (f64, f64) {
             if let Some(c) = self.log_calibration() {
-                return c.half_width;
+                return (c.half_width, c.half_width);
             }
+            let one = |h: f64| (h, h);
             match self {
-                Artifact::Pca(e) => e.interval_half_width,
-                Artifact::ModelFit(m, _) => m
-                    .test_half_width
-                    .map_or(m.inner.interval_half_width, |(h, _)| h),
-                Artifact::Plateau(p, _) => p.interval_half_width,
+                Artifact::Pca(e) if !e.experts.is_empty() => e
+                    .experts
+                    .iter()
+                    .map(|x| x.estimator.interval_half_width)
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| {
+                        (lo.min(h), hi.max(h))
+                    }),
+                Artifact::Pca(e) => one(e.interval_half_width),
+                Artifact::ModelFit(m, _) => one(
+                    m.test_half_width
+                        .map_or(m.inner.interval_half_width, |(h, _)| h),
+                ),
+                Artifact::Plateau(p, _) => one(p.interval_half_width),
             }
         }
 
@@ -472,6 +491,42 @@ mod tests {
             let back = Artifact::from_json(&calibrated.to_json()).unwrap();
             assert_eq!(back.log_calibration(), Some(&calibration));
         }
+    }
+
+    #[test]
+    fn local_experts_state_the_range_their_interval_moves_in() {
+        use crate::dataset::{DatasetConfig, generate};
+        use crate::estimator::{LocalConfig, TrainConfig, train};
+        let no = std::sync::atomic::AtomicBool::new(false);
+        let config = DatasetConfig {
+            samples: 150,
+            ..DatasetConfig::default()
+        };
+        let ds = generate(&config, &|_| {}, &no).unwrap();
+        let local = LocalConfig {
+            experts: 3,
+            half_width: 0.6,
+            max_pcs: 8,
+        };
+        let config = TrainConfig {
+            folds: 5,
+            max_pcs: 8,
+            local: Some(local),
+            ..TrainConfig::default()
+        };
+        let artifact = Artifact::Pca(train(&ds, &config, &|_| {}, &no).unwrap());
+        let (narrowest, widest) = artifact.stated_half_widths();
+        assert!(narrowest < widest, "{narrowest} … {widest}");
+        assert_eq!(artifact.stated_half_width(), widest);
+        let centres: Vec<f64> = artifact.pca().unwrap().experts.iter().map(|x| x.centre).collect();
+        let mut seen = Vec::new();
+        for value in [0.0, 0.3, 0.7, 1.0, 1.4, 1.8, 2.0].into_iter().chain(centres) {
+            let (h, _, _) = artifact.test_interval(&[], value);
+            assert!((narrowest..=widest).contains(&h), "±{h} at {value}");
+            seen.push(h);
+        }
+        // Both ends are what a test gets somewhere (at an expert's centre).
+        assert!(seen.contains(&narrowest) && seen.contains(&widest), "{seen:?}");
     }
 
     #[test]

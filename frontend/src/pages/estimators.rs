@@ -99,7 +99,7 @@ pub fn EstimatorsPage() -> impl IntoView {
                             <td>{e.signals.join(", ")}</td>
                             <td class="num">{if e.method == Method::Plateau { "–".to_owned() } else { e.k.to_string() }}</td>
                             <td class="num" title=rmse_note(e.method)>{fixed(e.cv_rmse, 4)}{(e.method != Method::Pca).then_some("*")}</td>
-                            <td class="num">{format!("±{:.3}", e.interval_half_width)}</td>
+                            <td class="num" title=interval_note(&e)>{interval_label(&e)}</td>
                             <td>{if e.calibrated { "on labelled logs" } else { "simulated only" }}</td>
                             <td>{if active.is_empty() { "–".to_owned() } else { active.join(", ") }}</td>
                             <td>{chart::date_of(&e.created_at)}</td>
@@ -240,8 +240,14 @@ pub fn EstimatorDetailView(
     let pca = match (&d.cv, &d.training) {
         (Some(cv), Some(training)) => {
             let experts = training.local.map(|l| {
+                let widths = s.interval_half_width_narrowest.map_or_else(String::new, |n| {
+                    format!(
+                        " A test's interval is their blend at its estimate: ±{n:.3} (–) where the experts' errors are smallest, up to ±{:.3} (–).",
+                        s.interval_half_width
+                    )
+                });
                 format!(
-                    " Local experts: {} over bands of ±{:.2} (–), blended by the global estimate.",
+                    " Local experts: {} over bands of ±{:.2} (–), blended by the global estimate.{widths}",
                     l.experts, l.half_width
                 )
             });
@@ -742,6 +748,23 @@ fn method_label(method: Method) -> &'static str {
 }
 
 /// What an estimator list's RMSE is, for a method that has no cross-validation of its own.
+/// A test's interval as the list states it: one half-width, or the range a PCA estimator with
+/// local experts moves in.
+fn interval_label(e: &EstimatorSummary) -> String {
+    match e.interval_half_width_narrowest {
+        Some(n) => format!("±{n:.3}–{:.3}", e.interval_half_width),
+        None => format!("±{:.3}", e.interval_half_width),
+    }
+}
+
+fn interval_note(e: &EstimatorSummary) -> &'static str {
+    if e.interval_half_width_narrowest.is_some() {
+        "Its local experts' intervals, blended at the estimate: narrower for a tight pump than for a worn one"
+    } else {
+        "Half-width of a whole test's interval"
+    }
+}
+
 fn rmse_note(method: Method) -> &'static str {
     match method {
         Method::Pca => "cross-validated RMSE of Y_rslope at k",

@@ -86,15 +86,18 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         config.r_slope_range.1
     );
     let cal = report.calibration(args.level, description)?;
+    let stated = match est.stated_half_widths() {
+        (narrowest, widest) if narrowest < widest => format!("± {narrowest:.4} … {widest:.4}"),
+        (_, widest) => format!("± {widest:.4}"),
+    };
     eprintln!(
-        "on {} rig logs: RMSE {:.4}, bias {:+.4}; {:.0} % test interval ± {:.4} (uncalibrated, the {} stated ± {:.4})",
+        "on {} rig logs: RMSE {:.4}, bias {:+.4}; {:.0} % test interval ± {:.4} (uncalibrated, the {} stated {stated})",
         cal.logs,
         cal.rmse,
         cal.bias,
         cal.level * 100.0,
         cal.half_width,
         est.method().describe(),
-        est.stated_half_width()
     );
     let est = est.with_log_calibration(cal);
     std::fs::write(&args.out, est.to_json())

@@ -112,6 +112,7 @@ pub const TABLES: &[Table] = &[
             ("created_by", Kind::Int),
             ("created_at", Kind::Text),
             ("method", Kind::Text),
+            ("interval_half_width_narrowest", Kind::Real),
         ],
     },
     Table {

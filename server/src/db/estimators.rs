@@ -13,7 +13,10 @@ pub struct EstimatorRow {
     pub signals: String,
     pub k: i64,
     pub cv_rmse: f64,
+    /// The widest half-width of a test's interval it states, –.
     pub interval_half_width: f64,
+    /// The narrowest, when it states more than one (local experts), –.
+    pub interval_half_width_narrowest: Option<f64>,
     pub calibrated: i64,
     pub created_by: Option<i64>,
     pub created_at: String,
@@ -32,6 +35,7 @@ pub struct NewEstimator<'a> {
     pub k: i64,
     pub cv_rmse: f64,
     pub interval_half_width: f64,
+    pub interval_half_width_narrowest: Option<f64>,
     pub calibrated: bool,
     pub created_by: Option<i64>,
     pub method: &'a str,
@@ -43,9 +47,9 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
         db,
         |c| lite_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
-                   calibrated_from_id, signals, k, cv_rmse, interval_half_width, calibrated,
-                   created_by, method)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12) RETURNING id AS "id!""#,
+                   calibrated_from_id, signals, k, cv_rmse, interval_half_width,
+                   interval_half_width_narrowest, calibrated, created_by, method)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13) RETURNING id AS "id!""#,
             e.name,
             e.blob_sha256,
             e.content_hash,
@@ -55,6 +59,7 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.k,
             e.cv_rmse,
             e.interval_half_width,
+            e.interval_half_width_narrowest,
             calibrated,
             e.created_by,
             e.method
@@ -63,9 +68,9 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
         .await,
         |c| pg_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
-                   calibrated_from_id, signals, k, cv_rmse, interval_half_width, calibrated,
-                   created_by, method)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12) RETURNING id AS "id!""#,
+                   calibrated_from_id, signals, k, cv_rmse, interval_half_width,
+                   interval_half_width_narrowest, calibrated, created_by, method)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) RETURNING id AS "id!""#,
             e.name,
             e.blob_sha256,
             e.content_hash,
@@ -75,6 +80,7 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.k,
             e.cv_rmse,
             e.interval_half_width,
+            e.interval_half_width_narrowest,
             calibrated,
             e.created_by,
             e.method
@@ -90,7 +96,8 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRo
         |c| lite_query_as!(
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
+                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
+                    created_by, created_at, method
              FROM estimators WHERE id = ?1",
             id
         )
@@ -99,7 +106,8 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRo
         |c| pg_query_as!(
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
+                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
+                    created_by, created_at, method
              FROM estimators WHERE id = $1",
             id
         )
@@ -114,7 +122,8 @@ pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
         |c| lite_query_as!(
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
+                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
+                    created_by, created_at, method
              FROM estimators ORDER BY id DESC"
         )
         .fetch_all(c)
@@ -123,7 +132,8 @@ pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
             pg_query_as!(
             EstimatorRow,
             "/* PostgreSQL */ SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, calibrated, created_by, created_at, method
+                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
+                    created_by, created_at, method
              FROM estimators ORDER BY id DESC"
         )
         .fetch_all(c)

@@ -41,6 +41,7 @@ pub async fn store_estimator(
     db::blobs::put(&mut *tx, &sha, json.as_bytes()).await?;
     let signals: Vec<&str> = est.signals().iter().map(|s| s.name()).collect();
     let content_hash = est.content_hash();
+    let (narrowest, widest) = est.stated_half_widths();
     let (k, cv_rmse) = match (est.pca(), est) {
         (Some(pca), _) => (pca.k, pca.cv.at(pca.k).map_or(f64::NAN, |p| p.rmse)),
         (None, Artifact::Plateau(p, _)) => (0, p.training_rmse.unwrap_or(f64::NAN)),
@@ -57,7 +58,8 @@ pub async fn store_estimator(
             signals: &signals.join(","),
             k: k as i64,
             cv_rmse,
-            interval_half_width: est.stated_half_width(),
+            interval_half_width: widest,
+            interval_half_width_narrowest: (narrowest < widest).then_some(narrowest),
             calibrated: est.log_calibration().is_some(),
             created_by,
             method: est.method().name(),
@@ -87,6 +89,7 @@ async fn summary(state: &AppState, row: EstimatorRow) -> Result<EstimatorSummary
         k: row.k,
         cv_rmse: row.cv_rmse,
         interval_half_width: row.interval_half_width,
+        interval_half_width_narrowest: row.interval_half_width_narrowest,
         calibrated: row.calibrated != 0,
         active_for,
         created_by: row.created_by,

@@ -83,6 +83,59 @@ async fn a_dataset_with_nominal_samples_trains_an_estimator_with_a_nominal_branc
     }
 }
 
+#[tokio::test]
+async fn local_experts_list_the_range_their_test_interval_moves_in() {
+    let app = spawn_app().await;
+    let dataset = app
+        .job_result(&json!({"kind": "dataset", "samples": 120, "seed": 4}))
+        .await["dataset_id"]
+        .clone();
+    let train = |config: serde_json::Value| {
+        let app = &app;
+        let body = json!({"kind": "train", "dataset_id": dataset, "config": config});
+        async move { app.job_result(&body).await["estimator_id"].as_i64().unwrap() }
+    };
+    let plain = train(json!({"folds": 4, "max_pcs": 8})).await;
+    let local = train(json!({"folds": 4, "max_pcs": 8,
+                             "local": {"experts": 3, "half_width": 0.6, "max_pcs": 8}}))
+    .await;
+    let list = app.get_json("/api/estimators").await;
+    let row = |id: i64| {
+        list.as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["id"] == id)
+            .unwrap()
+            .clone()
+    };
+    assert!(
+        row(plain).get("interval_half_width_narrowest").is_none(),
+        "one width: {}",
+        row(plain)
+    );
+    let (narrowest, widest) = (
+        row(local)["interval_half_width_narrowest"].as_f64(),
+        row(local)["interval_half_width"].as_f64().unwrap(),
+    );
+    let narrowest = narrowest.unwrap_or_else(|| panic!("a range: {}", row(local)));
+    assert!(0.0 < narrowest && narrowest < widest, "{}", row(local));
+    // They are the experts' own, the ends of what a test's interval is blended from.
+    let artifact = app
+        .get_json(&format!("/api/estimators/{local}/artifact"))
+        .await;
+    let widths: Vec<f64> = artifact["experts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["estimator"]["interval_half_width"].as_f64().unwrap())
+        .collect();
+    assert_eq!(widths.len(), 3);
+    assert_eq!(widths.iter().copied().fold(f64::INFINITY, f64::min), narrowest);
+    assert_eq!(widths.iter().copied().fold(0.0, f64::max), widest);
+    let detail = app.get_json(&format!("/api/estimators/{local}")).await;
+    assert_eq!(detail["interval_half_width_narrowest"], narrowest, "{detail}");
+}
+
 /// Train one estimator of `method` on `dataset_id` and make it the type's active one.
 async fn train_and_activate(
     app: &crate::helpers::TestApp,
