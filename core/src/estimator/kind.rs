@@ -257,10 +257,9 @@ mod stored {
                         (lo.min(h), hi.max(h))
                     }),
                 Artifact::Pca(e) => one(e.interval_half_width),
-                Artifact::ModelFit(m, _) => one(
-                    m.test_half_width
-                        .map_or(m.inner.interval_half_width, |(h, _)| h),
-                ),
+                Artifact::ModelFit(m, _) => one(m
+                    .test_half_width
+                    .map_or(m.inner.interval_half_width, |(h, _)| h)),
                 Artifact::Plateau(p, _) => one(p.interval_half_width),
             }
         }
@@ -518,15 +517,27 @@ mod tests {
         let (narrowest, widest) = artifact.stated_half_widths();
         assert!(narrowest < widest, "{narrowest} … {widest}");
         assert_eq!(artifact.stated_half_width(), widest);
-        let centres: Vec<f64> = artifact.pca().unwrap().experts.iter().map(|x| x.centre).collect();
+        let centres: Vec<f64> = artifact
+            .pca()
+            .unwrap()
+            .experts
+            .iter()
+            .map(|x| x.centre)
+            .collect();
         let mut seen = Vec::new();
-        for value in [0.0, 0.3, 0.7, 1.0, 1.4, 1.8, 2.0].into_iter().chain(centres) {
+        for value in [0.0, 0.3, 0.7, 1.0, 1.4, 1.8, 2.0]
+            .into_iter()
+            .chain(centres)
+        {
             let (h, _, _) = artifact.test_interval(&[], value);
             assert!((narrowest..=widest).contains(&h), "±{h} at {value}");
             seen.push(h);
         }
         // Both ends are what a test gets somewhere (at an expert's centre).
-        assert!(seen.contains(&narrowest) && seen.contains(&widest), "{seen:?}");
+        assert!(
+            seen.contains(&narrowest) && seen.contains(&widest),
+            "{seen:?}"
+        );
     }
 
     #[test]

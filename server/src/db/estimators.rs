@@ -45,7 +45,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
     let calibrated = i64::from(e.calibrated);
     on!(
         db,
-        |c| lite_query_scalar!(
+        |c| {
+            lite_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
                    calibrated_from_id, signals, k, cv_rmse, interval_half_width,
                    interval_half_width_narrowest, calibrated, created_by, method)
@@ -65,8 +66,10 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.method
         )
         .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
+        .await
+        },
+        |c| {
+            pg_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
                    calibrated_from_id, signals, k, cv_rmse, interval_half_width,
                    interval_half_width_narrowest, calibrated, created_by, method)
@@ -86,7 +89,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.method
         )
         .fetch_one(c)
-        .await,
+        .await
+        },
     )
 }
 

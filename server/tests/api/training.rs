@@ -93,7 +93,11 @@ async fn local_experts_list_the_range_their_test_interval_moves_in() {
     let train = |config: serde_json::Value| {
         let app = &app;
         let body = json!({"kind": "train", "dataset_id": dataset, "config": config});
-        async move { app.job_result(&body).await["estimator_id"].as_i64().unwrap() }
+        async move {
+            app.job_result(&body).await["estimator_id"]
+                .as_i64()
+                .unwrap()
+        }
     };
     let plain = train(json!({"folds": 4, "max_pcs": 8})).await;
     let local = train(json!({"folds": 4, "max_pcs": 8,
@@ -130,10 +134,16 @@ async fn local_experts_list_the_range_their_test_interval_moves_in() {
         .map(|x| x["estimator"]["interval_half_width"].as_f64().unwrap())
         .collect();
     assert_eq!(widths.len(), 3);
-    assert_eq!(widths.iter().copied().fold(f64::INFINITY, f64::min), narrowest);
+    assert_eq!(
+        widths.iter().copied().fold(f64::INFINITY, f64::min),
+        narrowest
+    );
     assert_eq!(widths.iter().copied().fold(0.0, f64::max), widest);
     let detail = app.get_json(&format!("/api/estimators/{local}")).await;
-    assert_eq!(detail["interval_half_width_narrowest"], narrowest, "{detail}");
+    assert_eq!(
+        detail["interval_half_width_narrowest"], narrowest,
+        "{detail}"
+    );
 }
 
 /// Train one estimator of `method` on `dataset_id` and make it the type's active one.
