@@ -99,6 +99,52 @@ pub struct MismatchSpec {
     pub offset_half_width_fs: f64,
 }
 
+impl MismatchSpec {
+    /// The pump's deviations of `pump` measured with the instruments of `instruments`.
+    pub fn pump_and_instruments(pump: Mismatch, instruments: Mismatch) -> Self {
+        let i = instruments.spec();
+        Self {
+            gain_sigma: i.gain_sigma,
+            offset_half_width_fs: i.offset_half_width_fs,
+            ..pump.spec()
+        }
+    }
+
+    /// Every size finite and non-negative, the margin's range ordered: what the rig can draw.
+    pub fn validate(&self) -> Result<(), RigError> {
+        let bad = |field, reason: String| Err(RigError::InvalidConfig { field, reason });
+        for (field, v, max) in [
+            (
+                "spread.bulk_modulus_half_width",
+                self.bulk_modulus_half_width,
+                0.5,
+            ),
+            ("spread.parameter_sigma", self.parameter_sigma, 0.2),
+            ("spread.k_ls_half_width", self.k_ls_half_width, 0.5),
+            ("spread.k_load_half_width", self.k_load_half_width, 0.5),
+            ("spread.k_load_step_sigma", self.k_load_step_sigma, 0.1),
+            ("spread.gain_sigma", self.gain_sigma, 0.2),
+            (
+                "spread.offset_half_width_fs",
+                self.offset_half_width_fs,
+                0.1,
+            ),
+        ] {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return bad(field, format!("must be between 0 and {max} (got {v})"));
+            }
+        }
+        let (lo, hi) = self.margin_shift;
+        if !(lo.is_finite() && hi.is_finite() && -0.3 <= lo && lo <= hi && hi <= 0.3) {
+            return bad(
+                "spread.margin_shift",
+                format!("must satisfy −0.3 ≤ low ≤ high ≤ 0.3 (got {lo} … {hi})"),
+            );
+        }
+        Ok(())
+    }
+}
+
 impl Mismatch {
     /// The deviations of this level.
     pub fn spec(self) -> MismatchSpec {
@@ -344,6 +390,11 @@ pub struct RigConfig {
     pub half_period_s: f64,
     /// Deviations from the nominal model and instruments.
     pub mismatch: Mismatch,
+    /// Deviations to draw instead of `mismatch`'s, for a study of where an estimate's error comes
+    /// from: a `harsh` pump on `typical` instruments ([`MismatchSpec::pump_and_instruments`]), or
+    /// one group of deviations at a time. `None`: `mismatch`'s own.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spread: Option<MismatchSpec>,
     /// The nominal pump (its leakage is replaced by `r_slope_factor`).
     pub nominal: PumpParams,
     /// The nominal orifices and the solver.
@@ -370,6 +421,7 @@ impl Default for RigConfig {
             duration_s: None,
             half_period_s: 1.0,
             mismatch: Mismatch::Typical,
+            spread: None,
             nominal: PumpParams::default(),
             test: StepTest::default(),
             sensors: SensorSpec::default(),
@@ -408,6 +460,9 @@ pub struct RigTruth {
     pub seed: u64,
     /// Mismatch level.
     pub mismatch: Mismatch,
+    /// The deviations drawn instead of the level's, when the config gave its own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread: Option<MismatchSpec>,
     /// The true factors (leakage and bulk moduli).
     pub factors: Factors,
     /// The true R_slope, m³/(s·Pa).
@@ -522,6 +577,9 @@ impl RigConfig {
                 );
             }
         }
+        if let Some(spread) = &self.spread {
+            spread.validate()?;
+        }
         if !(1..=24).contains(&self.sensors.bits) {
             return bad(
                 "sensors.bits",
@@ -551,7 +609,7 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 #[cfg(feature = "solver")]
 pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
     config.validate()?;
-    let spec = config.mismatch.spec();
+    let spec = config.spread.unwrap_or_else(|| config.mismatch.spec());
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
 
     // The pump.
@@ -713,6 +771,7 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
             serial: config.serial.clone(),
             seed: config.seed,
             mismatch: config.mismatch,
+            spread: config.spread,
             factors,
             r_slope_m3_s_pa: params_low.r_slope_m3_s_pa,
             params_low,
@@ -1166,5 +1225,57 @@ impl LeakageTestLog {
             out.push('\n');
         }
         out
+    }
+}
+
+#[cfg(all(test, feature = "solver"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spread_of_its_own_puts_one_levels_pump_on_anothers_instruments() {
+        let config = |spread| RigConfig {
+            steps: 1,
+            sample_rate_hz: 1000.0,
+            seed: 7,
+            mismatch: Mismatch::Harsh,
+            spread,
+            ..RigConfig::default()
+        };
+        let harsh = run(&config(None)).unwrap().truth;
+        let spread = MismatchSpec::pump_and_instruments(Mismatch::Harsh, Mismatch::None);
+        let perfect = run(&config(Some(spread))).unwrap().truth;
+        // The same harsh pump (its draws come first)…
+        assert_eq!(perfect.factors, harsh.factors);
+        assert_eq!(perfect.params_low, harsh.params_low);
+        assert_eq!(perfect.margin_shift, harsh.margin_shift);
+        // …read by perfect instruments, and the truth says so.
+        assert!(harsh.calibration.iter().any(|c| c.gain != 1.0));
+        for c in perfect.calibration {
+            assert_eq!((c.gain, c.offset), (1.0, 0.0));
+        }
+        assert_eq!(perfect.spread, Some(spread));
+        assert_eq!(harsh.spread, None);
+    }
+
+    #[test]
+    fn a_spread_the_rig_cannot_draw_is_refused_by_field() {
+        let mut spread = Mismatch::Typical.spec();
+        spread.margin_shift = (0.02, -0.02);
+        let config = RigConfig {
+            spread: Some(spread),
+            ..RigConfig::default()
+        };
+        let err = run(&config).unwrap_err().to_string();
+        assert!(err.contains("spread.margin_shift"), "{err}");
+        spread = Mismatch::Typical.spec();
+        spread.gain_sigma = f64::NAN;
+        let err = run(&RigConfig {
+            spread: Some(spread),
+            ..RigConfig::default()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("spread.gain_sigma"), "{err}");
     }
 }
