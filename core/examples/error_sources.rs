@@ -5,27 +5,17 @@
 //!
 //! Environment: `LOGS` (50 for the first table, twice that for the second), `SEED` (10000: the
 //! choice logs, not the held-out seed-40000 ones).
-use pumpwatch_core::dataset::{DatasetConfig, generate};
-use pumpwatch_core::estimator::{Recipe, train};
-use pumpwatch_core::grid::Signal;
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{Mismatch, MismatchSpec};
 use pumpwatch_core::trial::{self, TrialConfig};
 use std::sync::atomic::AtomicBool;
 
 mod common;
-use common::env;
+use common::{default_estimator, env};
 
 fn main() {
     let no = AtomicBool::new(false);
-    let recipe = Recipe::recommended(&Signal::ALL);
-    let ds = generate(
-        &recipe.dataset(3000, DatasetConfig::default().seed),
-        &|_| {},
-        &no,
-    )
-    .expect("the default's training set");
-    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).expect("the default estimator");
+    let (_, est) = default_estimator();
     let logs: usize = env("LOGS", 50);
     let seed: u64 = env("SEED", 10_000);
     let score = |spread: MismatchSpec, logs: usize| {
@@ -51,40 +41,19 @@ fn main() {
     }
 
     let base = MismatchSpec::pump_and_instruments(Mismatch::Harsh, Mismatch::Typical);
-    let none = Mismatch::None.spec();
     let only = |groups: &[&str]| {
-        let keep = |g: &str| groups.contains(&g);
+        // A group's deviation as `harsh` draws it, or none.
+        let of = |group: &str, v: f64| if groups.contains(&group) { v } else { 0.0 };
         MismatchSpec {
-            bulk_modulus_half_width: if keep("bulk moduli") {
-                base.bulk_modulus_half_width
-            } else {
-                0.0
-            },
-            parameter_sigma: if keep("lumped constants") {
-                base.parameter_sigma
-            } else {
-                0.0
-            },
-            k_ls_half_width: if keep("K_ls") {
-                base.k_ls_half_width
-            } else {
-                0.0
-            },
-            k_load_half_width: if keep("load orifices") {
-                base.k_load_half_width
-            } else {
-                0.0
-            },
-            k_load_step_sigma: if keep("load orifices") {
-                base.k_load_step_sigma
-            } else {
-                0.0
-            },
-            margin_shift: if keep("margin") {
-                base.margin_shift
-            } else {
-                none.margin_shift
-            },
+            bulk_modulus_half_width: of("bulk moduli", base.bulk_modulus_half_width),
+            parameter_sigma: of("lumped constants", base.parameter_sigma),
+            k_ls_half_width: of("K_ls", base.k_ls_half_width),
+            k_load_half_width: of("load orifices", base.k_load_half_width),
+            k_load_step_sigma: of("load orifices", base.k_load_step_sigma),
+            margin_shift: (
+                of("margin", base.margin_shift.0),
+                of("margin", base.margin_shift.1),
+            ),
             ..base
         }
     };

@@ -13,20 +13,19 @@
 //! the pair the binned widths are calibrated and scored on, both ways), `INSTRUMENTS` (a level:
 //! every log's instruments at that level whatever its pump's, `RigConfig::spread`).
 use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
-use pumpwatch_core::dataset::{DatasetConfig, generate};
+use pumpwatch_core::dataset::DatasetConfig;
 use pumpwatch_core::estimator::model_fit::{ModelFitConfig, ModelFitEstimator, Parameter};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
-use pumpwatch_core::estimator::{Recipe, StepEstimator, train};
+use pumpwatch_core::estimator::{Recipe, StepEstimator};
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, MismatchSpec, PressureUnit};
 use pumpwatch_core::trial::{TrialConfig, rig_config};
 use rayon::prelude::*;
-use std::sync::atomic::AtomicBool;
 
 mod common;
-use common::env;
+use common::{default_estimator, env};
 
 /// One scored test.
 struct Row {
@@ -48,15 +47,8 @@ fn median(v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let no = AtomicBool::new(false);
+    let (ds, est) = default_estimator();
     let recipe = Recipe::recommended(&Signal::ALL);
-    let ds = generate(
-        &recipe.dataset(3000, DatasetConfig::default().seed),
-        &|_| {},
-        &no,
-    )
-    .expect("the default's training set");
-    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).expect("the default estimator");
     let params = PumpParams::default();
     let plateau =
         PlateauEstimator::calibrated(&params, &ds.split_nominal().0, 0.9).expect("the baseline");

@@ -3,8 +3,9 @@
 
 #![allow(dead_code)] // each example uses what it needs
 
-use pumpwatch_core::dataset::{DatasetConfig, generate};
-use pumpwatch_core::estimator::{Estimator, TrainConfig, train};
+use pumpwatch_core::dataset::{Dataset, DatasetConfig, generate};
+use pumpwatch_core::estimator::{Estimator, Recipe, TrainConfig, train};
+use pumpwatch_core::grid::Signal;
 use std::sync::atomic::AtomicBool;
 
 /// The environment variable `name` parsed, else `default`.
@@ -26,4 +27,15 @@ pub fn quick_inner(samples: usize) -> (DatasetConfig, Estimator) {
     let ds = generate(&setup, &|_| {}, &no).expect("the thesis's training set");
     let inner = train(&ds, &TrainConfig::default(), &|_| {}, &no).expect("a clean estimator");
     (setup, inner)
+}
+
+/// The default estimator for three signals as `Recipe::recommended` makes it (3000 samples with
+/// the `harsh` nuisance, 3000 of the nominal pump; about 10 s), and its training set.
+pub fn default_estimator() -> (Dataset, Estimator) {
+    let no = AtomicBool::new(false);
+    let recipe = Recipe::recommended(&Signal::ALL);
+    let setup = recipe.dataset(3000, DatasetConfig::default().seed);
+    let ds = generate(&setup, &|_| {}, &no).expect("the default's training set");
+    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).expect("the default estimator");
+    (ds, est)
 }
