@@ -125,24 +125,17 @@ impl NuisanceRanges {
     }
 
     fn validate(&self) -> Result<(), DatasetError> {
-        let bad = |field, reason: String| Err(DatasetError::InvalidConfig { field, reason });
-        for (field, v, max) in [
-            ("nuisance.parameter_sigma", self.parameter_sigma, 0.2),
-            ("nuisance.k_ls_half_width", self.k_ls_half_width, 0.3),
-            ("nuisance.k_load_half_width", self.k_load_half_width, 0.3),
-        ] {
-            if !(v.is_finite() && (0.0..=max).contains(&v)) {
-                return bad(field, format!("must be between 0 and {max} (got {v})"));
-            }
-        }
-        let (lo, hi) = self.margin_shift;
-        if !(lo.is_finite() && hi.is_finite() && -0.3 <= lo && lo <= hi && hi <= 0.3) {
-            return bad(
-                "nuisance.margin_shift",
-                format!("must satisfy −0.3 ≤ low ≤ high ≤ 0.3 (got {lo} … {hi})"),
-            );
-        }
-        Ok(())
+        crate::rig::spread_problem(
+            &[
+                ("nuisance.parameter_sigma", self.parameter_sigma, 0.2),
+                ("nuisance.k_ls_half_width", self.k_ls_half_width, 0.3),
+                ("nuisance.k_load_half_width", self.k_load_half_width, 0.3),
+            ],
+            ("nuisance.margin_shift", self.margin_shift),
+        )
+        .map_or(Ok(()), |(field, reason)| {
+            Err(DatasetError::InvalidConfig { field, reason })
+        })
     }
 
     /// The pump and step test of one sample: `params` and `test` with this spread drawn from

@@ -112,37 +112,52 @@ impl MismatchSpec {
 
     /// Every size finite and non-negative, the margin's range ordered: what the rig can draw.
     pub fn validate(&self) -> Result<(), RigError> {
-        let bad = |field, reason: String| Err(RigError::InvalidConfig { field, reason });
-        for (field, v, max) in [
-            (
-                "spread.bulk_modulus_half_width",
-                self.bulk_modulus_half_width,
-                0.5,
-            ),
-            ("spread.parameter_sigma", self.parameter_sigma, 0.2),
-            ("spread.k_ls_half_width", self.k_ls_half_width, 0.5),
-            ("spread.k_load_half_width", self.k_load_half_width, 0.5),
-            ("spread.k_load_step_sigma", self.k_load_step_sigma, 0.1),
-            ("spread.gain_sigma", self.gain_sigma, 0.2),
-            (
-                "spread.offset_half_width_fs",
-                self.offset_half_width_fs,
-                0.1,
-            ),
-        ] {
-            if !(v.is_finite() && (0.0..=max).contains(&v)) {
-                return bad(field, format!("must be between 0 and {max} (got {v})"));
-            }
-        }
-        let (lo, hi) = self.margin_shift;
-        if !(lo.is_finite() && hi.is_finite() && -0.3 <= lo && lo <= hi && hi <= 0.3) {
-            return bad(
-                "spread.margin_shift",
-                format!("must satisfy −0.3 ≤ low ≤ high ≤ 0.3 (got {lo} … {hi})"),
-            );
-        }
-        Ok(())
+        spread_problem(
+            &[
+                (
+                    "spread.bulk_modulus_half_width",
+                    self.bulk_modulus_half_width,
+                    0.5,
+                ),
+                ("spread.parameter_sigma", self.parameter_sigma, 0.2),
+                ("spread.k_ls_half_width", self.k_ls_half_width, 0.5),
+                ("spread.k_load_half_width", self.k_load_half_width, 0.5),
+                ("spread.k_load_step_sigma", self.k_load_step_sigma, 0.1),
+                ("spread.gain_sigma", self.gain_sigma, 0.2),
+                (
+                    "spread.offset_half_width_fs",
+                    self.offset_half_width_fs,
+                    0.1,
+                ),
+            ],
+            ("spread.margin_shift", self.margin_shift),
+        )
+        .map_or(Ok(()), |(field, reason)| {
+            Err(RigError::InvalidConfig { field, reason })
+        })
     }
+}
+
+/// What is wrong with a spread of deviations, if anything: each `(field, size, largest)` must be
+/// finite and within 0…largest, and the margin's range `(field, (low, high))` ordered within
+/// ±0.3. Shared by the rig's own spreads and a training set's nuisance ranges, which must be
+/// what the rig can draw.
+pub(crate) fn spread_problem(
+    sizes: &[(&'static str, f64, f64)],
+    (margin_field, (lo, hi)): (&'static str, (f64, f64)),
+) -> Option<(&'static str, String)> {
+    for &(field, v, max) in sizes {
+        if !(v.is_finite() && (0.0..=max).contains(&v)) {
+            return Some((field, format!("must be between 0 and {max} (got {v})")));
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite() && -0.3 <= lo && lo <= hi && hi <= 0.3) {
+        return Some((
+            margin_field,
+            format!("must satisfy −0.3 ≤ low ≤ high ≤ 0.3 (got {lo} … {hi})"),
+        ));
+    }
+    None
 }
 
 impl Mismatch {
