@@ -3,7 +3,7 @@
 //! leakage from every usable step and combine them into the test's result, with the case-drain
 //! flow and the service-limit class ([`assess`]).
 
-use crate::estimator::{PredictError, Prediction, StepEstimator};
+use crate::estimator::{FleetInterval, PredictError, Prediction, StepEstimator};
 use crate::grid::{Alignment, Grid, Signal};
 use crate::log::{Channel, Log};
 use crate::oil::{MAX_TEMPERATURE_K, MIN_TEMPERATURE_K, Oil, viscosity_ratio};
@@ -493,6 +493,9 @@ pub enum IntervalBasis {
     SimulatedOnly,
     /// Calibrated on labelled logs ([`crate::estimator::LogCalibration`]).
     CalibratedOnLogs,
+    /// Read at how far the pump type's fleet is from the model
+    /// ([`crate::estimator::SpreadCalibration`]): simulated tests, no labelled log.
+    FleetSpread,
 }
 
 /// Something about a result its reader must know: the number is there, but not to be taken as
@@ -645,6 +648,15 @@ pub struct Assessment {
     /// are as measured.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normalised: Option<NormalisedLeakage>,
+    /// The fleet the interval was read at, when its basis is
+    /// [`IntervalBasis::FleetSpread`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fleet_interval: Option<FleetInterval>,
+    /// This test's prior distance from its type's model, when the estimator measures it
+    /// ([`crate::estimator::SpreadCalibration::test_distance`]): what the type's fleet median
+    /// is made of, –.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread_distance: Option<f64>,
 }
 
 /// Estimate the leakage from every usable step of an analysed log and combine them.
@@ -666,6 +678,20 @@ pub fn assess_with_oil(
     params: &PumpParams,
     limit: &ServiceLimit,
     oil: Option<&OilReference>,
+) -> Result<Assessment, AssessmentError> {
+    assess_in_fleet(estimator, analysis, params, limit, oil, None)
+}
+
+/// [`assess_with_oil`], the test's interval taken from its type's fleet when `fleet` is given
+/// (the caller reads it off the estimator's [`crate::estimator::SpreadCalibration`]; the
+/// estimator's own interval otherwise).
+pub fn assess_in_fleet(
+    estimator: &dyn StepEstimator,
+    analysis: &LogAnalysis,
+    params: &PumpParams,
+    limit: &ServiceLimit,
+    oil: Option<&OilReference>,
+    fleet: Option<&FleetInterval>,
 ) -> Result<Assessment, AssessmentError> {
     let file = analysis.source.clone();
     limit.validate()?;
@@ -730,7 +756,10 @@ pub fn assess_with_oil(
         0.0
     };
     let predictions: Vec<Prediction> = steps.iter().map(|s| s.prediction).collect();
-    let (half, level, interval_basis) = estimator.test_interval(&predictions, factor);
+    let (half, level, interval_basis) = match fleet {
+        Some(f) => (f.half_width, f.level, IntervalBasis::FleetSpread),
+        None => estimator.test_interval(&predictions, factor),
+    };
     let (lower, upper) = (factor - half, factor + half);
     let r_slope = factor * R_SLOPE_MEDIAN_M3_S_PA;
     let operating_pressure_pa = median(
@@ -797,6 +826,8 @@ pub fn assess_with_oil(
         class: limit.classify(classed_flow),
         warnings,
         normalised,
+        fleet_interval: fleet.copied(),
+        spread_distance: None,
     })
 }
 

@@ -110,6 +110,21 @@ impl MismatchSpec {
         }
     }
 
+    /// Every deviation `factor` times this one's (the margin's range too): a family of spreads
+    /// from the model (0) outwards.
+    pub fn scaled(&self, factor: f64) -> Self {
+        Self {
+            bulk_modulus_half_width: factor * self.bulk_modulus_half_width,
+            parameter_sigma: factor * self.parameter_sigma,
+            k_ls_half_width: factor * self.k_ls_half_width,
+            k_load_half_width: factor * self.k_load_half_width,
+            k_load_step_sigma: factor * self.k_load_step_sigma,
+            margin_shift: (factor * self.margin_shift.0, factor * self.margin_shift.1),
+            gain_sigma: factor * self.gain_sigma,
+            offset_half_width_fs: factor * self.offset_half_width_fs,
+        }
+    }
+
     /// Every size finite and non-negative, the margin's range ordered: what the rig can draw.
     pub fn validate(&self) -> Result<(), RigError> {
         spread_problem(

@@ -7,14 +7,24 @@
 
 use crate::assessment::AnalysisConfig;
 #[cfg(feature = "solver")]
+use crate::assessment::LogAnalysis;
+#[cfg(feature = "solver")]
 use crate::assessment::{ServiceLimit, analyse, assess};
 #[cfg(feature = "solver")]
+use crate::dataset::DatasetConfig;
+#[cfg(feature = "solver")]
 use crate::estimator::StepEstimator;
-use crate::estimator::{CalibrationError, LogCalibration};
+use crate::estimator::{
+    CalibrationError, FleetInterval, FleetSpread, LogCalibration, SpreadCalibration,
+};
+#[cfg(feature = "solver")]
+use crate::estimator::{Estimator, SpreadPoint, conformal_half_width};
 #[cfg(feature = "solver")]
 use crate::log::{ReadOptions, read_log};
 #[cfg(feature = "solver")]
 use crate::params::PumpParams;
+#[cfg(feature = "solver")]
+use crate::rig::MismatchSpec;
 #[cfg(feature = "solver")]
 use crate::rig::{self, DaqDialect, PressureUnit};
 use crate::rig::{Mismatch, RigConfig};
@@ -75,6 +85,9 @@ pub struct TrialLog {
     pub steps_found: usize,
     /// Why there is no estimate.
     pub error: Option<String>,
+    /// The test's prior distance, when measured ([`run_measuring`]), –.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
 }
 
 /// The scores.
@@ -99,6 +112,30 @@ impl TrialReport {
             .iter()
             .filter_map(|l| l.estimate.map(|e| e - l.truth))
             .collect()
+    }
+
+    /// The logs' pumps as one type's fleet: the median of their distances (each log is a pump).
+    pub fn fleet(&self) -> Option<FleetSpread> {
+        let d: Vec<f64> = self
+            .logs
+            .iter()
+            .filter(|l| l.estimate.is_some())
+            .filter_map(|l| l.distance)
+            .collect();
+        FleetSpread::of(&d)
+    }
+
+    /// The interval `calibration` gives every test of these logs as one fleet, and the fraction
+    /// of the logs with an estimate whose estimate ± that half-width holds the truth; `None`
+    /// when the fleet is too small or has no distances.
+    pub fn fleet_coverage(&self, calibration: &SpreadCalibration) -> Option<(FleetInterval, f64)> {
+        let interval = calibration.interval(&self.fleet()?)?;
+        let errors = self.errors();
+        let covered = errors
+            .iter()
+            .filter(|e| e.abs() <= interval.half_width)
+            .count();
+        Some((interval, covered as f64 / errors.len().max(1) as f64))
     }
 
     /// A test-level interval calibration from these logs.
@@ -139,6 +176,19 @@ pub fn run(
     progress: &(dyn Fn(usize, usize) + Sync),
     cancel: &AtomicBool,
 ) -> TrialReport {
+    run_measuring(estimator, params, config, &|_| None, progress, cancel)
+}
+
+/// [`run`], with `measure` of each log's analysis kept as its [`TrialLog::distance`].
+#[cfg(feature = "solver")]
+pub fn run_measuring(
+    estimator: &(dyn StepEstimator + Sync),
+    params: &PumpParams,
+    config: &TrialConfig,
+    measure: &(dyn Fn(&LogAnalysis) -> Option<f64> + Sync),
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> TrialReport {
     let done = AtomicUsize::new(0);
     let logs: Vec<TrialLog> = (0..config.logs)
         .into_par_iter()
@@ -146,7 +196,7 @@ pub fn run(
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = one(estimator, params, config, i);
+            let r = one(estimator, params, config, measure, i);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, config.logs);
             Some(r)
         })
@@ -180,6 +230,7 @@ fn one(
     estimator: &dyn StepEstimator,
     params: &PumpParams,
     config: &TrialConfig,
+    measure: &(dyn Fn(&LogAnalysis) -> Option<f64> + Sync),
     i: usize,
 ) -> TrialLog {
     let rc = rig_config(config, i);
@@ -191,6 +242,7 @@ fn one(
         steps_used: 0,
         steps_found: 0,
         error: None,
+        distance: None,
     };
     let result = (|| -> Result<_, String> {
         let log = rig::run(&rc).map_err(|e| e.to_string())?;
@@ -204,10 +256,13 @@ fn one(
         .map_err(|e| e.to_string())?;
         let analysis = analyse(&read, params, &estimator.grid(), &config.analysis)
             .map_err(|e| e.to_string())?;
-        assess(estimator, &analysis, params, &ServiceLimit::default()).map_err(|e| e.to_string())
+        let a = assess(estimator, &analysis, params, &ServiceLimit::default())
+            .map_err(|e| e.to_string())?;
+        Ok((a, measure(&analysis)))
     })();
     match result {
-        Ok(a) => {
+        Ok((a, distance)) => {
+            out.distance = distance;
             out.estimate = Some(a.leakage_factor);
             out.interval = Some((a.lower, a.upper));
             out.steps_used = a.steps.len();
@@ -216,4 +271,172 @@ fn one(
         Err(e) => out.error = Some(e),
     }
     out
+}
+
+/// How [`calibrate_spread`] simulates its family of spreads.
+#[cfg(feature = "solver")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpreadConfig {
+    /// The spread scaled: the default is the virtual rig's `harsh` one, which the default
+    /// estimator's training set draws ([`crate::estimator::Recipe::recommended`]), so that scale 1
+    /// is the spread it was trained for.
+    pub base: MismatchSpec,
+    /// The factors on `base`, increasing.
+    pub scales: Vec<f64>,
+    /// Simulated tests per scale.
+    pub tests_per_scale: usize,
+    /// Nominal coverage of the half-widths, 0–1.
+    pub level: f64,
+    /// Steps of a test fitted for its distance.
+    pub steps_fitted: usize,
+    /// Fewest pumps that make a fleet median.
+    pub min_pumps: usize,
+    /// The rig and analysis of the simulated tests; scale k's tests take the seeds from
+    /// `trial.seed + k·tests_per_scale` on (`trial.logs` and `trial.rig.spread` are set per
+    /// scale).
+    pub trial: TrialConfig,
+}
+
+#[cfg(feature = "solver")]
+impl Default for SpreadConfig {
+    fn default() -> Self {
+        Self {
+            base: Mismatch::Harsh.spec(),
+            scales: vec![0.25, 0.5, 0.75, 1.0, 1.25],
+            tests_per_scale: 200,
+            level: 0.9,
+            steps_fitted: 2,
+            min_pumps: 20,
+            trial: TrialConfig {
+                seed: 100_000,
+                ..TrialConfig::default()
+            },
+        }
+    }
+}
+
+/// A spread calibration of `estimator` (trained on `setup`'s pump, test and grid): for each
+/// scale of `config.base`, simulated rig tests of pumps drawn from that spread, their median
+/// prior distance and the conformal half-width of their errors. `progress(done, total)` after
+/// each test; `cancel` stops between tests (the result is then an error).
+#[cfg(feature = "solver")]
+pub fn calibrate_spread(
+    estimator: &Estimator,
+    params: &PumpParams,
+    setup: &DatasetConfig,
+    config: &SpreadConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<SpreadCalibration, SpreadCalibrationError> {
+    let mut calibration = SpreadCalibration {
+        level: config.level,
+        points: Vec::new(),
+        min_pumps: config.min_pumps,
+        steps_fitted: config.steps_fitted,
+        setup: DatasetConfig {
+            samples: 0,
+            nuisance: None,
+            nominal_samples: 0,
+            ..setup.clone()
+        },
+        fit: crate::estimator::model_fit::ModelFitConfig::default(),
+        description: format!(
+            "{} simulated rig tests at each of {} spreads ({:?} × the base), seeds from {}",
+            config.tests_per_scale,
+            config.scales.len(),
+            config.scales,
+            config.trial.seed
+        ),
+    };
+    let fit = calibration
+        .fit_for(estimator)
+        .map_err(|e| SpreadCalibrationError::Fit(e.to_string()))?;
+    let total = config.scales.len() * config.tests_per_scale;
+    for (k, &scale) in config.scales.iter().enumerate() {
+        let spread = config.base.scaled(scale);
+        spread
+            .validate()
+            .map_err(|e| SpreadCalibrationError::Spread {
+                scale,
+                reason: e.to_string(),
+            })?;
+        let mut trial = config.trial.clone();
+        trial.logs = config.tests_per_scale;
+        trial.seed = config.trial.seed + (k * config.tests_per_scale) as u64;
+        trial.rig.spread = Some(spread);
+        let before = k * config.tests_per_scale;
+        let report = run_measuring(
+            estimator,
+            params,
+            &trial,
+            &|a| calibration.test_distance(&fit, &a.windows),
+            &|done, _| progress(before + done, total),
+            cancel,
+        );
+        if cancel.load(Ordering::Relaxed) {
+            return Err(SpreadCalibrationError::Cancelled);
+        }
+        let (mut errors, distances): (Vec<f64>, Vec<f64>) = report
+            .logs
+            .iter()
+            .filter_map(|l| Some(((l.estimate? - l.truth).abs(), l.distance?)))
+            .unzip();
+        let needed = LogCalibration::min_tests(config.level)
+            .map_err(|e| SpreadCalibrationError::Fit(e.to_string()))?;
+        if errors.len() < needed {
+            return Err(SpreadCalibrationError::TooFewTests {
+                scale,
+                got: errors.len(),
+                needed,
+            });
+        }
+        calibration.points.push(SpreadPoint {
+            scale,
+            median_distance: FleetSpread::of(&distances)
+                .expect("at least one distance")
+                .median_distance,
+            half_width: conformal_half_width(&mut errors, config.level),
+            tests: distances.len(),
+        });
+    }
+    calibration
+        .validate()
+        .map_err(SpreadCalibrationError::Unusable)?;
+    Ok(calibration)
+}
+
+/// A spread calibration could not be made.
+#[cfg(feature = "solver")]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SpreadCalibrationError {
+    /// The fit that measures the distance could not be set up.
+    #[error("the distance's model fit: {0}")]
+    Fit(String),
+    /// A scaled spread is not one the rig can draw.
+    #[error("the spread at scale {scale}: {reason}")]
+    Spread {
+        /// The scale.
+        scale: f64,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Too few simulated tests gave an estimate and a distance.
+    #[error(
+        "at scale {scale} only {got} simulated tests gave an estimate and a distance; {needed} are needed"
+    )]
+    TooFewTests {
+        /// The scale.
+        scale: f64,
+        /// Tests that did.
+        got: usize,
+        /// Tests needed.
+        needed: usize,
+    },
+    /// The points do not make a usable calibration (the family must move away from the model).
+    #[error("{0}")]
+    Unusable(crate::estimator::SpreadError),
+    /// Cancelled.
+    #[error("cancelled")]
+    Cancelled,
 }

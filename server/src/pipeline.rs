@@ -8,9 +8,9 @@ use crate::db::Db;
 use pumpwatch_core::{
     assessment::{
         AnalysisConfig, Assessment, LogAnalysis, OilReference, ServiceLimit, analyse,
-        assess_with_oil,
+        assess_in_fleet,
     },
-    estimator::{Artifact, StepEstimator},
+    estimator::{Artifact, FleetSpread, StepEstimator},
     grid::Signal,
     log::{Channel, Log, ReadOptions, read_log},
     oil::CELSIUS_ZERO_K,
@@ -20,7 +20,10 @@ use pumpwatch_core::{
 use pumpwatch_wire::pumps::OilSpec;
 
 use crate::{
-    db::{self, pump_types::PumpTypeRow, pumps::PumpRow, step_tests::StepTestRow},
+    db::{
+        self, assessments::FleetDistanceRow, pump_types::PumpTypeRow, pumps::PumpRow,
+        step_tests::StepTestRow,
+    },
     state::AppState,
 };
 
@@ -202,7 +205,16 @@ impl TestInputs {
     /// The test's assessment by `estimator` (CPU). With the type's oil the leakage is also
     /// normalised to its reference temperature, at the oil temperature of the log's channel or,
     /// without one, the temperature given at upload.
-    pub fn assess(&self, estimator: &Artifact) -> Result<Assessment, PipelineError> {
+    ///
+    /// With a spread calibration the test's prior distance is measured (two model fits) and
+    /// kept, and its interval is read at its type's fleet: `fleet` holds the type's other
+    /// tests' distances by this estimator ([`fleet_distances`]); each pump counts once, by the
+    /// median of its tests, this one included.
+    pub fn assess(
+        &self,
+        estimator: &Artifact,
+        fleet: &[FleetDistanceRow],
+    ) -> Result<Assessment, PipelineError> {
         let (_, mut analysis) =
             self.analyse(&estimator.grid(), required_channels(Some(estimator)))?;
         let limits = effective_limits(&self.pump, &self.pump_type);
@@ -210,13 +222,85 @@ impl TestInputs {
         if analysis.oil_temperature_k.is_none() {
             analysis.oil_temperature_k = self.test.oil_temperature_c.map(|c| c + CELSIUS_ZERO_K);
         }
-        assess_with_oil(
+        let distance = estimator.test_distance(&analysis);
+        let interval = FleetSpread::of(&pump_medians(fleet, self.test.id, self.pump.id, distance))
+            .and_then(|f| estimator.fleet_interval(&f));
+        let mut assessment = assess_in_fleet(
             estimator,
             &analysis,
             &self.params,
             &service_limit(&limits),
             oil.as_ref(),
+            interval.as_ref(),
         )
-        .map_err(|e| PipelineError::Unusable(e.to_string()))
+        .map_err(|e| PipelineError::Unusable(e.to_string()))?;
+        assessment.spread_distance = distance;
+        Ok(assessment)
+    }
+}
+
+/// The type's stored prior distances by `estimator_id`, when the estimator has a spread
+/// calibration (none to read otherwise).
+pub async fn fleet_distances(
+    db: &Db,
+    estimator: &Artifact,
+    pump_type_id: i64,
+    estimator_id: i64,
+) -> Result<Vec<FleetDistanceRow>, PipelineError> {
+    if estimator.spread_calibration().is_none() {
+        return Ok(Vec::new());
+    }
+    Ok(db::assessments::fleet_distances(db, pump_type_id, estimator_id).await?)
+}
+
+/// One distance per pump — the median of its tests' — with test `test_id` of pump `pump_id`
+/// taking `distance` in place of what was stored for it.
+fn pump_medians(
+    fleet: &[FleetDistanceRow],
+    test_id: i64,
+    pump_id: i64,
+    distance: Option<f64>,
+) -> Vec<f64> {
+    let mut by_pump: std::collections::BTreeMap<i64, Vec<f64>> = Default::default();
+    for row in fleet.iter().filter(|r| r.test_id != test_id) {
+        by_pump
+            .entry(row.pump_id)
+            .or_default()
+            .push(row.spread_distance);
+    }
+    if let Some(d) = distance {
+        by_pump.entry(pump_id).or_default().push(d);
+    }
+    by_pump
+        .values()
+        .filter_map(|d| FleetSpread::of(d).map(|f| f.median_distance))
+        .collect()
+}
+
+#[cfg(test)]
+mod fleet_tests {
+    use super::*;
+
+    #[test]
+    fn each_pump_counts_once_and_the_test_replaces_its_stored_distance() {
+        let row = |test_id, pump_id, spread_distance| FleetDistanceRow {
+            test_id,
+            pump_id,
+            spread_distance,
+        };
+        let fleet = [
+            row(1, 10, 1.0),
+            row(2, 10, 3.0),
+            row(3, 11, 8.0),
+            row(4, 12, 50.0),
+        ];
+        // Test 4 re-assessed: its stored 50 gives way to 6.
+        let mut m = pump_medians(&fleet, 4, 12, Some(6.0));
+        m.sort_by(f64::total_cmp);
+        assert_eq!(m, vec![2.0, 6.0, 8.0]);
+        // A new test of pump 11 without a distance leaves the pump's stored one.
+        let mut m = pump_medians(&fleet, 5, 11, None);
+        m.sort_by(f64::total_cmp);
+        assert_eq!(m, vec![2.0, 8.0, 50.0]);
     }
 }

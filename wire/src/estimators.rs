@@ -1,7 +1,7 @@
 //! `/api/estimators` and `/api/datasets`: training sets and the estimators trained on them.
 
 use pumpwatch_core::{
-    estimator::{CvReport, LogCalibration, Method, TrainConfig},
+    estimator::{CvReport, LogCalibration, Method, SpreadPoint, TrainConfig},
     grid::Grid,
 };
 use serde::{Deserialize, Serialize};
@@ -79,6 +79,9 @@ pub struct EstimatorDetail {
     pub cv: Option<CvReport>,
     #[cfg_attr(feature = "openapi", schema(value_type = Option<Object>))]
     pub log_calibration: Option<LogCalibration>,
+    /// Its test intervals by how far the type's fleet is from the model, when it has them.
+    #[serde(default)]
+    pub spread_calibration: Option<SpreadSummary>,
     /// Smallest and largest Y_rslope of the training set.
     pub target_range: Option<(f64, f64)>,
     /// The estimator's grid.
@@ -134,4 +137,21 @@ pub struct NominalBranchSummary {
     pub cv_rmse: f64,
     /// Its interval half-width (–).
     pub interval_half_width: f64,
+}
+
+/// An estimator's spread calibration as a person reads it (core `estimator::SpreadCalibration`
+/// without the fit's settings).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct SpreadSummary {
+    /// Nominal coverage, 0–1.
+    pub level: f64,
+    /// Fewest pumps of a type whose tests make a fleet median.
+    pub min_pumps: usize,
+    /// Per spread of the family: its scale, the median prior distance of its simulated tests
+    /// and the half-width there.
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub points: Vec<SpreadPoint>,
+    /// Where the points come from.
+    pub description: String,
 }

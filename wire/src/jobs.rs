@@ -19,6 +19,9 @@ pub enum JobRequest {
     Train(TrainJob),
     /// Calibrate an estimator's test interval on labelled rig logs (a new estimator).
     Calibrate(CalibrateJob),
+    /// Give a PCA estimator test intervals read at its type's fleet, from simulated rig tests
+    /// at a family of spreads (a new estimator; no labelled log needed).
+    CalibrateSpread(CalibrateSpreadJob),
     /// Assess one test with an estimator.
     Assess(AssessJob),
     /// Assess every test of a pump type again (after activating a new estimator).
@@ -122,6 +125,52 @@ pub struct CalibrateJob {
     /// Name of the new estimator (default: the old one's, "calibrated").
     #[serde(default)]
     pub name: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(deny_unknown_fields)]
+pub struct CalibrateSpreadJob {
+    /// The estimator (a PCA one).
+    pub estimator_id: i64,
+    /// The factors on the rig's `harsh` spread (the default estimator's training spread) the
+    /// family is made of, increasing (default 0.25, 0.5, 0.75, 1, 1.25).
+    #[serde(default = "default_spread_scales")]
+    pub scales: Vec<f64>,
+    /// Simulated rig tests per scale, 10–1000.
+    #[serde(default = "default_spread_tests")]
+    pub tests_per_scale: usize,
+    /// Fewest pumps of a type whose tests make a fleet median, 1–10 000.
+    #[serde(default = "default_min_pumps")]
+    pub min_pumps: usize,
+    /// Seed of the first simulated test.
+    #[serde(default = "default_spread_seed")]
+    pub seed: u64,
+    /// Coverage of the intervals, 0–1.
+    #[serde(default = "default_level")]
+    pub level: f64,
+    /// The simulated pumps' type: this type's parameters (default: MODEL.md's).
+    #[serde(default)]
+    pub pump_type_id: Option<i64>,
+    /// Name of the new estimator (default: the old one's, "fleet intervals").
+    #[serde(default)]
+    pub name: Option<String>,
+}
+
+fn default_spread_scales() -> Vec<f64> {
+    vec![0.25, 0.5, 0.75, 1.0, 1.25]
+}
+
+fn default_spread_tests() -> usize {
+    200
+}
+
+fn default_min_pumps() -> usize {
+    20
+}
+
+fn default_spread_seed() -> u64 {
+    100_000
 }
 
 fn default_logs() -> usize {

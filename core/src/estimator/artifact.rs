@@ -6,6 +6,7 @@ use super::config::{Domain, Target, TrainConfig};
 use super::design::{GridSample, features};
 use super::local::{self, LocalExpert};
 use super::nominal::NominalBranch;
+use super::spread::SpreadCalibration;
 use super::training::{CvReport, conformal_half_width};
 use super::{ArtifactError, PredictError, Prediction};
 use crate::grid::{Grid, Signal};
@@ -54,6 +55,10 @@ pub struct Estimator {
     /// [`Estimator::with_log_calibration`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub log_calibration: Option<LogCalibration>,
+    /// The test interval by how far the type's pumps are from the model, read at its fleet
+    /// ([`SpreadCalibration`]; absent: one interval whatever the fleet).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread_calibration: Option<SpreadCalibration>,
     /// Local experts blended by this estimator's estimate (empty: this estimator alone, as the
     /// thesis's).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -169,6 +174,13 @@ impl Estimator {
     /// This estimator with a test-level interval calibrated on labelled logs (re-hashed).
     pub fn with_log_calibration(mut self, calibration: LogCalibration) -> Self {
         self.log_calibration = Some(calibration);
+        self.content_hash = self.compute_hash();
+        self
+    }
+
+    /// This estimator with test intervals by its type's fleet (re-hashed).
+    pub fn with_spread_calibration(mut self, calibration: SpreadCalibration) -> Self {
+        self.spread_calibration = Some(calibration);
         self.content_hash = self.compute_hash();
         self
     }
@@ -306,6 +318,16 @@ impl Estimator {
         )?;
         if let Some(c) = &self.log_calibration {
             level("log_calibration.level", c.level, c.half_width)?;
+        }
+        if let Some(c) = &self.spread_calibration {
+            c.validate()
+                .or_else(|e| bad("spread_calibration", e.to_string()))?;
+            if c.setup.grid != self.grid {
+                return bad(
+                    "spread_calibration.setup.grid",
+                    "differs from the estimator's grid".into(),
+                );
+            }
         }
         if let Some((lo, hi)) = self.target_range
             && !(lo.is_finite() && hi.is_finite() && lo <= hi)

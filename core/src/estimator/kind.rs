@@ -75,12 +75,14 @@ pub use stored::Artifact;
 mod stored {
     use super::*;
     use crate::assessment::IntervalBasis;
+    use crate::assessment::LogAnalysis;
     use crate::dataset::DatasetConfig;
     use crate::estimator::artifact::{Estimator, LogCalibration};
     use crate::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
     use crate::estimator::plateau::PlateauEstimator;
     use crate::estimator::{ArtifactError, StepEstimator};
     use crate::estimator::{FORMAT_VERSION, GridSample, PredictError, Prediction};
+    use crate::estimator::{FleetInterval, FleetSpread, SpreadCalibration};
     use crate::grid::{Grid, Signal};
     use serde_json::{Map, Value};
     use sha2::{Digest, Sha256};
@@ -262,6 +264,56 @@ mod stored {
                     .map_or(m.inner.interval_half_width, |(h, _)| h)),
                 Artifact::Plateau(p, _) => one(p.interval_half_width),
             }
+        }
+
+        /// Its test intervals by how far its type's fleet is from the model, when it has them
+        /// (a PCA estimator only).
+        pub fn spread_calibration(&self) -> Option<&SpreadCalibration> {
+            match self {
+                Artifact::Pca(e) => e.spread_calibration.as_ref(),
+                _ => None,
+            }
+        }
+
+        /// The same artifact with test intervals by its type's fleet; only a PCA estimator
+        /// takes them (the fit's distance starts from its estimates).
+        pub fn with_spread_calibration(
+            self,
+            calibration: SpreadCalibration,
+        ) -> Result<Self, ArtifactError> {
+            match self {
+                Artifact::Pca(e) => {
+                    let e = e.with_spread_calibration(calibration);
+                    e.check()?;
+                    Ok(Artifact::Pca(e))
+                }
+                other => Err(ArtifactError::Inconsistent {
+                    field: "spread_calibration",
+                    reason: format!(
+                        "only a PCA estimator takes one, this is a {} artifact",
+                        other.method().name()
+                    ),
+                }),
+            }
+        }
+
+        /// A test's prior distance from its type's model (two model fits, about 0.1–0.3 s),
+        /// when the artifact has a spread calibration and a step could be fitted.
+        pub fn test_distance(&self, analysis: &LogAnalysis) -> Option<f64> {
+            let Artifact::Pca(e) = self else { return None };
+            let c = e.spread_calibration.as_ref()?;
+            let fit = c.fit_for(e).ok()?;
+            c.test_distance(&fit, &analysis.windows)
+        }
+
+        /// The interval of a test of `fleet`'s type: `None` without a spread calibration, for
+        /// a fleet too small, and when calibrated on labelled logs (the type's own, which
+        /// goes first).
+        pub fn fleet_interval(&self, fleet: &FleetSpread) -> Option<FleetInterval> {
+            if self.log_calibration().is_some() {
+                return None;
+            }
+            self.spread_calibration()?.interval(fleet)
         }
 
         /// The model fit's spec as stored (without its run counters).

@@ -30,6 +30,7 @@
 mod artifact;
 mod config;
 mod design;
+mod fit_config;
 mod kind;
 pub mod local;
 #[cfg(feature = "solver")]
@@ -37,6 +38,7 @@ pub mod model_fit;
 pub mod nominal;
 pub mod plateau;
 pub mod recipe;
+pub mod spread;
 mod training;
 
 pub use artifact::{CalibrationError, Estimator, FORMAT_VERSION, LogCalibration};
@@ -48,6 +50,7 @@ pub use kind::Method;
 pub use local::{LocalConfig, LocalExpert};
 pub use nominal::NominalBranch;
 pub use recipe::Recipe;
+pub use spread::{FleetInterval, FleetSpread, SpreadCalibration, SpreadError, SpreadPoint};
 pub use training::{CvPoint, CvReport, conformal_half_width, evaluate, train};
 
 use crate::grid::{Grid, Signal};

@@ -391,6 +391,7 @@ fn train_one(
             samples: n,
         },
         log_calibration: None,
+        spread_calibration: None,
         experts: Vec::new(),
         nominal: None,
         content_hash: String::new(),

@@ -139,13 +139,15 @@ fn Estimate(result: Assessment) -> impl IntoView {
             .iter()
             .map(|w| view! { <li>{w.to_string()}</li> })
             .collect_view();
-        let basis = match r.interval_basis {
-            pumpwatch_core::assessment::IntervalBasis::SimulatedOnly => {
-                "simulated samples only: too narrow for real logs"
+        let basis = match (r.interval_basis, r.fleet_interval) {
+            (pumpwatch_core::assessment::IntervalBasis::FleetSpread, Some(f)) => format!(
+                "read at how far the type's {} pumps are from its model (median prior distance {:.1}, –)",
+                f.fleet.pumps, f.fleet.median_distance
+            ),
+            (pumpwatch_core::assessment::IntervalBasis::CalibratedOnLogs, _) => {
+                "calibrated on labelled logs".into()
             }
-            pumpwatch_core::assessment::IntervalBasis::CalibratedOnLogs => {
-                "calibrated on labelled logs"
-            }
+            _ => "simulated samples only".into(),
         };
         view! {
             <div class="card estimate" data-estimate=format!("{:.4}", r.leakage_factor)>

@@ -7,6 +7,7 @@
 mod analysis;
 mod bench;
 mod calibrate;
+mod calibrate_spread;
 mod dataset;
 mod dataset_file;
 mod flags;
@@ -52,6 +53,8 @@ pub enum ModelCommand {
     Predict(predict::PredictArgs),
     /// Calibrate an estimator's test-level interval on labelled rig logs.
     Calibrate(calibrate::CalibrateArgs),
+    /// Give a PCA estimator test intervals read at its type's fleet, from simulated tests.
+    CalibrateSpread(calibrate_spread::CalibrateSpreadArgs),
     /// Fit the steady-state leakage line (Appendix C.1): R_slope and y_int.
     LeakageFit(leakage_fit::LeakageFitArgs),
     /// Time the computations (medians over repeated runs).
@@ -73,6 +76,7 @@ pub fn run(command: ModelCommand) -> anyhow::Result<()> {
         ModelCommand::Inspect(args) => inspect::run(args),
         ModelCommand::Predict(args) => predict::run(args),
         ModelCommand::Calibrate(args) => calibrate::run(args),
+        ModelCommand::CalibrateSpread(args) => calibrate_spread::run(args),
         ModelCommand::LeakageFit(args) => leakage_fit::run(args),
         ModelCommand::Bench(args) => bench::run(args),
     }

@@ -8,9 +8,9 @@ use super::output::{self, write_json};
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::assessment::{
-    Assessment, AssessmentError, IntervalBasis, ServiceLimit, analyse, assess_with_oil,
+    Assessment, AssessmentError, IntervalBasis, ServiceLimit, analyse, assess_in_fleet,
 };
-use pumpwatch_core::estimator::{Artifact, StepEstimator};
+use pumpwatch_core::estimator::{Artifact, FleetSpread, StepEstimator};
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::Channel;
 use pumpwatch_core::oil::CELSIUS_ZERO_K;
@@ -23,7 +23,9 @@ pub struct PredictArgs {
     /// calibrate`).
     #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
-    /// Log files.
+    /// Log files. With an estimator calibrated by `pumpwatch calibrate-spread` they are taken
+    /// as one pump type's fleet, one pump per log, and every test's interval is read at their
+    /// median prior distance (from its `min_pumps` logs on).
     #[arg(value_name = "LOG", required = true)]
     pub logs: Vec<PathBuf>,
     /// Print JSON.
@@ -105,17 +107,54 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
     let mut out = output::stdout();
     let mut results: Vec<Assessment> = Vec::new();
     let mut failed = 0;
-    for path in &args.logs {
-        let outcome = args
-            .log_args
-            .read(path, required.clone())
-            .and_then(|log| Ok(analyse(&log, &params, &est.grid(), &analysis_config)?))
-            .and_then(|mut a| {
-                if a.oil_temperature_k.is_none() {
-                    a.oil_temperature_k = args.oil_temperature.map(|c| c + CELSIUS_ZERO_K);
-                }
-                Ok(assess_with_oil(&est, &a, &params, &limit, oil.as_ref())?)
-            });
+    // Every log analysed first: with a spread calibration each test's interval is read at the
+    // median distance of them all.
+    let analysed: Vec<_> = args
+        .logs
+        .iter()
+        .map(|path| {
+            let analysis = args
+                .log_args
+                .read(path, required.clone())
+                .and_then(|log| Ok(analyse(&log, &params, &est.grid(), &analysis_config)?))?;
+            let distance = est.test_distance(&analysis);
+            Ok((analysis, distance))
+        })
+        .collect();
+    let fleet = FleetSpread::of(
+        &analysed
+            .iter()
+            .filter_map(|r: &anyhow::Result<_>| r.as_ref().ok().and_then(|(_, d)| *d))
+            .collect::<Vec<f64>>(),
+    );
+    let fleet_interval = fleet.and_then(|f| est.fleet_interval(&f));
+    if let Some(c) = est.spread_calibration()
+        && fleet_interval.is_none()
+        && est.log_calibration().is_none()
+    {
+        eprintln!(
+            "note: {} of {} logs gave a prior distance; an interval read at the fleet needs {} pumps, so each test takes the estimator's own",
+            fleet.map_or(0, |f| f.pumps),
+            args.logs.len(),
+            c.min_pumps
+        );
+    }
+    for outcome in analysed {
+        let outcome = outcome.and_then(|(mut a, distance)| {
+            if a.oil_temperature_k.is_none() {
+                a.oil_temperature_k = args.oil_temperature.map(|c| c + CELSIUS_ZERO_K);
+            }
+            let mut assessment = assess_in_fleet(
+                &est,
+                &a,
+                &params,
+                &limit,
+                oil.as_ref(),
+                fleet_interval.as_ref(),
+            )?;
+            assessment.spread_distance = distance;
+            Ok(assessment)
+        });
         match outcome {
             Ok(a) => {
                 if !args.json {
@@ -172,12 +211,20 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
         a.level * 100.0,
         a.lower,
         a.upper,
-        match a.interval_basis {
-            IntervalBasis::CalibratedOnLogs => "",
-            IntervalBasis::SimulatedOnly =>
-                " (from simulated CV only: too narrow for real logs; run `pumpwatch calibrate`)",
+        match (a.interval_basis, &a.fleet_interval) {
+            (IntervalBasis::FleetSpread, Some(f)) => format!(
+                " (read at the fleet of {} logs: median prior distance {:.2})",
+                f.fleet.pumps, f.fleet.median_distance
+            ),
+            (IntervalBasis::SimulatedOnly, _) =>
+                " (from simulated CV only: too narrow for real logs; run `pumpwatch calibrate`)"
+                    .into(),
+            _ => String::new(),
         }
     )?;
+    if let Some(d) = a.spread_distance {
+        writeln!(out, "  prior distance from the type's model {d:.2} (–)")?;
+    }
     writeln!(
         out,
         "  R_slope {:.3e} m³/(s·Pa); case drain {:.2} L/min at {:.2} MPa (operating), {:.2} L/min at {:.2} MPa (reference)",

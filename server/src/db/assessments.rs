@@ -28,6 +28,8 @@ pub struct NewAssessment<'a> {
     pub case_drain_ref_m3_s: f64,
     pub result_json: &'a str,
     pub job_id: Option<i64>,
+    /// The test's prior distance from its type's model, when measured, –.
+    pub spread_distance: Option<f64>,
 }
 
 pub async fn insert(db: impl Into<Conn<'_>>, a: &NewAssessment<'_>) -> Result<i64, sqlx::Error> {
@@ -35,8 +37,9 @@ pub async fn insert(db: impl Into<Conn<'_>>, a: &NewAssessment<'_>) -> Result<i6
         db,
         |c| lite_query_scalar!(
             r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
-                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9) RETURNING id AS "id!""#,
+                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id,
+                   spread_distance)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) RETURNING id AS "id!""#,
             a.test_id,
             a.estimator_id,
             a.leakage_factor,
@@ -45,14 +48,16 @@ pub async fn insert(db: impl Into<Conn<'_>>, a: &NewAssessment<'_>) -> Result<i6
             a.r_slope_m3_s_pa,
             a.case_drain_ref_m3_s,
             a.result_json,
-            a.job_id
+            a.job_id,
+            a.spread_distance
         )
         .fetch_one(c)
         .await,
         |c| pg_query_scalar!(
             r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
-                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING id AS "id!""#,
+                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id,
+                   spread_distance)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING id AS "id!""#,
             a.test_id,
             a.estimator_id,
             a.leakage_factor,
@@ -61,10 +66,60 @@ pub async fn insert(db: impl Into<Conn<'_>>, a: &NewAssessment<'_>) -> Result<i6
             a.r_slope_m3_s_pa,
             a.case_drain_ref_m3_s,
             a.result_json,
-            a.job_id
+            a.job_id,
+            a.spread_distance
         )
         .fetch_one(c)
         .await,
+    )
+}
+
+/// The prior distances of a type's pumps by one estimator: one row for each
+/// test's newest assessment that measured one — what its fleet median is made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FleetDistanceRow {
+    pub test_id: i64,
+    pub pump_id: i64,
+    pub spread_distance: f64,
+}
+
+pub async fn fleet_distances(
+    db: impl Into<Conn<'_>>,
+    pump_type_id: i64,
+    estimator_id: i64,
+) -> Result<Vec<FleetDistanceRow>, sqlx::Error> {
+    on!(
+        db,
+        |c| {
+            lite_query_as!(
+            FleetDistanceRow,
+            r#"SELECT s.id AS "test_id!", s.pump_id AS "pump_id!", a.spread_distance AS "spread_distance!"
+               FROM step_tests s
+               JOIN pumps p ON p.id = s.pump_id
+               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+               WHERE p.pump_type_id = ?1 AND p.archived_at IS NULL AND a.estimator_id = ?2
+                 AND a.spread_distance IS NOT NULL"#,
+            pump_type_id,
+            estimator_id
+        )
+        .fetch_all(c)
+        .await
+        },
+        |c| {
+            pg_query_as!(
+            FleetDistanceRow,
+            r#"SELECT s.id AS "test_id!", s.pump_id AS "pump_id!", a.spread_distance AS "spread_distance!"
+               FROM step_tests s
+               JOIN pumps p ON p.id = s.pump_id
+               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+               WHERE p.pump_type_id = $1 AND p.archived_at IS NULL AND a.estimator_id = $2
+                 AND a.spread_distance IS NOT NULL"#,
+            pump_type_id,
+            estimator_id
+        )
+        .fetch_all(c)
+        .await
+        },
     )
 }
 

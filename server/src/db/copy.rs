@@ -183,6 +183,7 @@ pub const TABLES: &[Table] = &[
             ("result_json", Kind::Text),
             ("job_id", Kind::Int),
             ("created_at", Kind::Text),
+            ("spread_distance", Kind::Real),
         ],
     },
     Table {

@@ -60,10 +60,18 @@ impl Job for AssessJob {
         let inputs = pipeline::test_inputs(&ctx.state.db, self.test_id)
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
+        let fleet = pipeline::fleet_distances(
+            &ctx.state.db,
+            &estimator,
+            inputs.pump.pump_type_id,
+            estimator_id,
+        )
+        .await
+        .map_err(|e| JobError::Retry(format!("reading the type's fleet: {e}")))?;
         ctx.progress(0.1, "reading and filtering the log");
         let pump_id = inputs.pump.id;
         let assessment = ctx
-            .cpu(move |_| inputs.assess(&estimator))
+            .cpu(move |_| inputs.assess(&estimator, &fleet))
             .await?
             .map_err(|e| JobError::Failed(e.to_string()))?;
         ctx.progress(0.9, "storing the estimate");
@@ -138,6 +146,7 @@ pub async fn store(
             case_drain_ref_m3_s,
             result_json: &result_json,
             job_id,
+            spread_distance: a.spread_distance,
         },
     )
     .await?)

@@ -7,6 +7,7 @@
 
 pub mod assess;
 pub mod calibrate;
+pub mod calibrate_spread;
 pub mod context;
 pub mod dataset;
 pub mod poles;
@@ -48,6 +49,7 @@ macro_rules! each_kind {
             JobRequest::Dataset($job) => $body,
             JobRequest::Train($job) => $body,
             JobRequest::Calibrate($job) => $body,
+            JobRequest::CalibrateSpread($job) => $body,
             JobRequest::Assess($job) => $body,
             JobRequest::Reassess($job) => $body,
             JobRequest::Sensitivity($job) => $body,
@@ -73,10 +75,11 @@ pub(crate) trait Dispatch {
 }
 
 /// Every kind's name, for errors and the job list's filter (the parts' kinds included).
-pub const KINDS: [&str; 8] = [
+pub const KINDS: [&str; 9] = [
     dataset::DatasetJob::KIND,
     train::TrainJob::KIND,
     calibrate::CalibrateJob::KIND,
+    calibrate_spread::CalibrateSpreadJob::KIND,
     assess::AssessJob::KIND,
     reassess::ReassessJob::KIND,
     reassess_part::ReassessPartJob::KIND,

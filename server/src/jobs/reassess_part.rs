@@ -36,6 +36,8 @@ impl Job for ReassessPartJob {
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
         let total = self.test_ids.len();
+        // Each type's fleet read once: the part's own estimates join it when stored.
+        let mut fleets = std::collections::HashMap::new();
         let mut results = Vec::with_capacity(total);
         let mut failed = Vec::new();
         for (i, test_id) in self.test_ids.iter().copied().enumerate() {
@@ -52,8 +54,17 @@ impl Job for ReassessPartJob {
                 }
             };
             let pump_id = inputs.pump.id;
+            let type_id = inputs.pump.pump_type_id;
+            if !fleets.contains_key(&type_id) {
+                let rows =
+                    pipeline::fleet_distances(&ctx.state.db, &estimator, type_id, estimator_id)
+                        .await
+                        .map_err(|e| JobError::Retry(format!("reading the type's fleet: {e}")))?;
+                fleets.insert(type_id, std::sync::Arc::new(rows));
+            }
+            let fleet = fleets[&type_id].clone();
             let est = estimator.clone();
-            match ctx.cpu(move |_| inputs.assess(&est)).await? {
+            match ctx.cpu(move |_| inputs.assess(&est, &fleet)).await? {
                 Ok(a) => results.push((test_id, pump_id, a)),
                 Err(e) => failed.push(json!({"test_id": test_id, "error": e.to_string()})),
             }

@@ -25,6 +25,7 @@ use crate::{
 
 pub use pumpwatch_wire::estimators::{
     EstimatorDetail, EstimatorSummary, ModelFitSummary, NominalBranchSummary, PlateauSummary,
+    SpreadSummary,
 };
 
 /// Store an estimator's artifact and its row (inside the caller's transaction).
@@ -130,6 +131,12 @@ pub async fn get(
         training: pca.map(|p| p.training.clone()),
         cv: pca.map(|p| p.cv.clone()),
         log_calibration: est.log_calibration().cloned(),
+        spread_calibration: est.spread_calibration().map(|c| SpreadSummary {
+            level: c.level,
+            min_pumps: c.min_pumps,
+            points: c.points.clone(),
+            description: c.description.clone(),
+        }),
         target_range: est.target_range(),
         grid: est.grid(),
         model_fit: match est.as_ref() {

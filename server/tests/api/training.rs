@@ -318,3 +318,92 @@ async fn the_model_fit_and_the_plateau_baseline_train_store_and_assess_like_the_
     let text = response.text().await.unwrap();
     assert!(text.contains("neural"), "{text}");
 }
+
+/// The assessment of a fresh upload of `log` to `serial`, as `GET /api/tests/{id}` shows it.
+async fn assessed(app: &crate::helpers::TestApp, serial: &str, log: Vec<u8>) -> serde_json::Value {
+    let response = app.upload(&app.client, serial, "t.csv", log, &[]).await;
+    let uploaded: serde_json::Value = response.json().await.unwrap();
+    let job = app.wait_for_job(uploaded["job_id"].as_i64().unwrap()).await;
+    assert_eq!(job["state"], "succeeded", "{job}");
+    app.get_json(&format!("/api/tests/{}", uploaded["test"]["id"]))
+        .await["assessment"]["result"]
+        .clone()
+}
+
+#[tokio::test]
+async fn a_spread_calibration_reads_each_tests_interval_at_its_types_fleet() {
+    let app = spawn_app().await;
+    let type_id = app.pump_type("A-fleet").await;
+    let base = app.trained_estimator(type_id).await;
+    // A request the job cannot do names its field.
+    for (body, field) in [
+        (json!({"scales": [1.0, 0.5]}), "scales[1]"),
+        (json!({"scales": [0.5, 9.0]}), "scales[1]"),
+        (json!({"tests_per_scale": 5}), "tests_per_scale"),
+        (json!({"min_pumps": 0}), "min_pumps"),
+    ] {
+        let mut request = json!({"kind": "calibrate_spread", "estimator_id": base});
+        request
+            .as_object_mut()
+            .unwrap()
+            .extend(body.as_object().unwrap().clone());
+        let problem = app.post_json("/api/jobs", &request, 422).await;
+        assert_eq!(problem["field"], field, "{problem}");
+    }
+
+    let made = app
+        .job_result(&json!({"kind": "calibrate_spread", "estimator_id": base,
+                            "scales": [0.25, 1.0], "tests_per_scale": 10, "min_pumps": 2}))
+        .await;
+    let id = made["estimator_id"].as_i64().unwrap();
+    let detail = app.get_json(&format!("/api/estimators/{id}")).await;
+    assert_eq!(detail["calibrated_from_id"], base);
+    let points = detail["spread_calibration"]["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2, "{detail}");
+    let value = |p: &serde_json::Value, k: &str| p[k].as_f64().unwrap();
+    // The harsh spread puts its pumps several times further from the model than a quarter of it.
+    assert!(
+        value(&points[1], "median_distance") > 3.0 * value(&points[0], "median_distance"),
+        "{points:?}"
+    );
+    app.post_json(
+        &format!("/api/pump-types/{type_id}/activate"),
+        &json!({"estimator_id": id}),
+        200,
+    )
+    .await;
+
+    for serial in ["F-1", "F-2"] {
+        app.pump(serial, type_id, "north").await;
+    }
+    // One pump is no fleet: the estimator's own interval, the distance kept.
+    let first = assessed(&app, "F-1", crate::helpers::rig_log(0.8, 31)).await;
+    assert_eq!(first["interval_basis"], "simulated_only", "{first}");
+    let d1 = first["spread_distance"].as_f64().expect("a distance");
+    // Two pumps are (min_pumps 2): the interval is read at the median of their distances.
+    let second = assessed(&app, "F-2", crate::helpers::rig_log(1.1, 32)).await;
+    assert_eq!(second["interval_basis"], "fleet_spread", "{second}");
+    let d2 = second["spread_distance"].as_f64().expect("a distance");
+    let fleet = &second["fleet_interval"];
+    assert_eq!(fleet["fleet"]["pumps"], 2);
+    assert!((fleet["fleet"]["median_distance"].as_f64().unwrap() - (d1 + d2) / 2.0).abs() < 1e-9);
+    let half = fleet["half_width"].as_f64().unwrap();
+    let (lo, hi) = (
+        value(&points[0], "half_width"),
+        value(&points[1], "half_width"),
+    );
+    assert!(
+        (lo.min(hi)..=lo.max(hi)).contains(&half),
+        "{half} outside {lo}…{hi}"
+    );
+    let (l, u, x) = (
+        second["lower"].as_f64().unwrap(),
+        second["upper"].as_f64().unwrap(),
+        second["leakage_factor"].as_f64().unwrap(),
+    );
+    assert!((x - l - half).abs() < 1e-9 && (u - x - half).abs() < 1e-9);
+    let (stored,): (i64,) = app
+        .one("SELECT count(*) FROM assessments WHERE spread_distance IS NOT NULL")
+        .await;
+    assert_eq!(stored, 2);
+}

@@ -1,0 +1,178 @@
+//! `calibrate_spread`: a PCA estimator's test intervals by how far its type's fleet is from the
+//! model (core `trial::calibrate_spread`, `estimator::spread`), from simulated rig tests at a
+//! family of spreads; stored as a new estimator, `calibrated_from` the old one. Its tests then
+//! measure their prior distance, and once the type has `min_pumps` pumps with one, each test's
+//! interval is read at their median.
+
+use crate::db::Db;
+use pumpwatch_core::{
+    dataset::DatasetConfig,
+    estimator::{LogCalibration, Method},
+    params::PumpParams,
+    rig::Mismatch,
+    trial::{self, SpreadCalibrationError, SpreadConfig},
+};
+use serde_json::json;
+
+use super::{Done, Job, JobContext, JobError};
+use crate::{db, error::ApiError, pipeline, routes::estimators::store_estimator};
+
+pub use pumpwatch_wire::jobs::CalibrateSpreadJob;
+
+impl Job for CalibrateSpreadJob {
+    const KIND: &'static str = "calibrate_spread";
+
+    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+        let Some(row) = db::estimators::find(db, self.estimator_id).await? else {
+            return Err(ApiError::validation(
+                "estimator_id",
+                format!("no estimator {}", self.estimator_id),
+            ));
+        };
+        if row.method != Method::Pca.name() {
+            return Err(ApiError::validation(
+                "estimator_id",
+                format!(
+                    "estimator {} is a {} one; a spread calibration is for a PCA estimator",
+                    self.estimator_id, row.method
+                ),
+            ));
+        }
+        let needed = LogCalibration::min_tests(self.level)
+            .map_err(|e| ApiError::validation("level", e.to_string()))?;
+        if !(needed.max(10)..=1000).contains(&self.tests_per_scale) {
+            return Err(ApiError::validation(
+                "tests_per_scale",
+                format!(
+                    "from {} to 1000 simulated tests per scale, got {}",
+                    needed.max(10),
+                    self.tests_per_scale
+                ),
+            ));
+        }
+        if !(2..=12).contains(&self.scales.len()) {
+            return Err(ApiError::validation(
+                "scales",
+                format!("from 2 to 12 scales, got {}", self.scales.len()),
+            ));
+        }
+        let harsh = Mismatch::Harsh.spec();
+        for (i, s) in self.scales.iter().enumerate() {
+            let increasing = i == 0 || self.scales[i - 1] < *s;
+            if !(s.is_finite() && *s > 0.0 && increasing) {
+                return Err(ApiError::validation(
+                    format!("scales[{i}]"),
+                    format!("{s}: the scales are positive and increasing"),
+                ));
+            }
+            if let Err(e) = harsh.scaled(*s).validate() {
+                return Err(ApiError::validation(
+                    format!("scales[{i}]"),
+                    format!("{s} × the harsh spread is not one the rig can draw: {e}"),
+                ));
+            }
+        }
+        if !(1..=10_000).contains(&self.min_pumps) {
+            return Err(ApiError::validation(
+                "min_pumps",
+                format!("from 1 to 10 000 pumps, got {}", self.min_pumps),
+            ));
+        }
+        if let Some(id) = self.pump_type_id
+            && db::pump_types::find(db, id).await?.is_none()
+        {
+            return Err(ApiError::validation(
+                "pump_type_id",
+                format!("no pump type {id}"),
+            ));
+        }
+        Ok(())
+    }
+
+    async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
+        let est = pipeline::estimator(&ctx.state, self.estimator_id)
+            .await
+            .map_err(|e| JobError::Failed(e.to_string()))?;
+        let row = db::estimators::find(&ctx.state.db, self.estimator_id)
+            .await?
+            .ok_or_else(|| JobError::Failed(format!("estimator {} is gone", self.estimator_id)))?;
+        let params = match self.pump_type_id {
+            Some(id) => {
+                let t = db::pump_types::find(&ctx.state.db, id)
+                    .await?
+                    .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
+                pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))?
+            }
+            None => PumpParams::default(),
+        };
+        let mut config = SpreadConfig {
+            scales: self.scales.clone(),
+            tests_per_scale: self.tests_per_scale,
+            level: self.level,
+            min_pumps: self.min_pumps,
+            ..SpreadConfig::default()
+        };
+        config.trial.seed = self.seed;
+        config.trial.rig.nominal = params.clone();
+        let calibrated = ctx
+            .cpu(move |signals| {
+                let pca = est
+                    .pca()
+                    .filter(|_| est.method() == Method::Pca)
+                    .ok_or_else(|| JobError::Failed("not a PCA estimator".into()))?;
+                let setup = DatasetConfig {
+                    grid: pca.grid.clone(),
+                    params: params.clone(),
+                    ..DatasetConfig::default()
+                };
+                let calibration = trial::calibrate_spread(
+                    pca,
+                    &params,
+                    &setup,
+                    &config,
+                    &|done, total| {
+                        signals.progress(
+                            0.95 * done as f64 / total.max(1) as f64,
+                            format!("assessed {done} of {total} simulated rig tests"),
+                        )
+                    },
+                    signals.cancel_flag(),
+                )
+                .map_err(|e| match e {
+                    SpreadCalibrationError::Cancelled => JobError::Cancelled,
+                    e => JobError::Failed(e.to_string()),
+                })?;
+                (*est)
+                    .clone()
+                    .with_spread_calibration(calibration)
+                    .map_err(|e| JobError::Failed(e.to_string()))
+            })
+            .await??;
+        let c = calibrated
+            .spread_calibration()
+            .cloned()
+            .expect("just calibrated");
+        let name = self
+            .name
+            .unwrap_or_else(|| format!("{} (fleet intervals)", row.name));
+        let mut tx = ctx.begin().await?;
+        let id = store_estimator(
+            &mut tx,
+            &calibrated,
+            &name,
+            row.dataset_id,
+            Some(row.id),
+            ctx.created_by,
+        )
+        .await?;
+        let (lo, hi) = c.half_width_range();
+        let message = format!(
+            "{} spreads: {:.0} % interval ± {lo:.3} … ± {hi:.3} by the fleet's median prior distance, from {} pumps",
+            c.points.len(),
+            c.level * 100.0,
+            c.min_pumps
+        );
+        ctx.succeed(tx, message, json!({ "estimator_id": id }))
+            .await
+    }
+}
