@@ -42,9 +42,9 @@ fn main() {
     }
     let fit = calibration.fit_for(&est).expect("the distance's fit");
     println!(
-        "\n| mismatch | seeds | tests | fleet median distance (–) | half-width (–) | coverage | fixed interval's coverage | from the first 10 / 20 pumps: half-width, coverage |"
+        "\n| mismatch | seeds | tests | fleet median distance (–) | half-width (–) | coverage | fixed interval's coverage | the set's own 90th / 95th percentile of \\|error\\| (–) | from the first 10 / 20 pumps: half-width, coverage |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for level in [Mismatch::Typical, Mismatch::Harsh] {
         for (seed, logs) in [
             (40_000u64, 50usize),
@@ -81,14 +81,20 @@ fn main() {
                 let h = calibration.half_width_at(FleetSpread::of(&d).unwrap().median_distance);
                 format!("±{h:.3}, {:.0} %", cover(h))
             };
+            let mut abs: Vec<f64> = errors.iter().map(|e| e.abs()).collect();
+            abs.sort_by(f64::total_cmp);
+            let percentile =
+                |p: f64| abs[((p * abs.len() as f64).ceil() as usize).clamp(1, abs.len()) - 1];
             println!(
-                "| {level:?} | {seed}–{} | {} | {:.2} | ±{:.3} | {:.0} % | {:.0} % | {} / {} |",
+                "| {level:?} | {seed}–{} | {} | {:.2} | ±{:.3} | {:.0} % | {:.0} % | {:.3} / {:.3} | {} / {} |",
                 seed + logs as u64 - 1,
                 errors.len(),
                 interval.fleet.median_distance,
                 interval.half_width,
                 100.0 * coverage,
                 100.0 * report.coverage,
+                percentile(0.9),
+                percentile(0.95),
                 first(10),
                 first(20),
             );

@@ -443,3 +443,56 @@ browserTest("blocks", "a file of two sessions: the page lists 2 blocks, previews
   }
   assert.deepEqual([...linked].sort((a, b) => a - b), added.map((t) => t.id).sort((a, b) => a - b), "the page links to the new tests");
 });
+
+// Last: it activates an estimator for the demo type and re-assesses its tests.
+browserTest("fleet-intervals", "an engineer gives an estimator intervals by the fleet; a test then states the fleet its interval was read at", { as: "engineer", timeout: 420_000 }, async ({ page }) => {
+  const estimators = await admin.get("/api/estimators");
+  const base = estimators.find((e) => !e.calibrated && e.method === "pca");
+  assert.ok(base, `an uncalibrated PCA estimator in the demo: ${JSON.stringify(estimators)}`);
+  const [type] = await admin.get("/api/pump-types");
+
+  await page.goto("/estimators");
+  const form = page.locator("form#spread-job");
+  await form.locator(`select#spread-estimator option[value="${base.id}"]`).waitFor({ state: "attached" });
+  await page.selectOption("select#spread-estimator", String(base.id));
+  await page.fill("input#spread-tests", "10");
+  await page.fill("input#spread-pumps", "5");
+  const created = page.waitForResponse((r) => r.request().method() === "POST" && new URL(r.url()).pathname === "/api/jobs");
+  await page.click("button#start-spread");
+  const response = await created;
+  assert.equal(response.status(), 202, await response.text());
+  const job = await response.json();
+  assert.equal(job.kind, "calibrate_spread");
+  assert.deepEqual([job.request.estimator_id, job.request.tests_per_scale, job.request.min_pumps], [base.id, 10, 5]);
+  await jobSucceeds(page, 240_000);
+  const made = (await admin.get(`/api/jobs/${job.id}`)).result.estimator_id;
+  const detail = await admin.get(`/api/estimators/${made}`);
+  assert.equal(detail.spread_calibration.points.length, 5, JSON.stringify(detail.spread_calibration));
+
+  // Its detail shows the half-width at each spread, as the API states them.
+  await page.goto("/estimators");
+  await page.locator(`tr[data-estimator-id="${made}"] button.link`).click();
+  const table = page.locator("[data-spread-points] table tbody tr");
+  await eventually(async () => assert.equal(await table.count(), 5), { what: "rows of the spread table" });
+  const cells = await table.evaluateAll((rows) => rows.map((r) => r.cells[2].textContent.trim()));
+  assert.deepEqual(cells, detail.spread_calibration.points.map((p) => `±${p.half_width.toFixed(3)}`));
+
+  // Activated with a re-assessment, the demo's tests are read at its 12 pumps' fleet.
+  const activated = await admin.post(`/api/pump-types/${type.id}/activate`, { data: { estimator_id: made, reassess: true } });
+  await eventually(async () => assert.equal((await admin.get(`/api/jobs/${activated.reassess_job_id}`)).state, "succeeded"), {
+    timeout: 240_000,
+    interval: 1000,
+    what: "the re-assessment",
+  });
+  const pump = fleet.pumps.find((p) => p.latest_test_id);
+  const test = await admin.get(`/api/tests/${pump.latest_test_id}`);
+  const result = test.assessment.result;
+  assert.equal(result.interval_basis, "fleet_spread", JSON.stringify(result));
+  assert.ok(result.fleet_interval.fleet.pumps >= 5, JSON.stringify(result.fleet_interval));
+  await page.goto(`/tests/${pump.latest_test_id}`);
+  const estimate = page.locator("[data-estimate] p.big");
+  await eventually(async () => assert.match(await estimate.textContent(), /read at how far the type's \d+ pumps are from its model/), {
+    what: "the interval's basis",
+  });
+  assert.ok((await estimate.textContent()).includes(`${result.lower.toFixed(3)}–${result.upper.toFixed(3)}`));
+});

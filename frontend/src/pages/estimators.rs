@@ -12,7 +12,7 @@ use pumpwatch_core::{
 use pumpwatch_wire::{
     auth::Action,
     estimators::{Dataset, EstimatorDetail, EstimatorSummary},
-    jobs::{CalibrateJob, DatasetJob, JobRequest, TrainJob},
+    jobs::{CalibrateJob, CalibrateSpreadJob, DatasetJob, JobRequest, TrainJob},
     pumps::{ActivateRequest, Activated, PumpType},
 };
 
@@ -196,6 +196,37 @@ pub fn EstimatorDetailView(
             c.rmse
         )
     });
+    let spread = d.spread_calibration.as_ref().map(|c| {
+        let rows = c
+            .points
+            .iter()
+            .map(|p| {
+                view! {
+                    <tr>
+                        <td class="num">{format!("{:.2} × harsh", p.scale)}</td>
+                        <td class="num">{format!("{:.2}", p.median_distance)}</td>
+                        <td class="num">{format!("±{:.3}", p.half_width)}</td>
+                        <td class="num">{p.tests}</td>
+                    </tr>
+                }
+            })
+            .collect_view();
+        view! {
+            <div class="spread" data-spread-points=c.points.len().to_string()>
+                <h4>"Intervals by the fleet"</h4>
+                <p class="hint">{format!(
+                    "A test's {} interval is read at how far its type's pumps are from the model: the median, over the type's pumps, of each test's prior distance (the model fit's Σ((θ − μ)/σ)² of its nuisance parameters, –), once {} pumps have one; until then the estimator's own. No labelled log is needed; a calibration on labelled logs goes first. From {}.",
+                    percent(c.level),
+                    c.min_pumps,
+                    c.description
+                )}</p>
+                <table>
+                    <thead><tr><th>"Spread"</th><th>"Median distance (–)"</th><th>"Half-width (–)"</th><th>"Simulated tests"</th></tr></thead>
+                    <tbody>{rows}</tbody>
+                </table>
+            </div>
+        }
+    });
     let range = format!(
         "Training range of Y_rslope: {}.",
         d.target_range
@@ -301,6 +332,7 @@ pub fn EstimatorDetailView(
         <div class="estimator-detail" data-method=s.method.name()>
             <h3>{heading}</h3>
             <p class="hint">{range}{cal}</p>
+            {spread}
             {plateau}
             {model_fit}
             {pca}
@@ -567,29 +599,69 @@ fn JobForms(
     let cal_estimator = RwSignal::new(String::new());
     let cal_logs = RwSignal::new("40".to_owned());
     let cal_mismatch = RwSignal::new("typical".to_owned());
-    let calibrate = move |ev: SubmitEvent| {
+    let calibrate = {
+        let start = start.clone();
+        move |ev: SubmitEvent| {
+            ev.prevent_default();
+            let Ok(estimator_id) = cal_estimator.get_untracked().parse() else {
+                form_error.set(Some("choose the estimator to calibrate".into()));
+                return;
+            };
+            let logs = match parse_count(&cal_logs.get_untracked(), 9, 500) {
+                Ok(n) => n,
+                Err(e) => {
+                    form_error.set(Some(format!("logs: {e}")));
+                    return;
+                }
+            };
+            let mismatch = match cal_mismatch.get_untracked().as_str() {
+                "none" => Mismatch::None,
+                "harsh" => Mismatch::Harsh,
+                _ => Mismatch::Typical,
+            };
+            start(JobRequest::Calibrate(CalibrateJob {
+                estimator_id,
+                logs,
+                mismatch,
+                seed: 20_000,
+                level: 0.9,
+                pump_type_id: None,
+                name: None,
+            }));
+        }
+    };
+    // Intervals by the fleet.
+    let spread_estimator = RwSignal::new(String::new());
+    let spread_tests = RwSignal::new("200".to_owned());
+    let spread_pumps = RwSignal::new("20".to_owned());
+    let calibrate_spread = move |ev: SubmitEvent| {
         ev.prevent_default();
-        let Ok(estimator_id) = cal_estimator.get_untracked().parse() else {
-            form_error.set(Some("choose the estimator to calibrate".into()));
+        let Ok(estimator_id) = spread_estimator.get_untracked().parse() else {
+            form_error.set(Some(
+                "choose the estimator to give intervals by the fleet".into(),
+            ));
             return;
         };
-        let logs = match parse_count(&cal_logs.get_untracked(), 9, 500) {
+        let tests_per_scale = match parse_count(&spread_tests.get_untracked(), 10, 1000) {
             Ok(n) => n,
             Err(e) => {
-                form_error.set(Some(format!("logs: {e}")));
+                form_error.set(Some(format!("simulated tests per spread: {e}")));
                 return;
             }
         };
-        let mismatch = match cal_mismatch.get_untracked().as_str() {
-            "none" => Mismatch::None,
-            "harsh" => Mismatch::Harsh,
-            _ => Mismatch::Typical,
+        let min_pumps = match parse_count(&spread_pumps.get_untracked(), 1, 10_000) {
+            Ok(n) => n,
+            Err(e) => {
+                form_error.set(Some(format!("pumps: {e}")));
+                return;
+            }
         };
-        start(JobRequest::Calibrate(CalibrateJob {
+        start(JobRequest::CalibrateSpread(CalibrateSpreadJob {
             estimator_id,
-            logs,
-            mismatch,
-            seed: 20_000,
+            scales: vec![0.25, 0.5, 0.75, 1.0, 1.25],
+            tests_per_scale,
+            min_pumps,
+            seed: 100_000,
             level: 0.9,
             pump_type_id: None,
             name: None,
@@ -680,6 +752,19 @@ fn JobForms(
                     <option value="harsh">"harsh"</option>
                 </select>
                 <button id="start-calibration" type="submit">"Calibrate"</button>
+            </form>
+            <form id="spread-job" class="card stack" on:submit=calibrate_spread>
+                <h4>"Intervals by the fleet (simulated, no labelled logs)"</h4>
+                <label for="spread-estimator">"PCA estimator"</label>
+                <select id="spread-estimator" on:change=move |e| spread_estimator.set(event_target_value(&e))>
+                    <option value="">"—"</option>
+                    {estimator_options}
+                </select>
+                <label for="spread-tests">"Simulated tests at each of 5 spreads (0.25–1.25 × the rig's harsh one)"</label>
+                <input id="spread-tests" inputmode="numeric" bind:value=spread_tests/>
+                <label for="spread-pumps">"Pumps of a type with a test before its fleet sets the interval"</label>
+                <input id="spread-pumps" inputmode="numeric" bind:value=spread_pumps/>
+                <button id="start-spread" type="submit">"Simulate"</button>
             </form>
         </div>
         {move || form_error.get().map(|e| view! { <p class="error" role="alert">{e}</p> })}

@@ -14,7 +14,7 @@ use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
-use pumpwatch_core::trial::{self, TrialConfig, TrialReport};
+use pumpwatch_core::trial::{self, SpreadConfig, TrialConfig, TrialReport};
 use std::fmt::Write as _;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -118,6 +118,14 @@ fn trial_config(level: Mismatch) -> TrialConfig {
 
 /// Median wall time of reading, analysing and assessing one 10-step rig log, ms.
 fn assess_ms(est: &(dyn StepEstimator + Sync)) -> anyhow::Result<f64> {
+    assess_and_ms(est, &|_| {})
+}
+
+/// [`assess_ms`], with `also` run on each analysis (a test's distance).
+fn assess_and_ms(
+    est: &(dyn StepEstimator + Sync),
+    also: &dyn Fn(&pumpwatch_core::assessment::LogAnalysis),
+) -> anyhow::Result<f64> {
     let log = rig::run(&rig::RigConfig {
         steps: 10,
         seed: SEED,
@@ -131,6 +139,7 @@ fn assess_ms(est: &(dyn StepEstimator + Sync)) -> anyhow::Result<f64> {
         let read = read_log("timing.csv", csv.as_bytes(), &ReadOptions::default())?;
         let analysis = analyse(&read, &params, &est.grid(), &AnalysisConfig::default())?;
         std::hint::black_box(assess(est, &analysis, &params, &ServiceLimit::default())?);
+        also(&analysis);
         times.push(started.elapsed().as_secs_f64() * 1e3);
     }
     times.sort_by(f64::total_cmp);
@@ -286,10 +295,88 @@ pub fn tables() -> anyhow::Result<String> {
             )?;
         }
     }
+    fleet_rows(&mut md, &entries)?;
     writeln!(
         md,
         "\nComputed in {:.0} s on this machine.\n",
         started.elapsed().as_secs_f64()
     )?;
     Ok(md)
+}
+
+/// The three-signal default once more, its test intervals read at the fleet
+/// (`estimator::spread`): a spread calibration on simulated rig tests (`SpreadConfig`'s
+/// defaults), each level's logs scored as one type's fleet.
+fn fleet_rows(md: &mut String, entries: &[Entry]) -> anyhow::Result<()> {
+    let default = entries
+        .iter()
+        .find(|e| e.signals == Signal::ALL && e.name.ends_with("(default)"))
+        .context("the three-signal default")?;
+    let est = default
+        .pca
+        .clone()
+        .context("the default is a PCA estimator")?;
+    let params = PumpParams::default();
+    let config = SpreadConfig::default();
+    let started = Instant::now();
+    let calibration = trial::calibrate_spread(
+        &est,
+        &params,
+        &DatasetConfig::default(),
+        &config,
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )?;
+    let calibrate_s = started.elapsed().as_secs_f64();
+    let fit = calibration.fit_for(&est)?;
+    let ms = assess_and_ms(&est, &|a| {
+        std::hint::black_box(calibration.test_distance(&fit, &a.windows));
+    })?;
+    let name = format!(
+        "the default, its interval read at the fleet ({} × {} simulated tests, seeds from {})",
+        config.scales.len(),
+        config.tests_per_scale,
+        config.trial.seed
+    );
+    for level in [Mismatch::None, Mismatch::Typical, Mismatch::Harsh] {
+        let r = trial::run_measuring(
+            &est,
+            &params,
+            &trial_config(level),
+            &|a| calibration.test_distance(&fit, &a.windows),
+            &|_, _| {},
+            &AtomicBool::new(false),
+        );
+        let (interval, coverage) = r
+            .fleet_coverage(&calibration)
+            .context("every level's logs make a fleet")?;
+        writeln!(
+            md,
+            "| {name} | {} | {level:?} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
+            signals_name(&Signal::ALL),
+            r.rmse,
+            r.bias,
+            100.0 * coverage,
+            interval.half_width,
+            r.failures,
+            default.train_s + calibrate_s
+        )?;
+    }
+    writeln!(
+        md,
+        "\nThe last three rows: the fleet's median prior distance (the model fit's Σ((θ − μ)/σ)² of \
+         its nuisance parameters, the first two steps of each test) sets every test's half-width, \
+         interpolated between the calibration's spreads: {}. Assess ms includes the two fits; \
+         train s the calibration.",
+        calibration
+            .points
+            .iter()
+            .map(|p| format!(
+                "{} × harsh: median {:.2}, ±{:.3}",
+                p.scale, p.median_distance, p.half_width
+            ))
+            .collect::<Vec<_>>()
+            .join("; ")
+    )?;
+    Ok(())
 }
