@@ -488,8 +488,9 @@ pub struct StepEstimate {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum IntervalBasis {
-    /// The estimator's cross-validation on simulated samples: covers the training noise, not
-    /// model mismatch, so it is too narrow for real logs.
+    /// The estimator's cross-validation on simulated samples: covers what its training set
+    /// draws (for the thesis's set, the noise but no model mismatch, so too narrow for real
+    /// logs; for the default, pumps as far from the model as the rig's `harsh` ones).
     SimulatedOnly,
     /// Calibrated on labelled logs ([`crate::estimator::LogCalibration`]).
     CalibratedOnLogs,

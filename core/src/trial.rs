@@ -351,15 +351,26 @@ pub fn calibrate_spread(
     let fit = calibration
         .fit_for(estimator)
         .map_err(|e| SpreadCalibrationError::Fit(e.to_string()))?;
-    let total = config.scales.len() * config.tests_per_scale;
+    // Every spread checked before any is simulated.
     for (k, &scale) in config.scales.iter().enumerate() {
-        let spread = config.base.scaled(scale);
-        spread
+        if !(scale.is_finite() && scale > 0.0 && (k == 0 || config.scales[k - 1] < scale)) {
+            return Err(SpreadCalibrationError::Spread {
+                scale,
+                reason: "the scales must be positive and increasing".into(),
+            });
+        }
+        config
+            .base
+            .scaled(scale)
             .validate()
             .map_err(|e| SpreadCalibrationError::Spread {
                 scale,
                 reason: e.to_string(),
             })?;
+    }
+    let total = config.scales.len() * config.tests_per_scale;
+    for (k, &scale) in config.scales.iter().enumerate() {
+        let spread = config.base.scaled(scale);
         let mut trial = config.trial.clone();
         trial.logs = config.tests_per_scale;
         trial.seed = config.trial.seed + (k * config.tests_per_scale) as u64;

@@ -108,3 +108,38 @@ fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
         .with_log_calibration(LogCalibration::from_errors(&errors, 0.9, "test".into()).unwrap());
     assert_eq!(calibrated.fleet_interval(&typical.fleet), None);
 }
+
+#[test]
+fn a_family_the_rig_cannot_draw_is_refused_before_any_simulation() {
+    let no = AtomicBool::new(false);
+    let recipe = Recipe::recommended(&Signal::ALL);
+    let mut setup = recipe.dataset(300, 5);
+    setup.nominal_samples = 0;
+    let ds = generate(&setup, &|_| {}, &no).unwrap();
+    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).unwrap();
+    let simulated = std::sync::atomic::AtomicUsize::new(0);
+    for (scales, expected) in [
+        (vec![0.5, 9.0], "spread.bulk_modulus_half_width"),
+        (vec![1.0, 0.5], "positive and increasing"),
+    ] {
+        let config = SpreadConfig {
+            scales,
+            tests_per_scale: 10,
+            ..SpreadConfig::default()
+        };
+        let progress = |_: usize, _: usize| {
+            simulated.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        };
+        let e = calibrate_spread(
+            &est,
+            &PumpParams::default(),
+            &setup,
+            &config,
+            &progress,
+            &no,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains(expected), "{e}");
+    }
+    assert_eq!(simulated.into_inner(), 0, "nothing simulated");
+}

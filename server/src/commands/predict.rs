@@ -217,7 +217,7 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
                 f.fleet.pumps, f.fleet.median_distance
             ),
             (IntervalBasis::SimulatedOnly, _) =>
-                " (from simulated CV only: too narrow for real logs; run `pumpwatch calibrate`)"
+                " (the estimator's own, cross-validated on simulated samples: `pumpwatch calibrate` states one for your pumps from labelled logs, `calibrate-spread` from a fleet of logs)"
                     .into(),
             _ => String::new(),
         }
