@@ -369,6 +369,8 @@ pub fn calibrate_spread(
             })?;
     }
     let total = config.scales.len() * config.tests_per_scale;
+    // Per spread: its scales, the tests' absolute errors and their distances.
+    let mut groups: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = Vec::new();
     for (k, &scale) in config.scales.iter().enumerate() {
         let spread = config.base.scaled(scale);
         let mut trial = config.trial.clone();
@@ -387,7 +389,7 @@ pub fn calibrate_spread(
         if cancel.load(Ordering::Relaxed) {
             return Err(SpreadCalibrationError::Cancelled);
         }
-        let (mut errors, distances): (Vec<f64>, Vec<f64>) = report
+        let (errors, distances): (Vec<f64>, Vec<f64>) = report
             .logs
             .iter()
             .filter_map(|l| Some(((l.estimate? - l.truth).abs(), l.distance?)))
@@ -401,19 +403,40 @@ pub fn calibrate_spread(
                 needed,
             });
         }
-        calibration.points.push(SpreadPoint {
-            scale,
-            median_distance: FleetSpread::of(&distances)
-                .expect("at least one distance")
-                .median_distance,
-            half_width: conformal_half_width(&mut errors, config.level),
-            tests: distances.len(),
-        });
+        groups.push((vec![scale], errors, distances));
     }
+    calibration.points = pooled_points(groups, config.level);
     calibration
         .validate()
         .map_err(SpreadCalibrationError::Unusable)?;
     Ok(calibration)
+}
+
+/// One point per spread — its scales, its tests' absolute errors and their distances — with
+/// adjacent spreads pooled while their medians do not increase (too few tests to tell them
+/// apart): each point must lie further from the model than the one before. A pooled point's
+/// scale is the mean of its scales.
+#[cfg(feature = "solver")]
+fn pooled_points(mut groups: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>, level: f64) -> Vec<SpreadPoint> {
+    let median = |d: &[f64]| FleetSpread::of(d).map_or(f64::NAN, |f| f.median_distance);
+    while let Some(k) =
+        (1..groups.len()).find(|&k| median(&groups[k].2) <= median(&groups[k - 1].2))
+    {
+        let (scales, errors, distances) = groups.remove(k);
+        let previous = &mut groups[k - 1];
+        previous.0.extend(scales);
+        previous.1.extend(errors);
+        previous.2.extend(distances);
+    }
+    groups
+        .into_iter()
+        .map(|(scales, mut errors, distances)| SpreadPoint {
+            scale: scales.iter().sum::<f64>() / scales.len() as f64,
+            median_distance: median(&distances),
+            half_width: conformal_half_width(&mut errors, level),
+            tests: distances.len(),
+        })
+        .collect()
 }
 
 /// A spread calibration could not be made.
@@ -450,4 +473,35 @@ pub enum SpreadCalibrationError {
     /// Cancelled.
     #[error("cancelled")]
     Cancelled,
+}
+
+#[cfg(all(test, feature = "solver"))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spreads_the_tests_cannot_tell_apart_are_pooled() {
+        let group = |scale: f64, distances: &[f64]| {
+            (
+                vec![scale],
+                vec![0.01 * scale; distances.len()],
+                distances.to_vec(),
+            )
+        };
+        let points = pooled_points(
+            vec![
+                group(0.25, &[1.0, 1.2, 1.4]),
+                group(0.5, &[3.0, 3.5, 4.0]),
+                group(1.0, &[30.0, 32.0, 34.0]),
+                group(1.25, &[9.0, 11.0, 13.0]),
+            ],
+            0.9,
+        );
+        let medians: Vec<f64> = points.iter().map(|p| p.median_distance).collect();
+        assert_eq!(medians, vec![1.2, 3.5, 21.5]);
+        assert_eq!(points[2].scale, 1.125);
+        assert_eq!(points[2].tests, 6);
+        // Pooled, the errors of both spreads make its half-width: the 1.25 tests' 0.0125.
+        assert_eq!(points[2].half_width, 0.0125);
+    }
 }

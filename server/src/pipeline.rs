@@ -215,19 +215,57 @@ impl TestInputs {
         estimator: &Artifact,
         fleet: &[FleetDistanceRow],
     ) -> Result<Assessment, PipelineError> {
+        let analysis = self.analysis_for(estimator)?;
+        let distance = estimator.test_distance(&analysis);
+        self.assess_analysed(estimator, &analysis, fleet, distance)
+    }
+
+    /// The test's prior distance from its type's model by `estimator` (CPU: two model fits),
+    /// `None` when the estimator has no spread calibration or no step could be fitted.
+    pub fn distance(&self, estimator: &Artifact) -> Result<Option<f64>, PipelineError> {
+        if estimator.spread_calibration().is_none() {
+            return Ok(None);
+        }
+        Ok(estimator.test_distance(&self.analysis_for(estimator)?))
+    }
+
+    /// [`Self::assess`] with the test's distance measured before ([`Self::distance`]), so that
+    /// the fleet may hold the distances of tests assessed alongside.
+    pub fn assess_at(
+        &self,
+        estimator: &Artifact,
+        fleet: &[FleetDistanceRow],
+        distance: Option<f64>,
+    ) -> Result<Assessment, PipelineError> {
+        let analysis = self.analysis_for(estimator)?;
+        self.assess_analysed(estimator, &analysis, fleet, distance)
+    }
+
+    /// The log analysed on `estimator`'s grid, its oil temperature the upload's when the log
+    /// has no channel.
+    fn analysis_for(&self, estimator: &Artifact) -> Result<LogAnalysis, PipelineError> {
         let (_, mut analysis) =
             self.analyse(&estimator.grid(), required_channels(Some(estimator)))?;
-        let limits = effective_limits(&self.pump, &self.pump_type);
-        let oil = type_oil(&self.pump_type)?.map(|(_, reference)| reference);
         if analysis.oil_temperature_k.is_none() {
             analysis.oil_temperature_k = self.test.oil_temperature_c.map(|c| c + CELSIUS_ZERO_K);
         }
-        let distance = estimator.test_distance(&analysis);
+        Ok(analysis)
+    }
+
+    fn assess_analysed(
+        &self,
+        estimator: &Artifact,
+        analysis: &LogAnalysis,
+        fleet: &[FleetDistanceRow],
+        distance: Option<f64>,
+    ) -> Result<Assessment, PipelineError> {
+        let limits = effective_limits(&self.pump, &self.pump_type);
+        let oil = type_oil(&self.pump_type)?.map(|(_, reference)| reference);
         let interval = FleetSpread::of(&pump_medians(fleet, self.test.id, self.pump.id, distance))
             .and_then(|f| estimator.fleet_interval(&f));
         let mut assessment = assess_in_fleet(
             estimator,
-            &analysis,
+            analysis,
             &self.params,
             &service_limit(&limits),
             oil.as_ref(),

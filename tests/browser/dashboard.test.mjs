@@ -455,7 +455,7 @@ browserTest("fleet-intervals", "an engineer gives an estimator intervals by the 
   const form = page.locator("form#spread-job");
   await form.locator(`select#spread-estimator option[value="${base.id}"]`).waitFor({ state: "attached" });
   await page.selectOption("select#spread-estimator", String(base.id));
-  await page.fill("input#spread-tests", "10");
+  await page.fill("input#spread-tests", "20");
   await page.fill("input#spread-pumps", "5");
   const created = page.waitForResponse((r) => r.request().method() === "POST" && new URL(r.url()).pathname === "/api/jobs");
   await page.click("button#start-spread");
@@ -463,19 +463,26 @@ browserTest("fleet-intervals", "an engineer gives an estimator intervals by the 
   assert.equal(response.status(), 202, await response.text());
   const job = await response.json();
   assert.equal(job.kind, "calibrate_spread");
-  assert.deepEqual([job.request.estimator_id, job.request.tests_per_scale, job.request.min_pumps], [base.id, 10, 5]);
+  assert.deepEqual([job.request.estimator_id, job.request.tests_per_scale, job.request.min_pumps], [base.id, 20, 5]);
   await jobSucceeds(page, 240_000);
   const made = (await admin.get(`/api/jobs/${job.id}`)).result.estimator_id;
   const detail = await admin.get(`/api/estimators/${made}`);
-  assert.equal(detail.spread_calibration.points.length, 5, JSON.stringify(detail.spread_calibration));
+  // Five spreads, fewer points when some could not be told apart and were pooled.
+  const points = detail.spread_calibration.points;
+  assert.ok(points.length >= 2 && points.length <= 5, JSON.stringify(detail.spread_calibration));
 
-  // Its detail shows the half-width at each spread, as the API states them.
+  // The list says where its interval comes from; its detail shows the half-width at each
+  // spread, as the API states them.
   await page.goto("/estimators");
+  const basisCell = page.locator(`tr[data-estimator-id="${made}"] td`).nth(6);
+  await eventually(async () => assert.equal((await basisCell.textContent()).trim(), "the type's fleet, from 5 pumps"), {
+    what: "the new estimator's row",
+  });
   await page.locator(`tr[data-estimator-id="${made}"] button.link`).click();
   const table = page.locator("[data-spread-points] table tbody tr");
-  await eventually(async () => assert.equal(await table.count(), 5), { what: "rows of the spread table" });
+  await eventually(async () => assert.equal(await table.count(), points.length), { what: "rows of the spread table" });
   const cells = await table.evaluateAll((rows) => rows.map((r) => r.cells[2].textContent.trim()));
-  assert.deepEqual(cells, detail.spread_calibration.points.map((p) => `±${p.half_width.toFixed(3)}`));
+  assert.deepEqual(cells, points.map((p) => `±${p.half_width.toFixed(3)}`));
 
   // Activated with a re-assessment, the demo's tests are read at its 12 pumps' fleet.
   const activated = await admin.post(`/api/pump-types/${type.id}/activate`, { data: { estimator_id: made, reassess: true } });
@@ -490,9 +497,11 @@ browserTest("fleet-intervals", "an engineer gives an estimator intervals by the 
   assert.equal(result.interval_basis, "fleet_spread", JSON.stringify(result));
   assert.ok(result.fleet_interval.fleet.pumps >= 5, JSON.stringify(result.fleet_interval));
   await page.goto(`/tests/${pump.latest_test_id}`);
-  const estimate = page.locator("[data-estimate] p.big");
-  await eventually(async () => assert.match(await estimate.textContent(), /read at how far the type's \d+ pumps are from its model/), {
+  const basis = page.locator("[data-estimate] [data-interval-basis]");
+  await eventually(async () => assert.match(await basis.textContent(), /read at how far the type's \d+ pumps are from its model/), {
     what: "the interval's basis",
   });
-  assert.ok((await estimate.textContent()).includes(`${result.lower.toFixed(3)}–${result.upper.toFixed(3)}`));
+  assert.ok((await basis.textContent()).includes(`${result.fleet_interval.fleet.pumps} pumps`));
+  const estimate = await page.locator("[data-estimate] p.big").textContent();
+  assert.ok(estimate.includes(`${result.lower.toFixed(3)}–${result.upper.toFixed(3)}`), estimate);
 });

@@ -57,6 +57,11 @@ pub struct EstimatorSummary {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interval_half_width_narrowest: Option<f64>,
     pub calibrated: bool,
+    /// With intervals by the fleet (`spread_calibration` in the detail): the fewest pumps of a
+    /// type with a test before they set a test's interval; over a calibration on logs, that one
+    /// counts.
+    #[serde(default)]
+    pub fleet_min_pumps: Option<usize>,
     /// Pump types that have it active.
     pub active_for: Vec<i64>,
     pub created_by: Option<i64>,

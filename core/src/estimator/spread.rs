@@ -25,7 +25,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpreadPoint {
-    /// The factor on the base spread's deviations, –.
+    /// The factor on the base spread's deviations (the mean of the factors pooled into this
+    /// point when their tests could not tell them apart), –.
     pub scale: f64,
     /// Median of the tests' prior distances, –.
     pub median_distance: f64,

@@ -100,7 +100,11 @@ pub fn EstimatorsPage() -> impl IntoView {
                             <td class="num">{if e.method == Method::Plateau { "–".to_owned() } else { e.k.to_string() }}</td>
                             <td class="num" title=rmse_note(e.method)>{fixed(e.cv_rmse, 4)}{(e.method != Method::Pca).then_some("*")}</td>
                             <td class="num" title=interval_note(&e)>{interval_label(&e)}</td>
-                            <td>{if e.calibrated { "on labelled logs" } else { "simulated only" }}</td>
+                            <td>{match (e.calibrated, e.fleet_min_pumps) {
+                                (true, _) => "on labelled logs".to_owned(),
+                                (false, Some(n)) => format!("the type's fleet, from {n} pumps"),
+                                (false, None) => "simulated only".to_owned(),
+                            }}</td>
                             <td>{if active.is_empty() { "–".to_owned() } else { active.join(", ") }}</td>
                             <td>{chart::date_of(&e.created_at)}</td>
                             <td>{activations}</td>

@@ -141,21 +141,22 @@ fn Estimate(result: Assessment) -> impl IntoView {
             .collect_view();
         let basis = match (r.interval_basis, r.fleet_interval) {
             (pumpwatch_core::assessment::IntervalBasis::FleetSpread, Some(f)) => format!(
-                "read at how far the type's {} pumps are from its model (median prior distance {:.1}, –)",
-                f.fleet.pumps, f.fleet.median_distance
+                "read at how far the type's {} pumps are from its model — their median prior distance {:.1} (–), ±{:.3} (–)",
+                f.fleet.pumps, f.fleet.median_distance, f.half_width
             ),
             (pumpwatch_core::assessment::IntervalBasis::CalibratedOnLogs, _) => {
                 "calibrated on labelled logs".into()
             }
-            _ => "simulated samples only".into(),
+            _ => "the estimator's own, cross-validated on simulated samples".into(),
         };
         view! {
             <div class="card estimate" data-estimate=format!("{:.4}", r.leakage_factor)>
                 <p class="big">
                     "Leakage factor Y_rslope "
                     <strong>{format!("{:.3}", r.leakage_factor)}</strong>
-                    {format!(" ({:.0} % interval {:.3}–{:.3}; {basis})", r.level * 100.0, r.lower, r.upper)}
+                    {format!(" ({:.0} % interval {:.3}–{:.3})", r.level * 100.0, r.lower, r.upper)}
                 </p>
+                <p class="hint" data-interval-basis="">{format!("The interval: {basis}.")}</p>
                 {r.normalised.map(|n| view! {
                     <p class="normalised" data-normalised=format!("{:.4}", n.leakage_factor)>
                         {format!("At the type's {:.0} °C: ", n.reference_temperature_k - CELSIUS_ZERO_K)}

@@ -113,6 +113,7 @@ pub const TABLES: &[Table] = &[
             ("created_at", Kind::Text),
             ("method", Kind::Text),
             ("interval_half_width_narrowest", Kind::Real),
+            ("spread_min_pumps", Kind::Int),
         ],
     },
     Table {

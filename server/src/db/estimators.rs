@@ -22,6 +22,8 @@ pub struct EstimatorRow {
     pub created_at: String,
     /// Which estimator the artifact holds (core `estimator::Method`'s name).
     pub method: String,
+    /// With intervals by the fleet: the fewest pumps that set them.
+    pub spread_min_pumps: Option<i64>,
 }
 
 #[derive(Debug)]
@@ -39,6 +41,7 @@ pub struct NewEstimator<'a> {
     pub calibrated: bool,
     pub created_by: Option<i64>,
     pub method: &'a str,
+    pub spread_min_pumps: Option<i64>,
 }
 
 pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64, sqlx::Error> {
@@ -49,8 +52,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             lite_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
                    calibrated_from_id, signals, k, cv_rmse, interval_half_width,
-                   interval_half_width_narrowest, calibrated, created_by, method)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13) RETURNING id AS "id!""#,
+                   interval_half_width_narrowest, calibrated, created_by, method, spread_min_pumps)
+               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14) RETURNING id AS "id!""#,
             e.name,
             e.blob_sha256,
             e.content_hash,
@@ -63,7 +66,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.interval_half_width_narrowest,
             calibrated,
             e.created_by,
-            e.method
+            e.method,
+            e.spread_min_pumps
         )
         .fetch_one(c)
         .await
@@ -72,8 +76,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             pg_query_scalar!(
             r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
                    calibrated_from_id, signals, k, cv_rmse, interval_half_width,
-                   interval_half_width_narrowest, calibrated, created_by, method)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) RETURNING id AS "id!""#,
+                   interval_half_width_narrowest, calibrated, created_by, method, spread_min_pumps)
+               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14) RETURNING id AS "id!""#,
             e.name,
             e.blob_sha256,
             e.content_hash,
@@ -86,7 +90,8 @@ pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64
             e.interval_half_width_narrowest,
             calibrated,
             e.created_by,
-            e.method
+            e.method,
+            e.spread_min_pumps
         )
         .fetch_one(c)
         .await
@@ -101,7 +106,7 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRo
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
                     k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method
+                    created_by, created_at, method, spread_min_pumps
              FROM estimators WHERE id = ?1",
             id
         )
@@ -111,7 +116,7 @@ pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRo
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
                     k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method
+                    created_by, created_at, method, spread_min_pumps
              FROM estimators WHERE id = $1",
             id
         )
@@ -127,7 +132,7 @@ pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
             EstimatorRow,
             "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
                     k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method
+                    created_by, created_at, method, spread_min_pumps
              FROM estimators ORDER BY id DESC"
         )
         .fetch_all(c)
@@ -137,7 +142,7 @@ pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
             EstimatorRow,
             "/* PostgreSQL */ SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
                     k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method
+                    created_by, created_at, method, spread_min_pumps
              FROM estimators ORDER BY id DESC"
         )
         .fetch_all(c)

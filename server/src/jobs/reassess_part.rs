@@ -3,14 +3,15 @@
 //! (whole pumps: a pump's tests are never split between parts) written in one transaction with
 //! the part's end. Only a `reassess` job queues these; a client cannot ask for one.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap, HashSet};
+use std::sync::Arc;
 
 use crate::db::Db;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError, assess};
-use crate::{error::ApiError, fleet, pipeline};
+use crate::{db::assessments::FleetDistanceRow, error::ApiError, fleet, pipeline};
 
 /// What a part holds: its re-assessment, the estimator, and its tests.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -36,14 +37,66 @@ impl Job for ReassessPartJob {
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
         let total = self.test_ids.len();
-        // Each type's fleet read once: the part's own estimates join it when stored.
-        let mut fleets = std::collections::HashMap::new();
-        let mut results = Vec::with_capacity(total);
         let mut failed = Vec::new();
+        // With a spread calibration, every test's distance first, so that the part's tests join
+        // their type's fleet before any is assessed (other parts' tests count once stored). A
+        // log is read once per pass, not kept: a part may hold hundreds.
+        let measuring = estimator.spread_calibration().is_some();
+        let mut measured: Vec<(i64, FleetDistanceRow)> = Vec::new();
+        let mut distances: HashMap<i64, Option<f64>> = HashMap::new();
+        let mut types = BTreeSet::new();
+        if measuring {
+            for (i, test_id) in self.test_ids.iter().copied().enumerate() {
+                ctx.check_cancelled()?;
+                ctx.progress(
+                    0.45 * i as f64 / total.max(1) as f64,
+                    format!("measured {i} of {total} tests' distances from the model"),
+                );
+                // A test that cannot be read fails in the second pass, with its reason.
+                let Ok(inputs) = pipeline::test_inputs(&ctx.state.db, test_id).await else {
+                    continue;
+                };
+                let (pump_id, type_id) = (inputs.pump.id, inputs.pump.pump_type_id);
+                let est = estimator.clone();
+                if let Ok(d) = ctx.cpu(move |_| inputs.distance(&est)).await? {
+                    distances.insert(test_id, d);
+                    types.insert(type_id);
+                    if let Some(spread_distance) = d {
+                        let row = FleetDistanceRow {
+                            test_id,
+                            pump_id,
+                            spread_distance,
+                        };
+                        measured.push((type_id, row));
+                    }
+                }
+            }
+        }
+        let ours: HashSet<i64> = self.test_ids.iter().copied().collect();
+        let mut fleets: HashMap<i64, Arc<Vec<FleetDistanceRow>>> = HashMap::new();
+        for type_id in types {
+            let stored =
+                pipeline::fleet_distances(&ctx.state.db, &estimator, type_id, estimator_id)
+                    .await
+                    .map_err(|e| JobError::Retry(format!("reading the type's fleet: {e}")))?;
+            let mut rows: Vec<FleetDistanceRow> = stored
+                .into_iter()
+                .filter(|r| !ours.contains(&r.test_id))
+                .collect();
+            rows.extend(
+                measured
+                    .iter()
+                    .filter(|(t, _)| *t == type_id)
+                    .map(|(_, row)| *row),
+            );
+            fleets.insert(type_id, Arc::new(rows));
+        }
+        let mut results = Vec::with_capacity(total);
+        let start = if measuring { 0.45 } else { 0.0 };
         for (i, test_id) in self.test_ids.iter().copied().enumerate() {
             ctx.check_cancelled()?;
             ctx.progress(
-                0.95 * i as f64 / total.max(1) as f64,
+                start + (0.95 - start) * i as f64 / total.max(1) as f64,
                 format!("assessed {i} of {total} tests"),
             );
             let inputs = match pipeline::test_inputs(&ctx.state.db, test_id).await {
@@ -54,17 +107,19 @@ impl Job for ReassessPartJob {
                 }
             };
             let pump_id = inputs.pump.id;
-            let type_id = inputs.pump.pump_type_id;
-            if !fleets.contains_key(&type_id) {
-                let rows =
-                    pipeline::fleet_distances(&ctx.state.db, &estimator, type_id, estimator_id)
-                        .await
-                        .map_err(|e| JobError::Retry(format!("reading the type's fleet: {e}")))?;
-                fleets.insert(type_id, std::sync::Arc::new(rows));
-            }
-            let fleet = fleets[&type_id].clone();
+            let fleet = fleets
+                .get(&inputs.pump.pump_type_id)
+                .cloned()
+                .unwrap_or_default();
             let est = estimator.clone();
-            match ctx.cpu(move |_| inputs.assess(&est, &fleet)).await? {
+            let outcome = match distances.get(&test_id) {
+                Some(&distance) => {
+                    ctx.cpu(move |_| inputs.assess_at(&est, &fleet, distance))
+                        .await?
+                }
+                None => ctx.cpu(move |_| inputs.assess(&est, &fleet)).await?,
+            };
+            match outcome {
                 Ok(a) => results.push((test_id, pump_id, a)),
                 Err(e) => failed.push(json!({"test_id": test_id, "error": e.to_string()})),
             }

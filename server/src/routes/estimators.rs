@@ -64,6 +64,7 @@ pub async fn store_estimator(
             calibrated: est.log_calibration().is_some(),
             created_by,
             method: est.method().name(),
+            spread_min_pumps: est.spread_calibration().map(|c| c.min_pumps as i64),
         },
     )
     .await
@@ -92,6 +93,7 @@ async fn summary(state: &AppState, row: EstimatorRow) -> Result<EstimatorSummary
         interval_half_width: row.interval_half_width,
         interval_half_width_narrowest: row.interval_half_width_narrowest,
         calibrated: row.calibrated != 0,
+        fleet_min_pumps: row.spread_min_pumps.map(|n| n as usize),
         active_for,
         created_by: row.created_by,
         created_at: row.created_at,

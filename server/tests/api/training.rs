@@ -358,6 +358,19 @@ async fn a_spread_calibration_reads_each_tests_interval_at_its_types_fleet() {
     let id = made["estimator_id"].as_i64().unwrap();
     let detail = app.get_json(&format!("/api/estimators/{id}")).await;
     assert_eq!(detail["calibrated_from_id"], base);
+    assert_eq!(detail["fleet_min_pumps"], 2, "{detail}");
+    let listed = app.get_json("/api/estimators").await;
+    let row = |id: i64| {
+        listed
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["id"] == id)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(row(id)["fleet_min_pumps"], 2);
+    assert_eq!(row(base)["fleet_min_pumps"], serde_json::Value::Null);
     let points = detail["spread_calibration"]["points"].as_array().unwrap();
     assert_eq!(points.len(), 2, "{detail}");
     let value = |p: &serde_json::Value, k: &str| p[k].as_f64().unwrap();

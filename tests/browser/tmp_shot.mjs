@@ -1,0 +1,27 @@
+import { mkdtempSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import { startServer, launchBrowser, signIn, screenshot, apiClient, sleep } from "./lib.mjs";
+const dir = mkdtempSync(join(tmpdir(), "shot-"));
+const pw = "admin-password-123";
+const server = await startServer({ dir, demo: true, adminPassword: pw });
+const base = server.base;
+const admin = await apiClient(base, "admin", pw);
+const ests = await admin.get("/api/estimators");
+const b = ests.find((e) => !e.calibrated);
+const job = await admin.post("/api/jobs", { data: { kind: "calibrate_spread", estimator_id: b.id, tests_per_scale: 20, min_pumps: 5 } });
+let j;
+for (;;) { j = await admin.get(`/api/jobs/${job.id}`); if (j.state !== "queued" && j.state !== "running") break; await sleep(500); }
+console.log(j.state, j.message);
+const browser = await launchBrowser();
+const context = await browser.newContext({ baseURL: base, viewport: { width: 1280, height: 900 } });
+await signIn(context, base, "admin", pw);
+const page = await context.newPage();
+await page.goto("/estimators");
+await page.locator(`tr[data-estimator-id="${j.result.estimator_id}"] button.link`).click();
+await page.locator("[data-spread-points] table").waitFor();
+await page.locator("[data-spread-points]").scrollIntoViewIfNeeded();
+await screenshot(page, "tmp.estimator-spread");
+await page.locator("form#spread-job").scrollIntoViewIfNeeded();
+await screenshot(page, "tmp.spread-form");
+await browser.close(); await admin.dispose(); await server.stop();
