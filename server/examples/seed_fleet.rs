@@ -547,6 +547,7 @@ async fn main() -> anyhow::Result<()> {
                         case_drain_ref_m3_s: a.case_drain_at_reference_m3_s,
                         result_json: &test.assessment_json,
                         job_id: None,
+                        spread_distance: a.spread_distance,
                     },
                 )
                 .await?;

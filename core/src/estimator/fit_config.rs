@@ -7,7 +7,7 @@ use crate::grid::Signal;
 use serde::{Deserialize, Serialize};
 
 /// A parameter the fit can free. Every one is a factor on the nominal value (the leakage and
-/// bulk-modulus factors of [`Factors`]; the margin after the step as the step test's
+/// bulk-modulus factors of [`crate::params::Factors`]; the margin after the step as the step test's
 /// `margin_after_factor`; the others multiply the nominal pump's or test's constant).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -87,7 +87,7 @@ pub fn run(args: CalibrateSpreadArgs) -> anyhow::Result<()> {
         ..SpreadConfig::default()
     };
     let setup = DatasetConfig {
-        grid: pca.grid.clone(),
+        grid: pca.grid,
         ..DatasetConfig::default()
     };
     let calibration = trial::calibrate_spread(

@@ -121,7 +121,7 @@ impl Job for CalibrateSpreadJob {
                     .filter(|_| est.method() == Method::Pca)
                     .ok_or_else(|| JobError::Failed("not a PCA estimator".into()))?;
                 let setup = DatasetConfig {
-                    grid: pca.grid.clone(),
+                    grid: pca.grid,
                     params: params.clone(),
                     ..DatasetConfig::default()
                 };
