@@ -3,7 +3,6 @@
 //! spreads, and write it back. No labelled log is needed; the fleet's own tests place it.
 
 use super::predict::read_estimator;
-use super::rig::MISMATCHES;
 use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::dataset::DatasetConfig;
@@ -23,7 +22,7 @@ pub struct CalibrateSpreadArgs {
     pub out: PathBuf,
     /// The spread scaled: the rig's level whose deviations scale 1 takes (the default estimator
     /// is trained on `harsh`).
-    #[arg(long, value_name = MISMATCHES, default_value = "harsh")]
+    #[arg(long, value_name = "typical|harsh", default_value = "harsh")]
     pub base: Mismatch,
     /// The factors on the base spread, comma-separated and increasing.
     #[arg(
