@@ -14,7 +14,7 @@
 //! every log's instruments at that level whatever its pump's, `RigConfig::spread`).
 use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::DatasetConfig;
-use pumpwatch_core::estimator::model_fit::{ModelFitConfig, ModelFitEstimator, Parameter};
+use pumpwatch_core::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
 use pumpwatch_core::estimator::{Recipe, StepEstimator};
 use pumpwatch_core::grid::Signal;
@@ -97,23 +97,7 @@ fn main() {
                 let mut distances = Vec::new();
                 for w in an.windows.iter().take(2) {
                     let Ok(f) = fit.fit(&w.sample) else { continue };
-                    let d: f64 = fit
-                        .config
-                        .parameters
-                        .iter()
-                        .zip(&f.values)
-                        .filter(|(p, _)| {
-                            p.prior_sigma.is_finite()
-                                && !matches!(
-                                    p.parameter,
-                                    Parameter::RSlope
-                                        | Parameter::BetaPs
-                                        | Parameter::BetaL
-                                        | Parameter::BetaCp
-                                )
-                        })
-                        .map(|(p, v)| ((v - p.prior_mean) / p.prior_sigma).powi(2))
-                        .sum();
+                    let d = fit.config.prior_distance(&f.values);
                     distances.push(d);
                 }
                 Some(Row {

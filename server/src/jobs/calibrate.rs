@@ -3,8 +3,7 @@
 
 use crate::db::Db;
 use pumpwatch_core::{
-    estimator::LogCalibration,
-    params::PumpParams,
+    estimator::{Artifact, LogCalibration},
     rig::RigConfig,
     trial::{self, TrialConfig},
 };
@@ -37,14 +36,7 @@ impl Job for CalibrateJob {
                 ),
             ));
         }
-        if let Some(id) = self.pump_type_id
-            && db::pump_types::find(db, id).await?.is_none()
-        {
-            return Err(ApiError::validation(
-                "pump_type_id",
-                format!("no pump type {id}"),
-            ));
-        }
+        super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())
     }
 
@@ -55,15 +47,7 @@ impl Job for CalibrateJob {
         let row = db::estimators::find(&ctx.state.db, self.estimator_id)
             .await?
             .ok_or_else(|| JobError::Failed(format!("estimator {} is gone", self.estimator_id)))?;
-        let params = match self.pump_type_id {
-            Some(id) => {
-                let t = db::pump_types::find(&ctx.state.db, id)
-                    .await?
-                    .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
-                pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))?
-            }
-            None => PumpParams::default(),
-        };
+        let params = super::simulated_params(&ctx.state.db, self.pump_type_id).await?;
         let defaults = TrialConfig::default();
         let config = TrialConfig {
             logs: self.logs,
@@ -120,16 +104,6 @@ impl Job for CalibrateJob {
         let name = self
             .name
             .unwrap_or_else(|| format!("{} (calibrated)", row.name));
-        let mut tx = ctx.begin().await?;
-        let id = store_estimator(
-            &mut tx,
-            &calibrated,
-            &name,
-            row.dataset_id,
-            Some(row.id),
-            ctx.created_by,
-        )
-        .await?;
         let message = format!(
             "{} logs: RMSE {:.4}, {:.0} % interval ± {:.4}",
             cal.logs,
@@ -137,7 +111,29 @@ impl Job for CalibrateJob {
             cal.level * 100.0,
             cal.half_width
         );
-        ctx.succeed(tx, message, json!({ "estimator_id": id }))
-            .await
+        store_calibrated(ctx, &row, &calibrated, &name, message).await
     }
+}
+
+/// End a calibrating job: `calibrated` stored as a new estimator `calibrated_from` `row`'s, on
+/// the same training set, in the job's closing transaction.
+pub(super) async fn store_calibrated(
+    ctx: JobContext,
+    row: &db::estimators::EstimatorRow,
+    calibrated: &Artifact,
+    name: &str,
+    message: String,
+) -> Result<Done, JobError> {
+    let mut tx = ctx.begin().await?;
+    let id = store_estimator(
+        &mut tx,
+        calibrated,
+        name,
+        row.dataset_id,
+        Some(row.id),
+        ctx.created_by,
+    )
+    .await?;
+    ctx.succeed(tx, message, json!({ "estimator_id": id }))
+        .await
 }

@@ -8,14 +8,12 @@ use crate::db::Db;
 use pumpwatch_core::{
     dataset::DatasetConfig,
     estimator::{LogCalibration, Method},
-    params::PumpParams,
     rig::Mismatch,
     trial::{self, SpreadCalibrationError, SpreadConfig},
 };
-use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError, pipeline, routes::estimators::store_estimator};
+use crate::{db, error::ApiError, pipeline};
 
 pub use pumpwatch_wire::jobs::CalibrateSpreadJob;
 
@@ -78,14 +76,7 @@ impl Job for CalibrateSpreadJob {
                 format!("from 1 to 10 000 pumps, got {}", self.min_pumps),
             ));
         }
-        if let Some(id) = self.pump_type_id
-            && db::pump_types::find(db, id).await?.is_none()
-        {
-            return Err(ApiError::validation(
-                "pump_type_id",
-                format!("no pump type {id}"),
-            ));
-        }
+        super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())
     }
 
@@ -96,15 +87,7 @@ impl Job for CalibrateSpreadJob {
         let row = db::estimators::find(&ctx.state.db, self.estimator_id)
             .await?
             .ok_or_else(|| JobError::Failed(format!("estimator {} is gone", self.estimator_id)))?;
-        let params = match self.pump_type_id {
-            Some(id) => {
-                let t = db::pump_types::find(&ctx.state.db, id)
-                    .await?
-                    .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
-                pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))?
-            }
-            None => PumpParams::default(),
-        };
+        let params = super::simulated_params(&ctx.state.db, self.pump_type_id).await?;
         let mut config = SpreadConfig {
             scales: self.scales.clone(),
             tests_per_scale: self.tests_per_scale,
@@ -155,16 +138,6 @@ impl Job for CalibrateSpreadJob {
         let name = self
             .name
             .unwrap_or_else(|| format!("{} (fleet intervals)", row.name));
-        let mut tx = ctx.begin().await?;
-        let id = store_estimator(
-            &mut tx,
-            &calibrated,
-            &name,
-            row.dataset_id,
-            Some(row.id),
-            ctx.created_by,
-        )
-        .await?;
         let (lo, hi) = c.half_width_range();
         let message = format!(
             "{} spreads: {:.0} % interval ± {lo:.3} … ± {hi:.3} by the fleet's median prior distance, from {} pumps",
@@ -172,7 +145,6 @@ impl Job for CalibrateSpreadJob {
             c.level * 100.0,
             c.min_pumps
         );
-        ctx.succeed(tx, message, json!({ "estimator_id": id }))
-            .await
+        super::calibrate::store_calibrated(ctx, &row, &calibrated, &name, message).await
     }
 }

@@ -3,13 +3,12 @@
 use crate::db::Db;
 use pumpwatch_core::{
     dataset::{self, DatasetConfig, DatasetError, NuisanceRanges},
-    params::PumpParams,
     rig::Mismatch,
 };
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError};
-use crate::{auth::secret, db, error::ApiError, pipeline};
+use crate::{auth::secret, db, error::ApiError};
 
 pub use pumpwatch_wire::jobs::DatasetJob;
 
@@ -41,27 +40,12 @@ impl Job for DatasetJob {
                 "needs a nuisance level (without one every sample is of the nominal pump)",
             ));
         }
-        if let Some(id) = self.pump_type_id
-            && db::pump_types::find(db, id).await?.is_none()
-        {
-            return Err(ApiError::validation(
-                "pump_type_id",
-                format!("no pump type {id}"),
-            ));
-        }
+        super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())
     }
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
-        let params = match self.pump_type_id {
-            Some(id) => {
-                let t = db::pump_types::find(&ctx.state.db, id)
-                    .await?
-                    .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
-                pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))?
-            }
-            None => PumpParams::default(),
-        };
+        let params = super::simulated_params(&ctx.state.db, self.pump_type_id).await?;
         let config = DatasetConfig {
             samples: self.samples,
             seed: self.seed,

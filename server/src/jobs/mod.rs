@@ -58,6 +58,33 @@ macro_rules! each_kind {
     };
 }
 
+/// A request's optional `pump_type_id` names a stored type (the field named when not).
+async fn check_pump_type(db: &Db, id: Option<i64>) -> Result<(), ApiError> {
+    if let Some(id) = id
+        && db::pump_types::find(db, id).await?.is_none()
+    {
+        return Err(ApiError::validation(
+            "pump_type_id",
+            format!("no pump type {id}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The pump a job simulates: type `id`'s parameter set, else MODEL.md's.
+async fn simulated_params(
+    db: &Db,
+    id: Option<i64>,
+) -> Result<pumpwatch_core::params::PumpParams, JobError> {
+    let Some(id) = id else {
+        return Ok(pumpwatch_core::params::PumpParams::default());
+    };
+    let t = db::pump_types::find(db, id)
+        .await?
+        .ok_or_else(|| JobError::Failed(format!("pump type {id} is gone")))?;
+    crate::pipeline::type_params(&t).map_err(|e| JobError::Failed(e.to_string()))
+}
+
 fn kind_of<J: Job>(_: &J) -> &'static str {
     J::KIND
 }
