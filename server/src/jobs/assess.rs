@@ -4,9 +4,11 @@
 use crate::db::{Db, Tx};
 use pumpwatch_core::assessment::Assessment;
 use serde_json::json;
+use std::collections::BTreeSet;
 
-use super::{Done, Job, JobContext, JobError};
+use super::{Done, Job, JobContext, JobError, JobRequest};
 use crate::{db, error::ApiError, fleet, pipeline};
+use pumpwatch_wire::jobs::ReassessJob;
 
 pub use pumpwatch_wire::jobs::AssessJob;
 
@@ -69,11 +71,42 @@ impl Job for AssessJob {
         .await
         .map_err(|e| JobError::Retry(format!("reading the type's fleet: {e}")))?;
         ctx.progress(0.1, "reading and filtering the log");
-        let pump_id = inputs.pump.id;
+        let (pump_id, type_id) = (inputs.pump.id, inputs.pump.pump_type_id);
+        let active = inputs.pump_type.active_estimator_id == Some(estimator_id);
+        let pumps_before: BTreeSet<i64> = fleet
+            .iter()
+            .filter(|r| r.test_id != self.test_id)
+            .map(|r| r.pump_id)
+            .collect();
+        let min_pumps = estimator.spread_calibration().map(|c| c.min_pumps);
         let assessment = ctx
             .cpu(move |_| inputs.assess(&estimator, &fleet))
             .await?
             .map_err(|e| JobError::Failed(e.to_string()))?;
+        // The test that brings the type's fleet to `min_pumps` re-assesses the type with its
+        // active estimator, so that the tests before it are read at the fleet too (queued
+        // before this job's transaction opens: SQLite has one writer).
+        let mut reassessing = None;
+        if let Some(min) = min_pumps
+            && active
+            && assessment.spread_distance.is_some()
+            && pumps_before.len() < min
+            && pumps_before.len() + usize::from(!pumps_before.contains(&pump_id)) >= min
+        {
+            let request = JobRequest::Reassess(ReassessJob {
+                pump_type_id: type_id,
+                estimator_id: Some(estimator_id),
+                chunk_tests: None,
+            });
+            match super::enqueue(&ctx.state, &request, None).await {
+                Ok(id) => reassessing = Some(id),
+                Err(e) => tracing::warn!(
+                    type_id,
+                    error = %e,
+                    "the fleet reached its size, but its re-assessment could not be queued"
+                ),
+            }
+        }
         ctx.progress(0.9, "storing the estimate");
         let mut tx = ctx.begin().await?;
         let id = store(
@@ -87,7 +120,7 @@ impl Job for AssessJob {
         fleet::recompute(&mut tx, pump_id)
             .await
             .map_err(|e| JobError::Retry(format!("updating the pump's health: {e:#}")))?;
-        let message = format!(
+        let mut message = format!(
             "Y_rslope {:.3} [{:.3}, {:.3}] from {} of {} steps",
             assessment.leakage_factor,
             assessment.lower,
@@ -95,10 +128,15 @@ impl Job for AssessJob {
             assessment.steps.len(),
             assessment.steps_found
         );
+        if let Some(job) = reassessing {
+            message.push_str(&format!(
+                "; the type's fleet now sets the intervals: its tests are re-assessed (job {job})"
+            ));
+        }
         ctx.succeed(
             tx,
             message,
-            json!({ "assessment_id": id, "test_id": self.test_id }),
+            json!({ "assessment_id": id, "test_id": self.test_id, "reassess_job_id": reassessing }),
         )
         .await
     }

@@ -319,15 +319,21 @@ async fn the_model_fit_and_the_plateau_baseline_train_store_and_assess_like_the_
     assert!(text.contains("neural"), "{text}");
 }
 
-/// The assessment of a fresh upload of `log` to `serial`, as `GET /api/tests/{id}` shows it.
-async fn assessed(app: &crate::helpers::TestApp, serial: &str, log: Vec<u8>) -> serde_json::Value {
+/// A fresh upload of `log` to `serial`: its assessment job as it ended, and the test as
+/// `GET /api/tests/{id}` shows it.
+async fn assessed(
+    app: &crate::helpers::TestApp,
+    serial: &str,
+    log: Vec<u8>,
+) -> (serde_json::Value, serde_json::Value) {
     let response = app.upload(&app.client, serial, "t.csv", log, &[]).await;
     let uploaded: serde_json::Value = response.json().await.unwrap();
     let job = app.wait_for_job(uploaded["job_id"].as_i64().unwrap()).await;
     assert_eq!(job["state"], "succeeded", "{job}");
-    app.get_json(&format!("/api/tests/{}", uploaded["test"]["id"]))
-        .await["assessment"]["result"]
-        .clone()
+    let test = app
+        .get_json(&format!("/api/tests/{}", uploaded["test"]["id"]))
+        .await;
+    (job, test)
 }
 
 #[tokio::test]
@@ -390,11 +396,14 @@ async fn a_spread_calibration_reads_each_tests_interval_at_its_types_fleet() {
         app.pump(serial, type_id, "north").await;
     }
     // One pump is no fleet: the estimator's own interval, the distance kept.
-    let first = assessed(&app, "F-1", crate::helpers::rig_log(0.8, 31)).await;
+    let (job, first_test) = assessed(&app, "F-1", crate::helpers::rig_log(0.8, 31)).await;
+    let first = &first_test["assessment"]["result"];
     assert_eq!(first["interval_basis"], "simulated_only", "{first}");
+    assert_eq!(job["result"]["reassess_job_id"], serde_json::Value::Null);
     let d1 = first["spread_distance"].as_f64().expect("a distance");
     // Two pumps are (min_pumps 2): the interval is read at the median of their distances.
-    let second = assessed(&app, "F-2", crate::helpers::rig_log(1.1, 32)).await;
+    let (job, second_test) = assessed(&app, "F-2", crate::helpers::rig_log(1.1, 32)).await;
+    let second = &second_test["assessment"]["result"];
     assert_eq!(second["interval_basis"], "fleet_spread", "{second}");
     let d2 = second["spread_distance"].as_f64().expect("a distance");
     let fleet = &second["fleet_interval"];
@@ -415,8 +424,21 @@ async fn a_spread_calibration_reads_each_tests_interval_at_its_types_fleet() {
         second["leakage_factor"].as_f64().unwrap(),
     );
     assert!((x - l - half).abs() < 1e-9 && (u - x - half).abs() < 1e-9);
+    // That test brought the fleet to its size: the type is re-assessed, and the first test is
+    // now read at the fleet too.
+    let reassess = job["result"]["reassess_job_id"]
+        .as_i64()
+        .expect("a re-assessment");
+    assert_eq!(app.wait_for_job(reassess).await["state"], "succeeded");
+    let first_now = app
+        .get_json(&format!("/api/tests/{}", first_test["id"]))
+        .await["assessment"]["result"]
+        .clone();
+    assert_eq!(first_now["interval_basis"], "fleet_spread", "{first_now}");
+    assert_eq!(first_now["fleet_interval"]["fleet"]["pumps"], 2);
     let (stored,): (i64,) = app
         .one("SELECT count(*) FROM assessments WHERE spread_distance IS NOT NULL")
         .await;
-    assert_eq!(stored, 2);
+    // Two uploads, two re-assessed.
+    assert_eq!(stored, 4);
 }
