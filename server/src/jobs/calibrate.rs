@@ -41,13 +41,7 @@ impl Job for CalibrateJob {
     }
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
-        let est = pipeline::estimator(&ctx.state, self.estimator_id)
-            .await
-            .map_err(|e| JobError::Failed(e.to_string()))?;
-        let row = db::estimators::find(&ctx.state.db, self.estimator_id)
-            .await?
-            .ok_or_else(|| JobError::Failed(format!("estimator {} is gone", self.estimator_id)))?;
-        let params = super::simulated_params(&ctx.state.db, self.pump_type_id).await?;
+        let (est, row, params) = calibrating(&ctx, self.estimator_id, self.pump_type_id).await?;
         let defaults = TrialConfig::default();
         let config = TrialConfig {
             logs: self.logs,
@@ -113,6 +107,30 @@ impl Job for CalibrateJob {
         );
         store_calibrated(ctx, &row, &calibrated, &name, message).await
     }
+}
+
+/// What a calibrating job starts from: the estimator, its row, and the pump it simulates (type
+/// `pump_type_id`'s, else MODEL.md's).
+pub(super) async fn calibrating(
+    ctx: &JobContext,
+    estimator_id: i64,
+    pump_type_id: Option<i64>,
+) -> Result<
+    (
+        std::sync::Arc<Artifact>,
+        db::estimators::EstimatorRow,
+        pumpwatch_core::params::PumpParams,
+    ),
+    JobError,
+> {
+    let est = pipeline::estimator(&ctx.state, estimator_id)
+        .await
+        .map_err(|e| JobError::Failed(e.to_string()))?;
+    let row = db::estimators::find(&ctx.state.db, estimator_id)
+        .await?
+        .ok_or_else(|| JobError::Failed(format!("estimator {estimator_id} is gone")))?;
+    let params = super::simulated_params(&ctx.state.db, pump_type_id).await?;
+    Ok((est, row, params))
 }
 
 /// End a calibrating job: `calibrated` stored as a new estimator `calibrated_from` `row`'s, on

@@ -13,7 +13,7 @@ use pumpwatch_core::{
 };
 
 use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError, pipeline};
+use crate::{db, error::ApiError};
 
 pub use pumpwatch_wire::jobs::CalibrateSpreadJob;
 
@@ -81,13 +81,8 @@ impl Job for CalibrateSpreadJob {
     }
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
-        let est = pipeline::estimator(&ctx.state, self.estimator_id)
-            .await
-            .map_err(|e| JobError::Failed(e.to_string()))?;
-        let row = db::estimators::find(&ctx.state.db, self.estimator_id)
-            .await?
-            .ok_or_else(|| JobError::Failed(format!("estimator {} is gone", self.estimator_id)))?;
-        let params = super::simulated_params(&ctx.state.db, self.pump_type_id).await?;
+        let (est, row, params) =
+            super::calibrate::calibrating(&ctx, self.estimator_id, self.pump_type_id).await?;
         let mut config = SpreadConfig {
             scales: self.scales.clone(),
             tests_per_scale: self.tests_per_scale,
