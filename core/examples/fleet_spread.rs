@@ -11,7 +11,7 @@ use pumpwatch_core::estimator::{FleetSpread, Recipe, StepEstimator};
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::Mismatch;
-use pumpwatch_core::trial::{SpreadConfig, TrialConfig, calibrate_spread, run_measuring};
+use pumpwatch_core::trial::{SpreadConfig, TrialConfig, calibrate_spread, run_in_fleet};
 use std::sync::atomic::AtomicBool;
 
 mod common;
@@ -40,7 +40,6 @@ fn main() {
             p.scale, p.tests, p.median_distance, p.half_width
         );
     }
-    let fit = calibration.fit_for(&est).expect("the distance's fit");
     println!(
         "\n| mismatch | seeds | tests | fleet median distance (–) | half-width (–) | coverage | fixed interval's coverage | the set's own 90th / 95th percentile of \\|error\\| (–) | from the first 10 / 20 pumps: half-width, coverage |"
     );
@@ -58,14 +57,8 @@ fn main() {
                 ..TrialConfig::default()
             };
             trial.rig.mismatch = level;
-            let report = run_measuring(
-                &est,
-                &params,
-                &trial,
-                &|a| calibration.test_distance(&fit, &a.windows),
-                &|_, _| {},
-                &no,
-            );
+            let report = run_in_fleet(&est, &calibration, &params, &trial, &|_, _| {}, &no)
+                .expect("the distance's fit");
             let (interval, coverage) = report.fleet_coverage(&calibration).expect("a fleet");
             let errors = report.errors();
             let cover = |h: f64| {

@@ -273,6 +273,30 @@ fn one(
     out
 }
 
+/// [`run`], each log's prior distance measured as `calibration` measures a test's
+/// ([`SpreadCalibration::test_distance`]), so that the report can be scored as one type's fleet
+/// ([`TrialReport::fleet_coverage`]). Fails, before any log, when the distance's fit cannot be
+/// set up for `estimator`.
+#[cfg(feature = "solver")]
+pub fn run_in_fleet(
+    estimator: &Estimator,
+    calibration: &SpreadCalibration,
+    params: &PumpParams,
+    config: &TrialConfig,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<TrialReport, crate::estimator::model_fit::FitError> {
+    let fit = calibration.fit_for(estimator)?;
+    Ok(run_measuring(
+        estimator,
+        params,
+        config,
+        &|a| calibration.test_distance(&fit, &a.windows),
+        progress,
+        cancel,
+    ))
+}
+
 /// How [`calibrate_spread`] simulates its family of spreads.
 #[cfg(feature = "solver")]
 #[derive(Debug, Clone, PartialEq)]
@@ -348,9 +372,6 @@ pub fn calibrate_spread(
             config.trial.seed
         ),
     };
-    let fit = calibration
-        .fit_for(estimator)
-        .map_err(|e| SpreadCalibrationError::Fit(e.to_string()))?;
     // Every spread checked before any is simulated.
     for (k, &scale) in config.scales.iter().enumerate() {
         if !(scale.is_finite() && scale > 0.0 && (k == 0 || config.scales[k - 1] < scale)) {
@@ -378,14 +399,15 @@ pub fn calibrate_spread(
         trial.seed = config.trial.seed + (k * config.tests_per_scale) as u64;
         trial.rig.spread = Some(spread);
         let before = k * config.tests_per_scale;
-        let report = run_measuring(
+        let report = run_in_fleet(
             estimator,
+            &calibration,
             params,
             &trial,
-            &|a| calibration.test_distance(&fit, &a.windows),
             &|done, _| progress(before + done, total),
             cancel,
-        );
+        )
+        .map_err(|e| SpreadCalibrationError::Fit(e.to_string()))?;
         if cancel.load(Ordering::Relaxed) {
             return Err(SpreadCalibrationError::Cancelled);
         }

@@ -6,25 +6,33 @@
 use pumpwatch_core::assessment::{
     AnalysisConfig, IntervalBasis, ServiceLimit, analyse, assess, assess_in_fleet,
 };
-use pumpwatch_core::dataset::generate;
+use pumpwatch_core::dataset::{DatasetConfig, generate};
 use pumpwatch_core::estimator::{
-    Artifact, FleetSpread, LogCalibration, Recipe, StepEstimator, train,
+    Artifact, Estimator, FleetSpread, LogCalibration, Recipe, StepEstimator, train,
 };
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
-use pumpwatch_core::trial::{SpreadConfig, TrialConfig, calibrate_spread, run_measuring};
+use pumpwatch_core::trial::{SpreadConfig, TrialConfig, calibrate_spread, run_in_fleet};
 use std::sync::atomic::AtomicBool;
+
+/// The default recipe's estimator on `samples` samples of its nuisance set (no nominal branch:
+/// small sets do not need it), and the set's config.
+fn small_default(samples: usize) -> (DatasetConfig, Estimator) {
+    let no = AtomicBool::new(false);
+    let recipe = Recipe::recommended(&Signal::ALL);
+    let mut setup = recipe.dataset(samples, 5);
+    setup.nominal_samples = 0;
+    let ds = generate(&setup, &|_| {}, &no).unwrap();
+    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).unwrap();
+    (setup, est)
+}
 
 #[test]
 fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
     let no = AtomicBool::new(false);
-    let recipe = Recipe::recommended(&Signal::ALL);
-    let mut setup = recipe.dataset(800, 5);
-    setup.nominal_samples = 0;
-    let ds = generate(&setup, &|_| {}, &no).unwrap();
-    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).unwrap();
+    let (setup, est) = small_default(800);
     let params = PumpParams::default();
     let config = SpreadConfig {
         scales: vec![0.25, 1.0],
@@ -39,7 +47,6 @@ fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
     assert!(far.half_width > near.half_width);
 
     // Each level's held-out logs as one fleet.
-    let fit = calibration.fit_for(&est).unwrap();
     let fleet = |level: Mismatch| {
         let mut trial = TrialConfig {
             logs: 24,
@@ -47,14 +54,7 @@ fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
             ..TrialConfig::default()
         };
         trial.rig.mismatch = level;
-        let report = run_measuring(
-            &est,
-            &params,
-            &trial,
-            &|a| calibration.test_distance(&fit, &a.windows),
-            &|_, _| {},
-            &no,
-        );
+        let report = run_in_fleet(&est, &calibration, &params, &trial, &|_, _| {}, &no).unwrap();
         report.fleet_coverage(&calibration).expect("a fleet")
     };
     let (typical, typical_coverage) = fleet(Mismatch::Typical);
@@ -112,11 +112,7 @@ fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
 #[test]
 fn a_family_the_rig_cannot_draw_is_refused_before_any_simulation() {
     let no = AtomicBool::new(false);
-    let recipe = Recipe::recommended(&Signal::ALL);
-    let mut setup = recipe.dataset(300, 5);
-    setup.nominal_samples = 0;
-    let ds = generate(&setup, &|_| {}, &no).unwrap();
-    let est = train(&ds, &recipe.train_config(), &|_| {}, &no).unwrap();
+    let (setup, est) = small_default(300);
     let simulated = std::sync::atomic::AtomicUsize::new(0);
     for (scales, expected) in [
         (vec![0.5, 9.0], "spread.bulk_modulus_half_width"),

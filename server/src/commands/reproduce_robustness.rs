@@ -339,14 +339,14 @@ fn fleet_rows(md: &mut String, entries: &[Entry]) -> anyhow::Result<()> {
         config.trial.seed
     );
     for level in [Mismatch::None, Mismatch::Typical, Mismatch::Harsh] {
-        let r = trial::run_measuring(
+        let r = trial::run_in_fleet(
             &est,
+            &calibration,
             &params,
             &trial_config(level),
-            &|a| calibration.test_distance(&fit, &a.windows),
             &|_, _| {},
             &AtomicBool::new(false),
-        );
+        )?;
         let (interval, coverage) = r
             .fleet_coverage(&calibration)
             .context("every level's logs make a fleet")?;
