@@ -5,12 +5,14 @@
 //! median of its first 10 and 20 pumps.
 //! `cargo run --release -p pumpwatch-core --example fleet_spread` (about 6 min on 2 cores)
 //!
-//! Environment: `TESTS` (simulated tests per scale, 200), `SCALES` (0.25,0.5,0.75,1,1.25).
+//! Environment: `TESTS` (simulated tests per position, 200), `FAMILY` (`rig`: through
+//! `typical` and `harsh`, the default; or `harsh` or `typical` scaled), `SCALES` (the positions,
+//! 0.5,1,1.5,2,2.5).
 use pumpwatch_core::dataset::DatasetConfig;
 use pumpwatch_core::estimator::{FleetSpread, Recipe, StepEstimator};
 use pumpwatch_core::grid::Signal;
 use pumpwatch_core::params::PumpParams;
-use pumpwatch_core::rig::Mismatch;
+use pumpwatch_core::rig::{Mismatch, SpreadFamily};
 use pumpwatch_core::trial::{SpreadConfig, TrialConfig, calibrate_spread, run_in_fleet};
 use std::sync::atomic::AtomicBool;
 
@@ -24,7 +26,11 @@ fn main() {
     let no = AtomicBool::new(false);
     let config = SpreadConfig {
         tests_per_scale: env("TESTS", 200),
-        scales: env("SCALES", "0.25,0.5,0.75,1,1.25".to_string())
+        family: match env("FAMILY", "rig".to_string()).as_str() {
+            "rig" => SpreadFamily::rig_levels(),
+            level => SpreadFamily::scaled(level.parse::<Mismatch>().expect("a level").spec()),
+        },
+        scales: env("SCALES", "0.5,1,1.5,2,2.5".to_string())
             .split(',')
             .map(|s| s.parse().expect("a scale"))
             .collect(),
@@ -44,19 +50,36 @@ fn main() {
         "\n| mismatch | seeds | tests | fleet median distance (–) | half-width (–) | coverage | fixed interval's coverage | the set's own 90th / 95th percentile of \\|error\\| (–) | from the first 10 / 20 pumps: half-width, coverage |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
-    for level in [Mismatch::Typical, Mismatch::Harsh] {
-        for (seed, logs) in [
-            (40_000u64, 50usize),
-            (10_000, 100),
-            (20_000, 100),
-            (30_000, 100),
-        ] {
+    // Besides the rig's two levels, spreads off the family's line: harsh's shape at half its size
+    // (margin rises near the model), and typical's at 1.5 times (none far from it).
+    let sets = [
+        ("typical", Mismatch::Typical, None),
+        ("harsh", Mismatch::Harsh, None),
+        (
+            "0.5 × harsh",
+            Mismatch::Harsh,
+            Some(Mismatch::Harsh.spec().scaled(0.5)),
+        ),
+        (
+            "1.5 × typical",
+            Mismatch::Typical,
+            Some(Mismatch::Typical.spec().scaled(1.5)),
+        ),
+    ];
+    for (name, level, spread) in sets {
+        let held_out: &[(u64, usize)] = if spread.is_some() {
+            &[(40_000, 50), (10_000, 100)]
+        } else {
+            &[(40_000, 50), (10_000, 100), (20_000, 100), (30_000, 100)]
+        };
+        for &(seed, logs) in held_out {
             let mut trial = TrialConfig {
                 logs,
                 seed,
                 ..TrialConfig::default()
             };
             trial.rig.mismatch = level;
+            trial.rig.spread = spread;
             let report = run_in_fleet(&est, &calibration, &params, &trial, &|_, _| {}, &no)
                 .expect("the distance's fit");
             let (interval, coverage) = report.fleet_coverage(&calibration).expect("a fleet");
@@ -79,7 +102,7 @@ fn main() {
             let percentile =
                 |p: f64| abs[((p * abs.len() as f64).ceil() as usize).clamp(1, abs.len()) - 1];
             println!(
-                "| {level:?} | {seed}–{} | {} | {:.2} | ±{:.3} | {:.0} % | {:.0} % | {:.3} / {:.3} | {} / {} |",
+                "| {name} | {seed}–{} | {} | {:.2} | ±{:.3} | {:.0} % | {:.0} % | {:.3} / {:.3} | {} / {} |",
                 seed + logs as u64 - 1,
                 errors.len(),
                 interval.fleet.median_distance,

@@ -113,15 +113,28 @@ impl MismatchSpec {
     /// Every deviation `factor` times this one's (the margin's range too): a family of spreads
     /// from the model (0) outwards.
     pub fn scaled(&self, factor: f64) -> Self {
+        self.towards(&Mismatch::None.spec(), 1.0 - factor)
+    }
+
+    /// Every deviation moved the fraction `t` of the way from this spread's to `other`'s (past
+    /// `other` for `t` > 1), the margin's range end by end.
+    pub fn towards(&self, other: &Self, t: f64) -> Self {
+        let at = |a: f64, b: f64| a + t * (b - a);
         Self {
-            bulk_modulus_half_width: factor * self.bulk_modulus_half_width,
-            parameter_sigma: factor * self.parameter_sigma,
-            k_ls_half_width: factor * self.k_ls_half_width,
-            k_load_half_width: factor * self.k_load_half_width,
-            k_load_step_sigma: factor * self.k_load_step_sigma,
-            margin_shift: (factor * self.margin_shift.0, factor * self.margin_shift.1),
-            gain_sigma: factor * self.gain_sigma,
-            offset_half_width_fs: factor * self.offset_half_width_fs,
+            bulk_modulus_half_width: at(
+                self.bulk_modulus_half_width,
+                other.bulk_modulus_half_width,
+            ),
+            parameter_sigma: at(self.parameter_sigma, other.parameter_sigma),
+            k_ls_half_width: at(self.k_ls_half_width, other.k_ls_half_width),
+            k_load_half_width: at(self.k_load_half_width, other.k_load_half_width),
+            k_load_step_sigma: at(self.k_load_step_sigma, other.k_load_step_sigma),
+            margin_shift: (
+                at(self.margin_shift.0, other.margin_shift.0),
+                at(self.margin_shift.1, other.margin_shift.1),
+            ),
+            gain_sigma: at(self.gain_sigma, other.gain_sigma),
+            offset_half_width_fs: at(self.offset_half_width_fs, other.offset_half_width_fs),
         }
     }
 
@@ -150,6 +163,139 @@ impl MismatchSpec {
         .map_or(Ok(()), |(field, reason)| {
             Err(RigError::InvalidConfig { field, reason })
         })
+    }
+}
+
+/// A one-parameter family of spreads: the line from the model (position 0) through `levels`
+/// (position k is `levels[k − 1]`), straight between them and continued past the last along its
+/// last segment. One level gives that level scaled ([`MismatchSpec::scaled`]); the rig's two
+/// levels give spreads shaped like `typical` near the model and like `harsh` far from it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpreadFamily {
+    /// The spreads at positions 1, 2, …; at least one.
+    pub levels: Vec<MismatchSpec>,
+}
+
+impl SpreadFamily {
+    /// `base` scaled: position s is s × `base`.
+    pub fn scaled(base: MismatchSpec) -> Self {
+        Self { levels: vec![base] }
+    }
+
+    /// Through the rig's levels: `typical` at 1, `harsh` at 2.
+    pub fn rig_levels() -> Self {
+        Self {
+            levels: vec![Mismatch::Typical.spec(), Mismatch::Harsh.spec()],
+        }
+    }
+
+    /// The spread at `position` (≥ 0; check it with [`MismatchSpec::validate`]).
+    pub fn at(&self, position: f64) -> MismatchSpec {
+        let none = Mismatch::None.spec();
+        let n = self.levels.len();
+        if n == 0 {
+            return none;
+        }
+        // The segment that holds the position, the last one for every position past it.
+        let k = (position.max(0.0).floor() as usize).min(n - 1);
+        let from = if k == 0 { none } else { self.levels[k - 1] };
+        from.towards(&self.levels[k], position - k as f64)
+    }
+
+    /// How the family reads in a description: "× harsh", "through typical, harsh".
+    pub fn describe(&self) -> String {
+        let names = self.level_names();
+        match names.len() {
+            1 => format!("× {}", names[0]),
+            _ => format!("through {}", names.join(", ")),
+        }
+    }
+
+    /// The spread at `position` as a person reads it: "0.50 × typical", "harsh",
+    /// "typical–harsh, 0.50 of the way", "harsh and 0.50 past".
+    pub fn label(&self, position: f64) -> String {
+        let names = self.level_names();
+        let n = names.len();
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        let k = (position.max(0.0).floor() as usize).min(n.saturating_sub(1));
+        let t = position - k as f64;
+        if n == 0 {
+            "the model".into()
+        } else if k == 0 && !near(t, 1.0) {
+            format!("{position:.2} × {}", names[0])
+        } else if near(t, 0.0) {
+            names[k - 1].clone()
+        } else if near(t, 1.0) {
+            names[k].clone()
+        } else if n == 1 || position > n as f64 {
+            format!("{} and {:.2} past", names[n - 1], position - n as f64)
+        } else {
+            format!("{}–{}, {t:.2} of the way", names[k - 1], names[k])
+        }
+    }
+
+    /// The levels' names: the rig's level when it is one, else "spread k".
+    fn level_names(&self) -> Vec<String> {
+        self.levels
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                [Mismatch::Typical, Mismatch::Harsh]
+                    .into_iter()
+                    .find(|m| m.spec() == *l)
+                    .map_or_else(
+                        || format!("spread {}", i + 1),
+                        |m| format!("{m:?}").to_lowercase(),
+                    )
+            })
+            .collect()
+    }
+}
+
+/// A spread family by name, as a command line or a request gives it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NamedFamily {
+    /// Through the rig's levels ([`SpreadFamily::rig_levels`]).
+    #[default]
+    RigLevels,
+    /// The rig's `typical` spread scaled.
+    Typical,
+    /// The rig's `harsh` spread scaled.
+    Harsh,
+}
+
+impl NamedFamily {
+    /// The family.
+    pub fn family(self) -> SpreadFamily {
+        match self {
+            Self::RigLevels => SpreadFamily::rig_levels(),
+            Self::Typical => SpreadFamily::scaled(Mismatch::Typical.spec()),
+            Self::Harsh => SpreadFamily::scaled(Mismatch::Harsh.spec()),
+        }
+    }
+
+    /// What position 1 and 2 of the family are, for a form or a help text.
+    pub fn positions(self) -> &'static str {
+        match self {
+            Self::RigLevels => "1 is the rig's typical spread, 2 its harsh one",
+            Self::Typical => "position s is s × the rig's typical spread",
+            Self::Harsh => "position s is s × the rig's harsh spread",
+        }
+    }
+}
+
+impl std::str::FromStr for NamedFamily {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().replace('-', "_").as_str() {
+            "rig_levels" => Ok(Self::RigLevels),
+            "typical" => Ok(Self::Typical),
+            "harsh" => Ok(Self::Harsh),
+            other => Err(format!(
+                "unknown spread family `{other}` (expected rig-levels, typical or harsh)"
+            )),
+        }
     }
 }
 
@@ -1261,6 +1407,76 @@ impl LeakageTestLog {
 #[cfg(all(test, feature = "solver"))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_rig_levels_family_runs_from_the_model_through_typical_to_harsh_and_on() {
+        let (none, typical, harsh) = (
+            Mismatch::None.spec(),
+            Mismatch::Typical.spec(),
+            Mismatch::Harsh.spec(),
+        );
+        let family = SpreadFamily::rig_levels();
+        assert_eq!(family.at(0.0), none);
+        assert_eq!(family.at(1.0), typical);
+        assert_eq!(family.at(2.0), harsh);
+        let half = family.at(0.5);
+        assert!((half.parameter_sigma - 0.01).abs() < 1e-15);
+        assert_eq!(half.margin_shift, (-0.02, 0.0));
+        // Between the levels the margin's range opens towards harsh's rise …
+        let mid = family.at(1.5);
+        assert!(
+            (mid.margin_shift.0 + 0.06).abs() < 1e-12 && (mid.margin_shift.1 - 0.01).abs() < 1e-12
+        );
+        // … and past harsh it goes on the same way.
+        let past = family.at(2.5);
+        assert!((past.bulk_modulus_half_width - 0.25).abs() < 1e-12);
+        assert!((past.margin_shift.1 - 0.03).abs() < 1e-12);
+        assert!(past.validate().is_ok());
+        assert_eq!(family.describe(), "through typical, harsh");
+        let labels: Vec<String> = [0.5, 1.0, 1.5, 2.0, 2.5].map(|p| family.label(p)).into();
+        assert_eq!(
+            labels,
+            [
+                "0.50 × typical",
+                "typical",
+                "typical–harsh, 0.50 of the way",
+                "harsh",
+                "harsh and 0.50 past"
+            ]
+        );
+    }
+
+    #[test]
+    fn one_level_is_that_level_scaled() {
+        let harsh = Mismatch::Harsh.spec();
+        let family = SpreadFamily::scaled(harsh);
+        for s in [0.25, 0.5, 1.0, 1.25, 3.0] {
+            let (a, b) = (family.at(s), harsh.scaled(s));
+            assert!((a.parameter_sigma - b.parameter_sigma).abs() < 1e-15, "{s}");
+            assert!(
+                (a.margin_shift.0 - s * harsh.margin_shift.0).abs() < 1e-15,
+                "{s}"
+            );
+        }
+        assert_eq!(family.describe(), "× harsh");
+        assert_eq!(family.label(0.25), "0.25 × harsh");
+        assert_eq!(family.label(1.0), "harsh");
+        assert_eq!(
+            "rig-levels".parse::<NamedFamily>(),
+            Ok(NamedFamily::RigLevels)
+        );
+        assert!(
+            "wild"
+                .parse::<NamedFamily>()
+                .unwrap_err()
+                .contains("rig-levels, typical or harsh")
+        );
+        // A family that shrinks past its last level leaves what the rig can draw: validate says so.
+        let shrinking = SpreadFamily {
+            levels: vec![harsh, Mismatch::Typical.spec()],
+        };
+        assert!(shrinking.at(4.0).validate().is_err());
+    }
 
     #[test]
     fn a_spread_of_its_own_puts_one_levels_pump_on_anothers_instruments() {

@@ -24,7 +24,7 @@ use crate::log::{ReadOptions, read_log};
 #[cfg(feature = "solver")]
 use crate::params::PumpParams;
 #[cfg(feature = "solver")]
-use crate::rig::MismatchSpec;
+use crate::rig::SpreadFamily;
 #[cfg(feature = "solver")]
 use crate::rig::{self, DaqDialect, PressureUnit};
 use crate::rig::{Mismatch, RigConfig};
@@ -301,11 +301,12 @@ pub fn run_in_fleet(
 #[cfg(feature = "solver")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpreadConfig {
-    /// The spread scaled: the default is the virtual rig's `harsh` one, which the default
-    /// estimator's training set draws ([`crate::estimator::Recipe::recommended`]), so that scale 1
-    /// is the spread it was trained for.
-    pub base: MismatchSpec,
-    /// The factors on `base`, increasing.
+    /// The spreads simulated, by position: the default runs through the virtual rig's levels
+    /// (`typical` at 1, `harsh` at 2, which the default estimator's training set draws,
+    /// [`crate::estimator::Recipe::recommended`]), so that a fleet near the model is read among
+    /// pumps that deviate the way careful rigs' do, and a far one among sloppy rigs'.
+    pub family: SpreadFamily,
+    /// The positions along `family`, increasing.
     pub scales: Vec<f64>,
     /// Simulated tests per scale.
     pub tests_per_scale: usize,
@@ -325,8 +326,8 @@ pub struct SpreadConfig {
 impl Default for SpreadConfig {
     fn default() -> Self {
         Self {
-            base: Mismatch::Harsh.spec(),
-            scales: vec![0.25, 0.5, 0.75, 1.0, 1.25],
+            family: SpreadFamily::rig_levels(),
+            scales: vec![0.5, 1.0, 1.5, 2.0, 2.5],
             tests_per_scale: 200,
             level: 0.9,
             steps_fitted: 2,
@@ -365,12 +366,14 @@ pub fn calibrate_spread(
         },
         fit: crate::estimator::model_fit::ModelFitConfig::default(),
         description: format!(
-            "{} simulated rig tests at each of {} spreads ({:?} × the base), seeds from {}",
+            "{} simulated rig tests at each of {} spreads (positions {:?} {}), seeds from {}",
             config.tests_per_scale,
             config.scales.len(),
             config.scales,
+            config.family.describe(),
             config.trial.seed
         ),
+        family: Some(config.family.clone()),
     };
     // Every spread checked before any is simulated.
     for (k, &scale) in config.scales.iter().enumerate() {
@@ -381,8 +384,8 @@ pub fn calibrate_spread(
             });
         }
         config
-            .base
-            .scaled(scale)
+            .family
+            .at(scale)
             .validate()
             .map_err(|e| SpreadCalibrationError::Spread {
                 scale,
@@ -393,7 +396,7 @@ pub fn calibrate_spread(
     // Per spread: its scales, the tests' absolute errors and their distances.
     let mut groups: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = Vec::new();
     for (k, &scale) in config.scales.iter().enumerate() {
-        let spread = config.base.scaled(scale);
+        let spread = config.family.at(scale);
         let mut trial = config.trial.clone();
         trial.logs = config.tests_per_scale;
         trial.seed = config.trial.seed + (k * config.tests_per_scale) as u64;

@@ -35,7 +35,8 @@ fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
     let (setup, est) = small_default(800);
     let params = PumpParams::default();
     let config = SpreadConfig {
-        scales: vec![0.25, 1.0],
+        // Half the rig's typical spread, and its harsh one.
+        scales: vec![0.5, 2.0],
         tests_per_scale: 24,
         min_pumps: 10,
         ..SpreadConfig::default()

@@ -9,7 +9,8 @@
 //! pumps against 13 over its `harsh` ones, their single tests overlapping — and the median over
 //! a fleet of pumps tells the two apart.
 //!
-//! A [`SpreadCalibration`] holds, for a family of spreads (a base spread of deviations scaled,
+//! A [`SpreadCalibration`] holds, for a family of spreads ([`SpreadFamily`]: by default from
+//! the model through the rig's `typical` and `harsh` spreads, a point's position along it
 //! [`SpreadPoint::scale`]), the median distance of simulated rig tests at that spread and the
 //! split-conformal half-width of their errors. A test's interval is the half-width at its type's
 //! fleet median ([`FleetSpread`]), interpolated between the points and held at the ends: the
@@ -19,14 +20,15 @@
 
 use super::fit_config::ModelFitConfig;
 use crate::dataset::DatasetConfig;
+use crate::rig::{Mismatch, SpreadFamily};
 use serde::{Deserialize, Serialize};
 
 /// One spread of the family: what simulated tests of pumps drawn from it gave.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpreadPoint {
-    /// The factor on the base spread's deviations (the mean of the factors pooled into this
-    /// point when their tests could not tell them apart), –.
+    /// The position along the family ([`SpreadFamily::at`]; the mean of the positions pooled
+    /// into this point when their tests could not tell them apart), –.
     pub scale: f64,
     /// Median of the tests' prior distances, –.
     pub median_distance: f64,
@@ -55,6 +57,10 @@ pub struct SpreadCalibration {
     pub fit: ModelFitConfig,
     /// Where the points come from, for a person.
     pub description: String,
+    /// The spreads the points lie along; none in a calibration made before the family was
+    /// recorded, which lies along the `harsh` spread scaled.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<SpreadFamily>,
 }
 
 /// How far a type's pumps are from its model, from their tests' distances.
@@ -103,6 +109,19 @@ pub enum SpreadError {
 }
 
 impl SpreadCalibration {
+    /// The spreads the points lie along.
+    pub fn family(&self) -> SpreadFamily {
+        self.family
+            .clone()
+            .unwrap_or_else(|| SpreadFamily::scaled(Mismatch::Harsh.spec()))
+    }
+
+    /// Each point's spread as a person reads it ([`SpreadFamily::label`]).
+    pub fn point_labels(&self) -> Vec<String> {
+        let family = self.family();
+        self.points.iter().map(|p| family.label(p.scale)).collect()
+    }
+
     /// Everything usable: a level in (0, 1), at least two points with finite, non-negative
     /// numbers and strictly increasing median distances, counts of at least 1.
     pub fn validate(&self) -> Result<(), SpreadError> {
@@ -279,6 +298,7 @@ mod tests {
             setup: DatasetConfig::default(),
             fit: ModelFitConfig::default(),
             description: "test".into(),
+            family: None,
         }
     }
 
