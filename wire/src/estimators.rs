@@ -153,10 +153,12 @@ pub struct SpreadSummary {
     pub level: f64,
     /// Fewest pumps of a type whose tests make a fleet median.
     pub min_pumps: usize,
-    /// Per spread of the family: its scale, the median prior distance of its simulated tests
-    /// and the half-width there.
+    /// Per spread of the family: its position, the median prior distance of its simulated
+    /// tests and the half-width there.
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
     pub points: Vec<SpreadPoint>,
+    /// Each point's spread as a person reads it ("0.50 × typical", "harsh", …).
+    pub spreads: Vec<String>,
     /// Where the points come from.
     pub description: String,
 }

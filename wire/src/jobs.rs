@@ -4,7 +4,7 @@ use pumpwatch_core::{
     analysis::{Feature, OperatingPoint},
     dataset::FactorRanges,
     estimator::{Method, TrainConfig},
-    rig::Mismatch,
+    rig::{Mismatch, NamedFamily},
 };
 use serde::{Deserialize, Serialize};
 
@@ -133,11 +133,16 @@ pub struct CalibrateJob {
 pub struct CalibrateSpreadJob {
     /// The estimator (a PCA one).
     pub estimator_id: i64,
-    /// The factors on the rig's `harsh` spread (the default estimator's training spread) the
-    /// family is made of, increasing (default 0.25, 0.5, 0.75, 1, 1.25).
+    /// The spreads simulated: `rig_levels` (the default) runs from the model through the rig's
+    /// `typical` (position 1) to its `harsh` (2, the default estimator's training spread) and on;
+    /// `typical` or `harsh` is that level scaled.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = String, example = "rig_levels"))]
+    pub family: NamedFamily,
+    /// The positions along the family, increasing (default 0.5, 1, 1.5, 2, 2.5).
     #[serde(default = "default_spread_scales")]
     pub scales: Vec<f64>,
-    /// Simulated rig tests per scale, 10–1000.
+    /// Simulated rig tests per position, 10–1000.
     #[serde(default = "default_spread_tests")]
     pub tests_per_scale: usize,
     /// Fewest pumps of a type whose tests make a fleet median, 1–10 000.
@@ -158,7 +163,7 @@ pub struct CalibrateSpreadJob {
 }
 
 fn default_spread_scales() -> Vec<f64> {
-    vec![0.25, 0.5, 0.75, 1.0, 1.25]
+    vec![0.5, 1.0, 1.5, 2.0, 2.5]
 }
 
 fn default_spread_tests() -> usize {

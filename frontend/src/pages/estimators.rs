@@ -7,7 +7,7 @@ use leptos_router::hooks::use_navigate;
 use pumpwatch_core::{
     estimator::{CvReport, Method, NoiseConfig, TrainConfig},
     grid::Signal,
-    rig::Mismatch,
+    rig::{Mismatch, NamedFamily},
 };
 use pumpwatch_wire::{
     auth::Action,
@@ -204,10 +204,11 @@ pub fn EstimatorDetailView(
         let rows = c
             .points
             .iter()
-            .map(|p| {
+            .zip(&c.spreads)
+            .map(|(p, spread)| {
                 view! {
                     <tr>
-                        <td class="num">{format!("{:.2} × harsh", p.scale)}</td>
+                        <td>{spread.clone()}</td>
                         <td class="num">{format!("{:.2}", p.median_distance)}</td>
                         <td class="num">{format!("±{:.3}", p.half_width)}</td>
                         <td class="num">{p.tests}</td>
@@ -662,7 +663,8 @@ fn JobForms(
         };
         start(JobRequest::CalibrateSpread(CalibrateSpreadJob {
             estimator_id,
-            scales: vec![0.25, 0.5, 0.75, 1.0, 1.25],
+            family: NamedFamily::RigLevels,
+            scales: vec![0.5, 1.0, 1.5, 2.0, 2.5],
             tests_per_scale,
             min_pumps,
             seed: 100_000,
@@ -764,7 +766,7 @@ fn JobForms(
                     <option value="">"—"</option>
                     {estimator_options}
                 </select>
-                <label for="spread-tests">"Simulated tests at each of 5 spreads (0.25–1.25 × the rig's harsh one)"</label>
+                <label for="spread-tests">"Simulated tests at each of 5 spreads (from half the rig's typical one through typical and harsh to past harsh)"</label>
                 <input id="spread-tests" inputmode="numeric" bind:value=spread_tests/>
                 <label for="spread-pumps">"Pumps of a type with a test before its fleet sets the interval"</label>
                 <input id="spread-pumps" inputmode="numeric" bind:value=spread_pumps/>

@@ -7,7 +7,7 @@ use anyhow::Context;
 use clap::Args;
 use pumpwatch_core::dataset::DatasetConfig;
 use pumpwatch_core::params::PumpParams;
-use pumpwatch_core::rig::Mismatch;
+use pumpwatch_core::rig::NamedFamily;
 use pumpwatch_core::trial::{self, SpreadConfig};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -20,19 +20,23 @@ pub struct CalibrateSpreadArgs {
     /// Where to write it with its spread calibration.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
-    /// The spread scaled: the rig's level whose deviations scale 1 takes (the default estimator
-    /// is trained on `harsh`).
-    #[arg(long, value_name = "typical|harsh", default_value = "harsh")]
-    pub base: Mismatch,
-    /// The factors on the base spread, comma-separated and increasing.
+    /// The spreads simulated: `rig-levels` runs from the model through the rig's `typical`
+    /// (position 1) to its `harsh` (2) and on; `typical` or `harsh` is that level scaled.
+    #[arg(
+        long,
+        value_name = "rig-levels|typical|harsh",
+        default_value = "rig-levels"
+    )]
+    pub family: NamedFamily,
+    /// The positions along the family, comma-separated and increasing.
     #[arg(
         long,
         value_name = "S,S,...",
         value_delimiter = ',',
-        default_value = "0.25,0.5,0.75,1,1.25"
+        default_value = "0.5,1,1.5,2,2.5"
     )]
     pub scales: Vec<f64>,
-    /// Simulated rig tests per scale.
+    /// Simulated rig tests per position.
     #[arg(long, value_name = "N", default_value_t = 200)]
     pub tests: usize,
     /// Fewest pumps of a type whose tests make a fleet median.
@@ -48,13 +52,9 @@ pub struct CalibrateSpreadArgs {
 
 pub fn run(args: CalibrateSpreadArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
-        args.base != Mismatch::None,
-        "--base none: the model's own spread is no spread to scale; give typical or harsh"
-    );
-    anyhow::ensure!(
         args.scales.windows(2).all(|w| w[0] < w[1])
             && args.scales.iter().all(|s| s.is_finite() && *s > 0.0),
-        "--scales {:?}: give positive factors in increasing order",
+        "--scales {:?}: give positive positions in increasing order",
         args.scales
     );
     anyhow::ensure!(
@@ -74,7 +74,7 @@ pub fn run(args: CalibrateSpreadArgs) -> anyhow::Result<()> {
         })?
         .clone();
     let config = SpreadConfig {
-        base: args.base.spec(),
+        family: args.family.family(),
         scales: args.scales.clone(),
         tests_per_scale: args.tests,
         level: args.level,
@@ -99,14 +99,16 @@ pub fn run(args: CalibrateSpreadArgs) -> anyhow::Result<()> {
     )?;
     eprintln!();
     eprintln!(
-        "{:.0} % test interval by the fleet's median prior distance (–), from {} pumps on:",
+        "{:.0} % test interval by the fleet's median prior distance (–), from {} pumps on \
+         ({}):",
         calibration.level * 100.0,
-        calibration.min_pumps
+        calibration.min_pumps,
+        args.family.positions()
     );
     for p in &calibration.points {
         eprintln!(
-            "  {:.2} × {:?}: median distance {:.2}, ± {:.4} ({} tests)",
-            p.scale, args.base, p.median_distance, p.half_width, p.tests
+            "  position {:.2}: median distance {:.2}, ± {:.4} ({} tests)",
+            p.scale, p.median_distance, p.half_width, p.tests
         );
     }
     let est = est.with_spread_calibration(calibration)?;

@@ -8,7 +8,6 @@ use crate::db::Db;
 use pumpwatch_core::{
     dataset::DatasetConfig,
     estimator::{LogCalibration, Method},
-    rig::Mismatch,
     trial::{self, SpreadCalibrationError, SpreadConfig},
 };
 
@@ -54,7 +53,7 @@ impl Job for CalibrateSpreadJob {
                 format!("from 2 to 12 scales, got {}", self.scales.len()),
             ));
         }
-        let harsh = Mismatch::Harsh.spec();
+        let family = self.family.family();
         for (i, s) in self.scales.iter().enumerate() {
             let increasing = i == 0 || self.scales[i - 1] < *s;
             if !(s.is_finite() && *s > 0.0 && increasing) {
@@ -63,10 +62,13 @@ impl Job for CalibrateSpreadJob {
                     format!("{s}: the scales are positive and increasing"),
                 ));
             }
-            if let Err(e) = harsh.scaled(*s).validate() {
+            if let Err(e) = family.at(*s).validate() {
                 return Err(ApiError::validation(
                     format!("scales[{i}]"),
-                    format!("{s} × the harsh spread is not one the rig can draw: {e}"),
+                    format!(
+                        "{s}: the spread there ({}) is not one the rig can draw: {e}",
+                        self.family.positions()
+                    ),
                 ));
             }
         }
@@ -84,6 +86,7 @@ impl Job for CalibrateSpreadJob {
         let (est, row, params) =
             super::calibrate::calibrating(&ctx, self.estimator_id, self.pump_type_id).await?;
         let mut config = SpreadConfig {
+            family: self.family.family(),
             scales: self.scales.clone(),
             tests_per_scale: self.tests_per_scale,
             level: self.level,

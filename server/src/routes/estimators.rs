@@ -137,6 +137,7 @@ pub async fn get(
             level: c.level,
             min_pumps: c.min_pumps,
             points: c.points.clone(),
+            spreads: c.point_labels(),
             description: c.description.clone(),
         }),
         target_range: est.target_range(),

@@ -356,10 +356,24 @@ async fn a_spread_calibration_reads_each_tests_interval_at_its_types_fleet() {
         let problem = app.post_json("/api/jobs", &request, 422).await;
         assert_eq!(problem["field"], field, "{problem}");
     }
+    // An unknown family is refused before anything is queued, naming it and the known ones.
+    let response = app
+        .client
+        .post(app.url("/api/jobs"))
+        .json(&json!({"kind": "calibrate_spread", "estimator_id": base, "family": "wild"}))
+        .send()
+        .await
+        .unwrap();
+    assert!(response.status().is_client_error(), "{}", response.status());
+    let text = response.text().await.unwrap();
+    assert!(
+        text.contains("wild") && text.contains("rig_levels"),
+        "{text}"
+    );
 
     let made = app
         .job_result(&json!({"kind": "calibrate_spread", "estimator_id": base,
-                            "scales": [0.25, 1.0], "tests_per_scale": 10, "min_pumps": 2}))
+                            "scales": [0.5, 2.0], "tests_per_scale": 10, "min_pumps": 2}))
         .await;
     let id = made["estimator_id"].as_i64().unwrap();
     let detail = app.get_json(&format!("/api/estimators/{id}")).await;
@@ -380,10 +394,16 @@ async fn a_spread_calibration_reads_each_tests_interval_at_its_types_fleet() {
     let points = detail["spread_calibration"]["points"].as_array().unwrap();
     assert_eq!(points.len(), 2, "{detail}");
     let value = |p: &serde_json::Value, k: &str| p[k].as_f64().unwrap();
-    // The harsh spread puts its pumps several times further from the model than a quarter of it.
+    // The harsh spread puts its pumps several times further from the model than half the
+    // typical one, and the detail names both spreads.
     assert!(
         value(&points[1], "median_distance") > 3.0 * value(&points[0], "median_distance"),
         "{points:?}"
+    );
+    assert_eq!(
+        detail["spread_calibration"]["spreads"],
+        json!(["0.50 × typical", "harsh"]),
+        "{detail}"
     );
     app.post_json(
         &format!("/api/pump-types/{type_id}/activate"),
