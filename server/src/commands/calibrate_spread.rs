@@ -105,9 +105,9 @@ pub fn run(args: CalibrateSpreadArgs) -> anyhow::Result<()> {
         calibration.min_pumps,
         args.family.positions()
     );
-    for p in &calibration.points {
+    for (p, label) in calibration.points.iter().zip(calibration.point_labels()) {
         eprintln!(
-            "  position {:.2}: median distance {:.2}, ± {:.4} ({} tests)",
+            "  position {:.2} ({label}): median distance {:.2}, ± {:.4} ({} tests)",
             p.scale, p.median_distance, p.half_width, p.tests
         );
     }

@@ -366,14 +366,16 @@ fn fleet_rows(md: &mut String, entries: &[Entry]) -> anyhow::Result<()> {
         md,
         "\nThe last three rows: the fleet's median prior distance (the model fit's Σ((θ − μ)/σ)² of \
          its nuisance parameters, the first two steps of each test) sets every test's half-width, \
-         interpolated between the calibration's spreads: {}. Assess ms includes the two fits; \
+         interpolated between the calibration's spreads ({}): {}. Assess ms includes the two fits; \
          train s the calibration.",
+        calibration.family().describe(),
         calibration
             .points
             .iter()
-            .map(|p| format!(
-                "{} × harsh: median {:.2}, ±{:.3}",
-                p.scale, p.median_distance, p.half_width
+            .zip(calibration.point_labels())
+            .map(|(p, label)| format!(
+                "{label}: median {:.2}, ±{:.3}",
+                p.median_distance, p.half_width
             ))
             .collect::<Vec<_>>()
             .join("; ")
