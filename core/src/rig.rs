@@ -202,12 +202,14 @@ impl SpreadFamily {
         from.towards(&self.levels[k], position - k as f64)
     }
 
-    /// How the family reads in a description: "× harsh", "through typical, harsh".
+    /// How the family reads after its positions in a description: "× harsh", "from the model
+    /// through typical and harsh".
     pub fn describe(&self) -> String {
         let names = self.level_names();
-        match names.len() {
-            1 => format!("× {}", names[0]),
-            _ => format!("through {}", names.join(", ")),
+        match names.as_slice() {
+            [] => "× the model".into(),
+            [one] => format!("× {one}"),
+            [first @ .., last] => format!("from the model through {} and {last}", first.join(", ")),
         }
     }
 
@@ -1432,7 +1434,10 @@ mod tests {
         assert!((past.bulk_modulus_half_width - 0.25).abs() < 1e-12);
         assert!((past.margin_shift.1 - 0.03).abs() < 1e-12);
         assert!(past.validate().is_ok());
-        assert_eq!(family.describe(), "through typical, harsh");
+        assert_eq!(
+            family.describe(),
+            "from the model through typical and harsh"
+        );
         let labels: Vec<String> = [0.5, 1.0, 1.5, 2.0, 2.5].map(|p| family.label(p)).into();
         assert_eq!(
             labels,

@@ -366,10 +366,15 @@ pub fn calibrate_spread(
         },
         fit: crate::estimator::model_fit::ModelFitConfig::default(),
         description: format!(
-            "{} simulated rig tests at each of {} spreads (positions {:?} {}), seeds from {}",
+            "{} simulated rig tests at each of {} spreads ({} {}), seeds from {}",
             config.tests_per_scale,
             config.scales.len(),
-            config.scales,
+            config
+                .scales
+                .iter()
+                .map(f64::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
             config.family.describe(),
             config.trial.seed
         ),

@@ -463,7 +463,10 @@ browserTest("fleet-intervals", "an engineer gives an estimator intervals by the 
   assert.equal(response.status(), 202, await response.text());
   const job = await response.json();
   assert.equal(job.kind, "calibrate_spread");
-  assert.deepEqual([job.request.estimator_id, job.request.tests_per_scale, job.request.min_pumps], [base.id, 20, 5]);
+  assert.deepEqual(
+    [job.request.estimator_id, job.request.family, job.request.tests_per_scale, job.request.min_pumps],
+    [base.id, "rig_levels", 20, 5],
+  );
   await jobSucceeds(page, 240_000);
   const made = (await admin.get(`/api/jobs/${job.id}`)).result.estimator_id;
   const detail = await admin.get(`/api/estimators/${made}`);
@@ -481,8 +484,8 @@ browserTest("fleet-intervals", "an engineer gives an estimator intervals by the 
   await page.locator(`tr[data-estimator-id="${made}"] button.link`).click();
   const table = page.locator("[data-spread-points] table tbody tr");
   await eventually(async () => assert.equal(await table.count(), points.length), { what: "rows of the spread table" });
-  const cells = await table.evaluateAll((rows) => rows.map((r) => r.cells[2].textContent.trim()));
-  assert.deepEqual(cells, points.map((p) => `±${p.half_width.toFixed(3)}`));
+  const cells = await table.evaluateAll((rows) => rows.map((r) => [r.cells[0].textContent.trim(), r.cells[2].textContent.trim()]));
+  assert.deepEqual(cells, points.map((p, i) => [detail.spread_calibration.spreads[i], `±${p.half_width.toFixed(3)}`]));
 
   // Activated with a re-assessment, the demo's tests are read at its 12 pumps' fleet.
   const activated = await admin.post(`/api/pump-types/${type.id}/activate`, { data: { estimator_id: made, reassess: true } });
