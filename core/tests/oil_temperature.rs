@@ -416,10 +416,9 @@ fn one_pump_step_tested_at_30_to_70_c_gives_one_leakage_once_normalised() {
         results.push((mismatch, spread(&normalised), half, spread(&measured)));
     }
     // Normalised, the estimate of one pump moves less than the reference test's half-width at
-    // both levels, and normalising removes all but a twentieth of the temperature's effect. On
-    // the nominal pump the spread (0.050) is the larger: the recommended estimator reads a pump
-    // without a margin drop about 0.03 high, and normalising a 30 °C test multiplies that by
-    // ν(30 °C)/ν(50 °C) ≈ 2.5 (`docs/assessment.md`).
+    // both levels, and normalising removes all but a twentieth of the temperature's effect. A
+    // colder test's error is multiplied by ν(T)/ν(50 °C) when normalised (≈ 2.5 at 30 °C), so a
+    // pump the estimator reads off by a few hundredths spreads the most across temperatures.
     for (mismatch, spread, half, measured_spread) in results {
         assert!(spread < half, "{mismatch:?}: spread {spread} vs ±{half}");
         assert!(
