@@ -182,6 +182,10 @@ impl SpreadFamily {
         Self { levels: vec![base] }
     }
 
+    /// The positions a spread calibration takes on [`Self::rig_levels`] by default: half of
+    /// `typical`, `typical`, midway to `harsh`, `harsh`, and as far past it.
+    pub const DEFAULT_POSITIONS: [f64; 5] = [0.5, 1.0, 1.5, 2.0, 2.5];
+
     /// Through the rig's levels: `typical` at 1, `harsh` at 2.
     pub fn rig_levels() -> Self {
         Self {

@@ -327,7 +327,7 @@ impl Default for SpreadConfig {
     fn default() -> Self {
         Self {
             family: SpreadFamily::rig_levels(),
-            scales: vec![0.5, 1.0, 1.5, 2.0, 2.5],
+            scales: SpreadFamily::DEFAULT_POSITIONS.to_vec(),
             tests_per_scale: 200,
             level: 0.9,
             steps_fitted: 2,

@@ -328,6 +328,21 @@ browserTest("training", "an engineer starts a training job on /estimators; it ru
   assert.ok(Math.abs(ratio - 1) < 1e-9, `progress at the end: ${ratio}`);
   await page.locator('figure[data-chart="cv"] svg').waitFor({ timeout: 30_000 });
   assert.equal((await admin.get(`/api/jobs/${job.id}`)).state, "succeeded");
+
+  // The calibration form takes the estimator picked and checks its count before it asks the
+  // server: too few labelled logs are refused on the page, and no job is queued.
+  await page.goto("/estimators");
+  const posted = [];
+  page.on("request", (r) => r.method() === "POST" && new URL(r.url()).pathname === "/api/jobs" && posted.push(r.url()));
+  await page.locator(`select#cal-estimator option[value="${ranged.id}"]`).waitFor({ state: "attached" });
+  await page.selectOption("select#cal-estimator", String(ranged.id));
+  await page.fill("input#cal-logs", "3");
+  await page.click("button#start-calibration");
+  const error = page.locator('p.error[role="alert"]');
+  await eventually(async () => assert.equal(await error.textContent(), "logs: must be from 9 to 500, got 3"), {
+    what: "the calibration form's error",
+  });
+  assert.deepEqual(posted, [], "no job requested");
 });
 
 browserTest("technician", "a technician is not shown exports, pump editing, analysis, users, training or activation", { as: "technician" }, async ({ page }) => {

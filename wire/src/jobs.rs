@@ -4,7 +4,7 @@ use pumpwatch_core::{
     analysis::{Feature, OperatingPoint},
     dataset::FactorRanges,
     estimator::{Method, TrainConfig},
-    rig::{Mismatch, NamedFamily},
+    rig::{Mismatch, NamedFamily, SpreadFamily},
 };
 use serde::{Deserialize, Serialize};
 
@@ -163,7 +163,7 @@ pub struct CalibrateSpreadJob {
 }
 
 fn default_spread_scales() -> Vec<f64> {
-    vec![0.5, 1.0, 1.5, 2.0, 2.5]
+    SpreadFamily::DEFAULT_POSITIONS.to_vec()
 }
 
 fn default_spread_tests() -> usize {

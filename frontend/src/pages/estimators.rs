@@ -7,7 +7,7 @@ use leptos_router::hooks::use_navigate;
 use pumpwatch_core::{
     estimator::{CvReport, Method, NoiseConfig, TrainConfig},
     grid::Signal,
-    rig::{Mismatch, NamedFamily},
+    rig::{Mismatch, NamedFamily, SpreadFamily},
 };
 use pumpwatch_wire::{
     auth::Action,
@@ -664,7 +664,7 @@ fn JobForms(
         start(JobRequest::CalibrateSpread(CalibrateSpreadJob {
             estimator_id,
             family: NamedFamily::RigLevels,
-            scales: vec![0.5, 1.0, 1.5, 2.0, 2.5],
+            scales: SpreadFamily::DEFAULT_POSITIONS.to_vec(),
             tests_per_scale,
             min_pumps,
             seed: 100_000,
@@ -745,10 +745,7 @@ fn JobForms(
             <form id="calibrate-job" class="card stack" on:submit=calibrate>
                 <h4>"Calibrate the interval on rig logs"</h4>
                 <label for="cal-estimator">"Estimator"</label>
-                <select id="cal-estimator" on:change=move |e| cal_estimator.set(event_target_value(&e))>
-                    <option value="">"—"</option>
-                    {estimator_options}
-                </select>
+                {estimator_select("cal-estimator", cal_estimator, estimator_options)}
                 <label for="cal-logs">"Labelled logs"</label>
                 <input id="cal-logs" inputmode="numeric" bind:value=cal_logs/>
                 <label for="cal-mismatch">"Rig mismatch"</label>
@@ -762,11 +759,8 @@ fn JobForms(
             <form id="spread-job" class="card stack" on:submit=calibrate_spread>
                 <h4>"Intervals by the fleet (simulated, no labelled logs)"</h4>
                 <label for="spread-estimator">"PCA estimator"</label>
-                <select id="spread-estimator" on:change=move |e| spread_estimator.set(event_target_value(&e))>
-                    <option value="">"—"</option>
-                    {estimator_options}
-                </select>
-                <label for="spread-tests">"Simulated tests at each of 5 spreads (from half the rig's typical one through typical and harsh to past harsh)"</label>
+                {estimator_select("spread-estimator", spread_estimator, estimator_options)}
+                <label for="spread-tests">{format!("Simulated tests at each of {} spreads (from half the rig's typical one through typical and harsh to past harsh)", SpreadFamily::DEFAULT_POSITIONS.len())}</label>
                 <input id="spread-tests" inputmode="numeric" bind:value=spread_tests/>
                 <label for="spread-pumps">"Pumps of a type with a test before its fleet sets the interval"</label>
                 <input id="spread-pumps" inputmode="numeric" bind:value=spread_pumps/>
@@ -788,6 +782,20 @@ fn describe_noise(n: &NoiseConfig) -> String {
         n.noise_sigma.ps / 1e6,
         n.noise_sigma.phi.to_degrees()
     )
+}
+
+/// A job form's choice of estimator: none until one is picked, then its id in `picked`.
+fn estimator_select(
+    id: &'static str,
+    picked: RwSignal<String>,
+    options: impl IntoView + 'static,
+) -> impl IntoView {
+    view! {
+        <select id=id on:change=move |e| picked.set(event_target_value(&e))>
+            <option value="">"—"</option>
+            {options}
+        </select>
+    }
 }
 
 /// The `<option>`s of a select of estimators (none while they load or when they failed).

@@ -33,6 +33,7 @@ pub struct CalibrateSpreadArgs {
         long,
         value_name = "S,S,...",
         value_delimiter = ',',
+        // `SpreadFamily::DEFAULT_POSITIONS`, written as a user types it (a test holds them equal).
         default_value = "0.5,1,1.5,2,2.5"
     )]
     pub scales: Vec<f64>,
@@ -115,4 +116,25 @@ pub fn run(args: CalibrateSpreadArgs) -> anyhow::Result<()> {
     std::fs::write(&args.out, est.to_json())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use pumpwatch_core::rig::SpreadFamily;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: CalibrateSpreadArgs,
+    }
+
+    #[test]
+    fn the_default_spreads_are_the_cores() {
+        let cli = Cli::try_parse_from(["calibrate-spread", "--model", "m.json", "--out", "o.json"])
+            .unwrap();
+        assert_eq!(cli.args.family, NamedFamily::RigLevels);
+        assert_eq!(cli.args.scales, SpreadFamily::DEFAULT_POSITIONS);
+    }
 }
