@@ -88,6 +88,20 @@ pub struct ServeArgs {
     )]
     pub admin_password: Option<String>,
 
+    /// Proxies in front of this server, by address or network (`10.0.0.0/8,192.0.2.7`): only
+    /// when the peer is one of them is the client's address read from `X-Forwarded-For` (else
+    /// `Forwarded`), as the rightmost hop that is not a trusted proxy. From anyone else those
+    /// headers are ignored. The sign-in throttle counts by that address.
+    #[arg(
+        long = "trusted-proxy",
+        env = "PUMPWATCH_TRUSTED_PROXIES",
+        value_name = "CIDR",
+        value_delimiter = ',',
+        num_args = 1..,
+        value_parser = crate::auth::client_addr::parse_net
+    )]
+    pub trusted_proxies: Vec<ipnet::IpNet>,
+
     /// On an empty database, seed a demo fleet (pump type, a dozen pumps at three sites with
     /// 6–18 months of rig tests, a trained and calibrated estimator, one account per role, their
     /// passwords printed at start) through the job queue.

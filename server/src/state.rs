@@ -13,7 +13,11 @@ use axum::extract::FromRef;
 use pumpwatch_core::estimator::Artifact;
 use tokio::sync::{Notify, Semaphore};
 
-use crate::{auth::rate_limit::LoginLimiter, config::ServeArgs, db::Db};
+use crate::{
+    auth::rate_limit::{LoginThrottle, ThrottlePolicy},
+    config::ServeArgs,
+    db::Db,
+};
 
 /// Cheap to clone: one `Arc` around everything the handlers share.
 #[derive(Debug, Clone)]
@@ -27,6 +31,10 @@ pub struct Settings {
     pub max_jobs_per_user: i64,
     pub job_lease: Duration,
     pub session_lifetime: Duration,
+    /// Peers whose forwarding headers name the client (`auth::client_addr`).
+    pub trusted_proxies: Vec<ipnet::IpNet>,
+    /// The sign-in throttle's thresholds.
+    pub login_throttle: ThrottlePolicy,
 }
 
 impl Default for Settings {
@@ -37,6 +45,8 @@ impl Default for Settings {
             max_jobs_per_user: 200,
             job_lease: Duration::from_secs(30),
             session_lifetime: Duration::from_secs(12 * 3600),
+            trusted_proxies: Vec::new(),
+            login_throttle: ThrottlePolicy::default(),
         }
     }
 }
@@ -49,6 +59,8 @@ impl From<&ServeArgs> for Settings {
             max_jobs_per_user: args.max_jobs_per_user,
             job_lease: Duration::from_secs(args.job_lease_s.max(1)),
             session_lifetime: Duration::from_secs(args.session_hours.max(1) * 3600),
+            trusted_proxies: args.trusted_proxies.clone(),
+            login_throttle: ThrottlePolicy::default(),
         }
     }
 }
@@ -63,7 +75,8 @@ pub struct App {
     /// One permit per core: model runs on the blocking pool never outnumber the cores.
     pub cpu: Semaphore,
     pub settings: Settings,
-    pub login_limiter: LoginLimiter,
+    /// Failed sign-ins slow their source down (counts in the store).
+    pub login_throttle: LoginThrottle,
     /// Wakes idle job workers when a job is queued.
     pub job_queued: Notify,
     /// Raised at shutdown: workers stop claiming, running jobs park themselves as queued.
@@ -84,12 +97,13 @@ impl AppState {
 
     pub fn with_settings(db: Db, static_dir: PathBuf, settings: Settings) -> Self {
         let cores = thread::available_parallelism().map_or(1, |n| n.get());
+        let login_throttle = LoginThrottle::new(settings.login_throttle.clone());
         Self(Arc::new(App {
             db,
             static_dir,
             cpu: Semaphore::new(cores),
             settings,
-            login_limiter: LoginLimiter::new(5, Duration::from_secs(15 * 60)),
+            login_throttle,
             job_queued: Notify::new(),
             shutting_down: AtomicBool::new(false),
             worker_id: format!(

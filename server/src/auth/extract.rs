@@ -80,19 +80,9 @@ fn claim_minute(
 
 async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, ApiError> {
     if let Some(value) = parts.headers.get(header::AUTHORIZATION) {
-        let token = value
-            .to_str()
-            .ok()
-            .and_then(|v| {
-                v.strip_prefix("Bearer ")
-                    .or_else(|| v.strip_prefix("bearer "))
-            })
-            .map(str::trim)
-            .ok_or_else(|| {
-                ApiError::Unauthenticated(
-                    "the Authorization header must be `Bearer <token>`".into(),
-                )
-            })?;
+        let token = value.to_str().ok().and_then(bearer_token).ok_or_else(|| {
+            ApiError::Unauthenticated("the Authorization header must be `Bearer <token>`".into())
+        })?;
         let found = api_tokens::find_live(&state.db, &secret::sha256_hex(token.as_bytes())).await?;
         let Some(found) = found else {
             return Err(ApiError::Unauthenticated(
@@ -153,6 +143,14 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, Ap
             csrf_token: found.csrf_token,
         },
     })
+}
+
+/// The token of `Bearer <token>`: the scheme's name in any case (RFC 9110 §11.1), one or more
+/// spaces, a token that is not empty.
+fn bearer_token(value: &str) -> Option<&str> {
+    let (scheme, token) = value.split_once(' ')?;
+    let token = token.trim_matches(' ');
+    (scheme.eq_ignore_ascii_case("bearer") && !token.is_empty()).then_some(token)
 }
 
 fn is_safe(method: &Method) -> bool {
@@ -246,6 +244,16 @@ mod tests {
             h.append(*k, v.parse().unwrap());
         }
         h
+    }
+
+    #[test]
+    fn the_bearer_scheme_is_read_in_any_case() {
+        for value in ["Bearer abc", "bearer abc", "BEARER abc", "bEaReR   abc "] {
+            assert_eq!(bearer_token(value), Some("abc"), "{value}");
+        }
+        for value in ["Bearer", "Bearer ", "Basic abc", "Bearerabc", "Token abc"] {
+            assert_eq!(bearer_token(value), None, "{value}");
+        }
     }
 
     #[test]

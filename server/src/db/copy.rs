@@ -31,7 +31,8 @@ pub struct Table {
     pub columns: &'static [(&'static str, Kind)],
 }
 
-/// Every table, parents before children (the order rows are copied in).
+/// Every table, parents before children (the order rows are copied in); but `login_throttle`,
+/// whose counts of failed sign-ins only matter for the hour after them.
 pub const TABLES: &[Table] = &[
     Table {
         name: "users",

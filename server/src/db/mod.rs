@@ -210,6 +210,7 @@ pub mod datasets;
 pub mod estimators;
 pub mod jobs;
 pub mod leakage_tests;
+pub mod login_throttle;
 pub mod pump_health;
 pub mod pump_types;
 pub mod pumps;

@@ -1,40 +1,63 @@
 //! `/api/auth`: signing in and out (a session cookie), and who am I.
 
-use axum::{
-    Json,
-    extract::{ConnectInfo, State},
-    http::{HeaderMap, HeaderValue, header},
-    response::{IntoResponse, Response},
-};
-use std::net::SocketAddr;
-
 use crate::{
-    auth::{Authorized, CurrentUser, SESSION_COOKIE, View, extract::Credential, password, secret},
+    auth::{
+        Authorized, CurrentUser, SESSION_COOKIE, View, client_addr::ClientAddr,
+        extract::Credential, password, rate_limit::Verdict, secret,
+    },
     db::sessions,
     domain::time,
     error::{ApiError, Problem},
     routes::extract::JsonObject,
     state::AppState,
 };
+use axum::{
+    Json,
+    extract::State,
+    http::{HeaderMap, HeaderValue, header},
+    response::{IntoResponse, Response},
+};
 
 pub use pumpwatch_wire::auth::{LoginRequest, SessionInfo};
 
-/// Sign in: sets the `pumpwatch_session` cookie (HttpOnly, SameSite=Strict). Failed attempts are
-/// limited per account and per address (429 with Retry-After).
+/// Sign in: sets the `pumpwatch_session` cookie (HttpOnly, SameSite=Strict). Failed attempts
+/// slow their source down: after a few failures of an account from one address, or many from
+/// one address, attempts from there wait a delay that doubles with each failure (429 with
+/// Retry-After); after many failures of an account from anywhere, its sign-ins are answered a
+/// few seconds late, never refused.
 #[utoipa::path(post, path = "/auth/login", tag = "auth", request_body = LoginRequest,
     responses((status = 200, body = SessionInfo), (status = 401, body = Problem),
               (status = 429, body = Problem), (status = "4XX", body = Problem)))]
 pub async fn login(
     State(state): State<AppState>,
-    ConnectInfo(peer): ConnectInfo<SocketAddr>,
+    ClientAddr(client): ClientAddr,
     JsonObject(body): JsonObject<LoginRequest>,
 ) -> Result<Response, ApiError> {
-    let addr = Some(peer.ip());
-    if let Err(wait) = state.login_limiter.check(&body.username, addr) {
+    let throttle = &state.login_throttle;
+    let Some(attempt) = throttle.begin(&body.username, client) else {
         return Err(ApiError::TooMany {
-            message: format!("too many failed sign-ins: try again in {wait} s"),
-            retry_after_s: Some(wait),
+            message: "a sign-in of this account from this address is being checked: try again \
+                      in 1 s"
+                .into(),
+            retry_after_s: Some(1),
         });
+    };
+    match throttle.check(&state.db, &attempt).await? {
+        Verdict::Refuse { scope, retry_after } => {
+            let wait = retry_after.as_secs_f64().ceil().max(1.0) as u64;
+            tracing::warn!(account = %attempt.account, address = %client, retry_after_s = wait,
+                by = scope.as_str(), "sign-in refused: too many failures");
+            return Err(ApiError::TooMany {
+                message: format!("too many failed sign-ins: try again in {wait} s"),
+                retry_after_s: Some(wait),
+            });
+        }
+        Verdict::Proceed { hold } if !hold.is_zero() => {
+            tracing::warn!(account = %attempt.account, address = %client,
+                hold_ms = hold.as_millis() as u64, "sign-in held: many failures of the account");
+            tokio::time::sleep(hold).await;
+        }
+        Verdict::Proceed { .. } => {}
     }
     let found = crate::db::users::credentials(&state.db, &body.username).await?;
     // Verify against a real hash even for an unknown name, so timing does not tell names apart.
@@ -54,12 +77,16 @@ pub async fn login(
         }
     };
     let Some(user) = user.filter(|_| ok) else {
-        state.login_limiter.failed(&body.username, addr);
+        let counts = throttle.failed(&state.db, &attempt).await?;
+        tracing::warn!(account = %attempt.account, address = %client,
+            failures_of_pair = counts.pair.failures, failures_of_address = counts.address.failures,
+            failures_of_account = counts.account.failures, "failed sign-in");
         return Err(ApiError::Unauthenticated(
             "wrong username or password".into(),
         ));
     };
-    state.login_limiter.succeeded(&body.username);
+    throttle.succeeded(&state.db, &attempt).await?;
+    drop(attempt);
     let token = secret::random_hex(32);
     let csrf = secret::random_hex(16);
     let lifetime = state.settings.session_lifetime;

@@ -3,6 +3,7 @@
 
 pub mod auth;
 pub mod datasets;
+pub mod download;
 pub mod estimators;
 pub mod extract;
 pub mod fleet;
@@ -189,11 +190,11 @@ pub async fn api_not_found() -> ApiError {
 pub fn csv_response(bytes: Vec<u8>, file_name: &str) -> Response {
     (
         [
-            (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_owned()),
             (
-                header::CONTENT_DISPOSITION,
-                format!("attachment; filename=\"{file_name}\""),
+                header::CONTENT_TYPE,
+                header::HeaderValue::from_static("text/csv; charset=utf-8"),
             ),
+            (header::CONTENT_DISPOSITION, download::attachment(file_name)),
         ],
         bytes,
     )

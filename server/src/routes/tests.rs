@@ -441,24 +441,21 @@ pub async fn file(
 }
 
 pub fn file_response(bytes: Vec<u8>, name: &str, sha: &str) -> Response {
-    let safe: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || "._-".contains(c) {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
     (
         [
-            (header::CONTENT_TYPE, "application/octet-stream".to_owned()),
+            (
+                header::CONTENT_TYPE,
+                header::HeaderValue::from_static("application/octet-stream"),
+            ),
             (
                 header::CONTENT_DISPOSITION,
-                format!("attachment; filename=\"{safe}\""),
+                crate::routes::download::attachment(name),
             ),
-            (header::ETAG, format!("\"{sha}\"")),
+            (
+                header::ETAG,
+                header::HeaderValue::from_str(&format!("\"{sha}\""))
+                    .expect("a SHA-256 in hex is ASCII"),
+            ),
         ],
         bytes,
     )

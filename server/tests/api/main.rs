@@ -4,6 +4,7 @@
 
 mod access;
 mod cli;
+mod contract;
 mod crash;
 mod demo;
 mod fleet_gzip;

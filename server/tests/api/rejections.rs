@@ -697,7 +697,7 @@ async fn an_unknown_or_missing_serial_is_422() {
 }
 
 #[tokio::test]
-async fn logins_are_limited_after_five_failures() {
+async fn logins_are_delayed_after_five_failures() {
     let app = spawn_app().await;
     let technician = app.user(Role::Technician).await;
 
@@ -705,7 +705,7 @@ async fn logins_are_limited_after_five_failures() {
         let body = problem(app.login(&technician.username, "wrong password").await, 401).await;
         assert_eq!(body["detail"], "wrong username or password", "attempt {i}");
     }
-    // Locked: even the right password is refused, with when to try again.
+    // Delayed: even the right password is refused for now, with when to try again.
     let response = app.login(&technician.username, &technician.password).await;
     let retry_after: u64 = response
         .headers()
@@ -715,16 +715,26 @@ async fn logins_are_limited_after_five_failures() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!((1..=15 * 60).contains(&retry_after), "{retry_after}");
+    assert_eq!(retry_after, 1, "the first delay is a second");
     let body = problem(response, 429).await;
     assert_eq!(body["title"], "Too many requests");
-    // The address is locked too: another account from it, or a made-up name.
-    problem(
-        app.login("admin", crate::helpers::ADMIN_PASSWORD).await,
-        429,
-    )
-    .await;
-    problem(app.login("nobody-at-all", "whatever it is").await, 429).await;
+    // Only that account from that address: the address is not shut for everyone behind it.
+    assert_eq!(
+        app.login("admin", crate::helpers::ADMIN_PASSWORD)
+            .await
+            .status()
+            .as_u16(),
+        200
+    );
+    // And once the delay is over, the right password gets in.
+    tokio::time::sleep(std::time::Duration::from_millis(1100)).await;
+    assert_eq!(
+        app.login(&technician.username, &technician.password)
+            .await
+            .status()
+            .as_u16(),
+        200
+    );
     // Tokens are not sign-ins: they keep working.
     assert_eq!(
         technician
