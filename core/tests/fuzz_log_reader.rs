@@ -66,6 +66,36 @@ fn corpus_options(name: &str) -> ReadOptions {
             ],
             ..ReadOptions::default()
         }
+    } else if name.contains("real_catman") || name.contains("real_punch") {
+        // Real exports (core/tests/fixtures/real/), read by name as a user maps them: the
+        // catman file's pressure, the testing machine's force as a stress.
+        let mapping = if name.contains("catman") {
+            ColumnMapping {
+                column: ColumnRef::Name("Pressure CH=2".into()),
+                channel: Channel::Ps,
+                unit: None,
+                scale: None,
+            }
+        } else {
+            ColumnMapping {
+                column: ColumnRef::Name("Kraft".into()),
+                channel: Channel::Ps,
+                unit: Some(Unit::KPa),
+                scale: Some(pumpwatch_core::log::LinearScale {
+                    raw_lo: 0.0,
+                    raw_hi: 22.5,
+                    value_lo: 0.0,
+                    value_hi: 1000.0,
+                }),
+            }
+        };
+        ReadOptions {
+            min_samples: 4,
+            required: vec![Channel::Ps],
+            mapping: vec![mapping],
+            block: name.contains("block2").then_some(2),
+            ..ReadOptions::default()
+        }
     } else {
         ReadOptions {
             min_samples: 4,

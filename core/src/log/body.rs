@@ -32,7 +32,19 @@ pub(crate) struct Body {
     /// Lines after the last data row that are not data (a summary, a footer): first and last
     /// line and the first one's text.
     pub trailing: Option<(usize, usize, String)>,
+    /// Rows of the block read dropped because they repeat the previous row's time (event
+    /// marks): their record indices (as `records_before` counts), ascending.
+    pub dropped: Vec<usize>,
+    /// The lines of the first few of them, and the first one's time as written, for the
+    /// warning.
+    pub dropped_lines: Vec<usize>,
+    pub dropped_time: String,
 }
+
+/// Rows that repeat the previous row's time are dropped when they are at most one in this many
+/// of the block's rows (an event mark beside a reading); more are stamps printed with too few
+/// digits, refused as before.
+pub(crate) const DUPLICATE_ONE_IN: usize = 20;
 
 /// Where one block of rows lies.
 #[derive(Debug, Clone)]
@@ -99,6 +111,10 @@ struct Gap {
     /// a summary line when others follow it or it ends the file, else a bad row, and this is
     /// its error.
     label_error: Option<LogError>,
+    /// A row of numbers of another width than the header's (a testing machine's summary line
+    /// `2;150.000;150.000;7728;…` before the next specimen's header): a line between blocks
+    /// when a header or other words follow it, else a ragged row, and this is its error.
+    ragged_error: Option<LogError>,
 }
 
 /// One channel column to parse.
@@ -278,8 +294,12 @@ impl LineCounter<'_> {
 /// What a row is, when it is not plainly a data row.
 enum NotData {
     /// A line between blocks (or after the last). `label` is the error it would be as a data
-    /// row when it is one but for a word in its first field.
-    Separator { label: Option<LogError> },
+    /// row when it is one but for a word in its first field; `ragged` when it is a row of
+    /// another width.
+    Separator {
+        label: Option<LogError>,
+        ragged: Option<LogError>,
+    },
     /// A bad data row: this error.
     Error(LogError),
 }
@@ -288,7 +308,10 @@ enum NotData {
 /// row's `error`.
 fn classify(rec: &csv::ByteRecord, comma_ok: bool, error: LogError) -> NotData {
     if is_wordy(rec, comma_ok) {
-        NotData::Separator { label: None }
+        NotData::Separator {
+            label: None,
+            ragged: None,
+        }
     } else {
         NotData::Error(error)
     }
@@ -426,6 +449,10 @@ pub(crate) fn read(
     // Whether the next row may take the short way: inside the block being read, no gap or
     // unconfirmed restart pending. Set by the full path, which alone changes those.
     let mut in_plain_block = false;
+    let mut dropped: Vec<usize> = Vec::new();
+    let mut dropped_lines: Vec<usize> = Vec::new();
+    let mut dup_error: Option<LogError> = None;
+    let mut dup_time = String::new();
     loop {
         match rdr.read_byte_record(&mut rec) {
             Ok(true) => {}
@@ -481,6 +508,7 @@ pub(crate) fn read(
             && rec.get(0).is_some_and(is_word)
         {
             not_data = Some(NotData::Separator {
+                ragged: None,
                 label: (!is_wordy(&rec, comma_ok)).then(|| {
                     LogError::new(
                         source,
@@ -504,13 +532,22 @@ pub(crate) fn read(
                     },
                 )
                 .at_line(place(&rec));
-                not_data = Some(classify(&rec, comma_ok, error));
+                not_data = Some(match classify(&rec, comma_ok, error) {
+                    // A row of numbers of another width: a summary line between blocks if a
+                    // header follows, else this error.
+                    NotData::Error(e) if current.is_some() => NotData::Separator {
+                        label: None,
+                        ragged: Some(e),
+                    },
+                    other => other,
+                });
             }
         }
 
         // The time, and whether the row begins a block.
         let mut restart: Option<BlockStart> = None;
         let mut unconfirmed: Option<LogError> = None;
+        let mut repeated = false;
         let mut t_value = f64::NAN;
         if not_data.is_none()
             && let Some((column, header, clocked)) = &mut timer
@@ -593,6 +630,10 @@ pub(crate) fn read(
                         && step > SESSION_PAUSE * prev_step
                     {
                         restart = Some(BlockStart::DateChange { from, to });
+                    } else if v == prev_t {
+                        // An event mark beside a reading, or stamps with too few digits:
+                        // which, the count of them in the block says (after the pass).
+                        repeated = true;
                     } else if v <= prev_t {
                         return Err(fail(clocked.going_back(field, prev_t, v)));
                     }
@@ -603,6 +644,26 @@ pub(crate) fn read(
         // The channels, for a row of the block read.
         let begins = current.is_some() && (gap.is_some() || restart.is_some());
         let row_block = done.len() + usize::from(begins);
+        if repeated {
+            if row_block == target {
+                if dup_error.is_none()
+                    && let Some((column, header, clocked)) = &timer
+                {
+                    let field = rec.get(*column).unwrap_or(&[]);
+                    dup_error = Some(
+                        LogError::new(source, clocked.going_back(field, prev_t, t_value))
+                            .at_line(place(&rec))
+                            .at_column(*column, header),
+                    );
+                    dup_time = text_of(field);
+                }
+                dropped.push(records - 1);
+                if dropped_lines.len() < 5 {
+                    dropped_lines.push(counter.record_line(offset));
+                }
+            }
+            continue;
+        }
         let mut failed_at = None;
         if not_data.is_none() && row_block == target {
             for (k, (s, col)) in sel.iter().zip(cols.iter_mut()).enumerate() {
@@ -641,7 +702,7 @@ pub(crate) fn read(
 
         match not_data {
             Some(NotData::Error(e)) => return Err(e),
-            Some(NotData::Separator { label }) => {
+            Some(NotData::Separator { label, ragged }) => {
                 if gap.is_none()
                     && let Some(c) = current.as_mut()
                 {
@@ -653,6 +714,9 @@ pub(crate) fn read(
                         g.lines += 1;
                         g.last_line = line;
                         g.label_error = None;
+                        if ragged.is_none() && is_wordy(&rec, comma_ok) {
+                            g.ragged_error = None;
+                        }
                     }
                     None => {
                         gap = Some(Gap {
@@ -664,6 +728,7 @@ pub(crate) fn read(
                             same_columns: true,
                             own_header_at: None,
                             label_error: label,
+                            ragged_error: ragged,
                         });
                     }
                 }
@@ -695,6 +760,9 @@ pub(crate) fn read(
             |c: &Extent, counter: &mut LineCounter| counter.record_line(c.last_offset);
         if let Some(g) = gap.take() {
             if let Some(e) = g.label_error.filter(|_| current.is_some()) {
+                return Err(e);
+            }
+            if let Some(e) = g.ragged_error {
                 return Err(e);
             }
             if let Some(e) = restart_error.take() {
@@ -793,6 +861,9 @@ pub(crate) fn read(
     {
         c.last_line = counter.record_line(c.last_offset);
     }
+    if let Some(e) = gap.as_mut().and_then(|g| g.ragged_error.take()) {
+        return Err(e);
+    }
     let trailing = gap.map(|g| (g.first_line, g.last_line, g.text));
     done.extend(current);
     if let Some((
@@ -817,7 +888,15 @@ pub(crate) fn read(
     let (rows, records_before) = done
         .get(target)
         .map_or((0, 0), |b| (b.rows, b.records_before));
+    if let Some(e) = dup_error
+        && dropped.len().saturating_mul(DUPLICATE_ONE_IN) > rows + dropped.len()
+    {
+        return Err(e);
+    }
     Ok(Body {
+        dropped,
+        dropped_lines,
+        dropped_time: dup_time,
         records_before,
         time: timer.map(|_| times),
         values: cols,

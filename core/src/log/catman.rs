@@ -99,9 +99,128 @@ fn block_delimiter(line: &[u8]) -> u8 {
     }
 }
 
+/// The signature on the first line of a catman data file as catman writes it
+/// (`HBM_CATMAN_DATAFILE_40`).
+const SIGNATURE: &[u8] = b"HBM_CATMAN_DATAFILE";
+
+/// A line of the data file's header: `CHANNELS: 14`, `SEPARATOR: 9`, `MAXLINES: 1808`.
+fn header_key(line: &[u8]) -> Option<(String, String)> {
+    let line = decode(trim(line));
+    let (key, value) = line.split_once(':')?;
+    (!key.is_empty()
+        && key
+            .bytes()
+            .all(|b| b.is_ascii_uppercase() || b == b'_' || b.is_ascii_digit()))
+    .then(|| (key.to_owned(), value.trim().to_owned()))
+}
+
+/// A data row: every cell (at least one) a number.
+fn is_data_row(cells: &[String]) -> bool {
+    !cells.is_empty()
+        && cells
+            .iter()
+            .all(|c| super::number::looks_numeric(c.as_bytes(), true))
+}
+
+/// The header of a catman data file as catman writes it: the signature, the export's date and
+/// time, `CHANNELS`, `SEPARATOR` (the delimiter's ASCII code) and `MAXLINES`, each on a line.
+#[derive(Debug, Clone)]
+struct DataFileHeader {
+    /// Index of the last header line.
+    last: usize,
+    /// Its lines as key/values, with their 1-based lines.
+    preamble: Vec<(usize, String, String)>,
+    delimiter: Option<u8>,
+    channels: Option<usize>,
+}
+
+fn datafile_header(text: &[u8], ls: &[Line]) -> Option<DataFileHeader> {
+    let raw = |l: &Line| text.get(l.start..l.end).unwrap_or(&[]);
+    let first = ls.iter().position(|l| !trim(raw(l)).is_empty())?;
+    let signature = trim(raw(&ls[first]));
+    if !signature.starts_with(SIGNATURE) {
+        return None;
+    }
+    let mut head = DataFileHeader {
+        last: first,
+        preamble: vec![(first + 1, "format".into(), decode(signature))],
+        delimiter: None,
+        channels: None,
+    };
+    // The date and time lines, then the `KEY: value` lines; the names line follows.
+    let mut undated = ["date", "time"].into_iter();
+    for (k, l) in ls.iter().enumerate().skip(first + 1).take(12) {
+        let line = trim(raw(l));
+        if line.is_empty() {
+            continue;
+        }
+        if let Some((key, value)) = header_key(line) {
+            match key.as_str() {
+                "SEPARATOR" => {
+                    head.delimiter = value
+                        .parse::<u8>()
+                        .ok()
+                        .filter(|d| matches!(d, b'\t' | b';' | b','));
+                }
+                "CHANNELS" => head.channels = value.parse().ok(),
+                _ => {}
+            }
+            head.preamble.push((k + 1, key, value));
+            head.last = k;
+        } else if !line.contains(&b'\t') && head.channels.is_none() && line.len() < 40 {
+            // The export's date and time (`18.12.2019`, `18:33`), before the keys.
+            if let Some(what) = undated.next() {
+                head.preamble.push((k + 1, what.into(), decode(line)));
+                head.last = k;
+            }
+        } else {
+            break;
+        }
+    }
+    Some(head)
+}
+
+/// The information block of a catman data file as catman writes it (`HBM_CATMAN_DATAFILE_40`
+/// first): the names line is the first after the file header, the units row the next, and the
+/// block every line after it until the first row of numbers, whatever the lines hold (a
+/// date per channel, `CH 0`, `Serial No. …`, `Cable length correction Not available`, lines of
+/// only tabs).
+fn find_datafile_block(
+    text: &[u8],
+    ls: &[Line],
+    cap: usize,
+) -> Option<(usize, usize, u8, DataFileHeader)> {
+    let head = datafile_header(text, ls)?;
+    let raw = |l: &Line| text.get(l.start..l.end).unwrap_or(&[]);
+    let names_at = (head.last + 1..ls.len()).find(|&k| !trim(raw(&ls[k])).is_empty())?;
+    let delimiter = head
+        .delimiter
+        .unwrap_or_else(|| block_delimiter(raw(&ls[names_at])));
+    let width = cells(text, &ls[names_at], delimiter, cap).len();
+    let start = names_at + 2;
+    let data_at = (start..ls.len()).find(|&k| {
+        let c = cells(text, &ls[k], delimiter, cap);
+        is_data_row(&c) && c.len() >= width
+    })?;
+    let end = (start..data_at)
+        .rev()
+        .find(|&k| !trim(raw(&ls[k])).is_empty())?;
+    let has = |name: &str| {
+        (start..=end).any(|k| {
+            cells(text, &ls[k], delimiter, cap)
+                .iter()
+                .any(|c| info_cell(c).is_some_and(|(key, _)| key.eq_ignore_ascii_case(name)))
+        })
+    };
+    (has("dt") || has("T0")).then_some((start, end, delimiter, head))
+}
+
 /// Where the information block is: its first and last line (indices), and the delimiter.
 /// It must hold a `T0` row and a `dt` row and have the names and units rows above it.
 fn find_block(text: &[u8], ls: &[Line], cap: usize) -> Option<(usize, usize, u8)> {
+    if let Some((start, end, delimiter, _)) = find_datafile_block(text, ls, cap) {
+        return Some((start, end, delimiter));
+    }
     let mut i = 0;
     while i < ls.len() {
         let raw = text.get(ls[i].start..ls[i].end).unwrap_or(&[]);
@@ -192,9 +311,15 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Catman
     let window = text.get(..SNIFF_BYTES).unwrap_or(text);
     let complete = window.len() == text.len();
     let ls = lines(window, complete, super::dialect::SNIFF_LINES);
-    let Some((start, end, delimiter)) = find_block(window, &ls, cap) else {
+    let datafile = find_datafile_block(window, &ls, cap);
+    let Some((start, end, delimiter)) = datafile
+        .as_ref()
+        .map(|&(s, e, d, _)| (s, e, d))
+        .or_else(|| find_block(window, &ls, cap))
+    else {
         return Err(bad("no block of T0 = … and dt = … rows", 1));
     };
+    let datafile = datafile.map(|(_, _, _, head)| head);
     let names_at = start - 2;
     let units_at = start - 1;
     let headers = cells(text, &ls[names_at], delimiter, cap);
@@ -227,16 +352,30 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Catman
     }
 
     // The block: one cell per channel, each `key = value`; `dt` and `T0` are read.
-    let mut preamble: Vec<(usize, String, String)> = ls
-        .iter()
-        .take(names_at)
-        .enumerate()
-        .filter_map(|(i, l)| {
-            let (k, v) = key_value(text.get(l.start..l.end)?)?;
-            // A rate in the file header would be taken before `dt`: `dt` says it per channel.
-            preamble_rate(&k, &v).is_none().then_some((i + 1, k, v))
-        })
-        .collect();
+    let mut preamble: Vec<(usize, String, String)> = match &datafile {
+        Some(head) => head.preamble.clone(),
+        None => ls
+            .iter()
+            .take(names_at)
+            .enumerate()
+            .filter_map(|(i, l)| {
+                let (k, v) = key_value(text.get(l.start..l.end)?)?;
+                // A rate in the file header would be taken before `dt`: `dt` says it per channel.
+                preamble_rate(&k, &v).is_none().then_some((i + 1, k, v))
+            })
+            .collect(),
+    };
+    if let Some(n) = datafile.as_ref().and_then(|h| h.channels)
+        && n != headers.len()
+    {
+        return Err(bad(
+            format!(
+                "the file header says CHANNELS: {n}, the names line has {} names",
+                headers.len()
+            ),
+            names_at + 1,
+        ));
+    }
     let mut interval = None;
     let mut t0 = None;
     for (k, l) in ls.iter().enumerate().take(end + 1).skip(start) {
@@ -328,9 +467,26 @@ pub(crate) fn sniff(text: &[u8], bom: bool, max_columns: usize) -> Result<Catman
             mark,
             preamble,
             row_bytes,
-            header_why: "the channel names above the units row and the channel information \
+            header_why: match &datafile {
+                Some(head) => format!(
+                    "the names line after the catman file header ({}), above the units row \
+                     and {} lines of channel information (T0, dt, …)",
+                    head.preamble
+                        .iter()
+                        .filter(|(_, k, _)| k == "format" || k == "CHANNELS")
+                        .map(|(_, k, v)| if k == "format" {
+                            v.clone()
+                        } else {
+                            format!("{k}: {v}")
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    end + 1 - start
+                ),
+                None => "the channel names above the units row and the channel information \
                          (T0, dt)"
-                .into(),
+                    .into(),
+            },
         },
         t0,
     })

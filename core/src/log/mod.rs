@@ -435,6 +435,30 @@ impl LogBlock {
     }
 }
 
+/// What a column's name says it holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColumnGuess {
+    Time,
+    Channel(Channel),
+}
+
+/// One column of the file as the reader saw it, read or not: for a caller to map it by name.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileColumn {
+    /// 0-based.
+    pub index: usize,
+    /// The header as written (`column 3` in a file without a header).
+    pub header: String,
+    /// The unit written for it, in the header or the units row, as written.
+    #[serde(default)]
+    pub unit: Option<String>,
+    /// What its name says (a time column, or a channel), when it says anything.
+    #[serde(default)]
+    pub guess: Option<ColumnGuess>,
+}
+
 /// One channel of a log.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -482,6 +506,13 @@ pub struct Log {
     /// The 1-based block read, when the file holds several.
     #[serde(default)]
     pub block: Option<usize>,
+    /// Why the header line (`dialect.header_line`) was taken for the header, and the lines
+    /// before it were not; empty for a file without a header. See [`Log::header_reason`].
+    #[serde(default)]
+    pub header_why: String,
+    /// Every column of the file (of the block read), with what its name says.
+    #[serde(default)]
+    pub columns: Vec<FileColumn>,
 }
 
 impl Log {
@@ -506,6 +537,13 @@ impl Log {
 
     pub fn channel(&self, c: Channel) -> Option<&LogChannel> {
         self.channels.iter().find(|ch| ch.channel == c)
+    }
+
+    /// Which line was taken for the header and why, for a wrong guess to be corrected from
+    /// what is shown: `line 9: the names line after the catman file header (…)`.
+    pub fn header_reason(&self) -> Option<String> {
+        (!self.dialect.headerless && !self.header_why.is_empty())
+            .then(|| format!("line {}: {}", self.dialect.header_line, self.header_why))
     }
 
     /// A preamble value by its key, case-insensitively.
@@ -774,6 +812,24 @@ fn read_block(
             )
         });
     }
+    if let Some(&first) = body.dropped_lines.first() {
+        let n = body.dropped.len();
+        warnings.push(if n == 1 {
+            format!(
+                "line {first}: the row repeats the previous row's time {:?} (an event mark?); \
+                 the row is dropped",
+                body.dropped_time
+            )
+        } else {
+            let lines: Vec<String> = body.dropped_lines.iter().map(ToString::to_string).collect();
+            format!(
+                "lines {}{}: {n} rows repeat the previous row's time (event marks?); they are \
+                 dropped",
+                lines.join(", "),
+                if n > lines.len() { ", …" } else { "" }
+            )
+        });
+    }
     let start_stamp = body.first_stamp.take();
     let decimal_comma = body.mark == number::DecimalMark::Comma;
     let timed = timing::time_base(source, text, &sniffed, &plan, body, options, &mut warnings)?;
@@ -813,6 +869,7 @@ fn read_block(
             values,
         })
         .collect();
+    let columns = file_columns(&sniffed);
     let mut dialect = sniffed.dialect;
     dialect.decimal_comma = decimal_comma;
     let several = blocks.len() > 1;
@@ -831,5 +888,39 @@ fn read_block(
         warnings,
         block: several.then_some(target + 1),
         blocks: if several { blocks } else { Vec::new() },
+        header_why: sniffed.header_why,
+        columns,
     })
+}
+
+/// The file's columns with the units written for them and what their names say.
+fn file_columns(sniffed: &dialect::Sniffed) -> Vec<FileColumn> {
+    sniffed
+        .headers
+        .iter()
+        .enumerate()
+        .map(|(index, header)| {
+            let info = names::read_header(header);
+            let from_row = sniffed
+                .units_row
+                .as_ref()
+                .and_then(|u| u.get(index))
+                .map(|u| u.trim())
+                .filter(|u| !u.is_empty())
+                .map(str::to_owned);
+            FileColumn {
+                index,
+                header: header.clone(),
+                unit: from_row.or(info.unit_text),
+                guess: if sniffed.dialect.headerless {
+                    None
+                } else {
+                    info.guess.map(|g| match g {
+                        names::Guess::Time => ColumnGuess::Time,
+                        names::Guess::Channel(c) => ColumnGuess::Channel(c),
+                    })
+                },
+            }
+        })
+        .collect()
 }

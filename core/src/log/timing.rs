@@ -42,7 +42,19 @@ pub(crate) fn time_base(
 ) -> Result<Timed, LogError> {
     let err = |kind| LogError::new(source, kind);
     // Rows of the block read are counted after the non-blank lines before it.
-    let records_before = body.records_before;
+    // The record of a sample, past the rows dropped for repeating a time.
+    let record_of_row = {
+        let (before, dropped) = (body.records_before, body.dropped.clone());
+        move |row: usize| {
+            let mut record = before + row;
+            for &d in &dropped {
+                if d <= record {
+                    record += 1;
+                }
+            }
+            record
+        }
+    };
     let from_preamble = sniffed
         .preamble
         .iter()
@@ -126,7 +138,7 @@ pub(crate) fn time_base(
                 interval_s: dt,
             })
             .at_column(time_col, time_header);
-            return Err(match line_of_row(text, sniffed, records_before + i + 1) {
+            return Err(match line_of_row(text, sniffed, record_of_row(i + 1)) {
                 Some(line) => e.at_line(line),
                 None => e,
             });
