@@ -350,6 +350,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             oil_temperature_c: Some(test_oil_temperature_c(k)),
             speed_rpm: None,
             options: Default::default(),
+            profile: None,
         };
         store_test(state, &pump, upload, technician)
             .await

@@ -11,6 +11,7 @@ pub mod estimators;
 pub mod fleet;
 pub mod jobs;
 pub mod problem;
+pub mod profiles;
 pub mod pumps;
 pub mod simulate;
 pub mod tests;

@@ -3,7 +3,7 @@
 
 use pumpwatch_core::{
     assessment::{Assessment, ChannelSpectra, LogAnalysis, Markers, StepWindow},
-    log::{Channel, Log, LogBlock, LogFormat},
+    log::{Channel, FileColumn, Log, LogBlock, LogFormat},
     signal::{MinMaxBuckets, PumpFrequencies},
     steps::DetectedStep,
 };
@@ -49,6 +49,15 @@ pub struct LogSummary {
     /// The 1-based block read, when the file holds several.
     #[serde(default)]
     pub block: Option<usize>,
+    /// Which line was taken for the header and why (`line 9: the names line after the catman
+    /// file header …`), so a wrong guess can be corrected from what is shown.
+    #[serde(default)]
+    pub header_reason: Option<String>,
+    /// Every column of the file with the unit written for it and what its name says (core
+    /// `FileColumn`), for a mapping by name.
+    #[serde(default)]
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub columns: Vec<FileColumn>,
 }
 
 impl LogSummary {
@@ -74,6 +83,8 @@ impl LogSummary {
             warnings: log.warnings.clone(),
             blocks: log.blocks.clone(),
             block: log.block,
+            header_reason: log.header_reason(),
+            columns: log.columns.clone(),
         }
     }
 }
@@ -116,6 +127,9 @@ pub struct StepTest {
     pub created_at: String,
     /// The newest assessment, when there is one.
     pub assessment: Option<AssessmentView>,
+    /// The bench profile (and its version) the log was read with, if any.
+    #[serde(default)]
+    pub profile: Option<crate::profiles::ProfileUsed>,
 }
 
 /// The answer to an upload.

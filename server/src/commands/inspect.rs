@@ -41,6 +41,7 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             "source": log.source, "format": log.dialect.format, "sample_rate_hz": log.sample_rate_hz, "duration_s": log.duration_s(),
             "samples": log.len(), "channels": channels, "metadata": log.metadata, "warnings": log.warnings,
             "blocks": log.blocks, "block": log.block,
+            "header_reason": log.header_reason(), "columns": log.columns,
             "analysis": analysis,
         });
         write_json(&mut out, &json)?;
@@ -61,6 +62,9 @@ pub fn run(args: InspectArgs) -> anyhow::Result<()> {
             .trim_end_matches('.'),
         log.duration_s()
     )?;
+    if let Some(why) = log.header_reason() {
+        writeln!(out, "header: {why}")?;
+    }
     if let Some(block) = log.block {
         writeln!(
             out,

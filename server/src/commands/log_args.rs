@@ -9,6 +9,7 @@ use pumpwatch_core::log::{
     Channel, ColumnMapping, Log, LogError, LogErrorKind, ReadOptions, read_log,
 };
 use pumpwatch_core::params::PumpParams;
+use pumpwatch_wire::profiles::{BenchProfile, ProfileBody};
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, Clone, Args)]
@@ -19,8 +20,12 @@ pub struct LogArgs {
     /// How to read the log (see docs/logs.md): a JSON list of column mappings {"column": name
     /// or 0-based index, "channel": ps|pcp|phi|…, "unit": …, "scale": {…}}, or a JSON object of
     /// read options ("mapping", "time_column", "date_order", "sample_rate_hz", …).
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "profile")]
     pub mapping: Option<PathBuf>,
+    /// A bench profile (JSON, as the service answers `GET /api/bench-profiles/{id}`, or its
+    /// `profile` alone): its read options, and its shaft speed unless `--speed-rpm` is given.
+    #[arg(long, value_name = "FILE")]
+    pub profile: Option<PathBuf>,
     /// Which block of rows to read, 1-based, in a file that holds several (sessions, cycles,
     /// LabVIEW segments; `inspect` lists them).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
@@ -60,22 +65,31 @@ impl LogArgs {
                 order: self.filter_order,
                 cutoff: self.cutoff.unwrap_or(FilterConfig::default().cutoff),
             },
-            speed_rpm: self.speed_rpm,
+            speed_rpm: self.speed_rpm.or_else(|| {
+                // An unreadable profile is reported by `read`.
+                self.profile_body().ok().flatten().and_then(|p| p.speed_rpm)
+            }),
             ..AnalysisConfig::default()
         }
     }
 
     /// Read one log requiring `required` channels.
     pub fn read(&self, path: &Path, required: Vec<Channel>) -> anyhow::Result<Log> {
-        let mut options = match &self.mapping {
-            Some(m) => read_options_file(m)?,
-            None => ReadOptions::default(),
+        let mut options = match (&self.mapping, self.profile_body()?) {
+            (Some(m), _) => read_options_file(m)?,
+            (None, Some(profile)) => profile.read_options,
+            (None, None) => ReadOptions::default(),
         };
         // The command knows which channels it needs; `--rate` overrides the file's rate.
         options.required = required;
         options.sample_rate_hz = self.rate.or(options.sample_rate_hz);
         options.block = self.block.map(|b| b as usize).or(options.block);
         read_file(path, &options)
+    }
+
+    /// `--profile FILE`'s profile, if one is given.
+    pub fn profile_body(&self) -> anyhow::Result<Option<ProfileBody>> {
+        self.profile.as_deref().map(profile_file).transpose()
     }
 
     /// [`Self::read`], but a file of several blocks with none chosen is read at its first
@@ -116,6 +130,25 @@ fn read_options(text: &str) -> anyhow::Result<ReadOptions> {
     } else {
         serde_json::from_str(text)
             .context("neither a list of column mappings nor an object of read options")
+    }
+}
+
+/// `--profile FILE`: a bench profile as the service answers it (`{"id": …, "profile": {…}}`),
+/// or the `profile` alone.
+pub fn profile_file(path: &Path) -> anyhow::Result<ProfileBody> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    profile_text(&text).with_context(|| format!("{}", path.display()))
+}
+
+fn profile_text(text: &str) -> anyhow::Result<ProfileBody> {
+    let value: serde_json::Value = serde_json::from_str(text).context("not JSON")?;
+    if value.get("profile").is_some() && value.get("id").is_some() {
+        let stored: BenchProfile = serde_json::from_value(value)
+            .context("not a bench profile as the service answers it")?;
+        Ok(stored.profile)
+    } else {
+        serde_json::from_value(value).context("not a bench profile")
     }
 }
 
@@ -169,6 +202,26 @@ mod tests {
             err.starts_with("neither a list of column mappings nor an object of read options: unknown field `time_colum`"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn the_profile_file_is_the_service_answer_or_its_profile() {
+        let body = r#"{"name": "spider rig", "speed_rpm": 1800,
+            "read_options": {"mapping": [{"column": "Pressure CH=2", "channel": "ps"}]}}"#;
+        let bare = profile_text(body).unwrap();
+        assert_eq!(bare.name, "spider rig");
+        assert_eq!(bare.speed_rpm, Some(1800.0));
+        assert_eq!(bare.read_options.mapping.len(), 1);
+        let stored = format!(
+            r#"{{"id": 3, "version": 2, "archived_at": null, "created_at": "2026-12-22T10:00:00Z",
+                "updated_at": "2026-12-22T11:00:00Z", "updated_by": 1, "profile": {body}}}"#
+        );
+        assert_eq!(profile_text(&stored).unwrap(), bare);
+        let err = format!(
+            "{:#}",
+            profile_text(r#"{"name": "x", "mapping": []}"#).unwrap_err()
+        );
+        assert!(err.contains("unknown field `mapping`"), "{err}");
     }
 
     #[test]

@@ -132,6 +132,31 @@ pub const TABLES: &[Table] = &[
         ],
     },
     Table {
+        name: "bench_profiles",
+        key: "id",
+        columns: &[
+            ("id", Kind::Int),
+            ("name", Kind::Text),
+            ("site", Kind::Text),
+            ("pump_type_id", Kind::Int),
+            ("version", Kind::Int),
+            ("archived_at", Kind::Text),
+            ("created_at", Kind::Text),
+        ],
+    },
+    Table {
+        name: "bench_profile_versions",
+        key: "id",
+        columns: &[
+            ("id", Kind::Int),
+            ("profile_id", Kind::Int),
+            ("version", Kind::Int),
+            ("profile_json", Kind::Text),
+            ("created_by", Kind::Int),
+            ("created_at", Kind::Text),
+        ],
+    },
+    Table {
         name: "pumps",
         key: "id",
         columns: &[
@@ -167,6 +192,8 @@ pub const TABLES: &[Table] = &[
             ("summary_json", Kind::Text),
             ("uploaded_by", Kind::Int),
             ("created_at", Kind::Text),
+            ("profile_id", Kind::Int),
+            ("profile_version", Kind::Int),
         ],
     },
     Table {

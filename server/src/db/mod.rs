@@ -204,6 +204,7 @@ pub mod prepare {
 
 pub mod api_tokens;
 pub mod assessments;
+pub mod bench_profiles;
 pub mod blobs;
 pub mod copy;
 pub mod datasets;

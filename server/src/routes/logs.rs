@@ -8,7 +8,7 @@ use axum::{
 };
 use pumpwatch_core::estimator::StepEstimator as _;
 use pumpwatch_core::{
-    assessment::{AnalysisConfig, analyse},
+    assessment::{AnalysisConfig, AssessmentError, Cutoff, analyse},
     grid::Grid,
     log::{Channel, LogErrorKind},
     params::PumpParams,
@@ -46,6 +46,10 @@ pub struct InspectForm {
     pub sample_rate_hz: Option<f64>,
     /// Preview buckets per channel (default 800).
     pub points: Option<usize>,
+    /// A bench profile's id: read with its read options (instead of `read_options`).
+    pub profile: Option<i64>,
+    /// The 1-based block of a file of several (default: the profile's, else the first).
+    pub block: Option<i64>,
 }
 
 /// Read and analyse a log without storing it.
@@ -57,8 +61,12 @@ pub async fn inspect(
     _: Authorized<Upload>,
     multipart: Result<Multipart, MultipartRejection>,
 ) -> Result<Json<Inspection>, ApiError> {
-    let form =
-        UploadForm::read_with(multipart, state.settings.max_upload_bytes, &["points"]).await?;
+    let form = UploadForm::read_with(
+        multipart,
+        state.settings.max_upload_bytes,
+        &["points", "profile", "block"],
+    )
+    .await?;
     let (params, grid) = match form.text("serial") {
         Some(serial) => {
             let pump = db::pumps::find_by_serial(&state.db, serial)
@@ -88,7 +96,7 @@ pub async fn inspect(
         speed_rpm: form.positive("speed_rpm", "rev/min")?,
         ..AnalysisConfig::default()
     };
-    let mut options = form.read_options()?;
+    let (mut options, _profile) = form.profiled_read_options(&state).await?;
     options.required = vec![Channel::Ps];
     // A file of several blocks is looked at block by block: the first, unless one is chosen,
     // with the list of them in the summary.
@@ -107,8 +115,21 @@ pub async fn inspect(
         other => other?,
     };
     let out = on_cpu(&state, move || -> Result<Inspection, ApiError> {
-        let analysis = analyse(&log, &params, &grid, &config)
-            .map_err(|e| ApiError::validation("file", e.to_string()))?;
+        // A log too slowly sampled for the piston-frequency filter (a bench's 2 Hz catman
+        // export) is still shown, unfiltered, and said so: nothing is stored here.
+        let mut unfiltered = None;
+        let analysis = match analyse(&log, &params, &grid, &config) {
+            Err(e @ AssessmentError::SampleRateTooLow { .. }) => {
+                let mut raw = config.clone();
+                raw.filter.cutoff = Cutoff::Unfiltered;
+                unfiltered = Some(format!(
+                    "{e}: shown unfiltered; such a log cannot be assessed"
+                ));
+                analyse(&log, &params, &grid, &raw)
+            }
+            other => other,
+        }
+        .map_err(|e| ApiError::validation("file", e.to_string()))?;
         let preview = log
             .channels
             .iter()
@@ -118,8 +139,10 @@ pub async fn inspect(
                 ChannelSeries::new(c.channel, buckets)
             })
             .collect();
+        let mut summary = LogSummary::of(&log);
+        summary.warnings.extend(unfiltered);
         Ok(Inspection {
-            log: LogSummary::of(&log),
+            log: summary,
             steps_found: analysis.steps.len(),
             steps_usable: analysis.usable_steps(),
             analysis,

@@ -2,6 +2,7 @@
 //! annotations; and [`ACCESS`], who may call what.
 
 pub mod auth;
+pub mod bench_profiles;
 pub mod datasets;
 pub mod estimators;
 pub mod extract;
@@ -47,6 +48,11 @@ pub fn api() -> OpenApiRouter<AppState> {
         .routes(routes!(pump_types::list, pump_types::create))
         .routes(routes!(pump_types::get, pump_types::update))
         .routes(routes!(pump_types::activate))
+        .routes(routes!(bench_profiles::list, bench_profiles::create))
+        .routes(routes!(bench_profiles::get, bench_profiles::update))
+        .routes(routes!(bench_profiles::versions))
+        .routes(routes!(bench_profiles::archive))
+        .routes(routes!(bench_profiles::restore))
         .routes(routes!(pumps::list, pumps::create))
         .routes(routes!(pumps::get, pumps::update))
         .routes(routes!(pumps::archive))
@@ -144,6 +150,13 @@ pub const ACCESS: &[RouteAccess] = &[
     r("GET", "/api/pump-types/{id}", VIEW),
     r("PUT", "/api/pump-types/{id}", ENGINEERING),
     r("POST", "/api/pump-types/{id}/activate", ENGINEERING),
+    r("GET", "/api/bench-profiles", VIEW),
+    r("POST", "/api/bench-profiles", ENGINEERING),
+    r("GET", "/api/bench-profiles/{id}", VIEW),
+    r("PUT", "/api/bench-profiles/{id}", ENGINEERING),
+    r("GET", "/api/bench-profiles/{id}/versions", VIEW),
+    r("POST", "/api/bench-profiles/{id}/archive", ENGINEERING),
+    r("POST", "/api/bench-profiles/{id}/restore", ENGINEERING),
     r("GET", "/api/pumps", VIEW),
     r("POST", "/api/pumps", CREATE_PUMPS),
     r("GET", "/api/pumps/{id}", VIEW),

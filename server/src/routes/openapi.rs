@@ -26,7 +26,7 @@ use super::{ACCESS, Access};
     ),
     modifiers(&Security),
     tags(
-        (name = "auth"), (name = "tokens"), (name = "users"), (name = "pump types"),
+        (name = "auth"), (name = "tokens"), (name = "users"), (name = "pump types"), (name = "bench profiles"),
         (name = "pumps"), (name = "tests"), (name = "leakage tests"), (name = "estimators"),
         (name = "jobs"), (name = "fleet"), (name = "model"), (name = "service"),
     )

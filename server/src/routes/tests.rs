@@ -33,6 +33,7 @@ use crate::{
     state::AppState,
 };
 
+use pumpwatch_wire::profiles::ProfileUsed;
 pub use pumpwatch_wire::tests::{
     AssessmentView, ChannelSeries, Channels, Simulated, Spectra, StepTest, Steps, Uploaded,
 };
@@ -59,6 +60,12 @@ pub struct TestUploadForm {
     pub read_options: Option<String>,
     /// Sample rate, Hz, for logs without a time column.
     pub sample_rate_hz: Option<f64>,
+    /// A bench profile's id: the log is read with its read options (instead of
+    /// `read_options`), and takes its oil temperature and speed unless these are given; the
+    /// test records the profile and its version.
+    pub profile: Option<i64>,
+    /// The 1-based block of a file of several (beats the profile's or the read options').
+    pub block: Option<i64>,
 }
 
 async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiError> {
@@ -89,6 +96,13 @@ async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiEr
         uploaded_by: row.uploaded_by,
         created_at: row.created_at,
         assessment,
+        profile: db::bench_profiles::used_by_test(&state.db, row.id)
+            .await?
+            .map(|u| ProfileUsed {
+                id: u.id,
+                version: u.version,
+                name: u.name,
+            }),
     })
 }
 
@@ -120,7 +134,12 @@ pub async fn upload(
     who: Authorized<Upload>,
     multipart: Result<Multipart, MultipartRejection>,
 ) -> Result<Response, ApiError> {
-    let form = UploadForm::read(multipart, state.settings.max_upload_bytes).await?;
+    let form = UploadForm::read_with(
+        multipart,
+        state.settings.max_upload_bytes,
+        &crate::routes::upload::PROFILE_FIELDS,
+    )
+    .await?;
     let pump = match (form.text("serial"), form.integer("pump_id")?) {
         (serial, Some(id)) => {
             let pump = db::pumps::find(&state.db, id)
@@ -187,9 +206,14 @@ pub async fn upload(
             "must be at most 100 characters",
         ));
     }
-    let oil = form.number("oil_temperature_c", "°C", (-40.0, 150.0))?;
-    let speed = form.positive("speed_rpm", "rev/min")?;
-    let options = form.read_options()?;
+    let (options, profile) = form.profiled_read_options(&state).await?;
+    // The bench's oil temperature and speed, from its profile, unless the upload says.
+    let oil = form
+        .number("oil_temperature_c", "°C", (-40.0, 150.0))?
+        .or(profile.as_ref().and_then(|p| p.profile.oil_temperature_c));
+    let speed = form
+        .positive("speed_rpm", "rev/min")?
+        .or(profile.as_ref().and_then(|p| p.profile.speed_rpm));
     let (status, uploaded) = store_test(
         &state,
         &pump,
@@ -201,6 +225,7 @@ pub async fn upload(
             oil_temperature_c: oil,
             speed_rpm: speed,
             options,
+            profile: profile.map(|p| (p.id, p.version)),
         },
         who.user_id(),
     )
@@ -220,6 +245,8 @@ pub struct NewUpload {
     pub speed_rpm: Option<f64>,
     /// How to read it (the channels required are set here, from the type's estimator).
     pub options: pumpwatch_core::log::ReadOptions,
+    /// The bench profile (id, version) the options came from, if any: recorded on the test.
+    pub profile: Option<(i64, i64)>,
 }
 
 /// Read, store and queue the assessment of an uploaded log for `pump` (the upload route and
@@ -238,6 +265,7 @@ pub async fn store_test(
         oil_temperature_c: oil,
         speed_rpm: speed,
         mut options,
+        profile,
     } = upload;
     let pump_type = db::pump_types::find(&state.db, pump.pump_type_id)
         .await?
@@ -322,6 +350,9 @@ pub async fn store_test(
             },
         ));
     };
+    if let Some((profile_id, version)) = profile {
+        db::bench_profiles::record_on_test(&mut tx, test_id, profile_id, version).await?;
+    }
     let job_id = match pump_type.active_estimator_id {
         Some(estimator_id) => Some(
             jobs::insert(

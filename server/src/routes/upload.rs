@@ -13,7 +13,13 @@ use axum::{
 };
 use pumpwatch_core::log::{ColumnMapping, Log, LogError, LogErrorKind, ReadOptions, read_log};
 
-use crate::{error::ApiError, routes::extract, state::AppState};
+use crate::{
+    error::ApiError,
+    routes::{bench_profiles, extract},
+    state::AppState,
+};
+
+pub use pumpwatch_wire::profiles::BenchProfile;
 
 pub use pumpwatch_wire::tests::{ChannelRead, LogSummary};
 
@@ -177,6 +183,55 @@ impl UploadForm {
             options.sample_rate_hz = Some(rate);
         }
         Ok(options)
+    }
+}
+
+/// The form parts that name a bench profile: `profile` (its id) and `block` (a block of the
+/// file other than the profile's).
+pub const PROFILE_FIELDS: [&str; 2] = ["profile", "block"];
+
+impl UploadForm {
+    /// The read options and the bench profile they come from: `profile` gives them (and `block`
+    /// another block than the profile's), or `read_options` does, as before; not both.
+    pub async fn profiled_read_options(
+        &self,
+        state: &AppState,
+    ) -> Result<(ReadOptions, Option<BenchProfile>), ApiError> {
+        let Some(field) = self.text("profile") else {
+            let mut options = self.read_options()?;
+            if let Some(block) = self.block()? {
+                options.block = Some(block);
+            }
+            return Ok((options, None));
+        };
+        if self.text("read_options").is_some() {
+            return Err(ApiError::validation(
+                "read_options",
+                "give the read options or a bench profile (`profile`), not both: edit the \
+                 profile to change how its files are read",
+            ));
+        }
+        let profile = bench_profiles::for_upload(state, field).await?;
+        let mut options = profile.profile.read_options.clone();
+        if let Some(rate) = self.positive("sample_rate_hz", "Hz")? {
+            options.sample_rate_hz = Some(rate);
+        }
+        if let Some(block) = self.block()? {
+            options.block = Some(block);
+        }
+        Ok((options, Some(profile)))
+    }
+
+    /// `block`: a 1-based block of a file of several.
+    fn block(&self) -> Result<Option<usize>, ApiError> {
+        self.integer("block")?
+            .map(|b| {
+                usize::try_from(b)
+                    .ok()
+                    .filter(|&b| b >= 1)
+                    .ok_or_else(|| ApiError::validation("block", "blocks are numbered from 1"))
+            })
+            .transpose()
     }
 }
 

@@ -23,6 +23,7 @@ struct Fixtures {
     leakage_test: i64,
     job: i64,
     user: i64,
+    bench_profile: i64,
 }
 
 impl Fixtures {
@@ -42,6 +43,7 @@ impl Fixtures {
             "/api/leakage-tests/" => self.leakage_test,
             "/api/jobs/" => self.job,
             "/api/users/" => self.user,
+            "/api/bench-profiles/" => self.bench_profile,
             _ => 999_999,
         };
         path.replace("{id}", &id.to_string())
@@ -82,7 +84,17 @@ async fn fixtures(app: &TestApp, technician: &TestUser) -> Fixtures {
         .as_i64()
         .unwrap();
     assert_eq!(app.wait_for_job(job).await["state"], "succeeded");
+    let bench_profile = app
+        .post_json(
+            "/api/bench-profiles",
+            &json!({"name": "access matrix"}),
+            201,
+        )
+        .await["id"]
+        .as_i64()
+        .unwrap();
     Fixtures {
+        bench_profile,
         pump_type,
         pump,
         test,

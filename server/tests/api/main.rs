@@ -3,6 +3,7 @@
 //! (`cli` for the command line).
 
 mod access;
+mod bench_profiles;
 mod cli;
 mod crash;
 mod demo;

@@ -140,6 +140,12 @@ async fn the_readme_rest_client_block_runs_as_written() {
     let stored = work.path().join("step-test.csv");
     let sent = std::fs::read(&stored).expect("the block's log");
     assert_eq!(test["sha256"], process::sha256_hex(&sent));
+    // Read with the bench profile the block saved, at its first version.
+    assert_eq!(
+        test["profile"]["name"], "Virtual rig, comma export",
+        "{test}"
+    );
+    assert_eq!(test["profile"]["version"], 1);
     let result = &test["assessment"]["result"];
     let estimate = format!(
         "leakage factor {:.3} ({:.0} % interval {:.3} to {:.3})",
