@@ -9,7 +9,8 @@ use crate::log::{Channel, Log};
 use crate::oil::{MAX_TEMPERATURE_K, MIN_TEMPERATURE_K, Oil, viscosity_ratio};
 use crate::params::{PumpParams, R_SLOPE_MEDIAN_M3_S_PA};
 use crate::signal::{
-    PumpFrequencies, SignalError, Spectrum, butterworth_lowpass, filtfilt, welch_spectrum,
+    PumpFrequencies, SignalError, Spectrum, butterworth_lowpass, filtfilt, refine_line_hz,
+    welch_spectrum,
 };
 use crate::steps::{DetectedStep, Sampled, StepDetectionConfig, detect_steps};
 use serde::{Deserialize, Serialize};
@@ -63,6 +64,10 @@ pub struct AnalysisConfig {
     pub speed_rpm: Option<f64>,
     /// Largest number of points per returned spectrum (peaks are kept).
     pub spectrum_points: usize,
+    /// Whether the swash windows are scaled to the type's nominal speed: a pump turning at n
+    /// delivers f_gain·(n/n₀)·φ, so its φ reads as φ·n/n₀ on the type's model (the speed is the
+    /// one found: given, the speed channel, the refined ripple line; 1 when only nominal).
+    pub flow_gain_follows_speed: bool,
 }
 
 impl Default for AnalysisConfig {
@@ -72,6 +77,7 @@ impl Default for AnalysisConfig {
             detection: StepDetectionConfig::default(),
             speed_rpm: None,
             spectrum_points: 2048,
+            flow_gain_follows_speed: true,
         }
     }
 }
@@ -138,6 +144,21 @@ pub struct LogAnalysis {
     /// The oil's mean temperature over the log, K, when it has a temperature channel.
     #[serde(default)]
     pub oil_temperature_k: Option<f64>,
+    /// The shaft speed used, and the factor the swash windows were scaled by to the type's
+    /// nominal speed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<SpeedUsed>,
+}
+
+/// The shaft speed an analysis used.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpeedUsed {
+    /// Shaft speed, rev/min.
+    pub rpm: f64,
+    /// Where it came from.
+    pub source: crate::signal::FrequencySource,
+    /// The factor n/n₀ the swash windows were multiplied by (1: not scaled), –.
+    pub flow_gain_factor: f64,
 }
 
 impl LogAnalysis {
@@ -258,12 +279,32 @@ pub fn analyse(
         PumpFrequencies::from_speed_rpm(rpm, params.n_pistons)
     } else {
         let band = (60.0, (0.45 * fs).min(2000.0));
-        PumpFrequencies::from_spectrum(&raw_spectra[0], params.n_pistons, band, 10.0).unwrap_or(
-            PumpFrequencies {
+        match PumpFrequencies::from_spectrum(&raw_spectra[0], params.n_pistons, band, 10.0) {
+            // The spectrum's bins are fs/segment wide (0.6–1 Hz, 0.2–0.4 % of the piston
+            // line): the line refined over the whole record gives the speed to ~0.01 %.
+            Some(f) => {
+                let bin = fs / segment as f64;
+                let ps = present[0].1;
+                let piston_hz = refine_line_hz(ps, fs, f.piston_hz, bin).unwrap_or(f.piston_hz);
+                PumpFrequencies {
+                    shaft_hz: piston_hz / f64::from(params.n_pistons),
+                    piston_hz,
+                    ..f
+                }
+            }
+            None => PumpFrequencies {
                 source: crate::signal::FrequencySource::Nominal,
                 ..PumpFrequencies::from_speed_rpm(params.shaft_speed_rpm, params.n_pistons)
             },
-        )
+        }
+    };
+    let speed_rpm = frequencies.shaft_hz * 60.0;
+    let flow_gain_factor = if config.flow_gain_follows_speed
+        && frequencies.source != crate::signal::FrequencySource::Nominal
+    {
+        speed_rpm / params.shaft_speed_rpm
+    } else {
+        1.0
     };
     let cutoff_hz = match config.filter.cutoff {
         Cutoff::PistonFraction { fraction } => Some(fraction * frequencies.piston_hz),
@@ -344,7 +385,11 @@ pub fn analyse(
                 grid: *grid,
                 ps_pa: Some(ps.on_grid(s.window_start_s, grid)),
                 pcp_pa: sampled(Channel::Pcp).map(|v| v.on_grid(s.window_start_s, grid)),
-                phi_rad: sampled(Channel::Phi).map(|v| v.on_grid(s.window_start_s, grid)),
+                phi_rad: sampled(Channel::Phi).map(|v| {
+                    let mut phi = v.on_grid(s.window_start_s, grid);
+                    phi.iter_mut().for_each(|x| *x *= flow_gain_factor);
+                    phi
+                }),
             },
         })
         .collect();
@@ -367,6 +412,11 @@ pub fn analyse(
             .get(Channel::Temperature)
             .filter(|t| !t.is_empty())
             .map(|t| t.iter().sum::<f64>() / t.len() as f64),
+        speed: Some(SpeedUsed {
+            rpm: speed_rpm,
+            source: frequencies.source,
+            flow_gain_factor,
+        }),
     })
 }
 
@@ -525,6 +575,16 @@ pub enum AssessmentWarning {
         /// The type's reference temperature, K.
         reference_temperature_k: f64,
     },
+    /// The interval spans more than one service class: the test does not decide the pump's
+    /// class (the estimate's own class is no finding).
+    Inconclusive {
+        /// The class at the interval's lower end.
+        lower: ServiceClass,
+        /// The class at its upper end.
+        upper: ServiceClass,
+        /// The interval's coverage, 0–1.
+        level: f64,
+    },
 }
 
 impl std::fmt::Display for AssessmentWarning {
@@ -548,6 +608,18 @@ impl std::fmt::Display for AssessmentWarning {
                  normalised to {:.0} °C: leakage rises as the oil warms, and tests at other \
                  temperatures are not comparable with it",
                 reference_temperature_k - 273.15
+            ),
+            Self::Inconclusive {
+                lower,
+                upper,
+                level,
+            } => write!(
+                f,
+                "inconclusive: the {:.0} % interval runs from {} to {}, so this test does not \
+                 decide the pump's class",
+                level * 100.0,
+                lower.label(),
+                upper.label()
             ),
         }
     }
@@ -639,8 +711,13 @@ pub struct Assessment {
     pub case_drain_at_reference_m3_s: f64,
     /// The limit used.
     pub limit: ServiceLimit,
-    /// The class.
+    /// The class of the estimate.
     pub class: ServiceClass,
+    /// Whether the interval decides the class: false when its two ends fall in different
+    /// classes. The test is then inconclusive — `class` is only the estimate's, not a finding
+    /// (the warning [`AssessmentWarning::Inconclusive`] says which classes the interval spans).
+    #[serde(default = "decided")]
+    pub class_decided: bool,
     /// What to know before acting on the numbers (empty for a result inside the training set).
     #[serde(default)]
     pub warnings: Vec<AssessmentWarning>,
@@ -658,6 +735,13 @@ pub struct Assessment {
     /// is made of, –.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spread_distance: Option<f64>,
+    /// The shaft speed the analysis used (in the flow gain and the step windows), when known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<SpeedUsed>,
+}
+
+fn decided() -> bool {
+    true
 }
 
 /// Estimate the leakage from every usable step of an analysed log and combine them.
@@ -805,6 +889,22 @@ pub fn assess_in_fleet(
         }
     };
     let classed_flow = normalised.map_or(at_reference, |n| n.case_drain_at_reference_m3_s);
+    // The class the interval's two ends give (on the normalised leakage when there is one).
+    let ratio = normalised.map_or(1.0, |n| n.viscosity_ratio);
+    let class_at = |y: f64| {
+        limit.classify(
+            y * ratio * R_SLOPE_MEDIAN_M3_S_PA * limit.reference_pressure_pa + params.y_int_m3_s,
+        )
+    };
+    let (class_lower, class_upper) = (class_at(lower), class_at(upper));
+    let class_decided = class_lower == class_upper;
+    if !class_decided {
+        warnings.push(AssessmentWarning::Inconclusive {
+            lower: class_lower,
+            upper: class_upper,
+            level,
+        });
+    }
     Ok(Assessment {
         source: file,
         steps_found: analysis.steps.len(),
@@ -825,10 +925,12 @@ pub fn assess_in_fleet(
         case_drain_at_reference_m3_s: at_reference,
         limit: *limit,
         class: limit.classify(classed_flow),
+        class_decided,
         warnings,
         normalised,
         fleet_interval: fleet.copied(),
         spread_distance: None,
+        speed: analysis.speed,
     })
 }
 

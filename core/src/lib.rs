@@ -25,6 +25,7 @@
 //! | [`grid`] | the estimator's signals and grid |
 //! | [`steps`] | load steps in a log: detection, the onset rule, windows |
 //! | [`rig`] | the virtual test rig: labelled logs (running it: feature `solver`) |
+//! | [`second_rig`] | a second virtual rig written apart from `rig`, for validation only (feature `solver`) |
 //! | [`trial`] | scoring the whole path on rig logs; test-level interval calibration (running: feature `solver`) |
 //! | [`pca`] | standardisation and principal components |
 //! | [`dataset`] | Monte Carlo training sets (generating them: feature `solver`) |
@@ -52,6 +53,8 @@ pub mod pca;
 pub mod reproduction;
 pub mod rig;
 pub mod scenario;
+#[cfg(feature = "solver")]
+pub mod second_rig;
 pub mod signal;
 pub mod solve;
 pub mod steady;

@@ -20,7 +20,8 @@
 //! frequencies and harmonics (P_s 1 % of its level at the piston frequency, 0.4 % and 0.15 % at
 //! its 2nd and 3rd harmonics, 0.2 % at the shaft frequency; P_cp 0.5 %; φ 0.02°), white sensor
 //! noise (σ 0.02 MPa, 0.02°), and quantisation of a 14-bit DAQ over the transducers' ranges
-//! (0–5000 psi, 0–25°). The shaft speed wanders ±0.5 % around the nominal from log to log.
+//! (0–5000 psi, 0–25°). The shaft speed wanders ±0.5 % around the nominal from log to log, and
+//! the flow gain f_gain with it.
 //!
 //! Steps alternate up and down: the first rising step at about 0.8 s, one step every
 //! `half_period_s` (1 s) with ±0.1 s jitter; the valve switches instantly.
@@ -817,7 +818,7 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
         1.0 + spec.k_ls_half_width,
     );
     let margin_shift = uniform(&mut rng, spec.margin_shift.0, spec.margin_shift.1);
-    let params_low = params.clone();
+    let mut params_low = params.clone();
     let mut params_high = params;
     params_high.p_margin_pa *= 1.0 + margin_shift;
     let kh = spec.k_load_half_width;
@@ -837,6 +838,10 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
             ) * (t.max - t.min),
         });
     let shaft_speed_rpm = config.nominal.shaft_speed_rpm * uniform(&mut rng, 0.995, 1.005);
+    // The displacement per radian of swash is the pump's; the flow per second follows the shaft.
+    let speed_ratio = shaft_speed_rpm / config.nominal.shaft_speed_rpm;
+    params_low.f_gain_m3_s_rad *= speed_ratio;
+    params_high.f_gain_m3_s_rad *= speed_ratio;
 
     // The steps.
     let first_s = 0.8;

@@ -397,6 +397,62 @@ impl PumpFrequencies {
     }
 }
 
+/// The frequency of a line near `near_hz` in `x` (sampled at `fs_hz`), finer than a spectrum's
+/// bins: the maximum of the Hann-windowed discrete-time Fourier amplitude of the whole record
+/// over `near_hz ± half_width_hz`, searched on a grid of half the record's resolution, then of a
+/// twentieth around the best, and refined by a parabola through the three best points. The record's mean is removed first.
+/// `None` for a record too short to resolve the band (fewer than 4 periods of `near_hz`).
+pub fn refine_line_hz(x: &[f64], fs_hz: f64, near_hz: f64, half_width_hz: f64) -> Option<f64> {
+    let n = x.len();
+    if !(fs_hz > 0.0 && near_hz > 0.0 && half_width_hz > 0.0) || (n as f64) < 4.0 * fs_hz / near_hz
+    {
+        return None;
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let w: Vec<f64> = (0..n)
+        .map(|k| {
+            let h = 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / (n - 1).max(1) as f64).cos();
+            h * (x[k] - mean)
+        })
+        .collect();
+    // |Σ w_k e^{−iωk}|² by the Goertzel recurrence.
+    let power = |f: f64| {
+        let omega = std::f64::consts::TAU * f / fs_hz;
+        let c = 2.0 * omega.cos();
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for &v in &w {
+            let s0 = v + c * s1 - s2;
+            s2 = s1;
+            s1 = s0;
+        }
+        s1 * s1 + s2 * s2 - c * s1 * s2
+    };
+    // Coarse at half the resolution (the Hann main lobe is four resolutions wide), then fine at
+    // a twentieth around the coarse best.
+    let best_on = |from: f64, step: f64, count: usize| {
+        let p: Vec<f64> = (0..count).map(|i| power(from + i as f64 * step)).collect();
+        let best = (0..count).max_by(|&i, &j| p[i].total_cmp(&p[j]))?;
+        let at = from + best as f64 * step;
+        if best == 0 || best + 1 == count {
+            return Some(at);
+        }
+        let (a, b, c) = (p[best - 1], p[best], p[best + 1]);
+        let denom = a - 2.0 * b + c;
+        let shift = if denom < 0.0 {
+            0.5 * (a - c) / denom
+        } else {
+            0.0
+        };
+        Some(at + shift.clamp(-1.0, 1.0) * step)
+    };
+    let resolution = fs_hz / n as f64;
+    let coarse = 0.5 * resolution;
+    let count = (2.0 * half_width_hz / coarse).ceil() as usize + 1;
+    let rough = best_on(near_hz - half_width_hz, coarse, count)?;
+    let fine = 0.05 * resolution;
+    best_on(rough - coarse, fine, 41)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -405,6 +461,25 @@ mod tests {
         a.iter()
             .zip(b)
             .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1e-300))
+    }
+
+    #[test]
+    fn a_line_is_refined_well_below_the_bin() {
+        // A 263.37 Hz line with noise, a step and a second harmonic, 8 s at 2 kHz.
+        let fs = 2000.0;
+        let x: Vec<f64> = (0..16_000)
+            .map(|k| {
+                let t = k as f64 / fs;
+                let level = if t > 3.0 { 15e6 } else { 3.4e6 };
+                level
+                    + 1.2e5 * (std::f64::consts::TAU * 263.37 * t + 0.3).sin()
+                    + 4e4 * (std::f64::consts::TAU * 526.74 * t).sin()
+                    + 2e4 * ((k * 7919 % 1000) as f64 / 1000.0 - 0.5)
+            })
+            .collect();
+        let f = refine_line_hz(&x, fs, 263.0, 1.5).unwrap();
+        assert!((f - 263.37).abs() < 0.01, "{f}");
+        assert_eq!(refine_line_hz(&x[..5], fs, 263.0, 1.5), None);
     }
 
     #[test]

@@ -189,15 +189,151 @@ pub fn run_measuring(
     progress: &(dyn Fn(usize, usize) + Sync),
     cancel: &AtomicBool,
 ) -> TrialReport {
+    let make = |i: usize| -> Result<LabelledLog, String> {
+        let rc = rig_config(config, i);
+        let log = rig::run(&rc).map_err(|e| e.to_string())?;
+        let (dialect, unit) = FORMATS[i % FORMATS.len()];
+        Ok(LabelledLog {
+            name: format!("{}.csv", rc.serial),
+            csv: log.to_csv(dialect, unit),
+        })
+    };
+    let label = |i: usize| {
+        let rc = rig_config(config, i);
+        (rc.seed, rc.r_slope_factor)
+    };
+    run_logs(
+        estimator,
+        params,
+        config.logs,
+        &label,
+        &make,
+        &config.analysis,
+        measure,
+        progress,
+        cancel,
+    )
+}
+
+/// Which logs of the second rig ([`crate::second_rig`]) to score.
+#[cfg(feature = "solver")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondRigTrial {
+    /// Number of logs.
+    pub logs: usize,
+    /// True leakage factors spread evenly over this range (midpoints of `logs` cells), –.
+    pub r_slope_range: (f64, f64),
+    /// Seed of the first log; log `i` uses `seed + i`.
+    pub seed: u64,
+    /// The bench's level.
+    pub level: crate::second_rig::BenchLevel,
+    /// The nuisances switched on.
+    pub nuisances: crate::second_rig::Nuisances,
+    /// Rising steps per log.
+    pub rising_steps: usize,
+    /// How the logs are analysed.
+    pub analysis: AnalysisConfig,
+}
+
+#[cfg(feature = "solver")]
+impl Default for SecondRigTrial {
+    fn default() -> Self {
+        Self {
+            logs: 50,
+            r_slope_range: (0.01, 1.99),
+            seed: 60_000,
+            level: crate::second_rig::BenchLevel::Typical,
+            nuisances: crate::second_rig::Nuisances::ALL,
+            rising_steps: 4,
+            analysis: AnalysisConfig::default(),
+        }
+    }
+}
+
+#[cfg(feature = "solver")]
+impl SecondRigTrial {
+    /// The bench config of log `i`: leakage from the range, 5 kHz and 2 kHz in turn.
+    pub fn bench_config(&self, i: usize) -> crate::second_rig::BenchConfig {
+        let (lo, hi) = self.r_slope_range;
+        crate::second_rig::BenchConfig {
+            r_slope_factor: lo + (hi - lo) * (i as f64 + 0.5) / self.logs.max(1) as f64,
+            seed: self.seed + i as u64,
+            level: self.level,
+            nuisances: self.nuisances,
+            rising_steps: self.rising_steps,
+            sample_rate_hz: if i % 2 == 0 { 5000.0 } else { 2000.0 },
+            ..Default::default()
+        }
+    }
+}
+
+/// Score `estimator` on logs of the second rig, as [`run_measuring`] does on the own rig's.
+#[cfg(feature = "solver")]
+pub fn run_second_rig(
+    estimator: &(dyn StepEstimator + Sync),
+    params: &PumpParams,
+    config: &SecondRigTrial,
+    measure: &(dyn Fn(&LogAnalysis) -> Option<f64> + Sync),
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> TrialReport {
+    use crate::second_rig::BenchDialect;
+    let make = |i: usize| -> Result<LabelledLog, String> {
+        let bc = config.bench_config(i);
+        let log = crate::second_rig::run(&bc).map_err(|e| e.to_string())?;
+        Ok(LabelledLog {
+            name: format!("BENCH-{}.csv", bc.seed),
+            csv: log.to_csv(BenchDialect::ALL[i % BenchDialect::ALL.len()]),
+        })
+    };
+    let label = |i: usize| {
+        let bc = config.bench_config(i);
+        (bc.seed, bc.r_slope_factor)
+    };
+    run_logs(
+        estimator,
+        params,
+        config.logs,
+        &label,
+        &make,
+        &config.analysis,
+        measure,
+        progress,
+        cancel,
+    )
+}
+
+/// A labelled log's file.
+#[cfg(feature = "solver")]
+struct LabelledLog {
+    name: String,
+    csv: String,
+}
+
+/// Score `estimator` on `n` logs: `label(i)` gives log i's seed and true factor, `make(i)` the
+/// log's file.
+#[cfg(feature = "solver")]
+#[allow(clippy::too_many_arguments)]
+fn run_logs(
+    estimator: &(dyn StepEstimator + Sync),
+    params: &PumpParams,
+    n: usize,
+    label: &(dyn Fn(usize) -> (u64, f64) + Sync),
+    make: &(dyn Fn(usize) -> Result<LabelledLog, String> + Sync),
+    analysis: &AnalysisConfig,
+    measure: &(dyn Fn(&LogAnalysis) -> Option<f64> + Sync),
+    progress: &(dyn Fn(usize, usize) + Sync),
+    cancel: &AtomicBool,
+) -> TrialReport {
     let done = AtomicUsize::new(0);
-    let logs: Vec<TrialLog> = (0..config.logs)
+    let logs: Vec<TrialLog> = (0..n)
         .into_par_iter()
         .filter_map(|i| {
             if cancel.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = one(estimator, params, config, measure, i);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, config.logs);
+            let r = one(estimator, params, label(i), || make(i), analysis, measure);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, n);
             Some(r)
         })
         .collect();
@@ -229,14 +365,14 @@ pub fn run_measuring(
 fn one(
     estimator: &dyn StepEstimator,
     params: &PumpParams,
-    config: &TrialConfig,
+    (seed, truth): (u64, f64),
+    make: impl FnOnce() -> Result<LabelledLog, String>,
+    analysis_config: &AnalysisConfig,
     measure: &(dyn Fn(&LogAnalysis) -> Option<f64> + Sync),
-    i: usize,
 ) -> TrialLog {
-    let rc = rig_config(config, i);
     let mut out = TrialLog {
-        seed: rc.seed,
-        truth: rc.r_slope_factor,
+        seed,
+        truth,
         estimate: None,
         interval: None,
         steps_used: 0,
@@ -245,16 +381,10 @@ fn one(
         distance: None,
     };
     let result = (|| -> Result<_, String> {
-        let log = rig::run(&rc).map_err(|e| e.to_string())?;
-        let (dialect, unit) = FORMATS[i % FORMATS.len()];
-        let csv = log.to_csv(dialect, unit);
-        let read = read_log(
-            &format!("{}.csv", rc.serial),
-            csv.as_bytes(),
-            &ReadOptions::default(),
-        )
-        .map_err(|e| e.to_string())?;
-        let analysis = analyse(&read, params, &estimator.grid(), &config.analysis)
+        let file = make()?;
+        let read = read_log(&file.name, file.csv.as_bytes(), &ReadOptions::default())
+            .map_err(|e| e.to_string())?;
+        let analysis = analyse(&read, params, &estimator.grid(), analysis_config)
             .map_err(|e| e.to_string())?;
         let a = assess(estimator, &analysis, params, &ServiceLimit::default())
             .map_err(|e| e.to_string())?;

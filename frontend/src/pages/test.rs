@@ -118,7 +118,21 @@ fn Estimate(result: Assessment) -> impl IntoView {
     move || {
         let u = units();
         let r = &result;
-        let class = format!("{:?}", r.class).to_lowercase();
+        // A class the interval does not decide is shown as inconclusive, not as a finding.
+        let (class, class_label) = if r.class_decided {
+            (
+                format!("{:?}", r.class).to_lowercase(),
+                r.class.label().to_owned(),
+            )
+        } else {
+            (
+                "inconclusive".to_owned(),
+                format!(
+                    "inconclusive — the interval spans more than one class (the estimate alone: {})",
+                    r.class.label()
+                ),
+            )
+        };
         let steps = r
             .steps
             .iter()
@@ -172,7 +186,7 @@ fn Estimate(result: Assessment) -> impl IntoView {
                     </p>
                 })}
                 <dl class="facts">
-                    <dt>"Service class"</dt><dd data-class=class.clone()>{r.class.label()}</dd>
+                    <dt>"Service class"</dt><dd data-class=class.clone()>{class_label}</dd>
                     <dt>"R_slope"</dt><dd>{format!("{:.3e} m³/(s·Pa) ({:.3e}–{:.3e})", r.r_slope_m3_s_pa, r.r_slope_interval_m3_s_pa.0, r.r_slope_interval_m3_s_pa.1)}</dd>
                     <dt>{format!("Case drain at the operating pressure {}", u.pressure(r.operating_pressure_pa))}</dt>
                     <dd>{u.flow(r.case_drain_at_operating_m3_s)}</dd>

@@ -225,6 +225,19 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
     if let Some(d) = a.spread_distance {
         writeln!(out, "  prior distance from the type's model {d:.2} (–)")?;
     }
+    if let Some(speed) = &a.speed {
+        writeln!(
+            out,
+            "  shaft speed {:.1} rev/min ({}); swash read at the type's nominal speed ×{:.4}",
+            speed.rpm,
+            match speed.source {
+                pumpwatch_core::signal::FrequencySource::Speed => "given or the speed channel",
+                pumpwatch_core::signal::FrequencySource::Spectrum => "from the piston line of Ps",
+                pumpwatch_core::signal::FrequencySource::Nominal => "the type's nominal speed",
+            },
+            speed.flow_gain_factor
+        )?;
+    }
     writeln!(
         out,
         "  R_slope {:.3e} m³/(s·Pa); case drain {:.2} L/min at {:.2} MPa (operating), {:.2} L/min at {:.2} MPa (reference)",
@@ -252,7 +265,11 @@ fn print_human(out: &mut impl Write, a: &Assessment) -> std::io::Result<()> {
     writeln!(
         out,
         "  {} (limit {:.2} L/min at {:.2} MPa, ±{:.0} % band)",
-        a.class.label(),
+        if a.class_decided {
+            a.class.label().to_owned()
+        } else {
+            format!("inconclusive (the estimate alone: {})", a.class.label())
+        },
         lpm(a.limit.case_drain_limit_m3_s),
         a.limit.reference_pressure_pa / 1e6,
         a.limit.band * 100.0

@@ -14,7 +14,8 @@ use pumpwatch_core::grid::Signal;
 use pumpwatch_core::log::{ReadOptions, read_log};
 use pumpwatch_core::params::PumpParams;
 use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit};
-use pumpwatch_core::trial::{self, SpreadConfig, TrialConfig, TrialReport};
+use pumpwatch_core::second_rig::BenchLevel;
+use pumpwatch_core::trial::{self, SecondRigTrial, SpreadConfig, TrialConfig, TrialReport};
 use std::fmt::Write as _;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -24,8 +25,71 @@ const LOGS: usize = 50;
 /// Seed of the first log of every cell. The estimators' settings were chosen on the seeds from
 /// 10000 (the trials' default); these logs were seen by nothing before the table.
 const SEED: u64 = 40_000;
+/// Seed of the first log of every cell on the second rig (`second_rig`), which no training or
+/// choice of a setting ever used.
+const SECOND_SEED: u64 = 60_000;
 /// Training samples of every set.
 const SAMPLES: usize = 3000;
+
+/// A cell's rig and level.
+#[derive(Clone, Copy)]
+enum Cell {
+    Own(Mismatch),
+    Second(BenchLevel),
+}
+
+const CELLS: [Cell; 6] = [
+    Cell::Own(Mismatch::None),
+    Cell::Own(Mismatch::Typical),
+    Cell::Own(Mismatch::Harsh),
+    Cell::Second(BenchLevel::None),
+    Cell::Second(BenchLevel::Typical),
+    Cell::Second(BenchLevel::Harsh),
+];
+
+impl Cell {
+    fn rig(self) -> &'static str {
+        match self {
+            Cell::Own(_) => "own",
+            Cell::Second(_) => "second",
+        }
+    }
+
+    fn level(self) -> String {
+        match self {
+            Cell::Own(m) => format!("{m:?}"),
+            Cell::Second(l) => format!("{l:?}"),
+        }
+    }
+
+    /// Score `est` on this cell's logs, `measure` kept as each log's distance.
+    fn run(
+        self,
+        est: &(dyn StepEstimator + Sync),
+        measure: &(dyn Fn(&pumpwatch_core::assessment::LogAnalysis) -> Option<f64> + Sync),
+    ) -> TrialReport {
+        let params = PumpParams::default();
+        let no = AtomicBool::new(false);
+        match self {
+            Cell::Own(level) => {
+                trial::run_measuring(est, &params, &trial_config(level), measure, &|_, _| {}, &no)
+            }
+            Cell::Second(level) => trial::run_second_rig(
+                est,
+                &params,
+                &SecondRigTrial {
+                    logs: LOGS,
+                    seed: SECOND_SEED,
+                    level,
+                    ..SecondRigTrial::default()
+                },
+                measure,
+                &|_, _| {},
+                &no,
+            ),
+        }
+    }
+}
 
 fn dataset(nuisance: Option<NuisanceRanges>, nominal_samples: usize) -> anyhow::Result<Dataset> {
     Ok(generate(
@@ -267,25 +331,21 @@ pub fn tables() -> anyhow::Result<String> {
          conformal on 100 simulated steps with the `typical` nuisance and a careful rig's \
          instruments). Time: reading, \
          analysing and assessing one 10-step, 10 kHz log, median of 5, one thread.\n\n\
-         | estimator | signals | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | assess ms | train s |\n\
-         |---|---|---|---|---|---|---|---|---|---|",
+         | estimator | signals | rig | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | assess ms | train s |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|",
         SEED + LOGS as u64 - 1
     )?;
     for e in &entries {
         let ms = assess_ms(e.estimator.as_ref())?;
-        for level in [Mismatch::None, Mismatch::Typical, Mismatch::Harsh] {
-            let r = trial::run(
-                e.estimator.as_ref(),
-                &PumpParams::default(),
-                &trial_config(level),
-                &|_, _| {},
-                &AtomicBool::new(false),
-            );
+        for cell in CELLS {
+            let r = cell.run(e.estimator.as_ref(), &|_| None);
             writeln!(
                 md,
-                "| {} | {} | {level:?} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
+                "| {} | {} | {} | {} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
                 e.name,
                 signals_name(&e.signals),
+                cell.rig(),
+                cell.level(),
                 r.rmse,
                 r.bias,
                 100.0 * r.coverage,
@@ -338,22 +398,17 @@ fn fleet_rows(md: &mut String, entries: &[Entry]) -> anyhow::Result<()> {
         config.tests_per_scale,
         config.trial.seed
     );
-    for level in [Mismatch::None, Mismatch::Typical, Mismatch::Harsh] {
-        let r = trial::run_in_fleet(
-            &est,
-            &calibration,
-            &params,
-            &trial_config(level),
-            &|_, _| {},
-            &AtomicBool::new(false),
-        )?;
+    for cell in CELLS {
+        let r = cell.run(&est, &|a| calibration.test_distance(&fit, &a.windows));
         let (interval, coverage) = r
             .fleet_coverage(&calibration)
             .context("every level's logs make a fleet")?;
         writeln!(
             md,
-            "| {name} | {} | {level:?} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
+            "| {name} | {} | {} | {} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
             signals_name(&Signal::ALL),
+            cell.rig(),
+            cell.level(),
             r.rmse,
             r.bias,
             100.0 * coverage,
@@ -364,7 +419,7 @@ fn fleet_rows(md: &mut String, entries: &[Entry]) -> anyhow::Result<()> {
     }
     writeln!(
         md,
-        "\nThe last three rows: the fleet's median prior distance (the model fit's Σ((θ − μ)/σ)² of \
+        "\nThe last six rows: the fleet's median prior distance (the model fit's Σ((θ − μ)/σ)² of \
          its nuisance parameters, the first two steps of each test) sets every test's half-width, \
          interpolated between the calibration's spreads ({}): {}. Assess ms includes the two fits; \
          train s the calibration.",
