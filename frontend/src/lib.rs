@@ -11,6 +11,7 @@ pub mod api;
 pub mod blocks;
 pub mod chart;
 pub mod input;
+pub mod read_choice;
 pub mod units;
 
 #[cfg(target_arch = "wasm32")]

@@ -147,9 +147,10 @@ pub(crate) fn time_base(
     }
     let mean_dt = (last - first) / (n - 1) as f64;
     let rate_hz = 1.0 / mean_dt;
-    if !(rate_hz.is_finite() && rate_hz > 0.0 && dt > 0.0) {
+    // A rate so small that the samples span no finite time (stamps near f64::MAX) is no rate.
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && dt > 0.0 && (n as f64 / rate_hz).is_finite()) {
         return Err(err(LogErrorKind::BadSampleRate {
-            found: format!("{rate_hz} Hz from the time column"),
+            found: format!("{rate_hz:.3e} Hz from the time column"),
         })
         .at_column(time_col, time_header));
     }

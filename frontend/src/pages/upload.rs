@@ -2,26 +2,32 @@
 //! channels, units, rate, duration, the steps and why any was rejected — with a preview before
 //! anything is stored; correct the channel mapping if the guess was wrong; upload with
 //! progress, and land on the test page while the assessment runs. A file of several blocks of
-//! rows lists them: preview one, then upload it alone or every block, one test each.
+//! rows lists them: preview one, then upload it alone or every block, one test each. The
+//! mapping picks the file's columns by name from a list (with the unit written for each and
+//! what its name says), the read options (time column, rate, date order) are fields, and what
+//! was picked can be saved as a bench profile, or a saved profile chosen instead; every change
+//! reads the file again, and the preview says which line was taken for the header and why.
 
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::hooks::{use_navigate, use_query_map};
-use pumpwatch_core::log::{Channel, ColumnMapping, ColumnRef, LogBlock, Unit};
+use pumpwatch_core::log::{Channel, FileColumn, LogBlock};
 use pumpwatch_wire::{
     auth::Action,
     fleet::Fleet,
+    profiles::{BenchProfile, ProfileBody},
     pumps::{Pump, PumpBody, PumpType},
     tests::{Inspection, Uploaded},
 };
 
 use crate::{
-    api, blocks, chart,
+    api, chart,
     components::{
         block_choice::BlockChoice,
         block_uploads::{BlockRun, BlockUploads, RunState},
         plot::{Layer, Plot, Spec, colour},
         problem::ProblemView,
     },
+    read_choice::{self, Pick, ReadChoice},
     session::{units, use_session},
     units::Quantity,
 };
@@ -43,10 +49,21 @@ pub fn UploadPage() -> impl IntoView {
     let file = RwSignal::new_local(None::<web_sys::File>);
     let inspection = RwSignal::new(None::<Result<Inspection, api::Problem>>);
     let inspecting = RwSignal::new(false);
-    // The mapping: column number (1-based, "" = as guessed) and unit per channel.
+    // The mapping: a column by its header ("" = as guessed) and a unit ("" = the file's) per
+    // channel; the read options; the columns of the file as last read.
     let mapping: [(RwSignal<String>, RwSignal<String>); 3] =
         std::array::from_fn(|_| (RwSignal::new(String::new()), RwSignal::new(String::new())));
+    let time_column = RwSignal::new(String::new());
+    let rate_hz = RwSignal::new(String::new());
+    let date_order = RwSignal::new(String::new());
+    let columns = RwSignal::new(Vec::<FileColumn>::new());
     let mapping_error = RwSignal::new(None::<String>);
+    // Bench profiles: the one chosen (its id, "" = none: the mapping above is sent), and saving
+    // what was picked as a new one.
+    let profiles = LocalResource::new(|| api::get::<Vec<BenchProfile>>("/api/bench-profiles"));
+    let profile_id = RwSignal::new(String::new());
+    let profile_name = RwSignal::new(String::new());
+    let profile_saved = RwSignal::new(None::<Result<BenchProfile, api::Problem>>);
     let tested_at = RwSignal::new(String::new());
     let operator = RwSignal::new(String::new());
     let oil_c = RwSignal::new(String::new());
@@ -72,34 +89,28 @@ pub fn UploadPage() -> impl IntoView {
         })
     };
 
-    // The read options from the mapping fields and the block; None when nothing was set.
-    let read_options = move |block: Option<usize>| -> Result<Option<String>, String> {
-        let mut list = Vec::new();
-        for ((channel, label), (col, unit)) in MAPPED.iter().zip(mapping) {
-            let col = col.get_untracked();
-            if col.trim().is_empty() {
-                continue;
-            }
-            let n: usize = col.trim().parse().ok().filter(|n| *n >= 1).ok_or_else(|| {
-                format!("{label}: the column must be a number from 1, got “{col}”")
-            })?;
-            let unit_text = unit.get_untracked();
-            let unit = if unit_text.trim().is_empty() {
-                None
-            } else {
-                Some(Unit::parse(unit_text.trim()).ok_or_else(|| {
-                    format!("{label}: “{unit_text}” is not a unit the reader knows")
-                })?)
-            };
-            list.push(ColumnMapping {
-                column: ColumnRef::Index(n - 1),
-                channel: *channel,
-                unit,
-                scale: None,
-            });
-        }
-        blocks::read_options_json(&list, block)
+    // What was picked, for a block.
+    let choice = move |block: Option<usize>| ReadChoice {
+        picks: MAPPED
+            .iter()
+            .zip(mapping)
+            .map(|((channel, _), (col, unit))| {
+                (
+                    *channel,
+                    Pick {
+                        column: col.get_untracked(),
+                        unit: unit.get_untracked(),
+                    },
+                )
+            })
+            .collect(),
+        time_column: time_column.get_untracked(),
+        rate_hz: rate_hz.get_untracked(),
+        date_order: date_order.get_untracked(),
+        block,
     };
+    // The read options from the mapping fields and the block; None when nothing was set.
+    let read_options = move |block: Option<usize>| choice(block).json();
     // The mapping and block as read options, or the error shown under the mapping (and `None`).
     let checked_options = move |block: Option<usize>| {
         read_options(block)
@@ -128,9 +139,12 @@ pub fn UploadPage() -> impl IntoView {
                 if let Some(s) = serial {
                     let _ = form.append_with_str("serial", &s);
                 }
-                if let Some(o) = options {
-                    let _ = form.append_with_str("read_options", &o);
-                }
+                append_read(
+                    &form,
+                    &profile_id.get_untracked(),
+                    options,
+                    block.get_untracked(),
+                );
                 let _ = form.append_with_str("points", "1200");
                 api::post_form::<Inspection>("/api/logs/inspect", form).await
             }
@@ -139,6 +153,7 @@ pub fn UploadPage() -> impl IntoView {
                 return;
             }
             if let Ok(i) = &result {
+                columns.set(i.log.columns.clone());
                 // A file of one block lists none; a mapping problem keeps the list it had.
                 if blocks.with_untracked(|b| *b != i.log.blocks) {
                     blocks.set(i.log.blocks.clone());
@@ -208,10 +223,36 @@ pub fn UploadPage() -> impl IntoView {
                 let _ = form.append_with_str(name, value.trim());
             }
         }
-        if let Some(o) = options {
-            let _ = form.append_with_str("read_options", &o);
-        }
+        append_read(&form, &profile_id.get_untracked(), options, block);
         Some(form)
+    };
+
+    // Save what was picked (the mapping and read options, the block shown) as a bench profile.
+    let save_profile = move |_| {
+        let options = match choice(block.get_untracked()).options() {
+            Ok(o) => o,
+            Err(e) => {
+                mapping_error.set(Some(e));
+                return;
+            }
+        };
+        let oil = oil_c.get_untracked().replace(',', ".").trim().parse().ok();
+        let body = ProfileBody {
+            name: profile_name.get_untracked(),
+            site: None,
+            pump_type_id: None,
+            read_options: options,
+            oil_temperature_c: oil,
+            speed_rpm: None,
+        };
+        leptos::task::spawn_local(async move {
+            let answer = api::post::<_, BenchProfile>("/api/bench-profiles", &body).await;
+            if let Ok(p) = &answer {
+                profiles.refetch();
+                profile_id.set(p.id.to_string());
+            }
+            profile_saved.set(Some(answer));
+        });
     };
 
     // Every block, one after another: each a normal upload with its block; a failure is shown
@@ -364,18 +405,90 @@ pub fn UploadPage() -> impl IntoView {
                     Err(p) => view! { <ProblemView problem=p/> }.into_any(),
                     Ok(i) => view! { <Preview inspection=i/> }.into_any(),
                 })}
-                <details class="mapping" open=move || matches!(inspection.get(), Some(Err(_)))>
-                    <summary>"Channel mapping (when the guess was wrong)"</summary>
-                    <p class="hint">"Column numbers count from 1; the unit as written (psi, bar, MPa, °, rad, V…). Empty: as guessed."</p>
-                    <div class="grid3">
-                        {MAPPED.iter().zip(mapping).map(|((c, label), (col, unit))| view! {
-                            <label for=format!("map-{}", c.name())>{*label}</label>
-                            <input id=format!("map-{}", c.name()) inputmode="numeric" placeholder="column" bind:value=col/>
-                            <input id=format!("unit-{}", c.name()) placeholder="unit" bind:value=unit/>
+                <div class="profile-choice grid3">
+                    <label for="profile">"Bench profile"</label>
+                    <select id="profile" on:change=move |e| {
+                        profile_id.set(event_target_value(&e));
+                        if file.get_untracked().is_some() { inspect(); }
+                    }>
+                        <option value="" selected=move || profile_id.get().is_empty()>"— none: read as mapped below —"</option>
+                        {move || profiles.get().and_then(|p| p.ok()).unwrap_or_default().into_iter().map(|p| {
+                            let id = p.id.to_string();
+                            let sel = { let id = id.clone(); move || profile_id.get() == id };
+                            view! { <option value=id selected=sel>{format!("{} (version {})", p.profile.name, p.version)}</option> }
                         }).collect_view()}
+                    </select>
+                    <span class="hint">{move || (!profile_id.get().is_empty()).then_some("the profile's read options are used, not the mapping below")}</span>
+                </div>
+                <details class="mapping" open=move || matches!(inspection.get(), Some(Err(_))) || !columns.with(Vec::is_empty)>
+                    <summary>"Channel mapping and read options"</summary>
+                    <p class="hint">"Pick each channel's column by its name in the file, and its unit when the file gives none. Empty: as guessed."</p>
+                    <div class="grid3">
+                        {MAPPED.iter().zip(mapping).map(|((c, label), (col, unit))| {
+                            let channel = *c;
+                            view! {
+                                <label for=format!("map-{}", c.name())>{*label}</label>
+                                <select id=format!("map-{}", c.name()) on:change=move |e| {
+                                    col.set(event_target_value(&e));
+                                    inspect();
+                                }>
+                                    <option value="" selected=move || col.get().is_empty()>{move || {
+                                        let guess = columns.with(|cs| read_choice::guessed_column(cs, channel).map(|g| g.header.clone()));
+                                        guess.map_or("— as guessed (none) —".to_owned(), |g| format!("— as guessed: {g} —"))
+                                    }}</option>
+                                    {move || columns.get().into_iter().map(|fc| {
+                                        let header = fc.header.clone();
+                                        let sel = { let h = header.clone(); move || col.get() == h };
+                                        view! { <option value=header selected=sel>{read_choice::column_label(&fc)}</option> }
+                                    }).collect_view()}
+                                </select>
+                                <select id=format!("unit-{}", c.name()) on:change=move |e| {
+                                    unit.set(event_target_value(&e));
+                                    inspect();
+                                }>
+                                    <option value="" selected=move || unit.get().is_empty()>"the file's unit"</option>
+                                    {read_choice::units_for(channel).iter().map(|u| {
+                                        let sel = move || unit.get() == *u;
+                                        view! { <option value=*u selected=sel>{*u}</option> }
+                                    }).collect_view()}
+                                </select>
+                            }
+                        }).collect_view()}
+                        <label for="time-column">"Time column"</label>
+                        <select id="time-column" on:change=move |e| { time_column.set(event_target_value(&e)); inspect(); }>
+                            <option value="" selected=move || time_column.get().is_empty()>"— the column named time —"</option>
+                            <option value="ignore" selected=move || time_column.get() == "ignore">"none: use the rate"</option>
+                            {move || columns.get().into_iter().map(|fc| {
+                                let header = fc.header.clone();
+                                let sel = { let h = header.clone(); move || time_column.get() == h };
+                                view! { <option value=header selected=sel>{read_choice::column_label(&fc)}</option> }
+                            }).collect_view()}
+                        </select>
+                        <span></span>
+                        <label for="rate">"Sample rate"</label>
+                        <input id="rate" inputmode="decimal" placeholder="the file's" bind:value=rate_hz on:change=move |_| inspect()/>
+                        <span class="unit">"Hz"</span>
+                        <label for="date-order">"Date order"</label>
+                        <select id="date-order" on:change=move |e| { date_order.set(event_target_value(&e)); inspect(); }>
+                            <option value="" selected=move || date_order.get().is_empty()>"— decided by the dates —"</option>
+                            <option value="dmy" selected=move || date_order.get() == "dmy">"day/month/year"</option>
+                            <option value="mdy" selected=move || date_order.get() == "mdy">"month/day/year"</option>
+                        </select>
+                        <span></span>
                     </div>
                     <button type="button" class="secondary" id="preview-again" on:click=move |_| inspect()>"Preview again"</button>
                     {move || mapping_error.get().map(|e| view! { <p class="error" role="alert">{e}</p> })}
+                    {session.may(Action::Engineering).then(|| view! {
+                        <div class="save-profile grid3">
+                            <label for="profile-name">"Save as a bench profile"</label>
+                            <input id="profile-name" placeholder="profile name" bind:value=profile_name/>
+                            <button type="button" class="secondary" id="save-profile" on:click=save_profile>"Save profile"</button>
+                        </div>
+                        {move || profile_saved.get().map(|r| match r {
+                            Ok(p) => view! { <p class="hint" id="profile-saved">{format!("Saved as profile “{}”, version {}", p.profile.name, p.version)}</p> }.into_any(),
+                            Err(p) => view! { <ProblemView problem=p/> }.into_any(),
+                        })}
+                    })}
                 </details>
                 <div class="grid3">
                     <label for="tested-at">"Tested on"</label>
@@ -537,6 +650,7 @@ fn Preview(inspection: Inspection) -> impl IntoView {
     view! {
         <div class="preview" data-preview-block=shown_block>
             <p data-log-summary="">{summary}</p>
+            {log.header_reason.clone().map(|why| view! { <p class="hint" data-header-reason="">{format!("Header: {why}")}</p> })}
             <table class="channels">
                 <thead><tr><th>"Channel"</th><th>"Column"</th><th>"Header"</th><th>"Unit read"</th><th>"Stored as"</th></tr></thead>
                 <tbody>{channels}</tbody>
@@ -597,5 +711,25 @@ fn NewPump(on_created: Callback<Pump>) -> impl IntoView {
             <button type="button" class="secondary" id="create-pump" on:click=create>"Register"</button>
             {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
         </details>
+    }
+}
+
+/// The form's read fields: the profile (and the block shown) when one is chosen, else the read
+/// options picked.
+fn append_read(
+    form: &web_sys::FormData,
+    profile: &str,
+    options: Option<String>,
+    block: Option<usize>,
+) {
+    if profile.is_empty() {
+        if let Some(o) = options {
+            let _ = form.append_with_str("read_options", &o);
+        }
+    } else {
+        let _ = form.append_with_str("profile", profile);
+        if let Some(k) = block {
+            let _ = form.append_with_str("block", &k.to_string());
+        }
     }
 }
