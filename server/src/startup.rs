@@ -32,7 +32,7 @@ use crate::{
 pub fn app(state: AppState) -> Router {
     let (router, mut doc) = routes::api().split_for_parts();
     openapi::annotate(&mut doc);
-    let doc = serde_json::to_value(&doc).expect("the OpenAPI document serialises");
+    let doc = openapi::to_json(&doc);
     let index = ServeFile::new(state.static_dir.join("index.html"));
     let frontend = ServeDir::new(&state.static_dir).fallback(index);
     router

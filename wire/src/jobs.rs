@@ -282,6 +282,7 @@ pub struct Job {
 /// The data of a `progress` event on `GET /api/jobs/{id}/events` (the `end` event carries the
 /// whole [`Job`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 pub struct JobProgress {
     pub id: i64,
     pub state: String,

@@ -3,8 +3,10 @@
 //! - `setup`        check, and install where missing, everything the other commands need
 //! - `frontend`     build the WebAssembly bundle into `static/pkg/`
 //! - `serve [ARGS]` setup + frontend + `cargo run --release -p pumpwatch-server -- serve --demo ARGS`
-//! - `test`         setup + every check and test: the one command CI runs
+//! - `test`         setup + every check and test: the one command CI runs (its last step, the
+//!   API contract, installs Schemathesis from PyPI into `target/` when missing)
 //! - `test-postgres` the API tests again, on a throwaway PostgreSQL server
+//! - `contract`     the API contract test alone (Schemathesis, both stores)
 //! - `lint`         fmt + clippy, native and for wasm32 (the frontend's UI code)
 //! - `fuzz [SECONDS]` the log reader's bounded fuzzer (default 60 s)
 //! - `sqlx-prepare [--check]`  regenerate (or verify) the committed sqlx offline data in `.sqlx/`
@@ -27,6 +29,9 @@ const WASM_TARGET: &str = "wasm32-unknown-unknown";
 const WASM_PROFILE: &str = "wasm-release";
 const FRONTEND_CRATE: &str = "pumpwatch-frontend";
 const BROWSER_TESTS: &str = "tests/browser";
+const CONTRACT_TESTS: &str = "tests/schemathesis";
+/// Schemathesis' time budget per store, seconds (`st run --max-time`).
+const CONTRACT_SECONDS: u32 = 240;
 
 const HELP: &str = "\
 usage: cargo xtask <command>
@@ -39,6 +44,8 @@ commands:
   test                   run every check and test (what .ci/run does)
   test-postgres          run the API tests against a throwaway PostgreSQL server (started on
                          a free port in a temporary folder; installed with apt-get if missing)
+  contract               the API contract test alone (Schemathesis on SQLite and PostgreSQL,
+                         against the target/debug/pumpwatch that `cargo test` built)
   lint                   cargo fmt --check, clippy (native and wasm32)
   fuzz [SECONDS]         fuzz the log reader for SECONDS (default 60); crashes go to
                          target/fuzz-crashes/
@@ -58,6 +65,7 @@ fn main() -> ExitCode {
         "serve" => serve(rest),
         "test" => test(),
         "test-postgres" => api_tests_on_postgres(),
+        "contract" => contract_test(),
         "lint" => lint(),
         "fuzz" => match rest.first().map(|s| s.parse::<u64>()) {
             None => fuzz(60),
@@ -158,7 +166,85 @@ fn test_steps(timer: &mut Timer) -> Result {
     // bundle builds the core without its solvers and the wire types for wasm32 too (DESIGN: the
     // core compiles to wasm32), warnings in them failing likewise.
     timer.step("frontend bundle", || build_frontend(Warnings::Deny))?;
-    timer.step("browser test", browser_test)
+    timer.step("browser test", browser_test)?;
+    timer.step("API contract (Schemathesis)", contract_test)
+}
+
+/// Schemathesis against the real server, on SQLite and on PostgreSQL: `tests/schemathesis/
+/// contract.py` starts the `pumpwatch` binary `cargo test` built with `serve --demo` on a free
+/// port and an empty store, waits for the demo fleet, makes an admin token and runs `st run
+/// …/api/openapi.json --checks all` (seeded, [`CONTRACT_SECONDS`] per store); any 5xx or contract
+/// violation fails. Reports and server logs in `target/schemathesis/`.
+fn contract_test() -> Result {
+    let bin = target_dir().join("debug/pumpwatch");
+    if !bin.is_file() {
+        return Err(format!(
+            "{} is missing: run `cargo test -p pumpwatch-server` first",
+            bin.display()
+        ));
+    }
+    let st = schemathesis()?;
+    let out = target_dir().join("schemathesis");
+    let _ = fs::remove_dir_all(&out);
+    let scratch = out.join("sqlite");
+    fs::create_dir_all(&scratch).map_err(|e| format!("creating {}: {e}", scratch.display()))?;
+    let pg = PgServer::start()?;
+    let stores = [
+        (
+            "sqlite",
+            format!("sqlite:{}", scratch.join("pumpwatch.db").display()),
+        ),
+        ("postgres", pg.url("postgres")),
+    ];
+    for (name, url) in stores {
+        println!("xtask: API contract on {name}");
+        run(Command::new("python3")
+            .arg(root().join(CONTRACT_TESTS).join("contract.py"))
+            .arg("--bin")
+            .arg(&bin)
+            .arg("--st")
+            .arg(&st)
+            .args(["--database", &url])
+            .arg("--static")
+            .arg(root().join("static"))
+            .arg("--out")
+            .arg(out.join(name))
+            .args(["--max-time", &CONTRACT_SECONDS.to_string()]))?;
+    }
+    Ok(())
+}
+
+/// Schemathesis of the version `tests/schemathesis/requirements.txt` pins, in a virtual
+/// environment under `target/` (installed there when missing); its `st` command.
+fn schemathesis() -> Result<PathBuf> {
+    let requirements = root().join(CONTRACT_TESTS).join("requirements.txt");
+    let text = fs::read_to_string(&requirements)
+        .map_err(|e| format!("reading {}: {e}", requirements.display()))?;
+    let pinned = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("schemathesis=="))
+        .ok_or("requirements.txt pins no `schemathesis==VERSION`")?
+        .trim()
+        .to_owned();
+    let venv = target_dir().join("schemathesis-venv");
+    let st = venv.join("bin/st");
+    let have = capture(Command::new(&st).arg("--version"));
+    if have.as_deref().is_some_and(|v| v.trim().ends_with(&pinned)) {
+        return Ok(st);
+    }
+    println!(
+        "xtask: installing Schemathesis {pinned} into {}",
+        venv.display()
+    );
+    run(Command::new("python3").arg("-m").arg("venv").arg(&venv)).map_err(|e| {
+        format!(
+            "{e}\nthe API contract test needs Python 3 with venv (apt-get install python3-venv)"
+        )
+    })?;
+    run(Command::new(venv.join("bin/pip"))
+        .args(["install", "--quiet", "-r"])
+        .arg(&requirements))?;
+    Ok(st)
 }
 
 /// The API tests that run a server in the test process, again, each on a fresh database of a

@@ -8,12 +8,15 @@ use serde::{Deserialize, Serialize};
 pub struct Serial(String);
 
 impl Serial {
+    /// The longest serial, characters.
+    pub const MAX_CHARS: usize = 64;
+
     pub fn parse(text: &str) -> Result<Self, String> {
         let text = text.trim();
         if text.is_empty() {
             return Err("must not be empty".into());
         }
-        if text.chars().count() > 64 {
+        if text.chars().count() > Self::MAX_CHARS {
             return Err(format!(
                 "must be at most 64 characters (got {})",
                 text.chars().count()

@@ -200,11 +200,13 @@ pub async fn artifact(
     let bytes = db::blobs::get(&state.db, &row.blob_sha256)
         .await?
         .ok_or_else(|| ApiError::missing("the artifact"))?;
-    Ok(file_response(
-        bytes,
-        &format!("estimator-{id}.json"),
-        &row.blob_sha256,
-    ))
+    let mut response = file_response(bytes, &format!("estimator-{id}.json"), &row.blob_sha256);
+    // An artifact is JSON, as documented (file_response says octet-stream for logs).
+    response.headers_mut().insert(
+        axum::http::header::CONTENT_TYPE,
+        axum::http::HeaderValue::from_static("application/json"),
+    );
+    Ok(response)
 }
 
 /// Import an artifact (the body is the JSON `pumpwatch train` or `calibrate` wrote), validated

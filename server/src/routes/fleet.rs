@@ -66,23 +66,60 @@ pub struct PumpQuery {
     /// Only this pump type.
     pub pump_type_id: Option<i64>,
     /// Only this status: below, warning, beyond, no_data.
+    #[param(schema_with = status_schema)]
     pub status: Option<String>,
     /// Serial numbers containing this (case-insensitive).
     pub q: Option<String>,
     /// serial (default), site, type, status, leakage, last_test, projected.
+    #[param(schema_with = sort_schema)]
     pub sort: Option<String>,
     /// asc (default) or desc.
+    #[param(schema_with = order_schema)]
     pub order: Option<String>,
     /// Archived pumps too.
     #[serde(default)]
     pub include_archived: bool,
     /// 1-based page (default 1).
+    #[param(schema_with = page_schema)]
     pub page: Option<usize>,
     /// Pumps per page (default: all for the fleet, 50 for /api/pumps; at most 10 000).
+    #[param(schema_with = per_page_schema)]
     pub per_page: Option<usize>,
 }
 
 const STATUSES: [&str; 4] = ["below", "warning", "beyond", "no_data"];
+/// The orders of `sort`, as `select` takes them.
+const SORTS: [&str; 7] = [
+    "serial",
+    "site",
+    "type",
+    "status",
+    "leakage",
+    "last_test",
+    "projected",
+];
+const ORDERS: [&str; 2] = ["asc", "desc"];
+/// The most pumps per page.
+const MAX_PER_PAGE: usize = 10_000;
+/// The highest page number taken (far beyond any fleet: the pages after the last are empty).
+const MAX_PAGE: usize = u32::MAX as usize;
+
+// The query's schemas in the OpenAPI document, from the lists `select` checks.
+fn status_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::one_of(&STATUSES)
+}
+fn sort_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::one_of(&SORTS)
+}
+fn order_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::one_of(&ORDERS)
+}
+fn page_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::integer(1, Some(MAX_PAGE as i64))
+}
+fn per_page_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::integer(1, Some(MAX_PER_PAGE as i64))
+}
 
 fn status_rank(s: &str) -> usize {
     match s {
@@ -123,7 +160,14 @@ pub fn select(
         a.unwrap_or(f64::NEG_INFINITY)
             .total_cmp(&b.unwrap_or(f64::NEG_INFINITY))
     };
-    match q.sort.as_deref().unwrap_or("serial") {
+    let sort = q.sort.as_deref().unwrap_or("serial");
+    if !SORTS.contains(&sort) {
+        return Err(ApiError::validation(
+            "sort",
+            format!("must be one of {}, got {sort:?}", SORTS.join(", ")),
+        ));
+    }
+    match sort {
         "serial" => rows.sort_by(|a, b| a.serial.cmp(&b.serial)),
         "site" => rows.sort_by(|a, b| (&a.site, &a.serial).cmp(&(&b.site, &b.serial))),
         "type" => rows.sort_by(|a, b| (&a.pump_type, &a.serial).cmp(&(&b.pump_type, &b.serial))),
@@ -143,14 +187,7 @@ pub fn select(
                 (None, None) => a.serial.cmp(&b.serial),
             },
         ),
-        other => {
-            return Err(ApiError::validation(
-                "sort",
-                format!(
-                    "must be serial, site, type, status, leakage, last_test or projected, got {other:?}"
-                ),
-            ));
-        }
+        other => unreachable!("{other:?} is not in SORTS, checked above"),
     }
     match q.order.as_deref().unwrap_or("asc") {
         "asc" => {}
@@ -158,18 +195,24 @@ pub fn select(
         other => {
             return Err(ApiError::validation(
                 "order",
-                format!("must be asc or desc, got {other:?}"),
+                format!("must be one of {}, got {other:?}", ORDERS.join(", ")),
             ));
         }
     }
     let total = rows.len();
     let per_page = q.per_page.or(default_per_page).unwrap_or(total.max(1));
-    if !(1..=10_000).contains(&per_page) {
-        return Err(ApiError::validation("per_page", "must be from 1 to 10000"));
+    if !(1..=MAX_PER_PAGE).contains(&per_page) {
+        return Err(ApiError::validation(
+            "per_page",
+            format!("must be from 1 to {MAX_PER_PAGE}"),
+        ));
     }
     let page = q.page.unwrap_or(1);
-    if page == 0 {
-        return Err(ApiError::validation("page", "pages count from 1"));
+    if page == 0 || page > MAX_PAGE {
+        return Err(ApiError::validation(
+            "page",
+            format!("pages count from 1 to {MAX_PAGE}"),
+        ));
     }
     let start = (page - 1).saturating_mul(per_page);
     let rows = rows.into_iter().skip(start).take(per_page).collect();

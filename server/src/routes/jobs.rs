@@ -87,16 +87,33 @@ pub async fn create(
 #[into_params(parameter_in = Query)]
 pub struct JobQuery {
     /// queued, running, succeeded, failed, cancelled.
+    #[param(schema_with = state_schema)]
     pub state: Option<String>,
-    /// dataset, train, calibrate, assess, reassess, sensitivity, poles.
+    /// dataset, train, calibrate, calibrate_spread, assess, reassess, reassess_part,
+    /// sensitivity, poles.
+    #[param(schema_with = kind_schema)]
     pub kind: Option<String>,
     /// At most this many (default 50, at most 500).
+    #[param(schema_with = limit_schema)]
     pub limit: Option<i64>,
     /// Jobs older than this id (paging).
     pub before_id: Option<i64>,
 }
 
 const STATES: [&str; 5] = ["queued", "running", "succeeded", "failed", "cancelled"];
+/// The most jobs one list answers.
+const MAX_LIMIT: i64 = 500;
+
+// The query's schemas in the OpenAPI document, from the lists `list` checks.
+fn state_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::one_of(&STATES)
+}
+fn kind_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::one_of(&jobs::KINDS)
+}
+fn limit_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::integer(1, Some(MAX_LIMIT))
+}
 
 /// Jobs, newest first.
 #[utoipa::path(get, path = "/jobs", tag = "jobs", params(JobQuery),
@@ -123,8 +140,11 @@ pub async fn list(
         ));
     }
     let limit = q.limit.unwrap_or(50);
-    if !(1..=500).contains(&limit) {
-        return Err(ApiError::validation("limit", "must be from 1 to 500"));
+    if !(1..=MAX_LIMIT).contains(&limit) {
+        return Err(ApiError::validation(
+            "limit",
+            format!("must be from 1 to {MAX_LIMIT}"),
+        ));
     }
     let rows = db::jobs::list(
         &state.db,

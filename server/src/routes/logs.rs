@@ -81,7 +81,7 @@ pub async fn inspect(
     let points = form.integer("points")?.map_or(Ok(800), |p| {
         usize::try_from(p)
             .ok()
-            .filter(|p| (2..=20_000).contains(p))
+            .filter(|p| (2..=crate::routes::simulate::MAX_POINTS).contains(p))
             .ok_or_else(|| ApiError::validation("points", "must be from 2 to 20000"))
     })?;
     let config = AnalysisConfig {

@@ -181,6 +181,9 @@ pub const ACCESS: &[RouteAccess] = &[
     r("POST", "/api/simulate", VIEW),
 ];
 
+/// The longest name of a token, pump type or site, characters (after trimming; at least one).
+pub const MAX_NAME_CHARS: usize = 100;
+
 /// Fallback for unknown `/api/...` paths: a problem+json 404 rather than the frontend page.
 pub async fn api_not_found() -> ApiError {
     ApiError::NotFound

@@ -97,7 +97,7 @@ impl CheckedType {
 impl PumpTypeBody {
     fn checked(&self) -> Result<CheckedType, ApiError> {
         let name = self.name.trim();
-        if name.is_empty() || name.chars().count() > 100 {
+        if name.is_empty() || name.chars().count() > crate::routes::MAX_NAME_CHARS {
             return Err(ApiError::validation("name", "must be 1–100 characters"));
         }
         let text = serde_json::Value::Object(self.params.clone()).to_string();

@@ -46,7 +46,7 @@ async fn checked_values(state: &AppState, b: &PumpBody) -> Result<PumpValues, Ap
         ));
     }
     let site = site.trim();
-    if site.is_empty() || site.chars().count() > 100 {
+    if site.is_empty() || site.chars().count() > crate::routes::MAX_NAME_CHARS {
         return Err(ApiError::validation("site", "must be 1–100 characters"));
     }
     if location.chars().count() > 200 {

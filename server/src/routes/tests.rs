@@ -501,6 +501,7 @@ pub struct ChannelQuery {
     /// End of the span, s (default: its end).
     pub to_s: Option<f64>,
     /// Buckets (min/max pairs) per channel, 2–20 000 (default 1000).
+    #[param(schema_with = points_schema)]
     pub points: Option<usize>,
     /// The zero-phase low-pass filtered signals instead of the raw ones.
     #[serde(default)]
@@ -508,6 +509,14 @@ pub struct ChannelQuery {
     /// Every sample of the span, not decimated (at most 2 000 000).
     #[serde(default)]
     pub full: bool,
+}
+
+/// Buckets per channel a decimated read may ask for.
+const POINTS: std::ops::RangeInclusive<usize> = 2..=20_000;
+
+/// `points` in the OpenAPI document, from the range `channels` checks.
+fn points_schema() -> utoipa::openapi::schema::Object {
+    crate::routes::openapi::integer(*POINTS.start() as i64, Some(*POINTS.end() as i64))
 }
 
 /// The test's channels, decimated on the server to min/max buckets for plotting.
@@ -521,8 +530,11 @@ pub async fn channels(
     Query(q): Query<ChannelQuery>,
 ) -> Result<Json<Channels>, ApiError> {
     let points = q.points.unwrap_or(1000);
-    if !(2..=20_000).contains(&points) {
-        return Err(ApiError::validation("points", "must be from 2 to 20000"));
+    if !POINTS.contains(&points) {
+        return Err(ApiError::validation(
+            "points",
+            format!("must be from {} to {}", POINTS.start(), POINTS.end()),
+        ));
     }
     for (name, v) in [("from_s", q.from_s), ("to_s", q.to_s)] {
         if v.is_some_and(|v| !v.is_finite()) {

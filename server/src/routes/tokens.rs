@@ -37,7 +37,7 @@ pub async fn create(
     JsonObject(body): JsonObject<NewToken>,
 ) -> Result<(StatusCode, Json<CreatedToken>), ApiError> {
     let name = body.name.trim();
-    if name.is_empty() || name.chars().count() > 100 {
+    if name.is_empty() || name.chars().count() > crate::routes::MAX_NAME_CHARS {
         return Err(ApiError::validation("name", "must be 1–100 characters"));
     }
     let token = secret::new_api_token();
