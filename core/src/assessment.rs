@@ -66,7 +66,8 @@ pub struct AnalysisConfig {
     pub spectrum_points: usize,
     /// Whether the swash windows are scaled to the type's nominal speed: a pump turning at n
     /// delivers f_gain·(n/n₀)·φ, so its φ reads as φ·n/n₀ on the type's model (the speed is the
-    /// one found: given, the speed channel, the refined ripple line; 1 when only nominal).
+    /// one found: given, the speed channel, or the refined ripple line when it lies within
+    /// [`MAX_SPECTRAL_SPEED_DEVIATION`] of nominal; else 1).
     pub flow_gain_follows_speed: bool,
 }
 
@@ -240,6 +241,10 @@ fn reasons_suffix(reasons: &[String]) -> String {
     }
 }
 
+/// Largest relative deviation from the type's nominal speed of a speed read off the spectrum
+/// that the swash windows are scaled by (10 %).
+pub const MAX_SPECTRAL_SPEED_DEVIATION: f64 = 0.1;
+
 /// Filter, spectra, steps and windows of a read log. `params` gives the nominal pump (pistons,
 /// speed, full-stroke angle); `grid` the estimator's window.
 pub fn analyse(
@@ -299,12 +304,18 @@ pub fn analyse(
         }
     };
     let speed_rpm = frequencies.shaft_hz * 60.0;
-    let flow_gain_factor = if config.flow_gain_follows_speed
-        && frequencies.source != crate::signal::FrequencySource::Nominal
-    {
-        speed_rpm / params.shaft_speed_rpm
-    } else {
-        1.0
+    // A line of the spectrum far from the type's speed is more likely the steps' own spectrum
+    // than the pump's (a log without ripple); only a stated speed is believed that far off.
+    let ratio = speed_rpm / params.shaft_speed_rpm;
+    let flow_gain_factor = match frequencies.source {
+        _ if !config.flow_gain_follows_speed => 1.0,
+        crate::signal::FrequencySource::Speed => ratio,
+        crate::signal::FrequencySource::Spectrum
+            if (ratio - 1.0).abs() <= MAX_SPECTRAL_SPEED_DEVIATION =>
+        {
+            ratio
+        }
+        _ => 1.0,
     };
     let cutoff_hz = match config.filter.cutoff {
         Cutoff::PistonFraction { fraction } => Some(fraction * frequencies.piston_hz),
@@ -508,6 +519,12 @@ impl ServiceLimit {
             return bad("band", format!("must lie in [0, 1) (got {})", self.band));
         }
         Ok(())
+    }
+
+    /// The class an interval decides, given the classes of its two ends: the one class when
+    /// both ends are in it, else none (the test is inconclusive).
+    pub fn decides(&self, lower: ServiceClass, upper: ServiceClass) -> Option<ServiceClass> {
+        (lower == upper).then_some(lower)
     }
 
     /// The class of a case-drain flow at the reference pressure (a NaN flow — which [`assess`]
@@ -897,7 +914,7 @@ pub fn assess_in_fleet(
         )
     };
     let (class_lower, class_upper) = (class_at(lower), class_at(upper));
-    let class_decided = class_lower == class_upper;
+    let class_decided = limit.decides(class_lower, class_upper).is_some();
     if !class_decided {
         warnings.push(AssessmentWarning::Inconclusive {
             lower: class_lower,
@@ -993,6 +1010,32 @@ mod tests {
                 }
             ),
             "{err}"
+        );
+    }
+
+    #[test]
+    fn an_interval_across_a_class_boundary_decides_no_class() {
+        let limit = ServiceLimit::default();
+        let params = PumpParams::default();
+        let flow =
+            |y: f64| y * R_SLOPE_MEDIAN_M3_S_PA * limit.reference_pressure_pa + params.y_int_m3_s;
+        let class = |y: f64| limit.classify(flow(y));
+        // A pressures-only ±1.5 band spans every class; a ±0.05 one at 0.4 stays below.
+        assert_eq!(class(0.1), ServiceClass::Below);
+        assert_eq!(class(2.9), ServiceClass::Beyond);
+        assert_eq!(limit.decides(class(0.1), class(2.9)), None);
+        assert_eq!(
+            limit.decides(class(0.35), class(0.45)),
+            Some(ServiceClass::Below)
+        );
+        let w = AssessmentWarning::Inconclusive {
+            lower: ServiceClass::Below,
+            upper: ServiceClass::Beyond,
+            level: 0.9,
+        };
+        assert_eq!(
+            w.to_string(),
+            "inconclusive: the 90 % interval runs from below service limit to beyond service limit, so this test does not decide the pump's class"
         );
     }
 

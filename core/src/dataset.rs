@@ -103,6 +103,14 @@ pub struct NuisanceRanges {
     pub k_load_half_width: f64,
     /// Range of the uniform relative change of the margin after the (rising) step.
     pub margin_shift: (f64, f64),
+    /// Range of the uniform duration of the load valve's move, s ([`StepTest::valve_ramp_s`]);
+    /// (0, 0), left out of the JSON, for a valve that switches at once.
+    #[serde(skip_serializing_if = "no_ramp")]
+    pub valve_ramp_s: (f64, f64),
+}
+
+fn no_ramp(r: &(f64, f64)) -> bool {
+    *r == (0.0, 0.0)
 }
 
 impl Default for NuisanceRanges {
@@ -121,6 +129,7 @@ impl NuisanceRanges {
             k_ls_half_width: m.k_ls_half_width,
             k_load_half_width: m.k_load_half_width,
             margin_shift: m.margin_shift,
+            valve_ramp_s: (0.0, 0.0),
         }
     }
 
@@ -135,7 +144,15 @@ impl NuisanceRanges {
         )
         .map_or(Ok(()), |(field, reason)| {
             Err(DatasetError::InvalidConfig { field, reason })
-        })
+        })?;
+        let (lo, hi) = self.valve_ramp_s;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= 0.02) {
+            return Err(DatasetError::InvalidConfig {
+                field: "nuisance.valve_ramp_s",
+                reason: format!("must satisfy 0 ≤ low ≤ high ≤ 0.02 s (got {lo} … {hi})"),
+            });
+        }
+        Ok(())
     }
 
     /// The pump and step test of one sample: `params` and `test` with this spread drawn from
@@ -165,6 +182,11 @@ impl NuisanceRanges {
         test.k_load_before_m2 *= uniform(rng, 1.0 - l, 1.0 + l);
         test.k_load_after_m2 *= uniform(rng, 1.0 - l, 1.0 + l);
         test.margin_after_factor *= 1.0 + uniform(rng, self.margin_shift.0, self.margin_shift.1);
+        // Drawn last, and only when there is a range: sets without one draw as before.
+        let (lo, hi) = self.valve_ramp_s;
+        if hi > 0.0 {
+            test.valve_ramp_s = uniform(rng, lo, hi);
+        }
         (params, test)
     }
 }

@@ -650,7 +650,8 @@ pub struct RigTruth {
     pub factors: Factors,
     /// The true R_slope, m³/(s·Pa).
     pub r_slope_m3_s_pa: f64,
-    /// The true pump at low load pressure.
+    /// The true pump at low load pressure (its f_gain at the nominal speed: the log's flow
+    /// gain is that × `shaft_speed_rpm` / nominal).
     pub params_low: PumpParams,
     /// The true pump at high load pressure (margin shifted).
     pub params_high: PumpParams,
@@ -818,7 +819,7 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
         1.0 + spec.k_ls_half_width,
     );
     let margin_shift = uniform(&mut rng, spec.margin_shift.0, spec.margin_shift.1);
-    let mut params_low = params.clone();
+    let params_low = params.clone();
     let mut params_high = params;
     params_high.p_margin_pa *= 1.0 + margin_shift;
     let kh = spec.k_load_half_width;
@@ -838,10 +839,14 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
             ) * (t.max - t.min),
         });
     let shaft_speed_rpm = config.nominal.shaft_speed_rpm * uniform(&mut rng, 0.995, 1.005);
-    // The displacement per radian of swash is the pump's; the flow per second follows the shaft.
+    // The displacement per radian of swash is the pump's (the truth's f_gain, at the nominal
+    // speed); the flow per second follows the shaft.
     let speed_ratio = shaft_speed_rpm / config.nominal.shaft_speed_rpm;
-    params_low.f_gain_m3_s_rad *= speed_ratio;
-    params_high.f_gain_m3_s_rad *= speed_ratio;
+    let at_speed = |p: &PumpParams| PumpParams {
+        f_gain_m3_s_rad: p.f_gain_m3_s_rad * speed_ratio,
+        ..p.clone()
+    };
+    let (sim_low, sim_high) = (at_speed(&params_low), at_speed(&params_high));
 
     // The steps.
     let first_s = 0.8;
@@ -885,7 +890,7 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
     let n = (duration_s * fs).floor() as usize + 1;
     let time_s: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
     let sim = |e: String| RigError::Simulation(e);
-    let model0 = PumpModel::new(&params_low, k_load.0);
+    let model0 = PumpModel::new(&sim_low, k_load.0);
     let mut x: State = steady_state(&model0).map_err(|e| sim(e.to_string()))?.state;
     let mut states: Vec<State> = Vec::with_capacity(n);
     let mut i = 0;
@@ -896,11 +901,7 @@ pub fn run(config: &RigConfig) -> Result<RigLog, RigError> {
     let solver = &config.test.solver;
     for (k, step) in steps.iter().enumerate() {
         let end_s = steps.get(k + 1).map_or(duration_s, |s| s.t_s);
-        let seg_params = if step.rising {
-            &params_high
-        } else {
-            &params_low
-        };
+        let seg_params = if step.rising { &sim_high } else { &sim_low };
         let model = PumpModel::new(seg_params, step.k_load_m2);
         let mut times: Vec<f64> = Vec::new();
         while i < n && time_s[i] <= end_s {

@@ -39,6 +39,17 @@ pub struct StepTest {
     /// nominal pump; Appendix C.5 saw the margin of a real pump fall at high pressure, which a
     /// training set with nuisance draws varies here).
     pub margin_after_factor: f64,
+    /// How long the load valve takes to move, s: the orifice goes linearly from before to after
+    /// over this time (10 constant sub-steps). 0: it switches at once (the thesis's test).
+    /// Used by the onset-aligned simulation ([`simulate_onset_aligned`]), which training sets
+    /// and the model fit use. Left out of the JSON when 0, so artifacts without it keep their
+    /// bytes and hashes.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub valve_ramp_s: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for StepTest {
@@ -51,6 +62,7 @@ impl Default for StepTest {
             points: 300,
             solver: SolverConfig::default(),
             margin_after_factor: 1.0,
+            valve_ramp_s: 0.0,
         }
     }
 }
@@ -89,6 +101,12 @@ impl StepTest {
                     "must be between 0.5 and 1.5 (got {})",
                     self.margin_after_factor
                 ),
+            );
+        }
+        if !(self.valve_ramp_s.is_finite() && (0.0..=0.02).contains(&self.valve_ramp_s)) {
+            return bad(
+                "valve_ramp_s",
+                format!("must be 0–0.02 s (got {})", self.valve_ramp_s),
             );
         }
         if !(self.t_step_s.is_finite() && self.t_step_s >= 0.0) {
@@ -324,7 +342,48 @@ pub fn simulate_onset_aligned(
         .collect();
     let mut probe: Vec<State> = Vec::with_capacity(probe_n + 1);
     probe.push(before.state);
-    let mut stats = solver.integrate(&model_after, &before.state, t0, &probe_t, &mut probe)?;
+    let mut stats = if test.valve_ramp_s > 0.0 {
+        // The valve's ramp: constant pieces at the orifice's mid-values, then the rest.
+        const PIECES: usize = 10;
+        let ramp = test.valve_ramp_s.min(ONSET_PROBE_S);
+        let (k0, k1) = (test.k_load_before_m2, test.k_load_after_m2);
+        let mut x = before.state;
+        let mut at = t0;
+        let mut stats = SolverStats::default();
+        let mut next = 0;
+        for j in 0..=PIECES {
+            let (end, model) = if j < PIECES {
+                let a = (j as f64 + 0.5) / PIECES as f64;
+                (
+                    t0 + ramp * (j + 1) as f64 / PIECES as f64,
+                    model_after.with_k_load(k0 + a * (k1 - k0)),
+                )
+            } else {
+                (f64::INFINITY, model_after.clone())
+            };
+            let mut want: Vec<f64> = Vec::new();
+            while next < probe_t.len() && probe_t[next] <= end {
+                want.push(probe_t[next]);
+                next += 1;
+            }
+            let exact = want.last() == Some(&end);
+            if end.is_finite() && !exact {
+                want.push(end);
+            }
+            if want.is_empty() {
+                continue;
+            }
+            stats += solver.integrate(&model, &x, at, &want, &mut probe)?;
+            x = *probe.last().expect("asked for");
+            if end.is_finite() && !exact {
+                probe.pop();
+            }
+            at = end;
+        }
+        stats
+    } else {
+        solver.integrate(&model_after, &before.state, t0, &probe_t, &mut probe)?
+    };
     let ps_probe: Vec<f64> = probe.iter().map(|x| x[P_S]).collect();
     let levels = crate::steps::Levels {
         before_pa: before.state[P_S],

@@ -307,6 +307,17 @@ impl Nuisances {
         "clock",
     ];
 
+    /// The switches on in either.
+    pub fn or(self, other: Self) -> Self {
+        let mut out = self;
+        for name in Self::NAMES {
+            let on = *other.clone().switch(name).expect("listed");
+            let slot = out.switch(name).expect("listed");
+            *slot = *slot || on;
+        }
+        out
+    }
+
     /// Only the switch `name` on (one of [`Self::NAMES`]).
     pub fn only(name: &str) -> Option<Self> {
         let mut n = Self::NONE;
@@ -620,7 +631,7 @@ impl BenchConfig {
         let mut moves = Vec::new();
         let mut t = between(rng, (0.9, 1.1));
         for i in 0..2 * self.rising_steps {
-            let rising = i % 2 == 0;
+            let rising = i.is_multiple_of(2);
             let nominal = if rising {
                 self.test.k_load_after_m2
             } else {

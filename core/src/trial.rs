@@ -261,7 +261,7 @@ impl SecondRigTrial {
             level: self.level,
             nuisances: self.nuisances,
             rising_steps: self.rising_steps,
-            sample_rate_hz: if i % 2 == 0 { 5000.0 } else { 2000.0 },
+            sample_rate_hz: if i.is_multiple_of(2) { 5000.0 } else { 2000.0 },
             ..Default::default()
         }
     }

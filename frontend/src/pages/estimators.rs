@@ -5,7 +5,7 @@
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::hooks::use_navigate;
 use pumpwatch_core::{
-    estimator::{CvReport, Method, NoiseConfig, TrainConfig},
+    estimator::{CvReport, Method, NoiseConfig, Recipe, TrainConfig},
     grid::Signal,
     rig::{Mismatch, NamedFamily, SpreadFamily},
 };
@@ -489,8 +489,20 @@ fn JobForms(
     let folds = RwSignal::new("10".to_owned());
     let max_pcs = RwSignal::new("40".to_owned());
     let signals: [RwSignal<bool>; 3] = std::array::from_fn(|_| RwSignal::new(true));
-    let noise = RwSignal::new("none".to_owned());
-    let local = RwSignal::new(false);
+    // The forms start at the recommended recipe for all three signals (core's
+    // `Recipe::recommended`): a user who keeps the defaults trains the default estimator.
+    let recipe = Recipe::recommended(&Signal::ALL);
+    let noise = RwSignal::new(
+        if recipe.noise == NoiseConfig::wide_offsets() {
+            "wide"
+        } else if recipe.noise == NoiseConfig::default() {
+            "model"
+        } else {
+            "none"
+        }
+        .to_owned(),
+    );
+    let local = RwSignal::new(true);
     let train_name = RwSignal::new(String::new());
     let form_error = RwSignal::new(None::<String>);
     let train = {
@@ -558,10 +570,10 @@ fn JobForms(
         }
     };
     // Training set.
-    let samples = RwSignal::new("500".to_owned());
+    let samples = RwSignal::new("3000".to_owned());
     let seed = RwSignal::new("1".to_owned());
-    let nuisance = RwSignal::new("none".to_owned());
-    let nominal_samples = RwSignal::new("0".to_owned());
+    let nuisance = RwSignal::new(format!("{:?}", recipe.nuisance).to_lowercase());
+    let nominal_samples = RwSignal::new(recipe.nominal_samples.to_string());
     let make_dataset = {
         let start = start.clone();
         move |ev: SubmitEvent| {
@@ -717,9 +729,9 @@ fn JobForms(
                 <input id="max-pcs" inputmode="numeric" bind:value=max_pcs disabled=plateau/>
                 <label for="noise">"Noise augmentation"</label>
                 <select id="noise" on:change=move |e| noise.set(event_target_value(&e)) disabled=plateau>
-                    <option value="none">"none (clean transients)"</option>
-                    <option value="model">{format!("MODEL.md's: {}", describe_noise(&NoiseConfig::default()))}</option>
-                    <option value="wide">{format!("wide offsets: {} (recommended with the harsh spread)", describe_noise(&NoiseConfig::wide_offsets()))}</option>
+                    <option value="none" selected=move || noise.get() == "none">"none (clean transients)"</option>
+                    <option value="model" selected=move || noise.get() == "model">{format!("MODEL.md's: {}", describe_noise(&NoiseConfig::default()))}</option>
+                    <option value="wide" selected=move || noise.get() == "wide">{format!("wide offsets: {} (recommended with the harsh spread)", describe_noise(&NoiseConfig::wide_offsets()))}</option>
                 </select>
                 <label><input type="checkbox" id="local" bind:checked=local disabled=plateau/>" 8 local experts (recommended with nuisance draws)"</label>
                 <label for="train-name">"Name"</label>
@@ -734,9 +746,9 @@ fn JobForms(
                 <input id="seed" inputmode="numeric" bind:value=seed/>
                 <label for="nuisance">"What else real pumps vary"</label>
                 <select id="nuisance" on:change=move |e| nuisance.set(event_target_value(&e))>
-                    <option value="none">"nothing (the thesis's set)"</option>
-                    <option value="typical">"the rig's typical spread (recommended for pressures-only estimators)"</option>
-                    <option value="harsh">"the rig's harsh spread (recommended with the swash angle)"</option>
+                    <option value="none" selected=move || nuisance.get() == "none">"nothing (the thesis's set)"</option>
+                    <option value="typical" selected=move || nuisance.get() == "typical">"the rig's typical spread (recommended for pressures-only estimators)"</option>
+                    <option value="harsh" selected=move || nuisance.get() == "harsh">"the rig's harsh spread (recommended with the swash angle)"</option>
                 </select>
                 <label for="nominal-samples">"Samples of the nominal pump besides (with a spread; 3000 recommended with the swash angle)"</label>
                 <input id="nominal-samples" inputmode="numeric" bind:value=nominal_samples/>

@@ -1,6 +1,6 @@
 //! `pumpwatch reproduce robustness`: how each estimator holds up when the pump is not the model
-//! — estimator × rig mismatch level × signal set, on labelled rig logs that no training or
-//! selection saw: RMSE, bias, interval coverage and width, and the time to assess a test.
+//! — estimator × rig (the own and the second, `core::second_rig`) × mismatch level × signal
+//! set, on labelled logs that no training or selection saw: RMSE, bias, interval coverage and width, and the time to assess a test.
 
 use anyhow::Context as _;
 use pumpwatch_core::assessment::{AnalysisConfig, ServiceLimit, analyse, assess};
@@ -312,11 +312,14 @@ pub fn tables() -> anyhow::Result<String> {
     writeln!(
         md,
         "## Robustness to model mismatch (`pumpwatch reproduce robustness`)\n\n\
-         Every estimator scored on the same labelled rig logs: {LOGS} per mismatch level (see \
-         `core/src/rig.rs` for what each level varies), true Y_rslope spread evenly over \
-         0.01–1.99, 4 rising steps at 5 kHz, seeds {SEED}–{}. The estimators' settings were \
-         chosen on other logs (seeds from 10000); none of these was seen by any training or \
-         choice. Training sets: {SAMPLES} simulated samples each — the thesis's (Table 4.2's \
+         Every estimator scored on the same labelled logs of two rigs: the project's own \
+         (`own`: {LOGS} per mismatch level, see `core/src/rig.rs` for what each level varies, \
+         4 rising steps at 5 kHz, seeds {SEED}–{}) and the second rig written apart from it for \
+         validation (`second`: `core/src/second_rig.rs`, its own pumps and instruments, \
+         {LOGS} per level, 4 rising steps at 5 and 2 kHz in turn, seeds \
+         {SECOND_SEED}–{}); true Y_rslope spread evenly over 0.01–1.99. The estimators' \
+         settings were chosen on other logs (the own rig's seeds from 10000); none of these was \
+         seen by any training or choice. Training sets: {SAMPLES} simulated samples each — the thesis's (Table 4.2's \
          box, the nominal pump otherwise) and one with nuisance draws of the rig's `typical` \
          spread (17 lumped constants σ 2 %, K_ls ±3 %, load orifices ±2 %, margin after the \
          step −4…0 %) and one of the rig's `harsh` spread (σ 5 %, ±6 %, ±4 %, −8…+2 %); \
@@ -333,7 +336,8 @@ pub fn tables() -> anyhow::Result<String> {
          analysing and assessing one 10-step, 10 kHz log, median of 5, one thread.\n\n\
          | estimator | signals | rig | mismatch | RMSE | bias | 90 % coverage | mean half-width | no estimate | assess ms | train s |\n\
          |---|---|---|---|---|---|---|---|---|---|---|",
-        SEED + LOGS as u64 - 1
+        SEED + LOGS as u64 - 1,
+        SECOND_SEED + LOGS as u64 - 1
     )?;
     for e in &entries {
         let ms = assess_ms(e.estimator.as_ref())?;
