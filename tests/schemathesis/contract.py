@@ -84,6 +84,8 @@ def main():
             f"{base}/api/openapi.json", "--checks", "all", "--exclude-checks", EXCLUDED_CHECKS,
             "-H", f"Authorization: Bearer {token}", "--seed", SEED, "--max-time", args.max_time,
             "--workers", "2", "--request-timeout", "30", "--no-color",
+            # No example database: each run is its seed's alone (and writes nothing beside us).
+            "--generation-database", "none",
             "--report", "junit", "--report-dir", args.out,
         ]
         shown = ["Authorization: Bearer …" if c.startswith("Authorization") else c
