@@ -375,7 +375,16 @@ fn a_step_test_log_carries_its_oil_temperature_and_the_leakage_is_normalised() {
         &pumpwatch_core::assessment::ServiceLimit::default(),
     )
     .unwrap();
-    assert!(plain.normalised.is_none() && plain.warnings.is_empty());
+    // No oil warning; an interval that spans two classes may still say so (inconclusive).
+    assert!(plain.normalised.is_none());
+    assert!(
+        plain.warnings.iter().all(|w| matches!(
+            w,
+            pumpwatch_core::assessment::AssessmentWarning::Inconclusive { .. }
+        )) && plain.class_decided == plain.warnings.is_empty(),
+        "{:?}",
+        plain.warnings
+    );
 }
 
 #[test]
