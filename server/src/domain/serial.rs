@@ -12,15 +12,16 @@ impl Serial {
     pub const MAX_CHARS: usize = 64;
 
     pub fn parse(text: &str) -> Result<Self, String> {
-        let text = text.trim();
-        if text.is_empty() {
-            return Err("must not be empty".into());
-        }
+        // The length as sent, as the OpenAPI document's `maxLength` states it.
         if text.chars().count() > Self::MAX_CHARS {
             return Err(format!(
                 "must be at most 64 characters (got {})",
                 text.chars().count()
             ));
+        }
+        let text = text.trim();
+        if text.is_empty() {
+            return Err("must not be empty".into());
         }
         if let Some(c) = text
             .chars()

@@ -38,10 +38,7 @@ async fn checked(
     state: &AppState,
     mut body: ProfileBody,
 ) -> Result<(ProfileBody, String), ApiError> {
-    body.name = body.name.trim().to_owned();
-    if body.name.is_empty() || body.name.chars().count() > 100 {
-        return Err(ApiError::validation("name", "must be 1–100 characters"));
-    }
+    body.name = crate::routes::checked_name("name", &body.name)?.to_owned();
     body.site = body
         .site
         .map(|s| s.trim().to_owned())

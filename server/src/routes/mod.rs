@@ -194,8 +194,18 @@ pub const ACCESS: &[RouteAccess] = &[
     r("POST", "/api/simulate", VIEW),
 ];
 
-/// The longest name of a token, pump type or site, characters (after trimming; at least one).
+/// The longest name of a token, pump type, bench profile or site, characters (as sent, so that
+/// the OpenAPI document's `maxLength` is the rule; at least one that is not a space).
 pub const MAX_NAME_CHARS: usize = 100;
+
+/// A name member checked against [`MAX_NAME_CHARS`] as sent, then trimmed.
+pub fn checked_name<'a>(field: &str, raw: &'a str) -> Result<&'a str, ApiError> {
+    let name = raw.trim();
+    if name.is_empty() || raw.chars().count() > MAX_NAME_CHARS {
+        return Err(ApiError::validation(field, "must be 1–100 characters"));
+    }
+    Ok(name)
+}
 
 /// Fallback for unknown `/api/...` paths: a problem+json 404 rather than the frontend page.
 pub async fn api_not_found() -> ApiError {

@@ -132,6 +132,7 @@ fn bounds() -> Vec<(&'static str, &'static str, Value)> {
     vec![
         ("NewToken", "name", name.clone()),
         ("PumpTypeBody", "name", name.clone()),
+        ("ProfileBody", "name", name.clone()),
         ("PumpBody", "site", name.clone()),
         ("PumpChange", "site", name),
         (

@@ -96,10 +96,7 @@ impl CheckedType {
 
 impl PumpTypeBody {
     fn checked(&self) -> Result<CheckedType, ApiError> {
-        let name = self.name.trim();
-        if name.is_empty() || name.chars().count() > crate::routes::MAX_NAME_CHARS {
-            return Err(ApiError::validation("name", "must be 1–100 characters"));
-        }
+        let name = crate::routes::checked_name("name", &self.name)?;
         let text = serde_json::Value::Object(self.params.clone()).to_string();
         let params = PumpParams::from_json_str(&text).map_err(|e| {
             use pumpwatch_core::params::ParamsError as E;

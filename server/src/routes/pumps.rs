@@ -45,10 +45,7 @@ async fn checked_values(state: &AppState, b: &PumpBody) -> Result<PumpValues, Ap
             format!("no pump type {pump_type_id}"),
         ));
     }
-    let site = site.trim();
-    if site.is_empty() || site.chars().count() > crate::routes::MAX_NAME_CHARS {
-        return Err(ApiError::validation("site", "must be 1–100 characters"));
-    }
+    let site = crate::routes::checked_name("site", site)?;
     if location.chars().count() > 200 {
         return Err(ApiError::validation(
             "location",

@@ -36,10 +36,7 @@ pub async fn create(
     who: Authorized<View>,
     JsonObject(body): JsonObject<NewToken>,
 ) -> Result<(StatusCode, Json<CreatedToken>), ApiError> {
-    let name = body.name.trim();
-    if name.is_empty() || name.chars().count() > crate::routes::MAX_NAME_CHARS {
-        return Err(ApiError::validation("name", "must be 1–100 characters"));
-    }
+    let name = crate::routes::checked_name("name", &body.name)?;
     let token = secret::new_api_token();
     let info = api_tokens::insert(
         &state.db,
