@@ -25,7 +25,7 @@ pub struct ProfileBody {
     /// How to read the bench's files (core `ReadOptions`: `mapping`, `time_column`,
     /// `date_order`, `sample_rate_hz`, `block`, …); the channels required are set by the
     /// estimator at upload.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "object_only")]
     #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub read_options: ReadOptions,
     /// The oil temperature the bench runs at, °C: a test read with the profile takes it when
@@ -36,6 +36,16 @@ pub struct ProfileBody {
     /// gives none.
     #[serde(default)]
     pub speed_rpm: Option<f64>,
+}
+
+/// The read options as a JSON object only (serde would also take a struct's members as a list).
+fn object_only<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ReadOptions, D::Error> {
+    use serde::de::Error as _;
+    let value = serde_json::Value::deserialize(d)?;
+    if !value.is_object() {
+        return Err(D::Error::custom("read_options must be an object"));
+    }
+    serde_json::from_value(value).map_err(D::Error::custom)
 }
 
 /// A stored profile: its newest version.

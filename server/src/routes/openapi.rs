@@ -133,6 +133,7 @@ fn bounds() -> Vec<(&'static str, &'static str, Value)> {
         ("NewToken", "name", name.clone()),
         ("PumpTypeBody", "name", name.clone()),
         ("ProfileBody", "name", name.clone()),
+        ("ProfileBody", "read_options", read_options_schema()),
         ("PumpBody", "site", name.clone()),
         ("PumpChange", "site", name),
         (
@@ -153,6 +154,18 @@ fn bounds() -> Vec<(&'static str, &'static str, Value)> {
             json!({"minimum": 2, "maximum": simulate::MAX_POINTS}),
         ),
     ]
+}
+
+/// A bench profile's read options: an object of the reader's own members (named by what it
+/// serialises, so the two cannot drift), no others.
+fn read_options_schema() -> Value {
+    let defaults = serde_json::to_value(pumpwatch_core::log::ReadOptions::default())
+        .expect("read options serialise");
+    let properties: serde_json::Map<String, Value> = defaults
+        .as_object()
+        .map(|members| members.keys().map(|k| (k.clone(), json!({}))).collect())
+        .unwrap_or_default();
+    json!({"type": "object", "properties": properties, "additionalProperties": false})
 }
 
 fn body_bounds(doc: &mut Value) {
