@@ -161,9 +161,12 @@ fn bounds() -> Vec<(&'static str, &'static str, Value)> {
 fn read_options_schema() -> Value {
     let defaults = serde_json::to_value(pumpwatch_core::log::ReadOptions::default())
         .expect("read options serialise");
+    // Each member's own shape is the reader's (docs/logs.md); any JSON type is passed to it.
+    let any =
+        json!({"type": ["object", "array", "string", "number", "integer", "boolean", "null"]});
     let properties: serde_json::Map<String, Value> = defaults
         .as_object()
-        .map(|members| members.keys().map(|k| (k.clone(), json!({}))).collect())
+        .map(|members| members.keys().map(|k| (k.clone(), any.clone())).collect())
         .unwrap_or_default();
     json!({"type": "object", "properties": properties, "additionalProperties": false})
 }
