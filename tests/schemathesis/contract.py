@@ -91,7 +91,10 @@ def main():
         shown = ["Authorization: Bearer …" if c.startswith("Authorization") else c
                  for c in command]
         print("contract: $", " ".join(shown), flush=True)
-        status = subprocess.call(command)
+        # sitecustomize.py in site/ works around a CPython 3.11 race in `ast.parse` (see there).
+        st_env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            p for p in (os.path.join(HERE, "site"), os.environ.get("PYTHONPATH")) if p))
+        status = subprocess.call(command, env=st_env)
     finally:
         server.terminate()
         try:

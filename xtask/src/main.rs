@@ -173,7 +173,7 @@ fn test_steps(timer: &mut Timer) -> Result {
 /// Schemathesis against the real server, on SQLite and on PostgreSQL: `tests/schemathesis/
 /// contract.py` starts the `pumpwatch` binary `cargo test` built with `serve --demo` on a free
 /// port and an empty store, waits for the demo fleet, makes an admin token and runs `st run
-/// …/api/openapi.json --checks all` (seeded, [`CONTRACT_SECONDS`] per store); any 5xx or contract
+/// …/api/openapi.json --checks all` (seeded, [`CONTRACT_SECONDS`] per store, the two stores at once); any 5xx or contract
 /// violation fails. Reports and server logs in `target/schemathesis/`.
 fn contract_test() -> Result {
     let bin = target_dir().join("debug/pumpwatch");
@@ -196,10 +196,19 @@ fn contract_test() -> Result {
         ),
         ("postgres", pg.url("postgres")),
     ];
+    // The two stores run side by side: each run is bounded by time and mostly waits on the
+    // server's answers, so together they take one budget instead of two. Their output goes to a
+    // file each, shown when both are done.
+    let mut runs = Vec::new();
     for (name, url) in stores {
-        println!("xtask: API contract on {name}");
-        run(Command::new("python3")
-            .arg(root().join(CONTRACT_TESTS).join("contract.py"))
+        let dir = out.join(name);
+        fs::create_dir_all(&dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        let log_path = dir.join("contract.out");
+        let log = fs::File::create(&log_path)
+            .map_err(|e| format!("creating {}: {e}", log_path.display()))?;
+        let err = log.try_clone().map_err(|e| e.to_string())?;
+        let mut cmd = Command::new("python3");
+        cmd.arg(root().join(CONTRACT_TESTS).join("contract.py"))
             .arg("--bin")
             .arg(&bin)
             .arg("--st")
@@ -208,10 +217,37 @@ fn contract_test() -> Result {
             .arg("--static")
             .arg(root().join("static"))
             .arg("--out")
-            .arg(out.join(name))
-            .args(["--max-time", &CONTRACT_SECONDS.to_string()]))?;
+            .arg(&dir)
+            .args(["--max-time", &CONTRACT_SECONDS.to_string()])
+            .stdout(log)
+            .stderr(err);
+        let shown = show(&cmd);
+        println!(
+            "xtask: API contract on {name}: $ {shown} (output in {})",
+            log_path.display()
+        );
+        let child = cmd
+            .spawn()
+            .map_err(|e| format!("could not start `{shown}`: {e}"))?;
+        runs.push((name, shown, log_path, child));
     }
-    Ok(())
+    let mut failures = Vec::new();
+    for (name, shown, log_path, mut child) in runs {
+        let status = child.wait().map_err(|e| e.to_string())?;
+        println!("xtask: API contract on {name} ({status}):");
+        print!("{}", fs::read_to_string(&log_path).unwrap_or_default());
+        if !status.success() {
+            failures.push(format!(
+                "`{shown}` failed ({status}); its output: {}",
+                log_path.display()
+            ));
+        }
+    }
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(failures.join("\n"))
+    }
 }
 
 /// Schemathesis of the version `tests/schemathesis/requirements.txt` pins, in a virtual
