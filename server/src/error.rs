@@ -151,8 +151,15 @@ impl IntoResponse for ApiError {
                 problem.line = err.line;
                 problem.column = err.column;
                 problem.column_name = err.column_name.clone();
-                if let pumpwatch_core::log::LogErrorKind::SeveralBlocks { blocks } = &err.kind {
-                    problem.blocks = blocks.clone();
+                use pumpwatch_core::log::LogErrorKind;
+                match &err.kind {
+                    LogErrorKind::SeveralBlocks { blocks } => problem.blocks = blocks.clone(),
+                    // The columns to map by name, when the header named none needed.
+                    LogErrorKind::MissingChannel { header, .. }
+                    | LogErrorKind::NoChannels { header } => {
+                        problem.columns = header.file_columns.clone();
+                    }
+                    _ => {}
                 }
                 ("The log could not be read", Some(message), None)
             }

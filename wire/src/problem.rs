@@ -30,6 +30,11 @@ pub struct Problem {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
     pub blocks: Vec<pumpwatch_core::log::LogBlock>,
+    /// For a log whose header names no channel needed (or none at all): the file's columns,
+    /// with the unit written for each and what its name says, to map them by name.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Vec<Object>))]
+    pub columns: Vec<pumpwatch_core::log::FileColumn>,
 }
 
 impl Problem {

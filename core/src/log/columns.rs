@@ -293,6 +293,7 @@ fn header_choice(sniffed: &Sniffed) -> Box<HeaderChoice> {
     Box::new(HeaderChoice {
         line: sniffed.dialect.header_line,
         columns: sniffed.headers.clone(),
+        file_columns: super::file_columns(sniffed),
         why: sniffed.header_why.clone(),
     })
 }

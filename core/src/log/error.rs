@@ -413,6 +413,9 @@ pub struct HeaderChoice {
     pub line: usize,
     /// Its columns, as written.
     pub columns: Vec<String>,
+    /// The same columns with the units written for them and what their names say: for a
+    /// caller to offer them for a mapping by name.
+    pub file_columns: Vec<super::FileColumn>,
     /// `the first line of names followed by rows of numbers as wide as it; before it, line 2
     /// "Serial: 7" has 1 field, and line 3 after it has 4 fields`.
     pub why: String,

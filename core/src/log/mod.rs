@@ -894,7 +894,7 @@ fn read_block(
 }
 
 /// The file's columns with the units written for them and what their names say.
-fn file_columns(sniffed: &dialect::Sniffed) -> Vec<FileColumn> {
+pub(crate) fn file_columns(sniffed: &dialect::Sniffed) -> Vec<FileColumn> {
     sniffed
         .headers
         .iter()

@@ -1,7 +1,8 @@
 //! One step test: the estimate with its interval, class and warnings; the whole log's raw and
 //! filtered signals with the step windows (drag to zoom; the server decimates every view); one
 //! step beside the simulated response of the pump as estimated; the spectra with the shaft,
-//! piston and cutoff frequencies marked; the original file.
+//! piston and cutoff frequencies marked; the original file, and the bench profile it was read
+//! with.
 
 use leptos::prelude::*;
 use leptos_router::{
@@ -109,6 +110,12 @@ fn TestHeader(test: StepTest) -> impl IntoView {
                 test.file_name, s.samples, s.sample_rate_hz, s.duration_s, test.size_bytes, &test.sha256[..12.min(test.sha256.len())])}
             {test.oil_temperature_c.map(|c| format!(" · oil {c:.0} °C"))}
             {(!test.operator.is_empty()).then(|| format!(" · operator {}", test.operator))}
+            {test.profile.as_ref().map(|p| view! {
+                " · read with bench profile "
+                <span data-profile=p.id.to_string() data-profile-version=p.version.to_string()>
+                    {format!("“{}” (version {})", p.name, p.version)}
+                </span>
+            })}
         </p>
     }
 }

@@ -162,6 +162,11 @@ pub fn UploadPage() -> impl IntoView {
                 if i.log.blocks.is_empty() {
                     every.set(false);
                 }
+            } else if let Err(p) = &result
+                && !p.columns.is_empty()
+            {
+                // A header that names no channel needed: its columns, to pick from.
+                columns.set(p.columns.clone());
             }
             inspection.set(Some(result));
             inspecting.set(false);

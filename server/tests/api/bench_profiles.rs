@@ -224,6 +224,28 @@ async fn an_upload_with_a_profile_reads_the_catman_file_by_name_and_the_test_rec
         .await;
     let id = profile["id"].as_i64().unwrap().to_string();
 
+    // Inspected without one: no column says pump pressure, and the problem lists the file's
+    // columns with their units, for the page to offer them for a mapping by name.
+    let r = app
+        .inspect(&technician.client, CATMAN_NAME, CATMAN.to_vec(), &[])
+        .await;
+    let p = problem(r, 422).await;
+    assert_eq!(p["line"], 9, "{p}");
+    assert!(
+        p["detail"]
+            .as_str()
+            .unwrap()
+            .contains("no column for pump pressure Ps"),
+        "{p}"
+    );
+    let columns = p["columns"].as_array().unwrap();
+    assert_eq!(columns.len(), 14, "{p}");
+    assert_eq!(
+        columns[1],
+        json!({"index": 1, "header": "Pressure CH=2", "unit": "bar", "guess": null})
+    );
+    assert_eq!(columns[0]["guess"], "time");
+
     // Inspected with the profile: the catman structure, the reason for the header, the columns.
     let r = app
         .inspect(
@@ -406,4 +428,185 @@ async fn inspect_takes_the_profile_the_service_answers() {
     assert!(stdout.contains("\"Pressure CH=2\""), "{stdout}");
     // The profile's speed is the analysis's.
     assert!(stdout.contains("shaft 25.00 Hz"), "{stdout}");
+}
+
+/// `predict --profile FILE`: a bench's log whose headers name no channel is read through the
+/// profile's mapping by name and assessed; the same log without the profile, a profile that
+/// names a column the file does not have, and the real catman file (2 Hz, no load step) are
+/// each refused with the file and what is wrong.
+#[test]
+fn predict_reads_a_log_through_the_profile_by_name_or_says_where_it_cannot() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let pumpwatch = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_pumpwatch"))
+            .args(args)
+            .env_remove("RUST_BACKTRACE")
+            .env_remove("RUST_LIB_BACKTRACE")
+            .output()
+            .unwrap()
+    };
+    let stderr = |o: &std::process::Output| String::from_utf8_lossy(&o.stderr).into_owned();
+    let ok = |what: &str, o: &std::process::Output| {
+        assert!(o.status.success(), "{what}: {}", stderr(o));
+    };
+    let set = path("set.json");
+    let model = path("plateau.json");
+    ok(
+        "dataset",
+        &pumpwatch(&[
+            "dataset",
+            "--samples",
+            "40",
+            "--nuisance",
+            "typical",
+            "--out",
+            &set,
+        ]),
+    );
+    ok(
+        "train",
+        &pumpwatch(&[
+            "train",
+            "--dataset",
+            &set,
+            "--method",
+            "plateau",
+            "--out",
+            &model,
+        ]),
+    );
+    let rig = path("rig.csv");
+    ok(
+        "rig",
+        &pumpwatch(&[
+            "rig",
+            "--r-slope-factor",
+            "1",
+            "--steps",
+            "4",
+            "--out",
+            &rig,
+        ]),
+    );
+    // The bench's own header: numbered channels with their units, no channel the reader knows.
+    let text = std::fs::read_to_string(&rig).unwrap();
+    let header = "Time [s],Ps [psi],Pcp [psi],Swash angle [deg]";
+    assert!(
+        text.contains(header),
+        "the rig's header changed: {text:.300}"
+    );
+    let bench = path("bench7.csv");
+    std::fs::write(
+        &bench,
+        text.replacen(header, "Zeit [s],CH 1 [psi],CH 2 [psi],CH 3 [deg]", 1),
+    )
+    .unwrap();
+
+    let profile = |columns: [&str; 3]| {
+        // As the service answers `GET /api/bench-profiles/{id}`.
+        json!({
+            "id": 7, "version": 2, "archived_at": null,
+            "created_at": "2026-12-22T10:00:00Z", "created_by": 1,
+            "updated_at": "2026-12-22T11:00:00Z", "updated_by": 1,
+            "profile": {
+                "name": "Bench 7", "site": null, "pump_type_id": null,
+                "read_options": {"mapping": [
+                    {"column": columns[0], "channel": "ps"},
+                    {"column": columns[1], "channel": "pcp"},
+                    {"column": columns[2], "channel": "phi"}
+                ]},
+                "oil_temperature_c": null, "speed_rpm": null
+            }
+        })
+    };
+    let good = path("bench7.json");
+    std::fs::write(
+        &good,
+        profile(["CH 1 [psi]", "CH 2 [psi]", "CH 3 [deg]"]).to_string(),
+    )
+    .unwrap();
+
+    // Without the profile the reader finds no pump pressure, and says which columns there are.
+    let o = pumpwatch(&["predict", "--model", &model, &bench]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("bench7.csv:4: no column for pump pressure Ps")
+            && stderr(&o).contains(r#""CH 1 [psi]""#),
+        "{}",
+        stderr(&o)
+    );
+
+    // With it, the log is read by name and assessed: the rig pump leaks 1 × nominal.
+    let o = pumpwatch(&[
+        "predict",
+        "--model",
+        &model,
+        &bench,
+        "--profile",
+        &good,
+        "--json",
+    ]);
+    ok("predict --profile", &o);
+    let results: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let factor = results[0]["leakage_factor"].as_f64().unwrap();
+    assert!(
+        (0.8..1.2).contains(&factor),
+        "Y_rslope 1.0 on the rig, read {factor}"
+    );
+    assert!(
+        results[0]["steps"]
+            .as_array()
+            .is_some_and(|s| !s.is_empty()),
+        "{results}"
+    );
+
+    // A profile naming a column the file does not have: the file, the name, the columns.
+    let bad = path("bench7-bad.json");
+    std::fs::write(
+        &bad,
+        profile(["CH 1 [psi]", "CH 2 [psi]", "CH 4 [deg]"]).to_string(),
+    )
+    .unwrap();
+    let o = pumpwatch(&["predict", "--model", &model, &bench, "--profile", &bad]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains(
+            r#"bench7.csv: bad mapping: no column named "CH 4 [deg]"; expected one of "Zeit [s]", "CH 1 [psi]", "CH 2 [psi]", "CH 3 [deg]""#
+        ),
+        "{}",
+        stderr(&o)
+    );
+
+    // The real catman file, read by name through the spider profile: 2 Hz is too slow for the
+    // piston-frequency filter, and unfiltered its pressure holds no load step.
+    let catman = path(CATMAN_NAME);
+    std::fs::write(&catman, CATMAN).unwrap();
+    let spider = path("spider.json");
+    std::fs::write(&spider, spider_profile("Spider rig").to_string()).unwrap();
+    let o = pumpwatch(&["predict", "--model", &model, &catman, "--profile", &spider]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains(&format!(
+            "{CATMAN_NAME}: the 202 Hz low-pass needs a sample rate above 405 Hz (the log has 2.0 Hz)"
+        )),
+        "{}",
+        stderr(&o)
+    );
+    let o = pumpwatch(&[
+        "predict",
+        "--model",
+        &model,
+        &catman,
+        "--profile",
+        &spider,
+        "--cutoff",
+        "none",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains(&format!("{CATMAN_NAME}: no load step found")),
+        "{}",
+        stderr(&o)
+    );
 }
