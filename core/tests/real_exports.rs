@@ -9,6 +9,9 @@ use pumpwatch_core::log::{Channel, Log, LogErrorKind, LogFormat, ReadOptions, Un
 
 const CATMAN: &[u8] =
     include_bytes!("fixtures/real/cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt");
+/// The same bench's export of the cycle before (MAXLINES 2776, one row missing at 444 s).
+const CATMAN_CYCLE0: &[u8] =
+    include_bytes!("fixtures/real/cycle00_2019_12_18_16_15_36_Job1_001_002_001_001.txt");
 const PUNCH: &[u8] = include_bytes!("fixtures/real/Double_Punch.txt");
 const LVM_SHORT: &[u8] = include_bytes!("fixtures/real/lvm_read_short.lvm");
 const LVM_MESSUNG: &[u8] = include_bytes!("fixtures/real/LVMReader_Messung_1.lvm");
@@ -62,6 +65,8 @@ fn the_catman_export_reads_by_name() {
     assert_eq!(log.start_stamp.as_deref(), Some("19.12.18 18:14:09"));
     assert_eq!(log.metadata_value("format"), Some("HBM_CATMAN_DATAFILE_40"));
     assert_eq!(log.metadata_value("date"), Some("18.12.2019"));
+    assert_eq!(log.metadata_value("time"), Some("18:33"));
+    assert_eq!(log.metadata_value("18"), None, "the time is no key");
     assert_eq!(log.metadata_value("CHANNELS"), Some("14"));
     assert_eq!(log.metadata_value("MAXLINES"), Some("1808"));
     assert_eq!(log.metadata_value("dt"), Some("5e-1 s"));
@@ -82,6 +87,30 @@ fn the_catman_export_reads_by_name() {
     let by_dt = read_log("cycle01.txt", CATMAN, &o).unwrap();
     close(by_dt.sample_rate_hz, 2.0, 1e-12, "rate from dt");
     assert_eq!(by_dt.get(Channel::Ps), log.get(Channel::Ps));
+}
+
+/// The bench's other export reads with the same mapping: what a bench profile is for. Its row
+/// of 444.0 s is missing (443.5 s is followed by 444.5 s, line 927): the reader says so and
+/// fills the 2 Hz grid, so the 2775 rows give the 2776 samples MAXLINES states.
+#[test]
+fn the_same_benchs_other_catman_export_reads_with_the_same_mapping() {
+    let log = read_log("cycle00.txt", CATMAN_CYCLE0, &options(CATMAN_OPTIONS)).unwrap();
+    assert_eq!(log.dialect.format, LogFormat::CatmanAscii);
+    assert_eq!(log.metadata_value("MAXLINES"), Some("2776"));
+    assert_eq!(log.metadata_value("time"), Some("18:10"));
+    assert_eq!(log.len(), 2776);
+    close(log.sample_rate_hz, 2.0, 1e-12, "rate");
+    let ps = log.channel(Channel::Ps).unwrap();
+    assert_eq!((ps.header.as_str(), ps.unit), ("Pressure CH=2", Unit::Bar));
+    close(ps.values[0], 2.980e5, 1e-6, "first Ps");
+    close(ps.values[2775], -1.060e5, 1e-6, "last Ps");
+    assert_eq!(log.start_stamp.as_deref(), Some("19.12.18 17:46:04"));
+    assert!(
+        log.warnings.iter().any(|w| w
+            .contains("resampled linearly onto a uniform 2 Hz grid (2775 rows → 2776 samples)")),
+        "{:?}",
+        log.warnings
+    );
 }
 
 #[test]

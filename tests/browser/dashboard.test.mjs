@@ -1,7 +1,8 @@
 // The dashboard in headless Chromium against the real server with the demo fleet: sign in and
 // out, the fleet table and chart, a pump's history, uploading a rig log (preview, upload,
 // assessment), a test's signals and spectra, a training job, what a technician is not shown, and
-// a file of two sessions uploaded as one test per block.
+// a file of two sessions uploaded as one test per block, and a real catman export mapped by column
+// name, saved as a bench profile and the bench's next export uploaded with it.
 //
 // Run by `cargo xtask test` (step "browser test"), which sets PUMPWATCH_BIN, PUMPWATCH_STATIC,
 // CHROMIUM and PUMPWATCH_BROWSER_OUT (see lib.mjs). By hand, from the workspace root, after
@@ -457,6 +458,126 @@ browserTest("blocks", "a file of two sessions: the page lists 2 blocks, previews
     assert.equal(t.summary.samples, t.summary.block === 2 ? two.log.samples : one.log.samples, `test ${t.id}'s samples`);
   }
   assert.deepEqual([...linked].sort((a, b) => a - b), added.map((t) => t.id).sort((a, b) => a - b), "the page links to the new tests");
+});
+
+// Two real HBM catman exports of one bench (core/tests/fixtures/real/SOURCES.md: franaudo/compas_testing,
+// MIT): the spider rig's cycles 1 and 0.
+const REAL = new URL("../../core/tests/fixtures/real/", import.meta.url).pathname;
+const CATMAN = join(REAL, "cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt");
+const CATMAN_BEFORE = join(REAL, "cycle00_2019_12_18_16_15_36_Job1_001_002_001_001.txt");
+
+browserTest("profile", "an engineer maps a real catman export by column name from the list, saves a bench profile; the bench's next export uploaded with it is previewed and stored with the profile", { as: "engineer", timeout: 180_000 }, async ({ page, watch }) => {
+  // A pump of a type of its own: the demo type's re-assessment (the last test) never meets
+  // this 2 Hz bench's tests.
+  const type = await admin.post("/api/pump-types", { data: { name: "Spider rig (catman bench)" } });
+  const pump = await admin.post("/api/pumps", { data: { serial: "SPIDER-1", pump_type_id: type.id, site: "Spider lab" } });
+  const shot = (stage) => screenshot(page, `dashboard.profile.${stage}`);
+
+  await page.goto("/upload");
+  await page.locator(`select#pump option[value="${pump.id}"]`).waitFor({ state: "attached" });
+  await page.selectOption("select#pump", String(pump.id));
+  // Read as it comes, no column says pump pressure: the page says so, with the line of the
+  // header and why, and offers the file's columns by name with their units.
+  watch.allow("/api/logs/inspect", 422);
+  await page.setInputFiles("input#log-file", CATMAN);
+  const problem = page.locator('.upload-page [role="alert"][data-problem="422"]');
+  await problem.waitFor({ timeout: 60_000 });
+  const said = await problem.textContent();
+  assert.ok(said.includes("line 9"), `the problem names the header line: ${said}`);
+  assert.ok(said.includes("no column for pump pressure Ps"), said);
+  await page.locator('select#map-ps option[value="Pressure CH=2"]').waitFor({ state: "attached" });
+  const offered = await page.locator("select#map-ps option").allTextContents();
+  assert.equal(offered.length, 1 + 14, `"as guessed" and the file's 14 columns: ${offered.join(" | ")}`);
+  assert.ok(offered.includes("Pressure CH=2 — bar"), offered.join(" | "));
+  assert.ok(offered.includes("Time  1 - default sample rate CH=1 — s — time"), offered.join(" | "));
+  assert.ok(await page.locator("details.mapping").evaluate((d) => d.open), "the mapping is open to correct the guess");
+  await shot("1-columns-offered");
+
+  // Picked by name from the list. The spider rig has no control-piston pressure nor swash
+  // angle: two of its channels stand in for them, read in the units chosen beside them.
+  const inspected = () => page.waitForResponse((r) => new URL(r.url()).pathname === "/api/logs/inspect");
+  let answer = inspected();
+  await page.selectOption("select#map-ps", "Pressure CH=2");
+  // The preview needs Ps alone; an upload needs the estimator's signals too.
+  assert.equal((await answer).status(), 200);
+  await page.locator(".preview [data-log-summary]").waitFor();
+  for (const [channel, column, unit] of [["pcp", "Force_south CH=3", "bar"], ["phi", "LVDT_ne CH=7", "deg"]]) {
+    answer = inspected();
+    await page.selectOption(`select#map-${channel}`, column);
+    await answer;
+    answer = inspected();
+    await page.selectOption(`select#unit-${channel}`, unit);
+    assert.equal((await answer).status(), 200);
+  }
+  const preview = page.locator(".preview");
+  await eventually(async () => assert.equal(await preview.locator("table.channels tbody tr").count(), 3), { what: "the channels read" });
+  const summary = await preview.locator("[data-log-summary]").textContent();
+  assert.ok(summary.startsWith("cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt (an HBM catman ASCII export): 1808 samples at 2 Hz, 904.00 s"), summary);
+  const reason = await preview.locator("[data-header-reason]").textContent();
+  assert.ok(reason.startsWith("Header: line 9: the names line after the catman file header"), reason);
+  const rows = await preview
+    .locator("table.channels tbody tr")
+    .evaluateAll((trs) => trs.map((tr) => [...tr.cells].map((c) => c.textContent.trim())));
+  assert.deepEqual(
+    rows.map((r) => [r[0], r[2], r[3]]),
+    [["ps", "Pressure CH=2", "bar"], ["pcp", "Force_south CH=3", "bar"], ["phi", "LVDT_ne CH=7", "deg"]],
+  );
+  await preview.locator('figure[data-chart="preview"] svg').waitFor();
+  await shot("2-mapped-preview");
+
+  // Saved as a profile: the mapping by name, as the engineer picked it.
+  await page.fill("input#profile-name", "Spider rig");
+  const saved = page.waitForResponse((r) => r.request().method() === "POST" && new URL(r.url()).pathname === "/api/bench-profiles");
+  await page.click("button#save-profile");
+  assert.equal((await saved).status(), 201);
+  await eventually(async () => assert.equal(await page.locator("#profile-saved").textContent(), "Saved as profile “Spider rig”, version 1"));
+  const profile = (await admin.get("/api/bench-profiles")).find((p) => p.profile.name === "Spider rig");
+  assert.ok(profile, "the profile is stored");
+  assert.deepEqual(
+    profile.profile.read_options.mapping.map((m) => [m.channel, m.column, m.unit]),
+    [["ps", "Pressure CH=2", null], ["pcp", "Force_south CH=3", "bar"], ["phi", "LVDT_ne CH=7", "deg"]],
+  );
+  assert.equal(await page.inputValue("select#profile"), String(profile.id), "the page now reads with the saved profile");
+  await shot("3-profile-saved");
+
+  // The bench's next export, with the profile chosen and nothing mapped: read the same way.
+  await page.goto("/upload");
+  await page.locator(`select#pump option[value="${pump.id}"]`).waitFor({ state: "attached" });
+  await page.selectOption("select#pump", String(pump.id));
+  await page.locator(`select#profile option[value="${profile.id}"]`).waitFor({ state: "attached" });
+  assert.equal(await page.locator(`select#profile option[value="${profile.id}"]`).textContent(), "Spider rig (version 1)");
+  await page.selectOption("select#profile", String(profile.id));
+  answer = inspected();
+  await page.setInputFiles("input#log-file", CATMAN_BEFORE);
+  const request = (await answer).request();
+  assert.equal((await answer).status(), 200);
+  const form = request.postData() ?? "";
+  assert.ok(form.includes('name="profile"') && !form.includes('name="read_options"'), "the inspection names the profile alone");
+  await page.locator(".preview [data-log-summary]").waitFor();
+  const second = await page.locator(".preview [data-log-summary]").textContent();
+  assert.ok(second.startsWith("cycle00_2019_12_18_16_15_36_Job1_001_002_001_001.txt (an HBM catman ASCII export): 2776 samples at 2 Hz"), second);
+  const warnings = await page.locator(".preview ul.warnings").textContent();
+  assert.ok(warnings.includes("2775 rows → 2776 samples"), `the missing row of 444 s is said: ${warnings}`);
+  await shot("4-second-file-preview");
+
+  await page.click("button#upload");
+  await page.waitForURL((url) => /^\/tests\/\d+$/.test(url.pathname), { timeout: 60_000 });
+  const testId = Number(/^\/tests\/(\d+)$/.exec(new URL(page.url()).pathname)[1]);
+  const stored = await admin.get(`/api/tests/${testId}`);
+  assert.equal(stored.pump_id, pump.id);
+  assert.equal(stored.file_name, "cycle00_2019_12_18_16_15_36_Job1_001_002_001_001.txt");
+  assert.deepEqual(stored.profile, { id: profile.id, version: 1, name: "Spider rig" });
+  assert.equal(stored.summary.samples, 2776);
+  assert.deepEqual(
+    stored.summary.channels.map((c) => [c.channel, c.header]),
+    [["ps", "Pressure CH=2"], ["pcp", "Force_south CH=3"], ["phi", "LVDT_ne CH=7"]],
+  );
+  const shown = page.locator("[data-profile]");
+  await shown.waitFor();
+  assert.equal(await shown.getAttribute("data-profile"), String(profile.id));
+  assert.equal((await shown.textContent()).trim(), "“Spider rig” (version 1)");
+  await page.locator('figure[data-chart="signals"] svg').waitFor({ timeout: 60_000 });
+  await shot("5-stored-test");
 });
 
 // Last: it activates an estimator for the demo type and re-assesses its tests.

@@ -154,7 +154,16 @@ fn datafile_header(text: &[u8], ls: &[Line]) -> Option<DataFileHeader> {
         if line.is_empty() {
             continue;
         }
-        if let Some((key, value)) = header_key(line) {
+        // The export's time (`18:33`) reads like a key and a value: a line that begins with a
+        // digit, before the keys, is the date or the time.
+        let undated_line = !line.contains(&b'\t') && head.channels.is_none() && line.len() < 40;
+        if undated_line
+            && line.first().is_some_and(u8::is_ascii_digit)
+            && let Some(what) = undated.next()
+        {
+            head.preamble.push((k + 1, what.into(), decode(line)));
+            head.last = k;
+        } else if let Some((key, value)) = header_key(line) {
             match key.as_str() {
                 "SEPARATOR" => {
                     head.delimiter = value
@@ -167,7 +176,7 @@ fn datafile_header(text: &[u8], ls: &[Line]) -> Option<DataFileHeader> {
             }
             head.preamble.push((k + 1, key, value));
             head.last = k;
-        } else if !line.contains(&b'\t') && head.channels.is_none() && line.len() < 40 {
+        } else if undated_line {
             // The export's date and time (`18.12.2019`, `18:33`), before the keys.
             if let Some(what) = undated.next() {
                 head.preamble.push((k + 1, what.into(), decode(line)));
