@@ -7,8 +7,8 @@ use std::sync::Arc;
 use crate::db::Db;
 use pumpwatch_core::{
     assessment::{
-        AnalysisConfig, Assessment, LogAnalysis, OilReference, ServiceLimit, analyse,
-        assess_in_fleet,
+        AnalysisConfig, Assessment, AssessmentError, Cutoff, LogAnalysis, OilReference,
+        ServiceLimit, analyse, assess_in_fleet,
     },
     estimator::{Artifact, FleetSpread, StepEstimator},
     grid::Signal,
@@ -190,15 +190,25 @@ impl TestInputs {
             .map_err(|e| PipelineError::Unusable(e.to_string()))
     }
 
-    /// Filter, spectra and steps on `grid` (CPU).
+    /// Filter, spectra and steps on `grid` (CPU), for looking at the test. A log sampled too
+    /// slowly for the piston-frequency filter (a bench's 2 Hz catman export) is analysed
+    /// unfiltered, as the inspection shows it: it is stored, so its signals are shown.
     pub fn analyse(
         &self,
         grid: &pumpwatch_core::grid::Grid,
         required: Vec<Channel>,
     ) -> Result<(Log, LogAnalysis), PipelineError> {
         let log = self.read(required)?;
-        let analysis = analyse(&log, &self.params, grid, &analysis_config(&self.test))
-            .map_err(|e| PipelineError::Unusable(e.to_string()))?;
+        let config = analysis_config(&self.test);
+        let analysis = match analyse(&log, &self.params, grid, &config) {
+            Err(AssessmentError::SampleRateTooLow { .. }) => {
+                let mut raw = config;
+                raw.filter.cutoff = Cutoff::Unfiltered;
+                analyse(&log, &self.params, grid, &raw)
+            }
+            other => other,
+        }
+        .map_err(|e| PipelineError::Unusable(e.to_string()))?;
         Ok((log, analysis))
     }
 

@@ -549,15 +549,18 @@ browserTest("profile", "an engineer maps a real catman export by column name fro
   await page.selectOption("select#profile", String(profile.id));
   answer = inspected();
   await page.setInputFiles("input#log-file", CATMAN_BEFORE);
-  const request = (await answer).request();
+  // Nothing is mapped on this page: the columns read by name are the profile's (Chromium does
+  // not show a form that holds a file to the test, so the request's fields are not looked at).
   assert.equal((await answer).status(), 200);
-  const form = request.postData() ?? "";
-  assert.ok(form.includes('name="profile"') && !form.includes('name="read_options"'), "the inspection names the profile alone");
   await page.locator(".preview [data-log-summary]").waitFor();
   const second = await page.locator(".preview [data-log-summary]").textContent();
   assert.ok(second.startsWith("cycle00_2019_12_18_16_15_36_Job1_001_002_001_001.txt (an HBM catman ASCII export): 2776 samples at 2 Hz"), second);
   const warnings = await page.locator(".preview ul.warnings").textContent();
   assert.ok(warnings.includes("2775 rows → 2776 samples"), `the missing row of 444 s is said: ${warnings}`);
+  const read = await page
+    .locator(".preview table.channels tbody tr")
+    .evaluateAll((trs) => trs.map((tr) => [tr.cells[0].textContent.trim(), tr.cells[2].textContent.trim()]));
+  assert.deepEqual(read, [["ps", "Pressure CH=2"], ["pcp", "Force_south CH=3"], ["phi", "LVDT_ne CH=7"]]);
   await shot("4-second-file-preview");
 
   await page.click("button#upload");

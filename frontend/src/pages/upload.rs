@@ -570,6 +570,7 @@ fn Preview(inspection: Inspection) -> impl IntoView {
         .map(|w| view! { <li>{w.clone()}</li> })
         .collect_view();
     let steps = analysis.steps.clone();
+    let no_steps = steps.is_empty();
     let step_rows = move || {
         let u = units();
         steps
@@ -661,10 +662,16 @@ fn Preview(inspection: Inspection) -> impl IntoView {
                 <tbody>{channels}</tbody>
             </table>
             {(!log.warnings.is_empty()).then(|| view! { <ul class="warnings">{warnings}</ul> })}
-            <table class="steps">
-                <thead><tr><th>"Step"</th><th>"Direction"</th><th>"Onset"</th><th>"Ps before → after"</th><th>"Verdict"</th></tr></thead>
-                <tbody>{step_rows}</tbody>
-            </table>
+            {if no_steps {
+                view! { <p class="hint" data-no-steps="">"No load step found in this log: it can be looked at here, not assessed."</p> }.into_any()
+            } else {
+                view! {
+                    <table class="steps">
+                        <thead><tr><th>"Step"</th><th>"Direction"</th><th>"Onset"</th><th>"Ps before → after"</th><th>"Verdict"</th></tr></thead>
+                        <tbody>{step_rows}</tbody>
+                    </table>
+                }.into_any()
+            }}
             <div class="charts">{chart}</div>
         </div>
     }

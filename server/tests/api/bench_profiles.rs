@@ -347,6 +347,25 @@ async fn an_upload_with_a_profile_reads_the_catman_file_by_name_and_the_test_rec
         ))
         .await;
     assert_eq!((profile_id.to_string(), version), (id.clone(), 1));
+    // Stored, the 2 Hz log is shown as the inspection showed it: unfiltered.
+    for view in ["channels?points=200", "steps", "spectra"] {
+        let r = app
+            .client
+            .get(app.url(&format!("/api/tests/{test_id}/{view}")))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(
+            r.status().as_u16(),
+            200,
+            "{view}: {}",
+            r.text().await.unwrap()
+        );
+    }
+    let channels = app
+        .get_json(&format!("/api/tests/{test_id}/channels?points=200"))
+        .await;
+    assert!(channels["cutoff_hz"].is_null(), "{channels:.300}");
 
     // Edited, the profile is at version 2; the test keeps version 1, a new one records 2.
     let mut edited = spider_profile("Spider rig");
