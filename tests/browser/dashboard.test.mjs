@@ -537,7 +537,11 @@ browserTest("profile", "an engineer maps a real catman export by column name fro
     profile.profile.read_options.mapping.map((m) => [m.channel, m.column, m.unit]),
     [["ps", "Pressure CH=2", null], ["pcp", "Force_south CH=3", "bar"], ["phi", "LVDT_ne CH=7", "deg"]],
   );
-  assert.equal(await page.inputValue("select#profile"), String(profile.id), "the page now reads with the saved profile");
+  // The list of profiles is fetched again after the save: then the new one is chosen.
+  await eventually(async () => assert.equal(await page.inputValue("select#profile"), String(profile.id)), {
+    timeout: 10_000,
+    what: "the page reads with the saved profile",
+  });
   await shot("3-profile-saved");
 
   // The bench's next export, with the profile chosen and nothing mapped: read the same way.
@@ -580,6 +584,11 @@ browserTest("profile", "an engineer maps a real catman export by column name fro
   assert.equal(await shown.getAttribute("data-profile"), String(profile.id));
   assert.equal((await shown.textContent()).trim(), "“Spider rig” (version 1)");
   await page.locator('figure[data-chart="signals"] svg').waitFor({ timeout: 60_000 });
+  // 2 Hz: the spectrum ends at 1 Hz, far below the shaft line, and is said so, not drawn.
+  const slow = page.locator("[data-spectra-below-shaft]");
+  await slow.waitFor();
+  assert.match(await slow.textContent(), /^Sampled at 2\.0 Hz, this log's spectrum reaches 1\.00 Hz only: below the shaft line \([\d.]+ Hz\)/);
+  assert.equal(await page.locator('figure[data-chart^="spectrum-"]').count(), 0);
   await shot("5-stored-test");
 });
 

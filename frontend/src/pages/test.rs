@@ -453,6 +453,22 @@ fn SpectraView(test_id: i64) -> impl IntoView {
         };
         let u = units();
         let m = s.markers;
+        // A log sampled far below the pump's lines (a bench's 2 Hz export) has a spectrum
+        // that reaches neither: drawing its axis out to the piston line would show nothing.
+        let nyquist = s
+            .spectra
+            .iter()
+            .filter_map(|c| c.raw.freq_hz.last().copied())
+            .fold(0.0, f64::max);
+        if nyquist < m.shaft_hz {
+            return view! {
+                <p class="hint" data-spectra-below-shaft="">{format!(
+                    "Sampled at {:.1} Hz, this log's spectrum reaches {nyquist:.2} Hz only: below the shaft line ({:.1} Hz), so none is drawn.",
+                    2.0 * nyquist, m.shaft_hz
+                )}</p>
+            }
+            .into_any();
+        }
         let f_max = (m.piston_hz * 2.5)
             .max(m.cutoff_hz.unwrap_or(0.0) * 1.5)
             .max(50.0);
@@ -517,8 +533,9 @@ fn SpectraView(test_id: i64) -> impl IntoView {
     view! {
         <h3>"Spectra"</h3>
         <p class="hint">{move || spectra.get().and_then(|s| s.ok()).map(|s| format!(
-            "Shaft {:.1} Hz and piston {:.0} Hz ({}); the low-pass cutoff sits below the piston line.",
-            s.markers.shaft_hz, s.markers.piston_hz, source_words(&s)))}</p>
+            "Shaft {:.1} Hz and piston {:.0} Hz ({}); {}.",
+            s.markers.shaft_hz, s.markers.piston_hz, source_words(&s),
+            if s.markers.cutoff_hz.is_some() { "the low-pass cutoff sits below the piston line" } else { "no low-pass filter was applied" }))}</p>
         <div class="charts">{charts}</div>
     }
 }
