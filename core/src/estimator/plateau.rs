@@ -316,4 +316,84 @@ mod tests {
         };
         assert!(broken.check().unwrap_err().contains("interval_level"));
     }
+
+    #[test]
+    fn a_blend_reads_each_step_at_its_share_of_the_plateau_and_keeps_it_through_json() {
+        use crate::estimator::{Artifact, Estimator, TrainConfig, train};
+        let (ds, _) = crate::estimator::small_for_tests();
+        let no = std::sync::atomic::AtomicBool::new(false);
+        let config = TrainConfig {
+            folds: 5,
+            max_pcs: 10,
+            ..TrainConfig::default()
+        };
+        let pca = train(&ds, &config, &|_| {}, &no).unwrap();
+        let share = 0.3;
+        let blended = train(
+            &ds,
+            &TrainConfig {
+                plateau_share: Some(share),
+                ..config.clone()
+            },
+            &|_| {},
+            &no,
+        )
+        .unwrap();
+        let baseline = PlateauEstimator::calibrated(&ds.config.params, &ds, 0.9).unwrap();
+        for i in [3, 17, 41] {
+            let sample = GridSample::from_dataset(&ds, i);
+            let (a, b) = (
+                pca.predict(&sample).unwrap(),
+                baseline.predict(&sample).unwrap(),
+            );
+            let p = blended.predict(&sample).unwrap();
+            let expected = (1.0 - share) * a.value + share * b.value;
+            assert!(
+                (p.value - expected).abs() < 1e-9,
+                "{p:?} against {expected}"
+            );
+            // The PCA's half-width, around the blended value.
+            assert!(((p.upper - p.lower) - (a.upper - a.lower)).abs() < 1e-9);
+        }
+        let back = Estimator::from_json(&blended.to_json()).unwrap();
+        assert_eq!(back.plateau, blended.plateau);
+        let artifact = Artifact::from_json(&blended.to_json()).unwrap();
+        assert!(artifact.pca().is_some_and(|e| e.plateau.is_some()));
+        let mut damaged = blended.clone();
+        damaged.plateau.as_mut().unwrap().share = 2.0;
+        assert!(matches!(
+            damaged.check(),
+            Err(crate::estimator::ArtifactError::Inconsistent {
+                field: "plateau.share",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn a_blend_share_out_of_range_or_without_the_swash_is_refused_by_field() {
+        use crate::estimator::{EstimatorError, TrainConfig, train};
+        let (ds, _) = crate::estimator::small_for_tests();
+        let no = std::sync::atomic::AtomicBool::new(false);
+        for (share, signals) in [
+            (0.0, Signal::ALL.to_vec()),
+            (1.5, Signal::ALL.to_vec()),
+            (f64::NAN, Signal::ALL.to_vec()),
+            (0.5, vec![Signal::Ps, Signal::Pcp]),
+        ] {
+            let config = TrainConfig {
+                folds: 5,
+                max_pcs: 10,
+                signals,
+                plateau_share: Some(share),
+                ..TrainConfig::default()
+            };
+            match train(&ds, &config, &|_| {}, &no) {
+                Err(EstimatorError::InvalidConfig { field, .. }) => {
+                    assert_eq!(field, "plateau_share")
+                }
+                other => panic!("share {share}: {other:?}"),
+            }
+        }
+    }
 }

@@ -10,6 +10,10 @@ use crate::dataset::{DatasetConfig, NuisanceRanges};
 use crate::grid::Signal;
 use crate::rig::{Mismatch, SensorSpec};
 
+/// The plateau baseline's share in the default three-signal estimator: chosen by the worst
+/// case over both rigs' choice logs (`docs/assessment.md`, "Which default, and why").
+pub const PLATEAU_SHARE: f64 = 0.5;
+
 /// How to make the training set and train on it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Recipe {
@@ -22,6 +26,9 @@ pub struct Recipe {
     /// Samples of the nominal pump beside the nuisance draws, for the nominal branch
     /// ([`super::NominalBranch`]; 0: none).
     pub nominal_samples: usize,
+    /// Share of the plateau baseline in each step's estimate ([`super::PlateauBlend`];
+    /// `None`: the PCA alone).
+    pub plateau_share: Option<f64>,
 }
 
 impl Recipe {
@@ -48,6 +55,7 @@ impl Recipe {
                 noise: NoiseConfig::wide_offsets(),
                 local: LocalConfig::default(),
                 nominal_samples: 3000,
+                plateau_share: Some(PLATEAU_SHARE),
             }
         } else {
             Self {
@@ -55,6 +63,7 @@ impl Recipe {
                 noise: NoiseConfig::default(),
                 local: LocalConfig::default(),
                 nominal_samples: 0,
+                plateau_share: None,
             }
         }
     }
@@ -80,6 +89,7 @@ impl Recipe {
         super::TrainConfig {
             noise: Some(self.noise),
             local: Some(self.local),
+            plateau_share: self.plateau_share,
             ..super::TrainConfig::default()
         }
     }
