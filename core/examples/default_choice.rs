@@ -9,6 +9,10 @@
 //! `MARGINS` (`lo,hi;lo,hi;…`: the priors to try, default `-0.08,0.02;-0.06,0.02;-0.06,0.03;
 //! -0.05,0.03;-0.04,0.03`), `WEIGHTS` (`w,w,…`: the plateau's share of the blend, default
 //! `0,0.25,0.5,0.75,1`), `SAMPLES` (3000 with the nuisance, and as many of the nominal pump).
+//! `HELD_OUT=1`: instead, the default of `Recipe::recommended` as the service trains it (the
+//! blend inside the estimator, per step), the same without its blend (the default before
+//! issue 27), and the plateau baseline on the `typical` set, on the held-out logs (own rig
+//! 40000–40049, second rig 60000–60049) unless the seeds are given.
 use pumpwatch_core::assessment::{AnalysisConfig, LogAnalysis, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::{DatasetConfig, generate};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
@@ -142,6 +146,12 @@ fn main() {
         .split(',')
         .map(|x| x.trim().parse().expect("a number"))
         .collect();
+    let held_out = std::env::var("HELD_OUT").is_ok_and(|v| v == "1");
+    let (own_seed, second_seed) = if held_out {
+        (env("OWN_SEED", 40_000), env("SECOND_SEED", 60_000))
+    } else {
+        (own_seed, second_seed)
+    };
     let t = Instant::now();
     let cells = [
         own(Mismatch::Typical, logs, own_seed, &grid, &params),
@@ -162,6 +172,63 @@ fn main() {
         "---|".repeat(cells.len())
     );
     let recipe = Recipe::recommended(&Signal::ALL);
+    if held_out {
+        let t = Instant::now();
+        let setup = recipe.dataset(samples, DatasetConfig::default().seed);
+        let ds = generate(&setup, &|_| {}, &no).expect("the training set");
+        let t_ds = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let new = train(&ds, &recipe.train_config(), &|_| {}, &no).expect("the default");
+        let t_train = t.elapsed().as_secs_f64();
+        let old_config = pumpwatch_core::estimator::TrainConfig {
+            plateau_share: None,
+            ..recipe.train_config()
+        };
+        let old = train(&ds, &old_config, &|_| {}, &no).expect("the default before");
+        let typical = generate(
+            &DatasetConfig {
+                samples,
+                nuisance: Some(pumpwatch_core::dataset::NuisanceRanges::of(
+                    Mismatch::Typical,
+                )),
+                ..DatasetConfig::default()
+            },
+            &|_| {},
+            &no,
+        )
+        .expect("the typical set");
+        let plateau = PlateauEstimator::calibrated(&params, &typical, 0.9).expect("a baseline");
+        eprintln!("training set {t_ds:.0} s, the default trained in {t_train:.1} s");
+        println!(
+            "| estimator | {} |\n|---|{}",
+            header.join(" | "),
+            "---|".repeat(cells.len())
+        );
+        for (name, e) in [
+            (
+                format!("default (blend, share {:?})", recipe.plateau_share),
+                &new as &(dyn StepEstimator + Sync),
+            ),
+            ("default before (no blend)".to_owned(), &old),
+            ("plateau baseline, typical set".to_owned(), &plateau),
+        ] {
+            let text: Vec<String> = cells
+                .iter()
+                .map(|c| {
+                    let a = estimates(e, c, &params);
+                    let (r, bias, f) = score(c, &a, &a, 0.0);
+                    let f = if f > 0 {
+                        format!(" [{f}]")
+                    } else {
+                        String::new()
+                    };
+                    format!("{r:.3} ({bias:+.3}){f}")
+                })
+                .collect();
+            println!("| {name} | {} |", text.join(" | "));
+        }
+        return;
+    }
     for margin in margins {
         let t = Instant::now();
         let mut setup = recipe.dataset(samples, DatasetConfig::default().seed);
