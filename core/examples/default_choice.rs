@@ -12,7 +12,9 @@
 //! `HELD_OUT=1`: instead, the default of `Recipe::recommended` as the service trains it (the
 //! blend inside the estimator, per step), the same without its blend (the default before
 //! issue 27), and the plateau baseline on the `typical` set, on the held-out logs (own rig
-//! 40000–40049, second rig 60000–60049) unless the seeds are given.
+//! 40000–40049, second rig 60000–60049) unless the seeds are given; with `FLEET=1` also the
+//! default's interval read at the fleet (a spread calibration with `SpreadConfig`'s defaults,
+//! each cell's logs as one type's fleet), as `reproduce robustness`'s last rows.
 use pumpwatch_core::assessment::{AnalysisConfig, LogAnalysis, ServiceLimit, analyse, assess};
 use pumpwatch_core::dataset::{DatasetConfig, generate};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
@@ -227,6 +229,9 @@ fn main() {
                 .collect();
             println!("| {name} | {} |", text.join(" | "));
         }
+        if std::env::var("FLEET").is_ok_and(|v| v == "1") {
+            fleet(&new, &cells, &params);
+        }
         return;
     }
     for margin in margins {
@@ -271,6 +276,64 @@ fn main() {
                 margin.1 * 100.0,
                 text.join(" | ")
             );
+        }
+    }
+}
+
+/// The default's interval read at the fleet: each cell's logs as one type's fleet.
+fn fleet(est: &pumpwatch_core::estimator::Estimator, cells: &[Cell], params: &PumpParams) {
+    use pumpwatch_core::trial::{SpreadConfig, TrialLog, TrialReport};
+    let t = Instant::now();
+    let calibration = trial::calibrate_spread(
+        est,
+        params,
+        &DatasetConfig::default(),
+        &SpreadConfig::default(),
+        &|_, _| {},
+        &AtomicBool::new(false),
+    )
+    .expect("a spread calibration");
+    let fit = calibration.fit_for(est).expect("the distance's fit");
+    eprintln!("spread calibration in {:.0} s", t.elapsed().as_secs_f64());
+    println!("\n| fleet-read interval | median distance | half-width | coverage |\n|---|---|---|---|");
+    for cell in cells {
+        let logs: Vec<TrialLog> = cell
+            .logs
+            .par_iter()
+            .map(|(truth, a)| {
+                let r = a
+                    .as_ref()
+                    .and_then(|a| assess(est, a, params, &ServiceLimit::default()).ok());
+                TrialLog {
+                    seed: 0,
+                    truth: *truth,
+                    estimate: r.as_ref().map(|r| r.leakage_factor),
+                    interval: r.as_ref().map(|r| (r.lower, r.upper)),
+                    steps_used: r.as_ref().map_or(0, |r| r.steps.len()),
+                    steps_found: r.as_ref().map_or(0, |r| r.steps_found),
+                    error: None,
+                    distance: a
+                        .as_ref()
+                        .and_then(|a| calibration.test_distance(&fit, &a.windows)),
+                }
+            })
+            .collect();
+        let report = TrialReport {
+            logs,
+            rmse: 0.0,
+            bias: 0.0,
+            coverage: 0.0,
+            failures: 0,
+        };
+        match (report.fleet(), report.fleet_coverage(&calibration)) {
+            (Some(f), Some((interval, coverage))) => println!(
+                "| {} | {:.2} | ±{:.3} | {:.0} % |",
+                cell.name,
+                f.median_distance,
+                interval.half_width,
+                100.0 * coverage
+            ),
+            _ => println!("| {} | – | – | no fleet |", cell.name),
         }
     }
 }

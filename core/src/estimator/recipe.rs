@@ -44,6 +44,11 @@ impl Recipe {
     /// (0.005 on the rig's `none` logs from seed 10000, where the nuisance-trained estimator
     /// alone reads +0.04 high), and no `typical` or `harsh` log of those took the branch.
     ///
+    /// And the plateau baseline blended into each step at [`PLATEAU_SHARE`]: chosen by the worst
+    /// case over both rigs' choice logs (own seeds 10000, second rig 70000; `typical` and
+    /// `harsh`), where it took that worst case from 0.099 to 0.071 (held out: 0.102 to 0.079)
+    /// at a cost of 0.002–0.004 on the own rig's choice logs.
+    ///
     /// Pressures only: the `typical` spread with MODEL.md's noise, and no nominal branch (the
     /// thesis's pressures-only estimator reads the nominal pump no better, 0.050 against
     /// 0.040). The `harsh` set reads `typical` pumps worse there (0.118 against 0.079), as two
