@@ -295,7 +295,9 @@ fn fleet(est: &pumpwatch_core::estimator::Estimator, cells: &[Cell], params: &Pu
     .expect("a spread calibration");
     let fit = calibration.fit_for(est).expect("the distance's fit");
     eprintln!("spread calibration in {:.0} s", t.elapsed().as_secs_f64());
-    println!("\n| fleet-read interval | median distance | half-width | coverage |\n|---|---|---|---|");
+    println!(
+        "\n| fleet-read interval | median distance | half-width | coverage |\n|---|---|---|---|"
+    );
     for cell in cells {
         let logs: Vec<TrialLog> = cell
             .logs
