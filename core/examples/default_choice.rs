@@ -94,8 +94,11 @@ fn second(level: BenchLevel, logs: usize, seed: u64, grid: &Grid, params: &PumpP
     }
 }
 
-/// Each log's estimate by `e` (None where it gave none).
-fn estimates(e: &(dyn StepEstimator + Sync), cell: &Cell, params: &PumpParams) -> Vec<Option<f64>> {
+/// Each log's estimate (None where it gave none).
+type Estimates = Vec<Option<f64>>;
+
+/// Each log's estimate by `e`.
+fn estimates(e: &(dyn StepEstimator + Sync), cell: &Cell, params: &PumpParams) -> Estimates {
     cell.logs
         .par_iter()
         .map(|(_, a)| {
@@ -248,7 +251,7 @@ fn main() {
             "trained on {margin:?} in {:.0} s",
             t.elapsed().as_secs_f64()
         );
-        let per: Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> = cells
+        let per: Vec<(Estimates, Estimates)> = cells
             .iter()
             .map(|c| (estimates(&pca, c, &params), estimates(&plateau, c, &params)))
             .collect();
