@@ -70,8 +70,7 @@ pub enum SolveError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
-    /// diffsol's variable-order BDF (orders 1–5).
-    #[default]
+    /// diffsol's variable-order BDF (orders 1–5): the reference method (high-accuracy runs).
     Bdf,
     /// diffsol's TR-BDF2 (the method of MATLAB's `ode23tb`, which the thesis used).
     TrBdf2,
@@ -79,15 +78,20 @@ pub enum Method {
     Esdirk34,
     /// Radau IIA order 5 from `differential-equations`.
     Radau5,
+    /// RODAS4 (Hairer's L-stable Rosenbrock method of order 4) from `numeris`, on the model's
+    /// analytic Jacobian: the default, the fastest at the accuracy of the others.
+    #[default]
+    Rodas4,
 }
 
 impl Method {
     /// Every method, for studies and benchmarks.
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 5] = [
         Method::Bdf,
         Method::TrBdf2,
         Method::Esdirk34,
         Method::Radau5,
+        Method::Rodas4,
     ];
 
     /// The command-line name.
@@ -97,6 +101,7 @@ impl Method {
             Method::TrBdf2 => "tr-bdf2",
             Method::Esdirk34 => "esdirk34",
             Method::Radau5 => "radau5",
+            Method::Rodas4 => "rodas4",
         }
     }
 }
@@ -114,7 +119,11 @@ impl std::str::FromStr for Method {
             .into_iter()
             .find(|m| m.name() == s)
             .ok_or_else(|| {
-                format!("unknown method `{s}` (expected one of bdf, tr-bdf2, esdirk34, radau5)")
+                let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+                format!(
+                    "unknown method `{s}` (expected one of {})",
+                    names.join(", ")
+                )
             })
     }
 }
@@ -213,6 +222,7 @@ impl StiffSolver for SolverConfig {
         let start = out.len();
         let stats = match self.method {
             Method::Radau5 => radau::integrate(self, model, x0, t0_s, rest, out),
+            Method::Rodas4 => rodas::integrate(self, model, x0, t0_s, rest, out),
             m => diffsol_glue::integrate(m, self, model, x0, t0_s, rest, out),
         }?;
         if let Some(k) = out[start..]
@@ -313,7 +323,9 @@ mod diffsol_glue {
             Method::Bdf => run_method!(problem.bdf::<LS>()),
             Method::TrBdf2 => run_method!(problem.tr_bdf2::<LS>()),
             Method::Esdirk34 => run_method!(problem.esdirk34::<LS>()),
-            Method::Radau5 => unreachable!("Radau5 is not a diffsol method"),
+            Method::Radau5 | Method::Rodas4 => {
+                unreachable!("not a diffsol method")
+            }
         }
         .map_err(|(t, e)| fail(t, e))?;
         stats.rhs_evals = rhs_calls.get();
@@ -446,5 +458,103 @@ mod radau {
             lu_factorisations: solution.evals.decompositions,
             newton_iterations: solution.evals.newton,
         })
+    }
+}
+
+/// RODAS4 (Hairer and Wanner's `rodas.f` coefficients) from `numeris`, on fixed-size stack
+/// matrices and the model's analytic Jacobian: one Jacobian, one LU and six stage solves per step,
+/// no Newton iteration. L-stable, so the settled tail, where BDF's steps are stability-limited,
+/// takes long steps.
+///
+/// Two things the crate does not do are done here:
+/// - **One absolute tolerance for all states:** the integration runs on the states divided by
+///   their typical magnitudes ([`typical_scale`]): z = S⁻¹·x, dz/dt = S⁻¹·f(S·z), ∂(dz/dt)/∂z =
+///   S⁻¹·J·S. A uniform absolute tolerance on z is the per-state one on x, and the Newton-type
+///   matrices have entries of order one instead of spanning twelve decades.
+/// - **No dense output for Rosenbrock methods:** the integration runs from output time to output
+///   time, each segment starting with the step the previous one proposed.
+#[cfg(feature = "solver")]
+mod rodas {
+    use super::*;
+    use numeris::ode::{AdaptiveSettings, OdeError, RODAS4, Rosenbrock};
+    use numeris::{Matrix, Vector};
+
+    /// RODAS4 runs at the configured tolerances times this factor. Its error estimate is that of
+    /// the embedded order-3 solution while it advances the order-4 one, so at equal tolerances
+    /// its transient is 40× more accurate than BDF's (`pumpwatch bench simulate --method rodas4`:
+    /// 1.0e-8 against 4.3e-7 of the step height in P_s). At 30× the tolerances its error is at or
+    /// below BDF's in P_s, P_cp and φ, with the fewest steps that holds for (`BENCHMARKS.md`):
+    /// the configured tolerances mean the same accuracy whichever method runs.
+    pub(super) const TOLERANCE_FACTOR: f64 = 30.0;
+
+    fn failed(time_s: f64, e: OdeError) -> SolveError {
+        SolveError::Failed {
+            method: Method::Rodas4,
+            time_s,
+            message: e.to_string(),
+        }
+    }
+
+    pub(super) fn integrate(
+        config: &SolverConfig,
+        model: &PumpModel,
+        x0: &State,
+        t0_s: f64,
+        t_out_s: &[f64],
+        out: &mut Vec<State>,
+    ) -> Result<SolverStats, SolveError> {
+        let scale: State = std::array::from_fn(typical_scale);
+        let unscaled =
+            |z: &Vector<f64, N_STATES>| -> State { std::array::from_fn(|i| z[i] * scale[i]) };
+        let f = |_t: f64, z: &Vector<f64, N_STATES>| {
+            let mut dx = [0.0; N_STATES];
+            model.rhs(&unscaled(z), &mut dx);
+            Vector::from_array(std::array::from_fn(|i| dx[i] / scale[i]))
+        };
+        // One Jacobian (and one LU of I/(hγ) − J) per attempted step.
+        let jacobians = Cell::new(0usize);
+        let jac = |_t: f64, z: &Vector<f64, N_STATES>| {
+            jacobians.set(jacobians.get() + 1);
+            let mut j = [[0.0; N_STATES]; N_STATES];
+            model.jacobian(&unscaled(z), &mut j);
+            Matrix::new(std::array::from_fn(|r| {
+                std::array::from_fn(|c| j[r][c] * scale[c] / scale[r])
+            }))
+        };
+        let mut settings = AdaptiveSettings {
+            abs_tol: config.atol_relative_to_scale * TOLERANCE_FACTOR,
+            rel_tol: config.rtol * TOLERANCE_FACTOR,
+            max_steps: config.max_steps,
+            // `numeris` accepts any step at or below `min_step` whatever its error: keep that
+            // out of reach (the transient's first steps are ~10 ns).
+            min_step: 1e-15,
+            // The step's first microseconds move the spool by nanometres: start small and let
+            // the controller grow the step (this skips the crate's two-evaluation estimate).
+            initial_step: Some(1e-8),
+            ..AdaptiveSettings::default()
+        };
+        let mut z = Vector::from_array(std::array::from_fn(|i| x0[i] / scale[i]));
+        let mut t = t0_s;
+        let mut stats = SolverStats::default();
+        for &t_next in t_out_s {
+            if t_next > t {
+                let sol = RODAS4::integrate(t, t_next, &z, f, jac, &settings)
+                    .map_err(|e| failed(t, e))?;
+                stats.steps += sol.accepted;
+                stats.rejected_steps += sol.rejected;
+                stats.rhs_evals += sol.evals;
+                // The step limit is for the whole transient (numeris fails a segment that
+                // reaches what is left of it).
+                let attempted = stats.steps + stats.rejected_steps;
+                settings.max_steps = config.max_steps.saturating_sub(attempted);
+                settings.initial_step = Some(sol.next_step.abs());
+                z = sol.y;
+                t = t_next;
+            }
+            out.push(unscaled(&z));
+        }
+        stats.jacobian_evals = jacobians.get();
+        stats.lu_factorisations = jacobians.get();
+        Ok(stats)
     }
 }

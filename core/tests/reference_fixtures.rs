@@ -1,10 +1,12 @@
 //! Cross-check against an independent implementation of `MODEL.md` (SciPy Radau, rtol 1e-10):
 //! `core/tests/fixtures/reference_transients.csv` (a copy of the project's shared fixture, so a
 //! clone of the repository alone runs it). Every case must agree within 0.5 % of the step
-//! height in P_s and P_cp and 0.05° in φ (issue "the pump model").
+//! height in P_s and P_cp and 0.05° in φ (issue "the pump model"), with every integration method
+//! at the default tolerances.
 
 use pumpwatch_core::params::{Factors, PumpParams};
 use pumpwatch_core::scenario::{StepTest, simulate};
+use pumpwatch_core::solve::Method;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -62,47 +64,58 @@ fn factors_for(case: &str) -> Factors {
 }
 
 #[test]
-fn every_reference_case_is_reproduced() {
+fn every_reference_case_is_reproduced_by_every_method() {
     let cases = read_cases();
     assert_eq!(cases.len(), 9, "nine cases in the fixture file");
     let mut report = Vec::new();
-    for (name, case) in &cases {
-        let params = PumpParams::default().with_factors(&factors_for(name));
-        let test = StepTest {
-            points: case.t_s.len(),
-            ..StepTest::default()
-        };
-        let tr = simulate(&params, &test).unwrap();
-        for (a, b) in tr.t_s.iter().zip(&case.t_s) {
-            assert!((a - b).abs() < 1e-9, "{name}: grid differs ({a} vs {b})");
+    for method in Method::ALL {
+        for (name, case) in &cases {
+            check_case(method, name, case, &mut report);
         }
-        let height = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v[0];
-        let max_dev = |a: &[f64], b: &[f64]| {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max)
-        };
-        let ps_rel = max_dev(&tr.ps_pa, &case.ps_pa) / height(&case.ps_pa);
-        let pcp_rel = max_dev(&tr.pcp_pa, &case.pcp_pa) / height(&case.pcp_pa);
-        let phi_deg = max_dev(&tr.phi_rad, &case.phi_rad).to_degrees();
-        report.push(format!(
-            "{name}: Ps {:.4} %, Pcp {:.4} % of step, phi {:.5} deg",
-            ps_rel * 100.0,
-            pcp_rel * 100.0,
-            phi_deg
-        ));
-        assert!(
-            ps_rel < 0.005,
-            "{name}: Ps deviates {:.3} % of the step height",
-            ps_rel * 100.0
-        );
-        assert!(
-            pcp_rel < 0.005,
-            "{name}: Pcp deviates {:.3} % of the step height",
-            pcp_rel * 100.0
-        );
-        assert!(phi_deg < 0.05, "{name}: phi deviates {phi_deg:.4} deg");
     }
     println!("{}", report.join("\n"));
+}
+
+fn check_case(method: Method, name: &str, case: &Case, report: &mut Vec<String>) {
+    let params = PumpParams::default().with_factors(&factors_for(name));
+    let defaults = StepTest::default();
+    let test = StepTest {
+        points: case.t_s.len(),
+        solver: defaults.solver.with_method(method),
+        ..defaults
+    };
+    let tr = simulate(&params, &test).unwrap();
+    for (a, b) in tr.t_s.iter().zip(&case.t_s) {
+        assert!((a - b).abs() < 1e-9, "{name}: grid differs ({a} vs {b})");
+    }
+    let height = |v: &[f64]| v.iter().cloned().fold(f64::MIN, f64::max) - v[0];
+    let max_dev = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    };
+    let ps_rel = max_dev(&tr.ps_pa, &case.ps_pa) / height(&case.ps_pa);
+    let pcp_rel = max_dev(&tr.pcp_pa, &case.pcp_pa) / height(&case.pcp_pa);
+    let phi_deg = max_dev(&tr.phi_rad, &case.phi_rad).to_degrees();
+    report.push(format!(
+        "{method} {name}: Ps {:.4} %, Pcp {:.4} % of step, phi {:.5} deg",
+        ps_rel * 100.0,
+        pcp_rel * 100.0,
+        phi_deg
+    ));
+    assert!(
+        ps_rel < 0.005,
+        "{method} {name}: Ps deviates {:.3} % of the step height",
+        ps_rel * 100.0
+    );
+    assert!(
+        pcp_rel < 0.005,
+        "{method} {name}: Pcp deviates {:.3} % of the step height",
+        pcp_rel * 100.0
+    );
+    assert!(
+        phi_deg < 0.05,
+        "{method} {name}: phi deviates {phi_deg:.4} deg"
+    );
 }

@@ -123,7 +123,7 @@ fn default_tolerance_is_within_1e_4_of_a_run_10_000_times_tighter() {
 }
 
 #[test]
-fn two_diffsol_methods_and_radau5_agree_within_1e_4() {
+fn every_method_agrees_with_a_tight_bdf_run_within_1e_4() {
     let test = StepTest::default();
     let reference = simulate(
         &PumpParams::default(),
@@ -133,7 +133,7 @@ fn two_diffsol_methods_and_radau5_agree_within_1e_4() {
         },
     )
     .unwrap();
-    for method in [Method::Bdf, Method::Esdirk34, Method::Radau5] {
+    for method in Method::ALL {
         let t = StepTest {
             solver: test.solver.with_method(method),
             ..test

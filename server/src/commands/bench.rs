@@ -21,7 +21,7 @@ pub enum BenchTarget {
     /// One standard step transient (MODEL.md window, 300 points, rtol 1e-6).
     Simulate {
         /// Method to time; `all` compares every method.
-        #[arg(long, default_value = "bdf")]
+        #[arg(long, default_value = "rodas4")]
         method: String,
         /// Timed runs per method (after 10 warm-up runs).
         #[arg(long, default_value_t = 200)]

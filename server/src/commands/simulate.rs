@@ -34,7 +34,7 @@ pub struct SimulateArgs {
     #[arg(long, value_enum, default_value = "csv")]
     pub format: Format,
     /// Integration method.
-    #[arg(long, value_name = METHODS, default_value = "bdf")]
+    #[arg(long, value_name = METHODS, default_value = "rodas4")]
     pub method: Method,
     /// Relative tolerance of the integrator.
     #[arg(
@@ -47,7 +47,7 @@ pub struct SimulateArgs {
 }
 
 /// The names of `Method::ALL`, for the help.
-const METHODS: &str = "bdf|tr-bdf2|esdirk34|radau5";
+const METHODS: &str = "bdf|tr-bdf2|esdirk34|radau5|rodas4";
 
 /// What `--rtol` takes, for its error.
 pub const RTOL: &str = "a relative tolerance, e.g. 1e-6";
