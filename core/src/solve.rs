@@ -1,10 +1,12 @@
 //! Stiff integration of the pump model behind one small trait, [`StiffSolver`].
 //!
-//! Two well-kept crates sit behind it: diffsol (BDF, TR-BDF2 — the thesis's `ode23tb` —,
-//! ESDIRK34) and `differential-equations` (Radau IIA order 5). Which one is the default was
-//! chosen by measurement (`pumpwatch bench simulate --method …`, see `BENCHMARKS.md`); all of them
-//! are available for cross-checks. The diffsol methods solve their Newton systems with the
-//! fixed-size solver of `solve/newton_matrix.rs` (17 % faster per transient than diffsol's own).
+//! Three well-kept crates sit behind it: diffsol (BDF — the reference method —, TR-BDF2, the
+//! thesis's `ode23tb`, and ESDIRK34), `differential-equations` (Radau IIA order 5) and `numeris`
+//! (RODAS4, a Rosenbrock method on the model's analytic Jacobian). Which one is the default was
+//! chosen by measurement (`pumpwatch bench simulate --method …`, see `BENCHMARKS.md`): RODAS4,
+//! the fastest at the accuracy of the others. All of them are available for cross-checks. The
+//! diffsol methods solve their Newton systems with the fixed-size solver of
+//! `solve/newton_matrix.rs` (17 % faster per transient than diffsol's own).
 //! Without the feature `solver` only the configuration and counter types and the trait remain.
 
 #[cfg(feature = "solver")]
