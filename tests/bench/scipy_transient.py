@@ -77,7 +77,8 @@ def make_rhs(k_load, p=P):
         return 0.0
 
     def rhs(_t, x):
-        x_ls, v_ls, pcp, x_cp, v_cp, pl, ps = x
+        # Python floats: arithmetic on NumPy scalars is several times slower.
+        x_ls, v_ls, pcp, x_cp, v_cp, pl, ps = x.tolist() if hasattr(x, "tolist") else x
         if x_ls > 0.0:
             a = series(segment(p["r_pso"], 2.0 * p["r_pso"] + p["o_s"] - x_ls),
                        segment(p["r_pls"], x_ls - p["o_l"]), o3)
