@@ -98,9 +98,11 @@ fn model_tables() -> anyhow::Result<String> {
     let base = PumpParams::default();
     let mut md = String::new();
     writeln!(md, "## The pump model\n")?;
+    let solver = pumpwatch_core::solve::SolverConfig::default();
     writeln!(
         md,
-        "Made by `pumpwatch reproduce model` (defaults of `MODEL.md`, diffsol BDF, rtol 1e-6; features on a 4001-point grid, final values = exact steady states). \"Independent\" is the independent implementation quoted in `MODEL.md`.\n"
+        "Made by `pumpwatch reproduce model` (defaults of `MODEL.md`, the default solver {} at rtol {:e}; features on a 4001-point grid, final values = exact steady states). \"Independent\" is the independent implementation quoted in `MODEL.md`.\n",
+        solver.method, solver.rtol
     )?;
 
     let t21 = table_2_1(&base)?;
