@@ -552,7 +552,7 @@ async fn main() -> anyhow::Result<()> {
                 )
                 .await?;
             }
-            fleet::recompute(&mut tx, pump_id).await?;
+            fleet::recompute(&mut tx, pump_id, &Default::default()).await?;
         }
         tx.commit().await?;
         if (b + 1) % 20 == 0 {

@@ -107,6 +107,9 @@ pub struct ServeArgs {
     /// passwords printed at start) through the job queue.
     #[arg(long, env = "PUMPWATCH_DEMO")]
     pub demo: bool,
+
+    #[command(flatten)]
+    pub alerts: AlertArgs,
 }
 
 /// Options of `pumpwatch worker`: a process that runs jobs from the store's queue and serves no
@@ -134,6 +137,139 @@ pub struct WorkerArgs {
         default_value_t = 30
     )]
     pub job_lease_s: u64,
+
+    #[command(flatten)]
+    pub alerts: AlertArgs,
+}
+
+/// How alerts are found and delivered (`serve` and `worker`: any worker may send them).
+#[derive(Debug, Clone, clap::Args)]
+pub struct AlertArgs {
+    /// A pump whose projected limit date comes this close (or is past) gets an event, days.
+    #[arg(
+        long = "alert-horizon-days",
+        env = "PUMPWATCH_ALERT_HORIZON_DAYS",
+        value_name = "DAYS",
+        default_value_t = 90
+    )]
+    pub horizon_days: u64,
+
+    /// The dashboard's address as its users reach it (`https://pumpwatch.plant.example`), for
+    /// the links in alerts; default: the address `serve` listens on.
+    #[arg(long, env = "PUMPWATCH_PUBLIC_URL", value_name = "URL")]
+    pub public_url: Option<String>,
+
+    /// Wait after a delivery's first failed attempt, ms; it doubles with each further one up to
+    /// `--delivery-retry-max-ms`.
+    #[arg(
+        long,
+        env = "PUMPWATCH_DELIVERY_RETRY_BASE_MS",
+        value_name = "MS",
+        default_value_t = 30_000
+    )]
+    pub delivery_retry_base_ms: u64,
+
+    /// Longest wait between two attempts of a delivery, ms.
+    #[arg(
+        long,
+        env = "PUMPWATCH_DELIVERY_RETRY_MAX_MS",
+        value_name = "MS",
+        default_value_t = 3_600_000
+    )]
+    pub delivery_retry_max_ms: u64,
+
+    /// A delivery still failing this long after it was queued is marked failed, seconds.
+    #[arg(
+        long = "delivery-give-up",
+        env = "PUMPWATCH_DELIVERY_GIVE_UP",
+        value_name = "SECONDS",
+        default_value_t = 86_400
+    )]
+    pub delivery_give_up_s: u64,
+
+    /// Longest wait for a webhook's answer or an SMTP exchange, seconds.
+    #[arg(
+        long = "delivery-timeout",
+        env = "PUMPWATCH_DELIVERY_TIMEOUT",
+        value_name = "SECONDS",
+        default_value_t = 10
+    )]
+    pub delivery_timeout_s: u64,
+
+    /// The hour (UTC, 0–23) at which daily digests go out.
+    #[arg(
+        long,
+        env = "PUMPWATCH_DIGEST_HOUR",
+        value_name = "HOUR",
+        default_value_t = 6,
+        value_parser = clap::value_parser!(u32).range(0..24)
+    )]
+    pub digest_hour: u32,
+
+    /// The SMTP server for e-mail alerts (plain SMTP: a relay on this machine or the plant's
+    /// network); without it e-mail deliveries fail, saying so.
+    #[arg(long, env = "PUMPWATCH_SMTP_HOST", value_name = "HOST")]
+    pub smtp_host: Option<String>,
+
+    #[arg(
+        long,
+        env = "PUMPWATCH_SMTP_PORT",
+        value_name = "PORT",
+        default_value_t = 25
+    )]
+    pub smtp_port: u16,
+
+    /// The SMTP account, if the server wants one (its password in `PUMPWATCH_SMTP_PASSWORD`).
+    #[arg(long, env = "PUMPWATCH_SMTP_USER", value_name = "NAME")]
+    pub smtp_user: Option<String>,
+
+    #[arg(
+        long,
+        env = "PUMPWATCH_SMTP_PASSWORD",
+        value_name = "PASSWORD",
+        hide_env_values = true
+    )]
+    pub smtp_password: Option<String>,
+
+    /// The sender of alert e-mails.
+    #[arg(
+        long,
+        env = "PUMPWATCH_SMTP_FROM",
+        value_name = "ADDRESS",
+        default_value = "PumpWatch <pumpwatch@localhost>"
+    )]
+    pub smtp_from: String,
+}
+
+impl AlertArgs {
+    /// The settings, with `listening` as the public URL unless one was given.
+    pub fn settings(&self, listening: Option<SocketAddr>) -> crate::alerts::AlertSettings {
+        use std::time::Duration;
+        let defaults = crate::alerts::AlertSettings::default();
+        crate::alerts::AlertSettings {
+            horizon: Duration::from_secs(self.horizon_days.saturating_mul(86_400)),
+            public_url: self
+                .public_url
+                .clone()
+                .or_else(|| listening.map(|a| format!("http://{a}")))
+                .unwrap_or(defaults.public_url),
+            retry_base: Duration::from_millis(self.delivery_retry_base_ms.max(1)),
+            retry_max: Duration::from_millis(self.delivery_retry_max_ms.max(1)),
+            give_up_after: Duration::from_secs(self.delivery_give_up_s),
+            send_timeout: Duration::from_secs(self.delivery_timeout_s.max(1)),
+            digest_hour_utc: self.digest_hour,
+            smtp: self
+                .smtp_host
+                .clone()
+                .map(|host| crate::alerts::email::SmtpSettings {
+                    host,
+                    port: self.smtp_port,
+                    username: self.smtp_user.clone(),
+                    password: self.smtp_password.clone(),
+                    from: self.smtp_from.clone(),
+                }),
+        }
+    }
 }
 
 /// Options of `pumpwatch migrate-store`.

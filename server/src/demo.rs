@@ -3,7 +3,9 @@
 //! estimator trained on a fresh training set and calibrated on labelled rig logs, twelve pumps
 //! at three sites with 6–18 months of virtual-rig step tests whose wear grows at different
 //! rates (some past the warning level, one beyond the limit), a measured leakage test on three
-//! of them, and one account per role.
+//! of them, one account per role, the events of those tests (status changes and limit dates
+//! within the horizon) and a manager's webhook subscription that points at nothing, so its
+//! deliveries show as failed.
 
 use std::time::Duration;
 
@@ -184,6 +186,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     tracing::info!("--demo: seeding a demo fleet through the job queue");
     let mut engineer_id = None;
     let mut technician_id = None;
+    let mut manager_id = None;
     let mut printed = Vec::new();
     for (name, role) in ACCOUNTS {
         let pw = secret::new_password();
@@ -193,6 +196,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             match role {
                 Role::Engineer => engineer_id = Some(id),
                 Role::Technician => technician_id = Some(id),
+                Role::Manager => manager_id = Some(id),
                 _ => {}
             }
         }
@@ -200,6 +204,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     tracing::warn!("demo accounts (shown once): {}", printed.join(", "));
     let engineer = engineer_id.context("the demo engineer account exists already")?;
     let technician = technician_id.context("the demo technician account exists already")?;
+    let manager = manager_id.context("the demo manager account exists already")?;
 
     let limits = LimitsView::default();
     let params_json = serde_json::to_string(&PumpParams::default())?;
@@ -274,6 +279,30 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         "--demo: estimator {calibrated} trained and calibrated in {:.1} s",
         started.elapsed().as_secs_f64()
     );
+
+    // The manager's webhook, made before the tests so that their status changes are sent to
+    // it: it points at a path where nothing is (this server's API answers 404), so its
+    // deliveries fail at once and show as failed in its delivery log.
+    let nowhere = format!(
+        "{}/api/demo/webhook-that-points-at-nothing",
+        state.settings.alerts.public_url.trim_end_matches('/')
+    );
+    db::subscriptions::insert(
+        &state.db,
+        &db::subscriptions::NewSubscriptionRow {
+            name: "demo webhook (points at nothing)",
+            channel: "webhook",
+            target: &nowhere,
+            secret: Some(&secret::random_hex(16)),
+            site: None,
+            pump_type_id: None,
+            kinds_json: Some(r#"["status_changed"]"#),
+            digest: false,
+            created_by: manager,
+        },
+        &time::now_text(),
+    )
+    .await?;
 
     let now = Utc::now();
     let mut uploads = Vec::new();

@@ -1,5 +1,6 @@
 //! Keeping `pump_health` true: after anything that changes a pump's estimates or limits, its
-//! health is recomputed (by `core::fleet`) in the same transaction.
+//! health is recomputed (by `core::fleet`) in the same transaction, and the events the change
+//! implies (`crate::alerts`) are recorded with their messages in it too.
 
 use crate::db::Tx;
 use pumpwatch_core::{
@@ -8,7 +9,11 @@ use pumpwatch_core::{
 };
 
 use crate::{
-    db::{self, pump_health::HealthValues},
+    alerts::{
+        self, AlertSettings,
+        detect::{self, HealthState},
+    },
+    db::{self, events::NewEvent, pump_health::HealthValues},
     domain::time,
     pipeline,
 };
@@ -25,8 +30,14 @@ pub fn case_drain_at(params: &PumpParams, r_slope_m3_s_pa: f64, reference_pa: f6
     .case_drain_flow_m3_s(reference_pa)
 }
 
-/// Recompute and store pump `pump_id`'s health.
-pub async fn recompute(tx: &mut Tx, pump_id: i64) -> anyhow::Result<()> {
+/// Recompute and store pump `pump_id`'s health, and record the events its change implies (a
+/// status change, the projected limit date entering the horizon) with their messages. Returns
+/// how many delivery jobs were queued (the caller wakes the workers after commit when any).
+pub async fn recompute(
+    tx: &mut Tx,
+    pump_id: i64,
+    alert_settings: &AlertSettings,
+) -> anyhow::Result<usize> {
     let pump = db::pumps::find(&mut *tx, pump_id)
         .await?
         .ok_or_else(|| anyhow::anyhow!("pump {pump_id} vanished"))?;
@@ -75,6 +86,43 @@ pub async fn recompute(tx: &mut Tx, pump_id: i64) -> anyhow::Result<()> {
         projected_limit_at: health.projected_limit_t_s.and_then(time::from_unix_s),
         projected_warning_at: health.projected_warning_t_s.and_then(time::from_unix_s),
     };
+    let before = db::pump_health::stored(&mut *tx, pump_id).await?;
     db::pump_health::upsert(&mut *tx, pump_id, &values, &time::now_text()).await?;
-    Ok(())
+    let changes = detect::changes(
+        before.as_ref().map(|b| HealthState {
+            status: b.status.as_deref(),
+            projected_limit_at: b.projected_limit_at.as_deref(),
+        }),
+        HealthState {
+            status: values.status.as_deref(),
+            projected_limit_at: values.projected_limit_at.as_deref(),
+        },
+        time::now_ms() as f64 / 1000.0,
+        alert_settings.horizon.as_secs_f64(),
+    );
+    let events: Vec<NewEvent> = changes
+        .into_iter()
+        .map(|c| NewEvent {
+            pump_id,
+            kind: c.kind.as_str(),
+            old_state: c.old_state,
+            new_state: c.new_state,
+            test_id: latest.map(|h| h.test_id),
+            assessment_id: latest.map(|h| h.assessment_id),
+            estimator_id: latest.map(|h| h.estimator_id),
+            tested_at: latest.map(|h| h.tested_at.clone()),
+            leakage_factor: values.leakage_factor,
+            case_drain_ref_m3_s: values.case_drain_ref_m3_s,
+            reference_pressure_pa: Some(limits.reference_pressure_pa),
+            warning_m3_s: Some(limits.warning_m3_s),
+            limit_m3_s: Some(limits.limit_m3_s),
+            projected_limit_at: values.projected_limit_at.clone(),
+            detail: String::new(),
+            dedup_key: None,
+        })
+        .collect();
+    if events.is_empty() {
+        return Ok(0);
+    }
+    Ok(alerts::record(tx, alert_settings, &events).await?.jobs)
 }

@@ -14,6 +14,7 @@
 //! | [`demo`] | the demo fleet of `serve --demo` |
 //! | [`domain`] | values parsed at the edge: roles, serials, instants |
 
+pub mod alerts;
 pub mod auth;
 pub mod commands;
 pub mod config;

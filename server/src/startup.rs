@@ -116,12 +116,15 @@ pub async fn serve(args: ServeArgs) -> anyhow::Result<()> {
             args.static_dir.display()
         );
     }
-    let state = AppState::with_settings(pool, args.static_dir.clone(), Settings::from(&args));
-    let mut workers = runner::spawn_workers(&state, args.workers);
     let listener = TcpListener::bind(args.addr)
         .await
         .with_context(|| format!("binding {}", args.addr))?;
     let addr = listener.local_addr()?;
+    let mut settings = Settings::from(&args);
+    // The links in alerts name the port actually bound (`--addr …:0` picks one).
+    settings.alerts = args.alerts.settings(Some(addr));
+    let state = AppState::with_settings(pool, args.static_dir.clone(), settings);
+    let mut workers = runner::spawn_workers(&state, args.workers);
     if args.demo {
         let demo_state = state.clone();
         tokio::spawn(async move {
@@ -146,6 +149,7 @@ pub async fn work(args: WorkerArgs) -> anyhow::Result<()> {
         .with_context(|| format!("opening the database {}", args.database))?;
     let settings = Settings {
         job_lease: Duration::from_secs(args.job_lease_s.max(1)),
+        alerts: args.alerts.settings(None),
         ..Settings::default()
     };
     let state = AppState::with_settings(pool, Default::default(), settings);

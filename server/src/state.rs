@@ -14,6 +14,7 @@ use pumpwatch_core::estimator::Artifact;
 use tokio::sync::{Notify, Semaphore};
 
 use crate::{
+    alerts::AlertSettings,
     auth::rate_limit::{LoginThrottle, ThrottlePolicy},
     config::ServeArgs,
     db::Db,
@@ -35,6 +36,8 @@ pub struct Settings {
     pub trusted_proxies: Vec<ipnet::IpNet>,
     /// The sign-in throttle's thresholds.
     pub login_throttle: ThrottlePolicy,
+    /// Events and their delivery.
+    pub alerts: AlertSettings,
 }
 
 impl Default for Settings {
@@ -47,6 +50,7 @@ impl Default for Settings {
             session_lifetime: Duration::from_secs(12 * 3600),
             trusted_proxies: Vec::new(),
             login_throttle: ThrottlePolicy::default(),
+            alerts: AlertSettings::default(),
         }
     }
 }
@@ -61,6 +65,7 @@ impl From<&ServeArgs> for Settings {
             session_lifetime: Duration::from_secs(args.session_hours.max(1) * 3600),
             trusted_proxies: args.trusted_proxies.clone(),
             login_throttle: ThrottlePolicy::default(),
+            alerts: args.alerts.settings(Some(args.addr)),
         }
     }
 }
@@ -88,6 +93,8 @@ pub struct App {
     /// API token id → the minute (`YYYY-MM-DDTHH:MM`) whose last use this process has written
     /// or is writing, so requests arriving together at a minute boundary write it once.
     pub token_minutes: Mutex<HashMap<i64, String>>,
+    /// The HTTP client of webhook deliveries (its connections are reused).
+    pub http: reqwest::Client,
 }
 
 impl AppState {
@@ -113,6 +120,7 @@ impl AppState {
             ),
             estimators: Mutex::new(HashMap::new()),
             token_minutes: Mutex::new(HashMap::new()),
+            http: crate::alerts::webhook::client(),
         }))
     }
 }

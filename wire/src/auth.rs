@@ -56,6 +56,8 @@ pub enum Action {
     Engineering,
     /// Accounts.
     Admin,
+    /// Alert subscriptions (webhooks and e-mail): create, test, pause, delete.
+    Alerts,
 }
 
 impl Action {
@@ -65,7 +67,7 @@ impl Action {
             Self::View => &[Technician, Manager, Engineer, Admin],
             Self::Upload | Self::CreatePumps => &[Technician, Engineer, Admin],
             Self::EditPumps | Self::Engineering => &[Engineer, Admin],
-            Self::Export => &[Manager, Engineer, Admin],
+            Self::Export | Self::Alerts => &[Manager, Engineer, Admin],
             Self::Admin => &[Admin],
         }
     }
@@ -80,6 +82,7 @@ impl Action {
             Self::Export => "export",
             Self::Engineering => "configure pump types, estimators and jobs",
             Self::Admin => "manage accounts",
+            Self::Alerts => "subscribe to alerts",
         }
     }
 }

@@ -5,6 +5,7 @@
 //! Units are SI throughout (Pa, m³/s, rad, s); the browser converts at the edge. Measured
 //! results (estimates, spectra, step windows) are the core's own serde types.
 
+pub mod alerts;
 pub mod auth;
 pub mod de;
 pub mod estimators;

@@ -53,3 +53,7 @@ access!(
     /// Accounts.
     Admin => Admin
 );
+access!(
+    /// Alert subscriptions.
+    Alerts => Alerts
+);

@@ -12,5 +12,7 @@ pub mod password;
 pub mod rate_limit;
 pub mod secret;
 
-pub use access::{Access, Admin, CreatePumps, EditPumps, Engineering, Export, Upload, View};
+pub use access::{
+    Access, Admin, Alerts, CreatePumps, EditPumps, Engineering, Export, Upload, View,
+};
 pub use extract::{Authorized, CurrentUser, SESSION_COOKIE};

@@ -429,6 +429,39 @@ pub async fn insert_part(
     )
 }
 
+/// Queue a job that only the server queues (no user's, no parent), due at `run_after_ms`.
+pub async fn insert_due(
+    db: impl Into<Conn<'_>>,
+    kind: &str,
+    payload_json: &str,
+    max_attempts: i64,
+    run_after_ms: i64,
+) -> Result<i64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_scalar!(
+            r#"INSERT INTO jobs (kind, payload_json, max_attempts, run_after_ms)
+               VALUES (?1, ?2, ?3, ?4) RETURNING id AS "id!""#,
+            kind,
+            payload_json,
+            max_attempts,
+            run_after_ms
+        )
+        .fetch_one(c)
+        .await,
+        |c| pg_query_scalar!(
+            r#"INSERT INTO jobs (kind, payload_json, max_attempts, run_after_ms)
+               VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
+            kind,
+            payload_json,
+            max_attempts,
+            run_after_ms
+        )
+        .fetch_one(c)
+        .await,
+    )
+}
+
 /// A part as its parent reads it.
 #[derive(Debug, Clone)]
 pub struct Part {

@@ -208,7 +208,9 @@ pub mod bench_profiles;
 pub mod blobs;
 pub mod copy;
 pub mod datasets;
+pub mod deliveries;
 pub mod estimators;
+pub mod events;
 pub mod jobs;
 pub mod leakage_tests;
 pub mod login_throttle;
@@ -218,6 +220,7 @@ pub mod pumps;
 pub mod sessions;
 pub mod simulations;
 pub mod step_tests;
+pub mod subscriptions;
 pub mod users;
 
 /// Open and migrate the store at `url`: `sqlite:pumpwatch.db` (the file and its folder are made

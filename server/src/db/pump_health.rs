@@ -98,6 +98,37 @@ pub async fn upsert(
     )
 }
 
+/// What a pump's health said before it is recomputed (the events compare with it).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StoredHealth {
+    pub status: Option<String>,
+    pub projected_limit_at: Option<String>,
+}
+
+/// Pump `pump_id`'s stored status and projected limit date, if its health was computed before.
+pub async fn stored(
+    db: impl Into<Conn<'_>>,
+    pump_id: i64,
+) -> Result<Option<StoredHealth>, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query_as!(
+            StoredHealth,
+            "SELECT status, projected_limit_at FROM pump_health WHERE pump_id = ?1",
+            pump_id
+        )
+        .fetch_optional(c)
+        .await,
+        |c| pg_query_as!(
+            StoredHealth,
+            "SELECT status, projected_limit_at FROM pump_health WHERE pump_id = $1",
+            pump_id
+        )
+        .fetch_optional(c)
+        .await,
+    )
+}
+
 /// One pump of the fleet: its data, its type, its effective limits and its health.
 #[derive(Debug, Clone)]
 pub struct FleetRow {

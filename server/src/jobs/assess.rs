@@ -7,7 +7,7 @@ use serde_json::json;
 use std::collections::BTreeSet;
 
 use super::{Done, Job, JobContext, JobError, JobRequest};
-use crate::{db, error::ApiError, fleet, pipeline};
+use crate::{alerts, db, error::ApiError, fleet, pipeline};
 use pumpwatch_wire::jobs::ReassessJob;
 
 pub use pumpwatch_wire::jobs::AssessJob;
@@ -79,10 +79,26 @@ impl Job for AssessJob {
             .map(|r| r.pump_id)
             .collect();
         let min_pumps = estimator.spread_calibration().map(|c| c.min_pumps);
-        let assessment = ctx
-            .cpu(move |_| inputs.assess(&estimator, &fleet))
-            .await?
-            .map_err(|e| JobError::Failed(e.to_string()))?;
+        let tested_at = inputs.test.tested_at.clone();
+        let assessment = match ctx.cpu(move |_| inputs.assess(&estimator, &fleet)).await? {
+            Ok(a) => a,
+            Err(e) => {
+                // The test cannot be assessed: an event (once per test and estimator, however
+                // often this job runs), then the job fails with the reason.
+                let error = e.to_string();
+                let event =
+                    alerts::not_assessable(pump_id, self.test_id, estimator_id, &tested_at, &error);
+                let mut tx = ctx.begin().await?;
+                let recorded = alerts::record(&mut tx, &ctx.state.settings.alerts, &[event])
+                    .await
+                    .map_err(|e| JobError::Retry(format!("recording the event: {e:#}")))?;
+                tx.commit().await?;
+                if recorded.jobs > 0 {
+                    ctx.state.job_queued.notify_waiters();
+                }
+                return Err(JobError::Failed(error));
+            }
+        };
         // The test that brings the type's fleet to `min_pumps` re-assesses the type with its
         // active estimator, so that the tests before it are read at the fleet too (queued
         // before this job's transaction opens: SQLite has one writer).
@@ -117,7 +133,7 @@ impl Job for AssessJob {
             Some(ctx.job_id),
         )
         .await?;
-        fleet::recompute(&mut tx, pump_id)
+        let queued = fleet::recompute(&mut tx, pump_id, &ctx.state.settings.alerts)
             .await
             .map_err(|e| JobError::Retry(format!("updating the pump's health: {e:#}")))?;
         let mut message = format!(
@@ -133,12 +149,17 @@ impl Job for AssessJob {
                 "; the type's fleet now sets the intervals: its tests are re-assessed (job {job})"
             ));
         }
-        ctx.succeed(
-            tx,
-            message,
-            json!({ "assessment_id": id, "test_id": self.test_id, "reassess_job_id": reassessing }),
-        )
-        .await
+        let done = ctx
+            .succeed(
+                tx,
+                message,
+                json!({ "assessment_id": id, "test_id": self.test_id, "reassess_job_id": reassessing }),
+            )
+            .await?;
+        if queued > 0 {
+            ctx.state.job_queued.notify_waiters();
+        }
+        Ok(done)
     }
 }
 

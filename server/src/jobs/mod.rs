@@ -10,6 +10,7 @@ pub mod calibrate;
 pub mod calibrate_spread;
 pub mod context;
 pub mod dataset;
+pub mod deliver;
 pub mod poles;
 pub mod reassess;
 pub mod reassess_part;
@@ -24,7 +25,11 @@ use serde::{Serialize, de::DeserializeOwned};
 
 pub use context::{Done, JobContext, JobError};
 
-use crate::{db, error::ApiError, state::AppState};
+use crate::{
+    db,
+    error::ApiError,
+    state::{AppState, Settings},
+};
 
 pub use pumpwatch_wire::jobs::JobRequest;
 
@@ -34,6 +39,12 @@ pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
     const KIND: &'static str;
     /// Attempts before a job that keeps failing (or keeps being interrupted) is given up.
     const MAX_ATTEMPTS: i64 = 3;
+
+    /// The wait before the next attempt after `attempts` attempts, the last of which failed in
+    /// a way that may pass (`JobError::Retry`), ms: 2, 4, 8 … 64 s by default.
+    fn backoff_ms(attempts: i64, _settings: &Settings) -> i64 {
+        1000 * (1_i64 << attempts.clamp(0, 6))
+    }
 
     /// Check the request against the store before it is queued (ids exist, values in range):
     /// a bad request is a 4xx, not a failed job.
@@ -93,16 +104,21 @@ fn max_attempts_of<J: Job>(_: &J) -> i64 {
     J::MAX_ATTEMPTS
 }
 
+fn backoff_ms_of<J: Job>(_: &J, attempts: i64, settings: &Settings) -> i64 {
+    J::backoff_ms(attempts, settings)
+}
+
 /// What the server does with a [`JobRequest`] (the type is the API's, `pumpwatch_wire::jobs`).
 pub(crate) trait Dispatch {
     fn kind(&self) -> &'static str;
     fn max_attempts(&self) -> i64;
+    fn backoff_ms(&self, attempts: i64, settings: &Settings) -> i64;
     async fn validate(&self, db: &Db) -> Result<(), ApiError>;
     async fn run(self, ctx: JobContext) -> Result<Done, JobError>;
 }
 
 /// Every kind's name, for errors and the job list's filter (the parts' kinds included).
-pub const KINDS: [&str; 9] = [
+pub const KINDS: [&str; 10] = [
     dataset::DatasetJob::KIND,
     train::TrainJob::KIND,
     calibrate::CalibrateJob::KIND,
@@ -112,6 +128,7 @@ pub const KINDS: [&str; 9] = [
     reassess_part::ReassessPartJob::KIND,
     sensitivity::SensitivityJob::KIND,
     poles::PolesJob::KIND,
+    deliver::DeliverJob::KIND,
 ];
 
 impl Dispatch for JobRequest {
@@ -123,6 +140,10 @@ impl Dispatch for JobRequest {
         each_kind!(self, job => max_attempts_of(job))
     }
 
+    fn backoff_ms(&self, attempts: i64, settings: &Settings) -> i64 {
+        each_kind!(self, job => backoff_ms_of(job, attempts, settings))
+    }
+
     async fn validate(&self, db: &Db) -> Result<(), ApiError> {
         each_kind!(self, job => job.validate(db).await)
     }
@@ -132,38 +153,46 @@ impl Dispatch for JobRequest {
     }
 }
 
-/// The kinds of job that only a job queues, as its parts ([`insert_part`]); a client cannot ask
-/// for them (they are not [`JobRequest`]s), but sees them in the job list.
+/// The kinds of job that only the server queues: a job's parts ([`insert_part`]) and alert
+/// deliveries ([`insert_internal`]); a client cannot ask for them (they are not
+/// [`JobRequest`]s), but sees them in the job list.
 #[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PartRequest {
     /// Some tests of a re-assessment.
     ReassessPart(reassess_part::ReassessPartJob),
+    /// One message to an alert subscription.
+    Deliver(deliver::DeliverJob),
+}
+
+macro_rules! each_part {
+    ($request:expr, $job:ident => $body:expr) => {
+        match $request {
+            PartRequest::ReassessPart($job) => $body,
+            PartRequest::Deliver($job) => $body,
+        }
+    };
 }
 
 impl Dispatch for PartRequest {
     fn kind(&self) -> &'static str {
-        match self {
-            Self::ReassessPart(job) => kind_of(job),
-        }
+        each_part!(self, job => kind_of(job))
     }
 
     fn max_attempts(&self) -> i64 {
-        match self {
-            Self::ReassessPart(job) => max_attempts_of(job),
-        }
+        each_part!(self, job => max_attempts_of(job))
+    }
+
+    fn backoff_ms(&self, attempts: i64, settings: &Settings) -> i64 {
+        each_part!(self, job => backoff_ms_of(job, attempts, settings))
     }
 
     async fn validate(&self, db: &Db) -> Result<(), ApiError> {
-        match self {
-            Self::ReassessPart(job) => job.validate(db).await,
-        }
+        each_part!(self, job => job.validate(db).await)
     }
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
-        match self {
-            Self::ReassessPart(job) => job.run(ctx).await,
-        }
+        each_part!(self, job => job.run(ctx).await)
     }
 }
 
@@ -177,7 +206,7 @@ pub(crate) enum StoredJob {
 impl StoredJob {
     /// Read a stored job of `kind` from its payload.
     pub(crate) fn from_stored(kind: &str, payload_json: &str) -> serde_json::Result<Self> {
-        if kind == reassess_part::ReassessPartJob::KIND {
+        if kind == reassess_part::ReassessPartJob::KIND || kind == deliver::DeliverJob::KIND {
             serde_json::from_str(payload_json).map(Self::Part)
         } else {
             serde_json::from_str(payload_json).map(Self::Request)
@@ -188,6 +217,14 @@ impl StoredJob {
         match self {
             Self::Request(request) => request.run(ctx).await,
             Self::Part(part) => part.run(ctx).await,
+        }
+    }
+
+    /// The wait before its next attempt after `attempts` ([`Job::backoff_ms`]).
+    pub(crate) fn backoff_ms(&self, attempts: i64, settings: &Settings) -> i64 {
+        match self {
+            Self::Request(request) => request.backoff_ms(attempts, settings),
+            Self::Part(part) => part.backoff_ms(attempts, settings),
         }
     }
 }
@@ -211,6 +248,18 @@ pub async fn insert_part(
         created_by,
     )
     .await?)
+}
+
+/// Queue a job only the server queues (no user's, no parent) inside the caller's transaction,
+/// due at `run_after_ms` (0: at once); the caller wakes the workers after commit.
+pub async fn insert_internal(
+    tx: &mut crate::db::Tx,
+    job: &PartRequest,
+    run_after_ms: i64,
+) -> Result<i64, ApiError> {
+    let payload = serde_json::to_string(job)
+        .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job: {e}")))?;
+    Ok(db::jobs::insert_due(tx, job.kind(), &payload, job.max_attempts(), run_after_ms).await?)
 }
 
 /// Check `request`, bound the user's queue, and queue it; wakes an idle worker.

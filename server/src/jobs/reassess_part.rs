@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError, assess};
-use crate::{db::assessments::FleetDistanceRow, error::ApiError, fleet, pipeline};
+use crate::{alerts, db::assessments::FleetDistanceRow, error::ApiError, fleet, pipeline};
 
 /// What a part holds: its re-assessment, the estimator, and its tests.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +38,7 @@ impl Job for ReassessPartJob {
             .map_err(|e| JobError::Failed(e.to_string()))?;
         let total = self.test_ids.len();
         let mut failed = Vec::new();
+        let mut unassessable = Vec::new();
         // With a spread calibration, every test's distance first, so that the part's tests join
         // their type's fleet before any is assessed (other parts' tests count once stored). A
         // log is read once per pass, not kept: a part may hold hundreds.
@@ -107,6 +108,7 @@ impl Job for ReassessPartJob {
                 }
             };
             let pump_id = inputs.pump.id;
+            let tested_at = inputs.test.tested_at.clone();
             let fleet = fleets
                 .get(&inputs.pump.pump_type_id)
                 .cloned()
@@ -121,7 +123,16 @@ impl Job for ReassessPartJob {
             };
             match outcome {
                 Ok(a) => results.push((test_id, pump_id, a)),
-                Err(e) => failed.push(json!({"test_id": test_id, "error": e.to_string()})),
+                Err(e) => {
+                    unassessable.push(alerts::not_assessable(
+                        pump_id,
+                        test_id,
+                        estimator_id,
+                        &tested_at,
+                        &e.to_string(),
+                    ));
+                    failed.push(json!({"test_id": test_id, "error": e.to_string()}));
+                }
             }
         }
         ctx.check_cancelled()?;
@@ -133,25 +144,35 @@ impl Job for ReassessPartJob {
             assess::store(&mut tx, *test_id, estimator_id, a, Some(self.parent_id)).await?;
             pumps.insert(*pump_id);
         }
+        let mut queued = 0;
         for pump_id in pumps {
-            fleet::recompute(&mut tx, pump_id)
+            queued += fleet::recompute(&mut tx, pump_id, &ctx.state.settings.alerts)
                 .await
                 .map_err(|e| JobError::Retry(format!("updating pump {pump_id}'s health: {e:#}")))?;
         }
+        queued += alerts::record(&mut tx, &ctx.state.settings.alerts, &unassessable)
+            .await
+            .map_err(|e| JobError::Retry(format!("recording the tests not assessable: {e:#}")))?
+            .jobs;
         let message = format!(
             "{} of {total} tests assessed with estimator {estimator_id}",
             results.len()
         );
-        ctx.succeed(
-            tx,
-            message,
-            json!({
-                "reassess_job_id": self.parent_id,
-                "estimator_id": estimator_id,
-                "assessed": results.len(),
-                "failed": failed,
-            }),
-        )
-        .await
+        let done = ctx
+            .succeed(
+                tx,
+                message,
+                json!({
+                    "reassess_job_id": self.parent_id,
+                    "estimator_id": estimator_id,
+                    "assessed": results.len(),
+                    "failed": failed,
+                }),
+            )
+            .await?;
+        if queued > 0 {
+            ctx.state.job_queued.notify_waiters();
+        }
+        Ok(done)
     }
 }

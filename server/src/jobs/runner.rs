@@ -97,6 +97,7 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
             return;
         }
     };
+    let backoff_ms = request.backoff_ms(job.attempts, &state.settings);
     tracing::info!(job = id, kind = %job.kind, attempt = job.attempts, "job started");
     let signals = Arc::new(Signals::default());
     signals.progress(0.0, "started");
@@ -142,7 +143,6 @@ pub async fn run_claimed(state: &AppState, job: Claimed) {
             }
         },
         Err(JobError::Retry(error)) if job.attempts < job.max_attempts => {
-            let backoff_ms = 1000 * (1_i64 << job.attempts.clamp(0, 6));
             let _ = db::jobs::requeue(
                 &state.db,
                 id,

@@ -175,8 +175,11 @@ pub async fn store(
             .ok_or_else(|| ApiError::missing("leakage test"))?;
         return Ok((StatusCode::OK, view(existing, true)?));
     };
-    fleet::recompute(&mut tx, pump.id).await?;
+    let queued = fleet::recompute(&mut tx, pump.id, &state.settings.alerts).await?;
     tx.commit().await?;
+    if queued > 0 {
+        state.job_queued.notify_waiters();
+    }
     let row = db::leakage_tests::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing("leakage test"))?;

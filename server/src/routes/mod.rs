@@ -6,6 +6,7 @@ pub mod bench_profiles;
 pub mod datasets;
 pub mod download;
 pub mod estimators;
+pub mod events;
 pub mod extract;
 pub mod fleet;
 pub mod health;
@@ -16,6 +17,7 @@ pub mod openapi;
 pub mod pump_types;
 pub mod pumps;
 pub mod simulate;
+pub mod subscriptions;
 pub mod tests;
 pub mod tokens;
 pub mod upload;
@@ -83,6 +85,13 @@ pub fn api() -> OpenApiRouter<AppState> {
         .routes(routes!(fleet::fleet))
         .routes(routes!(fleet::fleet_csv))
         .routes(routes!(simulate::simulate))
+        .routes(routes!(events::list))
+        .routes(routes!(events::acknowledge))
+        .routes(routes!(subscriptions::list, subscriptions::create))
+        .routes(routes!(subscriptions::get, subscriptions::delete))
+        .routes(routes!(subscriptions::pause))
+        .routes(routes!(subscriptions::test))
+        .routes(routes!(subscriptions::deliveries))
         .fallback(api_not_found);
     OpenApiRouter::with_openapi(openapi::ApiDoc::openapi())
         .routes(routes!(health::healthz))
@@ -130,6 +139,7 @@ const EDIT_PUMPS: &[Role] = a::EditPumps::ROLES;
 const EXPORT: &[Role] = a::Export::ROLES;
 const ENGINEERING: &[Role] = a::Engineering::ROLES;
 const ADMIN: &[Role] = a::Admin::ROLES;
+const ALERTS: &[Role] = a::Alerts::ROLES;
 
 /// The access matrix: every route and who may call it. The handlers enforce it (their
 /// `Authorized<…>` extractors); the API tests walk it against the OpenAPI document, so a route
@@ -192,6 +202,15 @@ pub const ACCESS: &[RouteAccess] = &[
     r("GET", "/api/fleet", VIEW),
     r("GET", "/api/fleet.csv", EXPORT),
     r("POST", "/api/simulate", VIEW),
+    r("GET", "/api/events", VIEW),
+    r("POST", "/api/events/{id}/acknowledge", VIEW),
+    r("GET", "/api/subscriptions", ALERTS),
+    r("POST", "/api/subscriptions", ALERTS),
+    r("GET", "/api/subscriptions/{id}", ALERTS),
+    r("DELETE", "/api/subscriptions/{id}", ALERTS),
+    r("POST", "/api/subscriptions/{id}/pause", ALERTS),
+    r("POST", "/api/subscriptions/{id}/test", ALERTS),
+    r("GET", "/api/subscriptions/{id}/deliveries", ALERTS),
 ];
 
 /// The longest name of a token, pump type, bench profile or site, characters (as sent, so that

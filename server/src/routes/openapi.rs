@@ -33,11 +33,15 @@ use super::{ACCESS, Access};
                        application/problem+json (RFC 9457).",
     ),
     modifiers(&Security),
-    components(schemas(pumpwatch_wire::jobs::JobProgress)),
+    components(schemas(
+        pumpwatch_wire::jobs::JobProgress,
+        pumpwatch_wire::alerts::WebhookBody,
+        pumpwatch_wire::alerts::AlertEvent,
+    )),
     tags(
         (name = "auth"), (name = "tokens"), (name = "users"), (name = "pump types"), (name = "bench profiles"),
         (name = "pumps"), (name = "tests"), (name = "leakage tests"), (name = "estimators"),
-        (name = "jobs"), (name = "fleet"), (name = "model"), (name = "service"),
+        (name = "jobs"), (name = "fleet"), (name = "alerts"), (name = "model"), (name = "service"),
     )
 )]
 pub struct ApiDoc;
@@ -115,7 +119,41 @@ pub fn to_json(doc: &openapi::OpenApi) -> serde_json::Value {
     event_stream(&mut doc);
     body_bounds(&mut doc);
     links(&mut doc);
+    webhooks(&mut doc);
     doc
+}
+
+/// The webhook a subscription receives (OpenAPI 3.1 `webhooks`): its body and the headers
+/// that sign it (`crate::alerts::signature`; docs/service.md says how to verify them).
+fn webhooks(doc: &mut Value) {
+    use crate::alerts::signature::{DELIVERY_HEADER, SIGNATURE_HEADER, TIMESTAMP_HEADER};
+    let header = |name: &str, description: &str| {
+        json!({"name": name, "in": "header", "required": true, "description": description,
+               "schema": {"type": "string"}})
+    };
+    doc["webhooks"] = json!({
+        "alert": {
+            "post": {
+                "operationId": "alert_webhook",
+                "summary": "An alert to a webhook subscription: an event, a day's digest, or a test",
+                "tags": ["alerts"],
+                "parameters": [
+                    header(DELIVERY_HEADER, "The idempotency key (as `delivery` in the body): the same on every attempt of one message; act once per key."),
+                    header(TIMESTAMP_HEADER, "Unix seconds of this attempt."),
+                    header(SIGNATURE_HEADER, "`sha256=` and the hex HMAC-SHA256, keyed by the subscription's secret, of the timestamp, `.`, and the body's bytes."),
+                ],
+                "requestBody": {
+                    "required": true,
+                    "content": {"application/json": {"schema": {"$ref": "#/components/schemas/WebhookBody"}}}
+                },
+                "responses": {
+                    "2XX": {"description": "Delivered: not sent again."},
+                    "4XX": {"description": "Refused (408, 425 and 429 excepted): marked failed, not retried."},
+                    "5XX": {"description": "Retried with backoff (as are 408, 425, 429, timeouts and refused connections) for a day, then marked failed."}
+                }
+            }
+        }
+    });
 }
 
 /// A text with a character that is not a space (anchored, so that generators which match a
@@ -135,11 +173,29 @@ fn bounds() -> Vec<(&'static str, &'static str, Value)> {
         ("ProfileBody", "name", name.clone()),
         ("ProfileBody", "read_options", read_options_schema()),
         ("PumpBody", "site", name.clone()),
-        ("PumpChange", "site", name),
+        ("PumpChange", "site", name.clone()),
         (
             "PumpBody",
             "serial",
             json!({"minLength": 1, "maxLength": Serial::MAX_CHARS, "pattern": NOT_BLANK}),
+        ),
+        ("NewSubscription", "name", name.clone()),
+        ("NewSubscription", "site", name),
+        (
+            "NewSubscription",
+            "target",
+            json!({"minLength": 1, "maxLength": crate::routes::subscriptions::MAX_TARGET_CHARS}),
+        ),
+        (
+            "NewSubscription",
+            "secret",
+            json!({"minLength": crate::routes::subscriptions::MIN_SECRET_CHARS,
+                   "maxLength": crate::routes::subscriptions::MAX_SECRET_CHARS}),
+        ),
+        (
+            "Acknowledge",
+            "note",
+            json!({"maxLength": crate::routes::events::MAX_NOTE_CHARS}),
         ),
         ("NewUser", "password", password.clone()),
         ("UserChange", "password", password),

@@ -200,10 +200,14 @@ pub async fn update(
         }
         Err(e) => return Err(e.into()),
     }
+    let mut queued = 0;
     for pump in db::pumps::ids_of_type(&mut tx, id).await? {
-        fleet::recompute(&mut tx, pump).await?;
+        queued += fleet::recompute(&mut tx, pump, &state.settings.alerts).await?;
     }
     tx.commit().await?;
+    if queued > 0 {
+        state.job_queued.notify_waiters();
+    }
     let row = db::pump_types::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing("pump type"))?;

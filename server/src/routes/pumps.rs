@@ -124,8 +124,9 @@ pub async fn create(
     let id = db::pumps::insert(&mut tx, &values).await?.ok_or_else(|| {
         ApiError::conflict("serial", format!("a pump {} is registered", values.serial))
     })?;
-    fleet::recompute(&mut tx, id).await?;
+    let queued = fleet::recompute(&mut tx, id, &state.settings.alerts).await?;
     tx.commit().await?;
+    wake_if(&state, queued);
     Ok((StatusCode::CREATED, Json(full(&state, id).await?)))
 }
 
@@ -187,9 +188,17 @@ pub async fn update(
         }
         Err(e) => return Err(e.into()),
     }
-    fleet::recompute(&mut tx, id).await?;
+    let queued = fleet::recompute(&mut tx, id, &state.settings.alerts).await?;
     tx.commit().await?;
+    wake_if(&state, queued);
     Ok(Json(full(&state, id).await?))
+}
+
+/// Wake the job workers when a recomputation queued alert deliveries.
+fn wake_if(state: &AppState, queued: usize) {
+    if queued > 0 {
+        state.job_queued.notify_waiters();
+    }
 }
 
 /// Archive a pump: it leaves the fleet view; its data stays (restore brings it back).
