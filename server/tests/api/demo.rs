@@ -83,9 +83,54 @@ async fn the_demo_fleet_has_the_pumps_histories_statuses_and_trends_it_promises(
     };
     assert_ne!(ADMIN_PASSWORD, accounts["manager"].0);
 
-    // Every job the demo queued succeeded.
+    // Every job the demo queued succeeded, but the deliveries to its webhook that points at
+    // nothing.
     let failed = get_json(&admin, &server.url("/api/jobs?state=failed&limit=500")).await;
-    assert_eq!(failed, Value::Array(vec![]), "failed demo jobs");
+    let failed: Vec<&Value> = failed
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|j| j["kind"] != "deliver")
+        .collect();
+    assert!(failed.is_empty(), "failed demo jobs: {failed:?}");
+
+    // The status changes are events, each sent to the manager's webhook, which failed.
+    let events = get_json(&manager, &server.url("/api/events?limit=1000")).await;
+    let changes: Vec<&Value> = events
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == "status_changed")
+        .collect();
+    assert!(
+        changes.iter().any(|e| e["new_state"] == "warning"),
+        "{events}"
+    );
+    assert!(
+        changes.iter().any(|e| e["new_state"] == "beyond"),
+        "{events}"
+    );
+    let subscriptions = get_json(&manager, &server.url("/api/subscriptions")).await;
+    let hook = &subscriptions[0];
+    assert_eq!(hook["channel"], "webhook", "{subscriptions}");
+    assert_eq!(
+        hook["failed"].as_i64(),
+        Some(changes.len() as i64),
+        "{subscriptions}"
+    );
+    assert_eq!(hook["delivered"], 0);
+    let log = get_json(
+        &manager,
+        &server.url(&format!("/api/subscriptions/{}/deliveries", hook["id"])),
+    )
+    .await;
+    assert!(
+        log.as_array()
+            .unwrap()
+            .iter()
+            .all(|d| d["state"] == "failed" && d["status_code"] == 404 && d["attempts"] == 1),
+        "{log}"
+    );
 
     // The pump type, and its active estimator: trained, then calibrated on that type's rig.
     let types = get_json(&manager, &server.url("/api/pump-types")).await;

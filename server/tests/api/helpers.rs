@@ -40,6 +40,9 @@ pub struct TestApp {
     /// Nobody signed in.
     pub anon: reqwest::Client,
     pub state: AppState,
+    /// The store's URL (`sqlite:…` or `postgres://…`), for a `pumpwatch` process on the same
+    /// store.
+    pub db_url: String,
     /// Holds the database file and the static folder until the test ends.
     #[allow(dead_code, reason = "held for its Drop, which removes the files")]
     pub dir: TempDir,
@@ -98,12 +101,15 @@ pub async fn spawn_app_with(settings: Settings, workers: usize) -> TestApp {
     startup::bootstrap_admin(&pool, "admin", Some(ADMIN_PASSWORD))
         .await
         .expect("the first admin");
+    let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind");
+    let address = format!("http://{}", listener.local_addr().expect("local addr"));
+    // As `serve` does: the links in alerts name the address listened on.
+    let mut settings = settings;
+    settings.alerts.public_url = address.clone();
     let state = AppState::with_settings(pool.clone(), static_dir, settings);
     // The workers live as long as the runtime of the test.
     std::mem::forget(runner::spawn_workers(&state, workers));
 
-    let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind");
-    let address = format!("http://{}", listener.local_addr().expect("local addr"));
     tokio::spawn(startup::run(listener, state.clone()));
 
     let anon = reqwest::Client::new();
@@ -114,6 +120,7 @@ pub async fn spawn_app_with(settings: Settings, workers: usize) -> TestApp {
         client: bearer_client(&token),
         anon,
         state,
+        db_url: url,
         dir,
     }
 }

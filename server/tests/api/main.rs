@@ -3,6 +3,7 @@
 //! (`cli` for the command line).
 
 mod access;
+mod alerts;
 mod bench_profiles;
 mod cli;
 mod contract;
@@ -21,5 +22,6 @@ mod readme;
 mod reassess;
 mod rejections;
 mod simulate;
+mod sinks;
 mod static_files;
 mod training;
