@@ -34,6 +34,26 @@ pub fn tests_of_pump_path(pump_id: i64) -> String {
     format!("/api/tests?pump_id={pump_id}")
 }
 
+/// `/api/events?…`: events of a site or a pump (`None`: all), at most `limit`.
+pub fn events_path(site: Option<&str>, pump_id: Option<i64>, limit: usize) -> String {
+    let mut path = format!("/api/events?limit={limit}");
+    if let Some(site) = site {
+        path += "&site=";
+        for b in site.bytes() {
+            match b {
+                b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
+                    path.push(b as char)
+                }
+                _ => path += &format!("%{b:02X}"),
+            }
+        }
+    }
+    if let Some(id) = pump_id {
+        path += &format!("&pump_id={id}");
+    }
+    path
+}
+
 /// Where sign-in sends the user afterwards: a path of this app, never another site.
 pub fn safe_next(next: Option<&str>) -> String {
     match next {
@@ -183,6 +203,56 @@ mod client {
         }
     }
 
+    /// Events, those not acknowledged first (see [`events_path`]).
+    pub async fn events(
+        site: Option<String>,
+        pump_id: Option<i64>,
+    ) -> Result<Vec<pumpwatch_wire::alerts::Event>, Problem> {
+        get(events_path(site.as_deref(), pump_id, 500)).await
+    }
+
+    /// Acknowledge event `id` with `note`.
+    pub async fn acknowledge_event(
+        id: i64,
+        note: String,
+    ) -> Result<pumpwatch_wire::alerts::Event, Problem> {
+        let body = pumpwatch_wire::alerts::Acknowledge { note };
+        post(&format!("/api/events/{id}/acknowledge"), &body).await
+    }
+
+    /// Every alert subscription.
+    pub async fn subscriptions() -> Result<Vec<pumpwatch_wire::alerts::Subscription>, Problem> {
+        get("/api/subscriptions").await
+    }
+
+    pub async fn create_subscription(
+        body: &pumpwatch_wire::alerts::NewSubscription,
+    ) -> Result<pumpwatch_wire::alerts::Subscription, Problem> {
+        post("/api/subscriptions", body).await
+    }
+
+    /// "Send a test" to subscription `id`.
+    pub async fn test_subscription(id: i64) -> Result<pumpwatch_wire::alerts::TestSent, Problem> {
+        post(
+            &format!("/api/subscriptions/{id}/test"),
+            &serde_json::json!({}),
+        )
+        .await
+    }
+
+    pub async fn pause_subscription(
+        id: i64,
+        paused: bool,
+    ) -> Result<pumpwatch_wire::alerts::Subscription, Problem> {
+        let body = pumpwatch_wire::alerts::Pause { paused };
+        post(&format!("/api/subscriptions/{id}/pause"), &body).await
+    }
+
+    /// Subscription `id`'s delivery log, newest first.
+    pub async fn deliveries(id: i64) -> Result<Vec<pumpwatch_wire::alerts::Delivery>, Problem> {
+        get(format!("/api/subscriptions/{id}/deliveries")).await
+    }
+
     /// Start a job.
     pub async fn start_job(request: &JobRequest) -> Result<Job, Problem> {
         post("/api/jobs", request).await
@@ -316,6 +386,15 @@ mod tests {
         );
         assert_eq!(simulated_path(3, Some(2)), "/api/tests/3/simulated?step=2");
         assert_eq!(simulated_path(3, None), "/api/tests/3/simulated");
+    }
+
+    #[test]
+    fn event_paths_encode_the_site() {
+        assert_eq!(events_path(None, None, 50), "/api/events?limit=50");
+        assert_eq!(
+            events_path(Some("Plant A & B"), Some(4), 10),
+            "/api/events?limit=10&site=Plant%20A%20%26%20B&pump_id=4"
+        );
     }
 
     #[test]

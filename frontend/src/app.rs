@@ -13,9 +13,9 @@ use crate::{
     api,
     components::units_picker::UnitsPicker,
     pages::{
-        analysis::AnalysisPage, estimators::EstimatorsPage, fleet::FleetPage, job::JobPage,
-        jobs::JobsPage, login::LoginPage, pump::PumpPage, simulate::SimulatePage, test::TestPage,
-        upload::UploadPage, users::UsersPage,
+        alerts::AlertsPage, analysis::AnalysisPage, estimators::EstimatorsPage, fleet::FleetPage,
+        job::JobPage, jobs::JobsPage, login::LoginPage, pump::PumpPage, simulate::SimulatePage,
+        test::TestPage, upload::UploadPage, users::UsersPage,
     },
     session::{Session, use_session},
 };
@@ -55,6 +55,7 @@ pub fn App() -> impl IntoView {
                     <Route path=path!("/analysis") view=|| view! { <Guard><AnalysisPage/></Guard> }/>
                     <Route path=path!("/simulate") view=|| view! { <Guard><SimulatePage/></Guard> }/>
                     <Route path=path!("/users") view=|| view! { <Guard><UsersPage/></Guard> }/>
+                    <Route path=path!("/alerts") view=|| view! { <Guard><AlertsPage/></Guard> }/>
                 </Routes>
             </main>
         </Router>
@@ -106,6 +107,7 @@ fn Header() -> impl IntoView {
                     {session.may(Action::Upload).then(|| link("/upload", "Upload"))}
                     {link("/estimators", "Estimators")}
                     {link("/jobs", "Jobs")}
+                    {link("/alerts", "Alerts")}
                     {session.may(Action::Engineering).then(|| link("/analysis", "Analysis"))}
                     {link("/simulate", "Simulate")}
                     {session.may(Action::Admin).then(|| link("/users", "Users"))}

@@ -1,5 +1,6 @@
 //! One page per file, one route each (see `app.rs`).
 
+pub mod alerts;
 pub mod analysis;
 pub mod estimators;
 pub mod fleet;

@@ -1,10 +1,11 @@
-//! One pump: its leakage history against the limits with the trend and projected limit date,
-//! its tests, its data (editable by engineers), and a one-page printable report.
+//! One pump: its leakage history against the limits with the trend and projected limit date
+//! (and a marker at each status change, from its alert events), its tests, its data (editable by engineers), and a one-page printable report.
 
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::{components::A, hooks::use_params_map};
 use pumpwatch_core::oil::CELSIUS_ZERO_K;
 use pumpwatch_wire::{
+    alerts::{Event, EventKind},
     auth::Action,
     pumps::{History, Pump, PumpChange},
     tests::StepTest,
@@ -90,9 +91,13 @@ fn PumpView(
             }
         }
     };
+    let events = LocalResource::new(move || api::events(None, Some(id)));
     let chart = {
         let h = history.clone();
-        move || history_chart(&h)
+        move || {
+            let events = events.get().and_then(Result::ok).unwrap_or_default();
+            history_chart(&h, &events)
+        }
     };
     let test_rows = move || match tests.get() {
         None => view! { <tr><td colspan="6" class="hint">"Loading…"</td></tr> }.into_any(),
@@ -170,7 +175,29 @@ fn PumpView(
     }
 }
 
-fn history_chart(h: &History) -> impl IntoView + use<> {
+/// A vertical marker at each status change, coloured by the new status, at its test's date.
+fn status_markers(events: &[Event]) -> Vec<Layer> {
+    events
+        .iter()
+        .filter(|e| e.kind == EventKind::StatusChanged)
+        .filter_map(|e| {
+            let x = chart::unix_s(e.tested_at.as_deref()?)?;
+            let new = e.new_state.clone().unwrap_or_default();
+            let colour = match new.as_str() {
+                "beyond" => colour::RED,
+                "warning" => colour::ORANGE,
+                _ => colour::GREEN,
+            };
+            Some(Layer::Marker {
+                label: format!("→ {new}"),
+                colour,
+                x,
+            })
+        })
+        .collect()
+}
+
+fn history_chart(h: &History, events: &[Event]) -> impl IntoView + use<> {
     let u = units();
     let q = Quantity::Flow;
     let f = |m3_s: f64| q.display(u, m3_s);
@@ -209,6 +236,7 @@ fn history_chart(h: &History) -> impl IntoView + use<> {
         colour: colour::RED,
         y: f(limits.limit_m3_s),
     });
+    layers.extend(status_markers(events));
     let first = points.first().map(|p| p.0);
     let last = points.last().map(|p| p.0);
     let projected = h.pump.projected_limit_at.as_deref().and_then(chart::unix_s);
