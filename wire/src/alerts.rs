@@ -103,7 +103,7 @@ pub struct Acknowledge {
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Channel {
-    /// An HTTP(S) `POST` of a [`WebhookBody`], signed with HMAC-SHA256.
+    /// An HTTP `POST` of a [`WebhookBody`], signed with HMAC-SHA256.
     Webhook,
     /// An e-mail through the service's SMTP server.
     Email,
@@ -126,7 +126,8 @@ pub struct NewSubscription {
     /// 1–100 characters.
     pub name: String,
     pub channel: Channel,
-    /// The webhook's `http://` or `https://` URL, or the e-mail address.
+    /// The webhook's `http://` URL (`https://` is refused: this build's client has no TLS),
+    /// or the e-mail address.
     pub target: String,
     /// A webhook's signing secret, 16–200 characters (required for a webhook; none for e-mail).
     #[serde(default)]

@@ -363,7 +363,10 @@ pub const TABLES: &[Table] = &[
 /// One stored value.
 #[derive(Debug, Clone, PartialEq)]
 enum Value {
-    Null,
+    /// A NULL of a column of this kind: bound as that type, so that PostgreSQL's prepared
+    /// insert, cached by its text, sees one type per parameter whichever row comes first (a
+    /// NULL bound as an integer, then a text, is "incorrect binary data format").
+    Null(Kind),
     Int(i64),
     Real(f64),
     Text(String),
@@ -374,7 +377,7 @@ impl Value {
     /// The value's bytes in the table hash: a tag, then the value (lengths first).
     fn hash_into(&self, hasher: &mut Sha256) {
         match self {
-            Self::Null => hasher.update([0]),
+            Self::Null(_) => hasher.update([0]),
             Self::Int(v) => {
                 hasher.update([1]);
                 hasher.update(v.to_le_bytes());
@@ -408,7 +411,7 @@ macro_rules! decode_row {
                 Kind::Text => row.try_get::<Option<String>, _>(i)?.map(Value::Text),
                 Kind::Blob => row.try_get::<Option<Vec<u8>>, _>(i)?.map(Value::Blob),
             };
-            values.push(value.unwrap_or(Value::Null));
+            values.push(value.unwrap_or(Value::Null(*kind)));
         }
         values
     }};
@@ -419,7 +422,10 @@ macro_rules! bind_values {
         let mut query = $query;
         for value in $values {
             query = match value {
-                Value::Null => query.bind(None::<i64>),
+                Value::Null(Kind::Int) => query.bind(None::<i64>),
+                Value::Null(Kind::Real) => query.bind(None::<f64>),
+                Value::Null(Kind::Text) => query.bind(None::<&str>),
+                Value::Null(Kind::Blob) => query.bind(None::<&[u8]>),
                 Value::Int(v) => query.bind(*v),
                 Value::Real(v) => query.bind(*v),
                 Value::Text(v) => query.bind(v.as_str()),

@@ -82,10 +82,19 @@ fn checked_target(channel: Channel, raw: &str) -> Result<String, ApiError> {
         Channel::Webhook => {
             let url = reqwest::Url::parse(target)
                 .map_err(|e| ApiError::validation("target", format!("not a URL: {e}")))?;
-            if !matches!(url.scheme(), "http" | "https") || url.host_str().is_none() {
+            if url.scheme() == "https" {
+                // The delivery client is built without TLS (no TLS stack in this build yet):
+                // an https subscription could never be delivered, so it is refused now.
                 return Err(ApiError::validation(
                     "target",
-                    "a webhook is an http:// or https:// URL with a host",
+                    "this server sends webhooks over http:// only (no TLS client yet): give an \
+                     http:// URL, e.g. of a TLS-terminating proxy on the receiver's network",
+                ));
+            }
+            if url.scheme() != "http" || url.host_str().is_none() {
+                return Err(ApiError::validation(
+                    "target",
+                    "a webhook is an http:// URL with a host",
                 ));
             }
             Ok(url.to_string())

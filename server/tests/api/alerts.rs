@@ -445,3 +445,110 @@ async fn a_server_killed_between_the_event_and_its_delivery_delivers_after_resta
     assert_eq!(receiver.received().len(), 2);
     second.terminate(Duration::from_secs(30)).await;
 }
+
+#[tokio::test]
+async fn subscriptions_refuse_what_cannot_be_delivered_and_belong_to_their_maker() {
+    let app = crate::helpers::spawn_app().await;
+    let refused = |body: Value, field: &'static str| {
+        let app = &app;
+        async move {
+            let response = app
+                .client
+                .post(app.url("/api/subscriptions"))
+                .json(&body)
+                .send()
+                .await
+                .unwrap();
+            let problem = crate::helpers::problem(response, 422).await;
+            assert_eq!(problem["field"], field, "{body}: {problem}");
+        }
+    };
+    let hook = |target: &str| json!({"name": "h", "channel": "webhook", "target": target, "secret": SECRET});
+    refused(
+        json!({"name": "h", "channel": "webhook", "target": "http://127.0.0.1:9/x"}),
+        "secret",
+    )
+    .await;
+    refused(hook("https://cmms.example/hook"), "target").await;
+    refused(hook("ftp://cmms.example/hook"), "target").await;
+    refused(hook("not a url"), "target").await;
+    refused(
+        json!({"name": "m", "channel": "email", "target": "planner@plant.example", "secret": SECRET}),
+        "secret",
+    )
+    .await;
+    refused(
+        json!({"name": "m", "channel": "email", "target": "no address"}),
+        "target",
+    )
+    .await;
+    refused(
+        json!({"name": "k", "channel": "email", "target": "a@b.example", "kinds": []}),
+        "kinds",
+    )
+    .await;
+    refused(
+        json!({"name": "t", "channel": "email", "target": "a@b.example", "pump_type_id": 999}),
+        "pump_type_id",
+    )
+    .await;
+
+    // A manager's subscription: another manager may neither pause nor delete it; an admin may.
+    let manager = app.user(pumpwatch_server::domain::Role::Manager).await;
+    let created = manager
+        .client
+        .post(app.url("/api/subscriptions"))
+        .json(
+            &json!({"name": "mine", "channel": "webhook", "target": "http://127.0.0.1:9/x",
+                      "secret": SECRET}),
+        )
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(created.status().as_u16(), 201);
+    let id = created.json::<Value>().await.unwrap()["id"]
+        .as_i64()
+        .unwrap();
+    let other = app.user(pumpwatch_server::domain::Role::Engineer).await;
+    let denied = other
+        .client
+        .delete(app.url(&format!("/api/subscriptions/{id}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(denied.status().as_u16(), 403);
+    // Paused, its test message is not sent but marked failed.
+    let paused = manager
+        .client
+        .post(app.url(&format!("/api/subscriptions/{id}/pause")))
+        .json(&json!({"paused": true}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(paused.json::<Value>().await.unwrap()["paused"], true);
+    let sent: Value = manager
+        .client
+        .post(app.url(&format!("/api/subscriptions/{id}/test")))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    app.wait_for_job(sent["job_id"].as_i64().unwrap()).await;
+    let log = app
+        .get_json(&format!("/api/subscriptions/{id}/deliveries"))
+        .await;
+    assert_eq!(log[0]["state"], "failed", "{log}");
+    assert_eq!(log[0]["attempts"], 0, "{log}");
+    assert_eq!(log[0]["error"], "the subscription is paused");
+    let deleted = app
+        .client
+        .delete(app.url(&format!("/api/subscriptions/{id}")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(deleted.status().as_u16(), 204);
+    assert_eq!(app.count("subscriptions").await, 0);
+    assert_eq!(app.count("deliveries").await, 0, "its log goes with it");
+}

@@ -153,19 +153,22 @@ async fn receive(State(s): State<Shared>, headers: HeaderMap, body: Bytes) -> St
     }
 }
 
+/// Each message: its envelope recipients and its text.
+type Mailbox = Arc<Mutex<Vec<(Vec<String>, String)>>>;
+
 /// A minimal SMTP server (RFC 5321's commands lettre sends, no extensions): each message's
 /// envelope recipients and its text.
 #[derive(Debug, Clone)]
 pub struct SmtpSink {
     pub port: u16,
-    got: Arc<Mutex<Vec<(Vec<String>, String)>>>,
+    got: Mailbox,
 }
 
 impl SmtpSink {
     pub async fn start() -> Self {
         let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
         let port = listener.local_addr().unwrap().port();
-        let got: Arc<Mutex<Vec<(Vec<String>, String)>>> = Arc::default();
+        let got: Mailbox = Arc::default();
         let store = got.clone();
         tokio::spawn(async move {
             loop {
@@ -202,10 +205,7 @@ impl SmtpSink {
     }
 }
 
-async fn session(
-    socket: tokio::net::TcpStream,
-    store: Arc<Mutex<Vec<(Vec<String>, String)>>>,
-) -> std::io::Result<()> {
+async fn session(socket: tokio::net::TcpStream, store: Mailbox) -> std::io::Result<()> {
     let (read, mut write) = socket.into_split();
     let mut lines = BufReader::new(read);
     write.write_all(b"220 sink ESMTP\r\n").await?;
