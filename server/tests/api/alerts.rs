@@ -333,7 +333,26 @@ async fn a_status_change_is_delivered_signed_once_retried_and_mailed() {
     assert_eq!(again.status().as_u16(), 409);
     let open = app.get_json("/api/events?open=true").await;
     assert_eq!(open, json!([]));
+
+    // Re-assessing the type recomputes the pump's health from its new estimates: the status it
+    // had stays, so no event is recorded again and nothing is sent again.
+    let type_id = health["pump_type_id"].as_i64().unwrap();
+    let reassessed = app
+        .job_result(&json!({"kind": "reassess", "pump_type_id": type_id}))
+        .await;
+    assert_eq!(reassessed["assessed"], 2, "{reassessed}");
+    assert_eq!(
+        app.get_json(&format!("/api/pumps/{pump}")).await["status"],
+        "warning"
+    );
     drain(&app).await;
+    assert_eq!(app.count("events").await, 1);
+    assert_eq!(
+        healthy.received().len(),
+        2,
+        "the event and the test message only"
+    );
+    assert_eq!(smtp.messages().len(), 1);
 }
 
 /// The subscription's event delivery once delivered (at most 30 s).
@@ -449,6 +468,37 @@ async fn a_server_killed_between_the_event_and_its_delivery_delivers_after_resta
 #[tokio::test]
 async fn subscriptions_refuse_what_cannot_be_delivered_and_belong_to_their_maker() {
     let app = crate::helpers::spawn_app().await;
+    // The OpenAPI document describes the webhook: its body and the headers that sign it.
+    let doc = app.get_json("/api/openapi.json").await;
+    let hook = &doc["webhooks"]["alert"]["post"];
+    assert_eq!(
+        hook["requestBody"]["content"]["application/json"]["schema"]["$ref"],
+        "#/components/schemas/WebhookBody"
+    );
+    let headers: Vec<&str> = hook["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        headers,
+        [
+            "X-PumpWatch-Delivery",
+            "X-PumpWatch-Timestamp",
+            "X-PumpWatch-Signature"
+        ]
+    );
+    let body = &doc["components"]["schemas"]["WebhookBody"]["properties"];
+    for member in [
+        "delivery",
+        "kind",
+        "subscription_id",
+        "created_at",
+        "events",
+    ] {
+        assert!(body.get(member).is_some(), "WebhookBody.{member}: {body}");
+    }
     let refused = |body: Value, field: &'static str| {
         let app = &app;
         async move {
