@@ -90,7 +90,7 @@ pub struct JobQuery {
     #[param(schema_with = state_schema)]
     pub state: Option<String>,
     /// dataset, train, calibrate, calibrate_spread, assess, reassess, reassess_part,
-    /// sensitivity, poles.
+    /// sensitivity, poles, deliver.
     #[param(schema_with = kind_schema)]
     pub kind: Option<String>,
     /// At most this many (default 50, at most 500).
