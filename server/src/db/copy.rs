@@ -283,6 +283,72 @@ pub const TABLES: &[Table] = &[
         ],
     },
     Table {
+        name: "events",
+        key: "id",
+        columns: &[
+            ("id", Kind::Int),
+            ("pump_id", Kind::Int),
+            ("kind", Kind::Text),
+            ("old_state", Kind::Text),
+            ("new_state", Kind::Text),
+            ("test_id", Kind::Int),
+            ("assessment_id", Kind::Int),
+            ("estimator_id", Kind::Int),
+            ("tested_at", Kind::Text),
+            ("leakage_factor", Kind::Real),
+            ("case_drain_ref_m3_s", Kind::Real),
+            ("reference_pressure_pa", Kind::Real),
+            ("warning_m3_s", Kind::Real),
+            ("limit_m3_s", Kind::Real),
+            ("projected_limit_at", Kind::Text),
+            ("detail", Kind::Text),
+            ("dedup_key", Kind::Text),
+            ("created_at", Kind::Text),
+            ("acknowledged_at", Kind::Text),
+            ("acknowledged_by", Kind::Int),
+            ("ack_note", Kind::Text),
+        ],
+    },
+    Table {
+        name: "subscriptions",
+        key: "id",
+        columns: &[
+            ("id", Kind::Int),
+            ("name", Kind::Text),
+            ("channel", Kind::Text),
+            ("target", Kind::Text),
+            ("secret", Kind::Text),
+            ("site", Kind::Text),
+            ("pump_type_id", Kind::Int),
+            ("kinds_json", Kind::Text),
+            ("digest", Kind::Int),
+            ("paused", Kind::Int),
+            ("created_by", Kind::Int),
+            ("created_at", Kind::Text),
+            ("digest_sent_at", Kind::Text),
+        ],
+    },
+    Table {
+        name: "deliveries",
+        key: "id",
+        columns: &[
+            ("id", Kind::Int),
+            ("subscription_id", Kind::Int),
+            ("event_id", Kind::Int),
+            ("kind", Kind::Text),
+            ("idempotency_key", Kind::Text),
+            ("payload_json", Kind::Text),
+            ("job_id", Kind::Int),
+            ("state", Kind::Text),
+            ("attempts", Kind::Int),
+            ("status_code", Kind::Int),
+            ("error", Kind::Text),
+            ("created_at", Kind::Text),
+            ("last_attempt_at", Kind::Text),
+            ("delivered_at", Kind::Text),
+        ],
+    },
+    Table {
         name: "simulations",
         key: "id",
         columns: &[
@@ -297,7 +363,10 @@ pub const TABLES: &[Table] = &[
 /// One stored value.
 #[derive(Debug, Clone, PartialEq)]
 enum Value {
-    Null,
+    /// A NULL of a column of this kind: bound as that type, so that PostgreSQL's prepared
+    /// insert, cached by its text, sees one type per parameter whichever row comes first (a
+    /// NULL bound as an integer, then a text, is "incorrect binary data format").
+    Null(Kind),
     Int(i64),
     Real(f64),
     Text(String),
@@ -308,7 +377,7 @@ impl Value {
     /// The value's bytes in the table hash: a tag, then the value (lengths first).
     fn hash_into(&self, hasher: &mut Sha256) {
         match self {
-            Self::Null => hasher.update([0]),
+            Self::Null(_) => hasher.update([0]),
             Self::Int(v) => {
                 hasher.update([1]);
                 hasher.update(v.to_le_bytes());
@@ -342,7 +411,7 @@ macro_rules! decode_row {
                 Kind::Text => row.try_get::<Option<String>, _>(i)?.map(Value::Text),
                 Kind::Blob => row.try_get::<Option<Vec<u8>>, _>(i)?.map(Value::Blob),
             };
-            values.push(value.unwrap_or(Value::Null));
+            values.push(value.unwrap_or(Value::Null(*kind)));
         }
         values
     }};
@@ -353,7 +422,10 @@ macro_rules! bind_values {
         let mut query = $query;
         for value in $values {
             query = match value {
-                Value::Null => query.bind(None::<i64>),
+                Value::Null(Kind::Int) => query.bind(None::<i64>),
+                Value::Null(Kind::Real) => query.bind(None::<f64>),
+                Value::Null(Kind::Text) => query.bind(None::<&str>),
+                Value::Null(Kind::Blob) => query.bind(None::<&[u8]>),
                 Value::Int(v) => query.bind(*v),
                 Value::Real(v) => query.bind(*v),
                 Value::Text(v) => query.bind(v.as_str()),
