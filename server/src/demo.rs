@@ -245,7 +245,6 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     let config = pumpwatch_core::estimator::TrainConfig {
         noise: Some(recipe.noise),
         local: Some(recipe.local),
-        plateau_share: recipe.plateau_share,
         ..Default::default()
     };
     let trained = run_job(

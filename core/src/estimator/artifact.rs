@@ -6,7 +6,6 @@ use super::config::{Domain, Target, TrainConfig};
 use super::design::{GridSample, features};
 use super::local::{self, LocalExpert};
 use super::nominal::NominalBranch;
-use super::plateau::PlateauEstimator;
 use super::spread::SpreadCalibration;
 use super::training::{CvReport, conformal_half_width};
 use super::{ArtifactError, PredictError, Prediction};
@@ -68,29 +67,11 @@ pub struct Estimator {
     /// ([`NominalBranch`]; absent: every step is read by this estimator).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nominal: Option<Box<NominalBranch>>,
-    /// The plateau baseline blended into every step this estimator reads (not the nominal
-    /// branch's; [`PlateauBlend`]; absent: the PCA alone).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plateau: Option<PlateauBlend>,
     /// SHA-256 of the JSON of everything else (hex).
     pub content_hash: String,
     /// The pipeline folded into one linear form `offset + coefficients·x` (derived, not stored).
     #[serde(skip)]
     pub(super) folded: std::sync::OnceLock<(f64, Vec<f64>)>,
-}
-
-/// The plateau baseline inside a PCA estimator: a step's estimate is
-/// `(1 − share)·PCA + share·plateau`. The PCA reads the transient and so the lumped constants
-/// the steady levels cannot tell from leakage; the plateaus read only the levels, which a
-/// transducer's lag, a valve's ramp and the valve constants leave alone (`docs/assessment.md`,
-/// "Which default, and why").
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PlateauBlend {
-    /// The plateau baseline's share, in (0, 1].
-    pub share: f64,
-    /// The baseline, its line fitted on the estimator's training set.
-    pub baseline: PlateauEstimator,
 }
 
 /// How a test's estimate (the median over its steps) errs on labelled logs, and the
@@ -384,29 +365,6 @@ impl Estimator {
         if let Some(branch) = &self.nominal {
             branch.check(p)?;
         }
-        if let Some(blend) = &self.plateau {
-            if !(blend.share > 0.0 && blend.share <= 1.0) {
-                return bad(
-                    "plateau.share",
-                    format!("must be in (0, 1] (got {})", blend.share),
-                );
-            }
-            if blend.baseline.grid != self.grid
-                || !(self.signals.contains(&Signal::Ps) && self.signals.contains(&Signal::Phi))
-            {
-                return bad(
-                    "plateau.baseline",
-                    "reads another grid than the estimator, or the estimator lacks Ps or φ".into(),
-                );
-            }
-            blend
-                .baseline
-                .check()
-                .map_err(|reason| ArtifactError::Inconsistent {
-                    field: "plateau.baseline",
-                    reason,
-                })?;
-        }
         Ok(())
     }
 
@@ -446,25 +404,10 @@ impl Estimator {
             });
         }
         let global = self.predict_features(&row)?;
-        let pca = if self.experts.is_empty() {
-            global
-        } else {
-            local::predict(&self.experts, &global, sample)?
-        };
-        let Some(blend) = &self.plateau else {
-            return Ok(pca);
-        };
-        // The interval keeps the PCA's half-width around the blended value (the experts' at
-        // the PCA's estimate): the fleet's and the logs' calibrations, which a test's
-        // interval takes first, are made through the blend itself.
-        let value =
-            (1.0 - blend.share) * pca.value + blend.share * blend.baseline.predict(sample)?.value;
-        Ok(Prediction {
-            value,
-            lower: value - (pca.value - pca.lower),
-            upper: value + (pca.upper - pca.value),
-            ..pca
-        })
+        if self.experts.is_empty() {
+            return Ok(global);
+        }
+        local::predict(&self.experts, &global, sample)
     }
 
     /// Estimate from a feature row already built by [`features`].

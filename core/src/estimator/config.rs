@@ -175,11 +175,6 @@ pub struct TrainConfig {
     /// map).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local: Option<LocalConfig>,
-    /// Share of the plateau baseline ([`super::plateau`], its line fitted on the same training
-    /// set) in each step's estimate, 0–1 exclusive of 0: the estimate is
-    /// `(1 − share)·PCA + share·plateau` (`None`: the PCA alone). Needs Ps and φ.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub plateau_share: Option<f64>,
     /// Seed of the fold assignment.
     pub seed: u64,
 }
@@ -196,7 +191,6 @@ impl Default for TrainConfig {
             noise: None,
             interval_level: 0.9,
             local: None,
-            plateau_share: None,
             seed: 1,
         }
     }

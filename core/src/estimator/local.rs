@@ -88,7 +88,6 @@ pub(super) fn train_experts(
     let (lo, hi) = target_range;
     let inner = TrainConfig {
         local: None,
-        plateau_share: None,
         max_pcs: local.max_pcs,
         ..config.clone()
     };

@@ -41,7 +41,7 @@ pub mod recipe;
 pub mod spread;
 mod training;
 
-pub use artifact::{CalibrationError, Estimator, FORMAT_VERSION, LogCalibration, PlateauBlend};
+pub use artifact::{CalibrationError, Estimator, FORMAT_VERSION, LogCalibration};
 pub use config::{Domain, NoiseConfig, PerSignal, Ranking, Target, TrainConfig};
 pub use design::{GridSample, design_matrix, features};
 #[cfg(feature = "solver")]

@@ -97,7 +97,6 @@ impl NominalBranch {
         let config = TrainConfig {
             noise: Some(noise),
             local: None,
-            plateau_share: None,
             ..main.clone()
         };
         let estimator = super::train(ds, &config, progress, cancel)?;

@@ -10,10 +10,6 @@ use crate::dataset::{DatasetConfig, NuisanceRanges};
 use crate::grid::Signal;
 use crate::rig::{Mismatch, SensorSpec};
 
-/// The plateau baseline's share in the default three-signal estimator: chosen by the worst
-/// case over both rigs' choice logs (`docs/assessment.md`, "Which default, and why").
-pub const PLATEAU_SHARE: f64 = 0.5;
-
 /// How to make the training set and train on it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Recipe {
@@ -26,9 +22,6 @@ pub struct Recipe {
     /// Samples of the nominal pump beside the nuisance draws, for the nominal branch
     /// ([`super::NominalBranch`]; 0: none).
     pub nominal_samples: usize,
-    /// Share of the plateau baseline in each step's estimate ([`super::PlateauBlend`];
-    /// `None`: the PCA alone).
-    pub plateau_share: Option<f64>,
 }
 
 impl Recipe {
@@ -44,11 +37,6 @@ impl Recipe {
     /// (0.005 on the rig's `none` logs from seed 10000, where the nuisance-trained estimator
     /// alone reads +0.04 high), and no `typical` or `harsh` log of those took the branch.
     ///
-    /// And the plateau baseline blended into each step at [`PLATEAU_SHARE`]: chosen by the worst
-    /// case over both rigs' choice logs (own seeds 10000, second rig 70000; `typical` and
-    /// `harsh`), where it took that worst case from 0.099 to 0.071 (held out: 0.102 to 0.079)
-    /// at a cost of 0.002–0.004 on the own rig's choice logs.
-    ///
     /// Pressures only: the `typical` spread with MODEL.md's noise, and no nominal branch (the
     /// thesis's pressures-only estimator reads the nominal pump no better, 0.050 against
     /// 0.040). The `harsh` set reads `typical` pumps worse there (0.118 against 0.079), as two
@@ -60,7 +48,6 @@ impl Recipe {
                 noise: NoiseConfig::wide_offsets(),
                 local: LocalConfig::default(),
                 nominal_samples: 3000,
-                plateau_share: Some(PLATEAU_SHARE),
             }
         } else {
             Self {
@@ -68,7 +55,6 @@ impl Recipe {
                 noise: NoiseConfig::default(),
                 local: LocalConfig::default(),
                 nominal_samples: 0,
-                plateau_share: None,
             }
         }
     }
@@ -94,7 +80,6 @@ impl Recipe {
         super::TrainConfig {
             noise: Some(self.noise),
             local: Some(self.local),
-            plateau_share: self.plateau_share,
             ..super::TrainConfig::default()
         }
     }

@@ -1,14 +1,11 @@
 //! Training: K-fold cross-validation over k (one PCA per fold gives every k), the choice of k,
 //! the refit on all samples, the split-conformal half-width, and scoring on held-out data.
 
-use super::artifact::PlateauBlend;
 use super::artifact::{Estimator, FORMAT_VERSION};
 use super::config::{NoiseConfig, Ranking, TrainConfig};
 use super::design::design_matrix;
-use super::plateau::PlateauEstimator;
 use super::{EstimatorError, NominalBranch, local};
 use crate::dataset::{Dataset, Progress};
-use crate::grid::Signal;
 use crate::pca::{Pca, Standardiser, pearson};
 use faer::Mat;
 use rand::SeedableRng;
@@ -191,49 +188,19 @@ pub fn train(
     progress: &(dyn Fn(Progress) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Estimator, EstimatorError> {
-    if let Some(share) = config.plateau_share {
-        let bad = |reason: String| {
-            Err(EstimatorError::InvalidConfig {
-                field: "plateau_share",
-                reason,
-            })
-        };
-        if !(share > 0.0 && share <= 1.0) {
-            return bad(format!("must be in (0, 1] (got {share})"));
-        }
-        if !(config.signals.contains(&Signal::Ps) && config.signals.contains(&Signal::Phi)) {
-            return bad("needs the signals Ps and Phi (the plateau baseline reads them)".into());
-        }
+    if ds.config.nominal_samples == 0 {
+        return train_one(ds, config, progress, cancel);
     }
-    let (mut est, drawn) = if ds.config.nominal_samples == 0 {
-        (train_one(ds, config, progress, cancel)?, None)
-    } else {
-        // The nuisance draws train this estimator, the nominal pump's samples its nominal
-        // branch.
-        ds.validate()?;
-        let (drawn, nominal) = ds.split_nominal();
-        let mut est = train_one(&drawn, config, progress, cancel)?;
-        est.nominal = Some(Box::new(NominalBranch::train(
-            &nominal,
-            config,
-            &|_| {},
-            cancel,
-        )?));
-        (est, Some(drawn))
-    };
-    if let Some(share) = config.plateau_share {
-        // The baseline's line on the same draws the PCA was trained on.
-        let baseline = PlateauEstimator::calibrated(
-            &ds.config.params,
-            drawn.as_ref().unwrap_or(ds),
-            config.interval_level,
-        )
-        .map_err(|e| EstimatorError::InvalidConfig {
-            field: "plateau_share",
-            reason: format!("the plateau baseline's steady states: {e}"),
-        })?;
-        est.plateau = Some(PlateauBlend { share, baseline });
-    }
+    // The nuisance draws train this estimator, the nominal pump's samples its nominal branch.
+    ds.validate()?;
+    let (drawn, nominal) = ds.split_nominal();
+    let mut est = train_one(&drawn, config, progress, cancel)?;
+    est.nominal = Some(Box::new(NominalBranch::train(
+        &nominal,
+        config,
+        &|_| {},
+        cancel,
+    )?));
     est.content_hash = est.compute_hash();
     Ok(est)
 }
@@ -427,7 +394,6 @@ fn train_one(
         spread_calibration: None,
         experts: Vec::new(),
         nominal: None,
-        plateau: None,
         content_hash: String::new(),
         folded: Default::default(),
     };

@@ -503,9 +503,6 @@ fn JobForms(
         .to_owned(),
     );
     let local = RwSignal::new(true);
-    // The default blends the plateau baseline in (`Recipe::plateau_share`).
-    let plateau_share = recipe.plateau_share;
-    let blend = RwSignal::new(plateau_share.is_some());
     let train_name = RwSignal::new(String::new());
     let form_error = RwSignal::new(None::<String>);
     let train = {
@@ -542,10 +539,7 @@ fn JobForms(
                         method,
                     }));
                 }
-                let reads_plateaus = chosen.contains(&Signal::Ps) && chosen.contains(&Signal::Phi);
                 let config = TrainConfig {
-                    plateau_share: plateau_share
-                        .filter(|_| blend.get_untracked() && reads_plateaus),
                     signals: chosen,
                     folds: parse_count(&folds.get_untracked(), 2, 50)
                         .map_err(|e| format!("folds: {e}"))?,
@@ -740,7 +734,6 @@ fn JobForms(
                     <option value="wide" selected=move || noise.get() == "wide">{format!("wide offsets: {} (recommended with the harsh spread)", describe_noise(&NoiseConfig::wide_offsets()))}</option>
                 </select>
                 <label><input type="checkbox" id="local" bind:checked=local disabled=plateau/>" 8 local experts (recommended with nuisance draws)"</label>
-                <label><input type="checkbox" id="plateau-blend" bind:checked=blend disabled=plateau/>{format!(" the plateau baseline blended in at {:.0} % (recommended with Ps and Phi)", 100.0 * plateau_share.unwrap_or(0.5))}</label>
                 <label for="train-name">"Name"</label>
                 <input id="train-name" placeholder=move || default_name(method.get()) bind:value=train_name/>
                 <button id="start-job" type="submit">"Train"</button>

@@ -120,7 +120,6 @@ fn pca(
     signals: &[Signal],
     local: Option<LocalConfig>,
     noise: NoiseConfig,
-    plateau_share: Option<f64>,
 ) -> anyhow::Result<Entry> {
     let started = Instant::now();
     let est = train(
@@ -129,7 +128,6 @@ fn pca(
             signals: signals.to_vec(),
             noise: Some(noise),
             local,
-            plateau_share,
             ..TrainConfig::default()
         },
         &|_| {},
@@ -244,11 +242,8 @@ pub fn tables() -> anyhow::Result<String> {
     for signals in [&three, &pressures] {
         let noise = NoiseConfig::default();
         let recommended = Recipe::recommended(signals);
-        let mark = |nuisance: Mismatch, nominal: bool, plateau: bool| {
-            if recommended.nuisance == nuisance
-                && (recommended.nominal_samples > 0) == nominal
-                && recommended.plateau_share.is_some() == plateau
-            {
+        let mark = |nuisance: Mismatch, nominal: bool| {
+            if recommended.nuisance == nuisance && (recommended.nominal_samples > 0) == nominal {
                 " (default)"
             } else {
                 ""
@@ -260,7 +255,6 @@ pub fn tables() -> anyhow::Result<String> {
             signals,
             None,
             noise,
-            None,
         )?);
         entries.push(pca(
             "PCA, nuisance training set".into(),
@@ -268,54 +262,37 @@ pub fn tables() -> anyhow::Result<String> {
             signals,
             None,
             noise,
-            None,
         )?);
         entries.push(pca(
             format!(
                 "PCA + local experts, nuisance training set{}",
-                mark(Mismatch::Typical, false, false)
+                mark(Mismatch::Typical, false)
             ),
             &nuisance,
             signals,
             local,
             noise,
-            None,
         )?);
         entries.push(pca(
             format!(
                 "PCA + local experts, harsh nuisance set, wide offsets{}",
-                mark(Mismatch::Harsh, false, false)
+                mark(Mismatch::Harsh, false)
             ),
             &harsh,
             signals,
             local,
             NoiseConfig::wide_offsets(),
-            None,
         )?);
         if recommended.nominal_samples > 0 {
             entries.push(pca(
                 format!(
                     "the same with a nominal branch ({SAMPLES} nominal samples){}",
-                    mark(Mismatch::Harsh, true, false)
+                    mark(Mismatch::Harsh, true)
                 ),
                 &harsh_nominal,
                 signals,
                 local,
                 NoiseConfig::wide_offsets(),
-                None,
-            )?);
-        }
-        if let Some(share) = recommended.plateau_share {
-            entries.push(pca(
-                format!(
-                    "the same with the plateau baseline blended in (share {share}, its line on the harsh set){}",
-                    mark(Mismatch::Harsh, recommended.nominal_samples > 0, true)
-                ),
-                &harsh_nominal,
-                signals,
-                local,
-                NoiseConfig::wide_offsets(),
-                Some(share),
             )?);
         }
     }

@@ -44,10 +44,6 @@ pub struct TrainArgs {
     /// blended by the global estimate (`docs/estimator.md`; 8 is the default estimator's).
     #[arg(long, value_name = "N")]
     pub local: Option<usize>,
-    /// Blend the plateau baseline (its line fitted on the same set) into every step's PCA
-    /// estimate at this share, 0–1 (0.5 in the default estimator; needs ps and phi).
-    #[arg(long, value_name = "SHARE")]
-    pub plateau_share: Option<f64>,
     /// Which estimator: `pca` (thesis Ch. 4), `model-fit` (the PCA estimator, then
     /// Levenberg–Marquardt on the pump model started from it, its test interval from 100
     /// simulated steps) or `plateau` (the steady-state flow balance; reads ps and phi).
@@ -67,7 +63,6 @@ const FLAGS: &[(&str, &str)] = &[
     ("folds", "--folds"),
     ("max_pcs", "--max-pcs"),
     ("local.experts", "--local"),
-    ("plateau_share", "--plateau-share"),
 ];
 
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
@@ -104,7 +99,6 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
                 experts,
                 ..Default::default()
             }),
-        plateau_share: args.plateau_share,
         ..TrainConfig::default()
     };
     let started = std::time::Instant::now();
