@@ -17,36 +17,48 @@ pub fn parse_factor(text: &str) -> Result<f64, String> {
     Ok(value)
 }
 
-/// Parse a whole number from `min` to `max` (`"500"`, `" 40 "`).
-pub fn parse_count(text: &str, min: usize, max: usize) -> Result<usize, String> {
+/// Parse a whole number (`"500"`, `" 40 "`); its bounds are the request's to check
+/// (`pumpwatch_wire::jobs`).
+pub fn parse_whole(text: &str) -> Result<usize, String> {
     let text = text.trim();
-    let value: usize = text
-        .parse()
-        .map_err(|_| format!("“{text}” is not a whole number"))?;
-    if !(min..=max).contains(&value) {
-        return Err(format!("must be from {min} to {max}, got {value}"));
-    }
-    Ok(value)
+    text.parse()
+        .map_err(|_| format!("“{text}” is not a whole number"))
+}
+
+/// A request's refusal as a form states it: the field by the form's label for it (`labels`
+/// maps a request field, `config.folds`, to its label, `folds`).
+pub fn field_error(e: &pumpwatch_wire::jobs::FieldError, labels: &[(&str, &str)]) -> String {
+    let label = labels
+        .iter()
+        .find(|(field, _)| *field == e.field)
+        .map_or(e.field.as_str(), |(_, label)| label);
+    format!("{label}: {}", e.message)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{parse_count, parse_factor};
+    use super::{field_error, parse_factor, parse_whole};
+    use pumpwatch_wire::jobs::FieldError;
 
     #[test]
-    fn counts_are_whole_numbers_in_their_range() {
-        assert_eq!(parse_count(" 40 ", 2, 50), Ok(40));
-        assert!(
-            parse_count("1", 2, 50)
-                .unwrap_err()
-                .contains("from 2 to 50")
+    fn counts_are_whole_numbers() {
+        assert_eq!(parse_whole(" 40 "), Ok(40));
+        assert!(parse_whole("4.5").unwrap_err().contains("whole number"));
+        assert!(parse_whole("-1").unwrap_err().contains("whole number"));
+        assert!(parse_whole("").is_err());
+    }
+
+    #[test]
+    fn a_refused_field_is_named_by_its_label() {
+        let e = FieldError::new("config.folds", "must be from 2 to 50, got 1");
+        assert_eq!(
+            field_error(&e, &[("config.folds", "folds")]),
+            "folds: must be from 2 to 50, got 1"
         );
-        assert!(
-            parse_count("4.5", 2, 50)
-                .unwrap_err()
-                .contains("whole number")
+        assert_eq!(
+            field_error(&e, &[]),
+            "config.folds: must be from 2 to 50, got 1"
         );
-        assert!(parse_count("", 2, 50).is_err());
     }
 
     #[test]

@@ -247,9 +247,36 @@ impl Quantity {
     }
 }
 
+/// `value` with `decimals` digits, or "–" when it is not a number (a missing RMSE).
+pub fn fixed(value: f64, decimals: usize) -> String {
+    if value.is_finite() {
+        format!("{value:.decimals$}")
+    } else {
+        "–".to_owned()
+    }
+}
+
+/// A level (0–1) as a percentage: "90 %", "97.5 %".
+pub fn percent(level: f64) -> String {
+    let p = level * 100.0;
+    if (p - p.round()).abs() < 0.05 {
+        format!("{p:.0} %")
+    } else {
+        format!("{p:.1} %")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn levels_and_missing_numbers_read_as_written() {
+        assert_eq!(percent(0.9), "90 %");
+        assert_eq!(percent(0.975), "97.5 %");
+        assert_eq!(fixed(0.12345, 3), "0.123");
+        assert_eq!(fixed(f64::NAN, 3), "–");
+    }
 
     #[test]
     fn pressures_convert_to_each_unit() {

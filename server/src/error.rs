@@ -214,6 +214,12 @@ impl ApiError {
     }
 }
 
+impl From<pumpwatch_wire::jobs::FieldError> for ApiError {
+    fn from(e: pumpwatch_wire::jobs::FieldError) -> Self {
+        Self::validation(e.field, e.message)
+    }
+}
+
 impl From<pumpwatch_core::log::LogError> for ApiError {
     fn from(err: pumpwatch_core::log::LogError) -> Self {
         Self::Log(err)

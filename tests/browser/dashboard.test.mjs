@@ -340,7 +340,7 @@ browserTest("training", "an engineer starts a training job on /estimators; it ru
   await page.fill("input#cal-logs", "3");
   await page.click("button#start-calibration");
   const error = page.locator('p.error[role="alert"]');
-  await eventually(async () => assert.equal(await error.textContent(), "logs: must be from 9 to 500, got 3"), {
+  await eventually(async () => assert.equal(await error.textContent(), "logs: must be from 9 to 500 for a 90 % interval, got 3"), {
     what: "the calibration form's error",
   });
   assert.deepEqual(posted, [], "no job requested");

@@ -1,12 +1,62 @@
 //! `/api/jobs`: what a client may ask the background workers to do, and a job as it runs.
 
+use std::ops::RangeInclusive;
+
 use pumpwatch_core::{
     analysis::{Feature, OperatingPoint},
     dataset::FactorRanges,
-    estimator::{Method, TrainConfig},
+    estimator::{Domain, LogCalibration, Method, TrainConfig},
+    grid::Signal,
     rig::{Mismatch, NamedFamily, SpreadFamily},
 };
 use serde::{Deserialize, Serialize};
+
+/// A request field out of its bounds: the field (a path such as `config.folds` or `scales[2]`)
+/// and what is wrong with it. The server answers it as a 422 naming the field; the dashboard's
+/// forms run the same checks before they send.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FieldError {
+    pub field: String,
+    pub message: String,
+}
+
+impl FieldError {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for FieldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field, self.message)
+    }
+}
+
+impl std::error::Error for FieldError {}
+
+/// `value` lies in `range`, or the error names `field` and the bounds.
+fn in_range(field: &str, value: usize, range: RangeInclusive<usize>) -> Result<(), FieldError> {
+    if range.contains(&value) {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            format!(
+                "must be from {} to {}, got {value}",
+                range.start(),
+                range.end()
+            ),
+        ))
+    }
+}
+
+/// The fewest labelled logs or simulated tests that calibrate a `level` interval.
+fn min_tests(level: f64) -> Result<usize, FieldError> {
+    LogCalibration::min_tests(level).map_err(|e| FieldError::new("level", e.to_string()))
+}
 
 /// Any job, as a client asks for it: `{"kind": "train", …its fields}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,6 +119,28 @@ pub struct DatasetJob {
     pub nominal_samples: usize,
 }
 
+impl DatasetJob {
+    /// Samples of a training set a request may ask for.
+    pub const SAMPLES: RangeInclusive<usize> = 20..=MAX_DATASET_SAMPLES;
+
+    /// The checks that need no store: sample counts, and a nominal part only beside a spread.
+    pub fn check(&self) -> Result<(), FieldError> {
+        in_range("samples", self.samples, Self::SAMPLES)?;
+        in_range(
+            "nominal_samples",
+            self.nominal_samples,
+            0..=MAX_DATASET_SAMPLES,
+        )?;
+        if self.nominal_samples > 0 && matches!(self.nuisance, None | Some(Mismatch::None)) {
+            return Err(FieldError::new(
+                "nominal_samples",
+                "needs a nuisance level (without one every sample is of the nominal pump)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 fn default_samples() -> usize {
     1000
 }
@@ -98,6 +170,40 @@ pub struct TrainJob {
     #[serde(default)]
     #[cfg_attr(feature = "openapi", schema(value_type = String, example = "pca"))]
     pub method: Method,
+}
+
+impl TrainJob {
+    /// Cross-validation folds a request may ask for.
+    pub const FOLDS: RangeInclusive<usize> = 2..=50;
+    /// The most principal components a request may try, at most.
+    pub const MAX_PCS: RangeInclusive<usize> = 1..=400;
+
+    /// The checks that need no store: signals the method can read, folds and components.
+    pub fn check(&self) -> Result<(), FieldError> {
+        let signals = &self.config.signals;
+        if signals.is_empty() {
+            return Err(FieldError::new(
+                "config.signals",
+                "must name at least one signal",
+            ));
+        }
+        if self.method == Method::Plateau
+            && !(signals.contains(&Signal::Ps) && signals.contains(&Signal::Phi))
+        {
+            return Err(FieldError::new(
+                "config.signals",
+                "the plateau baseline reads the pump pressure and the swash angle: include ps and phi",
+            ));
+        }
+        if self.method == Method::ModelFit && self.config.domain != Domain::Time {
+            return Err(FieldError::new(
+                "config.domain",
+                "the model fit starts from a time-domain PCA estimator",
+            ));
+        }
+        in_range("config.folds", self.config.folds, Self::FOLDS)?;
+        in_range("config.max_pcs", self.config.max_pcs, Self::MAX_PCS)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -160,6 +266,111 @@ pub struct CalibrateSpreadJob {
     /// Name of the new estimator (default: the old one's, "fleet intervals").
     #[serde(default)]
     pub name: Option<String>,
+}
+
+impl CalibrateJob {
+    /// The most labelled logs a calibration may ask for.
+    pub const MAX_LOGS: usize = 500;
+
+    /// A calibration of `estimator_id` with every other field at its default.
+    pub fn new(estimator_id: i64) -> Self {
+        Self {
+            estimator_id,
+            logs: default_logs(),
+            mismatch: default_mismatch(),
+            seed: default_calibration_seed(),
+            level: default_level(),
+            pump_type_id: None,
+            name: None,
+        }
+    }
+
+    /// The checks that need no store: enough logs for the level, and not too many.
+    pub fn check(&self) -> Result<(), FieldError> {
+        let needed = min_tests(self.level)?;
+        if !(needed..=Self::MAX_LOGS).contains(&self.logs) {
+            return Err(FieldError::new(
+                "logs",
+                format!(
+                    "must be from {needed} to {} for a {:.0} % interval, got {}",
+                    Self::MAX_LOGS,
+                    self.level * 100.0,
+                    self.logs
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl CalibrateSpreadJob {
+    /// The most simulated tests per position.
+    pub const MAX_TESTS_PER_SCALE: usize = 1000;
+    /// Fewest pumps of a type that make a fleet median, as a request may set it.
+    pub const MIN_PUMPS: RangeInclusive<usize> = 1..=10_000;
+
+    /// A spread calibration of `estimator_id` with every other field at its default.
+    pub fn new(estimator_id: i64) -> Self {
+        Self {
+            estimator_id,
+            family: NamedFamily::default(),
+            scales: default_spread_scales(),
+            tests_per_scale: default_spread_tests(),
+            min_pumps: default_min_pumps(),
+            seed: default_spread_seed(),
+            level: default_level(),
+            pump_type_id: None,
+            name: None,
+        }
+    }
+
+    /// The checks that need no store: tests per position, the positions, the fleet size.
+    pub fn check(&self) -> Result<(), FieldError> {
+        let needed = min_tests(self.level)?.max(10);
+        if !(needed..=Self::MAX_TESTS_PER_SCALE).contains(&self.tests_per_scale) {
+            return Err(FieldError::new(
+                "tests_per_scale",
+                format!(
+                    "from {needed} to {} simulated tests per scale, got {}",
+                    Self::MAX_TESTS_PER_SCALE,
+                    self.tests_per_scale
+                ),
+            ));
+        }
+        if !(2..=12).contains(&self.scales.len()) {
+            return Err(FieldError::new(
+                "scales",
+                format!("from 2 to 12 scales, got {}", self.scales.len()),
+            ));
+        }
+        let family = self.family.family();
+        for (i, s) in self.scales.iter().enumerate() {
+            let increasing = i == 0 || self.scales[i - 1] < *s;
+            if !(s.is_finite() && *s > 0.0 && increasing) {
+                return Err(FieldError::new(
+                    format!("scales[{i}]"),
+                    format!("{s}: the scales are positive and increasing"),
+                ));
+            }
+            if let Err(e) = family.at(*s).validate() {
+                return Err(FieldError::new(
+                    format!("scales[{i}]"),
+                    format!(
+                        "{s}: the spread there ({}) is not one the rig can draw: {e}",
+                        self.family.positions()
+                    ),
+                ));
+            }
+        }
+        let pumps = self.min_pumps;
+        if !Self::MIN_PUMPS.contains(&pumps) {
+            return Err(FieldError::new(
+                "min_pumps",
+                format!("from 1 to 10 000 pumps, got {pumps}"),
+            ));
+        }
+        Ok(())
+    }
 }
 
 fn default_spread_scales() -> Vec<f64> {
@@ -334,5 +545,77 @@ mod tests {
         .unwrap();
         assert_eq!(json["kind"], "assess");
         assert_eq!(json["test_id"], 3);
+    }
+
+    fn train(method: Method, signals: Vec<Signal>) -> TrainJob {
+        TrainJob {
+            dataset_id: 1,
+            name: None,
+            config: TrainConfig {
+                signals,
+                ..TrainConfig::default()
+            },
+            method,
+        }
+    }
+
+    #[test]
+    fn a_training_request_is_checked_field_by_field() {
+        assert_eq!(train(Method::Pca, Signal::ALL.to_vec()).check(), Ok(()));
+        let field = |job: TrainJob| job.check().unwrap_err().field;
+        assert_eq!(field(train(Method::Pca, vec![])), "config.signals");
+        assert_eq!(
+            field(train(Method::Plateau, vec![Signal::Ps, Signal::Pcp])),
+            "config.signals"
+        );
+        let mut folds = train(Method::Pca, Signal::ALL.to_vec());
+        folds.config.folds = 1;
+        let e = folds.check().unwrap_err();
+        assert_eq!(
+            (e.field.as_str(), e.message.as_str()),
+            ("config.folds", "must be from 2 to 50, got 1")
+        );
+        let mut pcs = train(Method::Pca, Signal::ALL.to_vec());
+        pcs.config.max_pcs = 401;
+        assert_eq!(field(pcs), "config.max_pcs");
+    }
+
+    #[test]
+    fn calibrations_need_enough_logs_or_tests_for_their_level() {
+        let mut job = CalibrateJob::new(1);
+        assert_eq!(job.check(), Ok(()));
+        job.logs = 8;
+        assert_eq!(
+            job.check().unwrap_err().to_string(),
+            "logs: must be from 9 to 500 for a 90 % interval, got 8"
+        );
+        job.level = 1.0;
+        assert_eq!(job.check().unwrap_err().field, "level");
+
+        let mut spread = CalibrateSpreadJob::new(1);
+        assert_eq!(spread.check(), Ok(()));
+        spread.scales = vec![1.0, 0.5];
+        assert_eq!(spread.check().unwrap_err().field, "scales[1]");
+        spread.scales = vec![0.5, 1.0];
+        spread.min_pumps = 0;
+        assert_eq!(spread.check().unwrap_err().field, "min_pumps");
+    }
+
+    #[test]
+    fn a_nominal_part_needs_a_spread_beside_it() {
+        let mut job: DatasetJob = serde_json::from_str(r#"{"nominal_samples": 10}"#).unwrap();
+        assert_eq!(job.check().unwrap_err().field, "nominal_samples");
+        job.nuisance = Some(Mismatch::Typical);
+        assert_eq!(job.check(), Ok(()));
+        job.samples = 19;
+        assert_eq!(job.check().unwrap_err().field, "samples");
+    }
+
+    #[test]
+    fn the_defaults_are_those_a_request_without_them_gets() {
+        let parsed: CalibrateSpreadJob = serde_json::from_str(r#"{"estimator_id": 4}"#).unwrap();
+        assert_eq!(parsed, CalibrateSpreadJob::new(4));
+        let parsed: CalibrateJob = serde_json::from_str(r#"{"estimator_id": 4}"#).unwrap();
+        assert_eq!(parsed, CalibrateJob::new(4));
     }
 }

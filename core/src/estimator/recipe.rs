@@ -25,6 +25,10 @@ pub struct Recipe {
 }
 
 impl Recipe {
+    /// Samples of the training set's nuisance draws that the recommendation was measured with
+    /// (the thesis's set size, MODEL.md).
+    pub const SAMPLES: usize = 3000;
+
     /// The recipe for an estimator reading `signals`.
     ///
     /// With the swash angle: the rig's `harsh` spread with offsets widened to

@@ -4,7 +4,7 @@
 use leptos::prelude::*;
 use pumpwatch_wire::jobs::Job;
 
-use crate::api;
+use crate::{api, chart};
 
 #[component]
 pub fn JobProgress(
@@ -47,5 +47,17 @@ pub fn JobProgress(
             <span class="message">{move || message.get()}</span>
             {move || error.get().map(|e| view! { <p class="error" role="alert">{e}</p> })}
         </div>
+    }
+}
+
+/// `"12.3 s"` between two RFC 3339 times.
+pub fn duration(job: &Job) -> String {
+    match (
+        job.started_at.as_deref().and_then(chart::unix_s),
+        job.finished_at.as_deref().and_then(chart::unix_s),
+    ) {
+        (Some(a), Some(b)) => format!("{:.1} s", b - a),
+        (Some(_), None) => "running".into(),
+        _ => "–".into(),
     }
 }

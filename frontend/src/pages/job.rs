@@ -9,11 +9,12 @@ use pumpwatch_wire::{estimators::EstimatorDetail, jobs::Job};
 
 use crate::{
     api,
-    components::{job_progress::JobProgress, problem::ProblemView},
-    pages::{
-        analysis::{PoleMap, SensitivityChart},
-        estimators::EstimatorDetailView,
-        jobs::duration,
+    components::{
+        estimator_detail::EstimatorDetailView,
+        job_progress::{JobProgress, duration},
+        pole_map::PoleMap,
+        problem::ProblemView,
+        sensitivity_chart::SensitivityChart,
     },
 };
 

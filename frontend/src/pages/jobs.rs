@@ -4,19 +4,11 @@ use leptos::prelude::*;
 use leptos_router::components::A;
 use pumpwatch_wire::{auth::Action, jobs::Job};
 
-use crate::{api, chart, components::problem::ProblemView, session::use_session};
-
-/// `"12.3 s"` between two RFC 3339 times.
-pub fn duration(job: &Job) -> String {
-    match (
-        job.started_at.as_deref().and_then(chart::unix_s),
-        job.finished_at.as_deref().and_then(chart::unix_s),
-    ) {
-        (Some(a), Some(b)) => format!("{:.1} s", b - a),
-        (Some(_), None) => "running".into(),
-        _ => "–".into(),
-    }
-}
+use crate::{
+    api, chart,
+    components::{job_progress::duration, problem::ProblemView},
+    session::use_session,
+};
 
 #[component]
 pub fn JobsPage() -> impl IntoView {

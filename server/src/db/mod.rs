@@ -305,7 +305,11 @@ async fn connect_postgres(url: &str) -> Result<PgPool, sqlx::Error> {
 
 /// The SQLite migrations in `migrations/`, embedded in the binary.
 pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../migrations");
-/// The PostgreSQL migrations in `migrations/postgres/` (the same versions, the same schema).
+/// The PostgreSQL migrations in `migrations/postgres/`: the same schema as SQLite's at the end,
+/// reached by files numbered apart (PostgreSQL came later, and SQLite has no 0004: its 0005
+/// `oil`, 0006 `job_parts` and 0007 `fleet_version` are PostgreSQL's 0005, 0006 and 0004; from
+/// there on a SQLite version is PostgreSQL's plus one). A store moves by rows, not versions
+/// (`pumpwatch migrate-store`).
 pub static MIGRATOR_POSTGRES: sqlx::migrate::Migrator = sqlx::migrate!("../migrations/postgres");
 
 /// The advisory lock every PostgreSQL write transaction takes (see [`Db::begin`]).

@@ -3,7 +3,7 @@
 
 use crate::db::Db;
 use pumpwatch_core::{
-    estimator::{Artifact, LogCalibration},
+    estimator::Artifact,
     rig::RigConfig,
     trial::{self, TrialConfig},
 };
@@ -24,18 +24,7 @@ impl Job for CalibrateJob {
                 format!("no estimator {}", self.estimator_id),
             ));
         }
-        let needed = LogCalibration::min_tests(self.level)
-            .map_err(|e| ApiError::validation("level", e.to_string()))?;
-        if !(needed..=500).contains(&self.logs) {
-            return Err(ApiError::validation(
-                "logs",
-                format!(
-                    "a {:.0} % interval needs from {needed} to 500 labelled logs, got {}",
-                    self.level * 100.0,
-                    self.logs
-                ),
-            ));
-        }
+        self.check()?;
         super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())
     }

@@ -7,7 +7,7 @@
 use crate::db::Db;
 use pumpwatch_core::{
     dataset::DatasetConfig,
-    estimator::{LogCalibration, Method},
+    estimator::Method,
     trial::{self, SpreadCalibrationError, SpreadConfig},
 };
 
@@ -35,49 +35,7 @@ impl Job for CalibrateSpreadJob {
                 ),
             ));
         }
-        let needed = LogCalibration::min_tests(self.level)
-            .map_err(|e| ApiError::validation("level", e.to_string()))?;
-        if !(needed.max(10)..=1000).contains(&self.tests_per_scale) {
-            return Err(ApiError::validation(
-                "tests_per_scale",
-                format!(
-                    "from {} to 1000 simulated tests per scale, got {}",
-                    needed.max(10),
-                    self.tests_per_scale
-                ),
-            ));
-        }
-        if !(2..=12).contains(&self.scales.len()) {
-            return Err(ApiError::validation(
-                "scales",
-                format!("from 2 to 12 scales, got {}", self.scales.len()),
-            ));
-        }
-        let family = self.family.family();
-        for (i, s) in self.scales.iter().enumerate() {
-            let increasing = i == 0 || self.scales[i - 1] < *s;
-            if !(s.is_finite() && *s > 0.0 && increasing) {
-                return Err(ApiError::validation(
-                    format!("scales[{i}]"),
-                    format!("{s}: the scales are positive and increasing"),
-                ));
-            }
-            if let Err(e) = family.at(*s).validate() {
-                return Err(ApiError::validation(
-                    format!("scales[{i}]"),
-                    format!(
-                        "{s}: the spread there ({}) is not one the rig can draw: {e}",
-                        self.family.positions()
-                    ),
-                ));
-            }
-        }
-        if !(1..=10_000).contains(&self.min_pumps) {
-            return Err(ApiError::validation(
-                "min_pumps",
-                format!("from 1 to 10 000 pumps, got {}", self.min_pumps),
-            ));
-        }
+        self.check()?;
         super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())
     }

@@ -12,34 +12,11 @@ use crate::{auth::secret, db, error::ApiError};
 
 pub use pumpwatch_wire::jobs::DatasetJob;
 
-/// Largest training set one job may make.
-pub const MAX_SAMPLES: usize = 20_000;
-
 impl Job for DatasetJob {
     const KIND: &'static str = "dataset";
 
     async fn validate(&self, db: &Db) -> Result<(), ApiError> {
-        if !(20..=MAX_SAMPLES).contains(&self.samples) {
-            return Err(ApiError::validation(
-                "samples",
-                format!("must be from 20 to {MAX_SAMPLES}, got {}", self.samples),
-            ));
-        }
-        if self.nominal_samples > MAX_SAMPLES {
-            return Err(ApiError::validation(
-                "nominal_samples",
-                format!(
-                    "must be from 0 to {MAX_SAMPLES}, got {}",
-                    self.nominal_samples
-                ),
-            ));
-        }
-        if self.nominal_samples > 0 && matches!(self.nuisance, None | Some(Mismatch::None)) {
-            return Err(ApiError::validation(
-                "nominal_samples",
-                "needs a nuisance level (without one every sample is of the nominal pump)",
-            ));
-        }
+        self.check()?;
         super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())
     }

@@ -9,7 +9,6 @@ use pumpwatch_core::{
         self, Artifact, EstimatorError, Method, model_fit::ModelFitEstimator,
         plateau::PlateauEstimator,
     },
-    grid::Signal,
 };
 use serde_json::json;
 
@@ -28,41 +27,7 @@ impl Job for TrainJob {
                 format!("no training set {}", self.dataset_id),
             ));
         }
-        if self.config.signals.is_empty() {
-            return Err(ApiError::validation(
-                "config.signals",
-                "must name at least one signal",
-            ));
-        }
-        if self.method == Method::Plateau
-            && !(self.config.signals.contains(&Signal::Ps)
-                && self.config.signals.contains(&Signal::Phi))
-        {
-            return Err(ApiError::validation(
-                "config.signals",
-                "the plateau baseline reads the pump pressure and the swash angle: include ps and phi",
-            ));
-        }
-        if self.method == Method::ModelFit
-            && self.config.domain != pumpwatch_core::estimator::Domain::Time
-        {
-            return Err(ApiError::validation(
-                "config.domain",
-                "the model fit starts from a time-domain PCA estimator",
-            ));
-        }
-        if !(2..=50).contains(&self.config.folds) {
-            return Err(ApiError::validation(
-                "config.folds",
-                format!("must be from 2 to 50, got {}", self.config.folds),
-            ));
-        }
-        if !(1..=400).contains(&self.config.max_pcs) {
-            return Err(ApiError::validation(
-                "config.max_pcs",
-                format!("must be from 1 to 400, got {}", self.config.max_pcs),
-            ));
-        }
+        self.check()?;
         Ok(())
     }
 
