@@ -41,7 +41,8 @@ use pumpwatch_server::{
     db,
     domain::time,
     fleet, pipeline,
-    routes::{estimators::store_estimator, pump_types::LimitsView, upload::LogSummary},
+    routes::{pump_types::LimitsView, upload::LogSummary},
+    services::estimators,
     startup,
 };
 use rayon::prelude::*;
@@ -264,7 +265,7 @@ async fn main() -> anyhow::Result<()> {
         }
     };
     let mut tx = pool.begin().await?;
-    let estimator_id = store_estimator(&mut tx, &est, &name, None, None, Some(admin)).await?;
+    let estimator_id = estimators::store(&mut tx, &est, &name, None, None, Some(admin)).await?;
     db::pump_types::set_active_estimator(&mut tx, type_id, estimator_id).await?;
     tx.commit().await?;
 

@@ -27,13 +27,13 @@ use crate::{
         self, Dispatch as _, JobRequest, calibrate::CalibrateJob, dataset::DatasetJob,
         train::TrainJob,
     },
-    routes::{
+    services::{
         leakage_tests,
-        pump_types::LimitsView,
-        tests::{NewUpload, store_test},
+        step_tests::{self, NewUpload},
     },
     state::AppState,
 };
+use pumpwatch_wire::fleet::LimitsView;
 
 /// The demo type's oil: the thesis's ISO VG 68 (Table A.1), a mineral oil of VI 100, leakage
 /// normalised to 50 °C.
@@ -381,7 +381,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             options: Default::default(),
             profile: None,
         };
-        store_test(state, &pump, upload, technician)
+        step_tests::store(state, &pump, upload, technician)
             .await
             .map_err(|e| anyhow::anyhow!("demo upload {}: {e}", PUMPS[i].serial))?;
         queued += 1;

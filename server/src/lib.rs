@@ -9,6 +9,7 @@
 //! | [`auth`] | passwords, sessions, tokens, the role extractors, the login limit |
 //! | [`db`] | one module of named queries per table |
 //! | [`jobs`] | one module per job kind behind one trait, and the workers |
+//! | [`services`] | what routes, jobs and the demo share: storing tests, estimators, leakage tests |
 //! | [`pipeline`] | stored rows to the core's inputs: parameters, limits, estimators, logs |
 //! | [`fleet`] | keeping each pump's health current |
 //! | [`demo`] | the demo fleet of `serve --demo` |
@@ -26,6 +27,7 @@ pub mod fleet;
 pub mod jobs;
 pub mod pipeline;
 pub mod routes;
+pub mod services;
 pub mod startup;
 pub mod state;
 pub mod telemetry;

@@ -325,6 +325,17 @@ fn pump_medians(
         .collect()
 }
 
+/// A stored row the pipeline cannot use is the request's 404 (a missing row) or a 500.
+impl From<PipelineError> for crate::error::ApiError {
+    fn from(e: PipelineError) -> Self {
+        match e {
+            PipelineError::Missing(what) => Self::missing(what),
+            PipelineError::Unusable(m) => Self::Internal(anyhow::anyhow!(m)),
+            PipelineError::Database(e) => Self::Database(e),
+        }
+    }
+}
+
 #[cfg(test)]
 mod fleet_tests {
     use super::*;

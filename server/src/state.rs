@@ -138,3 +138,22 @@ impl FromRef<AppState> for Db {
         state.db.clone()
     }
 }
+
+impl App {
+    /// CPU work for a request or a job, on the blocking pool behind the CPU semaphore (so model
+    /// runs never outnumber the cores). A panic in `f` is an internal error, not a lost worker.
+    pub async fn on_cpu<T: Send + 'static>(
+        &self,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T, crate::error::ApiError> {
+        use crate::error::ApiError;
+        let _permit = self
+            .cpu
+            .acquire()
+            .await
+            .map_err(|e| ApiError::Internal(e.into()))?;
+        tokio::task::spawn_blocking(f)
+            .await
+            .map_err(|e| ApiError::Internal(anyhow::anyhow!("a computation panicked: {e}")))
+    }
+}

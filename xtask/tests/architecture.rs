@@ -50,7 +50,7 @@ const RULES: &[Rule] = &[
     },
     Rule {
         crate_dir: "server/src",
-        rooms: &["jobs", "alerts", "fleet", "pipeline"],
+        rooms: &["jobs", "alerts", "fleet", "pipeline", "services"],
         except: &[],
         forbidden: &["demo"],
         why: "the demo fleet is seeded through the service, never the other way round",
@@ -82,26 +82,21 @@ const RULES: &[Rule] = &[
 ];
 
 /// Breaks of [`RULES`] that exist today: (crate, room, the room it should not use).
-const KNOWN_BREAKS: &[(&str, &str, &str)] = &[
-    // `jobs::train` and `jobs::calibrate` store through `routes::estimators::store_estimator`.
-    ("server/src", "jobs", "routes"),
-    // The demo stores its tests through `routes::tests::store_test` and
-    // `routes::leakage_tests::store`.
-    ("server/src", "demo", "routes"),
-];
+const KNOWN_BREAKS: &[(&str, &str, &str)] = &[];
 
 /// Cycles between rooms that exist today, each a set of rooms that all reach each other.
 const KNOWN_CYCLES: &[(&str, &[&str])] = &[
     // The service's rooms reach each other through the application state: `state` holds the
     // settings of `config`, `auth` and `alerts`, and `auth`'s extractors, `pipeline`, `jobs`
-    // and `routes` take the state. On top of that: jobs → routes (storing estimators),
-    // alerts → jobs (queueing deliveries) and jobs → alerts (delivering), config → alerts and
-    // auth (their settings' types). Breaking it: the services room for what jobs take from
-    // routes, and settings types in `config` that `state` holds.
+    // and `services` take the state. On top of that: services → jobs (an upload queues its
+    // assessment) and jobs → services (training stores its estimator), alerts → jobs
+    // (queueing deliveries) and jobs → alerts (delivering), config → alerts and auth (their
+    // settings' types). Breaking it: settings types in `config` that `state` holds, and the
+    // job queue's insert below `services`.
     (
         "server/src",
         &[
-            "alerts", "auth", "config", "fleet", "jobs", "pipeline", "routes", "state",
+            "alerts", "auth", "config", "fleet", "jobs", "pipeline", "services", "state",
         ],
     ),
     // `assessment` reads an estimator's interval basis; the estimator reads assessments.

@@ -10,7 +10,7 @@ use pumpwatch_core::{
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError, pipeline, routes::estimators::store_estimator};
+use crate::{db, error::ApiError, pipeline, services::estimators};
 
 pub use pumpwatch_wire::jobs::CalibrateJob;
 
@@ -132,7 +132,7 @@ pub(super) async fn store_calibrated(
     message: String,
 ) -> Result<Done, JobError> {
     let mut tx = ctx.begin().await?;
-    let id = store_estimator(
+    let id = estimators::store(
         &mut tx,
         calibrated,
         name,

@@ -13,7 +13,7 @@ use pumpwatch_core::{
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError, routes::estimators::store_estimator};
+use crate::{db, error::ApiError, services::estimators};
 
 pub use pumpwatch_wire::jobs::TrainJob;
 
@@ -107,7 +107,7 @@ impl Job for TrainJob {
             _ => format!("plateau baseline on training set {}", self.dataset_id),
         });
         let mut tx = ctx.begin().await?;
-        let id = store_estimator(
+        let id = estimators::store(
             &mut tx,
             &est,
             &name,

@@ -3,7 +3,10 @@
 //! for old clients, and the exact name as `filename*=UTF-8''…` (RFC 8187, formerly 5987) for the
 //! rest. Header values must be visible ASCII, so the raw name never goes into one.
 
-use axum::http::HeaderValue;
+use axum::{
+    http::{HeaderValue, header},
+    response::{IntoResponse, Response},
+};
 use percent_encoding::{AsciiSet, NON_ALPHANUMERIC, utf8_percent_encode};
 
 /// What RFC 8187 `attr-char` leaves unencoded besides letters and digits.
@@ -40,6 +43,41 @@ pub fn attachment(file_name: &str) -> HeaderValue {
         value.extend(utf8_percent_encode(file_name, ATTR_CHAR));
     }
     HeaderValue::from_str(&value).expect("only visible ASCII in the header value")
+}
+
+/// A CSV download.
+pub fn csv_response(bytes: Vec<u8>, file_name: &str) -> Response {
+    (
+        [
+            (
+                header::CONTENT_TYPE,
+                header::HeaderValue::from_static("text/csv; charset=utf-8"),
+            ),
+            (header::CONTENT_DISPOSITION, attachment(file_name)),
+        ],
+        bytes,
+    )
+        .into_response()
+}
+
+/// A stored file, byte for byte, as an attachment under its own name, its SHA-256 the ETag.
+pub fn file_response(bytes: Vec<u8>, name: &str, sha: &str) -> Response {
+    (
+        [
+            (
+                header::CONTENT_TYPE,
+                header::HeaderValue::from_static("application/octet-stream"),
+            ),
+            (header::CONTENT_DISPOSITION, attachment(name)),
+            (
+                header::ETAG,
+                header::HeaderValue::from_str(&format!("\"{sha}\""))
+                    .expect("a SHA-256 in hex is ASCII"),
+            ),
+        ],
+        bytes,
+    )
+        .into_response()
 }
 
 #[cfg(test)]

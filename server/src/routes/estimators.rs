@@ -1,7 +1,6 @@
 //! `/api/estimators`: trained estimators — list, read (training config, training set, CV table,
 //! calibration, training range, hash), download the artifact, import one.
 
-use crate::db::Tx;
 use axum::{
     Json,
     body::Bytes,
@@ -12,14 +11,15 @@ use axum::{
 use pumpwatch_core::estimator::{Artifact, StepEstimator};
 
 use crate::{
-    auth::{Authorized, Engineering, View, secret},
+    auth::{Authorized, Engineering, View},
     db::{self, estimators::EstimatorRow},
     error::{ApiError, Problem},
     pipeline,
     routes::{
         extract::{Path, Query},
-        tests::{file_response, pipeline_error},
+        file_response,
     },
+    services::estimators,
     state::AppState,
 };
 
@@ -27,48 +27,6 @@ pub use pumpwatch_wire::estimators::{
     EstimatorDetail, EstimatorSummary, ModelFitSummary, NominalBranchSummary, PlateauSummary,
     SpreadSummary,
 };
-
-/// Store an estimator's artifact and its row (inside the caller's transaction).
-pub async fn store_estimator(
-    tx: &mut Tx,
-    est: &Artifact,
-    name: &str,
-    dataset_id: Option<i64>,
-    calibrated_from_id: Option<i64>,
-    created_by: Option<i64>,
-) -> Result<i64, sqlx::Error> {
-    let json = est.to_json();
-    let sha = secret::sha256_hex(json.as_bytes());
-    db::blobs::put(&mut *tx, &sha, json.as_bytes()).await?;
-    let signals: Vec<&str> = est.signals().iter().map(|s| s.name()).collect();
-    let content_hash = est.content_hash();
-    let (narrowest, widest) = est.stated_half_widths();
-    let (k, cv_rmse) = match (est.pca(), est) {
-        (Some(pca), _) => (pca.k, pca.cv.at(pca.k).map_or(f64::NAN, |p| p.rmse)),
-        (None, Artifact::Plateau(p, _)) => (0, p.training_rmse.unwrap_or(f64::NAN)),
-        (None, _) => (0, f64::NAN),
-    };
-    db::estimators::insert(
-        &mut *tx,
-        &db::estimators::NewEstimator {
-            name,
-            blob_sha256: &sha,
-            content_hash: &content_hash,
-            dataset_id,
-            calibrated_from_id,
-            signals: &signals.join(","),
-            k: k as i64,
-            cv_rmse,
-            interval_half_width: widest,
-            interval_half_width_narrowest: (narrowest < widest).then_some(narrowest),
-            calibrated: est.log_calibration().is_some(),
-            created_by,
-            method: est.method().name(),
-            spread_min_pumps: est.spread_calibration().map(|c| c.min_pumps as i64),
-        },
-    )
-    .await
-}
 
 async fn summary(state: &AppState, row: EstimatorRow) -> Result<EstimatorSummary, ApiError> {
     let active_for = db::pump_types::list(&state.db)
@@ -124,9 +82,7 @@ pub async fn get(
     let row = db::estimators::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing(format!("estimator {id}")))?;
-    let est = pipeline::estimator(&state, id)
-        .await
-        .map_err(pipeline_error)?;
+    let est = pipeline::estimator(&state, id).await?;
     let pca = est.pca();
     Ok(Json(EstimatorDetail {
         summary: summary(&state, row).await?,
@@ -235,7 +191,7 @@ pub async fn import(
         _ => format!("imported {}", est.method().describe()),
     });
     let mut tx = state.db.begin().await?;
-    let id = store_estimator(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
+    let id = estimators::store(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
     tx.commit().await?;
     let row = db::estimators::find(&state.db, id)
         .await?

@@ -20,10 +20,8 @@ use crate::{
     db,
     error::{ApiError, Problem},
     pipeline,
-    routes::{
-        tests::{on_cpu, pipeline_error},
-        upload::{LogSummary, UploadForm, read_uploaded},
-    },
+    routes::upload::{LogSummary, UploadForm},
+    services::logs::read_uploaded,
     state::AppState,
 };
 
@@ -76,13 +74,10 @@ pub async fn inspect(
                 .await?
                 .ok_or_else(|| ApiError::missing("pump type"))?;
             let grid = match t.active_estimator_id {
-                Some(e) => pipeline::estimator(&state, e)
-                    .await
-                    .map_err(pipeline_error)?
-                    .grid(),
+                Some(e) => pipeline::estimator(&state, e).await?.grid(),
                 None => Grid::default(),
             };
-            (pipeline::type_params(&t).map_err(pipeline_error)?, grid)
+            (pipeline::type_params(&t)?, grid)
         }
         None => (PumpParams::default(), Grid::default()),
     };
@@ -114,41 +109,42 @@ pub async fn inspect(
         }
         other => other?,
     };
-    let out = on_cpu(&state, move || -> Result<Inspection, ApiError> {
-        // A log too slowly sampled for the piston-frequency filter (a bench's 2 Hz catman
-        // export) is still shown, unfiltered, and said so: nothing is stored here.
-        let mut unfiltered = None;
-        let analysis = match analyse(&log, &params, &grid, &config) {
-            Err(e @ AssessmentError::SampleRateTooLow { .. }) => {
-                let mut raw = config.clone();
-                raw.filter.cutoff = Cutoff::Unfiltered;
-                unfiltered = Some(format!(
-                    "{e}: shown unfiltered; such a log cannot be assessed"
-                ));
-                analyse(&log, &params, &grid, &raw)
+    let out = state
+        .on_cpu(move || -> Result<Inspection, ApiError> {
+            // A log too slowly sampled for the piston-frequency filter (a bench's 2 Hz catman
+            // export) is still shown, unfiltered, and said so: nothing is stored here.
+            let mut unfiltered = None;
+            let analysis = match analyse(&log, &params, &grid, &config) {
+                Err(e @ AssessmentError::SampleRateTooLow { .. }) => {
+                    let mut raw = config.clone();
+                    raw.filter.cutoff = Cutoff::Unfiltered;
+                    unfiltered = Some(format!(
+                        "{e}: shown unfiltered; such a log cannot be assessed"
+                    ));
+                    analyse(&log, &params, &grid, &raw)
+                }
+                other => other,
             }
-            other => other,
-        }
-        .map_err(|e| ApiError::validation("file", e.to_string()))?;
-        let preview = log
-            .channels
-            .iter()
-            .map(|c| {
-                let buckets =
-                    min_max_buckets(&c.values, log.sample_rate_hz, 0, c.values.len(), points);
-                ChannelSeries::new(c.channel, buckets)
+            .map_err(|e| ApiError::validation("file", e.to_string()))?;
+            let preview = log
+                .channels
+                .iter()
+                .map(|c| {
+                    let buckets =
+                        min_max_buckets(&c.values, log.sample_rate_hz, 0, c.values.len(), points);
+                    ChannelSeries::new(c.channel, buckets)
+                })
+                .collect();
+            let mut summary = LogSummary::of(&log);
+            summary.warnings.extend(unfiltered);
+            Ok(Inspection {
+                log: summary,
+                steps_found: analysis.steps.len(),
+                steps_usable: analysis.usable_steps(),
+                analysis,
+                preview,
             })
-            .collect();
-        let mut summary = LogSummary::of(&log);
-        summary.warnings.extend(unfiltered);
-        Ok(Inspection {
-            log: summary,
-            steps_found: analysis.steps.len(),
-            steps_usable: analysis.usable_steps(),
-            analysis,
-            preview,
         })
-    })
-    .await??;
+        .await??;
     Ok(Json(out))
 }

@@ -5,6 +5,7 @@ pub mod auth;
 pub mod bench_profiles;
 pub mod datasets;
 pub mod download;
+pub use download::{csv_response, file_response};
 pub mod estimators;
 pub mod events;
 pub mod extract;
@@ -23,10 +24,6 @@ pub mod tokens;
 pub mod upload;
 pub mod users;
 
-use axum::{
-    http::header,
-    response::{IntoResponse, Response},
-};
 use utoipa::OpenApi as _;
 use utoipa_axum::{router::OpenApiRouter, routes};
 
@@ -229,19 +226,4 @@ pub fn checked_name<'a>(field: &str, raw: &'a str) -> Result<&'a str, ApiError> 
 /// Fallback for unknown `/api/...` paths: a problem+json 404 rather than the frontend page.
 pub async fn api_not_found() -> ApiError {
     ApiError::NotFound
-}
-
-/// A CSV download.
-pub fn csv_response(bytes: Vec<u8>, file_name: &str) -> Response {
-    (
-        [
-            (
-                header::CONTENT_TYPE,
-                header::HeaderValue::from_static("text/csv; charset=utf-8"),
-            ),
-            (header::CONTENT_DISPOSITION, download::attachment(file_name)),
-        ],
-        bytes,
-    )
-        .into_response()
 }

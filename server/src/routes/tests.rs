@@ -5,7 +5,7 @@
 use axum::{
     Json,
     extract::{Multipart, State, multipart::MultipartRejection},
-    http::{StatusCode, header},
+    http::StatusCode,
     response::{IntoResponse, Response},
 };
 use pumpwatch_core::estimator::StepEstimator as _;
@@ -20,20 +20,20 @@ use pumpwatch_core::{
 use serde::Deserialize;
 
 use crate::{
-    auth::{Authorized, Upload, View, secret},
+    auth::{Authorized, Upload, View},
     db::{self, step_tests::StepTestRow},
     domain::{Serial, time},
     error::{ApiError, Problem},
-    jobs::{self, JobRequest, assess::AssessJob},
-    pipeline::{self, PipelineError, TestInputs},
+    pipeline::{self, TestInputs},
     routes::{
         extract::{Path, Query},
-        upload::{LogSummary, UploadForm, read_uploaded},
+        file_response,
+        upload::UploadForm,
     },
+    services::step_tests::{self, NewUpload, assessment_view},
     state::AppState,
 };
 
-use pumpwatch_wire::profiles::ProfileUsed;
 pub use pumpwatch_wire::tests::{
     AssessmentView, ChannelSeries, Channels, Simulated, Spectra, StepTest, Steps, Uploaded,
 };
@@ -66,59 +66,6 @@ pub struct TestUploadForm {
     pub profile: Option<i64>,
     /// The 1-based block of a file of several (beats the profile's or the read options').
     pub block: Option<i64>,
-}
-
-async fn test_view(state: &AppState, row: StepTestRow) -> Result<StepTest, ApiError> {
-    let pump = db::pumps::find(&state.db, row.pump_id)
-        .await?
-        .ok_or_else(|| ApiError::missing("pump"))?;
-    let assessment = db::assessments::list_for_test(&state.db, row.id)
-        .await?
-        .into_iter()
-        .next()
-        .map(assessment_view)
-        .transpose()?;
-    let size = sqlx_blob_size(state, &row.blob_sha256).await?;
-    Ok(StepTest {
-        id: row.id,
-        pump_id: row.pump_id,
-        serial: pump.serial,
-        file_name: row.file_name,
-        sha256: row.blob_sha256,
-        size_bytes: size,
-        tested_at: row.tested_at,
-        operator: row.operator,
-        oil_temperature_c: row.oil_temperature_c,
-        speed_rpm: row.speed_rpm,
-        read_options: serde_json::from_str(&row.read_options_json).unwrap_or_default(),
-        summary: serde_json::from_str(&row.summary_json)
-            .map_err(|e| ApiError::Internal(e.into()))?,
-        uploaded_by: row.uploaded_by,
-        created_at: row.created_at,
-        assessment,
-        profile: db::bench_profiles::used_by_test(&state.db, row.id)
-            .await?
-            .map(|u| ProfileUsed {
-                id: u.id,
-                version: u.version,
-                name: u.name,
-            }),
-    })
-}
-
-async fn sqlx_blob_size(state: &AppState, sha: &str) -> Result<usize, ApiError> {
-    let size = db::blobs::size(&state.db, sha).await?.unwrap_or(0);
-    Ok(usize::try_from(size).unwrap_or(0))
-}
-
-fn assessment_view(row: db::assessments::AssessmentRow) -> Result<AssessmentView, ApiError> {
-    Ok(AssessmentView {
-        id: row.id,
-        estimator_id: row.estimator_id,
-        job_id: row.job_id,
-        created_at: row.created_at,
-        result: serde_json::from_str(&row.result_json).map_err(|e| ApiError::Internal(e.into()))?,
-    })
 }
 
 /// Upload a step-test log: it is read at once (a file the reader rejects gets a 422 with its
@@ -214,7 +161,7 @@ pub async fn upload(
     let speed = form
         .positive("speed_rpm", "rev/min")?
         .or(profile.as_ref().and_then(|p| p.profile.speed_rpm));
-    let (status, uploaded) = store_test(
+    let uploaded = step_tests::store(
         &state,
         &pump,
         NewUpload {
@@ -230,166 +177,12 @@ pub async fn upload(
         who.user_id(),
     )
     .await?;
+    let status = if uploaded.duplicate {
+        StatusCode::OK
+    } else {
+        StatusCode::CREATED
+    };
     Ok((status, Json(uploaded)).into_response())
-}
-
-/// A step-test log to store, checked at the edge.
-#[derive(Debug)]
-pub struct NewUpload {
-    pub file_name: String,
-    pub bytes: axum::body::Bytes,
-    /// Stored form (UTC text).
-    pub tested_at: String,
-    pub operator: String,
-    pub oil_temperature_c: Option<f64>,
-    pub speed_rpm: Option<f64>,
-    /// How to read it (the channels required are set here, from the type's estimator).
-    pub options: pumpwatch_core::log::ReadOptions,
-    /// The bench profile (id, version) the options came from, if any: recorded on the test.
-    pub profile: Option<(i64, i64)>,
-}
-
-/// Read, store and queue the assessment of an uploaded log for `pump` (the upload route and
-/// the demo fleet both come through here): 201 for a new test, 200 for bytes already stored.
-pub async fn store_test(
-    state: &AppState,
-    pump: &db::pumps::PumpRow,
-    upload: NewUpload,
-    user_id: i64,
-) -> Result<(StatusCode, Uploaded), ApiError> {
-    let NewUpload {
-        file_name,
-        bytes,
-        tested_at,
-        operator,
-        oil_temperature_c: oil,
-        speed_rpm: speed,
-        mut options,
-        profile,
-    } = upload;
-    let pump_type = db::pump_types::find(&state.db, pump.pump_type_id)
-        .await?
-        .ok_or_else(|| ApiError::missing("pump type"))?;
-    let estimator = match pump_type.active_estimator_id {
-        Some(id) => Some(
-            pipeline::estimator(state, id)
-                .await
-                .map_err(pipeline_error)?,
-        ),
-        None => None,
-    };
-    options.required = pipeline::required_channels(estimator.as_deref());
-    let sha = secret::sha256_hex(&bytes);
-
-    // A file of several blocks is one test per block.
-    let asked_block = options
-        .block
-        .map_or(0, |b| i64::try_from(b).unwrap_or(i64::MAX));
-    if let Some(existing) =
-        db::step_tests::find_by_blob(&state.db, pump.id, &sha, asked_block).await?
-    {
-        let test = test_view(state, existing).await?;
-        return Ok((
-            StatusCode::OK,
-            Uploaded {
-                test,
-                job_id: None,
-                duplicate: true,
-            },
-        ));
-    }
-    let log = read_uploaded(state, file_name.clone(), bytes.clone(), options.clone()).await?;
-    let summary =
-        serde_json::to_string(&LogSummary::of(&log)).map_err(|e| ApiError::Internal(e.into()))?;
-    let options_json = serde_json::to_string(&options).map_err(|e| ApiError::Internal(e.into()))?;
-    let block = log
-        .block
-        .map_or(0, |b| i64::try_from(b).unwrap_or(i64::MAX));
-
-    let mut tx = state.db.begin().await?;
-    if estimator.is_some() {
-        let open = db::jobs::open_for_user(&mut tx, user_id).await?;
-        if open >= state.settings.max_jobs_per_user {
-            return Err(ApiError::TooMany {
-                message: format!("you have {open} unfinished jobs: wait for some to finish"),
-                retry_after_s: Some(10),
-            });
-        }
-    }
-    db::blobs::put(&mut tx, &sha, &bytes).await?;
-    let inserted = db::step_tests::insert(
-        &mut tx,
-        &db::step_tests::NewStepTest {
-            pump_id: pump.id,
-            blob_sha256: &sha,
-            block,
-            file_name: &file_name,
-            tested_at: &tested_at,
-            operator: &operator,
-            oil_temperature_c: oil,
-            speed_rpm: speed,
-            read_options_json: &options_json,
-            summary_json: &summary,
-            uploaded_by: Some(user_id),
-        },
-    )
-    .await?;
-    let Some(test_id) = inserted else {
-        // The same bytes arrived concurrently and won: answer with that test.
-        tx.rollback().await?;
-        let existing = db::step_tests::find_by_blob(&state.db, pump.id, &sha, block)
-            .await?
-            .ok_or_else(|| ApiError::missing("test"))?;
-        let test = test_view(state, existing).await?;
-        return Ok((
-            StatusCode::OK,
-            Uploaded {
-                test,
-                job_id: None,
-                duplicate: true,
-            },
-        ));
-    };
-    if let Some((profile_id, version)) = profile {
-        db::bench_profiles::record_on_test(&mut tx, test_id, profile_id, version).await?;
-    }
-    let job_id = match pump_type.active_estimator_id {
-        Some(estimator_id) => Some(
-            jobs::insert(
-                &mut tx,
-                &JobRequest::Assess(AssessJob {
-                    test_id,
-                    estimator_id: Some(estimator_id),
-                }),
-                Some(user_id),
-            )
-            .await?,
-        ),
-        None => None,
-    };
-    tx.commit().await?;
-    state.job_queued.notify_waiters();
-    tracing::info!(test_id, pump = %pump.serial, bytes = bytes.len(), "test uploaded");
-    let row = db::step_tests::find(&state.db, test_id)
-        .await?
-        .ok_or_else(|| ApiError::missing("test"))?;
-    let test = test_view(state, row).await?;
-    Ok((
-        StatusCode::CREATED,
-        Uploaded {
-            test,
-            job_id,
-            duplicate: false,
-        },
-    ))
-}
-
-pub fn pipeline_error(e: PipelineError) -> ApiError {
-    match e {
-        PipelineError::Missing(what) => ApiError::missing(what),
-        PipelineError::Unusable(m) => ApiError::Internal(anyhow::anyhow!(m)),
-        PipelineError::Database(e) => ApiError::Database(e),
-    }
 }
 
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
@@ -413,7 +206,7 @@ pub async fn list(
     }
     let mut out = Vec::new();
     for row in db::step_tests::list_for_pump(&state.db, q.pump_id).await? {
-        out.push(test_view(&state, row).await?);
+        out.push(step_tests::view(&state, row).await?);
     }
     Ok(Json(out))
 }
@@ -433,7 +226,7 @@ pub async fn get(
     Path(id): Path<i64>,
 ) -> Result<Json<StepTest>, ApiError> {
     let row = find_test(&state, id).await?;
-    Ok(Json(test_view(&state, row).await?))
+    Ok(Json(step_tests::view(&state, row).await?))
 }
 
 /// Every assessment of a test, newest first (re-assessments keep the old ones).
@@ -471,56 +264,14 @@ pub async fn file(
     Ok(file_response(bytes, &row.file_name, &row.blob_sha256))
 }
 
-pub fn file_response(bytes: Vec<u8>, name: &str, sha: &str) -> Response {
-    (
-        [
-            (
-                header::CONTENT_TYPE,
-                header::HeaderValue::from_static("application/octet-stream"),
-            ),
-            (
-                header::CONTENT_DISPOSITION,
-                crate::routes::download::attachment(name),
-            ),
-            (
-                header::ETAG,
-                header::HeaderValue::from_str(&format!("\"{sha}\""))
-                    .expect("a SHA-256 in hex is ASCII"),
-            ),
-        ],
-        bytes,
-    )
-        .into_response()
-}
-
 async fn inputs_and_grid(state: &AppState, id: i64) -> Result<(TestInputs, Grid), ApiError> {
     find_test(state, id).await?;
-    let inputs = pipeline::test_inputs(&state.db, id)
-        .await
-        .map_err(pipeline_error)?;
+    let inputs = pipeline::test_inputs(&state.db, id).await?;
     let grid = match inputs.pump_type.active_estimator_id {
-        Some(e) => pipeline::estimator(state, e)
-            .await
-            .map_err(pipeline_error)?
-            .grid(),
+        Some(e) => pipeline::estimator(state, e).await?.grid(),
         None => Grid::default(),
     };
     Ok((inputs, grid))
-}
-
-/// CPU work for a request, on the blocking pool behind the CPU semaphore.
-pub async fn on_cpu<T: Send + 'static>(
-    state: &AppState,
-    f: impl FnOnce() -> T + Send + 'static,
-) -> Result<T, ApiError> {
-    let _permit = state
-        .cpu
-        .acquire()
-        .await
-        .map_err(|e| ApiError::Internal(e.into()))?;
-    tokio::task::spawn_blocking(f)
-        .await
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!("a computation panicked: {e}")))
 }
 
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
@@ -573,62 +324,62 @@ pub async fn channels(
         }
     }
     let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let out = on_cpu(&state, move || -> Result<Channels, ApiError> {
-        let (log, analysis) = inputs
-            .analyse(&grid, vec![Channel::Ps])
-            .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
-        let fs = log.sample_rate_hz;
-        let n = log.len();
-        let from_s = q.from_s.unwrap_or(0.0).max(0.0);
-        let to_s = q.to_s.unwrap_or(log.duration_s()).min(n as f64 / fs);
-        if !(to_s > from_s) {
-            return Err(ApiError::validation(
-                "to_s",
-                format!(
-                    "must be after from_s ({from_s} s) and inside the log (0–{:.3} s)",
-                    log.duration_s()
+    let out = state
+        .on_cpu(move || -> Result<Channels, ApiError> {
+            let (log, analysis) = inputs
+                .analyse(&grid, vec![Channel::Ps])
+                .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
+            let fs = log.sample_rate_hz;
+            let n = log.len();
+            let from_s = q.from_s.unwrap_or(0.0).max(0.0);
+            let to_s = q.to_s.unwrap_or(log.duration_s()).min(n as f64 / fs);
+            if !(to_s > from_s) {
+                return Err(ApiError::validation(
+                    "to_s",
+                    format!(
+                        "must be after from_s ({from_s} s) and inside the log (0–{:.3} s)",
+                        log.duration_s()
+                    ),
+                ));
+            }
+            let first = ((from_s * fs).floor() as usize).min(n);
+            let last = ((to_s * fs).ceil() as usize).clamp(first, n);
+            if q.full && last - first > 2_000_000 {
+                return Err(ApiError::validation(
+                    "full",
+                    "the span holds more than 2 000 000 samples: narrow it",
+                ));
+            }
+            let buckets = if q.full { last - first } else { points };
+            let cutoff_hz = analysis.markers.cutoff_hz.filter(|_| q.filtered);
+            let sos = match cutoff_hz {
+                Some(c) => Some(
+                    butterworth_lowpass(4, c, fs)
+                        .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
                 ),
-            ));
-        }
-        let first = ((from_s * fs).floor() as usize).min(n);
-        let last = ((to_s * fs).ceil() as usize).clamp(first, n);
-        if q.full && last - first > 2_000_000 {
-            return Err(ApiError::validation(
-                "full",
-                "the span holds more than 2 000 000 samples: narrow it",
-            ));
-        }
-        let buckets = if q.full { last - first } else { points };
-        let cutoff_hz = analysis.markers.cutoff_hz.filter(|_| q.filtered);
-        let sos = match cutoff_hz {
-            Some(c) => Some(
-                butterworth_lowpass(4, c, fs)
-                    .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
-            ),
-            None => None,
-        };
-        let mut series = Vec::new();
-        for c in &log.channels {
-            let values = match &sos {
-                Some(sos) => {
-                    filtfilt(sos, &c.values).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
-                }
-                None => c.values.clone(),
+                None => None,
             };
-            let decimated = min_max_buckets(&values, fs, first, last, buckets);
-            series.push(ChannelSeries::new(c.channel, decimated));
-        }
-        Ok(Channels {
-            sample_rate_hz: fs,
-            duration_s: log.duration_s(),
-            from_s,
-            to_s,
-            filtered: cutoff_hz.is_some(),
-            cutoff_hz,
-            channels: series,
+            let mut series = Vec::new();
+            for c in &log.channels {
+                let values = match &sos {
+                    Some(sos) => filtfilt(sos, &c.values)
+                        .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
+                    None => c.values.clone(),
+                };
+                let decimated = min_max_buckets(&values, fs, first, last, buckets);
+                series.push(ChannelSeries::new(c.channel, decimated));
+            }
+            Ok(Channels {
+                sample_rate_hz: fs,
+                duration_s: log.duration_s(),
+                from_s,
+                to_s,
+                filtered: cutoff_hz.is_some(),
+                cutoff_hz,
+                channels: series,
+            })
         })
-    })
-    .await??;
+        .await??;
     Ok(Json(out))
 }
 
@@ -642,7 +393,8 @@ pub async fn spectra(
     Path(id): Path<i64>,
 ) -> Result<Json<Spectra>, ApiError> {
     let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let a = on_cpu(&state, move || inputs.analyse(&grid, vec![Channel::Ps]))
+    let a = state
+        .on_cpu(move || inputs.analyse(&grid, vec![Channel::Ps]))
         .await?
         .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
         .1;
@@ -663,7 +415,8 @@ pub async fn steps(
     Path(id): Path<i64>,
 ) -> Result<Json<Steps>, ApiError> {
     let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let a = on_cpu(&state, move || inputs.analyse(&grid, vec![Channel::Ps]))
+    let a = state
+        .on_cpu(move || inputs.analyse(&grid, vec![Channel::Ps]))
         .await?
         .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
         .1;
@@ -700,12 +453,8 @@ pub async fn simulated(
         .ok_or_else(|| ApiError::missing(format!("an assessment of test {id}")))?;
     let assessment: Assessment =
         serde_json::from_str(&latest.result_json).map_err(|e| ApiError::Internal(e.into()))?;
-    let estimator = pipeline::estimator(&state, latest.estimator_id)
-        .await
-        .map_err(pipeline_error)?;
-    let inputs = pipeline::test_inputs(&state.db, id)
-        .await
-        .map_err(pipeline_error)?;
+    let estimator = pipeline::estimator(&state, latest.estimator_id).await?;
+    let inputs = pipeline::test_inputs(&state.db, id).await?;
     let step = match q.step {
         Some(n) => assessment
             .steps
@@ -718,39 +467,40 @@ pub async fn simulated(
             .ok_or_else(|| ApiError::missing("an estimated step"))?,
     };
     let (number, factor) = (step.step, step.prediction.value);
-    let out = on_cpu(&state, move || -> Result<Simulated, ApiError> {
-        let (_, analysis) = inputs
-            .analyse(
-                &estimator.grid(),
-                pipeline::required_channels(Some(&estimator)),
-            )
-            .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
-        let measured = analysis
-            .windows
-            .into_iter()
-            .find(|w| w.step == number)
-            .ok_or_else(|| ApiError::missing(format!("the window of step {number}")))?;
-        let config = DatasetConfig {
-            params: inputs.params.clone(),
-            grid: estimator.grid(),
-            ..DatasetConfig::default()
-        };
-        let factors = Factors {
-            r_slope: factor.max(1e-3),
-            ..Factors::default()
-        };
-        let row = simulate_sample(&config, &factors).map_err(ApiError::Simulation)?;
-        let n = estimator.grid().len();
-        Ok(Simulated {
-            step: number,
-            leakage_factor: factor,
-            grid_t_s: estimator.grid().times_s(),
-            measured,
-            ps_pa: row[..n].to_vec(),
-            pcp_pa: row[n..2 * n].to_vec(),
-            phi_rad: row[2 * n..3 * n].to_vec(),
+    let out = state
+        .on_cpu(move || -> Result<Simulated, ApiError> {
+            let (_, analysis) = inputs
+                .analyse(
+                    &estimator.grid(),
+                    pipeline::required_channels(Some(&estimator)),
+                )
+                .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
+            let measured = analysis
+                .windows
+                .into_iter()
+                .find(|w| w.step == number)
+                .ok_or_else(|| ApiError::missing(format!("the window of step {number}")))?;
+            let config = DatasetConfig {
+                params: inputs.params.clone(),
+                grid: estimator.grid(),
+                ..DatasetConfig::default()
+            };
+            let factors = Factors {
+                r_slope: factor.max(1e-3),
+                ..Factors::default()
+            };
+            let row = simulate_sample(&config, &factors).map_err(ApiError::Simulation)?;
+            let n = estimator.grid().len();
+            Ok(Simulated {
+                step: number,
+                leakage_factor: factor,
+                grid_t_s: estimator.grid().times_s(),
+                measured,
+                ps_pa: row[..n].to_vec(),
+                pcp_pa: row[n..2 * n].to_vec(),
+                phi_rad: row[2 * n..3 * n].to_vec(),
+            })
         })
-    })
-    .await??;
+        .await??;
     Ok(Json(out))
 }

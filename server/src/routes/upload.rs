@@ -11,7 +11,7 @@ use axum::{
     },
     http::StatusCode,
 };
-use pumpwatch_core::log::{ColumnMapping, Log, LogError, LogErrorKind, ReadOptions, read_log};
+use pumpwatch_core::log::{ColumnMapping, ReadOptions};
 
 use crate::{
     error::ApiError,
@@ -260,34 +260,6 @@ pub fn parse_read_options(text: &str) -> Result<ReadOptions, ApiError> {
     } else {
         let mut de = serde_json::Deserializer::from_str(text);
         serde_path_to_error::deserialize(&mut de).map_err(located)
-    }
-}
-
-/// Read `bytes` as a log on the CPU pool; a rejected log is a 422 with its location. A mapping
-/// (or time column) that does not fit the file is the `read_options` field's fault, and the 422
-/// names it.
-pub async fn read_uploaded(
-    state: &AppState,
-    file_name: String,
-    bytes: Bytes,
-    options: ReadOptions,
-) -> Result<Log, ApiError> {
-    let _permit = state
-        .cpu
-        .acquire()
-        .await
-        .map_err(|e| ApiError::Internal(e.into()))?;
-    tokio::task::spawn_blocking(move || read_log(&file_name, &bytes, &options))
-        .await
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!("reading a log panicked: {e}")))?
-        .map_err(log_error)
-}
-
-fn log_error(err: LogError) -> ApiError {
-    if matches!(err.kind, LogErrorKind::BadMapping(_)) {
-        ApiError::validation("read_options", err.to_string())
-    } else {
-        ApiError::from(err)
     }
 }
 
