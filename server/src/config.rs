@@ -206,18 +206,36 @@ pub struct AlertArgs {
     )]
     pub digest_hour: u32,
 
-    /// The SMTP server for e-mail alerts (plain SMTP: a relay on this machine or the plant's
-    /// network); without it e-mail deliveries fail, saying so.
+    /// How often digests go out, hours, from `--digest-hour` on: 24 (daily), or a shift's length
+    /// (8: at that hour and 8 and 16 hours later). Each holds the events of the period before it.
+    #[arg(
+        long = "digest-every-hours",
+        env = "PUMPWATCH_DIGEST_EVERY_HOURS",
+        value_name = "HOURS",
+        default_value_t = 24,
+        value_parser = parse_digest_every
+    )]
+    pub digest_every_hours: u64,
+
+    /// The SMTP server for e-mail alerts; without it e-mail deliveries fail, saying so.
     #[arg(long, env = "PUMPWATCH_SMTP_HOST", value_name = "HOST")]
     pub smtp_host: Option<String>,
 
+    /// How the SMTP connection is secured: `starttls` (plain, then STARTTLS before anything is
+    /// sent; refused if the server does not offer it), `tls` (implicit TLS, SMTPS) or `none`
+    /// (plain SMTP: only to a relay on this machine or a trusted network).
     #[arg(
         long,
-        env = "PUMPWATCH_SMTP_PORT",
-        value_name = "PORT",
-        default_value_t = 25
+        env = "PUMPWATCH_SMTP_TLS",
+        value_name = "MODE",
+        value_enum,
+        default_value_t = crate::alerts::email::SmtpTls::Starttls
     )]
-    pub smtp_port: u16,
+    pub smtp_tls: crate::alerts::email::SmtpTls,
+
+    /// The SMTP server's port; default 587 with `starttls`, 465 with `tls`, 25 with `none`.
+    #[arg(long, env = "PUMPWATCH_SMTP_PORT", value_name = "PORT")]
+    pub smtp_port: Option<u16>,
 
     /// The SMTP account, if the server wants one (its password in `PUMPWATCH_SMTP_PASSWORD`).
     #[arg(long, env = "PUMPWATCH_SMTP_USER", value_name = "NAME")]
@@ -230,6 +248,17 @@ pub struct AlertArgs {
         hide_env_values = true
     )]
     pub smtp_password: Option<String>,
+
+    /// A PEM file of CA certificates to trust besides the public (Mozilla) roots, for HTTPS
+    /// webhooks and SMTP over TLS: a plant's own CA (or the system's store,
+    /// `/etc/ssl/certs/ca-certificates.crt`). Read at start: a bad file stops the service.
+    #[arg(
+        long,
+        env = "PUMPWATCH_TLS_CA_FILE",
+        value_name = "FILE",
+        value_parser = parse_ca_file
+    )]
+    pub tls_ca_file: Option<crate::alerts::tls::ExtraRoots>,
 
     /// The sender of alert e-mails.
     #[arg(
@@ -258,18 +287,38 @@ impl AlertArgs {
             give_up_after: Duration::from_secs(self.delivery_give_up_s),
             send_timeout: Duration::from_secs(self.delivery_timeout_s.max(1)),
             digest_hour_utc: self.digest_hour,
+            digest_period: Duration::from_secs(self.digest_every_hours * 3600),
             smtp: self
                 .smtp_host
                 .clone()
                 .map(|host| crate::alerts::email::SmtpSettings {
                     host,
-                    port: self.smtp_port,
+                    port: self
+                        .smtp_port
+                        .unwrap_or_else(|| self.smtp_tls.default_port()),
+                    tls: self.smtp_tls,
                     username: self.smtp_user.clone(),
                     password: self.smtp_password.clone(),
                     from: self.smtp_from.clone(),
                 }),
+            extra_roots: self.tls_ca_file.clone().unwrap_or_default(),
         }
     }
+}
+
+/// `--digest-every-hours`: a divisor of 24, so that digests fall at the same hours every day.
+fn parse_digest_every(raw: &str) -> Result<u64, String> {
+    match raw.trim().parse::<u64>() {
+        Ok(h) if h > 0 && 24 % h == 0 => Ok(h),
+        _ => Err(format!(
+            "{raw:?}: give hours that divide a day: 1, 2, 3, 4, 6, 8, 12 or 24"
+        )),
+    }
+}
+
+/// `--tls-ca-file`: read and checked when the flags are, so that a bad file is said at start.
+fn parse_ca_file(raw: &str) -> Result<crate::alerts::tls::ExtraRoots, String> {
+    crate::alerts::tls::ExtraRoots::from_pem_file(std::path::Path::new(raw))
 }
 
 /// Options of `pumpwatch migrate-store`.

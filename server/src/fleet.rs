@@ -97,7 +97,7 @@ pub async fn recompute(
             status: values.status.as_deref(),
             projected_limit_at: values.projected_limit_at.as_deref(),
         },
-        time::now_ms() as f64 / 1000.0,
+        detect::horizon_origin_s(latest.map(|h| h.tested_at.as_str())),
         alert_settings.horizon.as_secs_f64(),
     );
     let events: Vec<NewEvent> = changes

@@ -105,6 +105,7 @@ impl AppState {
     pub fn with_settings(db: Db, static_dir: PathBuf, settings: Settings) -> Self {
         let cores = thread::available_parallelism().map_or(1, |n| n.get());
         let login_throttle = LoginThrottle::new(settings.login_throttle.clone());
+        let http = crate::alerts::webhook::client(&settings.alerts.extra_roots);
         Self(Arc::new(App {
             db,
             static_dir,
@@ -120,7 +121,7 @@ impl AppState {
             ),
             estimators: Mutex::new(HashMap::new()),
             token_minutes: Mutex::new(HashMap::new()),
-            http: crate::alerts::webhook::client(),
+            http,
         }))
     }
 }

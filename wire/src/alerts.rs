@@ -126,8 +126,7 @@ pub struct NewSubscription {
     /// 1–100 characters.
     pub name: String,
     pub channel: Channel,
-    /// The webhook's `http://` URL (`https://` is refused: this build's client has no TLS),
-    /// or the e-mail address.
+    /// The webhook's `https://` (or `http://`) URL, or the e-mail address.
     pub target: String,
     /// A webhook's signing secret, 16–200 characters (required for a webhook; none for e-mail).
     #[serde(default)]

@@ -64,7 +64,7 @@ pub fn SubscriptionForm(on_created: Callback<Subscription>) -> impl IntoView {
                     <label><input type="radio" name="sub-channel" checked=move || email.get()
                         on:change=move |_| email.set(true)/>" E-mail"</label>
                 </fieldset>
-                <label for="sub-target">{move || if email.get() { "E-mail address" } else { "URL (http://)" }}</label>
+                <label for="sub-target">{move || if email.get() { "E-mail address" } else { "URL (https:// or http://)" }}</label>
                 <input id="sub-target" required bind:value=target/>
                 {move || (!email.get()).then(|| view! {
                     <label for="sub-secret">"Signing secret (16–200 characters)"</label>

@@ -22,8 +22,20 @@ pub struct HealthState<'a> {
     pub projected_limit_at: Option<&'a str>,
 }
 
-/// The changes from `old` (`None`: the pump had no health yet) to `new`, at `now_s` (Unix
-/// seconds) with the horizon `horizon_s`:
+/// The instant the horizon is measured from, Unix seconds: the date of the test that gave the
+/// latest estimate (`tested_at`), or now without one. An event says what the data says — "at
+/// its test of 1 September the trend reaches the limit 60 days later" — so re-assessing the
+/// same tests next month, or uploading last year's tests late, records the same events as on
+/// the day; and a pump whose latest test is old and whose projected date has passed is within
+/// the horizon (past dates count as within) whichever way it is measured.
+pub fn horizon_origin_s(tested_at: Option<&str>) -> f64 {
+    tested_at
+        .and_then(time::unix_s)
+        .unwrap_or_else(|| time::now_ms() as f64 / 1000.0)
+}
+
+/// The changes from `old` (`None`: the pump had no health yet) to `new`, the horizon `horizon_s`
+/// measured from `now_s` (Unix seconds, [`horizon_origin_s`]):
 ///
 /// - the status changed, either way; a pump's first status only when it is not `below` (a new
 ///   pump that is fine is nothing to act on);
@@ -197,6 +209,37 @@ mod tests {
             .len(),
             1
         );
+    }
+
+    #[test]
+    fn the_horizon_is_measured_from_the_test_date() {
+        let tested = "2026-09-01T08:00:00.000Z";
+        let t = time::unix_s(tested).unwrap();
+        assert_eq!(horizon_origin_s(Some(tested)), t);
+        // A projected date 60 days after the test is within 90 days of it, though it is long
+        // past when the recompute happens a year later: the event is the data's, not the clock's.
+        let at = time::from_unix_s(t + 60.0 * DAY).unwrap();
+        let c = changes(
+            Some(state(Some("warning"), None)),
+            state(Some("warning"), Some(&at)),
+            horizon_origin_s(Some(tested)),
+            90.0 * DAY,
+        );
+        assert_eq!(c.len(), 1);
+        // 120 days after the test: not within 90 days of it.
+        let later = time::from_unix_s(t + 120.0 * DAY).unwrap();
+        assert!(
+            changes(
+                Some(state(Some("warning"), None)),
+                state(Some("warning"), Some(&later)),
+                horizon_origin_s(Some(tested)),
+                90.0 * DAY,
+            )
+            .is_empty()
+        );
+        // Without a test: now.
+        let now = time::now_ms() as f64 / 1000.0;
+        assert!((horizon_origin_s(None) - now).abs() < 5.0);
     }
 
     #[test]

@@ -12,6 +12,7 @@ pub mod detect;
 pub mod email;
 pub mod payload;
 pub mod signature;
+pub mod tls;
 pub mod webhook;
 
 use std::time::Duration;
@@ -40,8 +41,14 @@ pub struct AlertSettings {
     pub send_timeout: Duration,
     /// The hour of the day (UTC) at which digests go out.
     pub digest_hour_utc: u32,
+    /// How often digests go out from that hour, each with the events of the period before it:
+    /// a day (`--digest-every-hours 24`), or a shift's length.
+    pub digest_period: Duration,
     /// The SMTP server for e-mail subscriptions (none: e-mail deliveries fail, saying so).
     pub smtp: Option<email::SmtpSettings>,
+    /// Certificates trusted besides the public roots, by HTTPS webhooks and SMTP over TLS
+    /// (`--tls-ca-file`).
+    pub extra_roots: tls::ExtraRoots,
 }
 
 impl Default for AlertSettings {
@@ -54,7 +61,9 @@ impl Default for AlertSettings {
             give_up_after: Duration::from_secs(86_400),
             send_timeout: Duration::from_secs(10),
             digest_hour_utc: 6,
+            digest_period: Duration::from_secs(86_400),
             smtp: None,
+            extra_roots: tls::ExtraRoots::default(),
         }
     }
 }
@@ -138,7 +147,7 @@ pub async fn record(
             .ok_or_else(|| anyhow::anyhow!("event {id} vanished"))?;
         for s in wanting {
             let queued = if s.digest {
-                queue_digest(tx, settings, s).await?
+                queue_digest(tx, settings, s, &now).await?
             } else {
                 let key = payload::event_key(id, s.id);
                 let body = payload::body(
@@ -168,18 +177,27 @@ pub async fn record(
     Ok(out)
 }
 
-/// Queue the digest of subscription `s` that is due next, unless it is queued already; `Some`
-/// with its delivery id when this call queued it.
+/// Queue the digest of subscription `s` that will hold an event recorded at `at`, unless it is
+/// queued already; `Some` with its delivery id when this call queued it.
 async fn queue_digest(
     tx: &mut Tx,
     settings: &AlertSettings,
     s: &SubscriptionRow,
+    at: &str,
 ) -> anyhow::Result<Option<i64>> {
-    let due = payload::next_digest(chrono::Utc::now(), settings.digest_hour_utc);
+    let at = chrono::DateTime::parse_from_rfc3339(at)?.with_timezone(&chrono::Utc);
+    let period = chrono::Duration::from_std(settings.digest_period)?;
+    let due = payload::digest_due(at, settings.digest_hour_utc, period);
     let key = payload::digest_key(s.id, due);
-    // The body is made at the first attempt (the day's events are not all there yet): until
-    // then it holds the end of the digest's day.
-    let placeholder = serde_json::json!({ "window_end": time::to_text(due) }).to_string();
+    // The body is made at the first attempt (the period's events are not all there yet): until
+    // then it holds the period's bounds. It is sent a little after its end, so that an event of
+    // the last moment, whose transaction is still open then, is in it.
+    let placeholder = serde_json::json!({
+        "window_start": time::to_text(due - period),
+        "window_end": time::to_text(due),
+    })
+    .to_string();
+    let grace_ms = (settings.digest_period.as_millis() as i64 / 20).min(30_000);
     queue(
         tx,
         &db::deliveries::NewDelivery {
@@ -189,7 +207,7 @@ async fn queue_digest(
             idempotency_key: &key,
             payload_json: &placeholder,
         },
-        due.timestamp_millis(),
+        due.timestamp_millis() + grace_ms,
     )
     .await
 }

@@ -12,26 +12,28 @@ pub fn event_key(event_id: i64, subscription_id: i64) -> String {
     format!("event-{event_id}-subscription-{subscription_id}")
 }
 
-/// The idempotency key of subscription `subscription_id`'s digest that goes out at `due`.
+/// The idempotency key of subscription `subscription_id`'s digest that goes out at `due` (to the
+/// hour, as it always was for daily digests; to the second when a period is not whole hours).
 pub fn digest_key(subscription_id: i64, due: DateTime<Utc>) -> String {
-    format!(
-        "digest-{}-subscription-{subscription_id}",
+    let at = if due.timestamp().rem_euclid(3600) == 0 {
         due.format("%Y-%m-%dT%H")
-    )
+    } else {
+        due.format("%Y-%m-%dT%H:%M:%S")
+    };
+    format!("digest-{at}-subscription-{subscription_id}")
 }
 
-/// The next digest hour (`hour` UTC) after `now`.
-pub fn next_digest(now: DateTime<Utc>, hour: u32) -> DateTime<Utc> {
-    let today = now
-        .date_naive()
-        .and_hms_opt(hour.min(23), 0, 0)
-        .expect("an hour");
-    let today = Utc.from_utc_datetime(&today);
-    if today > now {
-        today
-    } else {
-        today + Duration::days(1)
-    }
+/// The digest that holds an event recorded at `at`: the first digest time at or after it. Digests
+/// go out every `period` from `hour` UTC (a day: once a day at that hour; 8 h: at that hour
+/// and 8 and 16 hours later), each with the events recorded in the `period` before it.
+pub fn digest_due(at: DateTime<Utc>, hour: u32, period: Duration) -> DateTime<Utc> {
+    let period_ms = period.num_milliseconds().max(1);
+    let anchor_ms = i64::from(hour.min(23)) * 3_600_000;
+    let since = at.timestamp_millis() - anchor_ms;
+    let k = since.div_euclid(period_ms) + i64::from(since.rem_euclid(period_ms) != 0);
+    Utc.timestamp_millis_opt(anchor_ms + k * period_ms)
+        .single()
+        .unwrap_or(at)
 }
 
 /// Event `e` as a message shows it, with the link to its pump's page.
@@ -167,19 +169,43 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_next_digest_is_today_before_its_hour_else_tomorrow() {
+    fn an_event_goes_into_the_next_digest_at_or_after_it() {
         let at = |s: &str| DateTime::parse_from_rfc3339(s).unwrap().with_timezone(&Utc);
+        let day = Duration::days(1);
         assert_eq!(
-            next_digest(at("2026-12-01T05:59:00Z"), 6),
+            digest_due(at("2026-12-01T05:59:00Z"), 6, day),
+            at("2026-12-01T06:00:00Z")
+        );
+        // At the digest time itself: that digest (its window ends there, inclusive).
+        assert_eq!(
+            digest_due(at("2026-12-01T06:00:00Z"), 6, day),
             at("2026-12-01T06:00:00Z")
         );
         assert_eq!(
-            next_digest(at("2026-12-01T06:00:00Z"), 6),
+            digest_due(at("2026-12-01T06:00:00.001Z"), 6, day),
+            at("2026-12-02T06:00:00Z")
+        );
+        // Shift digests every 8 h from 06:00: 06, 14, 22.
+        let shift = Duration::hours(8);
+        assert_eq!(
+            digest_due(at("2026-12-01T13:00:00Z"), 6, shift),
+            at("2026-12-01T14:00:00Z")
+        );
+        assert_eq!(
+            digest_due(at("2026-12-01T22:30:00Z"), 6, shift),
+            at("2026-12-02T06:00:00Z")
+        );
+        assert_eq!(
+            digest_due(at("2026-12-02T01:00:00Z"), 6, shift),
             at("2026-12-02T06:00:00Z")
         );
         assert_eq!(
             digest_key(3, at("2026-12-02T06:00:00Z")),
             "digest-2026-12-02T06-subscription-3"
+        );
+        assert_eq!(
+            digest_key(3, at("2026-12-02T06:00:10Z")),
+            "digest-2026-12-02T06:00:10-subscription-3"
         );
     }
 }

@@ -16,13 +16,17 @@ pub enum Outcome {
     Refused { status: u16, error: String },
 }
 
-/// The HTTP client deliveries share: no redirects followed (the URL is the subscription's).
-pub fn client() -> reqwest::Client {
+/// The HTTP client deliveries share: HTTP, or HTTPS with rustls on ring trusting the public
+/// roots and `extra` (`super::tls`); no redirects followed (the URL is the subscription's).
+pub fn client(extra: &super::tls::ExtraRoots) -> reqwest::Client {
+    // For any other reqwest client in this process (reqwest has no provider of its own here).
+    super::tls::install_default_provider();
     reqwest::Client::builder()
+        .tls_backend_preconfigured(super::tls::client_config(extra))
         .redirect(reqwest::redirect::Policy::none())
         .user_agent(concat!("PumpWatch/", env!("CARGO_PKG_VERSION")))
         .build()
-        .expect("an HTTP client without TLS settings builds")
+        .expect("an HTTP client with a rustls configuration builds")
 }
 
 /// `POST` `body` to `url`, signed with `secret`, with idempotency key `key`.

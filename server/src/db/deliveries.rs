@@ -259,3 +259,45 @@ pub async fn list_for_subscription(
         .await,
     )
 }
+
+/// Mark failed every message still pending whose `deliver` job has ended without sending it —
+/// cancelled by a user (`cancelled: …`), or failed outside the job's own bookkeeping (its process
+/// died too often, its request could not be read): it will never be sent, so the log must not
+/// say "pending" for ever. Run before the log is read, so it shows what is true. How many.
+pub async fn settle_ended_jobs(db: impl Into<Conn<'_>>, now: &str) -> Result<u64, sqlx::Error> {
+    on!(
+        db,
+        |c| lite_query!(
+            r#"UPDATE deliveries
+               SET state = 'failed', last_attempt_at = ?1,
+                   error = (SELECT CASE j.state
+                                WHEN 'cancelled' THEN 'cancelled: its deliver job ' || j.id
+                                                      || ' was cancelled before it was sent'
+                                ELSE 'its deliver job ' || j.id || ' failed: '
+                                     || coalesce(j.error, 'no reason recorded') END
+                            FROM jobs j WHERE j.id = deliveries.job_id)
+               WHERE state = 'pending'
+                 AND job_id IN (SELECT id FROM jobs WHERE state IN ('cancelled', 'failed'))"#,
+            now
+        )
+        .execute(c)
+        .await
+        .map(|r| r.rows_affected()),
+        |c| pg_query!(
+            r#"UPDATE deliveries
+               SET state = 'failed', last_attempt_at = $1,
+                   error = (SELECT CASE j.state
+                                WHEN 'cancelled' THEN 'cancelled: its deliver job ' || j.id
+                                                      || ' was cancelled before it was sent'
+                                ELSE 'its deliver job ' || j.id || ' failed: '
+                                     || coalesce(j.error, 'no reason recorded') END
+                            FROM jobs j WHERE j.id = deliveries.job_id)
+               WHERE state = 'pending'
+                 AND job_id IN (SELECT id FROM jobs WHERE state IN ('cancelled', 'failed'))"#,
+            now
+        )
+        .execute(c)
+        .await
+        .map(|r| r.rows_affected()),
+    )
+}

@@ -172,7 +172,11 @@ async fn body_of(
         let end = chrono::DateTime::parse_from_rfc3339(window_end)
             .map_err(|e| JobError::Failed(format!("digest window {window_end:?}: {e}")))?
             .with_timezone(&chrono::Utc);
-        let start = time::to_text(end - chrono::Duration::days(1));
+        // Queued before digests had periods other than a day: a day.
+        let start = match stored.get("window_start").and_then(|v| v.as_str()) {
+            Some(start) => start.to_owned(),
+            None => time::to_text(end - chrono::Duration::days(1)),
+        };
         let events = db::events::list(
             &ctx.state.db,
             &EventFilter {
@@ -254,6 +258,7 @@ async fn send(
             };
             match email::send(
                 smtp,
+                &settings.extra_roots,
                 &subscription.target,
                 key,
                 &payload::subject(body),

@@ -183,6 +183,10 @@ pub async fn cancel(
     let row = db::jobs::request_cancel(&state.db, id, &time::now_text())
         .await?
         .ok_or_else(|| ApiError::missing(format!("job {id}")))?;
+    // A message whose queued job ended here will not be sent: its delivery log says so now.
+    if row.kind == "deliver" && row.state == "cancelled" {
+        db::deliveries::settle_ended_jobs(&state.db, &time::now_text()).await?;
+    }
     Ok((StatusCode::ACCEPTED, Json(view(row))))
 }
 

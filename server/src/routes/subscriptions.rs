@@ -82,19 +82,10 @@ fn checked_target(channel: Channel, raw: &str) -> Result<String, ApiError> {
         Channel::Webhook => {
             let url = reqwest::Url::parse(target)
                 .map_err(|e| ApiError::validation("target", format!("not a URL: {e}")))?;
-            if url.scheme() == "https" {
-                // The delivery client is built without TLS (no TLS stack in this build yet):
-                // an https subscription could never be delivered, so it is refused now.
+            if !matches!(url.scheme(), "http" | "https") || url.host_str().is_none() {
                 return Err(ApiError::validation(
                     "target",
-                    "this server sends webhooks over http:// only (no TLS client yet): give an \
-                     http:// URL, e.g. of a TLS-terminating proxy on the receiver's network",
-                ));
-            }
-            if url.scheme() != "http" || url.host_str().is_none() {
-                return Err(ApiError::validation(
-                    "target",
-                    "a webhook is an http:// URL with a host",
+                    "a webhook is an https:// (or http://) URL with a host",
                 ));
             }
             Ok(url.to_string())
@@ -105,6 +96,15 @@ fn checked_target(channel: Channel, raw: &str) -> Result<String, ApiError> {
             })?;
             Ok(target.to_owned())
         }
+    }
+}
+
+/// Messages whose `deliver` job was cancelled (or failed outside its bookkeeping) are marked
+/// failed before a log is shown: they will never be sent. A failure here is logged, and the log
+/// shown as it is.
+async fn settle(state: &AppState) {
+    if let Err(e) = db::deliveries::settle_ended_jobs(&state.db, &time::now_text()).await {
+        tracing::warn!(error = %e, "could not settle the deliveries of ended jobs");
     }
 }
 
@@ -214,6 +214,7 @@ pub async fn list(
     State(state): State<AppState>,
     _: Authorized<Alerts>,
 ) -> Result<Json<Vec<Subscription>>, ApiError> {
+    settle(&state).await;
     let rows = db::subscriptions::list(&state.db, None).await?;
     Ok(Json(rows.into_iter().map(view).collect()))
 }
@@ -228,6 +229,7 @@ pub async fn get(
     _: Authorized<Alerts>,
     Path(id): Path<i64>,
 ) -> Result<Json<Subscription>, ApiError> {
+    settle(&state).await;
     let row = db::subscriptions::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing(format!("subscription {id}")))?;
@@ -265,6 +267,7 @@ pub async fn pause(
 ) -> Result<Json<Subscription>, ApiError> {
     owned(&state, &who, id).await?;
     db::subscriptions::set_paused(&state.db, id, body.paused).await?;
+    settle(&state).await;
     let row = db::subscriptions::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing(format!("subscription {id}")))?;
@@ -329,6 +332,7 @@ pub async fn deliveries(
     if db::subscriptions::find(&state.db, id).await?.is_none() {
         return Err(ApiError::missing(format!("subscription {id}")));
     }
+    settle(&state).await;
     let rows = db::deliveries::list_for_subscription(&state.db, id, LOG_LIMIT).await?;
     Ok(Json(rows.into_iter().map(delivery_view).collect()))
 }

@@ -7,7 +7,10 @@
 use std::time::Duration;
 
 use pumpwatch_server::{
-    alerts::{AlertSettings, email::SmtpSettings},
+    alerts::{
+        AlertSettings,
+        email::{SmtpSettings, SmtpTls},
+    },
     state::Settings,
 };
 use serde_json::{Value, json};
@@ -18,17 +21,23 @@ use crate::{
     sinks::{Answer, Receiver, SmtpSink},
 };
 
-const SECRET: &str = "a webhook secret for tests";
-const SERIAL: &str = "ALERT-001";
+pub(crate) const SECRET: &str = "a webhook secret for tests";
+pub(crate) const SERIAL: &str = "ALERT-001";
 
-/// Retries in tens of milliseconds instead of minutes.
-fn quick_alerts(smtp: Option<&SmtpSink>) -> AlertSettings {
+/// Retries in tens of milliseconds instead of minutes; e-mail to `smtp` in plain SMTP.
+pub(crate) fn quick_alerts(smtp: Option<&SmtpSink>) -> AlertSettings {
+    quick_alerts_tls(smtp, SmtpTls::None)
+}
+
+/// The same with e-mail secured by `tls`.
+pub(crate) fn quick_alerts_tls(smtp: Option<&SmtpSink>, tls: SmtpTls) -> AlertSettings {
     AlertSettings {
         retry_base: Duration::from_millis(50),
         retry_max: Duration::from_millis(200),
         smtp: smtp.map(|s| SmtpSettings {
             host: "127.0.0.1".into(),
             port: s.port,
+            tls,
             username: None,
             password: None,
             from: "PumpWatch <pumpwatch@localhost>".into(),
@@ -37,13 +46,13 @@ fn quick_alerts(smtp: Option<&SmtpSink>) -> AlertSettings {
     }
 }
 
-fn f(v: &Value) -> f64 {
+pub(crate) fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
 
 /// A pump with an estimate below its own warning level, limits set so that a test of a pump
 /// leaking twice as much is at warning: (pump id, its limits).
-async fn pump_below(app: &TestApp) -> (i64, Value) {
+pub(crate) async fn pump_below(app: &TestApp) -> (i64, Value) {
     let type_id = app.pump_type("alerts").await;
     app.trained_estimator(type_id).await;
     let pump = app.pump(SERIAL, type_id, "Plant A").await;
@@ -83,7 +92,7 @@ async fn pump_below(app: &TestApp) -> (i64, Value) {
     (pump, limits)
 }
 
-async fn subscribe(app: &TestApp, body: Value) -> i64 {
+pub(crate) async fn subscribe(app: &TestApp, body: Value) -> i64 {
     app.post_json("/api/subscriptions", &body, 201).await["id"]
         .as_i64()
         .unwrap()
@@ -91,7 +100,7 @@ async fn subscribe(app: &TestApp, body: Value) -> i64 {
 
 /// Wait until no job is running or queued and due within a minute (a digest waits for its
 /// hour).
-async fn drain(app: &TestApp) {
+pub(crate) async fn drain(app: &TestApp) {
     let start = std::time::Instant::now();
     loop {
         let soon = chrono::Utc::now().timestamp_millis() + 60_000;
@@ -356,7 +365,7 @@ async fn a_status_change_is_delivered_signed_once_retried_and_mailed() {
 }
 
 /// The subscription's event delivery once delivered (at most 30 s).
-async fn wait_delivered(app: &TestApp, subscription: i64) -> Value {
+pub(crate) async fn wait_delivered(app: &TestApp, subscription: i64) -> Value {
     let start = std::time::Instant::now();
     loop {
         let log = app
@@ -519,7 +528,6 @@ async fn subscriptions_refuse_what_cannot_be_delivered_and_belong_to_their_maker
         "secret",
     )
     .await;
-    refused(hook("https://cmms.example/hook"), "target").await;
     refused(hook("ftp://cmms.example/hook"), "target").await;
     refused(hook("not a url"), "target").await;
     refused(

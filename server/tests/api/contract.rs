@@ -21,7 +21,7 @@ use crate::{
 
 /// A client whose connections come from `addr` (a loopback address).
 fn client_from(addr: &str) -> reqwest::Client {
-    reqwest::Client::builder()
+    crate::helpers::http_client_builder()
         .local_address(addr.parse::<IpAddr>().unwrap())
         .build()
         .unwrap()
@@ -265,7 +265,7 @@ async fn two_server_processes_share_the_count() {
     };
     let a = Server::start_url(&url, dir.path(), &["--workers", "0"], &[]).await;
     let b = Server::start_url(&url, dir.path(), &["--workers", "0"], &[]).await;
-    let client = reqwest::Client::new();
+    let client = crate::helpers::http_client();
     // Five failures, alternately through either process.
     for i in 0..5 {
         let server = if i % 2 == 0 { &a } else { &b };

@@ -58,13 +58,24 @@ pub struct TestUser {
     pub client: reqwest::Client,
 }
 
+/// A test's HTTP client. reqwest is built with rustls but no crypto provider of its own (the
+/// server's `alerts::tls`): ring is installed as the process's provider first.
+pub fn http_client() -> reqwest::Client {
+    http_client_builder().build().unwrap()
+}
+
+pub fn http_client_builder() -> reqwest::ClientBuilder {
+    pumpwatch_server::alerts::tls::install_default_provider();
+    reqwest::Client::builder()
+}
+
 pub fn bearer_client(token: &str) -> reqwest::Client {
     let mut headers = HeaderMap::new();
     headers.insert(
         AUTHORIZATION,
         HeaderValue::from_str(&format!("Bearer {token}")).unwrap(),
     );
-    reqwest::Client::builder()
+    http_client_builder()
         .default_headers(headers)
         .build()
         .unwrap()
@@ -112,7 +123,7 @@ pub async fn spawn_app_with(settings: Settings, workers: usize) -> TestApp {
 
     tokio::spawn(startup::run(listener, state.clone()));
 
-    let anon = reqwest::Client::new();
+    let anon = http_client();
     let token = token_for(&anon, &address, "admin", ADMIN_PASSWORD).await;
     TestApp {
         address,

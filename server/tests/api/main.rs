@@ -4,6 +4,8 @@
 
 mod access;
 mod alerts;
+mod alerts_more;
+mod alerts_tls;
 mod bench_profiles;
 mod cli;
 mod contract;

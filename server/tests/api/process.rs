@@ -222,14 +222,14 @@ impl Server {
     /// Sign in as `username` and create an API token; a client that sends it.
     pub async fn client_for(&self, username: &str, password: &str) -> reqwest::Client {
         let token =
-            helpers::token_for(&reqwest::Client::new(), &self.address, username, password).await;
+            helpers::token_for(&helpers::http_client(), &self.address, username, password).await;
         helpers::bearer_client(&token)
     }
 
     /// The first admin's client.
     pub async fn admin(&self) -> (String, reqwest::Client) {
         let token = helpers::token_for(
-            &reqwest::Client::new(),
+            &helpers::http_client(),
             &self.address,
             "admin",
             ADMIN_PASSWORD,

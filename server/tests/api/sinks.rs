@@ -1,10 +1,14 @@
-//! Receivers the alert tests run on random ports: a webhook receiver that verifies each
-//! request's HMAC-SHA256 itself (with the `hmac` crate, not the server's code) and answers as
-//! scripted, and a minimal SMTP server that keeps the messages it is given.
+//! Receivers the alert tests run on random ports: a webhook receiver (HTTP or HTTPS) that
+//! verifies each request's HMAC-SHA256 itself (with the `hmac` crate, not the server's code) and
+//! answers as scripted, and a minimal SMTP server (plain, STARTTLS or implicit TLS) that keeps
+//! the messages it is given. TLS with a CA made for the test run ([`TestCa`]).
 
 use std::{
     collections::VecDeque,
-    sync::{Arc, Mutex},
+    sync::{
+        Arc, Mutex,
+        atomic::{AtomicUsize, Ordering},
+    },
     time::Duration,
 };
 
@@ -16,10 +20,102 @@ use axum::{
     routing::post,
 };
 use hmac::{KeyInit as _, Mac as _};
+use rustls::pki_types::{CertificateDer, PrivateKeyDer, PrivatePkcs8KeyDer};
 use tokio::{
-    io::{AsyncBufReadExt as _, AsyncWriteExt as _, BufReader},
-    net::TcpListener,
+    io::{AsyncBufReadExt as _, AsyncRead, AsyncWrite, AsyncWriteExt as _, BufReader},
+    net::{TcpListener, TcpStream},
 };
+use tokio_rustls::TlsAcceptor;
+
+/// A certificate authority made for one test, and a server certificate it signed for
+/// `127.0.0.1` and `localhost` (rcgen, on ring).
+#[derive(Debug, Clone)]
+pub struct TestCa {
+    pub cert: CertificateDer<'static>,
+    pub pem: String,
+    pub server: Arc<rustls::ServerConfig>,
+}
+
+impl TestCa {
+    pub fn new(name: &str) -> Self {
+        use rcgen::{
+            BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer,
+            KeyPair, KeyUsagePurpose,
+        };
+        let ca_key = KeyPair::generate().unwrap();
+        let mut params = CertificateParams::new(Vec::<String>::new()).unwrap();
+        params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+        params.distinguished_name.push(DnType::CommonName, name);
+        params.key_usages = vec![
+            KeyUsagePurpose::KeyCertSign,
+            KeyUsagePurpose::CrlSign,
+            KeyUsagePurpose::DigitalSignature,
+        ];
+        let ca = params.self_signed(&ca_key).unwrap();
+        let issuer = Issuer::new(params, ca_key);
+        let key = KeyPair::generate().unwrap();
+        let mut leaf =
+            CertificateParams::new(vec!["127.0.0.1".to_owned(), "localhost".to_owned()]).unwrap();
+        leaf.distinguished_name
+            .push(DnType::CommonName, "localhost");
+        leaf.extended_key_usages
+            .push(ExtendedKeyUsagePurpose::ServerAuth);
+        leaf.use_authority_key_identifier_extension = true;
+        let leaf = leaf.signed_by(&key, &issuer).unwrap();
+        let server = rustls::ServerConfig::builder_with_provider(Arc::new(
+            rustls::crypto::ring::default_provider(),
+        ))
+        .with_safe_default_protocol_versions()
+        .unwrap()
+        .with_no_client_auth()
+        .with_single_cert(
+            vec![leaf.der().clone(), ca.der().clone()],
+            PrivateKeyDer::Pkcs8(PrivatePkcs8KeyDer::from(key.serialize_der())),
+        )
+        .unwrap();
+        Self {
+            cert: ca.der().clone(),
+            pem: ca.pem(),
+            server: Arc::new(server),
+        }
+    }
+
+    pub fn acceptor(&self) -> TlsAcceptor {
+        TlsAcceptor::from(self.server.clone())
+    }
+}
+
+/// A TCP listener whose connections are TLS (for `axum::serve`): a failed handshake is counted
+/// and the next connection taken.
+struct TlsListener {
+    tcp: TcpListener,
+    acceptor: TlsAcceptor,
+    failed_handshakes: Arc<AtomicUsize>,
+}
+
+impl axum::serve::Listener for TlsListener {
+    type Io = tokio_rustls::server::TlsStream<TcpStream>;
+    type Addr = std::net::SocketAddr;
+
+    async fn accept(&mut self) -> (Self::Io, Self::Addr) {
+        loop {
+            let Ok((tcp, addr)) = self.tcp.accept().await else {
+                tokio::time::sleep(Duration::from_millis(10)).await;
+                continue;
+            };
+            match self.acceptor.accept(tcp).await {
+                Ok(tls) => return (tls, addr),
+                Err(_) => {
+                    self.failed_handshakes.fetch_add(1, Ordering::SeqCst);
+                }
+            }
+        }
+    }
+
+    fn local_addr(&self) -> std::io::Result<Self::Addr> {
+        self.tcp.local_addr()
+    }
+}
 
 /// How the receiver answers one request.
 #[derive(Debug, Clone, Copy)]
@@ -58,10 +154,20 @@ struct Shared {
 pub struct Receiver {
     pub url: String,
     got: Arc<Mutex<Vec<Received>>>,
+    failed_handshakes: Arc<AtomicUsize>,
 }
 
 impl Receiver {
     pub async fn start(secret: &str, script: Vec<Answer>) -> Self {
+        Self::start_with(secret, script, None).await
+    }
+
+    /// The same over HTTPS, with `ca`'s server certificate (`https://127.0.0.1:…/hook`).
+    pub async fn start_tls(secret: &str, script: Vec<Answer>, ca: &TestCa) -> Self {
+        Self::start_with(secret, script, Some(ca)).await
+    }
+
+    async fn start_with(secret: &str, script: Vec<Answer>, tls: Option<&TestCa>) -> Self {
         let shared = Shared {
             secret: secret.to_owned(),
             script: Arc::new(Mutex::new(script.into())),
@@ -72,9 +178,33 @@ impl Receiver {
             .route("/hook", post(receive))
             .with_state(shared);
         let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let url = format!("http://{}/hook", listener.local_addr().unwrap());
-        tokio::spawn(async move { axum::serve(listener, router).await });
-        Self { url, got }
+        let addr = listener.local_addr().unwrap();
+        let failed_handshakes = Arc::new(AtomicUsize::new(0));
+        let url = match tls {
+            None => {
+                tokio::spawn(async move { axum::serve(listener, router).await });
+                format!("http://{addr}/hook")
+            }
+            Some(ca) => {
+                let listener = TlsListener {
+                    tcp: listener,
+                    acceptor: ca.acceptor(),
+                    failed_handshakes: failed_handshakes.clone(),
+                };
+                tokio::spawn(async move { axum::serve(listener, router).await });
+                format!("https://{addr}/hook")
+            }
+        };
+        Self {
+            url,
+            got,
+            failed_handshakes,
+        }
+    }
+
+    /// TLS handshakes that failed (the client did not trust the certificate).
+    pub fn failed_handshakes(&self) -> usize {
+        self.failed_handshakes.load(Ordering::SeqCst)
     }
 
     pub fn received(&self) -> Vec<Received> {
@@ -156,36 +286,62 @@ async fn receive(State(s): State<Shared>, headers: HeaderMap, body: Bytes) -> St
 /// Each message: its envelope recipients and its text.
 type Mailbox = Arc<Mutex<Vec<(Vec<String>, String)>>>;
 
-/// A minimal SMTP server (RFC 5321's commands lettre sends, no extensions): each message's
-/// envelope recipients and its text.
+/// How the SMTP sink's connections are secured.
+#[derive(Debug, Clone)]
+pub enum SinkTls {
+    /// Plain SMTP; no STARTTLS offered.
+    None,
+    /// STARTTLS offered, and required before `MAIL FROM` (530 until then).
+    StartTls(TlsAcceptor),
+    /// TLS from the first byte (SMTPS).
+    Implicit(TlsAcceptor),
+}
+
+/// A minimal SMTP server (RFC 5321's commands lettre sends, and STARTTLS, RFC 3207): each
+/// message's envelope recipients and its text.
 #[derive(Debug, Clone)]
 pub struct SmtpSink {
     pub port: u16,
     got: Mailbox,
+    failed_handshakes: Arc<AtomicUsize>,
 }
 
 impl SmtpSink {
     pub async fn start() -> Self {
+        Self::start_with(SinkTls::None).await
+    }
+
+    pub async fn start_with(tls: SinkTls) -> Self {
         let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
         let port = listener.local_addr().unwrap().port();
         let got: Mailbox = Arc::default();
+        let failed_handshakes = Arc::new(AtomicUsize::new(0));
         let store = got.clone();
+        let failed = failed_handshakes.clone();
         tokio::spawn(async move {
             loop {
                 let Ok((socket, _)) = listener.accept().await else {
                     return;
                 };
-                let store = store.clone();
+                let (store, tls, failed) = (store.clone(), tls.clone(), failed.clone());
                 tokio::spawn(async move {
-                    let _ = session(socket, store).await;
+                    let _ = connection(socket, store, tls, failed).await;
                 });
             }
         });
-        Self { port, got }
+        Self {
+            port,
+            got,
+            failed_handshakes,
+        }
     }
 
     pub fn messages(&self) -> Vec<(Vec<String>, String)> {
         self.got.lock().unwrap().clone()
+    }
+
+    pub fn failed_handshakes(&self) -> usize {
+        self.failed_handshakes.load(Ordering::SeqCst)
     }
 
     pub async fn wait_for(&self, n: usize, timeout: Duration) -> Vec<(Vec<String>, String)> {
@@ -205,33 +361,86 @@ impl SmtpSink {
     }
 }
 
-async fn session(socket: tokio::net::TcpStream, store: Mailbox) -> std::io::Result<()> {
-    let (read, mut write) = socket.into_split();
-    let mut lines = BufReader::new(read);
-    write.write_all(b"220 sink ESMTP\r\n").await?;
+async fn connection(
+    socket: TcpStream,
+    store: Mailbox,
+    tls: SinkTls,
+    failed: Arc<AtomicUsize>,
+) -> std::io::Result<()> {
+    let secured = |acceptor: TlsAcceptor, socket: TcpStream| async move {
+        acceptor.accept(socket).await.inspect_err(|_| {
+            failed.fetch_add(1, Ordering::SeqCst);
+        })
+    };
+    match tls {
+        SinkTls::None => session(BufReader::new(socket), store, false, true)
+            .await
+            .map(drop),
+        SinkTls::Implicit(acceptor) => {
+            let socket = secured(acceptor, socket).await?;
+            session(BufReader::new(socket), store, false, true)
+                .await
+                .map(drop)
+        }
+        SinkTls::StartTls(acceptor) => {
+            let plain = session(BufReader::new(socket), store.clone(), true, true).await?;
+            if let Some(socket) = plain {
+                let socket = secured(acceptor, socket).await?;
+                session(BufReader::new(socket), store, false, false).await?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// One SMTP session on `io`. With `offer_starttls`, EHLO offers STARTTLS, mail is refused until
+/// it is used, and on STARTTLS the plain stream is handed back to be secured; `greet`: a new
+/// connection, not one just secured by STARTTLS.
+async fn session<S: AsyncRead + AsyncWrite + Unpin>(
+    mut io: BufReader<S>,
+    store: Mailbox,
+    offer_starttls: bool,
+    greet: bool,
+) -> std::io::Result<Option<S>> {
+    // A fresh connection (plain, or implicit TLS) is greeted; after STARTTLS the client speaks
+    // first (EHLO again).
+    if greet {
+        io.write_all(b"220 sink ESMTP\r\n").await?;
+    }
     let mut recipients = Vec::new();
     let mut line = String::new();
     loop {
         line.clear();
-        if lines.read_line(&mut line).await? == 0 {
-            return Ok(());
+        if io.read_line(&mut line).await? == 0 {
+            return Ok(None);
         }
         let command = line.trim_end().to_ascii_uppercase();
         if command.starts_with("EHLO") || command.starts_with("HELO") {
-            write.write_all(b"250 sink\r\n").await?;
+            if offer_starttls {
+                io.write_all(b"250-sink\r\n250 STARTTLS\r\n").await?;
+            } else {
+                io.write_all(b"250 sink\r\n").await?;
+            }
+        } else if command == "STARTTLS" && offer_starttls {
+            io.write_all(b"220 go ahead\r\n").await?;
+            io.flush().await?;
+            return Ok(Some(io.into_inner()));
+        } else if command.starts_with("MAIL FROM") && offer_starttls {
+            io.write_all(b"530 must issue a STARTTLS command first\r\n")
+                .await?;
         } else if command.starts_with("MAIL FROM") {
             recipients.clear();
-            write.write_all(b"250 OK\r\n").await?;
+            io.write_all(b"250 OK\r\n").await?;
         } else if command.starts_with("RCPT TO") {
             recipients.push(line.trim_end()[8..].trim().to_owned());
-            write.write_all(b"250 OK\r\n").await?;
+            io.write_all(b"250 OK\r\n").await?;
         } else if command == "DATA" {
-            write.write_all(b"354 go on\r\n").await?;
+            io.write_all(b"354 go on\r\n").await?;
             let mut data = String::new();
             loop {
                 line.clear();
-                if lines.read_line(&mut line).await? == 0 {
-                    return Ok(());
+                if io.read_line(&mut line).await? == 0 {
+                    return Ok(None);
                 }
                 if line == ".\r\n" || line == ".\n" {
                     break;
@@ -242,12 +451,12 @@ async fn session(socket: tokio::net::TcpStream, store: Mailbox) -> std::io::Resu
                 .lock()
                 .unwrap()
                 .push((std::mem::take(&mut recipients), data));
-            write.write_all(b"250 queued\r\n").await?;
+            io.write_all(b"250 queued\r\n").await?;
         } else if command == "QUIT" {
-            write.write_all(b"221 bye\r\n").await?;
-            return Ok(());
+            io.write_all(b"221 bye\r\n").await?;
+            return Ok(None);
         } else {
-            write.write_all(b"250 OK\r\n").await?;
+            io.write_all(b"250 OK\r\n").await?;
         }
     }
 }
