@@ -59,7 +59,10 @@ impl ExtraRoots {
     }
 }
 
-/// The `ring` provider, as every alert client's TLS uses.
+/// The `ring` provider, as every alert client's TLS uses. rustls 0.23.48 deprecated it for its
+/// lack of post-quantum key exchange (aws-lc-rs has it); ring is the provider this build can
+/// compile without cmake, and classical ECDHE is what SMTP relays and webhook receivers speak.
+#[allow(deprecated)]
 pub fn provider() -> Arc<CryptoProvider> {
     Arc::new(rustls::crypto::ring::default_provider())
 }
@@ -69,7 +72,7 @@ pub fn provider() -> Arc<CryptoProvider> {
 pub fn install_default_provider() {
     if CryptoProvider::get_default().is_none() {
         // Another thread may have installed one meanwhile: either is ring, or the caller's.
-        let _ = rustls::crypto::ring::default_provider().install_default();
+        let _ = CryptoProvider::install_default(Arc::unwrap_or_clone(provider()));
     }
 }
 

@@ -62,9 +62,9 @@ impl TestCa {
             .push(ExtendedKeyUsagePurpose::ServerAuth);
         leaf.use_authority_key_identifier_extension = true;
         let leaf = leaf.signed_by(&key, &issuer).unwrap();
-        let server = rustls::ServerConfig::builder_with_provider(Arc::new(
-            rustls::crypto::ring::default_provider(),
-        ))
+        let server = rustls::ServerConfig::builder_with_provider(
+            pumpwatch_server::alerts::tls::provider(),
+        )
         .with_safe_default_protocol_versions()
         .unwrap()
         .with_no_client_auth()
@@ -287,7 +287,7 @@ async fn receive(State(s): State<Shared>, headers: HeaderMap, body: Bytes) -> St
 type Mailbox = Arc<Mutex<Vec<(Vec<String>, String)>>>;
 
 /// How the SMTP sink's connections are secured.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub enum SinkTls {
     /// Plain SMTP; no STARTTLS offered.
     None,
@@ -295,6 +295,16 @@ pub enum SinkTls {
     StartTls(TlsAcceptor),
     /// TLS from the first byte (SMTPS).
     Implicit(TlsAcceptor),
+}
+
+impl std::fmt::Debug for SinkTls {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::None => "None",
+            Self::StartTls(_) => "StartTls",
+            Self::Implicit(_) => "Implicit",
+        })
+    }
 }
 
 /// A minimal SMTP server (RFC 5321's commands lettre sends, and STARTTLS, RFC 3207): each
