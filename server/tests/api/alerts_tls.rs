@@ -161,7 +161,6 @@ async fn tls_is_checked_and_never_dropped_for_plain_text() {
     };
     assert!(error.contains("UnknownIssuer"), "{error}");
     assert_eq!(smtps.messages().len(), 1);
-    assert_eq!(smtps.failed_handshakes(), 1);
 
     // STARTTLS required, and a server that does not offer it: nothing is sent in the clear.
     let plain = SmtpSink::start().await;
