@@ -10,7 +10,6 @@
 
 use std::{collections::BTreeSet, time::Duration};
 
-use pumpwatch_core::rig::{self, DaqDialect, Mismatch, PressureUnit, RigConfig};
 use pumpwatch_server::state::Settings;
 use serde_json::{Value, json};
 
@@ -254,29 +253,33 @@ async fn reassessing_records_its_changes_once_digests_hold_them_and_cancelled_on
                "secret": SECRET, "kinds": ["not_assessable"]}),
     )
     .await;
-    let unreadable = RigConfig {
-        r_slope_factor: 1.0,
-        seed: 60,
-        steps: 2,
-        sample_rate_hz: 200.0,
-        mismatch: Mismatch::Typical,
-        ..RigConfig::default()
-    };
-    let bytes = rig::run(&unreadable)
-        .unwrap()
-        .to_csv(DaqDialect::Comma, PressureUnit::Psi)
+    // A rig log cut before its first load step (0.6 s of steady running): a valid log of the
+    // type's channels, but no step for the estimator to read.
+    let text = String::from_utf8(rig_log(1.0, 60)).unwrap();
+    let bytes: Vec<u8> = text
+        .lines()
+        .filter(|line| {
+            line.split(',')
+                .next()
+                .and_then(|t| t.parse::<f64>().ok())
+                .is_none_or(|t| t < 0.6)
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
         .into_bytes();
     let uploaded = app
         .upload(
             &app.client,
             serials[0],
-            "slow.csv",
+            "before-the-step.csv",
             bytes,
             &[("tested_at", "2026-07-01T08:00:00Z")],
         )
         .await;
-    assert_eq!(uploaded.status().as_u16(), 201);
-    let uploaded: Value = uploaded.json().await.unwrap();
+    let status = uploaded.status().as_u16();
+    let text = uploaded.text().await.unwrap();
+    assert_eq!(status, 201, "{text}");
+    let uploaded: Value = serde_json::from_str(&text).unwrap();
     let test_id = uploaded["test"]["id"].as_i64().unwrap();
     let job = app
         .wait_for_job(uploaded["job_id"].as_i64().unwrap())
@@ -301,13 +304,21 @@ async fn reassessing_records_its_changes_once_digests_hold_them_and_cancelled_on
         "{e} / {job}"
     );
     // Re-assessing with the same estimator fails the same way: not another event.
-    app.post_json(
-        "/api/jobs",
-        &json!({"kind": "reassess", "pump_type_id": type_id, "estimator_id": a}),
-        202,
-    )
-    .await;
-    drain(&app).await;
+    // (Its message is being retried meanwhile: wait for this job, not for the queue to empty.)
+    let job = app
+        .post_json(
+            "/api/jobs",
+            &json!({"kind": "reassess", "pump_type_id": type_id, "estimator_id": a}),
+            202,
+        )
+        .await;
+    let done = app.wait_for_job(job["id"].as_i64().unwrap()).await;
+    assert_eq!(done["state"], "succeeded", "{done}");
+    assert_eq!(
+        done["result"]["failed"].as_array().map(Vec::len),
+        Some(1),
+        "{done}"
+    );
     let n = events(&app)
         .await
         .iter()
