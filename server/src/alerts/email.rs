@@ -66,8 +66,8 @@ fn tls_of(
     if smtp.tls == SmtpTls::None {
         return Ok(Tls::None);
     }
-    let mut parameters = TlsParameters::builder(smtp.host.clone())
-        .certificate_store(CertificateStore::WebpkiRoots);
+    let mut parameters =
+        TlsParameters::builder(smtp.host.clone()).certificate_store(CertificateStore::WebpkiRoots);
     for der in extra.certs.iter() {
         parameters = parameters.add_root_certificate(Certificate::from_der(der.to_vec())?);
     }

@@ -143,7 +143,11 @@ async fn reassessing_records_its_changes_once_digests_hold_them_and_cancelled_on
         } else {
             ("below", "warning")
         };
-        assert_eq!(health(p).await["status"], then, "pump {p} under estimator {b}");
+        assert_eq!(
+            health(p).await["status"],
+            then,
+            "pump {p} under estimator {b}"
+        );
         under_a.push(now);
     }
     drain(&app).await;
@@ -221,7 +225,11 @@ async fn reassessing_records_its_changes_once_digests_hold_them_and_cancelled_on
     };
     let unique: BTreeSet<_> = in_digests.iter().collect();
     assert_eq!(unique.len(), in_digests.len(), "an event in two digests");
-    assert!(digests.iter().all(|d| d.verified && d.json()["kind"] == "digest"));
+    assert!(
+        digests
+            .iter()
+            .all(|d| d.verified && d.json()["kind"] == "digest")
+    );
     assert!(
         digests
             .iter()
@@ -281,9 +289,7 @@ async fn reassessing_records_its_changes_once_digests_hold_them_and_cancelled_on
     assert_eq!(status, 201, "{text}");
     let uploaded: Value = serde_json::from_str(&text).unwrap();
     let test_id = uploaded["test"]["id"].as_i64().unwrap();
-    let job = app
-        .wait_for_job(uploaded["job_id"].as_i64().unwrap())
-        .await;
+    let job = app.wait_for_job(uploaded["job_id"].as_i64().unwrap()).await;
     assert_eq!(job["state"], "failed", "{job}");
     let all = events(&app).await;
     let unassessable: Vec<&Value> = all
@@ -354,5 +360,9 @@ async fn reassessing_records_its_changes_once_digests_hold_them_and_cancelled_on
     assert_eq!(subscription["failed"], 1, "{subscription}");
     let sent = failing.received().len();
     tokio::time::sleep(Duration::from_millis(500)).await;
-    assert_eq!(failing.received().len(), sent, "nothing sent after the cancel");
+    assert_eq!(
+        failing.received().len(),
+        sent,
+        "nothing sent after the cancel"
+    );
 }

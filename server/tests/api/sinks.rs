@@ -62,17 +62,16 @@ impl TestCa {
             .push(ExtendedKeyUsagePurpose::ServerAuth);
         leaf.use_authority_key_identifier_extension = true;
         let leaf = leaf.signed_by(&key, &issuer).unwrap();
-        let server = rustls::ServerConfig::builder_with_provider(
-            pumpwatch_server::alerts::tls::provider(),
-        )
-        .with_safe_default_protocol_versions()
-        .unwrap()
-        .with_no_client_auth()
-        .with_single_cert(
-            vec![leaf.der().clone(), ca.der().clone()],
-            PrivateKeyDer::Pkcs8(PrivatePkcs8KeyDer::from(key.serialize_der())),
-        )
-        .unwrap();
+        let server =
+            rustls::ServerConfig::builder_with_provider(pumpwatch_server::alerts::tls::provider())
+                .with_safe_default_protocol_versions()
+                .unwrap()
+                .with_no_client_auth()
+                .with_single_cert(
+                    vec![leaf.der().clone(), ca.der().clone()],
+                    PrivateKeyDer::Pkcs8(PrivatePkcs8KeyDer::from(key.serialize_der())),
+                )
+                .unwrap();
         Self {
             cert: ca.der().clone(),
             pem: ca.pem(),
