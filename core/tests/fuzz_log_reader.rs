@@ -16,7 +16,7 @@
 use pumpwatch_core::leakage::{LeakageFitOptions, LeakageInput, fit_leakage};
 use pumpwatch_core::log::{
     Channel, ColumnMapping, ColumnRef, DateOrder, Limits, LinearScale, Log, LogError, ReadOptions,
-    TimeColumn, Unit, read_log,
+    TimeColumn, Unit, read_log, read_log_csv_only,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -113,7 +113,19 @@ fn check(
     options: &ReadOptions,
     fit: &LeakageFitOptions,
 ) -> Result<Result<Log, LogError>, String> {
-    match read_log("fuzz.csv", bytes, options) {
+    let read = read_log("fuzz.csv", bytes, options);
+    // The short way for plain rows reads what the csv crate and the full path read: the same
+    // log to the bit, or the same error at the same place.
+    let by_csv = read_log_csv_only("fuzz.csv", bytes, options);
+    let (a, b) = (format!("{read:?}"), format!("{by_csv:?}"));
+    if a != b {
+        return Err(format!(
+            "the short way and the csv crate differ:\n  short way: {}\n  csv only:  {}",
+            a.chars().take(600).collect::<String>(),
+            b.chars().take(600).collect::<String>()
+        ));
+    }
+    match read {
         Ok(log) => {
             invariants(&log, options)?;
             serde_json::to_string(&log).map_err(|e| format!("log does not serialise: {e}"))?;

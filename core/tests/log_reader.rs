@@ -1884,3 +1884,105 @@ fn a_missing_channel_names_the_line_taken_as_the_header_and_why_not_the_lines_be
         "{m}"
     );
 }
+
+/// The reader's short way for plain rows (straight from the line, no csv crate) gives what the
+/// csv crate and the full path give, to the bit or to the error's place, on rows that are plain
+/// and on every kind that is not, between plain rows.
+#[test]
+fn the_short_way_reads_as_the_csv_crate() {
+    use pumpwatch_core::log::read_log_csv_only;
+    let plain = |i: usize, delim: char, comma: bool| {
+        let t = format!("{:.4}", i as f64 * 0.001);
+        let ps = format!("{:.2}", 3000.0 + (i % 7) as f64 * 12.5);
+        let pcp = format!("{:.3}", 1000.0 - (i % 5) as f64 * 0.125);
+        let phi = format!("{:.5}", 15.0 + (i % 3) as f64 * 0.01);
+        let fields = [t, ps, pcp, phi];
+        let fields: Vec<String> = fields
+            .iter()
+            .map(|f| if comma { f.replace('.', ",") } else { f.clone() })
+            .collect();
+        fields.join(&delim.to_string())
+    };
+    // Rows put at row 20 of 40 plain ones (some are refused, some read, some begin a block).
+    let odd: &[&str] = &[
+        "\"0.0200\",\"3000.00\",\"1000.000\",\"15.00000\"",
+        "0.0200, 3000.00 ,1000.000,15.00000",
+        "0.0200,3.0e3,1000.000,15.00000",
+        "0.0200,3000.00,1000.000,15.00000,",
+        "0.0200,3000.00,1000.000,15.00000,,",
+        "0.0200,3000.00,1000.000",
+        "0.0200,3000.00,1000.000,15.00000,7",
+        "0.0200,abc,1000.000,15.00000",
+        "0.0200,NaN,1000.000,15.00000",
+        "0.0200,inf,1000.000,15.00000",
+        "0.0190,3000.00,1000.000,15.00000",
+        "0.0000,3000.00,1000.000,15.00000",
+        "Mean,3000.00,1000.000,15.00000",
+        "",
+        "   ",
+        "\r",
+        "0.0200,30\"00.00,1000.000,15.00000",
+        "0.0200,3000.00,1000.000,1234567890123456789",
+        "0.0200,-3000.00,+1000.000,.5",
+        "0.0200,3000.,1000.000,15.00000",
+        "0.0200,3000.00,1000.000,15.00000\r",
+        "Time [s],Ps [psi],Pcp [psi],Swash angle [deg]",
+        "0.02000000000000000000000001,3000.00,1000.000,15.00000",
+    ];
+    let header = ["Time [s]", "Ps [psi]", "Pcp [psi]", "Swash angle [deg]"];
+    let mut files = 0;
+    for (delim, comma) in [(',', false), (';', true), (';', false), ('\t', false), ('\t', true)] {
+        for ending in ["\n", "\r\n", "\r"] {
+            for row in odd {
+                let mut row = row.replace(',', &delim.to_string());
+                if comma {
+                    // A decimal comma in the numbers of this row too.
+                    row = row.replace('.', ",");
+                }
+                let mut text = format!("# rig\n{}{ending}", header.join(&delim.to_string()));
+                for i in 0..40 {
+                    if i == 20 {
+                        text += &row;
+                        text += ending;
+                    }
+                    let i = if i >= 20 { i + 1 } else { i };
+                    text += &plain(i, delim, comma);
+                    text += ending;
+                }
+                let options = ReadOptions {
+                    min_samples: 2,
+                    block: Some(1),
+                    ..ReadOptions::default()
+                };
+                for text in [text.clone(), text.trim_end().to_owned()] {
+                    let a = read_log("t.csv", text.as_bytes(), &options);
+                    let b = read_log_csv_only("t.csv", text.as_bytes(), &options);
+                    assert_eq!(
+                        format!("{a:?}"),
+                        format!("{b:?}"),
+                        "{delim:?} {comma} {ending:?} {row:?}"
+                    );
+                    files += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(files, 5 * 3 * odd.len() * 2);
+}
+
+/// A bad value after many plain rows: the error names its line and column as before.
+#[test]
+fn a_bad_value_after_plain_rows_is_placed() {
+    let mut text = String::from("Time [s],Ps [psi],Pcp [psi],Swash angle [deg]\n");
+    for i in 0..1000 {
+        text += &format!("{:.4},3000.00,1000.000,15.00000\n", i as f64 * 0.001);
+    }
+    text += "1.0000,3000.00,12x4,15.00000\n";
+    for i in 1001..1010 {
+        text += &format!("{:.4},3000.00,1000.000,15.00000\n", i as f64 * 0.001);
+    }
+    let e = read_log("rig.csv", text.as_bytes(), &opts()).unwrap_err();
+    assert_eq!(e.line, Some(1002), "{e}");
+    assert_eq!(e.column, Some(3), "{e}");
+    assert!(e.to_string().contains("12x4"), "{e}");
+}

@@ -12,6 +12,7 @@ use axum::{
 };
 use tokio::net::TcpListener;
 use tower_http::{
+    compression::{Compression, CompressionLevel},
     services::{ServeDir, ServeFile},
     trace::TraceLayer,
 };
@@ -34,7 +35,17 @@ pub fn app(state: AppState) -> Router {
     openapi::annotate(&mut doc);
     let doc = openapi::to_json(&doc);
     let index = ServeFile::new(state.static_dir.join("index.html"));
-    let frontend = ServeDir::new(&state.static_dir).fallback(index);
+    // The bundle's `.br`/`.gz` siblings (`cargo xtask frontend` writes them) are sent as they
+    // are to a browser that takes them; anything else is compressed as it is sent (quality 5:
+    // a 2 MB bundle without its siblings in tens of ms, not seconds).
+    let frontend = ServeDir::new(&state.static_dir)
+        .precompressed_br()
+        .precompressed_gzip()
+        .fallback(index);
+    let frontend = Compression::new(frontend).quality(CompressionLevel::Precise(5));
+    let frontend = Router::new()
+        .fallback_service(frontend)
+        .layer(middleware::map_response(static_cache));
     router
         .layer(Extension(openapi::Document(Arc::new(doc))))
         .layer(DefaultBodyLimit::max(state.settings.max_upload_bytes))
@@ -45,6 +56,16 @@ pub fn app(state: AppState) -> Router {
         .fallback_service(frontend)
         .layer(TraceLayer::new_for_http())
         .with_state(state)
+}
+
+/// The frontend's files keep their names from build to build (`/pkg/frontend_bg.wasm`), so the
+/// browser keeps them but asks each time whether they changed (`Last-Modified` → 304).
+async fn static_cache(mut response: Response) -> Response {
+    response.headers_mut().insert(
+        axum::http::header::CACHE_CONTROL,
+        axum::http::HeaderValue::from_static("no-cache"),
+    );
+    response
 }
 
 /// Answer 503 (problem+json) when a request takes longer than the timeout; event streams are

@@ -194,6 +194,9 @@ pub struct Channels {
     /// The low-pass cutoff, Hz, when filtered.
     pub cutoff_hz: Option<f64>,
     pub channels: Vec<ChannelSeries>,
+    /// The raw channels' buckets beside the filtered ones, when asked for (`with_raw`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub raw: Option<Vec<ChannelSeries>>,
 }
 
 /// Body of `GET /api/tests/{id}/spectra`.

@@ -368,11 +368,78 @@ fn build_frontend(warnings: Warnings) -> Result {
         ])
         .arg(&out_dir)
         .arg(&wasm))?;
-    let size = fs::metadata(out_dir.join("frontend_bg.wasm")).map_or(0, |m| m.len());
+    let bundle = out_dir.join("frontend_bg.wasm");
+    let bindgen_size = fs::metadata(&bundle).map_or(0, |m| m.len());
+    // Binaryen's size passes on what rustc and wasm-bindgen left (about a sixth smaller).
+    let wasm_opt = match find_wasm_opt() {
+        Some(w) => w,
+        None => {
+            npm_ci()?;
+            find_wasm_opt().ok_or(
+                "wasm-opt not found: `npm ci` in tests/browser installs it (the binaryen package), \
+                 or put one on PATH or in WASM_OPT",
+            )?
+        }
+    };
+    run(Command::new(&wasm_opt)
+        .args(WASM_OPT_ARGS)
+        .arg(&bundle)
+        .arg("-o")
+        .arg(&bundle))?;
+    let size = fs::metadata(&bundle).map_or(0, |m| m.len());
+    precompress(&out_dir, &["frontend_bg.wasm", "frontend.js"])?;
     println!(
-        "xtask: frontend bundle in static/pkg/ ({} KiB of wasm)",
-        size / 1024
+        "xtask: frontend bundle in static/pkg/ ({size} bytes of wasm; {bindgen_size} before wasm-opt)"
     );
+    Ok(())
+}
+
+/// wasm-opt's settings: for size, with the features rustc enables by default for wasm32 (the
+/// bundle's feature section is gone after wasm-bindgen, so they are named).
+const WASM_OPT_ARGS: [&str; 8] = [
+    "-Oz",
+    "--enable-bulk-memory",
+    "--enable-bulk-memory-opt",
+    "--enable-nontrapping-float-to-int",
+    "--enable-sign-ext",
+    "--enable-mutable-globals",
+    "--enable-reference-types",
+    "--enable-multivalue",
+];
+
+/// `WASM_OPT`, `wasm-opt` on PATH, or the binaryen package of the browser tests' packages.
+fn find_wasm_opt() -> Option<PathBuf> {
+    let candidates = env::var_os("WASM_OPT")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain([
+            PathBuf::from("wasm-opt"),
+            root().join(BROWSER_TESTS).join("node_modules/.bin/wasm-opt"),
+        ]);
+    candidates
+        .into_iter()
+        .find(|c| capture(Command::new(c).arg("--version")).is_some())
+}
+
+/// The `.gz` (and, with the `brotli` CLI, `.br`) siblings of the bundle's files, which the
+/// server sends as they are to browsers that take them. Old siblings go first: a stale one
+/// would be served in place of a new bundle.
+fn precompress(dir: &Path, files: &[&str]) -> Result {
+    let brotli = capture(Command::new("brotli").arg("--version")).is_some();
+    for f in files {
+        let file = dir.join(f);
+        for ext in ["gz", "br"] {
+            let sibling = dir.join(format!("{f}.{ext}"));
+            if sibling.exists() {
+                fs::remove_file(&sibling)
+                    .map_err(|e| format!("removing {}: {e}", sibling.display()))?;
+            }
+        }
+        run(Command::new("gzip").args(["-9", "-n", "-k", "-f"]).arg(&file))?;
+        if brotli {
+            run(Command::new("brotli").args(["-q", "11", "-k", "-f"]).arg(&file))?;
+        }
+    }
     Ok(())
 }
 

@@ -5,7 +5,9 @@
 use super::columns::{Plan, TimeKind};
 use super::dialect::{Sniffed, decode, line_at};
 use super::error::{LogError, StampProblem};
-use super::number::{DecimalMark, NumberError, looks_numeric, parse_number, trim};
+use super::number::{
+    DecimalMark, NumberError, accept_mark, fast_field, looks_numeric, parse_number, trim,
+};
 use super::stamp::{self, Clock, StampError, looks_like_stamp};
 use super::units::Unit;
 use super::{BlockStart, Limits, LogBlock, LogErrorKind};
@@ -175,6 +177,12 @@ impl Clocked {
             }
         }
     }
+}
+
+thread_local! {
+    /// Whether plain rows are read the short way ([`plain_line`]); off only to check that the
+    /// short way reads what the csv crate and the full path read ([`super::read_log_csv_only`]).
+    pub(crate) static SHORT_WAY: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
 }
 
 /// A pause over which the date changes begins a new session when it is longer than this many
@@ -410,7 +418,24 @@ pub(crate) fn read(
         fields == sniffed.headers
     };
     let mut mark = sniffed.mark;
-    let mut rdr = reader(data, sniffed.dialect.delimiter);
+    let delimiter = sniffed.dialect.delimiter;
+    // The short way (`plain_line`) reads a row's line itself: which of its columns it parses.
+    let time_column = timer.as_ref().map(|(c, _, _)| *c);
+    let mut need = vec![false; ncols];
+    let short_way = sel
+        .iter()
+        .map(|s| s.column)
+        .chain(time_column)
+        .all(|c| need.get_mut(c).map(|n| *n = true).is_some())
+        && SHORT_WAY.get();
+    let mut vals = vec![0.0; ncols];
+    // The csv crate reads every row the short way does not take. `pos` is where in `data` the
+    // next record begins; the csv reader began at `rdr_base` and is `synced` when its next
+    // record is at `pos` (after rows read the short way it is started again there).
+    let mut rdr = reader(data, delimiter);
+    let mut rdr_base = 0usize;
+    let mut synced = true;
+    let mut pos = 0usize;
     let mut rec = csv::ByteRecord::new();
     let mut rows = 0usize;
     let mut records = 0usize;
@@ -425,17 +450,15 @@ pub(crate) fn read(
     // After an empty line the csv crate's position is that line's break: the record begins
     // after the breaks.
     // (A record's byte lies inside `data`, so the sum stays inside `text`: no overflow.)
-    let raw_offset =
-        |rec: &csv::ByteRecord| start + rec.position().map_or(0, |p| p.byte() as usize);
-    let place = |rec: &csv::ByteRecord| line_at(text, record_start(text, raw_offset(rec)));
-    let too_many_rows = |rec: &csv::ByteRecord| {
+    let place = |offset: usize| line_at(text, record_start(text, offset));
+    let too_many_rows = |offset: usize| {
         LogError::new(
             source,
             LogErrorKind::TooManyRows {
                 max_rows: limits.max_rows,
             },
         )
-        .at_line(place(rec))
+        .at_line(place(offset))
     };
     let mut done: Vec<Extent> = Vec::new();
     let mut current: Option<Extent> = None;
@@ -454,6 +477,51 @@ pub(crate) fn read(
     let mut dup_error: Option<LogError> = None;
     let mut dup_time = String::new();
     loop {
+        // Nearly every row is a plain one inside the block being read: as wide as the header,
+        // no word first, its time after the last, no quotes. It is read here straight from its
+        // line, without the csv crate and without the bookkeeping of blocks, gaps and
+        // restarts; any row that is not goes to the csv crate and the full path below, which
+        // parse it again and say what is wrong.
+        if in_plain_block
+            && short_way
+            && let Some(block) = current.as_mut()
+            && let Some((t, line_start, next)) = plain_line(
+                data,
+                pos,
+                delimiter,
+                label_guard,
+                &need,
+                &mut vals,
+                &timer,
+                &sel,
+                &mut cols,
+                &mut mark,
+                prev_t,
+            )
+        {
+            pos = next;
+            synced = false;
+            records += 1;
+            rows += 1;
+            let offset = start + line_start;
+            if rows > limits.max_rows {
+                return Err(too_many_rows(offset));
+            }
+            block.rows += 1;
+            block.last_offset = offset;
+            if timer.is_some() {
+                prev_step = t - prev_t;
+                block.last_t = t;
+                prev_t = t;
+                times.push(t);
+            }
+            continue;
+        }
+        if !synced {
+            rdr = reader(data.get(pos..).unwrap_or(&[]), delimiter);
+            rdr_base = pos;
+            synced = true;
+        }
         match rdr.read_byte_record(&mut rec) {
             Ok(true) => {}
             Ok(false) => break,
@@ -466,18 +534,17 @@ pub(crate) fn read(
                 ));
             }
         }
+        pos = rdr_base.saturating_add(rdr.position().byte() as usize);
         if rec.get(0).is_none_or(|f| trim(f).is_empty()) && is_blank(&rec) {
             continue;
         }
         records += 1;
         // Where the record is, for the block's lines: made exact (past the breaks of empty
         // lines) only where a line is counted.
-        let offset = raw_offset(&rec);
+        // (A record's byte lies inside `data`, so the sum stays inside `text`: no overflow.)
+        let offset = start + rdr_base + rec.position().map_or(0, |p| p.byte() as usize);
 
-        // Nearly every row is a plain one inside the block being read: as wide as the header,
-        // no word first, its time after the last. It is taken here without the bookkeeping of
-        // blocks, gaps and restarts; any row that is not (or fails to parse) goes the full way
-        // below, which parses it again and says what is wrong.
+        // A plain row the short way did not take (quoted fields): the same without the line.
         if in_plain_block
             && rec.len() == ncols
             && !(label_guard && rec.get(0).is_some_and(starts_with_letter))
@@ -486,7 +553,7 @@ pub(crate) fn read(
         {
             rows += 1;
             if rows > limits.max_rows {
-                return Err(too_many_rows(&rec));
+                return Err(too_many_rows(offset));
             }
             block.rows += 1;
             block.last_offset = offset;
@@ -517,7 +584,7 @@ pub(crate) fn read(
                             decimal_comma: mark == DecimalMark::Comma,
                         },
                     )
-                    .at_line(place(&rec))
+                    .at_line(place(offset))
                     .at_column(0, sniffed.headers.first().map_or("", String::as_str))
                 }),
             });
@@ -531,7 +598,7 @@ pub(crate) fn read(
                         found: len,
                     },
                 )
-                .at_line(place(&rec));
+                .at_line(place(offset));
                 not_data = Some(match classify(&rec, comma_ok, error) {
                     // A row of numbers of another width: a summary line between blocks if a
                     // header follows, else this error.
@@ -555,7 +622,7 @@ pub(crate) fn read(
             let field = rec.get(*column).unwrap_or(&[]);
             let fail = |kind| {
                 LogError::new(source, kind)
-                    .at_line(place(&rec))
+                    .at_line(place(offset))
                     .at_column(*column, header)
             };
             let parsed = match clocked {
@@ -652,7 +719,7 @@ pub(crate) fn read(
                     let field = rec.get(*column).unwrap_or(&[]);
                     dup_error = Some(
                         LogError::new(source, clocked.going_back(field, prev_t, t_value))
-                            .at_line(place(&rec))
+                            .at_line(place(offset))
                             .at_column(*column, header),
                     );
                     dup_time = text_of(field);
@@ -670,7 +737,7 @@ pub(crate) fn read(
                 let field = rec.get(s.column).unwrap_or(&[]);
                 let fail = |kind| {
                     LogError::new(source, kind)
-                        .at_line(place(&rec))
+                        .at_line(place(offset))
                         .at_column(s.column, &s.header)
                 };
                 let v = match parse_number(field, &mut mark) {
@@ -754,7 +821,7 @@ pub(crate) fn read(
         // A data row.
         rows += 1;
         if rows > limits.max_rows {
-            return Err(too_many_rows(&rec));
+            return Err(too_many_rows(offset));
         }
         let line_of_last =
             |c: &Extent, counter: &mut LineCounter| counter.record_line(c.last_offset);
@@ -906,6 +973,111 @@ pub(crate) fn read(
         blocks: done,
         trailing,
     })
+}
+
+/// The length of the field at the start of `b` (up to the delimiter, a line break or the end);
+/// `None` at a quote, which only the csv crate reads.
+#[inline]
+fn field_len(b: &[u8], delim: u8) -> Option<usize> {
+    for (i, &c) in b.iter().enumerate() {
+        if c == delim || c == b'\n' || c == b'\r' {
+            return Some(i);
+        }
+        if c == b'"' {
+            return None;
+        }
+    }
+    Some(b.len())
+}
+
+/// A plain row read straight from the line at `pos` of `data` (after any empty lines before
+/// it), as the csv crate would split it: no quote in it, exactly `need.len()` fields, every
+/// needed field a number (in the file's decimal mark), the time a number after `prev_t`, every
+/// channel finite. Returns the time (NaN without a time column), where the line begins and
+/// where the next record may begin, with each planned channel's value pushed to its column;
+/// `None`, with the columns and the mark as they were, when the row is not plain (the csv
+/// crate and the full path then read it). `vals` is scratch, one slot per column.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn plain_line(
+    data: &[u8],
+    pos: usize,
+    delim: u8,
+    label_guard: bool,
+    need: &[bool],
+    vals: &mut [f64],
+    timer: &Option<(usize, &str, Clocked)>,
+    sel: &[Sel],
+    cols: &mut [Vec<f64>],
+    mark: &mut DecimalMark,
+    prev_t: f64,
+) -> Option<(f64, usize, usize)> {
+    let mut p = pos;
+    while let Some(b'\n' | b'\r') = data.get(p) {
+        p += 1;
+    }
+    if p >= data.len() {
+        return None;
+    }
+    let line_start = p;
+    let last = need.len().checked_sub(1)?;
+    let mut m = *mark;
+    for (c, &needed) in need.iter().enumerate() {
+        let rest = data.get(p..)?;
+        let len = if needed {
+            let (v, len) = match fast_field(rest, delim) {
+                Some((v, seen, len)) => {
+                    if let Some(seen) = seen {
+                        accept_mark(seen, &mut m).ok()?;
+                    }
+                    (v, len)
+                }
+                None => {
+                    let len = field_len(rest, delim)?;
+                    (parse_number(rest.get(..len)?, &mut m).ok()?, len)
+                }
+            };
+            *vals.get_mut(c)? = v;
+            len
+        } else {
+            let len = field_len(rest, delim)?;
+            if c == 0 && label_guard && starts_with_letter(rest.get(..len)?) {
+                return None;
+            }
+            len
+        };
+        p += len;
+        match data.get(p) {
+            Some(&b) if b == delim && c < last => p += 1,
+            None if c == last => {}
+            Some(b'\n' | b'\r') if c == last => p += 1,
+            _ => return None,
+        }
+    }
+    let t = match timer {
+        Some((column, _, Clocked::Numbers { gain })) => {
+            let t = *vals.get(*column)? * gain;
+            // Also false for NaN; an infinite time is refused on the full path.
+            if !(t > prev_t && t.is_finite()) {
+                return None;
+            }
+            t
+        }
+        Some((_, _, Clocked::Stamps { .. })) => return None,
+        None => f64::NAN,
+    };
+    for (k, (s, col)) in sel.iter().zip(cols.iter_mut()).enumerate() {
+        let v = vals.get(s.column).map_or(f64::NAN, |raw| raw * s.gain + s.offset);
+        if !v.is_finite() {
+            for c in cols.iter_mut().take(k) {
+                c.pop();
+            }
+            return None;
+        }
+        col.push(v);
+    }
+    *mark = m;
+    Some((t, line_start, p))
 }
 
 /// A plain row's time (NaN without a time column) when it is a number after `prev_t` and every

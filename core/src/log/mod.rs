@@ -591,6 +591,21 @@ pub fn read_log(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log
     }
 }
 
+/// [`read_log`] with every row read by the csv crate, as before the reader's short way for
+/// plain rows: the tests and the fuzzer hold the two to the same answers.
+#[doc(hidden)]
+pub fn read_log_csv_only(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log, LogError> {
+    struct Restore;
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            body::SHORT_WAY.set(true);
+        }
+    }
+    body::SHORT_WAY.set(false);
+    let _restore = Restore;
+    read_log(source, bytes, options)
+}
+
 /// An HBM catman ASCII export: its channel information gives the names, units and `dt`; its
 /// `T0` is the start stamp when the file has no time column of stamps.
 fn read_catman(

@@ -1,5 +1,9 @@
 //! Numbers from the bytes of one field, without allocating: a fast path for plain decimals
-//! (`-12.345`, `3,5`) that is exact (Clinger's fast path), the standard library for the rest.
+//! (`-12.345`, `3,5`) that is exact (Clinger's fast path, which is also the first thing a
+//! general parser tries), and the `fast-float2` crate (Eisel–Lemire, with a big-decimal
+//! fallback: correctly rounded) for the rest: exponents, 16 or more significant digits, `NaN`.
+//! [`fast_field`] reads a plain decimal straight from a line, ended by the delimiter, so the
+//! reader's short way finds the field's end while it parses it.
 
 /// The decimal mark of a file. `Unknown` until the first number with a fraction decides it
 /// (only in `;` and tab files: with `,` as delimiter it is always a point).
@@ -64,7 +68,7 @@ pub(crate) fn parse_number(field: &[u8], mark: &mut DecimalMark) -> Result<f64, 
     }
 }
 
-fn accept_mark(seen: u8, mark: &mut DecimalMark) -> Result<(), NumberError> {
+pub(crate) fn accept_mark(seen: u8, mark: &mut DecimalMark) -> Result<(), NumberError> {
     match (*mark, seen) {
         (DecimalMark::Point, b'.') | (DecimalMark::Comma, b',') => Ok(()),
         (DecimalMark::Unknown, b'.') => {
@@ -131,6 +135,69 @@ fn fast(f: &[u8]) -> Option<(f64, Option<u8>)> {
     Some((if neg { -v } else { v }, seen))
 }
 
+/// A plain decimal at the start of `b` (`[+-]digits[mark digits]`, as [`fast`] takes), ended
+/// by `delim`, a line break or the end of `b`: the value, the mark it used and its length in
+/// bytes. `None` for anything else (spaces, an exponent, too many digits, another byte after
+/// it), which the caller then reads as a whole field with [`parse_number`]; where this gives a
+/// value, [`parse_number`] on the same field gives the same one.
+#[inline]
+pub(crate) fn fast_field(b: &[u8], delim: u8) -> Option<(f64, Option<u8>, usize)> {
+    /// 10^15, as in [`fast`].
+    const MAX_MANTISSA: u64 = 1_000_000_000_000_000;
+    let (neg, mut i) = match b.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
+    };
+    let mut m: u64 = 0;
+    let mut digits = 0usize;
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        m = m * 10 + u64::from(d);
+        if m >= MAX_MANTISSA {
+            return None;
+        }
+        digits += 1;
+        i += 1;
+    }
+    let mut seen = None;
+    let mut decimals = 0usize;
+    if let Some(&c) = b.get(i)
+        && (c == b'.' || c == b',')
+        && c != delim
+    {
+        seen = Some(c);
+        i += 1;
+        while let Some(&c) = b.get(i) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            m = m * 10 + u64::from(d);
+            if m >= MAX_MANTISSA {
+                return None;
+            }
+            decimals += 1;
+            i += 1;
+        }
+    }
+    if digits + decimals == 0 {
+        return None;
+    }
+    match b.get(i) {
+        None => {}
+        Some(&c) if c == delim || c == b'\n' || c == b'\r' => {}
+        Some(_) => return None,
+    }
+    let scale = POW10.get(decimals)?;
+    // m < 10^15 < 2^53: exact; the one division rounds correctly.
+    let v = m as f64 / scale;
+    Some((if neg { -v } else { v }, seen, i))
+}
+
 fn slow(f: &[u8], mark: &mut DecimalMark) -> Result<f64, NumberError> {
     let has_comma = f.contains(&b',');
     let has_point = f.contains(&b'.');
@@ -171,11 +238,10 @@ fn slow(f: &[u8], mark: &mut DecimalMark) -> Result<f64, NumberError> {
     Ok(v)
 }
 
+/// The whole of `b` as a number (what Rust's `str::parse::<f64>` accepts, without the UTF-8
+/// check; the tests hold the two to the same answers).
 fn std_parse(b: &[u8]) -> Result<f64, NumberError> {
-    std::str::from_utf8(b)
-        .ok()
-        .and_then(|s| s.parse::<f64>().ok())
-        .ok_or(NumberError::Invalid)
+    fast_float2::parse::<f64, _>(b).map_err(|_| NumberError::Invalid)
 }
 
 /// Whether `field` reads as a number under either mark the delimiter allows (used to tell
@@ -259,5 +325,65 @@ mod tests {
         assert_eq!(trim(b"  a b \r"), b"a b");
         assert_eq!(trim(b"   "), b"");
         assert_eq!(trim(b""), b"");
+    }
+
+    #[test]
+    fn the_slow_parser_answers_as_the_standard_library() {
+        let cases = [
+            "1e3", "1E3", "-1.5e-7", "+2.5E+10", "1e", "e5", "1e+", ".e1", "1.e2", ".5e1",
+            "NaN", "nan", "-nan", "+NaN", "inf", "-inf", "+inf", "Infinity", "-infinity", "INF",
+            "infin", "nana", "1e999", "-1e999", "1e-999", "0x10", "1_0", "12345678901234567890",
+            "0.12345678901234567890123", "1.7976931348623157e308", "2.2250738585072014e-308",
+            "4.9e-324", "", "+", "-", ".", "..", "1..2", "1.2.3", "--1", "+-1", " 1", "1 ",
+            "١", "1\u{0}", "00000000000000000000000001.5", "9007199254740993",
+        ];
+        for s in cases {
+            let want = s.parse::<f64>().ok();
+            let got = std_parse(s.as_bytes()).ok();
+            match (want, got) {
+                (Some(w), Some(g)) => assert!(
+                    w.to_bits() == g.to_bits() || (w.is_nan() && g.is_nan()),
+                    "{s:?}: std {w}, fast-float2 {g}"
+                ),
+                (w, g) => assert_eq!(w.is_some(), g.is_some(), "{s:?}: std {w:?}, fast-float2 {g:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn a_field_read_from_its_line_is_the_field_read_alone() {
+        let fields = [
+            "0", "-0", "12.5", "-3.25", "+7", "5.", ".5", "3,5", "-0,125", "123456789012345",
+            "1234567890123456", "0.0000000000000000000001", "0.00000000000000000000001", "1e3",
+            " 1.5", "1.5 ", "NaN", "-", ".", "", "1.2.3", "1,2,3", "1x", "\"1\"", "+", ",5",
+        ];
+        for delim in [b',', b';', b'\t'] {
+            for f in fields {
+                for end in ["", "\n", "\r\n", "\r", &(delim as char).to_string(), "x"] {
+                    let line = format!("{f}{end}");
+                    let Some((v, seen, len)) = fast_field(line.as_bytes(), delim) else {
+                        continue;
+                    };
+                    // The field as the csv crate splits it: up to the delimiter or line break.
+                    let field = &line.as_bytes()[..len];
+                    assert!(!field.contains(&delim), "{line:?}: {len}");
+                    for start in [DecimalMark::Point, DecimalMark::Comma, DecimalMark::Unknown] {
+                        let (mut a, mut b) = (start, start);
+                        let want = parse_number(field, &mut a);
+                        let got = match seen {
+                            Some(s) => accept_mark(s, &mut b).map(|()| v),
+                            None => Ok(v),
+                        };
+                        assert_eq!(want.map(f64::to_bits), got.map(f64::to_bits), "{line:?} {start:?}");
+                        assert_eq!(a, b, "{line:?} {start:?}");
+                    }
+                    assert!(
+                        matches!(line.as_bytes().get(len), None | Some(b'\n' | b'\r'))
+                            || line.as_bytes().get(len) == Some(&delim),
+                        "{line:?} ends at {len}"
+                    );
+                }
+            }
+        }
     }
 }

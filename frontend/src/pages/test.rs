@@ -23,8 +23,8 @@ use crate::{
     units::Quantity,
 };
 
-/// Buckets per channel for the whole-log charts: about one per pixel.
-const POINTS: usize = 1200;
+/// Buckets per channel for the signal charts: one per pixel of the drawing's width.
+const POINTS: usize = crate::components::plot::WIDTH as usize;
 
 fn quantity_of(c: Channel) -> Option<(Quantity, &'static str, &'static str)> {
     match c {
@@ -222,16 +222,20 @@ fn Signals(test_id: i64) -> impl IntoView {
     let data = LocalResource::new(move || {
         let s = span.get();
         async move {
-            let raw = api::get::<Channels>(&api::channels_path(test_id, s, POINTS, false)).await?;
-            let filtered =
-                api::get::<Channels>(&api::channels_path(test_id, s, POINTS, true)).await?;
+            // One request: the filtered channels with the raw ones beside them.
+            let path = api::channels_path(test_id, s, POINTS, true) + "&with_raw=true";
+            let mut filtered = api::get::<Channels>(&path).await?;
+            let raw = filtered
+                .raw
+                .take()
+                .unwrap_or_else(|| filtered.channels.clone());
             Ok::<_, api::Problem>((raw, filtered))
         }
     });
     let steps =
         LocalResource::new(move || api::get::<Steps>(format!("/api/tests/{test_id}/steps")));
     let shift = move |by: f64| {
-        if let Some(Ok((raw, _))) = data.get_untracked() {
+        if let Some(Ok((_, raw))) = data.get_untracked() {
             let (a, b) = (raw.from_s, raw.to_s);
             let w = b - a;
             let (mut a, mut b) = (a + by * w, b + by * w);
@@ -247,7 +251,7 @@ fn Signals(test_id: i64) -> impl IntoView {
         }
     };
     let zoom_out = move |_| {
-        if let Some(Ok((raw, _))) = data.get_untracked() {
+        if let Some(Ok((_, raw))) = data.get_untracked() {
             let (a, b) = (raw.from_s, raw.to_s);
             let mid = (a + b) / 2.0;
             let w = (b - a) * 2.0;
@@ -287,8 +291,7 @@ fn Signals(test_id: i64) -> impl IntoView {
             .cutoff_hz
             .map(|c| format!("zero-phase low-pass at {c:.0} Hz"))
             .unwrap_or_else(|| "unfiltered".into());
-        raw.channels
-            .iter()
+        raw.iter()
             .filter_map(|c| {
                 let (q, symbol, title) = quantity_of(c.channel)?;
                 let b = &c.buckets;
@@ -322,7 +325,7 @@ fn Signals(test_id: i64) -> impl IntoView {
                     x_desc: "t (s)".into(),
                     y_desc: format!("{symbol} ({})", q.unit(u)),
                     layers,
-                    x_range: Some((raw.from_s, raw.to_s)),
+                    x_range: Some((filtered.from_s, filtered.to_s)),
                     x_unit: "s".into(),
                     y_unit: q.unit(u).into(),
                     ..Spec::default()

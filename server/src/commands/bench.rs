@@ -51,6 +51,10 @@ pub enum BenchTarget {
         /// Timed runs (after one warm-up).
         #[arg(long, default_value_t = 5)]
         runs: usize,
+        /// Also write the log's bytes to this file (for the pandas anchor,
+        /// `tests/bench/pandas_log.py`).
+        #[arg(long)]
+        csv_out: Option<std::path::PathBuf>,
     },
     /// Internal: one pass over FILE with MODEL in a fresh process, printing its peak memory.
     #[command(hide = true)]
@@ -269,7 +273,11 @@ fn bench_log_memory(
     Ok(())
 }
 
-fn bench_log(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
+fn bench_log(
+    out: &mut impl Write,
+    runs: usize,
+    csv_out: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
     use pumpwatch_core::dataset::{DatasetConfig, generate};
     use pumpwatch_core::estimator::{NoiseConfig, TrainConfig, train};
     use pumpwatch_core::rig::{self, DaqDialect, PressureUnit, RigConfig};
@@ -285,6 +293,9 @@ fn bench_log(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
         .to_csv(DaqDialect::Comma, PressureUnit::Psi)
         .into_bytes();
     drop(log);
+    if let Some(path) = csv_out {
+        std::fs::write(path, &csv)?;
+    }
     // The prediction's cost does not depend on the training-set size: 300 samples suffice here.
     let ds = generate(
         &DatasetConfig {
@@ -336,8 +347,9 @@ fn bench_log(out: &mut impl Write, runs: usize) -> anyhow::Result<()> {
     });
     writeln!(
         out,
-        "  of which reading {:.1} ms, filter + spectra + steps + windows {:.1} ms",
+        "  of which reading {:.1} ms ({:.0} MB/s), filter + spectra + steps + windows {:.1} ms",
         ms(read_med),
+        csv.len() as f64 / 1e6 / read_med.as_secs_f64(),
         ms(analyse_med)
     )?;
 
@@ -378,7 +390,7 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
     // Line-buffered: each figure shows as soon as it is measured.
     let out = &mut output::stdout_lines();
     match args.what {
-        BenchTarget::Log { runs } => bench_log(out, runs)?,
+        BenchTarget::Log { runs, csv_out } => bench_log(out, runs, csv_out.as_deref())?,
         BenchTarget::LogMemory { file, model } => bench_log_memory(out, &file, &model)?,
         BenchTarget::Estimator { runs } => bench_estimator(out, runs)?,
         BenchTarget::Analysis { runs } => bench_analysis(out, runs)?,

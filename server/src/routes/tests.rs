@@ -18,6 +18,7 @@ use pumpwatch_core::{
     signal::{butterworth_lowpass, filtfilt, min_max_buckets},
 };
 use serde::Deserialize;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::{
     auth::{Authorized, Upload, View, secret},
@@ -540,6 +541,10 @@ pub struct ChannelQuery {
     /// Every sample of the span, not decimated (at most 2 000 000).
     #[serde(default)]
     pub full: bool,
+    /// With `filtered`: the raw channels' buckets too, in `raw` (one request for a chart of
+    /// both).
+    #[serde(default)]
+    pub with_raw: bool,
 }
 
 /// Buckets per channel a decimated read may ask for.
@@ -550,16 +555,186 @@ fn points_schema() -> utoipa::openapi::schema::Object {
     crate::routes::openapi::integer(*POINTS.start() as i64, Some(*POINTS.end() as i64))
 }
 
-/// The test's channels, decimated on the server to min/max buckets for plotting.
+/// A stored test's log read and analysed (filter, spectra, steps), and its filtered channels
+/// once asked for: what the channels, steps and spectra of a test page are cut from.
+struct Analysed {
+    log: pumpwatch_core::log::Log,
+    analysis: pumpwatch_core::assessment::LogAnalysis,
+    /// The channels zero-phase low-pass filtered at the analysis' cutoff (order 4), in the
+    /// log's channel order; `None` when the analysis is unfiltered.
+    filtered: OnceLock<Result<Option<Vec<Vec<f64>>>, String>>,
+}
+
+impl Analysed {
+    fn values(&self) -> usize {
+        self.log.channels.iter().map(|c| c.values.len()).sum::<usize>()
+            * if self.filtered.get().is_some() { 2 } else { 1 }
+    }
+
+    fn filtered(&self) -> Result<Option<&[Vec<f64>]>, ApiError> {
+        let fs = self.log.sample_rate_hz;
+        let cutoff = self.analysis.markers.cutoff_hz;
+        match self.filtered.get_or_init(|| {
+            let Some(c) = cutoff else { return Ok(None) };
+            let sos = butterworth_lowpass(4, c, fs).map_err(|e| e.to_string())?;
+            self.log
+                .channels
+                .iter()
+                .map(|ch| filtfilt(&sos, &ch.values).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<_>, _>>()
+                .map(Some)
+        }) {
+            Ok(f) => Ok(f.as_deref()),
+            Err(e) => Err(ApiError::Internal(anyhow::anyhow!("{e}"))),
+        }
+    }
+}
+
+/// One analysis being made or made, shared by the requests that want it.
+type AnalysedCell = Arc<OnceLock<Result<Arc<Analysed>, String>>>;
+
+/// The last analyses of stored tests, the most recent last: a test page asks for its
+/// channels, steps and spectra at once, and a zoom asks again, so each is one analysis, not
+/// several. Keyed by what the analysis depends on ([`analysis_key`]: the file's SHA-256, the
+/// test's, its type's rows and the grid), never by a row id, so one process-wide store is right
+/// whichever database asks. At most [`KEPT`] entries and [`KEPT_VALUES`] samples.
+static ANALYSED: Mutex<Vec<(String, AnalysedCell)>> = Mutex::new(Vec::new());
+const KEPT: usize = 4;
+/// 8 M samples (64 MB): a 60 s, 10 kHz, 3-channel log with its filtered copy is 3.6 M.
+const KEPT_VALUES: usize = 8_000_000;
+
+/// What a stored test's analysis depends on, hashed: the file (by its SHA-256), how it is read
+/// and analysed (the test's row), the pump type (its parameters and limits) and the grid.
+fn analysis_key(inputs: &TestInputs, grid: &Grid) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    // Bump when what the routes compute from an analysis changes.
+    h.update(b"analysis v1\n");
+    h.update(inputs.test.blob_sha256.as_bytes());
+    h.update(format!("\n{:?}\n{:?}\n{:?}\n{grid:?}", inputs.test, inputs.pump_type, inputs.params).as_bytes());
+    h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect()
+}
+
+/// The analysis of `key`, from the store or made now (on the CPU pool).
+async fn analysed(
+    state: &AppState,
+    key: &str,
+    inputs: TestInputs,
+    grid: Grid,
+) -> Result<Arc<Analysed>, ApiError> {
+    let cell: AnalysedCell = {
+        let mut kept = ANALYSED.lock().unwrap_or_else(|e| e.into_inner());
+        match kept.iter().position(|(k, _)| k == key) {
+            Some(i) => {
+                let entry = kept.remove(i);
+                let cell = entry.1.clone();
+                kept.push(entry);
+                cell
+            }
+            None => {
+                let cell = AnalysedCell::default();
+                kept.push((key.to_owned(), cell.clone()));
+                cell
+            }
+        }
+    };
+    let made = cell.clone();
+    let out = on_cpu(state, move || {
+        made.get_or_init(|| {
+            inputs
+                .analyse(&grid, vec![Channel::Ps])
+                .map(|(log, analysis)| {
+                    Arc::new(Analysed {
+                        log,
+                        analysis,
+                        filtered: OnceLock::new(),
+                    })
+                })
+                .map_err(|e| e.to_string())
+        })
+        .clone()
+    })
+    .await?;
+    let mut kept = ANALYSED.lock().unwrap_or_else(|e| e.into_inner());
+    if out.is_err() {
+        kept.retain(|(k, _)| k != key);
+    }
+    // Forget the oldest beyond the bounds (the newest always stays).
+    let size = |c: &AnalysedCell| c.get().and_then(|r| r.as_ref().ok()).map_or(0, |a| a.values());
+    while kept.len() > KEPT
+        || (kept.len() > 1 && kept.iter().map(|(_, c)| size(c)).sum::<usize>() > KEPT_VALUES)
+    {
+        kept.remove(0);
+    }
+    out.map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))
+}
+
+/// The ETag of `what` (the route and its query) cut from the analysis `key`.
+fn etag(key: &str, what: &str) -> String {
+    use sha2::{Digest, Sha256};
+    let h = Sha256::digest(format!("{key}\n{what}").as_bytes());
+    format!(
+        "\"{}\"",
+        h.iter().take(12).map(|b| format!("{b:02x}")).collect::<String>()
+    )
+}
+
+/// How the browser keeps a test's views: stored, and asked again each time with the ETag (a
+/// pump type's parameters or its active estimator may change what a view holds; the answer is
+/// then a new ETag, else 304 without any work).
+const VIEW_CACHE: &str = "private, no-cache";
+
+/// 304 when `If-None-Match` names `etag`.
+fn not_modified(headers: &header::HeaderMap, etag: &str) -> Option<Response> {
+    let matches = headers
+        .get_all(header::IF_NONE_MATCH)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .any(|t| {
+            let t = t.trim();
+            t == "*" || t.trim_start_matches("W/") == etag
+        });
+    matches.then(|| {
+        (
+            StatusCode::NOT_MODIFIED,
+            [
+                (header::ETAG, etag.to_owned()),
+                (header::CACHE_CONTROL, VIEW_CACHE.to_owned()),
+            ],
+        )
+            .into_response()
+    })
+}
+
+/// `body` as JSON with its ETag.
+fn with_etag<T: serde::Serialize>(etag: String, body: T) -> Response {
+    (
+        [
+            (header::ETAG, etag),
+            (header::CACHE_CONTROL, VIEW_CACHE.to_owned()),
+        ],
+        Json(body),
+    )
+        .into_response()
+}
+
+/// The test's channels, decimated on the server to min/max buckets for plotting (ask for the
+/// chart's width in pixels). With `filtered` and `with_raw`, the raw channels' buckets come
+/// too, in `raw`: one request for a chart that draws both. Answers carry an ETag and are
+/// answered 304 when the browser sends it back and nothing they depend on changed.
 #[utoipa::path(get, path = "/tests/{id}/channels", tag = "tests",
     params(("id" = i64, Path, description = "test id"), ChannelQuery),
-    responses((status = 200, body = Channels), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+    responses((status = 200, body = Channels),
+              (status = 304, description = "Not modified: the ETag in If-None-Match is still the answer's"),
+              (status = 404, body = Problem), (status = "4XX", body = Problem)))]
 pub async fn channels(
     State(state): State<AppState>,
     _: Authorized<View>,
     Path(id): Path<i64>,
+    headers: header::HeaderMap,
     Query(q): Query<ChannelQuery>,
-) -> Result<Json<Channels>, ApiError> {
+) -> Result<Response, ApiError> {
     let points = q.points.unwrap_or(1000);
     if !POINTS.contains(&points) {
         return Err(ApiError::validation(
@@ -573,10 +748,14 @@ pub async fn channels(
         }
     }
     let (inputs, grid) = inputs_and_grid(&state, id).await?;
+    let key = analysis_key(&inputs, &grid);
+    let tag = etag(&key, &format!("channels {q:?}"));
+    if let Some(r) = not_modified(&headers, &tag) {
+        return Ok(r);
+    }
+    let a = analysed(&state, &key, inputs, grid).await?;
     let out = on_cpu(&state, move || -> Result<Channels, ApiError> {
-        let (log, analysis) = inputs
-            .analyse(&grid, vec![Channel::Ps])
-            .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?;
+        let log = &a.log;
         let fs = log.sample_rate_hz;
         let n = log.len();
         let from_s = q.from_s.unwrap_or(0.0).max(0.0);
@@ -599,25 +778,18 @@ pub async fn channels(
             ));
         }
         let buckets = if q.full { last - first } else { points };
-        let cutoff_hz = analysis.markers.cutoff_hz.filter(|_| q.filtered);
-        let sos = match cutoff_hz {
-            Some(c) => Some(
-                butterworth_lowpass(4, c, fs)
-                    .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?,
-            ),
-            None => None,
+        let filtered = if q.filtered { a.filtered()? } else { None };
+        let cutoff_hz = a.analysis.markers.cutoff_hz.filter(|_| filtered.is_some());
+        let series = |filtered: Option<&[Vec<f64>]>| -> Vec<ChannelSeries> {
+            log.channels
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    let values = filtered.and_then(|f| f.get(k)).unwrap_or(&c.values);
+                    ChannelSeries::new(c.channel, min_max_buckets(values, fs, first, last, buckets))
+                })
+                .collect()
         };
-        let mut series = Vec::new();
-        for c in &log.channels {
-            let values = match &sos {
-                Some(sos) => {
-                    filtfilt(sos, &c.values).map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
-                }
-                None => c.values.clone(),
-            };
-            let decimated = min_max_buckets(&values, fs, first, last, buckets);
-            series.push(ChannelSeries::new(c.channel, decimated));
-        }
         Ok(Channels {
             sample_rate_hz: fs,
             duration_s: log.duration_s(),
@@ -625,53 +797,70 @@ pub async fn channels(
             to_s,
             filtered: cutoff_hz.is_some(),
             cutoff_hz,
-            channels: series,
+            channels: series(filtered),
+            raw: (q.filtered && q.with_raw).then(|| series(None)),
         })
     })
     .await??;
-    Ok(Json(out))
+    Ok(with_etag(tag, out))
 }
 
 /// Amplitude spectra of the raw and filtered signals, with the shaft, piston and cutoff markers.
 #[utoipa::path(get, path = "/tests/{id}/spectra", tag = "tests",
     params(("id" = i64, Path, description = "test id")),
-    responses((status = 200, body = Spectra), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+    responses((status = 200, body = Spectra),
+              (status = 304, description = "Not modified: the ETag in If-None-Match is still the answer's"),
+              (status = 404, body = Problem), (status = "4XX", body = Problem)))]
 pub async fn spectra(
     State(state): State<AppState>,
     _: Authorized<View>,
     Path(id): Path<i64>,
-) -> Result<Json<Spectra>, ApiError> {
+    headers: header::HeaderMap,
+) -> Result<Response, ApiError> {
     let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let a = on_cpu(&state, move || inputs.analyse(&grid, vec![Channel::Ps]))
-        .await?
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
-        .1;
-    Ok(Json(Spectra {
-        markers: a.markers,
-        frequencies: a.frequencies,
-        spectra: a.spectra,
-    }))
+    let key = analysis_key(&inputs, &grid);
+    let tag = etag(&key, "spectra");
+    if let Some(r) = not_modified(&headers, &tag) {
+        return Ok(r);
+    }
+    let a = &analysed(&state, &key, inputs, grid).await?.analysis;
+    Ok(with_etag(
+        tag,
+        Spectra {
+            markers: a.markers,
+            frequencies: a.frequencies,
+            spectra: a.spectra.clone(),
+        },
+    ))
 }
 
 /// The steps found in the log and the windows the estimator reads.
 #[utoipa::path(get, path = "/tests/{id}/steps", tag = "tests",
     params(("id" = i64, Path, description = "test id")),
-    responses((status = 200, body = Steps), (status = 404, body = Problem), (status = "4XX", body = Problem)))]
+    responses((status = 200, body = Steps),
+              (status = 304, description = "Not modified: the ETag in If-None-Match is still the answer's"),
+              (status = 404, body = Problem), (status = "4XX", body = Problem)))]
 pub async fn steps(
     State(state): State<AppState>,
     _: Authorized<View>,
     Path(id): Path<i64>,
-) -> Result<Json<Steps>, ApiError> {
+    headers: header::HeaderMap,
+) -> Result<Response, ApiError> {
     let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let a = on_cpu(&state, move || inputs.analyse(&grid, vec![Channel::Ps]))
-        .await?
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))?
-        .1;
-    Ok(Json(Steps {
-        grid_t_s: a.grid.times_s(),
-        steps: a.steps,
-        windows: a.windows,
-    }))
+    let key = analysis_key(&inputs, &grid);
+    let tag = etag(&key, "steps");
+    if let Some(r) = not_modified(&headers, &tag) {
+        return Ok(r);
+    }
+    let a = &analysed(&state, &key, inputs, grid).await?.analysis;
+    Ok(with_etag(
+        tag,
+        Steps {
+            grid_t_s: a.grid.times_s(),
+            steps: a.steps.clone(),
+            windows: a.windows.clone(),
+        },
+    ))
 }
 
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
