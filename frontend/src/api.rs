@@ -21,6 +21,12 @@ pub fn channels_path(
     path
 }
 
+/// [`channels_path`] filtered, with the raw channels' buckets beside the filtered ones (`raw`):
+/// the one request of a chart that draws both.
+pub fn signals_path(test_id: i64, span_s: Option<(f64, f64)>, points: usize) -> String {
+    channels_path(test_id, span_s, points, true) + "&with_raw=true"
+}
+
 /// `/api/tests/{id}/simulated`, for one step or the first usable one.
 pub fn simulated_path(test_id: i64, step: Option<usize>) -> String {
     match step {
@@ -383,6 +389,10 @@ mod tests {
         assert_eq!(
             channels_path(7, Some((1.5, 2.25)), 800, true),
             "/api/tests/7/channels?points=800&from_s=1.5&to_s=2.25&filtered=true"
+        );
+        assert_eq!(
+            signals_path(7, None, 960),
+            "/api/tests/7/channels?points=960&filtered=true&with_raw=true"
         );
         assert_eq!(simulated_path(3, Some(2)), "/api/tests/3/simulated?step=2");
         assert_eq!(simulated_path(3, None), "/api/tests/3/simulated");

@@ -84,6 +84,32 @@ async function measure(context, label, { prepare, act, selector }) {
   console.log(line);
 }
 
+/**
+ * (3b) in detail, untimed: the 60 s test's page once more (the bundle and its answers now in the
+ * HTTP cache), every channels request it makes with its status and size, and a screenshot. The
+ * issue asks for one decimated request per chart, which the browser revalidates (304) once it
+ * has it.
+ */
+async function testPageRequests(context, testId) {
+  const page = await context.newPage();
+  const signals = [];
+  page.on("response", (r) => {
+    if (r.url().includes(`/api/tests/${testId}/channels`)) {
+      signals.push(`${r.status()}${r.fromServiceWorker() ? " (service worker)" : ""} ${r.headers()["content-length"] ?? "?"} B`);
+    }
+  });
+  try {
+    await page.goto(`/tests/${testId}`);
+    await page.locator('figure[data-chart="signals"] svg').first().waitFor({ state: "visible", timeout: TIMEOUT });
+    await page.waitForLoadState("networkidle");
+    const shot = join(outDir(), "bench-test-page.png");
+    await page.screenshot({ path: shot, fullPage: true });
+    console.log(`    (3b) channels requests of one page: ${signals.length} (${signals.join(", ")}); screenshot ${shot}`);
+  } finally {
+    await page.close();
+  }
+}
+
 function bundleSize(path) {
   const bytes = readFileSync(path);
   const gzip = gzipSync(bytes, { level: 9 }).length;
@@ -163,6 +189,7 @@ try {
     act: (page) => page.goto(`/tests/${bigTest}`, { waitUntil: "commit" }),
     selector: 'figure[data-chart="signals"] svg',
   });
+  await testPageRequests(context, bigTest);
   await context.close();
 
   console.log(`(4) ${bundleSize(WASM)}`);

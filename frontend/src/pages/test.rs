@@ -223,8 +223,8 @@ fn Signals(test_id: i64) -> impl IntoView {
         let s = span.get();
         async move {
             // One request: the filtered channels with the raw ones beside them.
-            let path = api::channels_path(test_id, s, POINTS, true) + "&with_raw=true";
-            let mut filtered = api::get::<Channels>(&path).await?;
+            let mut filtered =
+                api::get::<Channels>(&api::signals_path(test_id, s, POINTS)).await?;
             let raw = filtered
                 .raw
                 .take()

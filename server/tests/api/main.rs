@@ -25,3 +25,4 @@ mod simulate;
 mod sinks;
 mod static_files;
 mod training;
+mod view_cache;
