@@ -395,3 +395,73 @@ proptest! {
         prop_assert_eq!(again.channels.len(), log.channels.len());
     }
 }
+
+const ZILLEN_PK: &[u8] = include_bytes!("fixtures/real/zillen_PK_5bar.csv");
+const ZILLEN_PRUSA: &[u8] = include_bytes!("fixtures/real/zillen_Prusa.csv");
+
+/// A headerless log as its README describes it: time in ms in column 0, the pressure in bar in
+/// column `ps`.
+fn by_index(ps: usize) -> ReadOptions {
+    options(&format!(
+        r#"{{ "min_samples": 4, "required": ["ps"],
+              "mapping": [{{ "column": {ps}, "channel": "ps", "unit": "bar" }}],
+              "time_column": {{ "column": {{ "column": 0, "unit": "milliseconds" }} }} }}"#
+    ))
+}
+
+/// The lines of `bytes` from `first` to `last` (1-based, inclusive), with their CRLF.
+fn lines(bytes: &[u8], first: usize, last: usize) -> Vec<u8> {
+    bytes
+        .split_inclusive(|&b| b == b'\n')
+        .skip(first - 1)
+        .take(last + 1 - first)
+        .flatten()
+        .copied()
+        .collect()
+}
+
+/// A real pneumatic bench's DAQ export (tabs, CRLF, no header, ms with jitter) is refused where
+/// it dropped samples, with the line, and read where it did not; the short way for plain rows
+/// and the csv crate agree on every part of it.
+#[test]
+fn a_real_bench_log_with_dropped_samples_is_refused_at_the_gap_and_read_between() {
+    use pumpwatch_core::log::read_log_csv_only;
+    let o = by_index(5);
+    let whole = read_log("PK_5bar.csv", ZILLEN_PK, &o).unwrap_err();
+    assert_eq!((whole.line, whole.column), (Some(2), Some(1)), "{whole}");
+    assert!(matches!(whole.kind, LogErrorKind::TimeGap { .. }), "{whole}");
+    assert!(whole.to_string().contains("0.269 s"), "{whole}");
+
+    let from_second = lines(ZILLEN_PK, 2, 9677);
+    let e = read_log("PK_5bar.csv", &from_second, &o).unwrap_err();
+    // Line 884 of this part is line 885 of the file: 9236 → 9264 ms.
+    assert_eq!(e.line, Some(884), "{e}");
+    assert!(e.to_string().contains("0.028 s"), "{e}");
+
+    let between = lines(ZILLEN_PK, 2, 884);
+    let log = read_log("PK_5bar.csv", &between, &o).unwrap();
+    assert!(log.len() >= 883, "{} samples", log.len());
+    // ≈ 10 ms steps: about 100 Hz; the pressure near 5 bar (0.5 MPa), as the file's name says.
+    close(log.sample_rate_hz, 100.0, 10.0, "rate");
+    let ps = log.channel(Channel::Ps).unwrap();
+    assert!(
+        ps.values.iter().all(|p| (4.5e5..5.5e5).contains(p)),
+        "{:?}",
+        &ps.values[..5]
+    );
+    assert!(!log.warnings.is_empty(), "the jitter is said");
+    for bytes in [ZILLEN_PK, &from_second[..], &between[..]] {
+        assert_eq!(
+            format!("{:?}", read_log("PK_5bar.csv", bytes, &o)),
+            format!("{:?}", read_log_csv_only("PK_5bar.csv", bytes, &o))
+        );
+    }
+}
+
+/// Thousands grouped by `.` in the time column (`1.002.000` ms) is refused at its first row.
+#[test]
+fn a_real_log_with_grouped_thousands_is_refused_at_the_first_such_time() {
+    let e = read_log("Prusa.csv", ZILLEN_PRUSA, &by_index(2)).unwrap_err();
+    assert_eq!((e.line, e.column), (Some(11), Some(1)), "{e}");
+    assert!(e.to_string().contains("1.002.000"), "{e}");
+}
