@@ -1899,7 +1899,13 @@ fn the_short_way_reads_as_the_csv_crate() {
         let fields = [t, ps, pcp, phi];
         let fields: Vec<String> = fields
             .iter()
-            .map(|f| if comma { f.replace('.', ",") } else { f.clone() })
+            .map(|f| {
+                if comma {
+                    f.replace('.', ",")
+                } else {
+                    f.clone()
+                }
+            })
             .collect();
         fields.join(&delim.to_string())
     };
@@ -1931,7 +1937,13 @@ fn the_short_way_reads_as_the_csv_crate() {
     ];
     let header = ["Time [s]", "Ps [psi]", "Pcp [psi]", "Swash angle [deg]"];
     let mut files = 0;
-    for (delim, comma) in [(',', false), (';', true), (';', false), ('\t', false), ('\t', true)] {
+    for (delim, comma) in [
+        (',', false),
+        (';', true),
+        (';', false),
+        ('\t', false),
+        ('\t', true),
+    ] {
         for ending in ["\n", "\r\n", "\r"] {
             for row in odd {
                 let mut row = row.replace(',', &delim.to_string());

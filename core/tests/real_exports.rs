@@ -429,7 +429,10 @@ fn a_real_bench_log_with_dropped_samples_is_refused_at_the_gap_and_read_between(
     let o = by_index(5);
     let whole = read_log("PK_5bar.csv", ZILLEN_PK, &o).unwrap_err();
     assert_eq!((whole.line, whole.column), (Some(2), Some(1)), "{whole}");
-    assert!(matches!(whole.kind, LogErrorKind::TimeGap { .. }), "{whole}");
+    assert!(
+        matches!(whole.kind, LogErrorKind::TimeGap { .. }),
+        "{whole}"
+    );
     assert!(whole.to_string().contains("0.269 s"), "{whole}");
 
     let from_second = lines(ZILLEN_PK, 2, 9677);

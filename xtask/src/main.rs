@@ -414,7 +414,9 @@ fn find_wasm_opt() -> Option<PathBuf> {
         .into_iter()
         .chain([
             PathBuf::from("wasm-opt"),
-            root().join(BROWSER_TESTS).join("node_modules/.bin/wasm-opt"),
+            root()
+                .join(BROWSER_TESTS)
+                .join("node_modules/.bin/wasm-opt"),
         ]);
     candidates
         .into_iter()
@@ -435,9 +437,13 @@ fn precompress(dir: &Path, files: &[&str]) -> Result {
                     .map_err(|e| format!("removing {}: {e}", sibling.display()))?;
             }
         }
-        run(Command::new("gzip").args(["-9", "-n", "-k", "-f"]).arg(&file))?;
+        run(Command::new("gzip")
+            .args(["-9", "-n", "-k", "-f"])
+            .arg(&file))?;
         if brotli {
-            run(Command::new("brotli").args(["-q", "11", "-k", "-f"]).arg(&file))?;
+            run(Command::new("brotli")
+                .args(["-q", "11", "-k", "-f"])
+                .arg(&file))?;
         }
     }
     Ok(())

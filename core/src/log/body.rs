@@ -1067,7 +1067,9 @@ fn plain_line(
         None => f64::NAN,
     };
     for (k, (s, col)) in sel.iter().zip(cols.iter_mut()).enumerate() {
-        let v = vals.get(s.column).map_or(f64::NAN, |raw| raw * s.gain + s.offset);
+        let v = vals
+            .get(s.column)
+            .map_or(f64::NAN, |raw| raw * s.gain + s.offset);
         if !v.is_finite() {
             for c in cols.iter_mut().take(k) {
                 c.pop();

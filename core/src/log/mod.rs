@@ -594,7 +594,11 @@ pub fn read_log(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log
 /// [`read_log`] with every row read by the csv crate, as before the reader's short way for
 /// plain rows: the tests and the fuzzer hold the two to the same answers.
 #[doc(hidden)]
-pub fn read_log_csv_only(source: &str, bytes: &[u8], options: &ReadOptions) -> Result<Log, LogError> {
+pub fn read_log_csv_only(
+    source: &str,
+    bytes: &[u8],
+    options: &ReadOptions,
+) -> Result<Log, LogError> {
     struct Restore;
     impl Drop for Restore {
         fn drop(&mut self) {

@@ -223,8 +223,7 @@ fn Signals(test_id: i64) -> impl IntoView {
         let s = span.get();
         async move {
             // One request: the filtered channels with the raw ones beside them.
-            let mut filtered =
-                api::get::<Channels>(&api::signals_path(test_id, s, POINTS)).await?;
+            let mut filtered = api::get::<Channels>(&api::signals_path(test_id, s, POINTS)).await?;
             let raw = filtered
                 .raw
                 .take()

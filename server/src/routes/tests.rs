@@ -567,7 +567,11 @@ struct Analysed {
 
 impl Analysed {
     fn values(&self) -> usize {
-        self.log.channels.iter().map(|c| c.values.len()).sum::<usize>()
+        self.log
+            .channels
+            .iter()
+            .map(|c| c.values.len())
+            .sum::<usize>()
             * if self.filtered.get().is_some() { 2 } else { 1 }
     }
 
@@ -611,8 +615,18 @@ fn analysis_key(inputs: &TestInputs, grid: &Grid) -> String {
     // Bump when what the routes compute from an analysis changes.
     h.update(b"analysis v1\n");
     h.update(inputs.test.blob_sha256.as_bytes());
-    h.update(format!("\n{:?}\n{:?}\n{:?}\n{grid:?}", inputs.test, inputs.pump_type, inputs.params).as_bytes());
-    h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect()
+    h.update(
+        format!(
+            "\n{:?}\n{:?}\n{:?}\n{grid:?}",
+            inputs.test, inputs.pump_type, inputs.params
+        )
+        .as_bytes(),
+    );
+    h.finalize()
+        .iter()
+        .take(16)
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// The analysis of `key`, from the store or made now (on the CPU pool).
@@ -660,7 +674,11 @@ async fn analysed(
         kept.retain(|(k, _)| k != key);
     }
     // Forget the oldest beyond the bounds (the newest always stays).
-    let size = |c: &AnalysedCell| c.get().and_then(|r| r.as_ref().ok()).map_or(0, |a| a.values());
+    let size = |c: &AnalysedCell| {
+        c.get()
+            .and_then(|r| r.as_ref().ok())
+            .map_or(0, |a| a.values())
+    };
     while kept.len() > KEPT
         || (kept.len() > 1 && kept.iter().map(|(_, c)| size(c)).sum::<usize>() > KEPT_VALUES)
     {
@@ -675,7 +693,10 @@ fn etag(key: &str, what: &str) -> String {
     let h = Sha256::digest(format!("{key}\n{what}").as_bytes());
     format!(
         "\"{}\"",
-        h.iter().take(12).map(|b| format!("{b:02x}")).collect::<String>()
+        h.iter()
+            .take(12)
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
     )
 }
 

@@ -57,23 +57,38 @@ async fn static_files_are_compressed_for_browsers_that_take_it_and_revalidated()
     };
 
     // Compressed as it is sent, by what the browser takes.
-    for (accept, encoding) in [("br", "br"), ("gzip", "gzip"), ("gzip, deflate, br, zstd", "br")] {
+    for (accept, encoding) in [
+        ("br", "br"),
+        ("gzip", "gzip"),
+        ("gzip, deflate, br, zstd", "br"),
+    ] {
         let r = get("/pkg/frontend.js", Some(accept)).await.unwrap();
         assert_eq!(r.status().as_u16(), 200, "{accept}");
         assert_eq!(r.headers()["content-encoding"], encoding, "{accept}");
         assert!(
-            r.headers()["vary"].to_str().unwrap().contains("accept-encoding"),
+            r.headers()["vary"]
+                .to_str()
+                .unwrap()
+                .contains("accept-encoding"),
             "{accept}"
         );
         assert_eq!(r.headers()["cache-control"], "no-cache", "{accept}");
         let bytes = r.bytes().await.unwrap();
-        assert!(bytes.len() * 5 < js.len(), "{accept}: {} of {} bytes", bytes.len(), js.len());
+        assert!(
+            bytes.len() * 5 < js.len(),
+            "{accept}: {} of {} bytes",
+            bytes.len(),
+            js.len()
+        );
         assert_eq!(decoded(encoding, &bytes), js, "{accept}");
     }
     // Not asked for: as it is.
     let plain = get("/pkg/frontend.js", None).await.unwrap();
     assert!(plain.headers().get("content-encoding").is_none());
-    let modified = plain.headers()["last-modified"].to_str().unwrap().to_owned();
+    let modified = plain.headers()["last-modified"]
+        .to_str()
+        .unwrap()
+        .to_owned();
     assert_eq!(plain.headers()["cache-control"], "no-cache");
     assert_eq!(plain.bytes().await.unwrap(), js);
 

@@ -18,13 +18,22 @@ async fn get_with(app: &TestApp, path: &str, if_none_match: Option<&str>) -> req
 async fn fresh(app: &TestApp, path: &str, if_none_match: Option<&str>) -> (String, Value) {
     let r = get_with(app, path, if_none_match).await;
     let status = r.status().as_u16();
-    let tag = r.headers().get("etag").map(|v| v.to_str().unwrap().to_owned());
-    let cache = r.headers().get("cache-control").map(|v| v.to_str().unwrap().to_owned());
+    let tag = r
+        .headers()
+        .get("etag")
+        .map(|v| v.to_str().unwrap().to_owned());
+    let cache = r
+        .headers()
+        .get("cache-control")
+        .map(|v| v.to_str().unwrap().to_owned());
     let text = r.text().await.unwrap();
     assert_eq!(status, 200, "{path}: {text:.300}");
     assert_eq!(cache.as_deref(), Some("private, no-cache"), "{path}");
     let tag = tag.unwrap_or_else(|| panic!("{path}: no ETag"));
-    assert!(tag.starts_with('"') && tag.ends_with('"') && tag.len() > 10, "{tag}");
+    assert!(
+        tag.starts_with('"') && tag.ends_with('"') && tag.len() > 10,
+        "{tag}"
+    );
     (tag, serde_json::from_str(&text).unwrap())
 }
 
@@ -33,7 +42,10 @@ async fn not_modified(app: &TestApp, path: &str, if_none_match: &str, tag: &str)
     assert_eq!(r.status().as_u16(), 304, "{path} with {if_none_match}");
     assert_eq!(r.headers()["etag"], tag, "{path}");
     assert_eq!(r.headers()["cache-control"], "private, no-cache", "{path}");
-    assert!(r.bytes().await.unwrap().is_empty(), "{path}: a 304 has no body");
+    assert!(
+        r.bytes().await.unwrap().is_empty(),
+        "{path}: a 304 has no body"
+    );
 }
 
 #[tokio::test]
@@ -54,13 +66,21 @@ async fn a_tests_views_are_revalidated_by_etag_and_change_with_the_pump_type() {
     // The test page's one request for its signals: filtered, the raw buckets beside them.
     let signals = format!("{base}/channels?points=200&filtered=true&with_raw=true");
     let (tag, both) = fresh(&app, &signals, None).await;
-    let (_, filtered) = fresh(&app, &format!("{base}/channels?points=200&filtered=true"), None).await;
+    let (_, filtered) = fresh(
+        &app,
+        &format!("{base}/channels?points=200&filtered=true"),
+        None,
+    )
+    .await;
     let (_, raw) = fresh(&app, &format!("{base}/channels?points=200"), None).await;
     assert_eq!(both["filtered"], true, "{both:.300}");
     assert_eq!(both["channels"], filtered["channels"]);
     assert_eq!(both["raw"], raw["channels"]);
     assert!(filtered.get("raw").is_none(), "raw only when asked for");
-    assert_ne!(both["channels"], both["raw"], "the filter changes the signals");
+    assert_ne!(
+        both["channels"], both["raw"],
+        "the filter changes the signals"
+    );
 
     // Asked again with the tag: 304, in any of If-None-Match's spellings.
     not_modified(&app, &signals, &tag, &tag).await;
@@ -70,7 +90,8 @@ async fn a_tests_views_are_revalidated_by_etag_and_change_with_the_pump_type() {
     // Another tag, or another query with this tag: the answer itself.
     let (same, again) = fresh(&app, &signals, Some("\"0123456789abcdef\"")).await;
     assert_eq!((same.as_str(), &again), (tag.as_str(), &both));
-    let zoomed = format!("{base}/channels?points=200&filtered=true&with_raw=true&from_s=0.5&to_s=1");
+    let zoomed =
+        format!("{base}/channels?points=200&filtered=true&with_raw=true&from_s=0.5&to_s=1");
     let (zoom_tag, _) = fresh(&app, &zoomed, Some(&tag)).await;
     assert_ne!(zoom_tag, tag);
 
@@ -91,10 +112,18 @@ async fn a_tests_views_are_revalidated_by_etag_and_change_with_the_pump_type() {
         .send()
         .await
         .unwrap();
-    assert_eq!(edited.status().as_u16(), 200, "{}", edited.text().await.unwrap());
+    assert_eq!(
+        edited.status().as_u16(),
+        200,
+        "{}",
+        edited.text().await.unwrap()
+    );
     let (new_tag, after) = fresh(&app, &signals, Some(&tag)).await;
     assert_ne!(new_tag, tag);
-    assert_eq!(after["channels"], both["channels"], "the same log, the same signals");
+    assert_eq!(
+        after["channels"], both["channels"],
+        "the same log, the same signals"
+    );
     for (path, t) in &tags {
         let (n, _) = fresh(&app, path, Some(t)).await;
         assert_ne!(&n, t, "{path}");
