@@ -59,12 +59,22 @@ pub fn app(state: AppState) -> Router {
 }
 
 /// The frontend's files keep their names from build to build (`/pkg/frontend_bg.wasm`), so the
-/// browser keeps them but asks each time whether they changed (`Last-Modified` → 304).
+/// browser keeps them but asks each time whether they changed (`Last-Modified` → 304). Every
+/// answer may differ by `Accept-Encoding` (ServeDir leaves `Vary` off a precompressed sibling):
+/// a cache must not hand a `.br` answer to a client that did not ask for Brotli.
 async fn static_cache(mut response: Response) -> Response {
-    response.headers_mut().insert(
-        axum::http::header::CACHE_CONTROL,
-        axum::http::HeaderValue::from_static("no-cache"),
-    );
+    use axum::http::{HeaderValue, header};
+    let headers = response.headers_mut();
+    headers.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-cache"));
+    let varies = headers
+        .get_all(header::VARY)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .any(|v| v.trim().eq_ignore_ascii_case("accept-encoding"));
+    if !varies {
+        headers.append(header::VARY, HeaderValue::from_static("accept-encoding"));
+    }
     response
 }
 

@@ -118,6 +118,8 @@ async fn static_files_are_compressed_for_browsers_that_take_it_and_revalidated()
     assert_eq!(r.status().as_u16(), 200);
     assert_eq!(r.headers()["content-encoding"], "gzip");
     assert_eq!(r.headers()["content-type"], "application/wasm");
+    assert_eq!(r.headers()["vary"], "accept-encoding");
+    assert_eq!(r.headers()["cache-control"], "no-cache");
     assert_eq!(r.bytes().await.unwrap(), gz, "the .gz sibling itself");
 
     // The page itself (and the client-side routes' fallback) is revalidated too.
