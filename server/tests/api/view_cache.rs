@@ -92,7 +92,7 @@ async fn a_tests_views_are_revalidated_by_etag_and_change_with_the_pump_type() {
     assert_eq!((same.as_str(), &again), (tag.as_str(), &both));
     let zoomed =
         format!("{base}/channels?points=200&filtered=true&with_raw=true&from_s=0.5&to_s=1");
-    let (zoom_tag, _) = fresh(&app, &zoomed, Some(&tag)).await;
+    let (zoom_tag, _) = fresh(&app, &zoomed, Some(tag.as_str())).await;
     assert_ne!(zoom_tag, tag);
 
     let mut tags = Vec::new();
@@ -118,14 +118,14 @@ async fn a_tests_views_are_revalidated_by_etag_and_change_with_the_pump_type() {
         "{}",
         edited.text().await.unwrap()
     );
-    let (new_tag, after) = fresh(&app, &signals, Some(&tag)).await;
+    let (new_tag, after) = fresh(&app, &signals, Some(tag.as_str())).await;
     assert_ne!(new_tag, tag);
     assert_eq!(
         after["channels"], both["channels"],
         "the same log, the same signals"
     );
     for (path, t) in &tags {
-        let (n, _) = fresh(&app, path, Some(t)).await;
+        let (n, _) = fresh(&app, path, Some(t.as_str())).await;
         assert_ne!(&n, t, "{path}");
     }
 }
