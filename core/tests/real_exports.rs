@@ -437,13 +437,13 @@ fn a_real_bench_log_with_dropped_samples_is_refused_at_the_gap_and_read_between(
 
     let from_second = lines(ZILLEN_PK, 2, 9677);
     let e = read_log("PK_5bar.csv", &from_second, &o).unwrap_err();
-    // Line 884 of this part is line 885 of the file: 9236 → 9264 ms.
-    assert_eq!(e.line, Some(884), "{e}");
+    // Line 885 of this part is line 886 of the file: 9236 → 9264 ms.
+    assert_eq!(e.line, Some(885), "{e}");
     assert!(e.to_string().contains("0.028 s"), "{e}");
 
-    let between = lines(ZILLEN_PK, 2, 884);
+    let between = lines(ZILLEN_PK, 2, 885);
     let log = read_log("PK_5bar.csv", &between, &o).unwrap();
-    assert!(log.len() >= 883, "{} samples", log.len());
+    assert!(log.len() >= 884, "{} samples", log.len());
     // ≈ 10 ms steps: about 100 Hz; the pressure near 5 bar (0.5 MPa), as the file's name says.
     close(log.sample_rate_hz, 100.0, 10.0, "rate");
     let ps = log.channel(Channel::Ps).unwrap();
