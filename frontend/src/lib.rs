@@ -10,6 +10,7 @@
 pub mod api;
 pub mod blocks;
 pub mod chart;
+pub mod fleet_view;
 pub mod input;
 pub mod read_choice;
 pub mod units;

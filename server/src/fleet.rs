@@ -1,6 +1,10 @@
 //! Keeping `pump_health` true: after anything that changes a pump's estimates or limits, its
 //! health is recomputed (by `core::fleet`) in the same transaction, and the events the change
 //! implies (`crate::alerts`) are recorded with their messages in it too.
+//!
+//! [`snapshot`]: the fleet kept in memory between changes, indexed for pages and summaries.
+
+pub mod snapshot;
 
 use crate::db::Tx;
 use pumpwatch_core::{

@@ -95,6 +95,8 @@ pub struct App {
     pub token_minutes: Mutex<HashMap<i64, String>>,
     /// The HTTP client of webhook deliveries (its connections are reused).
     pub http: reqwest::Client,
+    /// The fleet kept between its changes, with its indexes (`routes::fleet`).
+    pub fleet: crate::fleet::snapshot::FleetCache,
 }
 
 impl AppState {
@@ -121,6 +123,7 @@ impl AppState {
             estimators: Mutex::new(HashMap::new()),
             token_minutes: Mutex::new(HashMap::new()),
             http: crate::alerts::webhook::client(),
+            fleet: crate::fleet::snapshot::FleetCache::new(),
         }))
     }
 }

@@ -8,6 +8,16 @@
 //                       uploaded through the API (its assessment finished before timing starts);
 //   (4) the bundle:     static/pkg/frontend_bg.wasm (and frontend.js), bytes and gzip -9 bytes.
 //
+// With BENCH_FLEET_DB set to a seeded SQLite store (issue 33: `tests/bench/scale.sh seed` makes
+// /tmp/bench/scale/fleet10000.db, 10 000 pumps × 20 tests), the server serves a copy of it instead
+// of the demo fleet and the timings are those of a large fleet:
+//
+//   (5) fleet summary:  from page.goto("/") (signed in) to the site tiles [data-site-tiles] and the
+//                       histogram figure[data-chart="histogram"] visible;
+//   (6) filter change:  on the loaded page, status "warning" chosen in select#filter-status, to
+//                       the table of that view ([data-fleet-view="/?status=warning"]) shown;
+//   (7) the DOM:        table rows (table.fleet tbody tr) and all elements on the page after (6).
+//
 // Each timing is repeated BENCH_RUNS times (default 10), each in a new page of one signed-in
 // browser context (so run 1 loads the bundle into the HTTP cache; its time is shown as "first");
 // the median and the max are printed. Any page error, console error, failed request or HTTP
@@ -26,11 +36,14 @@
 //   CHROMIUM               the browser (default /usr/bin/chromium)
 //   PUMPWATCH_BROWSER_OUT  where the server's log goes, as bench.server.log (default target/browser-tests)
 //   BENCH_RUNS             repetitions of each timing (default 10)
+//   BENCH_FLEET_DB         a seeded SQLite store for (5)–(7) instead of (1)–(3) (copied first)
+//   BENCH_FLEET_PASSWORD   its admin's password (default scale.sh's: bench-password)
 //
 // playwright-core comes from tests/browser/node_modules (`cargo xtask setup` installs it).
 
 import assert from "node:assert/strict";
 import { existsSync, mkdtempSync, readFileSync, rmSync, statSync } from "node:fs";
+import { execFileSync } from "node:child_process";
 import { availableParallelism, tmpdir } from "node:os";
 import { join } from "node:path";
 import { performance } from "node:perf_hooks";
@@ -52,7 +65,8 @@ import {
 
 const BIN = process.env.PUMPWATCH_BIN ?? "target/release/pumpwatch";
 const RUNS = Number(process.env.BENCH_RUNS ?? 10);
-const ADMIN_PASSWORD = "dashboard bench admin password";
+const FLEET_DB = process.env.BENCH_FLEET_DB;
+const ADMIN_PASSWORD = FLEET_DB ? (process.env.BENCH_FLEET_PASSWORD ?? "bench-password") : "dashboard bench admin password";
 const TIMEOUT = 120_000;
 
 assert.ok(Number.isInteger(RUNS) && RUNS >= 1, `BENCH_RUNS must be a positive integer, not ${process.env.BENCH_RUNS}`);
@@ -63,7 +77,7 @@ const ms = (t) => `${t.toFixed(0)} ms`;
 const problems = [];
 
 /** Time `act` (after an untimed `prepare`) until `selector` is visible, RUNS times. */
-async function measure(context, label, { prepare, act, selector }) {
+async function measure(context, label, { prepare, act, selector, also = [], after }) {
   const times = [];
   for (let i = 0; i < RUNS; i++) {
     const page = await context.newPage();
@@ -73,7 +87,9 @@ async function measure(context, label, { prepare, act, selector }) {
       const start = performance.now();
       await act(page);
       await page.locator(selector).first().waitFor({ state: "visible", timeout: TIMEOUT });
+      for (const other of also) await page.locator(other).first().waitFor({ state: "visible", timeout: TIMEOUT });
       times.push(performance.now() - start);
+      if (after) await after(page);
     } finally {
       problems.push(...watch.problems.map((p) => `${label}, run ${i + 1}: ${p}`));
       await page.close();
@@ -97,6 +113,66 @@ try {
   console.log(`== dashboard bench: ${BIN}${release ? "" : " (a DEBUG build: times are not the release's)"}`);
   console.log(`== ${availableParallelism()} cores, ${new Date().toISOString()}, ${RUNS} runs per timing`);
 
+  if (FLEET_DB) {
+    await largeFleet();
+  } else {
+    await demoFleet();
+  }
+  console.log(`(4) ${bundleSize(WASM)}`);
+  console.log(`    ${bundleSize(join(STATIC, "pkg", "frontend.js"))}`);
+} finally {
+  await browser?.close();
+  await admin?.dispose();
+  await server?.stop();
+  rmSync(dir, { recursive: true, force: true });
+}
+
+/** (5)–(7) on a copy of BENCH_FLEET_DB. */
+async function largeFleet() {
+  assert.ok(existsSync(FLEET_DB), `no ${FLEET_DB}: tests/bench/scale.sh seed`);
+  const copying = performance.now();
+  execFileSync("sqlite3", [FLEET_DB, `.backup '${join(dir, "pumpwatch.db")}'`]);
+  console.log(`== ${FLEET_DB} copied in ${((performance.now() - copying) / 1000).toFixed(1)} s`);
+  server = await startServer({
+    dir,
+    bin: BIN,
+    adminPassword: ADMIN_PASSWORD,
+    logFile: join(outDir(), "bench.server.log"),
+    rustLog: "warn,pumpwatch_server::startup=info",
+  });
+  admin = await apiClient(server.base, "admin", ADMIN_PASSWORD);
+  const summary = await admin.get("/api/fleet/summary");
+  console.log(`== ${summary.all.counts.total} pumps at ${summary.by_site.length} sites at ${server.base}`);
+  browser = await launchBrowser();
+  console.log(`== Chromium ${browser.version()}`);
+  const context = await browser.newContext({ baseURL: server.base, viewport: { width: 1280, height: 900 } });
+  await signIn(context, server.base, "admin", ADMIN_PASSWORD);
+  await measure(context, "(5) fleet: goto / → summary (tiles, histogram)", {
+    act: (page) => page.goto("/", { waitUntil: "commit" }),
+    selector: "[data-site-tiles] .site-tile",
+    also: ['figure[data-chart="histogram"] .bar'],
+  });
+  let dom;
+  await measure(context, "(6) fleet: status warning chosen → its page", {
+    prepare: async (page) => {
+      await page.goto("/");
+      await page.locator("table.fleet tbody tr[data-serial]").first().waitFor({ timeout: TIMEOUT });
+    },
+    act: (page) => page.selectOption("select#filter-status", "warning"),
+    selector: '[data-fleet-view="/?status=warning"] table.fleet tbody tr[data-serial]',
+    after: async (page) => {
+      dom = await page.evaluate(() => ({
+        rows: document.querySelectorAll("table.fleet tbody tr").length,
+        elements: document.getElementsByTagName("*").length,
+      }));
+    },
+  });
+  console.log(`(7) the DOM after (6): ${dom.rows} table rows, ${dom.elements} elements`);
+  await context.close();
+}
+
+/** (1)–(3) on the demo fleet. */
+async function demoFleet() {
   const seeding = performance.now();
   server = await startServer({
     dir,
@@ -164,14 +240,6 @@ try {
     selector: 'figure[data-chart="signals"] svg',
   });
   await context.close();
-
-  console.log(`(4) ${bundleSize(WASM)}`);
-  console.log(`    ${bundleSize(join(STATIC, "pkg", "frontend.js"))}`);
-} finally {
-  await browser?.close();
-  await admin?.dispose();
-  await server?.stop();
-  rmSync(dir, { recursive: true, force: true });
 }
 
 if (problems.length) {

@@ -7,7 +7,10 @@
 #             store: p50 / p99 / max, answers and errors;
 #   reassess  re-assessing 10 000 tests (500 pumps × 20) with one and with two `pumpwatch worker`
 #             processes next to a `pumpwatch serve --workers 0`: wall time from the POST that
-#             queues it to the job's success, tests per second, and the ratio.
+#             queues it to the job's success, tests per second, and the ratio;
+#   pages     issue 33: the fleet's filtered, sorted pages (with `q=` serial search and `site=`)
+#             and `GET /api/fleet/summary`, each at PAGE_RATE for DURATION (oha), 10 000 pumps ×
+#             20 tests, one `pumpwatch serve --workers 0` per store: p50 / p99 / max, answers.
 #
 # Usage, from the workspace root:
 #
@@ -15,6 +18,7 @@
 #   tests/bench/scale.sh seed       # a PostgreSQL of its own (PGDIR), the four seeded stores
 #   tests/bench/scale.sh fleet      # the fleet summary on both stores
 #   tests/bench/scale.sh reassess   # the re-assessments on both stores
+#   tests/bench/scale.sh pages      # the filtered pages and the summaries on both stores
 #   tests/bench/scale.sh pg-stop    # stop that PostgreSQL (its folder stays; `pg-start` again)
 #
 # PostgreSQL: Debian's server binaries (/usr/lib/postgresql/*/bin, as `cargo xtask test-postgres`
@@ -46,6 +50,13 @@ ACCEPT_ENCODING=${ACCEPT_ENCODING-gzip} # what a browser sends; empty: no Accept
 PROCESSES=${PROCESSES:-"1 2"}         # worker processes per re-assessment run
 WORKER_SLOTS=${WORKER_SLOTS:-"1 2"}   # `pumpwatch worker --workers K`
 RUNS=${RUNS:-1}                       # re-assessment runs per setting
+PAGE_RATE=${PAGE_RATE:-200}           # `pages`: requests per second
+# `pages`: the requests, one per line (paths under /api); the issue's filtered page, the same with
+# a serial search and with a site, and the summaries.
+PAGE_PATHS=${PAGE_PATHS:-"/fleet?status=warning&sort=leakage&order=desc&per_page=50
+/fleet?q=B012&sort=leakage&order=desc&per_page=50
+/fleet?site=Hamburg%20mill&status=warning&sort=leakage&order=desc&per_page=50
+/fleet/summary"}
 
 PG_URL_BASE="postgres://postgres@127.0.0.1:$PGPORT"
 mkdir -p "$WORK"
@@ -183,6 +194,43 @@ fleet() {
     done
 }
 
+oha_report() { # oha_report JSON RATE: one line of the run's figures
+    jq -r --arg rate "$2" --arg d "$DURATION" '
+        def ms: . * 1000 | . * 100 | round / 100;
+        "   \($rate)/s for \($d): \(.summary.requestsPerSec | round) req/s answered;" +
+        " p50 \(.latencyPercentiles.p50 | ms) ms, p90 \(.latencyPercentiles.p90 | ms) ms," +
+        " p99 \(.latencyPercentiles.p99 | ms) ms, p99.9 \(.latencyPercentiles["p99.9"] | ms) ms," +
+        " max \(.summary.slowest | ms) ms; success rate \(.summary.successRate);" +
+        " status codes \(.statusCodeDistribution | tostring); errors \(.errorDistribution | tostring)"' "$1"
+}
+
+pages() {
+    machine
+    local backend path n
+    for backend in $BACKENDS; do
+        local name=fleet${FLEET_PUMPS}
+        echo "== $backend: $(store_url "$backend" "$name") ($(store_size "$backend" "$name")):" \
+            "$(sql "$backend" "$name" "SELECT (SELECT count(*) FROM pumps) || ' pumps, ' || (SELECT count(*) FROM step_tests) || ' tests'")"
+        start_server "$(store_url "$backend" "$name")" "$WORK/pages-$backend.log"
+        local token; token=$(sign_in)
+        n=0
+        while IFS= read -r path; do
+            [[ -n $path ]] || continue
+            n=$((n + 1))
+            local url="http://127.0.0.1:$PORT/api$path"
+            curl -fsS -H "Authorization: Bearer $token" "$url" -o "$WORK/page.json"
+            echo "   GET /api$path: $(jq -c 'if .pumps then "\(.pumps | length) of \(.total) pumps" else "\(.by_site | length) sites, \(.next_to_limit_total) due within \(.horizon_s / 86400) days" end' "$WORK/page.json"), $(stat -c %s "$WORK/page.json") bytes;" \
+                "one request $(curl -fsS -o /dev/null -w '%{time_total}' -H "Authorization: Bearer $token" "$url") s"
+            for _ in $(seq 20); do curl -fsS -o /dev/null -H "Authorization: Bearer $token" "$url"; done
+            "$OHA" -z "$DURATION" -q "$PAGE_RATE" --latency-correction -w --no-tui --output-format json \
+                -H "Authorization: Bearer $token" "$url" >"$WORK/oha-pages-$backend-$n.json"
+            oha_report "$WORK/oha-pages-$backend-$n.json" "$PAGE_RATE"
+        done <<<"$PAGE_PATHS"
+        echo "   server after: $(rss "$SERVER_PID")"
+        stop_all
+    done
+}
+
 reassess_once() { # reassess_once BACKEND PROCESSES SLOTS RUN
     local backend=$1 procs=$2 slots=$3 run=$4
     local seed=reassess${REASSESS_PUMPS} name=reassessrun
@@ -254,12 +302,12 @@ case ${1:-} in
             seed_one "$backend" "reassess${REASSESS_PUMPS}" "$REASSESS_PUMPS"
             seed_one "$backend" "fleet${FLEET_PUMPS}" "$FLEET_PUMPS"
         done ;;
-    fleet | reassess)
+    fleet | reassess | pages)
         for tool in "$OHA" curl jq sqlite3 psql; do
             command -v "$tool" >/dev/null || { echo "scale.sh: $tool is not on PATH" >&2; exit 2; }
         done
         [[ -x $BIN ]] || { echo "scale.sh: no $BIN (cargo build --release -p pumpwatch-server)" >&2; exit 2; }
         [[ $BACKENDS == *postgres* ]] && pg_start
         "$1" ;;
-    *) echo "usage: tests/bench/scale.sh seed|fleet|reassess|pg-start|pg-stop (settings: see its head)" >&2; exit 2 ;;
+    *) echo "usage: tests/bench/scale.sh seed|fleet|reassess|pages|pg-start|pg-stop (settings: see its head)" >&2; exit 2 ;;
 esac

@@ -123,4 +123,88 @@ pub struct Fleet {
     pub total: usize,
     /// Counts over the whole fleet (filters not applied).
     pub counts: FleetCounts,
+    /// The snapshot of the fleet this answer comes from (pumps, `total` and `counts` alike):
+    /// send it back as `snapshot` to page through the same fleet while it changes. Absent when
+    /// the server could not keep one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snapshot: Option<String>,
+    /// The `cursor` of the next page of the same snapshot, filters and sort; absent on the last
+    /// page (or without a snapshot).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub next_cursor: Option<String>,
+}
+
+/// One pump as the summaries name it: where it stands against its limits.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct PumpBrief {
+    pub id: i64,
+    pub serial: String,
+    pub site: String,
+    pub pump_type: String,
+    /// `below`, `warning`, `beyond` or `no_data`.
+    pub status: String,
+    /// Case-drain flow at the reference pressure by the latest estimate, m³/s.
+    pub case_drain_ref_m3_s: Option<f64>,
+    /// The pump's warning level and service limit at the reference pressure, m³/s.
+    pub warning_m3_s: f64,
+    pub limit_m3_s: f64,
+    /// `case_drain_ref_m3_s / limit_m3_s`, –.
+    pub limit_fraction: Option<f64>,
+    /// Which way the trend goes (`rising`, `steady`, `falling`); absent below three tests.
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<String>))]
+    pub trend: Option<pumpwatch_core::fleet::Direction>,
+    /// When the trend line reaches the limit.
+    pub projected_limit_at: Option<String>,
+}
+
+/// Pumps with an estimate whose case-drain flow is in `[from, to)` as a fraction of each one's
+/// own service limit, per status.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct HistogramBin {
+    /// Lower end, as a fraction of the service limit, –.
+    pub from: f64,
+    /// Upper end (exclusive), –; absent for the last bin, which has no upper end.
+    pub to: Option<f64>,
+    pub below: usize,
+    pub warning: usize,
+    pub beyond: usize,
+}
+
+/// A site's, a type's or the whole fleet's picture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct GroupSummary {
+    /// The site's or type's name (`all` for the whole fleet).
+    pub name: String,
+    /// The pump type's id (per-type groups only), as `pump_type_id` filters take it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pump_type_id: Option<i64>,
+    pub counts: StatusCounts,
+    /// The pumps nearest their limit (or furthest beyond it), worst first.
+    pub worst: Vec<PumpBrief>,
+    /// The case-drain flow against the limits ([`HistogramBin`]).
+    pub histogram: Vec<HistogramBin>,
+}
+
+/// Body of `GET /api/fleet/summary`: the big picture of a large fleet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct FleetSummary {
+    /// The snapshot these figures come from (as in `GET /api/fleet`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub snapshot: Option<String>,
+    pub all: GroupSummary,
+    /// Per site, by name.
+    pub by_site: Vec<GroupSummary>,
+    /// Per pump type, by name.
+    pub by_type: Vec<GroupSummary>,
+    /// The horizon of `next_to_limit`, s.
+    pub horizon_s: f64,
+    /// The pumps whose projected limit date falls within the horizon from now, soonest first
+    /// (at most `next` of them).
+    pub next_to_limit: Vec<PumpBrief>,
+    /// How many pumps' projected limit date falls within the horizon.
+    pub next_to_limit_total: usize,
 }

@@ -382,7 +382,12 @@ fn build_frontend(warnings: Warnings) -> Result {
 fn browser_test() -> Result {
     // One after the other: each file runs its own server and browser, and the dashboard's seeds
     // the demo fleet, on a 2-core machine.
-    const FILES: [&str; 3] = ["simulate.test.mjs", "dashboard.test.mjs", "alerts.test.mjs"];
+    const FILES: [&str; 4] = [
+        "simulate.test.mjs",
+        "dashboard.test.mjs",
+        "alerts.test.mjs",
+        "fleet.test.mjs",
+    ];
     const OUT: &str = "browser-tests";
     // The binary `cargo test` just built (and uplifted to target/debug/). A separate `cargo build
     // --bin` would rebuild half the tree: without dev-dependencies, tokio and hyper get other features.

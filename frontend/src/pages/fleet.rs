@@ -1,227 +1,299 @@
-//! The fleet at a glance: every pump's latest estimate, status, trend and projected limit date;
-//! sorted, filtered and searched here, charted against the limits, exported for managers.
+//! The fleet of any size at a glance: it opens on the summaries (sites as tiles with their
+//! status counts, the flows against the limits, the next pumps to reach their limit), over a
+//! table paged, filtered, searched and sorted by the server, the view in the address (so it can
+//! be shared and survives a reload); each pump's flow charted when the filters leave few enough
+//! pumps to read; exported for managers. At 768 px the table's rows become cards.
 
 use leptos::prelude::*;
-use leptos_router::components::A;
+use leptos_router::{
+    NavigateOptions,
+    components::A,
+    hooks::{use_navigate, use_query_map},
+};
 use pumpwatch_wire::{
     auth::Action,
-    fleet::{Fleet, PumpSummary},
+    fleet::{Fleet, FleetSummary, PumpSummary},
 };
 
 use crate::{
     api, chart,
     components::{
+        limit_histogram::LimitHistogram,
+        next_to_limit::NextToLimit,
+        pager::Pager,
         plot::{Layer, Plot, Shape, Spec, colour},
         problem::ProblemView,
+        site_tiles::SiteTiles,
         status::{StatusBadge, arrow},
     },
+    fleet_view::{FleetView, PER_PAGE},
     session::{units, use_session},
     units::Quantity,
 };
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum SortKey {
-    Serial,
-    Site,
-    Type,
-    Status,
-    Flow,
-    LastTest,
-    Projected,
-}
-
-fn status_rank(s: &str) -> u8 {
-    match s {
-        "beyond" => 0,
-        "warning" => 1,
-        "below" => 2,
-        _ => 3,
-    }
-}
-
-fn sorted(mut pumps: Vec<PumpSummary>, key: SortKey, descending: bool) -> Vec<PumpSummary> {
-    let flow = |p: &PumpSummary| p.case_drain_ref_m3_s.unwrap_or(f64::NEG_INFINITY);
-    pumps.sort_by(|a, b| {
-        let o = match key {
-            SortKey::Serial => a.serial.cmp(&b.serial),
-            SortKey::Site => a.site.cmp(&b.site).then(a.serial.cmp(&b.serial)),
-            SortKey::Type => a.pump_type.cmp(&b.pump_type).then(a.serial.cmp(&b.serial)),
-            SortKey::Status => status_rank(&a.status)
-                .cmp(&status_rank(&b.status))
-                .then(flow(b).total_cmp(&flow(a))),
-            SortKey::Flow => flow(a).total_cmp(&flow(b)),
-            SortKey::LastTest => a.latest_tested_at.cmp(&b.latest_tested_at),
-            SortKey::Projected => match (&a.projected_limit_at, &b.projected_limit_at) {
-                (Some(x), Some(y)) => x.cmp(y),
-                (Some(_), None) => std::cmp::Ordering::Less,
-                (None, Some(_)) => std::cmp::Ordering::Greater,
-                (None, None) => a.serial.cmp(&b.serial),
-            },
-        };
-        if descending { o.reverse() } else { o }
-    });
-    pumps
-}
+/// The most pumps charted one dot each (more cannot be read): the table's page.
+const CHART_MAX: usize = PER_PAGE;
 
 #[component]
 pub fn FleetPage() -> impl IntoView {
     let session = use_session();
-    let fleet = LocalResource::new(|| api::get::<Fleet>("/api/fleet"));
-    let search = RwSignal::new(String::new());
-    let site = RwSignal::new(String::new());
-    let status = RwSignal::new(String::new());
-    let pump_type = RwSignal::new(String::new());
-    let sort = RwSignal::new((SortKey::Status, false));
-
-    let header = move |key: SortKey, text: &'static str| {
-        let click = move |_| {
-            sort.update(|(k, desc)| {
-                if *k == key {
-                    *desc = !*desc;
-                } else {
-                    *k = key;
-                    *desc = false;
-                }
-            })
-        };
-        view! {
-            <th aria-sort=move || match sort.get() {
-                (k, false) if k == key => "ascending",
-                (k, true) if k == key => "descending",
-                _ => "none",
-            }>
-                <button class="sort" on:click=click>{text}</button>
-            </th>
+    let query = use_query_map();
+    let navigate = use_navigate();
+    let view = Memo::new(move |_| query.with(|q| FleetView::from_query(|k| q.get(k))));
+    let summary = LocalResource::new(|| api::get::<FleetSummary>("/api/fleet/summary"));
+    // The page of pumps, with the address of the view it answers.
+    let page = LocalResource::new(move || {
+        let v = view.get();
+        async move { (v.href(), api::get::<Fleet>(v.api_path()).await) }
+    });
+    // A new view: a new history entry, except while typing a search.
+    let go = {
+        let navigate = navigate.clone();
+        Callback::new(move |(v, replace): (FleetView, bool)| {
+            navigate(
+                &v.href(),
+                NavigateOptions {
+                    replace,
+                    scroll: false,
+                    ..Default::default()
+                },
+            )
+        })
+    };
+    let set = move |change: fn(&mut FleetView, String)| {
+        move |value: String| {
+            let mut v = view.get_untracked();
+            change(&mut v, value);
+            v.page = 1;
+            go.run((v, false));
         }
     };
+    let set_site = set(|v, s| v.site = s);
+    let set_status = set(|v, s| v.status = s);
+    let set_type = set(|v, s| v.pump_type_id = s.parse().ok());
+    let search = RwSignal::new(view.get_untracked().q);
+    // Back and forward change the address: the search box follows.
+    Effect::new(move || {
+        let q = view.get().q;
+        if search.get_untracked() != q {
+            search.set(q);
+        }
+    });
+    let type_search = move |e: leptos::ev::Event| {
+        let text = event_target_value(&e);
+        search.set(text.clone());
+        let mut v = view.get_untracked();
+        v.q = text;
+        v.page = 1;
+        go.run((v, true));
+    };
 
-    let body = move || {
-        let fleet = match fleet.get() {
-            None => return view! { <p class="hint loading">"Loading the fleet…"</p> }.into_any(),
+    let summary_view = move || {
+        let s = match summary.get() {
+            None => return view! { <p class="hint loading">"Loading the fleet's summary…"</p> }.into_any(),
             Some(Err(p)) => return view! { <ProblemView problem=p/> }.into_any(),
-            Some(Ok(f)) => f,
+            Some(Ok(s)) => s,
         };
-        if fleet.pumps.is_empty() {
+        if s.all.counts.total == 0 {
             return view! {
                 <p class="hint">"No pumps yet. Register one when you upload its first test."</p>
             }
             .into_any();
         }
-        let sites: Vec<String> = fleet.counts.by_site.keys().cloned().collect();
-        let types: Vec<String> = fleet.counts.by_type.keys().cloned().collect();
-        let c = fleet.counts.all.clone();
-        let all = fleet.pumps.clone();
-        let rows = move || {
-            let q = search.get().trim().to_lowercase();
-            let (key, desc) = sort.get();
-            let u = units();
-            let shown: Vec<PumpSummary> = all
-                .iter()
-                .filter(|p| q.is_empty() || p.serial.to_lowercase().contains(&q))
-                .filter(|p| site.with(|s| s.is_empty() || *s == p.site))
-                .filter(|p| status.with(|s| s.is_empty() || *s == p.status))
-                .filter(|p| pump_type.with(|t| t.is_empty() || *t == p.pump_type))
-                .cloned()
-                .collect();
-            let shown = sorted(shown, key, desc);
-            if shown.is_empty() {
-                return view! { <tr><td colspan="9" class="hint">"No pump matches."</td></tr> }
-                    .into_any();
-            }
-            shown
+        let c = s.all.counts.clone();
+        let site = Signal::derive(move || view.get().site);
+        view! {
+            <section class="fleet-summary" data-summary=s.snapshot.clone().unwrap_or_default()>
+                <p class="counts" data-counts="">
+                    {format!("{} pumps", c.total)} " · "
+                    <span class="status-beyond">{format!("{} beyond the limit", c.beyond)}</span> " · "
+                    <span class="status-warning">{format!("{} warning", c.warning)}</span> " · "
+                    <span class="status-below">{format!("{} below", c.below)}</span> " · "
+                    {format!("{} without data", c.no_data)}
+                </p>
+                <SiteTiles sites=s.by_site.clone() selected=site on_pick=Callback::new(set_site)/>
+                <div class="summary-row">
+                    <LimitHistogram bins=s.all.histogram.clone()/>
+                    <NextToLimit pumps=s.next_to_limit.clone() total=s.next_to_limit_total horizon_days=s.horizon_s / 86_400.0/>
+                </div>
+            </section>
+        }
+        .into_any()
+    };
+
+    let option = move |value: String, text: String, current: fn(&FleetView) -> String| {
+        let v = value.clone();
+        view! { <option value=value prop:selected=move || current(&view.get()) == v>{text}</option> }
+    };
+    let site_options = move || {
+        summary.get().and_then(Result::ok).map(|s| {
+            s.by_site
                 .into_iter()
-                .map(|p| {
-                    let estimate = match (p.leakage_factor, p.leakage_lower, p.leakage_upper) {
-                        (Some(v), Some(lo), Some(hi)) => format!("{v:.3} ({lo:.2}–{hi:.2})"),
-                        _ => "–".into(),
-                    };
-                    let flow = p.case_drain_ref_m3_s.map_or("–".into(), |f| u.flow(f));
-                    let at = u.pressure(p.limits.reference_pressure_pa);
-                    let (arrow_text, arrow_word) =
-                        p.trend.map(|t| arrow(t.direction)).unwrap_or(("", "no trend"));
-                    let projected = p.projected_limit_at.as_deref().map(chart::date_of);
-                    let serial = p.serial.clone();
-                    view! {
-                        <tr data-serial=p.serial.clone() data-pump-id=p.id.to_string()>
-                            <td><A href=format!("/pumps/{}", p.id)>{serial}</A></td>
-                            <td>{p.pump_type.clone()}</td>
-                            <td>{p.site.clone()}</td>
-                            <td>{p.latest_tested_at.as_deref().map(chart::date_of).unwrap_or_else(|| "–".into())}</td>
-                            <td class="num">{estimate}</td>
-                            <td class="num" title=format!("at {at}")>{flow}</td>
-                            <td><StatusBadge status=p.status.clone()/></td>
-                            <td class="trend" title=arrow_word aria-label=arrow_word>{arrow_text}</td>
-                            <td>{projected.unwrap_or_else(|| "–".into())}</td>
-                        </tr>
-                    }
+                .map(|g| option(g.name.clone(), g.name, |v| v.site.clone()))
+                .collect_view()
+        })
+    };
+    let type_options = move || {
+        summary.get().and_then(Result::ok).map(|s| {
+            s.by_type
+                .into_iter()
+                .filter_map(|g| Some((g.pump_type_id?, g.name)))
+                .map(|(id, name)| {
+                    option(id.to_string(), name, |v| {
+                        v.pump_type_id.map(|t| t.to_string()).unwrap_or_default()
+                    })
                 })
                 .collect_view()
-                .into_any()
-        };
-        let chart_pumps = fleet.pumps.clone();
-        let chart = move || fleet_chart(&chart_pumps);
-        let option = |v: String| view! { <option value=v.clone()>{v.clone()}</option> };
+        })
+    };
+    let status_option = move |value: &'static str, text: &'static str| {
+        option(value.into(), text.into(), |v| v.status.clone())
+    };
+    let filters = view! {
+        <div class="filters">
+            <label>"Serial " <input id="search" type="search" placeholder="PW-10…" prop:value=search on:input=type_search/></label>
+            <label>"Site "
+                <select id="filter-site" on:change=move |e| set_site(event_target_value(&e))>
+                    <option value="" prop:selected=move || view.get().site.is_empty()>"all"</option>
+                    {site_options}
+                </select>
+            </label>
+            <label>"Status "
+                <select id="filter-status" on:change=move |e| set_status(event_target_value(&e))>
+                    {status_option("", "all")}
+                    {status_option("beyond", "beyond")}
+                    {status_option("warning", "warning")}
+                    {status_option("below", "below")}
+                    {status_option("no_data", "no data")}
+                </select>
+            </label>
+            <label>"Type "
+                <select id="filter-type" on:change=move |e| set_type(event_target_value(&e))>
+                    <option value="" prop:selected=move || view.get().pump_type_id.is_none()>"all"</option>
+                    {type_options}
+                </select>
+            </label>
+            {session.may(Action::Export).then(|| view! {
+                <a class="button" data-action="export-csv" href=move || view.get().csv_path() download="fleet.csv">"Export CSV"</a>
+            })}
+        </div>
+    };
+
+    let header = move |key: &'static str, text: &'static str| {
         view! {
-            <p class="counts" data-counts="">
-                {format!("{} pumps", c.total)} " · "
-                <span class="status-below">{format!("{} below", c.below)}</span> " · "
-                <span class="status-warning">{format!("{} warning", c.warning)}</span> " · "
-                <span class="status-beyond">{format!("{} beyond the limit", c.beyond)}</span> " · "
-                {format!("{} without data", c.no_data)}
-            </p>
-            <div class="filters">
-                <label>"Serial " <input id="search" type="search" placeholder="PW-10…" bind:value=search/></label>
-                <label>"Site "
-                    <select id="filter-site" on:change=move |e| site.set(event_target_value(&e))>
-                        <option value="">"all"</option>
-                        {sites.into_iter().map(option).collect_view()}
-                    </select>
-                </label>
-                <label>"Status "
-                    <select id="filter-status" on:change=move |e| status.set(event_target_value(&e))>
-                        <option value="">"all"</option>
-                        <option value="beyond">"beyond"</option>
-                        <option value="warning">"warning"</option>
-                        <option value="below">"below"</option>
-                        <option value="no_data">"no data"</option>
-                    </select>
-                </label>
-                <label>"Type "
-                    <select id="filter-type" on:change=move |e| pump_type.set(event_target_value(&e))>
-                        <option value="">"all"</option>
-                        {types.into_iter().map(option).collect_view()}
-                    </select>
-                </label>
-                {session.may(Action::Export).then(|| view! {
-                    <a class="button" data-action="export-csv" href="/api/fleet.csv" download="fleet.csv">"Export CSV"</a>
-                })}
+            <th aria-sort=move || {
+                let v = view.get();
+                match (v.sort == key, v.descending) {
+                    (true, false) => "ascending",
+                    (true, true) => "descending",
+                    _ => "none",
+                }
+            }>
+                <button class="sort" data-sort=key on:click=move |_| go.run((view.get_untracked().sorted_by(key), false))>{text}</button>
+            </th>
+        }
+    };
+    let head = view! {
+        <thead><tr>
+            {header("serial", "Serial")}
+            {header("type", "Type")}
+            {header("site", "Site")}
+            {header("last_test", "Last test")}
+            <th>"Leakage factor (interval)"</th>
+            {header("leakage", "Case drain at ref.")}
+            {header("status", "Status")}
+            <th>"Trend"</th>
+            {header("projected", "Limit reached")}
+        </tr></thead>
+    };
+
+    let table = move || {
+        let (href, fleet) = match page.get() {
+            None => return view! { <p class="hint loading">"Loading the fleet…"</p> }.into_any(),
+            Some((_, Err(p))) => return view! { <ProblemView problem=p/> }.into_any(),
+            Some((href, Ok(f))) => (href, f),
+        };
+        let v = view.get_untracked();
+        let pages = FleetView::pages(fleet.total);
+        let on_page = Callback::new(move |p: usize| {
+            let mut v = view.get_untracked();
+            v.page = p;
+            go.run((v, false));
+        });
+        let chart = if fleet.total == 0 {
+            None
+        } else if fleet.total <= CHART_MAX && fleet.pumps.len() == fleet.total {
+            Some(fleet_chart(&fleet.pumps).into_any())
+        } else {
+            Some(
+                view! {
+                    <p class="hint" data-chart-hidden="">
+                        {format!(
+                            "Each pump's flow is charted when the filters leave at most {CHART_MAX} pumps (these leave {}).",
+                            fleet.total
+                        )}
+                    </p>
+                }
+                .into_any(),
+            )
+        };
+        view! {
+            <div class="fleet-list" data-fleet-view=href data-total=fleet.total.to_string()>
+                <div class="table-wrap">
+                    <table class="fleet">
+                        {head.clone()}
+                        <tbody>{rows(fleet.pumps)}</tbody>
+                    </table>
+                </div>
+                {(pages > 1 || v.page > 1).then(|| view! { <Pager page=v.page pages total=fleet.total on_page/> })}
+                {chart}
             </div>
-            <div class="table-wrap">
-                <table class="fleet">
-                    <thead><tr>
-                        {header(SortKey::Serial, "Serial")}
-                        {header(SortKey::Type, "Type")}
-                        {header(SortKey::Site, "Site")}
-                        {header(SortKey::LastTest, "Last test")}
-                        <th>"Leakage factor (interval)"</th>
-                        {header(SortKey::Flow, "Case drain at ref.")}
-                        {header(SortKey::Status, "Status")}
-                        <th>"Trend"</th>
-                        {header(SortKey::Projected, "Limit reached")}
-                    </tr></thead>
-                    <tbody>{rows}</tbody>
-                </table>
-            </div>
-            {chart}
         }
         .into_any()
     };
     view! {
         <section class="fleet-page">
             <h2>"Fleet"</h2>
-            {body}
+            {summary_view}
+            {filters}
+            {table}
         </section>
     }
+}
+
+/// The table's rows (each cell labelled, for the card view).
+fn rows(pumps: Vec<PumpSummary>) -> AnyView {
+    if pumps.is_empty() {
+        return view! { <tr><td colspan="9" class="hint">"No pump matches."</td></tr> }.into_any();
+    }
+    let u = units();
+    pumps
+        .into_iter()
+        .map(|p| {
+            let estimate = match (p.leakage_factor, p.leakage_lower, p.leakage_upper) {
+                (Some(v), Some(lo), Some(hi)) => format!("{v:.3} ({lo:.2}–{hi:.2})"),
+                _ => "–".into(),
+            };
+            let flow = p.case_drain_ref_m3_s.map_or("–".into(), |f| u.flow(f));
+            let at = u.pressure(p.limits.reference_pressure_pa);
+            let (arrow_text, arrow_word) = p.trend.map(|t| arrow(t.direction)).unwrap_or(("", "no trend"));
+            let projected = p.projected_limit_at.as_deref().map(chart::date_of);
+            view! {
+                <tr data-serial=p.serial.clone() data-pump-id=p.id.to_string()>
+                    <td data-label="Serial"><A href=format!("/pumps/{}", p.id)>{p.serial.clone()}</A></td>
+                    <td data-label="Type">{p.pump_type.clone()}</td>
+                    <td data-label="Site">{p.site.clone()}</td>
+                    <td data-label="Last test">{p.latest_tested_at.as_deref().map(chart::date_of).unwrap_or_else(|| "–".into())}</td>
+                    <td data-label="Leakage factor" class="num">{estimate}</td>
+                    <td data-label="Case drain" class="num" title=format!("at {at}")>{flow}</td>
+                    <td data-label="Status"><StatusBadge status=p.status.clone()/></td>
+                    <td data-label="Trend" class="trend" title=arrow_word aria-label=arrow_word>{arrow_text} " " <span class="trend-word">{arrow_word}</span></td>
+                    <td data-label="Limit reached">{projected.unwrap_or_else(|| "–".into())}</td>
+                </tr>
+            }
+        })
+        .collect_view()
+        .into_any()
 }
 
 /// Each pump's latest case-drain flow at its reference pressure against the limits.

@@ -84,6 +84,7 @@ pub fn api() -> OpenApiRouter<AppState> {
         .routes(routes!(jobs::events))
         .routes(routes!(fleet::fleet))
         .routes(routes!(fleet::fleet_csv))
+        .routes(routes!(fleet::fleet_summary))
         .routes(routes!(simulate::simulate))
         .routes(routes!(events::list))
         .routes(routes!(events::acknowledge))
@@ -201,6 +202,7 @@ pub const ACCESS: &[RouteAccess] = &[
     r("GET", "/api/jobs/{id}/events", VIEW),
     r("GET", "/api/fleet", VIEW),
     r("GET", "/api/fleet.csv", EXPORT),
+    r("GET", "/api/fleet/summary", VIEW),
     r("POST", "/api/simulate", VIEW),
     r("GET", "/api/events", VIEW),
     r("POST", "/api/events/{id}/acknowledge", VIEW),

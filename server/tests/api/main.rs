@@ -10,6 +10,7 @@ mod contract;
 mod crash;
 mod demo;
 mod fleet_gzip;
+mod fleet_pages;
 mod fleet_of_processes;
 mod flow;
 mod health;
