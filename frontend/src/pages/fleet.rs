@@ -47,9 +47,9 @@ pub fn FleetPage() -> impl IntoView {
         async move { (v.href(), api::get::<Fleet>(v.api_path()).await) }
     });
     // A new view: a new history entry, except while typing a search.
-    let go = {
-        let navigate = navigate.clone();
-        Callback::new(move |(v, replace): (FleetView, bool)| {
+    let navigate = StoredValue::new_local(navigate);
+    let go = Callback::new(move |(v, replace): (FleetView, bool)| {
+        navigate.with_value(|navigate| {
             navigate(
                 &v.href(),
                 NavigateOptions {
@@ -59,7 +59,7 @@ pub fn FleetPage() -> impl IntoView {
                 },
             )
         })
-    };
+    });
     let set = move |change: fn(&mut FleetView, String)| {
         move |value: String| {
             let mut v = view.get_untracked();
@@ -114,7 +114,7 @@ pub fn FleetPage() -> impl IntoView {
                 <SiteTiles sites=s.by_site.clone() selected=site on_pick=Callback::new(set_site)/>
                 <div class="summary-row">
                     <LimitHistogram bins=s.all.histogram.clone()/>
-                    <NextToLimit pumps=s.next_to_limit.clone() total=s.next_to_limit_total horizon_days=s.horizon_s / 86_400.0/>
+                    <NextToLimit pumps=s.next_to_limit.clone() total=s.next_to_limit_total horizon_days={s.horizon_s / 86_400.0}/>
                 </div>
             </section>
         }
@@ -193,7 +193,7 @@ pub fn FleetPage() -> impl IntoView {
             </th>
         }
     };
-    let head = view! {
+    let head = move || view! {
         <thead><tr>
             {header("serial", "Serial")}
             {header("type", "Type")}
@@ -241,7 +241,7 @@ pub fn FleetPage() -> impl IntoView {
             <div class="fleet-list" data-fleet-view=href data-total=fleet.total.to_string()>
                 <div class="table-wrap">
                     <table class="fleet">
-                        {head.clone()}
+                        {head()}
                         <tbody>{rows(fleet.pumps)}</tbody>
                     </table>
                 </div>

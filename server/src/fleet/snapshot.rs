@@ -269,7 +269,10 @@ impl Snapshot {
                     .then(flow(a).total_cmp(&flow(b)))
             }),
             Sort::Leakage => rows.sort_by(|&a, &b| flow(a).total_cmp(&flow(b))),
-            Sort::LastTest => by(&|a, b| a.latest_tested_at.cmp(&b.latest_tested_at), &mut rows),
+            Sort::LastTest => by(
+                &|a, b| a.latest_tested_at.cmp(&b.latest_tested_at),
+                &mut rows,
+            ),
             Sort::Projected => by(
                 &|a, b| match (&a.projected_limit_at, &b.projected_limit_at) {
                     (Some(x), Some(y)) => x.cmp(y),
@@ -377,8 +380,11 @@ impl Snapshot {
         worst.sort_by(|&a, &b| {
             let fa = self.keys[a as usize].limit_fraction.unwrap_or(0.0);
             let fb = self.keys[b as usize].limit_fraction.unwrap_or(0.0);
-            fb.total_cmp(&fa)
-                .then_with(|| self.pumps[a as usize].serial.cmp(&self.pumps[b as usize].serial))
+            fb.total_cmp(&fa).then_with(|| {
+                self.pumps[a as usize]
+                    .serial
+                    .cmp(&self.pumps[b as usize].serial)
+            })
         });
         for (i, p) in self.pumps.iter().enumerate() {
             if !include_archived && p.archived_at.is_some() {
@@ -396,10 +402,7 @@ impl Snapshot {
             ] {
                 g.counts.add(&p.status);
                 if let Some(f) = k.limit_fraction {
-                    let bin = HISTOGRAM_EDGES
-                        .iter()
-                        .rposition(|e| f >= *e)
-                        .unwrap_or(0);
+                    let bin = HISTOGRAM_EDGES.iter().rposition(|e| f >= *e).unwrap_or(0);
                     let b = &mut g.histogram[bin];
                     match k.status {
                         0 => b.below += 1,
@@ -639,8 +642,9 @@ impl FleetCache {
             }
             kept.retain(|(_, superseded)| superseded.is_none_or(|t| now - t < KEPT_FOR));
             kept.push((s.clone(), None));
-            let extra = kept.len().saturating_sub(KEPT);
-            kept.drain(..extra);
+            while kept.len() > KEPT {
+                kept.remove(0);
+            }
         }
         Ok(s)
     }
@@ -677,7 +681,13 @@ mod tests {
     use super::*;
     use pumpwatch_wire::fleet::LimitsView;
 
-    fn pump(i: usize, site: &str, status: &str, flow: Option<f64>, projected: Option<&str>) -> PumpSummary {
+    fn pump(
+        i: usize,
+        site: &str,
+        status: &str,
+        flow: Option<f64>,
+        projected: Option<&str>,
+    ) -> PumpSummary {
         PumpSummary {
             id: i as i64,
             serial: format!("PW-{:04}", (i * 7919) % 1000),
@@ -714,7 +724,8 @@ mod tests {
                     3 => ("warning", Some(limit * 0.95)),
                     _ => ("beyond", Some(limit * (1.0 + (i % 9) as f64 * 0.1))),
                 };
-                let projected = (i % 4 == 1).then(|| format!("2027-{:02}-01T00:00:00.000Z", i % 12 + 1));
+                let projected =
+                    (i % 4 == 1).then(|| format!("2027-{:02}-01T00:00:00.000Z", i % 12 + 1));
                 pump(i, site, status, flow, projected.as_deref())
             })
             .collect()
@@ -746,7 +757,16 @@ mod tests {
             assert_eq!(page.total, expected);
             assert_eq!(page.rows, desc.rows[5..12]);
         }
-        let unknown = s.select(&Filter { site: Some("Nowhere"), ..Filter::default() }, Sort::Serial, false, 0, 10);
+        let unknown = s.select(
+            &Filter {
+                site: Some("Nowhere"),
+                ..Filter::default()
+            },
+            Sort::Serial,
+            false,
+            0,
+            10,
+        );
         assert_eq!((unknown.rows.len(), unknown.total), (0, 0));
     }
 
@@ -756,10 +776,21 @@ mod tests {
         let a = s.aggregates(false);
         let live = s.pumps.iter().filter(|p| p.archived_at.is_none()).count();
         assert_eq!(a.all.counts.total, live);
-        assert_eq!(a.by_site.iter().map(|g| g.counts.total).sum::<usize>(), live);
-        assert_eq!(a.by_type.iter().map(|g| g.counts.total).sum::<usize>(), live);
+        assert_eq!(
+            a.by_site.iter().map(|g| g.counts.total).sum::<usize>(),
+            live
+        );
+        assert_eq!(
+            a.by_type.iter().map(|g| g.counts.total).sum::<usize>(),
+            live
+        );
         let with_data = a.all.counts.total - a.all.counts.no_data;
-        let binned: usize = a.all.histogram.iter().map(|b| b.below + b.warning + b.beyond).sum();
+        let binned: usize = a
+            .all
+            .histogram
+            .iter()
+            .map(|b| b.below + b.warning + b.beyond)
+            .sum();
         assert_eq!(binned, with_data);
         // Beyond pumps sit at 1.0 and above, warning ones in [0.9, 1.0).
         for b in &a.all.histogram {
@@ -771,9 +802,19 @@ mod tests {
         }
         let worst = s.group_summary(&a.all, 10).worst;
         assert_eq!(worst.len(), 10);
-        assert!(worst.windows(2).all(|w| w[0].limit_fraction >= w[1].limit_fraction));
+        assert!(
+            worst
+                .windows(2)
+                .all(|w| w[0].limit_fraction >= w[1].limit_fraction)
+        );
         assert_eq!(worst[0].status, "beyond");
-        assert_eq!(a.by_site.iter().map(|g| g.name.as_str()).collect::<Vec<_>>(), ["East", "North", "South"]);
+        assert_eq!(
+            a.by_site
+                .iter()
+                .map(|g| g.name.as_str())
+                .collect::<Vec<_>>(),
+            ["East", "North", "South"]
+        );
     }
 
     #[test]
@@ -785,12 +826,20 @@ mod tests {
             .pumps
             .iter()
             .filter(|p| p.archived_at.is_none())
-            .filter(|p| p.projected_limit_at.as_deref().is_some_and(|t| t <= "2027-03-15"))
+            .filter(|p| {
+                p.projected_limit_at
+                    .as_deref()
+                    .is_some_and(|t| t <= "2027-03-15")
+            })
             .count();
         assert!(expected > 5);
         assert_eq!(next.total, expected);
         assert_eq!(next.rows.len(), 5);
-        let dates: Vec<_> = next.rows.iter().map(|&i| s.pumps[i as usize].projected_limit_at.clone().unwrap()).collect();
+        let dates: Vec<_> = next
+            .rows
+            .iter()
+            .map(|&i| s.pumps[i as usize].projected_limit_at.clone().unwrap())
+            .collect();
         assert!(dates.windows(2).all(|w| w[0] <= w[1]), "{dates:?}");
     }
 }

@@ -19,7 +19,7 @@ use crate::{
     auth::{Authorized, Export, View},
     db::pump_health::FleetRow,
     error::{ApiError, Problem},
-    fleet::snapshot::{Filter, MAX_WORST, Snapshot, Sort},
+    fleet::snapshot::{Filter, Group, MAX_WORST, Snapshot, Sort},
     routes::{extract::Query, pump_types::LimitsView},
     state::AppState,
 };
@@ -608,7 +608,7 @@ pub async fn fleet_summary(
     let a = snapshot.aggregates(q.include_archived);
     let now_s = crate::domain::time::now_ms() as f64 / 1000.0;
     let soon = snapshot.next_to_limit(q.include_archived, now_s + horizon_s, next);
-    let group = |g| snapshot.group_summary(g, worst);
+    let group = |g: &Group| snapshot.group_summary(g, worst);
     let body = serde_json::to_vec(&FleetSummary {
         snapshot: snapshot.token(),
         all: group(&a.all),
@@ -654,7 +654,6 @@ fn gzip(body: &[u8]) -> std::io::Result<Bytes> {
     encoder.write_all(body)?;
     Ok(Bytes::from(encoder.finish()?))
 }
-
 
 const L_MIN: f64 = 60_000.0;
 const SECONDS_PER_MONTH: f64 = 30.4375 * 86_400.0;

@@ -515,6 +515,46 @@ mod tests {
                 "projected"
             ])
         );
+        // The fleet's pages, snapshots and cursors, and its summaries.
+        assert_eq!(
+            param("/api/fleet", "sort")["enum"],
+            param("/api/pumps", "sort")["enum"]
+        );
+        assert_eq!(param("/api/fleet", "per_page")["maximum"], 10000.0);
+        assert!(
+            param("/api/fleet", "cursor")["type"]
+                .to_string()
+                .contains("string")
+        );
+        assert!(
+            param("/api/fleet", "snapshot")["type"]
+                .to_string()
+                .contains("string")
+        );
+        assert!(
+            param("/api/fleet.csv", "cursor")["type"]
+                .to_string()
+                .contains("string")
+        );
+        assert_eq!(
+            param("/api/fleet/summary", "horizon_days")["maximum"],
+            3650.0
+        );
+        assert_eq!(param("/api/fleet/summary", "worst")["maximum"], 50.0);
+        let summary = &doc["paths"]["/api/fleet/summary"]["get"]["responses"]["200"];
+        assert_eq!(
+            summary["content"]["application/json"]["schema"]["$ref"],
+            "#/components/schemas/FleetSummary"
+        );
+        for member in ["snapshot", "next_cursor"] {
+            assert!(
+                doc["components"]["schemas"]["Fleet"]["properties"][member].is_object(),
+                "Fleet.{member}"
+            );
+        }
+        for schema in ["GroupSummary", "PumpBrief", "HistogramBin"] {
+            assert!(doc["components"]["schemas"][schema].is_object(), "{schema}");
+        }
         assert_eq!(param("/api/tests/{id}/channels", "points")["minimum"], 2.0);
         assert_eq!(
             param("/api/tests/{id}/channels", "points")["maximum"],

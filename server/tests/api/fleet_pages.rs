@@ -5,7 +5,7 @@
 
 use serde_json::{Value, json};
 
-use crate::helpers::{TestApp, leakage_table, problem, rig_log, spawn_app};
+use crate::helpers::{TestApp, problem, rig_log, spawn_app};
 
 fn serials(page: &Value) -> Vec<String> {
     page["pumps"]
@@ -16,31 +16,29 @@ fn serials(page: &Value) -> Vec<String> {
         .collect()
 }
 
-/// A steady-state leakage test of `serial` (a new test of the fleet; its health is recomputed).
-async fn leakage_test(app: &TestApp, serial: &str) {
-    let form = reqwest::multipart::Form::new()
-        .text("serial", serial.to_owned())
-        .text("tested_at", "2026-02-01T10:00:00Z")
-        .text("oil_temperature_c", "50")
-        .part(
-            "file",
-            reqwest::multipart::Part::bytes(leakage_table(6.0e-12, 1.0e-5))
-                .file_name("leakage.csv"),
-        );
+/// A step test of `serial` arrives and is assessed: the pump's health is recomputed (the fleet
+/// changes).
+async fn step_test(app: &TestApp, serial: &str, seed: u64) {
     let response = app
-        .client
-        .post(app.url("/api/leakage-tests"))
-        .multipart(form)
-        .send()
-        .await
-        .unwrap();
+        .upload(
+            &app.client,
+            serial,
+            "rig.csv",
+            rig_log(1.2, seed),
+            &[("tested_at", "2026-02-01T10:00:00Z")],
+        )
+        .await;
     assert_eq!(response.status(), 201, "{}", response.text().await.unwrap());
+    let body: Value = response.json().await.unwrap();
+    let job = app.wait_for_job(body["job_id"].as_i64().unwrap()).await;
+    assert_eq!(job["state"], "succeeded", "{job}");
 }
 
 #[tokio::test]
 async fn pages_of_a_fleet_that_changes_between_them_come_from_the_first_pages_snapshot() {
     let app = spawn_app().await;
     let type_id = app.pump_type("paging type").await;
+    app.trained_estimator(type_id).await;
     for k in 0..25 {
         let site = if k % 2 == 0 { "Even" } else { "Odd" };
         app.pump(&format!("FP-{k:03}"), type_id, site).await;
@@ -50,23 +48,38 @@ async fn pages_of_a_fleet_that_changes_between_them_come_from_the_first_pages_sn
     assert_eq!(first["counts"]["all"]["total"], 25);
     let expected: Vec<String> = (0..25).map(|k| format!("FP-{k:03}")).collect();
     assert_eq!(serials(&first), expected[..10]);
-    let snapshot = first["snapshot"].as_str().expect("a snapshot token").to_owned();
-    let cursor = first["next_cursor"].as_str().expect("a next cursor").to_owned();
+    let snapshot = first["snapshot"]
+        .as_str()
+        .expect("a snapshot token")
+        .to_owned();
+    let cursor = first["next_cursor"]
+        .as_str()
+        .expect("a next cursor")
+        .to_owned();
 
-    // The fleet changes: a new test arrives for one pump, and a new pump that sorts second.
-    leakage_test(&app, "FP-003").await;
+    assert_eq!(first["counts"]["all"]["no_data"], 25);
+
+    // The fleet changes: a new test arrives for one pump (assessed, so it has a status now), and
+    // a new pump that sorts second.
+    step_test(&app, "FP-003", 11).await;
     app.pump("FP-0005", type_id, "Odd").await;
 
     // Unpinned, the second page has shifted by one (FP-009 again) and the totals moved.
-    let now = app.get_json("/api/fleet?sort=serial&per_page=10&page=2").await;
+    let now = app
+        .get_json("/api/fleet?sort=serial&per_page=10&page=2")
+        .await;
     assert_eq!(now["total"], 26);
+    assert_eq!(now["counts"]["all"]["total"], 26);
+    assert_eq!(now["counts"]["all"]["no_data"], 25, "{}", now["counts"]);
     assert_ne!(now["snapshot"], snapshot.as_str(), "{now}");
     assert_eq!(serials(&now)[0], "FP-009");
 
     // Followed by its cursor, the second page comes from the first page's snapshot: the same
     // total and counts, the next ten pumps, no pump twice.
     let second = app
-        .get_json(&format!("/api/fleet?sort=serial&per_page=10&cursor={cursor}"))
+        .get_json(&format!(
+            "/api/fleet?sort=serial&per_page=10&cursor={cursor}"
+        ))
         .await;
     assert_eq!(second["snapshot"], snapshot.as_str());
     assert_eq!(second["total"], 25);
@@ -82,22 +95,30 @@ async fn pages_of_a_fleet_that_changes_between_them_come_from_the_first_pages_sn
     assert!(third.get("next_cursor").is_none(), "{third}");
     // The same by page number with the snapshot token.
     let pinned = app
-        .get_json(&format!("/api/fleet?sort=serial&per_page=10&page=2&snapshot={snapshot}"))
+        .get_json(&format!(
+            "/api/fleet?sort=serial&per_page=10&page=2&snapshot={snapshot}"
+        ))
         .await;
     assert_eq!(pinned, second);
     // The CSV of that snapshot: its 25 pumps.
-    let csv = app.get(&format!("/api/fleet.csv?snapshot={snapshot}")).await;
+    let csv = app
+        .get(&format!("/api/fleet.csv?snapshot={snapshot}"))
+        .await;
     assert_eq!(csv.status(), 200);
     assert_eq!(csv.text().await.unwrap().lines().count(), 1 + 25);
 
     // A cursor with other filters is refused, and so is one with a page.
     let other = app
-        .get(&format!("/api/fleet?sort=serial&per_page=10&status=below&cursor={cursor}"))
+        .get(&format!(
+            "/api/fleet?sort=serial&per_page=10&status=below&cursor={cursor}"
+        ))
         .await;
     let p = problem(other, 422).await;
     assert_eq!(p["field"], "cursor", "{p}");
     let both = app
-        .get(&format!("/api/fleet?sort=serial&per_page=10&page=2&cursor={cursor}"))
+        .get(&format!(
+            "/api/fleet?sort=serial&per_page=10&page=2&cursor={cursor}"
+        ))
         .await;
     problem(both, 422).await;
     for bad in ["x", "1.2", "1.2.zz", "1.-2.00000000"] {
@@ -111,13 +132,12 @@ async fn pages_of_a_fleet_that_changes_between_them_come_from_the_first_pages_sn
         app.get_json("/api/fleet?per_page=1").await;
     }
     let gone = app
-        .get(&format!("/api/fleet?sort=serial&per_page=10&cursor={cursor}"))
+        .get(&format!(
+            "/api/fleet?sort=serial&per_page=10&cursor={cursor}"
+        ))
         .await;
     let p = problem(gone, 409).await;
-    assert!(
-        p["detail"].as_str().unwrap().contains("changed"),
-        "{p}"
-    );
+    assert!(p["detail"].as_str().unwrap().contains("changed"), "{p}");
     let gone = app.get(&format!("/api/fleet?snapshot={snapshot}")).await;
     problem(gone, 409).await;
     let latest = app.get_json("/api/fleet?per_page=100").await;
@@ -154,7 +174,13 @@ async fn filters_sorts_and_search_agree_with_the_pumps_list_and_the_csv_streams_
     }
     let south = app.get_json("/api/fleet?site=South&per_page=50").await;
     assert_eq!(south["total"], 13);
-    assert!(south["pumps"].as_array().unwrap().iter().all(|p| p["site"] == "South"));
+    assert!(
+        south["pumps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| p["site"] == "South")
+    );
     let typed = app
         .get_json(&format!("/api/fleet?pump_type_id={type_b}&per_page=50"))
         .await;
@@ -163,7 +189,10 @@ async fn filters_sorts_and_search_agree_with_the_pumps_list_and_the_csv_streams_
     assert_eq!(none["total"], 0);
     assert_eq!(none["counts"]["all"]["total"], 40);
     let searched = app.get_json("/api/fleet?q=sr-00").await;
-    assert_eq!(serials(&searched), (0..10).map(|k| format!("SR-00{k}")).collect::<Vec<_>>());
+    assert_eq!(
+        serials(&searched),
+        (0..10).map(|k| format!("SR-00{k}")).collect::<Vec<_>>()
+    );
     // Bad parameters: 422s naming them.
     for (query, field) in [
         ("status=broken", "status"),
@@ -204,9 +233,7 @@ async fn the_summary_counts_sites_and_types_shows_the_worst_and_the_next_to_reac
     let type_id = app.pump_type("summary type").await;
     app.trained_estimator(type_id).await;
     // Three pumps with estimates: one's own limits put it beyond, one's below; one without data.
-    let limits = |warning: f64, limit: f64| {
-        json!({"reference_pressure_pa": 19.31e6, "warning_m3_s": warning, "limit_m3_s": limit})
-    };
+    let limits = |warning: f64, limit: f64| json!({"reference_pressure_pa": 19.31e6, "warning_m3_s": warning, "limit_m3_s": limit});
     for (serial, site, l) in [
         ("SUM-BEYOND", "Harbour", Some(limits(1e-9, 2e-9))),
         ("SUM-BELOW", "Harbour", Some(limits(0.5, 1.0))),
@@ -219,19 +246,26 @@ async fn the_summary_counts_sites_and_types_shows_the_worst_and_the_next_to_reac
         }
         app.post_json("/api/pumps", &body, 201).await;
     }
-    // SUM-RISING wears over three tests a month apart: a rising trend, projected to its limit.
+    // SUM-RISING wears over three tests a month apart, still below its limit: a rising trend,
+    // projected to reach it.
     let mut uploads = vec![
         ("SUM-BEYOND", 1.0, "2026-01-10", 1),
         ("SUM-BELOW", 1.0, "2026-01-10", 2),
     ];
     uploads.extend([
         ("SUM-RISING", 1.0, "2026-01-10", 3),
-        ("SUM-RISING", 1.4, "2026-02-10", 4),
-        ("SUM-RISING", 1.8, "2026-03-10", 5),
+        ("SUM-RISING", 1.1, "2026-02-10", 4),
+        ("SUM-RISING", 1.2, "2026-03-10", 5),
     ]);
     for (serial, factor, at, seed) in uploads {
         let response = app
-            .upload(&app.client, serial, "rig.csv", rig_log(factor, seed), &[("tested_at", at)])
+            .upload(
+                &app.client,
+                serial,
+                "rig.csv",
+                rig_log(factor, seed),
+                &[("tested_at", at)],
+            )
             .await;
         assert_eq!(response.status(), 201);
         let body: Value = response.json().await.unwrap();
@@ -240,7 +274,9 @@ async fn the_summary_counts_sites_and_types_shows_the_worst_and_the_next_to_reac
     }
 
     let fleet = app.get_json("/api/fleet").await;
-    let summary = app.get_json("/api/fleet/summary?worst=3&horizon_days=3650").await;
+    let summary = app
+        .get_json("/api/fleet/summary?worst=3&horizon_days=3650")
+        .await;
     assert_eq!(summary["snapshot"], fleet["snapshot"]);
     assert_eq!(summary["all"]["counts"], fleet["counts"]["all"]);
     let sites: Vec<&str> = summary["by_site"]
@@ -262,13 +298,20 @@ async fn the_summary_counts_sites_and_types_shows_the_worst_and_the_next_to_reac
     assert_eq!(worst[0]["serial"], "SUM-BEYOND");
     assert_eq!(worst[0]["status"], "beyond");
     assert_eq!(worst[2]["serial"], "SUM-BELOW");
-    let fractions: Vec<f64> = worst.iter().map(|w| w["limit_fraction"].as_f64().unwrap()).collect();
+    let fractions: Vec<f64> = worst
+        .iter()
+        .map(|w| w["limit_fraction"].as_f64().unwrap())
+        .collect();
     assert!(fractions.windows(2).all(|w| w[0] >= w[1]), "{fractions:?}");
     // The histogram holds each pump with an estimate once, in the bin of its fraction.
     let bins = summary["all"]["histogram"].as_array().unwrap();
     let binned: u64 = bins
         .iter()
-        .map(|b| b["below"].as_u64().unwrap() + b["warning"].as_u64().unwrap() + b["beyond"].as_u64().unwrap())
+        .map(|b| {
+            b["below"].as_u64().unwrap()
+                + b["warning"].as_u64().unwrap()
+                + b["beyond"].as_u64().unwrap()
+        })
         .sum();
     assert_eq!(binned, 3);
     assert!(bins.last().unwrap()["to"].is_null());
@@ -284,11 +327,16 @@ async fn the_summary_counts_sites_and_types_shows_the_worst_and_the_next_to_reac
     let rising = projected.iter().find(|p| p["serial"] == "SUM-RISING");
     assert!(rising.is_some(), "SUM-RISING has no projection: {fleet}");
     assert_eq!(summary["next_to_limit_total"], projected.len());
-    assert_eq!(summary["next_to_limit"][0]["serial"], projected[0]["serial"]);
+    assert_eq!(
+        summary["next_to_limit"][0]["serial"],
+        projected[0]["serial"]
+    );
     assert_eq!(summary["horizon_s"], 3650.0 * 86_400.0);
     // A horizon of one day from now holds none of these (all projected from 2026's tests, so
     // a pump either reaches its limit later, or already did: those are listed too).
-    let short = app.get_json("/api/fleet/summary?horizon_days=1&next=0").await;
+    let short = app
+        .get_json("/api/fleet/summary?horizon_days=1&next=0")
+        .await;
     assert_eq!(short["next_to_limit"].as_array().unwrap().len(), 0);
     assert!(short["next_to_limit_total"].as_u64().unwrap() <= projected.len() as u64);
     for (query, field) in [
