@@ -30,9 +30,10 @@ pub fn NextToLimit(pumps: Vec<PumpBrief>, total: usize, horizon_days: f64) -> im
         .into_iter()
         .map(|p| {
             let (arrow_text, word) = p.trend.map(arrow).unwrap_or(("", "no trend"));
+            let serial = p.serial.clone();
             view! {
-                <tr data-serial=p.serial.clone()>
-                    <td><A href=format!("/pumps/{}", p.id)>{p.serial.clone()}</A></td>
+                <tr data-serial=p.serial>
+                    <td><A href=format!("/pumps/{}", p.id)>{serial}</A></td>
                     <td>{p.site.clone()}</td>
                     <td>{p.projected_limit_at.as_deref().map(chart::date_of).unwrap_or_default()}</td>
                     <td class="num">{p.case_drain_ref_m3_s.map_or("–".into(), |f| u.flow(f))}</td>

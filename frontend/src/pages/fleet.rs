@@ -278,9 +278,10 @@ fn rows(pumps: Vec<PumpSummary>) -> AnyView {
             let at = u.pressure(p.limits.reference_pressure_pa);
             let (arrow_text, arrow_word) = p.trend.map(|t| arrow(t.direction)).unwrap_or(("", "no trend"));
             let projected = p.projected_limit_at.as_deref().map(chart::date_of);
+            let serial = p.serial.clone();
             view! {
-                <tr data-serial=p.serial.clone() data-pump-id=p.id.to_string()>
-                    <td data-label="Serial"><A href=format!("/pumps/{}", p.id)>{p.serial.clone()}</A></td>
+                <tr data-serial=p.serial data-pump-id=p.id.to_string()>
+                    <td data-label="Serial"><A href=format!("/pumps/{}", p.id)>{serial}</A></td>
                     <td data-label="Type">{p.pump_type.clone()}</td>
                     <td data-label="Site">{p.site.clone()}</td>
                     <td data-label="Last test">{p.latest_tested_at.as_deref().map(chart::date_of).unwrap_or_else(|| "–".into())}</td>
