@@ -13,6 +13,7 @@ mod crash;
 mod demo;
 mod fleet_gzip;
 mod fleet_of_processes;
+mod fleet_pages;
 mod flow;
 mod health;
 mod helpers;
