@@ -58,9 +58,9 @@ async fn a_tests_views_are_revalidated_by_etag_and_change_with_the_pump_type() {
         .await;
     assert_eq!(uploaded.status().as_u16(), 201);
     let uploaded: Value = uploaded.json().await.unwrap();
-    // Its assessment (whatever it comes to without an estimator) is over before the views are
-    // read: nothing changes under them while the test runs.
-    app.wait_for_job(uploaded["job_id"].as_i64().unwrap()).await;
+    // The type has no estimator, so no assessment is queued: nothing changes under the views
+    // while the test reads them.
+    assert!(uploaded["job_id"].is_null(), "{uploaded}");
     let base = format!("/api/tests/{}", uploaded["test"]["id"].as_i64().unwrap());
 
     // The test page's one request for its signals: filtered, the raw buckets beside them.
