@@ -112,7 +112,10 @@ impl FleetView {
         let mut parts = self.filters();
         if self.sort != DEFAULT_SORT || !self.descending {
             parts.push(("sort", self.sort.clone()));
-            parts.push(("order", (if self.descending { "desc" } else { "asc" }).into()));
+            parts.push((
+                "order",
+                (if self.descending { "desc" } else { "asc" }).into(),
+            ));
         }
         if self.page > 1 {
             parts.push(("page", self.page.to_string()));
@@ -130,7 +133,10 @@ impl FleetView {
             }
         }
         parts.push(("sort", self.sort.clone()));
-        parts.push(("order", (if self.descending { "desc" } else { "asc" }).into()));
+        parts.push((
+            "order",
+            (if self.descending { "desc" } else { "asc" }).into(),
+        ));
         parts.push(("per_page", PER_PAGE.to_string()));
         parts.push(("page", self.page.to_string()));
         join("/api/fleet", &parts)
@@ -228,7 +234,8 @@ mod tests {
                 (k.to_owned(), v.replace("%20", " "))
             })
             .collect();
-        let back = FleetView::from_query(|k| decoded.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone()));
+        let back =
+            FleetView::from_query(|k| decoded.iter().find(|(n, _)| n == k).map(|(_, v)| v.clone()));
         assert_eq!(back, v);
         assert_eq!(
             v.api_path(),
@@ -242,10 +249,18 @@ mod tests {
 
     #[test]
     fn unknown_values_fall_back_to_the_default_and_sorting_toggles() {
-        let v = from(&[("status", "broken"), ("sort", "colour"), ("page", "0"), ("type", "x")]);
+        let v = from(&[
+            ("status", "broken"),
+            ("sort", "colour"),
+            ("page", "0"),
+            ("type", "x"),
+        ]);
         assert_eq!(v, FleetView::default());
         let by_serial = v.sorted_by("serial");
-        assert_eq!((by_serial.sort.as_str(), by_serial.descending), ("serial", false));
+        assert_eq!(
+            (by_serial.sort.as_str(), by_serial.descending),
+            ("serial", false)
+        );
         let again = by_serial.sorted_by("serial");
         assert!(again.descending);
         assert_eq!(from(&[("sort", "serial")]).descending, false);

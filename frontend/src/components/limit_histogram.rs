@@ -6,7 +6,10 @@ use pumpwatch_wire::fleet::HistogramBin;
 
 #[component]
 pub fn LimitHistogram(bins: Vec<HistogramBin>) -> impl IntoView {
-    let counts: Vec<usize> = bins.iter().map(|b| b.below + b.warning + b.beyond).collect();
+    let counts: Vec<usize> = bins
+        .iter()
+        .map(|b| b.below + b.warning + b.beyond)
+        .collect();
     let most = counts.iter().copied().max().unwrap_or(0).max(1);
     let pct = |n: usize| format!("height: {:.1}%", 100.0 * n as f64 / most as f64);
     let bars = bins

@@ -90,7 +90,10 @@ pub fn FleetPage() -> impl IntoView {
 
     let summary_view = move || {
         let s = match summary.get() {
-            None => return view! { <p class="hint loading">"Loading the fleet's summary…"</p> }.into_any(),
+            None => {
+                return view! { <p class="hint loading">"Loading the fleet's summary…"</p> }
+                    .into_any();
+            }
             Some(Err(p)) => return view! { <ProblemView problem=p/> }.into_any(),
             Some(Ok(s)) => s,
         };
@@ -193,18 +196,20 @@ pub fn FleetPage() -> impl IntoView {
             </th>
         }
     };
-    let head = move || view! {
-        <thead><tr>
-            {header("serial", "Serial")}
-            {header("type", "Type")}
-            {header("site", "Site")}
-            {header("last_test", "Last test")}
-            <th>"Leakage factor (interval)"</th>
-            {header("leakage", "Case drain at ref.")}
-            {header("status", "Status")}
-            <th>"Trend"</th>
-            {header("projected", "Limit reached")}
-        </tr></thead>
+    let head = move || {
+        view! {
+            <thead><tr>
+                {header("serial", "Serial")}
+                {header("type", "Type")}
+                {header("site", "Site")}
+                {header("last_test", "Last test")}
+                <th>"Leakage factor (interval)"</th>
+                {header("leakage", "Case drain at ref.")}
+                {header("status", "Status")}
+                <th>"Trend"</th>
+                {header("projected", "Limit reached")}
+            </tr></thead>
+        }
     };
 
     let table = move || {

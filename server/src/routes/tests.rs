@@ -404,22 +404,23 @@ async fn analysed(
         }
     };
     let made = cell.clone();
-    let out = state.on_cpu(move || {
-        made.get_or_init(|| {
-            inputs
-                .analyse(&grid, vec![Channel::Ps])
-                .map(|(log, analysis)| {
-                    Arc::new(Analysed {
-                        log,
-                        analysis,
-                        filtered: OnceLock::new(),
+    let out = state
+        .on_cpu(move || {
+            made.get_or_init(|| {
+                inputs
+                    .analyse(&grid, vec![Channel::Ps])
+                    .map(|(log, analysis)| {
+                        Arc::new(Analysed {
+                            log,
+                            analysis,
+                            filtered: OnceLock::new(),
+                        })
                     })
-                })
-                .map_err(|e| e.to_string())
+                    .map_err(|e| e.to_string())
+            })
+            .clone()
         })
-        .clone()
-    })
-    .await?;
+        .await?;
     let mut kept = ANALYSED.lock().unwrap_or_else(|e| e.into_inner());
     if out.is_err() {
         kept.retain(|(k, _)| k != key);
@@ -526,54 +527,58 @@ pub async fn channels(
         return Ok(r);
     }
     let a = analysed(&state, &key, inputs, grid).await?;
-    let out = state.on_cpu(move || -> Result<Channels, ApiError> {
-        let log = &a.log;
-        let fs = log.sample_rate_hz;
-        let n = log.len();
-        let from_s = q.from_s.unwrap_or(0.0).max(0.0);
-        let to_s = q.to_s.unwrap_or(log.duration_s()).min(n as f64 / fs);
-        if !(to_s > from_s) {
-            return Err(ApiError::validation(
-                "to_s",
-                format!(
-                    "must be after from_s ({from_s} s) and inside the log (0–{:.3} s)",
-                    log.duration_s()
-                ),
-            ));
-        }
-        let first = ((from_s * fs).floor() as usize).min(n);
-        let last = ((to_s * fs).ceil() as usize).clamp(first, n);
-        if q.full && last - first > 2_000_000 {
-            return Err(ApiError::validation(
-                "full",
-                "the span holds more than 2 000 000 samples: narrow it",
-            ));
-        }
-        let buckets = if q.full { last - first } else { points };
-        let filtered = if q.filtered { a.filtered()? } else { None };
-        let cutoff_hz = a.analysis.markers.cutoff_hz.filter(|_| filtered.is_some());
-        let series = |filtered: Option<&[Vec<f64>]>| -> Vec<ChannelSeries> {
-            log.channels
-                .iter()
-                .enumerate()
-                .map(|(k, c)| {
-                    let values = filtered.and_then(|f| f.get(k)).unwrap_or(&c.values);
-                    ChannelSeries::new(c.channel, min_max_buckets(values, fs, first, last, buckets))
-                })
-                .collect()
-        };
-        Ok(Channels {
-            sample_rate_hz: fs,
-            duration_s: log.duration_s(),
-            from_s,
-            to_s,
-            filtered: cutoff_hz.is_some(),
-            cutoff_hz,
-            channels: series(filtered),
-            raw: (q.filtered && q.with_raw).then(|| series(None)),
+    let out = state
+        .on_cpu(move || -> Result<Channels, ApiError> {
+            let log = &a.log;
+            let fs = log.sample_rate_hz;
+            let n = log.len();
+            let from_s = q.from_s.unwrap_or(0.0).max(0.0);
+            let to_s = q.to_s.unwrap_or(log.duration_s()).min(n as f64 / fs);
+            if !(to_s > from_s) {
+                return Err(ApiError::validation(
+                    "to_s",
+                    format!(
+                        "must be after from_s ({from_s} s) and inside the log (0–{:.3} s)",
+                        log.duration_s()
+                    ),
+                ));
+            }
+            let first = ((from_s * fs).floor() as usize).min(n);
+            let last = ((to_s * fs).ceil() as usize).clamp(first, n);
+            if q.full && last - first > 2_000_000 {
+                return Err(ApiError::validation(
+                    "full",
+                    "the span holds more than 2 000 000 samples: narrow it",
+                ));
+            }
+            let buckets = if q.full { last - first } else { points };
+            let filtered = if q.filtered { a.filtered()? } else { None };
+            let cutoff_hz = a.analysis.markers.cutoff_hz.filter(|_| filtered.is_some());
+            let series = |filtered: Option<&[Vec<f64>]>| -> Vec<ChannelSeries> {
+                log.channels
+                    .iter()
+                    .enumerate()
+                    .map(|(k, c)| {
+                        let values = filtered.and_then(|f| f.get(k)).unwrap_or(&c.values);
+                        ChannelSeries::new(
+                            c.channel,
+                            min_max_buckets(values, fs, first, last, buckets),
+                        )
+                    })
+                    .collect()
+            };
+            Ok(Channels {
+                sample_rate_hz: fs,
+                duration_s: log.duration_s(),
+                from_s,
+                to_s,
+                filtered: cutoff_hz.is_some(),
+                cutoff_hz,
+                channels: series(filtered),
+                raw: (q.filtered && q.with_raw).then(|| series(None)),
+            })
         })
-    })
-    .await??;
+        .await??;
     Ok(with_etag(tag, out))
 }
 
