@@ -263,7 +263,7 @@ mod tests {
         );
         let again = by_serial.sorted_by("serial");
         assert!(again.descending);
-        assert_eq!(from(&[("sort", "serial")]).descending, false);
+        assert!(!from(&[("sort", "serial")]).descending);
         assert_eq!(FleetView::pages(0), 1);
         assert_eq!(FleetView::pages(101), 3);
         assert_eq!(encode("a b&c/é"), "a%20b%26c%2F%C3%A9");

@@ -283,14 +283,12 @@ fn cycles(graph: &Graph) -> Vec<BTreeSet<String>> {
             reach[index[room]][index[used]] = true;
         }
     }
+    // Warshall: row k does not change in step k, so a copy of it serves the whole step.
     for k in 0..n {
-        for i in 0..n {
-            if reach[i][k] {
-                for j in 0..n {
-                    if reach[k][j] {
-                        reach[i][j] = true;
-                    }
-                }
+        let via_k = reach[k].clone();
+        for row in reach.iter_mut().filter(|row| row[k]) {
+            for (cell, &through) in row.iter_mut().zip(&via_k) {
+                *cell |= through;
             }
         }
     }

@@ -696,7 +696,9 @@ mod tests {
             site: site.into(),
             location: String::new(),
             installed_on: None,
-            archived_at: (i % 11 == 0).then(|| "2026-01-01T00:00:00.000Z".into()),
+            archived_at: i
+                .is_multiple_of(11)
+                .then(|| "2026-01-01T00:00:00.000Z".into()),
             limits: LimitsView::default(),
             limit_overridden: false,
             status: status.into(),
