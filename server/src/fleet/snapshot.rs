@@ -71,7 +71,7 @@ impl Sort {
     }
 }
 
-/// The statuses, in the order of [`Keys::status`].
+/// The statuses, in the order of the status sort key (`Keys::status`).
 pub const STATUSES: [&str; 4] = ["below", "warning", "beyond", "no_data"];
 
 fn status_code(s: &str) -> u8 {
