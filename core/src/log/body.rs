@@ -518,8 +518,20 @@ pub(crate) fn read(
             continue;
         }
         if !synced {
-            rdr = reader(data.get(pos..).unwrap_or(&[]), delimiter);
-            rdr_base = pos;
+            // The csv crate drops a UTF-8 BOM at the start of what it reads. One at the start
+            // of a line inside the file is a bad field, as it is to a reader of the whole file,
+            // so the reader starts at the line break before it.
+            let from = if pos > 0
+                && data
+                    .get(pos..)
+                    .is_some_and(|d| d.starts_with(b"\xEF\xBB\xBF"))
+            {
+                pos - 1
+            } else {
+                pos
+            };
+            rdr = reader(data.get(from..).unwrap_or(&[]), delimiter);
+            rdr_base = from;
             synced = true;
         }
         match rdr.read_byte_record(&mut rec) {
