@@ -98,11 +98,72 @@ where
     type Rejection = ApiError;
 
     async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        if let Some(name) = parts.uri.query().and_then(nul_query_parameter) {
+            return Err(ApiError::validation(name, NUL_MESSAGE));
+        }
         match axum::extract::Query::<T>::from_request_parts(parts, state).await {
             Ok(axum::extract::Query(value)) => Ok(Self(value)),
             Err(rejection) => Err(query_error(&rejection)),
         }
     }
+}
+
+/// Why text with U+0000 is refused: PostgreSQL's text cannot hold it, and no name, note or
+/// site needs it, so both stores refuse it alike, at the edge, naming the field.
+pub const NUL_MESSAGE: &str = "text may not contain the NUL character (U+0000)";
+
+/// The name of the first query parameter whose name or value holds an encoded NUL (`%00`).
+fn nul_query_parameter(query: &str) -> Option<String> {
+    query.split('&').find_map(|pair| {
+        if !pair.contains("%00") {
+            return None;
+        }
+        let name = pair.split_once('=').map_or(pair, |(name, _)| name);
+        Some(name.replace("%00", "").chars().take(100).collect())
+    })
+}
+
+/// The JSON path (`limits.warning`, `items[2]`, `.` for the body) of the first string or member
+/// name in `value` that holds U+0000.
+fn nul_json_path(value: &serde_json::Value) -> Option<String> {
+    fn walk(value: &serde_json::Value, path: &mut Vec<String>) -> bool {
+        match value {
+            serde_json::Value::String(s) => s.contains('\0'),
+            serde_json::Value::Array(items) => items.iter().enumerate().any(|(i, item)| {
+                path.push(format!("[{i}]"));
+                let found = walk(item, path);
+                if !found {
+                    path.pop();
+                }
+                found
+            }),
+            serde_json::Value::Object(members) => members.iter().any(|(name, item)| {
+                path.push(name.replace('\0', ""));
+                let found = name.contains('\0') || walk(item, path);
+                if !found {
+                    path.pop();
+                }
+                found
+            }),
+            _ => false,
+        }
+    }
+    let mut path = Vec::new();
+    if !walk(value, &mut path) {
+        return None;
+    }
+    let mut joined = String::new();
+    for part in &path {
+        if !joined.is_empty() && !part.starts_with('[') {
+            joined.push('.');
+        }
+        joined.push_str(part);
+    }
+    Some(if joined.is_empty() {
+        ".".into()
+    } else {
+        joined
+    })
 }
 
 fn query_error(rejection: &QueryRejection) -> ApiError {
@@ -149,6 +210,13 @@ pub fn parse_object<T: DeserializeOwned>(body: &[u8]) -> Result<T, ApiError> {
         status: StatusCode::BAD_REQUEST,
         message: format!("the body is not JSON: {err}"),
     })?;
+    // JSON writes U+0000 only as the escape `\u0000`: look closer only when that is there.
+    if body.windows(6).any(|w| w == br"\u0000")
+        && let Ok(value) = serde_json::from_slice::<serde_json::Value>(body)
+        && let Some(field) = nul_json_path(&value)
+    {
+        return Err(ApiError::validation(field, NUL_MESSAGE));
+    }
     let mut json = serde_json::Deserializer::from_slice(body);
     let mut track = serde_path_to_error::Track::new();
     let result = object(serde_path_to_error::Deserializer::new(
@@ -196,6 +264,34 @@ mod tests {
             ApiError::BadBody { message, .. } => (status, None, message),
             other => panic!("{body}: unexpected {other:?}"),
         }
+    }
+
+    #[test]
+    fn nul_in_text_is_refused_naming_the_field() {
+        #[derive(Debug, Deserialize)]
+        struct Note {
+            #[allow(dead_code)]
+            note: Option<String>,
+            #[allow(dead_code)]
+            #[serde(default)]
+            tags: Vec<String>,
+        }
+        for (body, field) in [
+            (r#"{"note": "a\u0000b"}"#, "note"),
+            (r#"{"note": "ok", "tags": ["x", "\u0000"]}"#, "tags[1]"),
+        ] {
+            match parse_object::<Note>(body.as_bytes()) {
+                Err(ApiError::Validation { field: f, message }) => {
+                    assert_eq!(f, field, "{body}");
+                    assert_eq!(message, NUL_MESSAGE);
+                }
+                other => panic!("{body}: {other:?}"),
+            }
+        }
+        // An escaped backslash before `u0000` is not a NUL.
+        assert!(parse_object::<Note>(br#"{"note": "a\\u0000"}"#).is_ok());
+        assert_eq!(nul_query_parameter("a=1&site=x%00y"), Some("site".into()));
+        assert_eq!(nul_query_parameter("a=1&site=x"), None);
     }
 
     #[test]

@@ -256,11 +256,18 @@ pub struct FleetQuery {
     pub per_page: Option<usize>,
     /// Answer from this snapshot (the `snapshot` of an earlier answer), so that pages do not
     /// shift while the fleet changes; a 409 when it is no longer kept (the fleet changed and
-    /// some minutes passed, or several changes came since).
+    /// some minutes passed, or several changes came since). Empty: none, as a form sends it.
+    #[serde(default, deserialize_with = "empty_as_none")]
     pub snapshot: Option<String>,
     /// The `next_cursor` of an earlier answer: the page after it, from the same snapshot, with
-    /// the same filters and sort (send those again); a 409 as for `snapshot`.
+    /// the same filters and sort (send those again); a 409 as for `snapshot`. Empty: none.
+    #[serde(default, deserialize_with = "empty_as_none")]
     pub cursor: Option<String>,
+}
+
+/// An optional query value where `name=` (as a form sends an empty field) means absent.
+fn empty_as_none<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    Ok(Option::<String>::deserialize(d)?.filter(|s| !s.is_empty()))
 }
 
 /// A checked [`FleetQuery`].
@@ -551,7 +558,8 @@ pub struct SummaryQuery {
     /// The most pumps listed in `next_to_limit` (default 10).
     #[param(schema_with = next_schema)]
     pub next: Option<usize>,
-    /// Figures from this snapshot (as for `GET /api/fleet`).
+    /// Figures from this snapshot (as for `GET /api/fleet`). Empty: none.
+    #[serde(default, deserialize_with = "empty_as_none")]
     pub snapshot: Option<String>,
 }
 

@@ -100,6 +100,9 @@ impl UploadForm {
                 file = Some((file_name, bytes));
             } else {
                 let text = field.text().await.map_err(|e| multipart_error(e, limit))?;
+                if text.contains('\0') {
+                    return Err(ApiError::validation(name, super::extract::NUL_MESSAGE));
+                }
                 fields.insert(name, text);
             }
         }
@@ -111,6 +114,7 @@ impl UploadForm {
             .next()
             .unwrap_or("upload.csv")
             .chars()
+            .filter(|c| !c.is_control())
             .take(200)
             .collect();
         Ok(Self {

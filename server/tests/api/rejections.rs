@@ -1010,3 +1010,68 @@ async fn an_archived_pump_takes_no_tests_until_it_is_restored() {
     assert_eq!(leakage().await.unwrap().status().as_u16(), 201);
     assert_eq!(app.get_json("/api/fleet").await["total"], 1);
 }
+
+/// Text with U+0000 (which PostgreSQL's text cannot hold) is a 422 naming the field on both
+/// stores, in a JSON body, a query string and an upload's form, and nothing changes; an empty
+/// `snapshot=` or `cursor=`, as a form sends it, is no snapshot and no cursor.
+#[tokio::test]
+async fn nul_in_text_is_refused_naming_the_field_and_empty_paging_tokens_are_absent() {
+    let app = spawn_app().await;
+    let pump_id = pump(&app, "NUL-1").await;
+    let before = app.get_json(&format!("/api/pumps/{pump_id}")).await;
+
+    let response = app
+        .client
+        .patch(app.url(&format!("/api/pumps/{pump_id}")))
+        .json(&json!({"site": "Plant\u{0}East"}))
+        .send()
+        .await
+        .unwrap();
+    let body = problem(response, 422).await;
+    assert_eq!(body["field"], "site", "{body}");
+    assert!(
+        body["detail"].as_str().unwrap().contains("U+0000"),
+        "{body}"
+    );
+    assert_eq!(app.get_json(&format!("/api/pumps/{pump_id}")).await, before);
+
+    let response = app
+        .client
+        .post(app.url("/api/tokens"))
+        .json(&json!({"name": "bench\u{0}"}))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(problem(response, 422).await["field"], "name");
+
+    let body = problem(app.get("/api/events?site=Plant%00West").await, 422).await;
+    assert_eq!(body["field"], "site", "{body}");
+
+    let (before_tests, before_blobs, _) = stored(&app).await;
+    let response = app
+        .upload(
+            &app.client,
+            "NUL-1",
+            "rig.csv",
+            rig_log(1.0, 3),
+            &[("operator", "after\u{0}service")],
+        )
+        .await;
+    assert_eq!(problem(response, 422).await["field"], "operator");
+    let (after_tests, after_blobs, _) = stored(&app).await;
+    assert_eq!((after_tests, after_blobs), (before_tests, before_blobs));
+
+    for path in [
+        "/api/fleet?page=1&per_page=1&snapshot=&cursor=",
+        "/api/fleet.csv?page=1&per_page=1&snapshot=&cursor=",
+        "/api/fleet/summary?snapshot=",
+    ] {
+        let response = app.get(path).await;
+        assert_eq!(
+            response.status(),
+            200,
+            "{path}: {}",
+            response.text().await.unwrap()
+        );
+    }
+}
