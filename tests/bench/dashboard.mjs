@@ -14,6 +14,8 @@
 //
 //   (5) fleet summary:  from page.goto("/") (signed in) to the site tiles [data-site-tiles] and the
 //                       histogram figure[data-chart="histogram"] visible;
+//   (5a) sign-in:       signed out, on /login with the form filled in: from the click on
+//                       button#sign-in to the same tiles and histogram visible;
 //   (6) filter change:  on the loaded page, status "warning" chosen in select#filter-status, to
 //                       the table of that view ([data-fleet-view="/?status=warning"]) shown;
 //   (7) the DOM:        table rows (table.fleet tbody tr) and all elements on the page after (6).
@@ -77,11 +79,12 @@ const ms = (t) => `${t.toFixed(0)} ms`;
 const problems = [];
 
 /** Time `act` (after an untimed `prepare`) until `selector` is visible, RUNS times. */
-async function measure(context, label, { prepare, act, selector, also = [], after }) {
+async function measure(context, label, { prepare, act, selector, also = [], after, allow = [] }) {
   const times = [];
   for (let i = 0; i < RUNS; i++) {
     const page = await context.newPage();
     const watch = watchPage(page);
+    for (const [path, status] of allow) watch.allow(path, status);
     try {
       if (prepare) await prepare(page);
       const start = performance.now();
@@ -172,6 +175,21 @@ async function largeFleet() {
   browser = await launchBrowser();
   console.log(`== Chromium ${browser.version()}`);
   const context = await browser.newContext({ baseURL: server.base, viewport: { width: 1280, height: 900 } });
+  const signedOut = await browser.newContext({ baseURL: server.base, viewport: { width: 1280, height: 900 } });
+  await measure(signedOut, "(5a) fleet: sign-in clicked → summary", {
+    prepare: async (page) => {
+      await signedOut.clearCookies();
+      await page.goto("/login");
+      await page.fill("#username", "admin");
+      await page.fill("#password", ADMIN_PASSWORD);
+    },
+    act: (page) => page.click("button#sign-in"),
+    selector: "[data-site-tiles] .site-tile",
+    also: ['figure[data-chart="histogram"] .bar'],
+    // Signed out, the app asks who is and is told 401.
+    allow: [["/api/auth/me", 401]],
+  });
+  await signedOut.close();
   await signIn(context, server.base, "admin", ADMIN_PASSWORD);
   await measure(context, "(5) fleet: goto / → summary (tiles, histogram)", {
     act: (page) => page.goto("/", { waitUntil: "commit" }),
