@@ -880,8 +880,14 @@ fn locked_version(package: &str) -> Result<String> {
 // ---------------------------------------------------------------------------------------------
 // Helpers
 
+/// The workspace root. `cargo run` tells the running xtask where its manifest is; the path baked
+/// in at compile time is only the fallback, because a target folder shared by two clones (CI's
+/// fresh clone with `CARGO_TARGET_DIR` set) keeps an xtask built in the other clone, and cargo
+/// does not rebuild it for a new `CARGO_MANIFEST_DIR`: the tests would run on the other clone.
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    let manifest_dir = env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from);
+    manifest_dir
         .parent()
         .expect("xtask/ sits in the workspace root")
         .to_path_buf()
