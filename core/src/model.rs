@@ -272,6 +272,11 @@ impl PumpModel {
         self.eval(x, &mut dx, Some(jac));
     }
 
+    /// The right-hand side and the analytic Jacobian at `x`, from one evaluation.
+    pub fn rhs_and_jacobian(&self, x: &State, dx: &mut State, jac: &mut Jacobian) {
+        self.eval(x, dx, Some(jac));
+    }
+
     /// Jacobian-vector product `(∂f/∂x)·v`, via the analytic Jacobian.
     pub fn jacobian_times(&self, x: &State, v: &State, out: &mut State) {
         let mut jac = [[0.0; N_STATES]; N_STATES];

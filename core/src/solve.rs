@@ -1,10 +1,12 @@
 //! Stiff integration of the pump model behind one small trait, [`StiffSolver`].
 //!
-//! Three well-kept crates sit behind it: diffsol (BDF — the reference method —, TR-BDF2, the
-//! thesis's `ode23tb`, and ESDIRK34), `differential-equations` (Radau IIA order 5) and `numeris`
-//! (RODAS4, a Rosenbrock method on the model's analytic Jacobian). Which one is the default was
-//! chosen by measurement (`pumpwatch bench simulate --method …`, see `BENCHMARKS.md`): RODAS4,
-//! the fastest at the accuracy of the others. All of them are available for cross-checks. The
+//! Two well-kept crates sit behind it, diffsol (BDF — the reference method —, TR-BDF2, the
+//! thesis's `ode23tb`, and ESDIRK34) and `differential-equations` (Radau IIA order 5), and one
+//! method written for the model, RODAS4 (`solve/rosenbrock.rs`: Hairer's Rosenbrock method on
+//! the analytic Jacobian with its continuous output; no crate has a Rosenbrock method with
+//! continuous output on fixed-size matrices). Which one is the default was chosen by
+//! measurement (`pumpwatch bench simulate --method …`, see `BENCHMARKS.md`): RODAS4, the
+//! fastest at the accuracy of the others. All of them are available for cross-checks. The
 //! diffsol methods solve their Newton systems with the fixed-size solver of
 //! `solve/newton_matrix.rs` (17 % faster per transient than diffsol's own).
 //! Without the feature `solver` only the configuration and counter types and the trait remain.
@@ -18,6 +20,8 @@ use std::cell::Cell;
 
 #[cfg(feature = "solver")]
 mod newton_matrix;
+#[cfg(feature = "solver")]
+mod rosenbrock;
 
 /// Counters of one integration.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -80,8 +84,9 @@ pub enum Method {
     Esdirk34,
     /// Radau IIA order 5 from `differential-equations`.
     Radau5,
-    /// RODAS4 (Hairer's L-stable Rosenbrock method of order 4) from `numeris`, on the model's
-    /// analytic Jacobian: the default, the fastest at the accuracy of the others.
+    /// RODAS4 (Hairer's L-stable Rosenbrock method of order 4, `solve/rosenbrock.rs`), on the
+    /// model's analytic Jacobian with its continuous output: the default, the fastest at the
+    /// accuracy of the others.
     #[default]
     Rodas4,
 }
@@ -224,7 +229,7 @@ impl StiffSolver for SolverConfig {
         let start = out.len();
         let stats = match self.method {
             Method::Radau5 => radau::integrate(self, model, x0, t0_s, rest, out),
-            Method::Rodas4 => rodas::integrate(self, model, x0, t0_s, rest, out),
+            Method::Rodas4 => rosenbrock::integrate(self, model, x0, t0_s, rest, out),
             m => diffsol_glue::integrate(m, self, model, x0, t0_s, rest, out),
         }?;
         if let Some(k) = out[start..]
@@ -463,112 +468,14 @@ mod radau {
     }
 }
 
-/// RODAS4 (Hairer and Wanner's `rodas.f` coefficients) from `numeris`, on fixed-size stack
-/// matrices and the model's analytic Jacobian: one Jacobian, one LU and six stage solves per step,
-/// no Newton iteration. L-stable, so the settled tail, where BDF's steps are stability-limited,
-/// takes long steps.
-///
-/// Two things the crate does not do are done here:
-/// - **One absolute tolerance for all states:** the integration runs on the states divided by
-///   their typical magnitudes ([`typical_scale`]): z = S⁻¹·x, dz/dt = S⁻¹·f(S·z), ∂(dz/dt)/∂z =
-///   S⁻¹·J·S. A uniform absolute tolerance on z is the per-state one on x, and the Newton-type
-///   matrices have entries of order one instead of spanning twelve decades.
-/// - **No dense output for Rosenbrock methods:** the integration runs from output time to output
-///   time, each segment starting with the step the previous one proposed.
-#[cfg(feature = "solver")]
-mod rodas {
-    use super::*;
-    use numeris::ode::{AdaptiveSettings, OdeError, RODAS4, Rosenbrock};
-    use numeris::{Matrix, Vector};
-
-    /// RODAS4 runs at the configured tolerances times this factor. Its error estimate is that of
-    /// the embedded order-3 solution while it advances the order-4 one, so at equal tolerances
-    /// its transient is 40× more accurate than BDF's (`pumpwatch bench simulate --method rodas4`:
-    /// 1.0e-8 against 4.3e-7 of the step height in P_s). At 30× the tolerances its error is at or
-    /// below BDF's in P_s, P_cp and φ, with the fewest steps that holds for (`BENCHMARKS.md`):
-    /// the configured tolerances mean the same accuracy whichever method runs.
-    pub(super) const TOLERANCE_FACTOR: f64 = 30.0;
-
-    fn failed(time_s: f64, e: OdeError) -> SolveError {
-        SolveError::Failed {
-            method: Method::Rodas4,
-            time_s,
-            message: e.to_string(),
-        }
-    }
-
-    pub(super) fn integrate(
-        config: &SolverConfig,
-        model: &PumpModel,
-        x0: &State,
-        t0_s: f64,
-        t_out_s: &[f64],
-        out: &mut Vec<State>,
-    ) -> Result<SolverStats, SolveError> {
-        let scale: State = std::array::from_fn(typical_scale);
-        let unscaled =
-            |z: &Vector<f64, N_STATES>| -> State { std::array::from_fn(|i| z[i] * scale[i]) };
-        let f = |_t: f64, z: &Vector<f64, N_STATES>| {
-            let mut dx = [0.0; N_STATES];
-            model.rhs(&unscaled(z), &mut dx);
-            Vector::from_array(std::array::from_fn(|i| dx[i] / scale[i]))
-        };
-        // One Jacobian (and one LU of I/(hγ) − J) per attempted step.
-        let jacobians = Cell::new(0usize);
-        let jac = |_t: f64, z: &Vector<f64, N_STATES>| {
-            jacobians.set(jacobians.get() + 1);
-            let mut j = [[0.0; N_STATES]; N_STATES];
-            model.jacobian(&unscaled(z), &mut j);
-            Matrix::new(std::array::from_fn(|r| {
-                std::array::from_fn(|c| j[r][c] * scale[c] / scale[r])
-            }))
-        };
-        let mut settings = AdaptiveSettings {
-            abs_tol: config.atol_relative_to_scale * TOLERANCE_FACTOR,
-            rel_tol: config.rtol * TOLERANCE_FACTOR,
-            max_steps: config.max_steps,
-            // `numeris` accepts any step at or below `min_step` whatever its error: keep that
-            // out of reach (the transient's first steps are ~10 ns).
-            min_step: 1e-15,
-            // The step's first microseconds move the spool by nanometres: start small and let
-            // the controller grow the step (this skips the crate's two-evaluation estimate).
-            initial_step: Some(1e-8),
-            ..AdaptiveSettings::default()
-        };
-        let mut z = Vector::from_array(std::array::from_fn(|i| x0[i] / scale[i]));
-        let mut t = t0_s;
-        let mut stats = SolverStats::default();
-        for &t_next in t_out_s {
-            if t_next > t {
-                let sol = RODAS4::integrate(t, t_next, &z, f, jac, &settings)
-                    .map_err(|e| failed(t, e))?;
-                stats.steps += sol.accepted;
-                stats.rejected_steps += sol.rejected;
-                stats.rhs_evals += sol.evals;
-                // The step limit is for the whole transient (numeris fails a segment that
-                // reaches what is left of it).
-                let attempted = stats.steps + stats.rejected_steps;
-                settings.max_steps = config.max_steps.saturating_sub(attempted);
-                settings.initial_step = Some(sol.next_step.abs());
-                z = sol.y;
-                t = t_next;
-            }
-            out.push(unscaled(&z));
-        }
-        stats.jacobian_evals = jacobians.get();
-        stats.lu_factorisations = jacobians.get();
-        Ok(stats)
-    }
-}
-
 #[cfg(all(test, feature = "solver"))]
 mod tests {
     use super::*;
     use crate::params::PumpParams;
     use crate::scenario::{StepTest, simulate};
 
-    /// RODAS4 integrates segment by segment: the step limit holds for the whole transient, and
-    /// reaching it is an error that names the method and the time, not a truncated transient.
+    /// RODAS4's step limit holds for the whole transient, and reaching it is an error that names
+    /// the method and the time, not a truncated transient.
     #[test]
     fn rodas4s_step_limit_is_for_the_whole_transient() {
         let defaults = StepTest::default();
@@ -582,6 +489,33 @@ mod tests {
         let message = err.to_string();
         assert!(message.starts_with("rodas4 failed near t = "), "{message}");
         assert!(message.contains("maximum number of steps"), "{message}");
+    }
+
+    /// RODAS4 steps as its error control allows and interpolates the outputs: the same steps
+    /// for 300 and 4001 output points, and on the fine grid as close to a tight BDF run as the
+    /// default bar (1e-4 of the step height, 1e-4 rad) asks.
+    #[test]
+    fn rodas4s_outputs_do_not_set_its_steps_and_are_accurate_between_them() {
+        let coarse = simulate(&PumpParams::default(), &StepTest::default()).unwrap();
+        let fine_test = StepTest {
+            points: 4001,
+            ..StepTest::default()
+        };
+        let fine = simulate(&PumpParams::default(), &fine_test).unwrap();
+        assert_eq!(coarse.stats, fine.stats);
+        let reference = simulate(
+            &PumpParams::default(),
+            &StepTest {
+                solver: fine_test.solver.tightened(1e-4).with_method(Method::Bdf),
+                ..fine_test
+            },
+        )
+        .unwrap();
+        let d = fine.deviation_from(&reference);
+        assert!(
+            d.ps_of_step < 1e-4 && d.pcp_of_step < 1e-4 && d.phi_rad < 1e-4,
+            "{d:?}"
+        );
     }
 
     /// Repeated output times get the same state, and the output has one state per time.

@@ -128,7 +128,8 @@ fn every_method_agrees_with_a_tight_bdf_run_within_1e_4() {
     let reference = simulate(
         &PumpParams::default(),
         &StepTest {
-            solver: test.solver.tightened(1e-4),
+            // The reference method, whatever the default.
+            solver: test.solver.tightened(1e-4).with_method(Method::Bdf),
             ..test
         },
     )
