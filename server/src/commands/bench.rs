@@ -413,7 +413,8 @@ pub fn run(args: BenchArgs) -> anyhow::Result<()> {
             let reference = simulate(
                 &params,
                 &StepTest {
-                    solver: base.tightened(1e-4),
+                    // The reference method, whatever the default.
+                    solver: base.tightened(1e-4).with_method(Method::Bdf),
                     ..StepTest::default()
                 },
             )

@@ -56,6 +56,7 @@ impl Job for CalibrateJob {
         let (logs, seed, level, mismatch) = (self.logs, self.seed, self.level, self.mismatch);
         let calibrated = ctx
             .cpu(move |signals| {
+                let started = std::time::Instant::now();
                 let report = trial::run(
                     est.as_ref(),
                     &params,
@@ -63,7 +64,10 @@ impl Job for CalibrateJob {
                     &|done, total| {
                         signals.progress(
                             0.95 * done as f64 / total.max(1) as f64,
-                            format!("assessed {done} of {total} labelled rig logs"),
+                            format!(
+                                "assessed {done} of {total} labelled rig logs in {:.1} s",
+                                started.elapsed().as_secs_f64()
+                            ),
                         )
                     },
                     signals.cancel_flag(),
@@ -88,9 +92,11 @@ impl Job for CalibrateJob {
                 let cal = report
                     .calibration(level, description)
                     .map_err(|e| JobError::Failed(e.to_string()))?;
-                Ok((*est).clone().with_log_calibration(cal))
+                let seconds = started.elapsed().as_secs_f64();
+                Ok(((*est).clone().with_log_calibration(cal), seconds))
             })
             .await??;
+        let (calibrated, seconds) = calibrated;
         let cal = calibrated
             .log_calibration()
             .cloned()
@@ -99,13 +105,14 @@ impl Job for CalibrateJob {
             .name
             .unwrap_or_else(|| format!("{} (calibrated)", row.name));
         let message = format!(
-            "{} logs: RMSE {:.4}, {:.0} % interval ± {:.4}",
+            "{} logs: RMSE {:.4}, {:.0} % interval ± {:.4}; simulated and assessed in {seconds:.1} s",
             cal.logs,
             cal.rmse,
             cal.level * 100.0,
             cal.half_width
         );
-        store_calibrated(ctx, &row, &calibrated, &name, message).await
+        let extra = json!({ "labelled_logs": cal.logs, "simulation_s": seconds });
+        store_calibrated(ctx, &row, &calibrated, &name, message, extra).await
     }
 }
 
@@ -134,13 +141,15 @@ pub(super) async fn calibrating(
 }
 
 /// End a calibrating job: `calibrated` stored as a new estimator `calibrated_from` `row`'s, on
-/// the same training set, in the job's closing transaction.
+/// the same training set, in the job's closing transaction; the result is `extra` (an object)
+/// with the new estimator's id.
 pub(super) async fn store_calibrated(
     ctx: JobContext,
     row: &db::estimators::EstimatorRow,
     calibrated: &Artifact,
     name: &str,
     message: String,
+    mut extra: serde_json::Value,
 ) -> Result<Done, JobError> {
     let mut tx = ctx.begin().await?;
     let id = store_estimator(
@@ -152,6 +161,6 @@ pub(super) async fn store_calibrated(
         ctx.created_by,
     )
     .await?;
-    ctx.succeed(tx, message, json!({ "estimator_id": id }))
-        .await
+    extra["estimator_id"] = json!(id);
+    ctx.succeed(tx, message, extra).await
 }

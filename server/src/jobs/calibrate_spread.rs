@@ -13,6 +13,7 @@ use pumpwatch_core::{
 
 use super::{Done, Job, JobContext, JobError};
 use crate::{db, error::ApiError};
+use serde_json::json;
 
 pub use pumpwatch_wire::jobs::CalibrateSpreadJob;
 
@@ -97,6 +98,7 @@ impl Job for CalibrateSpreadJob {
         config.trial.rig.nominal = params.clone();
         let calibrated = ctx
             .cpu(move |signals| {
+                let started = std::time::Instant::now();
                 let pca = est
                     .pca()
                     .filter(|_| est.method() == Method::Pca)
@@ -114,7 +116,10 @@ impl Job for CalibrateSpreadJob {
                     &|done, total| {
                         signals.progress(
                             0.95 * done as f64 / total.max(1) as f64,
-                            format!("assessed {done} of {total} simulated rig tests"),
+                            format!(
+                                "assessed {done} of {total} simulated rig tests in {:.1} s",
+                                started.elapsed().as_secs_f64()
+                            ),
                         )
                     },
                     signals.cancel_flag(),
@@ -123,12 +128,15 @@ impl Job for CalibrateSpreadJob {
                     SpreadCalibrationError::Cancelled => JobError::Cancelled,
                     e => JobError::Failed(e.to_string()),
                 })?;
+                let seconds = started.elapsed().as_secs_f64();
                 (*est)
                     .clone()
                     .with_spread_calibration(calibration)
+                    .map(|calibrated| (calibrated, seconds))
                     .map_err(|e| JobError::Failed(e.to_string()))
             })
             .await??;
+        let (calibrated, seconds) = calibrated;
         let c = calibrated
             .spread_calibration()
             .cloned()
@@ -137,12 +145,14 @@ impl Job for CalibrateSpreadJob {
             .name
             .unwrap_or_else(|| format!("{} (fleet intervals)", row.name));
         let (lo, hi) = c.half_width_range();
+        let tests = self.tests_per_scale * self.scales.len();
         let message = format!(
-            "{} spreads: {:.0} % interval ± {lo:.3} … ± {hi:.3} by the fleet's median prior distance, from {} pumps",
+            "{} spreads: {:.0} % interval ± {lo:.3} … ± {hi:.3} by the fleet's median prior distance, from {} pumps; {tests} simulated rig tests in {seconds:.1} s",
             c.points.len(),
             c.level * 100.0,
             c.min_pumps
         );
-        super::calibrate::store_calibrated(ctx, &row, &calibrated, &name, message).await
+        let extra = json!({ "simulated_tests": tests, "simulation_s": seconds });
+        super::calibrate::store_calibrated(ctx, &row, &calibrated, &name, message, extra).await
     }
 }

@@ -60,20 +60,27 @@ impl Job for DatasetJob {
         };
         let config_json =
             serde_json::to_string(&config).map_err(|e| JobError::Failed(e.to_string()))?;
-        let (ds, bytes) = ctx
+        let (ds, bytes, seconds) = ctx
             .cpu(move |signals| {
+                let started = std::time::Instant::now();
                 let ds = dataset::generate(
                     &config,
                     &|p| {
                         signals.progress(
                             0.95 * p.fraction(),
-                            format!("simulated {} of {} samples", p.done, p.total),
+                            format!(
+                                "simulated {} of {} samples in {:.1} s",
+                                p.done,
+                                p.total,
+                                started.elapsed().as_secs_f64()
+                            ),
                         )
                     },
                     signals.cancel_flag(),
                 )?;
+                let seconds = started.elapsed().as_secs_f64();
                 let bytes = serde_json::to_vec(&ds).expect("a dataset serialises");
-                Ok::<_, DatasetError>((ds, bytes))
+                Ok::<_, DatasetError>((ds, bytes, seconds))
             })
             .await?
             .map_err(|e| match e {
@@ -100,10 +107,17 @@ impl Job for DatasetJob {
         )
         .await?;
         let message = format!(
-            "{} samples ({} failed to simulate)",
+            "{} samples ({} failed to simulate) in {seconds:.2} s",
             ds.len(),
             ds.failures.len()
         );
-        ctx.succeed(tx, message, json!({ "dataset_id": id })).await
+        // The time spent simulating, s (the store's part is the job's own timestamps').
+        let result = json!({
+            "dataset_id": id,
+            "samples": ds.len(),
+            "failures": ds.failures.len(),
+            "simulation_s": seconds,
+        });
+        ctx.succeed(tx, message, result).await
     }
 }

@@ -182,6 +182,12 @@ async fn server_sent_events_follow_a_job_to_100_percent() {
     assert_eq!(end.data["state"], "succeeded", "{:?}", end.data);
     assert_eq!(end.data["progress"], 1.0);
     assert!(end.data["result"]["dataset_id"].is_i64(), "{:?}", end.data);
+    assert_eq!(end.data["result"]["samples"], 400, "{:?}", end.data);
+    // The time spent simulating, in the result and its message.
+    let seconds = end.data["result"]["simulation_s"].as_f64().unwrap();
+    assert!(seconds > 0.0 && seconds < 60.0, "{:?}", end.data);
+    let message = end.data["message"].as_str().unwrap();
+    assert!(message.ends_with(" s"), "{message}");
     assert_eq!(end.data["links"], json!(["/api/datasets"]));
 
     assert!(
