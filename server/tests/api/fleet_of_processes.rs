@@ -112,11 +112,13 @@ async fn two_servers_and_two_workers_run_each_job_once_through_a_sigkill() {
         tests.push(body["test"]["id"].as_i64().expect("the test's id"));
     }
 
-    // A long job for the first worker, which it will not live to finish.
+    // A long job for the first worker, which it will not live to finish: long enough to
+    // outlast queueing the assessments below many times over (2000 samples did not, once the
+    // transient got faster).
     let long = queue_job(
         &client,
         &b.address,
-        &json!({"kind": "dataset", "samples": 2000, "seed": 11, "pump_type_id": type_id,
+        &json!({"kind": "dataset", "samples": 10000, "seed": 11, "pump_type_id": type_id,
                 "name": "the killed worker's"}),
     )
     .await;
@@ -139,6 +141,13 @@ async fn two_servers_and_two_workers_run_each_job_once_through_a_sigkill() {
             .await,
         );
         if i == ASSESS_JOBS / 2 {
+            assert!(
+                first
+                    .find_line(&format!("job succeeded job={long}"))
+                    .is_none(),
+                "the long job must still run when its worker is killed:\n{}",
+                first.log().join("\n")
+            );
             // Mid-job (the long one at least): no goodbye, no requeue.
             first.kill();
         }
