@@ -415,24 +415,13 @@ pub fn refine_line_hz(x: &[f64], fs_hz: f64, near_hz: f64, half_width_hz: f64) -
             h * (x[k] - mean)
         })
         .collect();
-    // |Σ w_k e^{−iωk}|² by the Goertzel recurrence.
-    let power = |f: f64| {
-        let omega = std::f64::consts::TAU * f / fs_hz;
-        let c = 2.0 * omega.cos();
-        let (mut s1, mut s2) = (0.0, 0.0);
-        for &v in &w {
-            let s0 = v + c * s1 - s2;
-            s2 = s1;
-            s1 = s0;
-        }
-        s1 * s1 + s2 * s2 - c * s1 * s2
-    };
     // Coarse at half the resolution (the Hann main lobe is four resolutions wide), then fine at
     // a twentieth around the coarse best.
     let best_on = |from: f64, step: f64, count: usize| {
-        let p: Vec<f64> = (0..count).map(|i| power(from + i as f64 * step)).collect();
+        let freqs: Vec<f64> = (0..count).map(|i| from + i as f64 * step).collect();
+        let p = goertzel_power(&w, fs_hz, &freqs);
         let best = (0..count).max_by(|&i, &j| p[i].total_cmp(&p[j]))?;
-        let at = from + best as f64 * step;
+        let at = freqs[best];
         if best == 0 || best + 1 == count {
             return Some(at);
         }
@@ -453,6 +442,34 @@ pub fn refine_line_hz(x: &[f64], fs_hz: f64, near_hz: f64, half_width_hz: f64) -
     best_on(rough - coarse, fine, 41)
 }
 
+/// |Σ w_k e^{−iωk}|² at each of `freqs_hz` by the Goertzel recurrence. The frequencies go
+/// [`GOERTZEL_LANES`] at a time through one pass over `w`: each lane's recurrence is a chain of
+/// dependent multiply-adds, so one frequency per pass waits on that chain while independent
+/// lanes fill it (and vectorise), and `w` is read once per batch instead of once per frequency.
+/// Each lane computes exactly what a pass of its own would.
+fn goertzel_power(w: &[f64], fs_hz: f64, freqs_hz: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(freqs_hz.len());
+    for batch in freqs_hz.chunks(GOERTZEL_LANES) {
+        let mut c = [0.0; GOERTZEL_LANES];
+        for (c, &f) in c.iter_mut().zip(batch) {
+            *c = 2.0 * (std::f64::consts::TAU * f / fs_hz).cos();
+        }
+        let (mut s1, mut s2) = ([0.0; GOERTZEL_LANES], [0.0; GOERTZEL_LANES]);
+        for &v in w {
+            for lane in 0..GOERTZEL_LANES {
+                let s0 = v + c[lane] * s1[lane] - s2[lane];
+                s2[lane] = s1[lane];
+                s1[lane] = s0;
+            }
+        }
+        out.extend((0..batch.len()).map(|l| s1[l] * s1[l] + s2[l] * s2[l] - c[l] * s1[l] * s2[l]));
+    }
+    out
+}
+
+/// Frequencies per pass of [`goertzel_power`].
+const GOERTZEL_LANES: usize = 8;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -461,6 +478,30 @@ mod tests {
         a.iter()
             .zip(b)
             .all(|(x, y)| (x - y).abs() <= tol * y.abs().max(1e-300))
+    }
+
+    #[test]
+    fn goertzel_lanes_compute_what_one_pass_per_frequency_does() {
+        let fs = 10_000.0;
+        let w: Vec<f64> = (0..5000)
+            .map(|k| ((k * 7919 % 1000) as f64 / 1000.0 - 0.5) + (0.165 * k as f64).sin())
+            .collect();
+        let freqs: Vec<f64> = (0..13).map(|i| 250.0 + 0.37 * i as f64).collect();
+        let one_pass = |f: f64| {
+            let c = 2.0 * (std::f64::consts::TAU * f / fs).cos();
+            let (mut s1, mut s2) = (0.0, 0.0);
+            for &v in &w {
+                let s0 = v + c * s1 - s2;
+                s2 = s1;
+                s1 = s0;
+            }
+            s1 * s1 + s2 * s2 - c * s1 * s2
+        };
+        let batched = goertzel_power(&w, fs, &freqs);
+        assert_eq!(batched.len(), freqs.len());
+        for (&f, &p) in freqs.iter().zip(&batched) {
+            assert_eq!(p.to_bits(), one_pass(f).to_bits(), "{f} Hz");
+        }
     }
 
     #[test]
