@@ -23,6 +23,10 @@
 //! control resolves the kink with short steps (`scenario`'s swash-stop test and the fixtures
 //! check it).
 
+// The LU, its solves and the tests' matrices are written with row and column indices, as the
+// algorithm is; iterator chains over `a[r][c]` would hide which element each step touches.
+#![allow(clippy::needless_range_loop)]
+
 use super::{Method, SolveError, SolverConfig, SolverStats};
 use crate::model::{N_STATES, PumpModel, State, typical_scale};
 
