@@ -9,6 +9,9 @@
 //!   [`crate::routes::extract::JsonObject`] as `BadBody` (not JSON, wrong content type) or
 //!   `BodyShape` (JSON of the wrong shape, with the JSON path as `field`).
 //! - `sqlx::Error` stays inside [`crate::db`] and becomes `ApiError::Database` through `?`.
+//! - A job request the queue refuses is a `jobs::JobRequestError` (the jobs know nothing of
+//!   HTTP); its `From` impl, in `routes::jobs`, answers an invalid field as `Validation`, a
+//!   missing row as `Missing`, a full queue as `TooMany` and the rest as a 500.
 //! - A log the reader rejects becomes `ApiError::Log` (422 with the line, column and column name).
 //! - Who may do what is decided by the extractors in [`crate::auth`]: `Unauthenticated` (401) and
 //!   `Forbidden` (403).

@@ -1,8 +1,12 @@
 //! From stored rows to `core/`'s inputs and back: a pump type's parameters and limits, an
 //! estimator artifact (parsed once per process: artifacts never change), a stored log read as
-//! it was uploaded, and one test's assessment.
+//! it was uploaded, and one test's assessment; the last analyses of stored tests, kept for the
+//! test views ([`AnalysisCache`], in the state).
 
-use std::sync::Arc;
+use std::{
+    fmt,
+    sync::{Arc, Mutex, OnceLock},
+};
 
 use crate::db::Db;
 use pumpwatch_core::{
@@ -15,6 +19,7 @@ use pumpwatch_core::{
     log::{Channel, Log, ReadOptions, read_log},
     oil::CELSIUS_ZERO_K,
     params::PumpParams,
+    signal::{butterworth_lowpass, filtfilt},
 };
 
 use pumpwatch_wire::pumps::OilSpec;
@@ -323,6 +328,144 @@ fn pump_medians(
         .values()
         .filter_map(|d| FleetSpread::of(d).map(|f| f.median_distance))
         .collect()
+}
+
+/// A stored test's log read and analysed (filter, spectra, steps), and its filtered channels
+/// once asked for: what the channels, steps and spectra of a test page are cut from.
+pub struct Analysed {
+    pub log: Log,
+    pub analysis: LogAnalysis,
+    /// The channels zero-phase low-pass filtered at the analysis' cutoff (order 4), in the
+    /// log's channel order; `None` when the analysis is unfiltered.
+    filtered: OnceLock<Result<Option<Vec<Vec<f64>>>, String>>,
+}
+
+impl fmt::Debug for Analysed {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Analysed")
+            .field("channels", &self.log.channels.len())
+            .field("samples", &self.log.len())
+            .field("filtered", &self.filtered.get().is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Analysed {
+    pub fn new(log: Log, analysis: LogAnalysis) -> Self {
+        Self {
+            log,
+            analysis,
+            filtered: OnceLock::new(),
+        }
+    }
+
+    /// The samples it holds: the log's, twice once the filtered copy is made.
+    fn values(&self) -> usize {
+        self.log
+            .channels
+            .iter()
+            .map(|c| c.values.len())
+            .sum::<usize>()
+            * if self.filtered.get().is_some() { 2 } else { 1 }
+    }
+
+    /// The filtered channels (`None`: the analysis is unfiltered), made at the first call (CPU:
+    /// call on the blocking pool) and kept.
+    pub fn filtered(&self) -> Result<Option<&[Vec<f64>]>, PipelineError> {
+        let fs = self.log.sample_rate_hz;
+        let cutoff = self.analysis.markers.cutoff_hz;
+        match self.filtered.get_or_init(|| {
+            let Some(c) = cutoff else { return Ok(None) };
+            let sos = butterworth_lowpass(4, c, fs).map_err(|e| e.to_string())?;
+            self.log
+                .channels
+                .iter()
+                .map(|ch| filtfilt(&sos, &ch.values).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<_>, _>>()
+                .map(Some)
+        }) {
+            Ok(f) => Ok(f.as_deref()),
+            Err(e) => Err(PipelineError::Unusable(e.clone())),
+        }
+    }
+}
+
+/// One analysis being made or made, shared by the requests that want it.
+pub type AnalysedCell = Arc<OnceLock<Result<Arc<Analysed>, String>>>;
+
+/// The last analyses of stored tests, the most recent last: a test page asks for its
+/// channels, steps and spectra at once, and a zoom asks again, so each is one analysis, not
+/// several. Keyed by what the analysis depends on (the caller's key: the file's SHA-256, the
+/// test's, its type's rows and the grid, hashed), never by a row id. One per application state
+/// (`App::analyses`), so two services in one process keep their own. At most
+/// [`AnalysisCache::KEPT`] entries and [`AnalysisCache::KEPT_VALUES`] samples.
+#[derive(Default)]
+pub struct AnalysisCache {
+    kept: Mutex<Vec<(String, AnalysedCell)>>,
+}
+
+impl fmt::Debug for AnalysisCache {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let kept = self.kept.lock().map(|k| k.len()).unwrap_or(0);
+        f.debug_struct("AnalysisCache")
+            .field("kept", &kept)
+            .finish_non_exhaustive()
+    }
+}
+
+impl AnalysisCache {
+    /// The most analyses kept.
+    pub const KEPT: usize = 4;
+    /// 8 M samples (64 MB): a 60 s, 10 kHz, 3-channel log with its filtered copy is 3.6 M.
+    pub const KEPT_VALUES: usize = 8_000_000;
+
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<(String, AnalysedCell)>> {
+        self.kept.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The cell of `key`, made the most recent: the kept one, else a new empty one, kept, for
+    /// the caller to fill (with `OnceLock::get_or_init`, so that requests asking together make
+    /// one analysis). Call [`AnalysisCache::settle`] once it is filled.
+    pub fn cell(&self, key: &str) -> AnalysedCell {
+        let mut kept = self.lock();
+        match kept.iter().position(|(k, _)| k == key) {
+            Some(i) => {
+                let entry = kept.remove(i);
+                let cell = entry.1.clone();
+                kept.push(entry);
+                cell
+            }
+            None => {
+                let cell = AnalysedCell::default();
+                kept.push((key.to_owned(), cell.clone()));
+                cell
+            }
+        }
+    }
+
+    /// After `key`'s cell was filled: forget it if its analysis `failed`, then the oldest
+    /// beyond the bounds (the newest always stays).
+    pub fn settle(&self, key: &str, failed: bool) {
+        let mut kept = self.lock();
+        if failed {
+            kept.retain(|(k, _)| k != key);
+        }
+        let size = |c: &AnalysedCell| {
+            c.get()
+                .and_then(|r| r.as_ref().ok())
+                .map_or(0, |a| a.values())
+        };
+        while kept.len() > Self::KEPT
+            || (kept.len() > 1
+                && kept.iter().map(|(_, c)| size(c)).sum::<usize>() > Self::KEPT_VALUES)
+        {
+            kept.remove(0);
+        }
+    }
 }
 
 /// A stored row the pipeline cannot use is the request's 404 (a missing row) or a 500.

@@ -97,6 +97,9 @@ pub struct App {
     pub http: reqwest::Client,
     /// The fleet kept between its changes, with its indexes (`routes::fleet`).
     pub fleet: crate::fleet::snapshot::FleetCache,
+    /// The last analyses of stored tests, for the test views' channels, steps and spectra
+    /// (`routes::tests`).
+    pub analyses: crate::pipeline::AnalysisCache,
 }
 
 impl AppState {
@@ -125,6 +128,7 @@ impl AppState {
             token_minutes: Mutex::new(HashMap::new()),
             http,
             fleet: crate::fleet::snapshot::FleetCache::new(),
+            analyses: crate::pipeline::AnalysisCache::new(),
         }))
     }
 }

@@ -6,21 +6,25 @@ use pumpwatch_core::assessment::Assessment;
 use serde_json::json;
 use std::collections::BTreeSet;
 
-use super::{Done, Job, JobContext, JobError, JobRequest};
-use crate::{alerts, db, error::ApiError, fleet, pipeline};
+use super::{Done, Job, JobContext, JobError, JobRequest, JobRequestError};
+use crate::{alerts, db, fleet, pipeline};
 use pumpwatch_wire::jobs::ReassessJob;
 
 pub use pumpwatch_wire::jobs::AssessJob;
 
 /// The estimator a test is assessed with: the one asked for, else its type's active one.
-pub async fn resolve_estimator(db: &Db, test_id: i64, asked: Option<i64>) -> Result<i64, ApiError> {
+pub async fn resolve_estimator(
+    db: &Db,
+    test_id: i64,
+    asked: Option<i64>,
+) -> Result<i64, JobRequestError> {
     let test = db::step_tests::find(db, test_id)
         .await?
-        .ok_or_else(|| ApiError::validation("test_id", format!("no test {test_id}")))?;
+        .ok_or_else(|| JobRequestError::invalid("test_id", format!("no test {test_id}")))?;
     if let Some(id) = asked {
         return match db::estimators::find(db, id).await? {
             Some(_) => Ok(id),
-            None => Err(ApiError::validation(
+            None => Err(JobRequestError::invalid(
                 "estimator_id",
                 format!("no estimator {id}"),
             )),
@@ -28,12 +32,12 @@ pub async fn resolve_estimator(db: &Db, test_id: i64, asked: Option<i64>) -> Res
     }
     let pump = db::pumps::find(db, test.pump_id)
         .await?
-        .ok_or_else(|| ApiError::missing(format!("pump {}", test.pump_id)))?;
+        .ok_or_else(|| JobRequestError::missing(format!("pump {}", test.pump_id)))?;
     let t = db::pump_types::find(db, pump.pump_type_id)
         .await?
-        .ok_or_else(|| ApiError::missing(format!("pump type {}", pump.pump_type_id)))?;
+        .ok_or_else(|| JobRequestError::missing(format!("pump type {}", pump.pump_type_id)))?;
     t.active_estimator_id.ok_or_else(|| {
-        ApiError::validation(
+        JobRequestError::invalid(
             "estimator_id",
             format!(
                 "pump type {} has no active estimator: train one and activate it, or name one",
@@ -46,7 +50,7 @@ pub async fn resolve_estimator(db: &Db, test_id: i64, asked: Option<i64>) -> Res
 impl Job for AssessJob {
     const KIND: &'static str = "assess";
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         resolve_estimator(db, self.test_id, self.estimator_id)
             .await
             .map(|_| ())

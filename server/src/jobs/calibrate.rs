@@ -9,17 +9,17 @@ use pumpwatch_core::{
 };
 use serde_json::json;
 
-use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError, pipeline, services::estimators};
+use super::{Done, Job, JobContext, JobError, JobRequestError};
+use crate::{db, pipeline, services::estimators};
 
 pub use pumpwatch_wire::jobs::CalibrateJob;
 
 impl Job for CalibrateJob {
     const KIND: &'static str = "calibrate";
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         if db::estimators::find(db, self.estimator_id).await?.is_none() {
-            return Err(ApiError::validation(
+            return Err(JobRequestError::invalid(
                 "estimator_id",
                 format!("no estimator {}", self.estimator_id),
             ));

@@ -11,8 +11,8 @@ use pumpwatch_core::{
     trial::{self, SpreadCalibrationError, SpreadConfig},
 };
 
-use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError};
+use super::{Done, Job, JobContext, JobError, JobRequestError};
+use crate::db;
 use serde_json::json;
 
 pub use pumpwatch_wire::jobs::CalibrateSpreadJob;
@@ -20,15 +20,15 @@ pub use pumpwatch_wire::jobs::CalibrateSpreadJob;
 impl Job for CalibrateSpreadJob {
     const KIND: &'static str = "calibrate_spread";
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         let Some(row) = db::estimators::find(db, self.estimator_id).await? else {
-            return Err(ApiError::validation(
+            return Err(JobRequestError::invalid(
                 "estimator_id",
                 format!("no estimator {}", self.estimator_id),
             ));
         };
         if row.method != Method::Pca.name() {
-            return Err(ApiError::validation(
+            return Err(JobRequestError::invalid(
                 "estimator_id",
                 format!(
                     "estimator {} is a {} one; a spread calibration is for a PCA estimator",

@@ -7,15 +7,15 @@ use pumpwatch_core::{
 };
 use serde_json::json;
 
-use super::{Done, Job, JobContext, JobError};
-use crate::{auth::secret, db, error::ApiError};
+use super::{Done, Job, JobContext, JobError, JobRequestError};
+use crate::{auth::secret, db};
 
 pub use pumpwatch_wire::jobs::DatasetJob;
 
 impl Job for DatasetJob {
     const KIND: &'static str = "dataset";
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         self.check()?;
         super::check_pump_type(db, self.pump_type_id).await?;
         Ok(())

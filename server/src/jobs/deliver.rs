@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use super::{Done, Job, JobContext, JobError};
+use super::{Done, Job, JobContext, JobError, JobRequestError};
 use crate::{
     alerts::{self, email, payload, webhook},
     db::{
@@ -17,7 +17,6 @@ use crate::{
         subscriptions::SubscriptionRow,
     },
     domain::time,
-    error::ApiError,
     state::Settings,
 };
 use pumpwatch_wire::alerts::{EventKind, WebhookBody};
@@ -46,7 +45,7 @@ impl Job for DeliverJob {
         settings.alerts.backoff_ms(attempts)
     }
 
-    async fn validate(&self, _db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, _db: &Db) -> Result<(), JobRequestError> {
         Ok(())
     }
 

@@ -27,11 +27,70 @@ pub use context::{Done, JobContext, JobError};
 
 use crate::{
     db,
-    error::ApiError,
     state::{AppState, Settings},
 };
 
 pub use pumpwatch_wire::jobs::JobRequest;
+
+/// Why a job request was refused, or could not be queued, before any worker saw it.
+///
+/// The jobs know nothing of HTTP: the HTTP layer answers each variant with its status and
+/// problem+json body (the conversion sits in `routes::jobs`). The messages are written for the
+/// client; they are also what a job that re-checks its request while it runs fails with.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum JobRequestError {
+    /// A value out of range or inconsistent, or an id that names no stored row: `field` is the
+    /// request's member at fault (a JSON path such as `points[2].p_load_pa`).
+    #[error("invalid `{field}`: {message}")]
+    Invalid { field: String, message: String },
+
+    /// A row the request reaches through another one is gone: `what` names it (`pump 12`).
+    #[error("{what} not found")]
+    Missing { what: String },
+
+    /// The user has `open` unfinished jobs, the most one user may have queued
+    /// ([`Settings::max_jobs_per_user`]).
+    #[error(
+        "you have {open} unfinished jobs, the most one user may have queued: wait for some to \
+         finish"
+    )]
+    QueueFull { open: i64 },
+
+    /// The store failed.
+    #[error(transparent)]
+    Database(#[from] sqlx::Error),
+
+    /// The request could not be serialised for the queue (our bug): `what` says which
+    /// (`a job request`).
+    #[error("serialising {what}: {source}")]
+    Serialise {
+        what: &'static str,
+        source: serde_json::Error,
+    },
+}
+
+impl JobRequestError {
+    /// An invalid `field` (a JSON path), with what is wrong with it.
+    pub fn invalid(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::Invalid {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// A row the request depends on is missing (`pump 12`).
+    pub fn missing(what: impl Into<String>) -> Self {
+        Self::Missing { what: what.into() }
+    }
+}
+
+/// A request's own `check()` (in `pumpwatch_wire::jobs`) names the field at fault.
+impl From<pumpwatch_wire::jobs::FieldError> for JobRequestError {
+    fn from(e: pumpwatch_wire::jobs::FieldError) -> Self {
+        Self::invalid(e.field, e.message)
+    }
+}
 
 /// One kind of job.
 pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
@@ -47,8 +106,8 @@ pub trait Job: Serialize + DeserializeOwned + Send + Sync + 'static {
     }
 
     /// Check the request against the store before it is queued (ids exist, values in range):
-    /// a bad request is a 4xx, not a failed job.
-    fn validate(&self, db: &Db) -> impl Future<Output = Result<(), ApiError>> + Send;
+    /// a bad request is refused (a 4xx at the API), not a failed job.
+    fn validate(&self, db: &Db) -> impl Future<Output = Result<(), JobRequestError>> + Send;
 
     /// Do the work; end by [`JobContext::succeed`], which writes the results.
     fn run(self, ctx: JobContext) -> impl Future<Output = Result<Done, JobError>> + Send;
@@ -70,11 +129,11 @@ macro_rules! each_kind {
 }
 
 /// A request's optional `pump_type_id` names a stored type (the field named when not).
-async fn check_pump_type(db: &Db, id: Option<i64>) -> Result<(), ApiError> {
+async fn check_pump_type(db: &Db, id: Option<i64>) -> Result<(), JobRequestError> {
     if let Some(id) = id
         && db::pump_types::find(db, id).await?.is_none()
     {
-        return Err(ApiError::validation(
+        return Err(JobRequestError::invalid(
             "pump_type_id",
             format!("no pump type {id}"),
         ));
@@ -113,7 +172,7 @@ pub(crate) trait Dispatch {
     fn kind(&self) -> &'static str;
     fn max_attempts(&self) -> i64;
     fn backoff_ms(&self, attempts: i64, settings: &Settings) -> i64;
-    async fn validate(&self, db: &Db) -> Result<(), ApiError>;
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError>;
     async fn run(self, ctx: JobContext) -> Result<Done, JobError>;
 }
 
@@ -144,7 +203,7 @@ impl Dispatch for JobRequest {
         each_kind!(self, job => backoff_ms_of(job, attempts, settings))
     }
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         each_kind!(self, job => job.validate(db).await)
     }
 
@@ -187,7 +246,7 @@ impl Dispatch for PartRequest {
         each_part!(self, job => backoff_ms_of(job, attempts, settings))
     }
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         each_part!(self, job => job.validate(db).await)
     }
 
@@ -236,9 +295,11 @@ pub async fn insert_part(
     parent_id: i64,
     part: &PartRequest,
     created_by: Option<i64>,
-) -> Result<i64, ApiError> {
-    let payload = serde_json::to_string(part)
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job part: {e}")))?;
+) -> Result<i64, JobRequestError> {
+    let payload = serde_json::to_string(part).map_err(|source| JobRequestError::Serialise {
+        what: "a job part",
+        source,
+    })?;
     Ok(db::jobs::insert_part(
         tx,
         parent_id,
@@ -256,9 +317,11 @@ pub async fn insert_internal(
     tx: &mut crate::db::Tx,
     job: &PartRequest,
     run_after_ms: i64,
-) -> Result<i64, ApiError> {
-    let payload = serde_json::to_string(job)
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job: {e}")))?;
+) -> Result<i64, JobRequestError> {
+    let payload = serde_json::to_string(job).map_err(|source| JobRequestError::Serialise {
+        what: "a job",
+        source,
+    })?;
     Ok(db::jobs::insert_due(tx, job.kind(), &payload, job.max_attempts(), run_after_ms).await?)
 }
 
@@ -267,19 +330,13 @@ pub async fn enqueue(
     state: &AppState,
     request: &JobRequest,
     created_by: Option<i64>,
-) -> Result<i64, ApiError> {
+) -> Result<i64, JobRequestError> {
     request.validate(&state.db).await?;
     let mut tx = state.db.begin().await?;
     if let Some(user) = created_by {
         let open = db::jobs::open_for_user(&mut tx, user).await?;
         if open >= state.settings.max_jobs_per_user {
-            return Err(ApiError::TooMany {
-                message: format!(
-                    "you have {open} unfinished jobs, the most one user may have queued: wait \
-                     for some to finish"
-                ),
-                retry_after_s: Some(10),
-            });
+            return Err(JobRequestError::QueueFull { open });
         }
     }
     let id = insert(&mut tx, request, created_by).await?;
@@ -294,9 +351,11 @@ pub async fn insert(
     tx: &mut crate::db::Tx,
     request: &JobRequest,
     created_by: Option<i64>,
-) -> Result<i64, ApiError> {
-    let payload = serde_json::to_string(request)
-        .map_err(|e| ApiError::Internal(anyhow::anyhow!("serialising a job request: {e}")))?;
+) -> Result<i64, JobRequestError> {
+    let payload = serde_json::to_string(request).map_err(|source| JobRequestError::Serialise {
+        what: "a job request",
+        source,
+    })?;
     Ok(db::jobs::insert(
         &mut *tx,
         request.kind(),

@@ -9,25 +9,24 @@ use pumpwatch_core::{
     reproduction::table_3_1_params,
 };
 
-use super::{Done, Job, JobContext, JobError};
-use crate::error::ApiError;
+use super::{Done, Job, JobContext, JobError, JobRequestError};
 
 pub use pumpwatch_wire::jobs::PolesJob;
 
 impl Job for PolesJob {
     const KIND: &'static str = "poles";
 
-    async fn validate(&self, _db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, _db: &Db) -> Result<(), JobRequestError> {
         if let Some(points) = &self.points {
             if points.is_empty() || points.len() > 20 {
-                return Err(ApiError::validation(
+                return Err(JobRequestError::invalid(
                     "points",
                     "give from 1 to 20 operating points",
                 ));
             }
             for (i, p) in points.iter().enumerate() {
                 if !(p.p_load_pa.is_finite() && p.p_load_pa > 0.0) {
-                    return Err(ApiError::validation(
+                    return Err(JobRequestError::invalid(
                         format!("points[{i}].p_load_pa"),
                         format!("must be a positive pressure in Pa, got {}", p.p_load_pa),
                     ));

@@ -15,25 +15,27 @@ use crate::db::Db;
 use pumpwatch_wire::jobs::{DEFAULT_REASSESS_CHUNK_TESTS, MAX_REASSESS_CHUNK_TESTS};
 use serde_json::{Value, json};
 
-use super::{Done, Job, JobContext, JobError, PartRequest, reassess_part::ReassessPartJob};
-use crate::{db, domain::time, error::ApiError, pipeline};
+use super::{
+    Done, Job, JobContext, JobError, JobRequestError, PartRequest, reassess_part::ReassessPartJob,
+};
+use crate::{db, domain::time, pipeline};
 
 pub use pumpwatch_wire::jobs::ReassessJob;
 
 /// The estimator `job` runs with: the one asked for, else the type's active one.
-async fn estimator_of(job: &ReassessJob, db: &Db) -> Result<i64, ApiError> {
+async fn estimator_of(job: &ReassessJob, db: &Db) -> Result<i64, JobRequestError> {
     let t = db::pump_types::find(db, job.pump_type_id)
         .await?
         .ok_or_else(|| {
-            ApiError::validation("pump_type_id", format!("no pump type {}", job.pump_type_id))
+            JobRequestError::invalid("pump_type_id", format!("no pump type {}", job.pump_type_id))
         })?;
     match job.estimator_id.or(t.active_estimator_id) {
         Some(id) if db::estimators::find(db, id).await?.is_some() => Ok(id),
-        Some(id) => Err(ApiError::validation(
+        Some(id) => Err(JobRequestError::invalid(
             "estimator_id",
             format!("no estimator {id}"),
         )),
-        None => Err(ApiError::validation(
+        None => Err(JobRequestError::invalid(
             "estimator_id",
             format!("pump type {} has no active estimator", t.name),
         )),
@@ -68,11 +70,11 @@ pub fn split(tests: &[db::step_tests::TestOfPump], size: usize) -> Vec<Vec<i64>>
 impl Job for ReassessJob {
     const KIND: &'static str = "reassess";
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         if let Some(n) = self.chunk_tests
             && !(1..=MAX_REASSESS_CHUNK_TESTS).contains(&n)
         {
-            return Err(ApiError::validation(
+            return Err(JobRequestError::invalid(
                 "chunk_tests",
                 format!("must be from 1 to {MAX_REASSESS_CHUNK_TESTS}"),
             ));

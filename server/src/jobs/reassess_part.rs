@@ -10,8 +10,8 @@ use crate::db::Db;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use super::{Done, Job, JobContext, JobError, assess};
-use crate::{alerts, db::assessments::FleetDistanceRow, error::ApiError, fleet, pipeline};
+use super::{Done, Job, JobContext, JobError, JobRequestError, assess};
+use crate::{alerts, db::assessments::FleetDistanceRow, fleet, pipeline};
 
 /// What a part holds: its re-assessment, the estimator, and its tests.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -26,7 +26,7 @@ pub struct ReassessPartJob {
 impl Job for ReassessPartJob {
     const KIND: &'static str = "reassess_part";
 
-    async fn validate(&self, _db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, _db: &Db) -> Result<(), JobRequestError> {
         // Queued by its re-assessment only (`jobs::insert_part`), which has checked the estimator.
         Ok(())
     }

@@ -6,15 +6,14 @@ use pumpwatch_core::analysis::{
     AnalysisError, Feature, Parameter, SensitivitySetup, sensitivity_table,
 };
 
-use super::{Done, Job, JobContext, JobError};
-use crate::error::ApiError;
+use super::{Done, Job, JobContext, JobError, JobRequestError};
 
 pub use pumpwatch_wire::jobs::SensitivityJob;
 
 impl Job for SensitivityJob {
     const KIND: &'static str = "sensitivity";
 
-    async fn validate(&self, _db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, _db: &Db) -> Result<(), JobRequestError> {
         Ok(())
     }
 

@@ -12,17 +12,17 @@ use pumpwatch_core::{
 };
 use serde_json::json;
 
-use super::{Done, Job, JobContext, JobError};
-use crate::{db, error::ApiError, services::estimators};
+use super::{Done, Job, JobContext, JobError, JobRequestError};
+use crate::{db, services::estimators};
 
 pub use pumpwatch_wire::jobs::TrainJob;
 
 impl Job for TrainJob {
     const KIND: &'static str = "train";
 
-    async fn validate(&self, db: &Db) -> Result<(), ApiError> {
+    async fn validate(&self, db: &Db) -> Result<(), JobRequestError> {
         if db::datasets::find(db, self.dataset_id).await?.is_none() {
-            return Err(ApiError::validation(
+            return Err(JobRequestError::invalid(
                 "dataset_id",
                 format!("no training set {}", self.dataset_id),
             ));

@@ -24,6 +24,28 @@ use crate::{
 
 pub use pumpwatch_wire::jobs::{Job, JobProgress};
 
+/// A refused or unqueueable job request as the API answers it: an invalid field is a 422 naming
+/// it, a row the request reaches through another a 404, a full queue a 429 (retry in 10 s), the
+/// store's failure or a request that would not serialise a logged 500.
+///
+/// It lives here, in the HTTP layer, rather than in `error`: `jobs` is in the state's cycle of
+/// rooms, and `error` importing it would pull `error` into that cycle.
+impl From<jobs::JobRequestError> for ApiError {
+    fn from(e: jobs::JobRequestError) -> Self {
+        use jobs::JobRequestError as E;
+        match e {
+            E::Invalid { field, message } => Self::Validation { field, message },
+            E::Missing { what } => Self::Missing { what },
+            E::QueueFull { .. } => Self::TooMany {
+                message: e.to_string(),
+                retry_after_s: Some(10),
+            },
+            E::Database(err) => Self::Database(err),
+            e @ E::Serialise { .. } => Self::Internal(anyhow::anyhow!("{e}")),
+        }
+    }
+}
+
 pub fn view(row: JobRow) -> Job {
     let request = serde_json::from_str(&row.payload_json).unwrap_or_default();
     let result: Option<serde_json::Value> = row

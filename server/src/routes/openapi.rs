@@ -30,7 +30,10 @@ use super::{ACCESS, Access};
         title = "PumpWatch",
         description = "Case-drain leakage of load-sensing axial piston pumps from step tests. \
                        SI units in every field (the unit is in its name); errors are \
-                       application/problem+json (RFC 9457).",
+                       application/problem+json (RFC 9457). Text may not contain U+0000 \
+                       (NUL): a JSON string or member name, a query parameter or a text field \
+                       of an upload form that holds one is refused with a 422 whose `field` \
+                       names it.",
     ),
     modifiers(&Security),
     components(schemas(

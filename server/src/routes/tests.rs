@@ -15,17 +15,17 @@ use pumpwatch_core::{
     grid::Grid,
     log::Channel,
     params::Factors,
-    signal::{butterworth_lowpass, filtfilt, min_max_buckets},
+    signal::min_max_buckets,
 };
 use serde::Deserialize;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
 use crate::{
     auth::{Authorized, Upload, View},
     db::{self, step_tests::StepTestRow},
     domain::{Serial, time},
     error::{ApiError, Problem},
-    pipeline::{self, TestInputs},
+    pipeline::{self, Analysed, TestInputs},
     routes::{
         extract::{Path, Query},
         file_response,
@@ -306,58 +306,6 @@ fn points_schema() -> utoipa::openapi::schema::Object {
     crate::routes::openapi::integer(*POINTS.start() as i64, Some(*POINTS.end() as i64))
 }
 
-/// A stored test's log read and analysed (filter, spectra, steps), and its filtered channels
-/// once asked for: what the channels, steps and spectra of a test page are cut from.
-struct Analysed {
-    log: pumpwatch_core::log::Log,
-    analysis: pumpwatch_core::assessment::LogAnalysis,
-    /// The channels zero-phase low-pass filtered at the analysis' cutoff (order 4), in the
-    /// log's channel order; `None` when the analysis is unfiltered.
-    filtered: OnceLock<Result<Option<Vec<Vec<f64>>>, String>>,
-}
-
-impl Analysed {
-    fn values(&self) -> usize {
-        self.log
-            .channels
-            .iter()
-            .map(|c| c.values.len())
-            .sum::<usize>()
-            * if self.filtered.get().is_some() { 2 } else { 1 }
-    }
-
-    fn filtered(&self) -> Result<Option<&[Vec<f64>]>, ApiError> {
-        let fs = self.log.sample_rate_hz;
-        let cutoff = self.analysis.markers.cutoff_hz;
-        match self.filtered.get_or_init(|| {
-            let Some(c) = cutoff else { return Ok(None) };
-            let sos = butterworth_lowpass(4, c, fs).map_err(|e| e.to_string())?;
-            self.log
-                .channels
-                .iter()
-                .map(|ch| filtfilt(&sos, &ch.values).map_err(|e| e.to_string()))
-                .collect::<Result<Vec<_>, _>>()
-                .map(Some)
-        }) {
-            Ok(f) => Ok(f.as_deref()),
-            Err(e) => Err(ApiError::Internal(anyhow::anyhow!("{e}"))),
-        }
-    }
-}
-
-/// One analysis being made or made, shared by the requests that want it.
-type AnalysedCell = Arc<OnceLock<Result<Arc<Analysed>, String>>>;
-
-/// The last analyses of stored tests, the most recent last: a test page asks for its
-/// channels, steps and spectra at once, and a zoom asks again, so each is one analysis, not
-/// several. Keyed by what the analysis depends on ([`analysis_key`]: the file's SHA-256, the
-/// test's, its type's rows and the grid), never by a row id, so one process-wide store is right
-/// whichever database asks. At most [`KEPT`] entries and [`KEPT_VALUES`] samples.
-static ANALYSED: Mutex<Vec<(String, AnalysedCell)>> = Mutex::new(Vec::new());
-const KEPT: usize = 4;
-/// 8 M samples (64 MB): a 60 s, 10 kHz, 3-channel log with its filtered copy is 3.6 M.
-const KEPT_VALUES: usize = 8_000_000;
-
 /// What a stored test's analysis depends on, hashed: the file (by its SHA-256), how it is read
 /// and analysed (the test's row), the pump type (its parameters and limits) and the grid.
 fn analysis_key(inputs: &TestInputs, grid: &Grid) -> String {
@@ -380,62 +328,27 @@ fn analysis_key(inputs: &TestInputs, grid: &Grid) -> String {
         .collect()
 }
 
-/// The analysis of `key`, from the store or made now (on the CPU pool).
+/// The analysis of `key`, from the state's store (`App::analyses`) or made now (on the CPU
+/// pool).
 async fn analysed(
     state: &AppState,
     key: &str,
     inputs: TestInputs,
     grid: Grid,
 ) -> Result<Arc<Analysed>, ApiError> {
-    let cell: AnalysedCell = {
-        let mut kept = ANALYSED.lock().unwrap_or_else(|e| e.into_inner());
-        match kept.iter().position(|(k, _)| k == key) {
-            Some(i) => {
-                let entry = kept.remove(i);
-                let cell = entry.1.clone();
-                kept.push(entry);
-                cell
-            }
-            None => {
-                let cell = AnalysedCell::default();
-                kept.push((key.to_owned(), cell.clone()));
-                cell
-            }
-        }
-    };
-    let made = cell.clone();
+    let made = state.analyses.cell(key);
     let out = state
         .on_cpu(move || {
             made.get_or_init(|| {
                 inputs
                     .analyse(&grid, vec![Channel::Ps])
-                    .map(|(log, analysis)| {
-                        Arc::new(Analysed {
-                            log,
-                            analysis,
-                            filtered: OnceLock::new(),
-                        })
-                    })
+                    .map(|(log, analysis)| Arc::new(Analysed::new(log, analysis)))
                     .map_err(|e| e.to_string())
             })
             .clone()
         })
         .await?;
-    let mut kept = ANALYSED.lock().unwrap_or_else(|e| e.into_inner());
-    if out.is_err() {
-        kept.retain(|(k, _)| k != key);
-    }
-    // Forget the oldest beyond the bounds (the newest always stays).
-    let size = |c: &AnalysedCell| {
-        c.get()
-            .and_then(|r| r.as_ref().ok())
-            .map_or(0, |a| a.values())
-    };
-    while kept.len() > KEPT
-        || (kept.len() > 1 && kept.iter().map(|(_, c)| size(c)).sum::<usize>() > KEPT_VALUES)
-    {
-        kept.remove(0);
-    }
+    state.analyses.settle(key, out.is_err());
     out.map_err(|e| ApiError::Internal(anyhow::anyhow!(e)))
 }
 
