@@ -79,8 +79,10 @@ pub struct Flows {
 fn signed_sqrt(dp: f64, d: f64) -> (f64, f64) {
     let u = dp * dp + d * d;
     let q = u.sqrt().sqrt();
-    let value = dp / q;
-    let slope = (0.5 * dp * dp + d * d) / (u * q);
+    // One division for both (the model evaluates this three times per right-hand side).
+    let inverse_u_q = 1.0 / (u * q);
+    let value = dp * u * inverse_u_q;
+    let slope = (0.5 * dp * dp + d * d) * inverse_u_q;
     (value, slope)
 }
 
@@ -107,9 +109,13 @@ fn series_area(areas: &[(f64, f64)]) -> (f64, f64) {
     if areas.iter().any(|&(a, _)| a <= 0.0) {
         return (0.0, 0.0);
     }
-    let sum: f64 = areas.iter().map(|&(a, _)| 1.0 / (a * a)).sum();
+    // Each area's reciprocal once: Σ Aᵢ⁻² and Σ A'ᵢ·Aᵢ⁻³ from it.
+    let (sum, d_sum_weighted) = areas.iter().fold((0.0, 0.0), |(s, w), &(a, da)| {
+        let inverse = 1.0 / a;
+        let inverse_sq = inverse * inverse;
+        (s + inverse_sq, w + da * inverse_sq * inverse)
+    });
     let area = 1.0 / sum.sqrt();
-    let d_sum_weighted: f64 = areas.iter().map(|&(a, da)| da / (a * a * a)).sum();
     (area, area * area * area * d_sum_weighted)
 }
 

@@ -1038,15 +1038,9 @@ impl RigLog {
         let _ = writeln!(out, "{header}");
         let k = unit.per_pa();
         let d = unit.decimals();
-        let mut field = String::new();
-        let mut push = |out: &mut String, v: f64, decimals: usize, last: bool| {
-            field.clear();
-            let _ = write!(field, "{v:.decimals$}");
-            if comma {
-                out.extend(field.chars().map(|c| if c == '.' { ',' } else { c }));
-            } else {
-                out.push_str(&field);
-            }
+        let point = if comma { ',' } else { '.' };
+        let push = |out: &mut String, v: f64, decimals: usize, last: bool| {
+            push_fixed(out, v, decimals, point);
             out.push(if last { '\n' } else { sep });
         };
         for i in 0..self.time_s.len() {
@@ -1064,6 +1058,39 @@ impl RigLog {
             }
         }
         out
+    }
+}
+
+/// `v` with `decimals` digits after the `point`, as `{v:.decimals$}` writes it (a leading `-`
+/// for every negative value, `-0.00` included), but by integer formatting: `format!`'s exact
+/// decimal expansion was 14 % of a spread calibration, which writes 1000 logs. The scaled value
+/// is rounded in binary, so a value within an ulp of a half in the last digit may round the
+/// other way: one unit in the last decimal, far below the DAQ's quantisation it stands for.
+fn push_fixed(out: &mut String, v: f64, decimals: usize, point: char) {
+    const POW10: [u64; 7] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000];
+    let scaled = (v.abs() * POW10.get(decimals).map_or(0.0, |&p| p as f64)).round();
+    // Beyond 2^53 (or NaN, infinities, more decimals than the table): the exact path.
+    if decimals >= POW10.len() || !(scaled < 9.0e15) {
+        let start = out.len();
+        let _ = write!(out, "{v:.decimals$}");
+        if let Some(i) = out[start..].find('.') {
+            let i = start + i;
+            out.replace_range(i..i + 1, point.encode_utf8(&mut [0; 4]));
+        }
+        return;
+    }
+    if v.is_sign_negative() {
+        out.push('-');
+    }
+    let n = scaled as u64;
+    let unit = POW10[decimals];
+    let mut digits = itoa::Buffer::new();
+    out.push_str(digits.format(n / unit));
+    if decimals > 0 {
+        out.push(point);
+        let fraction = digits.format(n % unit);
+        out.extend(std::iter::repeat_n('0', decimals - fraction.len()));
+        out.push_str(fraction);
     }
 }
 
@@ -1419,6 +1446,44 @@ impl LeakageTestLog {
 #[cfg(all(test, feature = "solver"))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fixed_decimals_are_what_format_writes() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+        let mut differ = 0;
+        for n in 0..60_000 {
+            let decimals = n % 7;
+            let magnitude = 10f64.powi((n % 9) as i32 - 3);
+            let v: f64 = rng.random_range(-1.0..1.0) * magnitude;
+            let mut fast = String::new();
+            push_fixed(&mut fast, v, decimals, '.');
+            let exact = format!("{v:.decimals$}");
+            if fast != exact {
+                // Only a tie in the last decimal may round the other way, by one unit.
+                let scaled = v.abs() * 10f64.powi(decimals as i32);
+                let step = 10f64.powi(-(decimals as i32));
+                let gap = (fast.parse::<f64>().unwrap() - exact.parse::<f64>().unwrap()).abs();
+                assert!(
+                    (scaled.fract() - 0.5).abs() < 1e-6 && (gap - step).abs() < step * 1e-6,
+                    "{v} at {decimals}: {fast} against {exact}"
+                );
+                differ += 1;
+            }
+        }
+        assert!(differ < 10, "{differ} of 60 000 differ");
+        for (v, decimals, point, text) in [
+            (-0.0001, 2, '.', "-0.00"),
+            (1234.5678, 0, '.', "1235"),
+            (-2.71849, 3, ',', "-2,718"),
+            (0.05, 1, ',', "0,1"),
+            (1e300, 2, ',', &format!("{:.2}", 1e300).replace('.', ",")),
+            (f64::NAN, 2, '.', "NaN"),
+        ] {
+            let mut out = String::from("1.5;");
+            push_fixed(&mut out, v, decimals, point);
+            assert_eq!(out, format!("1.5;{text}"), "{v} at {decimals}");
+        }
+    }
 
     #[test]
     fn the_rig_levels_family_runs_from_the_model_through_typical_to_harsh_and_on() {

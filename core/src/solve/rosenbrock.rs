@@ -141,8 +141,14 @@ impl Scaled<'_> {
 }
 
 /// LU factorisation with partial pivoting, in place; `None` when the matrix is singular.
+///
+/// Laid out for the six stage solves each factorisation serves, whose cost is their serial
+/// dependency chains, not their 49 multiply-adds: the diagonal holds U's reciprocal pivots
+/// (a multiply where a divide would sit on the chain, seven times per solve), and the row swaps
+/// come composed into one row order (`order[i]` is the original row that ends up as row i), so
+/// a solve gathers its right-hand side in one step instead of seven dependent swaps.
 fn lu(mut a: Square) -> Option<(Square, [usize; N])> {
-    let mut perm = [0; N];
+    let mut order: [usize; N] = std::array::from_fn(|i| i);
     for k in 0..N {
         let mut p = k;
         for r in k + 1..N {
@@ -150,13 +156,14 @@ fn lu(mut a: Square) -> Option<(Square, [usize; N])> {
                 p = r;
             }
         }
-        perm[k] = p;
+        order.swap(k, p);
         a.swap(k, p);
         let pivot = a[k][k];
         if pivot == 0.0 || !pivot.is_finite() {
             return None;
         }
         let inv = 1.0 / pivot;
+        a[k][k] = inv;
         for r in k + 1..N {
             let m = a[r][k] * inv;
             a[r][k] = m;
@@ -167,27 +174,27 @@ fn lu(mut a: Square) -> Option<(Square, [usize; N])> {
             }
         }
     }
-    Some((a, perm))
+    Some((a, order))
 }
 
 /// Solve with [`lu`]'s factors, in place.
-fn lu_solve((a, perm): &(Square, [usize; N]), b: &mut Vector) {
-    // The row swaps moved whole rows, multipliers included: apply all of them first.
-    for k in 0..N {
-        b.swap(k, perm[k]);
-    }
+fn lu_solve((a, order): &(Square, [usize; N]), b: &mut Vector) {
+    // The row swaps moved whole rows, multipliers included: the right-hand side in their order.
+    let mut y: Vector = std::array::from_fn(|i| b[order[i]]);
+    // Both substitutions by columns: once an unknown is final it updates every row below (above)
+    // it independently, so each level of the chain is one multiply-add, not a row's whole sum.
     for k in 0..N {
         for r in k + 1..N {
-            b[r] -= a[r][k] * b[k];
+            y[r] -= a[r][k] * y[k];
         }
     }
     for k in (0..N).rev() {
-        let mut v = b[k];
-        for c in k + 1..N {
-            v -= a[k][c] * b[c];
+        y[k] *= a[k][k];
+        for r in 0..k {
+            y[r] -= a[r][k] * y[k];
         }
-        b[k] = v / a[k][k];
     }
+    *b = y;
 }
 
 /// z + Σ cᵢ·uᵢ.
@@ -320,11 +327,11 @@ pub(super) fn integrate(
         };
         // NaN (a non-finite stage) counts as a failed step.
         let error = if error.is_nan() { f64::INFINITY } else { error };
-        let mut fac = (error.powf(0.25) / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
+        let mut fac = (error.sqrt().sqrt() / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
         if let (true, Some((z_new, k2, k3))) = (error <= 1.0, result) {
             stats.steps += 1;
             if let Some((h_acc, err_acc)) = last_accepted {
-                let gus = (h_acc / h * (error * error / err_acc).powf(0.25) / SAFETY)
+                let gus = (h_acc / h * (error * error / err_acc).sqrt().sqrt() / SAFETY)
                     .clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
                 fac = fac.max(gus);
             }
