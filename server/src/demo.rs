@@ -184,6 +184,46 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         return Ok(());
     }
     tracing::info!("--demo: seeding a demo fleet through the job queue");
+    let accounts = create_accounts(state).await?;
+    let type_id = create_pump_type(state).await?;
+    let estimator_id = train_estimator(state, type_id, accounts.engineer).await?;
+    db::pump_types::set_active_estimator(&state.db, type_id, estimator_id).await?;
+    tracing::info!(
+        "--demo: estimator {estimator_id} trained and calibrated in {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    // Made before the tests so that their status changes are sent to it.
+    add_webhook(state, accounts.manager).await?;
+    let now = Utc::now();
+    let queued = upload_tests(state, type_id, accounts.technician, now).await?;
+    add_leakage_tests(state, accounts.technician, now).await?;
+    tracing::info!(
+        "--demo: {} pumps at 3 sites, {queued} tests uploaded and queued for assessment ({:.1} s so far)",
+        PUMPS.len(),
+        started.elapsed().as_secs_f64()
+    );
+    while db::jobs::count_in_state(&state.db, "queued").await?
+        + db::jobs::count_in_state(&state.db, "running").await?
+        > 0
+    {
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    tracing::info!(
+        "--demo: the demo fleet is ready ({:.1} s)",
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The demo's users, by role.
+struct DemoAccounts {
+    engineer: i64,
+    technician: i64,
+    manager: i64,
+}
+
+/// The demo accounts with fresh passwords, printed once in the log.
+async fn create_accounts(state: &AppState) -> anyhow::Result<DemoAccounts> {
     let mut engineer_id = None;
     let mut technician_id = None;
     let mut manager_id = None;
@@ -205,11 +245,19 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
     let engineer = engineer_id.context("the demo engineer account exists already")?;
     let technician = technician_id.context("the demo technician account exists already")?;
     let manager = manager_id.context("the demo manager account exists already")?;
+    Ok(DemoAccounts {
+        engineer,
+        technician,
+        manager,
+    })
+}
 
+/// The demo's pump type: the model's default parameters, limits and oil.
+async fn create_pump_type(state: &AppState) -> anyhow::Result<i64> {
     let limits = LimitsView::default();
     let params_json = serde_json::to_string(&PumpParams::default())?;
     let oil_json = serde_json::to_string(&demo_oil())?;
-    let type_id = db::pump_types::insert(
+    db::pump_types::insert(
         &state.db,
         &db::pump_types::PumpTypeValues {
             name: PUMP_TYPE,
@@ -221,8 +269,12 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         },
     )
     .await?
-    .context("the demo pump type exists")?;
+    .context("the demo pump type exists")
+}
 
+/// A training set, an estimator and its calibration, each through the job queue as a user's
+/// would go: the calibrated estimator's id.
+async fn train_estimator(state: &AppState, type_id: i64, engineer: i64) -> anyhow::Result<i64> {
     let recipe = pumpwatch_core::estimator::Recipe::recommended(&pumpwatch_core::grid::Signal::ALL);
     let dataset = run_job(
         state,
@@ -259,7 +311,7 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         "estimator_id",
     )
     .await?;
-    let calibrated = run_job(
+    run_job(
         state,
         JobRequest::Calibrate(CalibrateJob {
             estimator_id: trained,
@@ -273,16 +325,12 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         engineer,
         "estimator_id",
     )
-    .await?;
-    db::pump_types::set_active_estimator(&state.db, type_id, calibrated).await?;
-    tracing::info!(
-        "--demo: estimator {calibrated} trained and calibrated in {:.1} s",
-        started.elapsed().as_secs_f64()
-    );
+    .await
+}
 
-    // The manager's webhook, made before the tests so that their status changes are sent to
-    // it: it points at a path where nothing is (this server's API answers 404), so its
-    // deliveries fail at once and show as failed in its delivery log.
+/// The manager's webhook: it points at a path where nothing is (this server's API answers 404),
+/// so its deliveries fail at once and show as failed in its delivery log.
+async fn add_webhook(state: &AppState, manager: i64) -> anyhow::Result<()> {
     let nowhere = format!(
         "{}/api/demo/webhook-that-points-at-nothing",
         state.settings.alerts.public_url.trim_end_matches('/')
@@ -303,8 +351,17 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         &time::now_text(),
     )
     .await?;
+    Ok(())
+}
 
-    let now = Utc::now();
+/// The demo pumps, each with its history of rig tests uploaded as a bench would (and so queued
+/// for assessment): how many were uploaded.
+async fn upload_tests(
+    state: &AppState,
+    type_id: i64,
+    technician: i64,
+    now: chrono::DateTime<Utc>,
+) -> anyhow::Result<usize> {
     let mut uploads = Vec::new();
     for (i, p) in PUMPS.iter().enumerate() {
         // `months` of history ending a few days ago (a different day for each pump), in at
@@ -386,7 +443,15 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("demo upload {}: {e}", PUMPS[i].serial))?;
         queued += 1;
     }
-    // A measured leakage line on three pumps, a week before their latest test.
+    Ok(queued)
+}
+
+/// A measured leakage line on three pumps, a week before their latest test.
+async fn add_leakage_tests(
+    state: &AppState,
+    technician: i64,
+    now: chrono::DateTime<Utc>,
+) -> anyhow::Result<()> {
     let params = PumpParams::default();
     for (i, p) in PUMPS
         .iter()
@@ -411,21 +476,6 @@ pub async fn seed(state: &AppState) -> anyhow::Result<()> {
         .await
         .map_err(|e| anyhow::anyhow!("demo leakage test {}: {e}", p.serial))?;
     }
-    tracing::info!(
-        "--demo: {} pumps at 3 sites, {queued} tests uploaded and queued for assessment ({:.1} s so far)",
-        PUMPS.len(),
-        started.elapsed().as_secs_f64()
-    );
-    while db::jobs::count_in_state(&state.db, "queued").await?
-        + db::jobs::count_in_state(&state.db, "running").await?
-        > 0
-    {
-        tokio::time::sleep(Duration::from_millis(250)).await;
-    }
-    tracing::info!(
-        "--demo: the demo fleet is ready ({:.1} s)",
-        started.elapsed().as_secs_f64()
-    );
     Ok(())
 }
 

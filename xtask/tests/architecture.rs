@@ -399,3 +399,93 @@ fn cycles_are_found_as_sets() {
     assert_eq!(found.len(), 1);
     assert_eq!(found[0], ["a", "b", "c"].map(String::from).into());
 }
+
+/// The longest a function of `server/src` or `frontend/src` may be, in lines (issue 30): past
+/// it, a report is one function per table and a page one component per part.
+const MAX_FUNCTION_LINES: usize = 150;
+
+/// The functions of a rustfmt-formatted file longer than `max` lines: (first line, name,
+/// lines). A function runs from its `fn` line to the first line at its indentation that is its
+/// closing brace; a declaration without a body (ending in `;`) is none.
+fn long_functions(text: &str, max: usize) -> Vec<(usize, String, usize)> {
+    let lines: Vec<&str> = text.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let code = line.trim_start();
+        let indent = line.len() - code.len();
+        let mut rest = code;
+        for prefix in [
+            "pub(crate) ",
+            "pub(super) ",
+            "pub ",
+            "async ",
+            "const ",
+            "unsafe ",
+        ] {
+            rest = rest.strip_prefix(prefix).unwrap_or(rest);
+        }
+        let Some(signature) = rest.strip_prefix("fn ") else {
+            continue;
+        };
+        let name: String = signature
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        // Where the signature ends: at its body's `{` or at a `;`.
+        let Some(open) = (i..lines.len()).find(|&j| {
+            let l = lines[j].trim_end();
+            l.ends_with('{') || l.ends_with(';') || l.ends_with('}')
+        }) else {
+            continue;
+        };
+        if lines[open].trim_end().ends_with(';') {
+            continue;
+        }
+        let close = format!("{}}}", " ".repeat(indent));
+        let end = (open..lines.len())
+            .find(|&j| {
+                lines[j].trim_end() == close || (j == open && lines[j].trim_end().ends_with('}'))
+            })
+            .unwrap_or(lines.len() - 1);
+        let length = end - i + 1;
+        if length > max {
+            out.push((i + 1, name, length));
+        }
+    }
+    out
+}
+
+#[test]
+fn no_function_of_the_service_or_the_dashboard_is_over_150_lines() {
+    let mut problems = Vec::new();
+    for dir in ["server/src", "frontend/src"] {
+        let mut files = Vec::new();
+        rust_files(&root().join(dir), &mut files);
+        for file in files {
+            let text = std::fs::read_to_string(&file).expect("a source file");
+            for (line, name, length) in long_functions(&text, MAX_FUNCTION_LINES) {
+                let shown = file
+                    .strip_prefix(root())
+                    .unwrap_or(&file)
+                    .display()
+                    .to_string();
+                problems.push(format!("{shown}:{line}: `{name}` is {length} lines"));
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "functions over {MAX_FUNCTION_LINES} lines (split them):\n{}",
+        problems.join("\n")
+    );
+}
+
+#[test]
+fn a_long_function_is_found_and_a_declaration_is_not_one() {
+    let body = "    x += 1;\n".repeat(5);
+    let text = format!(
+        "trait T {{\n    fn declared(&self) -> u8;\n}}\n\npub async fn long(\n    a: u8,\n) -> u8 {{\n{body}    a\n}}\n\nfn short() {{}}\n"
+    );
+    assert_eq!(long_functions(&text, 5), vec![(5, "long".to_owned(), 10)]);
+    assert!(long_functions(&text, 10).is_empty());
+}

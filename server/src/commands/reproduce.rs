@@ -3,17 +3,27 @@
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
+use pumpwatch_core::analysis::{
+    Feature, Parameter, SensitivitySetup, linearity_study, pole_study, sensitivity_table,
+    table_3_1_points,
+};
+use pumpwatch_core::dataset::{Dataset, DatasetConfig, generate};
+use pumpwatch_core::estimator::{
+    Domain, Estimator, NoiseConfig, Ranking, TrainConfig, evaluate, train,
+};
+use pumpwatch_core::grid::Signal;
 use pumpwatch_core::linear::poles;
 use pumpwatch_core::model::PumpModel;
 use pumpwatch_core::params::{Factors, PumpParams};
 use pumpwatch_core::reproduction::{
-    EffectRow, ResponseSummary, effects, response, table_2_1, table_3_1,
+    EffectRow, ResponseSummary, effects, response, table_2_1, table_3_1, table_3_1_params,
 };
 use pumpwatch_core::scenario::StepTest;
 use pumpwatch_core::steady::steady_state;
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 pub enum Study {
@@ -104,8 +114,16 @@ fn model_tables() -> anyhow::Result<String> {
         "Made by `pumpwatch reproduce model` (defaults of `MODEL.md`, the default solver {} at rtol {:e}; features on a 4001-point grid, final values = exact steady states). \"Independent\" is the independent implementation quoted in `MODEL.md`.\n",
         solver.method, solver.rtol
     )?;
+    table_2_1_point(&mut md, &base)?;
+    table_3_1_states(&mut md, &base)?;
+    chapter_4_step(&mut md, &base)?;
+    effect_tables(&mut md, &base)?;
+    Ok(md)
+}
 
-    let t21 = table_2_1(&base)?;
+/// The Table 2.1 operating point and its step response.
+fn table_2_1_point(md: &mut String, base: &PumpParams) -> anyhow::Result<()> {
+    let t21 = table_2_1(base)?;
     let r = &t21.response;
     writeln!(
         md,
@@ -146,6 +164,11 @@ fn model_tables() -> anyhow::Result<String> {
         ms(r.ps.rise_time_s)
     )?;
 
+    Ok(())
+}
+
+/// The Table 3.1 steady states against the thesis's.
+fn table_3_1_states(md: &mut String, base: &PumpParams) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Table 3.1 steady states (R_slope 7.443e-12, y_int 6.321e-6; K_load per point to hit the thesis's P_L)\n"
@@ -158,7 +181,7 @@ fn model_tables() -> anyhow::Result<String> {
         md,
         "| point | x_ls (µm) | P_cp (MPa) | x_cp (mm) | P_L (MPa) | P_s (MPa) | K_load (m²) |\n|---|---|---|---|---|---|---|"
     )?;
-    for p in table_3_1(&base)? {
+    for p in table_3_1(base)? {
         let cells: Vec<String> = (0..5)
             .map(|i| format!("{:.3} / {}", p.model[i], p.thesis[i]))
             .collect();
@@ -172,9 +195,14 @@ fn model_tables() -> anyhow::Result<String> {
     }
     writeln!(md)?;
 
+    Ok(())
+}
+
+/// The Chapter-4 step test at the Table 4.2 medians, with the linearised poles after the step.
+fn chapter_4_step(md: &mut String, base: &PumpParams) -> anyhow::Result<()> {
     let test = StepTest::default();
-    let med = response(&base, &test)?;
-    let after_model = PumpModel::new(&base, test.k_load_after_m2);
+    let med = response(base, &test)?;
+    let after_model = PumpModel::new(base, test.k_load_after_m2);
     let after = steady_state(&after_model)?;
     let pole_text: Vec<String> = poles(&after_model, &after.state)
         .iter()
@@ -229,6 +257,11 @@ fn model_tables() -> anyhow::Result<String> {
         pole_text.join(", ")
     )?;
 
+    Ok(())
+}
+
+/// The leakage's and the bulk moduli's effects on the step response (Section 4.1).
+fn effect_tables(md: &mut String, base: &PumpParams) -> anyhow::Result<()> {
     let leak: Vec<Factors> = [0.01, 0.5, 1.0, 1.5, 1.99]
         .map(|r| Factors {
             r_slope: r,
@@ -239,7 +272,7 @@ fn model_tables() -> anyhow::Result<String> {
         md,
         "### Leakage effect (Section 4.1; independent: φ after 9.5° → 15.4°, P_cp after 5.91 → 5.61 MPa, overshoot 18 % → 8 %, rise 30 → 40 ms for Y_rslope 0.01 → 1.99)\n"
     )?;
-    effect_table(&mut md, "Y_rslope", &effects(&base, &leak)?, |f| f.r_slope)?;
+    effect_table(md, "Y_rslope", &effects(base, &leak)?, |f| f.r_slope)?;
 
     let bps: Vec<Factors> = [0.8, 1.0, 1.2]
         .map(|b| Factors {
@@ -251,7 +284,7 @@ fn model_tables() -> anyhow::Result<String> {
         md,
         "### Bulk-modulus effect, β_ps (independent: overshoot 15.4 % → 11.8 % for Y_bps 0.8 → 1.2)\n"
     )?;
-    effect_table(&mut md, "Y_bps", &effects(&base, &bps)?, |f| f.beta_ps)?;
+    effect_table(md, "Y_bps", &effects(base, &bps)?, |f| f.beta_ps)?;
     let bl: Vec<Factors> = [0.8, 1.0, 1.2]
         .map(|b| Factors {
             beta_l: b,
@@ -262,8 +295,8 @@ fn model_tables() -> anyhow::Result<String> {
         md,
         "### Bulk-modulus effect, β_l (independent: overshoot 11.8 % → 14.7 % for Y_bl 0.8 → 1.2)\n"
     )?;
-    effect_table(&mut md, "Y_bl", &effects(&base, &bl)?, |f| f.beta_l)?;
-    Ok(md)
+    effect_table(md, "Y_bl", &effects(base, &bl)?, |f| f.beta_l)?;
+    Ok(())
 }
 
 fn effect_table(
@@ -291,17 +324,22 @@ fn effect_table(
     writeln!(md)
 }
 
+/// An estimator trained on `ds` with `config`, without progress or cancelling.
+fn fit(ds: &Dataset, config: TrainConfig) -> anyhow::Result<Estimator> {
+    Ok(train(ds, &config, &|_| {}, &AtomicBool::new(false))?)
+}
+
+/// The signal sets the Chapter-4 figures compare.
+fn signal_sets() -> Vec<(&'static str, Vec<Signal>)> {
+    vec![
+        ("Ps, Pcp, phi", Signal::ALL.to_vec()),
+        ("Ps, Pcp", vec![Signal::Ps, Signal::Pcp]),
+        ("phi", vec![Signal::Phi]),
+        ("Ps", vec![Signal::Ps]),
+    ]
+}
+
 fn estimator_tables() -> anyhow::Result<String> {
-    use pumpwatch_core::dataset::{DatasetConfig, generate};
-    use pumpwatch_core::estimator::{
-        Domain, Estimator, NoiseConfig, Ranking, TrainConfig, evaluate, train,
-    };
-    use pumpwatch_core::grid::Signal;
-    use std::sync::atomic::AtomicBool;
-    let no = AtomicBool::new(false);
-    let fit = |ds: &pumpwatch_core::dataset::Dataset,
-               c: TrainConfig|
-     -> anyhow::Result<Estimator> { Ok(train(ds, &c, &|_| {}, &no)?) };
     let ds = generate(
         &DatasetConfig {
             samples: 1000,
@@ -309,7 +347,7 @@ fn estimator_tables() -> anyhow::Result<String> {
             ..Default::default()
         },
         &|_| {},
-        &no,
+        &AtomicBool::new(false),
     )?;
     let mut md = String::new();
     writeln!(md, "## The estimator\n")?;
@@ -318,8 +356,17 @@ fn estimator_tables() -> anyhow::Result<String> {
         "Made by `pumpwatch reproduce estimator`: 1000 clean samples (seed 1, Table 4.2 box), 10-fold CV (seed 1), RMSE of Y_rslope; k chosen by the one-standard-error rule; noise = `MODEL.md`'s defaults (gain σ 0.05, bias ±0.2 MPa / ±0.2°, white noise σ 0.05 MPa / 0.05°). {} failed samples.\n",
         ds.failures.len()
     )?;
-
     let base = fit(&ds, TrainConfig::default())?;
+    fig_4_9(&mut md, &base)?;
+    fig_4_13(&mut md, &ds, &base)?;
+    fig_4_15(&mut md, &ds)?;
+    fig_4_16(&mut md, &ds)?;
+    fig_4_21(&mut md, &ds)?;
+    Ok(md)
+}
+
+/// Fig. 4.9: variance per principal component.
+fn fig_4_9(md: &mut String, base: &Estimator) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Fig. 4.9: variance per principal component (all three signals, z-scored)\n"
@@ -352,8 +399,13 @@ fn estimator_tables() -> anyhow::Result<String> {
         "\nIndependent implementation: PC 1 carries ~70 % of the variance and is the most leakage-correlated (|r| ≈ 0.99).\n"
     )?;
 
+    Ok(())
+}
+
+/// Fig. 4.13: correlation-ranked against variance-ranked components.
+fn fig_4_13(md: &mut String, ds: &Dataset, base: &Estimator) -> anyhow::Result<()> {
     let var = fit(
-        &ds,
+        ds,
         TrainConfig {
             ranking: Ranking::Variance,
             ..TrainConfig::default()
@@ -380,16 +432,15 @@ fn estimator_tables() -> anyhow::Result<String> {
         "\nIndependent implementation: 0.064 at k = 1, 0.0013 at k = 10, below 0.01 from k = 4.\n"
     )?;
 
+    Ok(())
+}
+
+/// Fig. 4.15: RMSE against k per signal set, time and frequency domain.
+fn fig_4_15(md: &mut String, ds: &Dataset) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Fig. 4.15: RMSE vs k per signal set, time and frequency domain (clean)\n"
     )?;
-    let sets: Vec<(&str, Vec<Signal>)> = vec![
-        ("Ps, Pcp, phi", Signal::ALL.to_vec()),
-        ("Ps, Pcp", vec![Signal::Ps, Signal::Pcp]),
-        ("phi", vec![Signal::Phi]),
-        ("Ps", vec![Signal::Ps]),
-    ];
     let ks = [1, 2, 3, 4, 5, 7, 10, 20, 50];
     writeln!(
         md,
@@ -397,10 +448,10 @@ fn estimator_tables() -> anyhow::Result<String> {
         ks.map(|k| format!("k={k}")).join(" | ")
     )?;
     writeln!(md, "|---|---|{}---|", "---|".repeat(ks.len()))?;
-    for (name, set) in &sets {
+    for (name, set) in &signal_sets() {
         for domain in [Domain::Time, Domain::Frequency] {
             let e = fit(
-                &ds,
+                ds,
                 TrainConfig {
                     signals: set.clone(),
                     domain,
@@ -428,6 +479,11 @@ fn estimator_tables() -> anyhow::Result<String> {
         "\nIndependent implementation (time domain): {{Ps, Pcp}} below 0.01 from k = 5, {{phi}} from 2, {{Ps}} from 7. On clean data phi alone is as informative as all three; the advantage of all three appears with noise (below).\n"
     )?;
 
+    Ok(())
+}
+
+/// Fig. 4.16: RMSE against the training set's size.
+fn fig_4_16(md: &mut String, ds: &Dataset) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Fig. 4.16: RMSE vs training-set size (clean, all three signals)\n"
@@ -456,6 +512,11 @@ fn estimator_tables() -> anyhow::Result<String> {
     }
     writeln!(md)?;
 
+    Ok(())
+}
+
+/// Fig. 4.21: clean-trained against noise-trained estimators on noisy held-out samples.
+fn fig_4_21(md: &mut String, ds: &Dataset) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Fig. 4.21: clean-trained vs noise-trained estimators on noisy held-out samples\n"
@@ -473,7 +534,7 @@ fn estimator_tables() -> anyhow::Result<String> {
         seed: 999,
         ..NoiseConfig::default()
     });
-    for (name, set) in &sets {
+    for (name, set) in &signal_sets() {
         let clean = fit(
             &train_ds,
             TrainConfig {
@@ -506,17 +567,10 @@ fn estimator_tables() -> anyhow::Result<String> {
         md,
         "\nIndependent implementation: best RMSE ≈ 0.03 for all three signals and ≈ 0.08 for {{Ps, Pcp}} with noise; clean-trained models fail on noisy samples (0.3 and far worse).\n"
     )?;
-    Ok(md)
+    Ok(())
 }
 
 fn analysis_tables() -> anyhow::Result<String> {
-    use pumpwatch_core::analysis::{
-        Feature, Parameter, SensitivitySetup, linearity_study, pole_study, sensitivity_table,
-        table_3_1_points,
-    };
-    use pumpwatch_core::reproduction::table_3_1_params;
-    use std::sync::atomic::AtomicBool;
-    let no = AtomicBool::new(false);
     let setup = SensitivitySetup::table_2_1()?;
     let mut md = String::new();
     writeln!(md, "## Model analysis\n")?;
@@ -525,6 +579,15 @@ fn analysis_tables() -> anyhow::Result<String> {
         "Made by `pumpwatch reproduce analysis`. Relative sensitivities (∂F/∂p)(p/F) by central differences p(1 ± {:e}) at the Table 2.1 operating point, solver 10³× tighter than the default; features on a 4001-point grid.\n",
         setup.relative_step
     )?;
+    table_2_2(&mut md, &setup)?;
+    table_2_3(&mut md, &setup)?;
+    linearity_and_poles(&mut md)?;
+    Ok(md)
+}
+
+/// Table 2.2: the pump pressure's sensitivities against the thesis's.
+fn table_2_2(md: &mut String, setup: &SensitivitySetup) -> anyhow::Result<()> {
+    let no = AtomicBool::new(false);
     // Table 2.2: thesis SR_os and SR_trise of P_s.
     let t22: [(Parameter, f64, f64); 10] = [
         (Parameter::BetaPs, -0.5525, 42.2388),
@@ -539,7 +602,7 @@ fn analysis_tables() -> anyhow::Result<String> {
         (Parameter::KLs, -0.2732, -28.4740),
     ];
     let t = sensitivity_table(
-        &setup,
+        setup,
         Parameter::TABLE_2_2,
         &[Feature::PsOvershoot, Feature::PsRise],
         &|_| {},
@@ -592,8 +655,14 @@ fn analysis_tables() -> anyhow::Result<String> {
         names(&thesis_rank)
     )?;
 
+    Ok(())
+}
+
+/// Table 2.3: the swashplate's sensitivities against the thesis's.
+fn table_2_3(md: &mut String, setup: &SensitivitySetup) -> anyhow::Result<()> {
+    let no = AtomicBool::new(false);
     let t23 = sensitivity_table(
-        &setup,
+        setup,
         &Parameter::TABLE_2_3,
         &[
             Feature::PhiOvershoot,
@@ -651,6 +720,12 @@ fn analysis_tables() -> anyhow::Result<String> {
         "\nThe steady swash angles (SS1, SS2) agree: only ρ and f_gain matter (≈ −0.48 and ≈ −1.0). Overshoot signs agree except for k_ls (as in Table 2.2).\n"
     )?;
 
+    Ok(())
+}
+
+/// Fig. 3.1 (the linearisation's error) and Figs. 3.2–3.5 (the dominant poles' movement).
+fn linearity_and_poles(md: &mut String) -> anyhow::Result<()> {
+    let no = AtomicBool::new(false);
     let lin = linearity_study(
         &PumpParams::default(),
         StepTest::default().k_load_before_m2,
@@ -697,5 +772,5 @@ fn analysis_tables() -> anyhow::Result<String> {
         "\nRecommended test pressure: {} (highest leakage-to-bulk-modulus ratio). As in thesis Fig. 3.5 the dominant poles move more per unit leakage at IC5 than at IC1. Leakage factors 0.01 … 1.99 on R_slope 7.443e-12 m³/(s·Pa) (the Table 3.1 leakage); at IC4 and IC5 the largest leakage exceeds what full displacement can supply at the test flow, the swash settles on its stop and the dominant pole changes character, which inflates the travel there.\n",
         study.recommended
     )?;
-    Ok(md)
+    Ok(())
 }

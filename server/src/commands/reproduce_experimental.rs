@@ -115,7 +115,20 @@ pub fn tables() -> anyhow::Result<String> {
     let ds = dataset(StepTest::default())?;
     let all = fit(&ds, &Signal::ALL, NoiseConfig::default())?;
 
-    // Filter cutoff (Table 5.2, Figs. 5.8–5.10).
+    filter_cutoffs(&mut md, &all)?;
+    noise_augmentation(&mut md, &ds, &all)?;
+    small_steps(&mut md)?;
+    writeln!(
+        md,
+        "\nPump errors are estimate − truth of one log each (seeds 30000–30002; Y_rslope 1.777, \
+         1.467, 0.223). Computed in {:.0} s.\n",
+        started.elapsed().as_secs_f64()
+    )?;
+    Ok(md)
+}
+
+/// The filter cutoff (Table 5.2, Figs. 5.8–5.10), scored with the estimator `all`.
+fn filter_cutoffs(md: &mut String, all: &Estimator) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Filter cutoff (Table 5.2, Figs. 5.8–5.10)\n\n\
@@ -147,8 +160,8 @@ pub fn tables() -> anyhow::Result<String> {
         let mut config = base_trial();
         config.rig.sample_rate_hz = 10_000.0;
         config.analysis = analysis;
-        let r = score(&all, &config);
-        let per_pump = pump_errors(&all, &config);
+        let r = score(all, &config);
+        let per_pump = pump_errors(all, &config);
         writeln!(
             md,
             "| {name} | {} | {:+.3} | {per_pump} |",
@@ -157,7 +170,12 @@ pub fn tables() -> anyhow::Result<String> {
         )?;
     }
 
-    // Noise augmentation (Figs. 5.15–5.28).
+    Ok(())
+}
+
+/// Noise augmentation (Figs. 5.15–5.28): one parameter varied at a time, estimators trained on
+/// `ds`; and `all` by the rig's mismatch level.
+fn noise_augmentation(md: &mut String, ds: &Dataset, all: &Estimator) -> anyhow::Result<()> {
     writeln!(
         md,
         "\n### Noise augmentation (Figs. 5.15–5.28)\n\n\
@@ -212,7 +230,7 @@ pub fn tables() -> anyhow::Result<String> {
     for (name, noise) in rows {
         let mut cells = Vec::new();
         for set in sets {
-            let est = fit(&ds, set, noise)?;
+            let est = fit(ds, set, noise)?;
             let r = score(&est, &base_trial());
             cells.push(format!("{:.3}", r.rmse));
         }
@@ -227,7 +245,7 @@ pub fn tables() -> anyhow::Result<String> {
             },
             ..base_trial()
         };
-        mismatch_row.push(format!("{m:?} {}", rmse_cell(&score(&all, &config))));
+        mismatch_row.push(format!("{m:?} {}", rmse_cell(&score(all, &config))));
     }
     writeln!(
         md,
@@ -235,7 +253,11 @@ pub fn tables() -> anyhow::Result<String> {
         mismatch_row.join(", ")
     )?;
 
-    // Small steps at rising pressure (Figs. 5.29–5.31).
+    Ok(())
+}
+
+/// Small steps at rising pressure (Figs. 5.29–5.31), each with its own training set.
+fn small_steps(md: &mut String) -> anyhow::Result<()> {
     writeln!(
         md,
         "### Small steps at three pressures (Figs. 5.29–5.31)\n\n\
@@ -265,11 +287,5 @@ pub fn tables() -> anyhow::Result<String> {
             rmse_cell(&r)
         )?;
     }
-    writeln!(
-        md,
-        "\nPump errors are estimate − truth of one log each (seeds 30000–30002; Y_rslope 1.777, \
-         1.467, 0.223). Computed in {:.0} s.\n",
-        started.elapsed().as_secs_f64()
-    )?;
-    Ok(md)
+    Ok(())
 }
