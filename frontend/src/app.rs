@@ -7,7 +7,7 @@ use leptos_router::{
     hooks::use_location,
     path,
 };
-use pumpwatch_wire::auth::Action;
+use pumpwatch_wire::auth::Permission;
 
 use crate::{
     api,
@@ -104,13 +104,13 @@ fn Header() -> impl IntoView {
             view! {
                 <nav aria-label="Pages">
                     {link("/", "Fleet")}
-                    {session.may(Action::Upload).then(|| link("/upload", "Upload"))}
+                    {session.may(Permission::Upload).then(|| link("/upload", "Upload"))}
                     {link("/estimators", "Estimators")}
                     {link("/jobs", "Jobs")}
                     {link("/alerts", "Alerts")}
-                    {session.may(Action::Engineering).then(|| link("/analysis", "Analysis"))}
+                    {session.may(Permission::Engineering).then(|| link("/analysis", "Analysis"))}
                     {link("/simulate", "Simulate")}
-                    {session.may(Action::Admin).then(|| link("/users", "Users"))}
+                    {session.may(Permission::Admin).then(|| link("/users", "Users"))}
                 </nav>
             }
         })

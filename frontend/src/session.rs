@@ -1,7 +1,7 @@
 //! Who is signed in and their display units, shared by every page through Leptos' context.
 
 use leptos::prelude::*;
-use pumpwatch_wire::auth::{Action, Role, SessionInfo};
+use pumpwatch_wire::auth::{Permission, Role, SessionInfo};
 
 use crate::units::Units;
 
@@ -33,9 +33,9 @@ impl Session {
         self.info.with(|i| i.as_ref().map(|i| i.user.role))
     }
 
-    /// The signed-in user may take `action` (tracked: views re-render when the user changes).
-    pub fn may(&self, action: Action) -> bool {
-        self.role().is_some_and(|r| r.may(action))
+    /// The signed-in user may take `permission` (tracked: views re-render when the user changes).
+    pub fn may(&self, permission: Permission) -> bool {
+        self.role().is_some_and(|r| r.may(permission))
     }
 
     pub fn set_units(&self, units: Units) {

@@ -32,16 +32,16 @@ impl Role {
         }
     }
 
-    /// Whether this role may take `action`.
-    pub fn may(self, action: Action) -> bool {
-        action.roles().contains(&self)
+    /// Whether this role has `permission`.
+    pub fn may(self, permission: Permission) -> bool {
+        permission.roles().contains(&self)
     }
 }
 
 /// A kind of action and the roles that may take it: the server's access checks and the
 /// browser's choice of what to offer read this one table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Action {
+pub enum Permission {
     /// Read anything: pumps, tests, estimates, the fleet, models, jobs.
     View,
     /// Upload step-test and leakage-test logs, inspect logs.
@@ -60,7 +60,7 @@ pub enum Action {
     Alerts,
 }
 
-impl Action {
+impl Permission {
     pub const fn roles(self) -> &'static [Role] {
         use Role::*;
         match self {

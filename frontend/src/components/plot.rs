@@ -7,6 +7,17 @@ use plotters::prelude::*;
 
 use crate::chart;
 
+/// The chart the layers are drawn on: an SVG string, both axes linear in f64 (a log axis is
+/// drawn in its logarithms).
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    SVGBackend<'b>,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
 /// Drawing size of a chart that shares a row with another (two per row at 1280 px).
 pub const WIDTH: u32 = 760;
 pub const HEIGHT: u32 = 320;
@@ -228,151 +239,9 @@ impl Spec {
                 .light_line_style(RGBColor(236, 239, 243))
                 .draw()
                 .map_err(|e| e.to_string())?;
-            let mut legend = false;
-            for layer in &self.layers {
-                match layer {
-                    Layer::Span { x0: a, x1: b } => {
-                        chart
-                            .draw_series(std::iter::once(Rectangle::new(
-                                [(*a, y0), (*b, y1)],
-                                colour::BLUE.mix(0.08).filled(),
-                            )))
-                            .map_err(|e| e.to_string())?;
-                    }
-                    Layer::Band {
-                        label,
-                        colour,
-                        points,
-                    } => {
-                        let mut outline: Vec<(f64, f64)> = points
-                            .iter()
-                            .filter_map(|&(x, lo, _)| Some((x, self.y_of(lo)?)))
-                            .collect();
-                        outline.extend(
-                            points
-                                .iter()
-                                .rev()
-                                .filter_map(|&(x, _, hi)| Some((x, self.y_of(hi)?))),
-                        );
-                        let style = colour.mix(0.18).filled();
-                        chart
-                            .draw_series(std::iter::once(Polygon::new(outline, style)))
-                            .map_err(|e| e.to_string())?
-                            .label(label.as_str())
-                            .legend(move |(x, y)| {
-                                Rectangle::new([(x, y - 5), (x + 20, y + 5)], style)
-                            });
-                        legend = true;
-                    }
-                    _ => {}
-                }
-            }
-            for layer in &self.layers {
-                match layer {
-                    Layer::Line {
-                        label,
-                        colour,
-                        points,
-                        dashed,
-                    } => {
-                        let pts: Vec<(f64, f64)> = points
-                            .iter()
-                            .filter_map(|&(x, y)| Some((x, self.y_of(y)?)))
-                            .filter(|p| p.0.is_finite())
-                            .collect();
-                        let style = colour.stroke_width(2);
-                        let series = if *dashed {
-                            chart
-                                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                                .map_err(|e| e.to_string())?
-                        } else {
-                            chart
-                                .draw_series(LineSeries::new(pts, style))
-                                .map_err(|e| e.to_string())?
-                        };
-                        if !label.is_empty() {
-                            series.label(label.as_str()).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], style)
-                            });
-                            legend = true;
-                        }
-                    }
-                    Layer::Markers {
-                        label,
-                        colour,
-                        shape,
-                        points,
-                    } => {
-                        let c = *colour;
-                        let pts: Vec<(f64, f64)> = points
-                            .iter()
-                            .filter_map(|&(x, y)| Some((x, self.y_of(y)?)))
-                            .collect();
-                        let series = match shape {
-                            Shape::Circle => chart.draw_series(
-                                pts.into_iter()
-                                    .map(move |p| Circle::new(p, 4, c.filled()).into_dyn()),
-                            ),
-                            Shape::Triangle => chart
-                                .draw_series(pts.into_iter().map(move |p| {
-                                    TriangleMarker::new(p, 7, c.filled()).into_dyn()
-                                })),
-                            Shape::Cross => chart.draw_series(
-                                pts.into_iter()
-                                    .map(move |p| Cross::new(p, 5, c.stroke_width(2)).into_dyn()),
-                            ),
-                        }
-                        .map_err(|e| e.to_string())?;
-                        let shape = *shape;
-                        series
-                            .label(label.as_str())
-                            .legend(move |(x, y)| match shape {
-                                Shape::Circle => Circle::new((x + 10, y), 4, c.filled()).into_dyn(),
-                                Shape::Triangle => {
-                                    TriangleMarker::new((x + 10, y), 7, c.filled()).into_dyn()
-                                }
-                                Shape::Cross => {
-                                    Cross::new((x + 10, y), 5, c.stroke_width(2)).into_dyn()
-                                }
-                            });
-                        legend = true;
-                    }
-                    Layer::Level { label, colour, y } => {
-                        let Some(y) = self.y_of(*y) else { continue };
-                        let style = colour.stroke_width(2);
-                        chart
-                            .draw_series(DashedLineSeries::new(
-                                vec![(x0, y), (x1, y)],
-                                10,
-                                4,
-                                style,
-                            ))
-                            .map_err(|e| e.to_string())?
-                            .label(label.as_str())
-                            .legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 20, y)], style)
-                            });
-                        legend = true;
-                    }
-                    Layer::Marker { label, colour, x } => {
-                        if !(x0..=x1).contains(x) {
-                            continue;
-                        }
-                        let style = colour.stroke_width(1);
-                        chart
-                            .draw_series(LineSeries::new(vec![(*x, y0), (*x, y1)], style))
-                            .map_err(|e| e.to_string())?;
-                        chart
-                            .draw_series(std::iter::once(Text::new(
-                                label.clone(),
-                                (*x, y1),
-                                ("sans-serif", 13).into_font().color(colour),
-                            )))
-                            .map_err(|e| e.to_string())?;
-                    }
-                    Layer::Band { .. } | Layer::Span { .. } => {}
-                }
-            }
+            let fills = self.draw_fills(&mut chart, y0, y1)?;
+            let lines = self.draw_lines(&mut chart, (x0, x1), (y0, y1))?;
+            let legend = fills || lines;
             if legend {
                 chart
                     .configure_series_labels()
@@ -393,6 +262,159 @@ impl Spec {
             x_range: (x0, x1),
             width: self.size().0,
         })
+    }
+
+    /// The spans and bands, under everything else: whether any has a legend entry.
+    fn draw_fills<'a>(&self, chart: &mut Chart<'a, 'a>, y0: f64, y1: f64) -> Result<bool, String> {
+        let mut legend = false;
+        for layer in &self.layers {
+            match layer {
+                Layer::Span { x0: a, x1: b } => {
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(*a, y0), (*b, y1)],
+                            colour::BLUE.mix(0.08).filled(),
+                        )))
+                        .map_err(|e| e.to_string())?;
+                }
+                Layer::Band {
+                    label,
+                    colour,
+                    points,
+                } => {
+                    let mut outline: Vec<(f64, f64)> = points
+                        .iter()
+                        .filter_map(|&(x, lo, _)| Some((x, self.y_of(lo)?)))
+                        .collect();
+                    outline.extend(
+                        points
+                            .iter()
+                            .rev()
+                            .filter_map(|&(x, _, hi)| Some((x, self.y_of(hi)?))),
+                    );
+                    let style = colour.mix(0.18).filled();
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(outline, style)))
+                        .map_err(|e| e.to_string())?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], style));
+                    legend = true;
+                }
+                _ => {}
+            }
+        }
+        Ok(legend)
+    }
+
+    /// The lines, markers, levels and vertical markers over the fills: whether any has a legend
+    /// entry.
+    fn draw_lines<'a>(
+        &self,
+        chart: &mut Chart<'a, 'a>,
+        (x0, x1): (f64, f64),
+        (y0, y1): (f64, f64),
+    ) -> Result<bool, String> {
+        let mut legend = false;
+        for layer in &self.layers {
+            match layer {
+                Layer::Line {
+                    label,
+                    colour,
+                    points,
+                    dashed,
+                } => {
+                    let pts: Vec<(f64, f64)> = points
+                        .iter()
+                        .filter_map(|&(x, y)| Some((x, self.y_of(y)?)))
+                        .filter(|p| p.0.is_finite())
+                        .collect();
+                    let style = colour.stroke_width(2);
+                    let series = if *dashed {
+                        chart
+                            .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                            .map_err(|e| e.to_string())?
+                    } else {
+                        chart
+                            .draw_series(LineSeries::new(pts, style))
+                            .map_err(|e| e.to_string())?
+                    };
+                    if !label.is_empty() {
+                        series.label(label.as_str()).legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], style)
+                        });
+                        legend = true;
+                    }
+                }
+                Layer::Markers {
+                    label,
+                    colour,
+                    shape,
+                    points,
+                } => {
+                    let c = *colour;
+                    let pts: Vec<(f64, f64)> = points
+                        .iter()
+                        .filter_map(|&(x, y)| Some((x, self.y_of(y)?)))
+                        .collect();
+                    let series = match shape {
+                        Shape::Circle => chart.draw_series(
+                            pts.into_iter()
+                                .map(move |p| Circle::new(p, 4, c.filled()).into_dyn()),
+                        ),
+                        Shape::Triangle => chart.draw_series(
+                            pts.into_iter()
+                                .map(move |p| TriangleMarker::new(p, 7, c.filled()).into_dyn()),
+                        ),
+                        Shape::Cross => chart.draw_series(
+                            pts.into_iter()
+                                .map(move |p| Cross::new(p, 5, c.stroke_width(2)).into_dyn()),
+                        ),
+                    }
+                    .map_err(|e| e.to_string())?;
+                    let shape = *shape;
+                    series
+                        .label(label.as_str())
+                        .legend(move |(x, y)| match shape {
+                            Shape::Circle => Circle::new((x + 10, y), 4, c.filled()).into_dyn(),
+                            Shape::Triangle => {
+                                TriangleMarker::new((x + 10, y), 7, c.filled()).into_dyn()
+                            }
+                            Shape::Cross => {
+                                Cross::new((x + 10, y), 5, c.stroke_width(2)).into_dyn()
+                            }
+                        });
+                    legend = true;
+                }
+                Layer::Level { label, colour, y } => {
+                    let Some(y) = self.y_of(*y) else { continue };
+                    let style = colour.stroke_width(2);
+                    chart
+                        .draw_series(DashedLineSeries::new(vec![(x0, y), (x1, y)], 10, 4, style))
+                        .map_err(|e| e.to_string())?
+                        .label(label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                    legend = true;
+                }
+                Layer::Marker { label, colour, x } => {
+                    if !(x0..=x1).contains(x) {
+                        continue;
+                    }
+                    let style = colour.stroke_width(1);
+                    chart
+                        .draw_series(LineSeries::new(vec![(*x, y0), (*x, y1)], style))
+                        .map_err(|e| e.to_string())?;
+                    chart
+                        .draw_series(std::iter::once(Text::new(
+                            label.clone(),
+                            (*x, y1),
+                            ("sans-serif", 13).into_font().color(colour),
+                        )))
+                        .map_err(|e| e.to_string())?;
+                }
+                Layer::Band { .. } | Layer::Span { .. } => {}
+            }
+        }
+        Ok(legend)
     }
 
     /// The readout at x: the nearest point of every line and marker layer.

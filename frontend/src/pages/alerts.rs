@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use leptos::prelude::*;
-use pumpwatch_wire::{alerts::Event, auth::Action};
+use pumpwatch_wire::{alerts::Event, auth::Permission};
 
 use crate::{
     api,
@@ -57,7 +57,7 @@ pub fn AlertsPage() -> impl IntoView {
             <h2>"Alerts"</h2>
             <p class="lead">"Status changes, limit dates within the horizon and tests that could not be assessed, per site; those not acknowledged first."</p>
             {by_site}
-            {move || session.may(Action::Alerts).then(|| view! { <Subscriptions/> })}
+            {move || session.may(Permission::Alerts).then(|| view! { <Subscriptions/> })}
         </section>
     }
 }

@@ -5,7 +5,7 @@
 use leptos::prelude::*;
 use pumpwatch_core::estimator::Method;
 use pumpwatch_wire::{
-    auth::Action,
+    auth::Permission,
     estimators::{EstimatorDetail, EstimatorSummary},
     pumps::{ActivateRequest, Activated, PumpType},
 };
@@ -60,7 +60,7 @@ pub fn EstimatorsPage() -> impl IntoView {
                 selected.set(list.first().map(|e| e.id));
             }
             let type_list = types.get().and_then(|t| t.ok()).unwrap_or_default();
-            let may = session.may(Action::Engineering);
+            let may = session.may(Permission::Engineering);
             let footnote = list.iter().any(|e| e.method != Method::Pca).then(|| {
                 view! {
                     <p class="hint">"* A model fit's k and CV RMSE are those of the PCA estimator it starts from; a plateau baseline has no components, and its RMSE is on its training set."</p>
@@ -138,7 +138,7 @@ pub fn EstimatorsPage() -> impl IntoView {
                 </label>
             </div>
             {move || selected.get().map(|id| view! { <EstimatorView id compare=compare.get()/> })}
-            {move || session.may(Action::Engineering).then(|| view! { <JobForms estimators/> })}
+            {move || session.may(Permission::Engineering).then(|| view! { <JobForms estimators/> })}
         </section>
     }
 }

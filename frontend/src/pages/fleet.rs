@@ -11,7 +11,7 @@ use leptos_router::{
     hooks::{use_navigate, use_query_map},
 };
 use pumpwatch_wire::{
-    auth::Action,
+    auth::Permission,
     fleet::{Fleet, FleetSummary, PumpSummary},
 };
 
@@ -36,7 +36,6 @@ const CHART_MAX: usize = PER_PAGE;
 
 #[component]
 pub fn FleetPage() -> impl IntoView {
-    let session = use_session();
     let query = use_query_map();
     let navigate = use_navigate();
     let view = Memo::new(move |_| query.with(|q| FleetView::from_query(|k| q.get(k))));
@@ -68,9 +67,9 @@ pub fn FleetPage() -> impl IntoView {
             go.run((v, false));
         }
     };
-    let set_site = set(|v, s| v.site = s);
-    let set_status = set(|v, s| v.status = s);
-    let set_type = set(|v, s| v.pump_type_id = s.parse().ok());
+    let on_site = Callback::new(set(|v, s| v.site = s));
+    let on_status = Callback::new(set(|v, s| v.status = s));
+    let on_type = Callback::new(set(|v, s| v.pump_type_id = s.parse().ok()));
     let search = RwSignal::new(view.get_untracked().q);
     // Back and forward change the address: the search box follows.
     Effect::new(move || {
@@ -79,16 +78,32 @@ pub fn FleetPage() -> impl IntoView {
             search.set(q);
         }
     });
-    let type_search = move |e: leptos::ev::Event| {
-        let text = event_target_value(&e);
+    let on_search = Callback::new(move |text: String| {
         search.set(text.clone());
         let mut v = view.get_untracked();
         v.q = text;
         v.page = 1;
         go.run((v, true));
-    };
+    });
+    view! {
+        <section class="fleet-page">
+            <h2>"Fleet"</h2>
+            <FleetSummarySection summary view on_site/>
+            <FleetFilters summary view search on_search on_site on_status on_type/>
+            <FleetTable page view go/>
+        </section>
+    }
+}
 
-    let summary_view = move || {
+/// The summaries of the fleet: counts, the site tiles (picking one filters by it), the flows
+/// against the limits, the next pumps to reach theirs.
+#[component]
+fn FleetSummarySection(
+    summary: LocalResource<Result<FleetSummary, api::Problem>>,
+    view: Memo<FleetView>,
+    on_site: Callback<String>,
+) -> impl IntoView {
+    move || {
         let s = match summary.get() {
             None => {
                 return view! { <p class="hint loading">"Loading the fleet's summary…"</p> }
@@ -114,7 +129,7 @@ pub fn FleetPage() -> impl IntoView {
                     <span class="status-below">{format!("{} below", c.below)}</span> " · "
                     {format!("{} without data", c.no_data)}
                 </p>
-                <SiteTiles sites=s.by_site.clone() selected=site on_pick=Callback::new(set_site)/>
+                <SiteTiles sites=s.by_site.clone() selected=site on_pick=on_site/>
                 <div class="summary-row">
                     <LimitHistogram bins=s.all.histogram.clone()/>
                     <NextToLimit pumps=s.next_to_limit.clone() total=s.next_to_limit_total horizon_days={s.horizon_s / 86_400.0}/>
@@ -122,8 +137,21 @@ pub fn FleetPage() -> impl IntoView {
             </section>
         }
         .into_any()
-    };
+    }
+}
 
+/// The serial search and the site, status and type filters; the CSV export for those who may.
+#[component]
+fn FleetFilters(
+    summary: LocalResource<Result<FleetSummary, api::Problem>>,
+    view: Memo<FleetView>,
+    search: RwSignal<String>,
+    on_search: Callback<String>,
+    on_site: Callback<String>,
+    on_status: Callback<String>,
+    on_type: Callback<String>,
+) -> impl IntoView {
+    let session = use_session();
     let option = move |value: String, text: String, current: fn(&FleetView) -> String| {
         let v = value.clone();
         view! { <option value=value prop:selected=move || current(&view.get()) == v>{text}</option> }
@@ -152,17 +180,17 @@ pub fn FleetPage() -> impl IntoView {
     let status_option = move |value: &'static str, text: &'static str| {
         option(value.into(), text.into(), |v| v.status.clone())
     };
-    let filters = view! {
+    view! {
         <div class="filters">
-            <label>"Serial " <input id="search" type="search" placeholder="PW-10…" prop:value=search on:input=type_search/></label>
+            <label>"Serial " <input id="search" type="search" placeholder="PW-10…" prop:value=search on:input=move |e| on_search.run(event_target_value(&e))/></label>
             <label>"Site "
-                <select id="filter-site" on:change=move |e| set_site(event_target_value(&e))>
+                <select id="filter-site" on:change=move |e| on_site.run(event_target_value(&e))>
                     <option value="" prop:selected=move || view.get().site.is_empty()>"all"</option>
                     {site_options}
                 </select>
             </label>
             <label>"Status "
-                <select id="filter-status" on:change=move |e| set_status(event_target_value(&e))>
+                <select id="filter-status" on:change=move |e| on_status.run(event_target_value(&e))>
                     {status_option("", "all")}
                     {status_option("beyond", "beyond")}
                     {status_option("warning", "warning")}
@@ -171,17 +199,26 @@ pub fn FleetPage() -> impl IntoView {
                 </select>
             </label>
             <label>"Type "
-                <select id="filter-type" on:change=move |e| set_type(event_target_value(&e))>
+                <select id="filter-type" on:change=move |e| on_type.run(event_target_value(&e))>
                     <option value="" prop:selected=move || view.get().pump_type_id.is_none()>"all"</option>
                     {type_options}
                 </select>
             </label>
-            {session.may(Action::Export).then(|| view! {
+            {session.may(Permission::Export).then(|| view! {
                 <a class="button" data-action="export-csv" href=move || view.get().csv_path() download="fleet.csv">"Export CSV"</a>
             })}
         </div>
-    };
+    }
+}
 
+/// The page of pumps the view selects, sortable by its headers and paged; each pump's flow
+/// charted when few enough are left to read.
+#[component]
+fn FleetTable(
+    page: LocalResource<(String, Result<Fleet, api::Problem>)>,
+    view: Memo<FleetView>,
+    go: Callback<(FleetView, bool)>,
+) -> impl IntoView {
     let header = move |key: &'static str, text: &'static str| {
         view! {
             <th aria-sort=move || {
@@ -212,7 +249,7 @@ pub fn FleetPage() -> impl IntoView {
         }
     };
 
-    let table = move || {
+    move || {
         let (href, fleet) = match page.get() {
             None => return view! { <p class="hint loading">"Loading the fleet…"</p> }.into_any(),
             Some((_, Err(p))) => return view! { <ProblemView problem=p/> }.into_any(),
@@ -255,14 +292,6 @@ pub fn FleetPage() -> impl IntoView {
             </div>
         }
         .into_any()
-    };
-    view! {
-        <section class="fleet-page">
-            <h2>"Fleet"</h2>
-            {summary_view}
-            {filters}
-            {table}
-        </section>
     }
 }
 

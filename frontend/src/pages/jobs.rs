@@ -2,7 +2,7 @@
 
 use leptos::prelude::*;
 use leptos_router::components::A;
-use pumpwatch_wire::{auth::Action, jobs::Job};
+use pumpwatch_wire::{auth::Permission, jobs::Job};
 
 use crate::{
     api, chart,
@@ -32,7 +32,7 @@ pub fn JobsPage() -> impl IntoView {
             view! { <tr><td colspan="8" class="hint">"No jobs yet."</td></tr> }.into_any()
         }
         Some(Ok(list)) => {
-            let may = session.may(Action::Engineering);
+            let may = session.may(Permission::Engineering);
             list.into_iter()
                 .map(|j| {
                     let id = j.id;

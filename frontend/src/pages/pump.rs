@@ -6,7 +6,7 @@ use leptos_router::{components::A, hooks::use_params_map};
 use pumpwatch_core::oil::CELSIUS_ZERO_K;
 use pumpwatch_wire::{
     alerts::{Event, EventKind},
-    auth::Action,
+    auth::Permission,
     pumps::{History, Pump, PumpChange},
     tests::StepTest,
 };
@@ -150,11 +150,11 @@ fn PumpView(
             <h2>"Pump " <span data-serial=p.serial.clone()>{p.serial.clone()}</span></h2>
             <div class="actions no-print">
                 <button class="secondary" id="print-report" on:click=print>"Print report"</button>
-                {session.may(Action::Export).then(|| view! {
+                {session.may(Permission::Export).then(|| view! {
                     <a class="button secondary" data-action="export-history" href=format!("/api/pumps/{id}/history.csv")
                         download=format!("{}-history.csv", p.serial)>"History CSV"</a>
                 })}
-                {session.may(Action::Upload).then(|| view! {
+                {session.may(Permission::Upload).then(|| view! {
                     <A href=format!("/upload?pump={id}") attr:class="button">"Upload a test"</A>
                 })}
             </div>
@@ -171,7 +171,7 @@ fn PumpView(
                 <tbody>{test_rows}</tbody>
             </table>
         </div>
-        {session.may(Action::EditPumps).then(|| view! { <EditPump id notes=String::new() site=p.site.clone() location=p.location.clone() on_saved/> })}
+        {session.may(Permission::EditPumps).then(|| view! { <EditPump id notes=String::new() site=p.site.clone() location=p.location.clone() on_saved/> })}
     }
 }
 

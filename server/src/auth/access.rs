@@ -1,7 +1,7 @@
 //! What each action needs: one marker type per kind of action, naming the roles that may take it
-//! (the table is [`Action`]'s, shared with the browser).
+//! (the table is [`Permission`]'s, shared with the browser).
 
-use pumpwatch_wire::auth::Action;
+use pumpwatch_wire::auth::Permission;
 
 use crate::domain::Role;
 
@@ -19,8 +19,8 @@ macro_rules! access {
         #[derive(Debug, Clone, Copy)]
         pub struct $name;
         impl Access for $name {
-            const ACTION: &'static str = Action::$action.describe();
-            const ROLES: &'static [Role] = Action::$action.roles();
+            const ACTION: &'static str = Permission::$action.describe();
+            const ROLES: &'static [Role] = Permission::$action.roles();
         }
     };
 }

@@ -17,7 +17,7 @@ use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::hooks::{use_navigate, use_query_map};
 use pumpwatch_core::log::LogBlock;
 use pumpwatch_wire::{
-    auth::Action,
+    auth::Permission,
     fleet::Fleet,
     profiles::BenchProfile,
     pumps::Pump,
@@ -359,7 +359,7 @@ pub fn UploadPage() -> impl IntoView {
             <h2>"Upload a step test"</h2>
             <form class="card stack" on:submit=submit>
                 <PumpChoice state/>
-                {session.may(Action::CreatePumps).then(|| view! {
+                {session.may(Permission::CreatePumps).then(|| view! {
                     <NewPump on_created=Callback::new(move |p: Pump| {
                         state.fleet.refetch();
                         state.pump_id.set(p.summary.id.to_string());
@@ -396,7 +396,7 @@ pub fn UploadPage() -> impl IntoView {
                 <details class="mapping" open=move || matches!(inspection.get(), Some(Err(_))) || !read.columns.with(Vec::is_empty)>
                     <summary>"Channel mapping and read options"</summary>
                     <ReadMapping fields=read on_change=reinspect/>
-                    {session.may(Action::Engineering).then(|| view! {
+                    {session.may(Permission::Engineering).then(|| view! {
                         <SaveProfile fields=read block oil_c profiles profile_id/>
                     })}
                 </details>
