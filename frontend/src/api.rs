@@ -2,7 +2,9 @@
 //! wasm32, a typed client over the bodies of [`pumpwatch_wire`] — the same types the server
 //! serialises, so a renamed member fails to compile here too.
 
-pub use pumpwatch_wire::{Problem, auth::*, estimators::*, fleet::*, jobs::*, pumps::*, tests::*};
+pub use pumpwatch_wire::{
+    Problem, auth::*, estimators::*, fleet::*, jobs::*, pumps::*, step_tests::*,
+};
 
 /// `/api/tests/{id}/channels` for a span (`None`: the whole log), `points` buckets per channel.
 pub fn channels_path(

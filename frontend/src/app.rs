@@ -15,7 +15,7 @@ use crate::{
     pages::{
         alerts::AlertsPage, analysis::AnalysisPage, estimators::EstimatorsPage, fleet::FleetPage,
         job::JobPage, jobs::JobsPage, login::LoginPage, pump::PumpPage, simulate::SimulatePage,
-        test::TestPage, upload::UploadPage, users::UsersPage,
+        step_test::TestPage, upload::UploadPage, users::UsersPage,
     },
     session::{Session, use_session},
 };

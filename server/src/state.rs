@@ -98,7 +98,7 @@ pub struct App {
     /// The fleet kept between its changes, with its indexes (`routes::fleet`).
     pub fleet: crate::fleet::snapshot::FleetCache,
     /// The last analyses of stored tests, for the test views' channels, steps and spectra
-    /// (`routes::tests`).
+    /// (`routes::step_tests`).
     pub analyses: crate::pipeline::AnalysisCache,
 }
 

@@ -15,7 +15,7 @@ pub mod problem;
 pub mod profiles;
 pub mod pumps;
 pub mod simulate;
-pub mod tests;
+pub mod step_tests;
 
 pub use auth::Role;
 pub use problem::Problem;

@@ -4,7 +4,7 @@
 
 use leptos::prelude::*;
 use leptos_router::components::A;
-use pumpwatch_wire::{Problem, tests::Uploaded};
+use pumpwatch_wire::{Problem, step_tests::Uploaded};
 
 use crate::{blocks::Tally, components::problem::ProblemView};
 

@@ -9,6 +9,6 @@ pub mod jobs;
 pub mod login;
 pub mod pump;
 pub mod simulate;
-pub mod test;
+pub mod step_test;
 pub mod upload;
 pub mod users;

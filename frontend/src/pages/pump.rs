@@ -8,7 +8,7 @@ use pumpwatch_wire::{
     alerts::{Event, EventKind},
     auth::Permission,
     pumps::{History, Pump, PumpChange},
-    tests::StepTest,
+    step_tests::StepTest,
 };
 
 use crate::{

@@ -25,7 +25,7 @@ use crate::{
     state::AppState,
 };
 
-pub use pumpwatch_wire::tests::{ChannelSeries, Inspection};
+pub use pumpwatch_wire::step_tests::{ChannelSeries, Inspection};
 
 /// The form of `POST /api/logs/inspect` (multipart/form-data).
 #[derive(Debug, utoipa::ToSchema)]

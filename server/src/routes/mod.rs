@@ -18,8 +18,8 @@ pub mod openapi;
 pub mod pump_types;
 pub mod pumps;
 pub mod simulate;
+pub mod step_tests;
 pub mod subscriptions;
-pub mod tests;
 pub mod tokens;
 pub mod upload;
 pub mod users;
@@ -59,14 +59,14 @@ pub fn api() -> OpenApiRouter<AppState> {
         .routes(routes!(pumps::restore))
         .routes(routes!(pumps::history))
         .routes(routes!(pumps::history_csv))
-        .routes(routes!(tests::list, tests::upload))
-        .routes(routes!(tests::get))
-        .routes(routes!(tests::assessments))
-        .routes(routes!(tests::channels))
-        .routes(routes!(tests::spectra))
-        .routes(routes!(tests::steps))
-        .routes(routes!(tests::simulated))
-        .routes(routes!(tests::file))
+        .routes(routes!(step_tests::list, step_tests::upload))
+        .routes(routes!(step_tests::get))
+        .routes(routes!(step_tests::assessments))
+        .routes(routes!(step_tests::channels))
+        .routes(routes!(step_tests::spectra))
+        .routes(routes!(step_tests::steps))
+        .routes(routes!(step_tests::simulated))
+        .routes(routes!(step_tests::file))
         .routes(routes!(logs::inspect))
         .routes(routes!(leakage_tests::upload))
         .routes(routes!(leakage_tests::get))

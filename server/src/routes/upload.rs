@@ -21,7 +21,7 @@ use crate::{
 
 pub use pumpwatch_wire::profiles::BenchProfile;
 
-pub use pumpwatch_wire::tests::{ChannelRead, LogSummary};
+pub use pumpwatch_wire::step_tests::{ChannelRead, LogSummary};
 
 /// The multipart form: one file part, the rest text fields.
 #[derive(Debug)]

@@ -3,7 +3,7 @@
 
 use pumpwatch_wire::{
     profiles::ProfileUsed,
-    tests::{AssessmentView, LogSummary, StepTest, Uploaded},
+    step_tests::{AssessmentView, LogSummary, StepTest, Uploaded},
 };
 
 use crate::{

@@ -21,7 +21,7 @@ use pumpwatch_wire::{
     fleet::Fleet,
     profiles::BenchProfile,
     pumps::Pump,
-    tests::{Inspection, Uploaded},
+    step_tests::{Inspection, Uploaded},
 };
 
 use crate::{

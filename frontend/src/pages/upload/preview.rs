@@ -4,7 +4,7 @@
 
 use leptos::prelude::*;
 use pumpwatch_core::log::Channel;
-use pumpwatch_wire::tests::Inspection;
+use pumpwatch_wire::step_tests::Inspection;
 
 use crate::{
     chart,

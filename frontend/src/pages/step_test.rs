@@ -10,7 +10,7 @@ use leptos_router::{
     hooks::{use_params_map, use_query_map},
 };
 use pumpwatch_core::{assessment::Assessment, log::Channel, oil::CELSIUS_ZERO_K};
-use pumpwatch_wire::tests::{Channels, Simulated, Spectra, StepTest, Steps};
+use pumpwatch_wire::step_tests::{Channels, Simulated, Spectra, StepTest, Steps};
 
 use crate::{
     api, chart,

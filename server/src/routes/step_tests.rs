@@ -35,7 +35,7 @@ use crate::{
     state::AppState,
 };
 
-pub use pumpwatch_wire::tests::{
+pub use pumpwatch_wire::step_tests::{
     AssessmentView, ChannelSeries, Channels, Simulated, Spectra, StepTest, Steps, Uploaded,
 };
 
