@@ -293,12 +293,9 @@ async fn train_estimator(state: &AppState, type_id: i64, engineer: i64) -> anyho
         "dataset_id",
     )
     .await?;
-    // Noise augmentation: an estimator trained on clean transients is far off on rig logs.
-    let config = pumpwatch_core::estimator::TrainConfig {
-        noise: Some(recipe.noise),
-        local: Some(recipe.local),
-        ..Default::default()
-    };
+    // The recipe's training: noise augmentation (an estimator trained on clean transients is
+    // far off on rig logs), local experts and the plateau baseline blended in.
+    let config = recipe.train_config();
     let trained = run_job(
         state,
         JobRequest::Train(TrainJob {

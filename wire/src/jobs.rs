@@ -158,8 +158,9 @@ pub struct TrainJob {
     /// Shown in lists (default: "k components on dataset N").
     #[serde(default)]
     pub name: Option<String>,
-    /// How to train (signals, domain, folds, max_pcs, noise, interval level, seed); every member
-    /// optional, defaults as `pumpwatch train`'s.
+    /// How to train (signals, domain, folds, max_pcs, noise, interval level, local experts,
+    /// `plateau_weight`: the plateau baseline's share in each step's estimate, in (0, 1], with
+    /// ps and phi; seed); every member optional, defaults as `pumpwatch train`'s.
     #[serde(default)]
     #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub config: TrainConfig,
@@ -200,6 +201,26 @@ impl TrainJob {
                 "config.domain",
                 "the model fit starts from a time-domain PCA estimator",
             ));
+        }
+        if let Some(w) = self.config.plateau_weight {
+            if !(w > 0.0 && w <= 1.0) {
+                return Err(FieldError::new(
+                    "config.plateau_weight",
+                    format!("must be in (0, 1] (got {w})"),
+                ));
+            }
+            if !(signals.contains(&Signal::Ps) && signals.contains(&Signal::Phi)) {
+                return Err(FieldError::new(
+                    "config.plateau_weight",
+                    "the plateau baseline blended in reads the pump pressure and the swash angle: include ps and phi",
+                ));
+            }
+            if self.config.domain != Domain::Time {
+                return Err(FieldError::new(
+                    "config.plateau_weight",
+                    "the plateau baseline blends into a time-domain estimator only",
+                ));
+            }
         }
         in_range("config.folds", self.config.folds, Self::FOLDS)?;
         in_range("config.max_pcs", self.config.max_pcs, Self::MAX_PCS)

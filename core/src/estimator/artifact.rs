@@ -6,6 +6,7 @@ use super::config::{Domain, Target, TrainConfig};
 use super::design::{GridSample, features};
 use super::local::{self, LocalExpert};
 use super::nominal::NominalBranch;
+use super::plateau::PlateauBlend;
 use super::spread::SpreadCalibration;
 use super::training::{CvReport, conformal_half_width};
 use super::{ArtifactError, PredictError, Prediction};
@@ -67,6 +68,11 @@ pub struct Estimator {
     /// ([`NominalBranch`]; absent: every step is read by this estimator).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub nominal: Option<Box<NominalBranch>>,
+    /// The plateau baseline blended into every step this estimator reads (not the nominal
+    /// branch's: those read as the thesis's), [`TrainConfig::plateau_weight`]; absent: this
+    /// estimator alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateau: Option<Box<PlateauBlend>>,
     /// SHA-256 of the JSON of everything else (hex).
     pub content_hash: String,
     /// The pipeline folded into one linear form `offset + coefficients·x` (derived, not stored).
@@ -365,6 +371,14 @@ impl Estimator {
         if let Some(branch) = &self.nominal {
             branch.check(p)?;
         }
+        if let Some(blend) = &self.plateau {
+            blend
+                .check(self.grid)
+                .map_err(|reason| ArtifactError::Inconsistent {
+                    field: "plateau",
+                    reason,
+                })?;
+        }
         Ok(())
     }
 
@@ -404,10 +418,15 @@ impl Estimator {
             });
         }
         let global = self.predict_features(&row)?;
-        if self.experts.is_empty() {
-            return Ok(global);
+        let windows = if self.experts.is_empty() {
+            global
+        } else {
+            local::predict(&self.experts, &global, sample)?
+        };
+        match self.plateau.as_deref() {
+            Some(blend) => blend.blend(windows, sample),
+            None => Ok(windows),
         }
-        local::predict(&self.experts, &global, sample)
     }
 
     /// Estimate from a feature row already built by [`features`].

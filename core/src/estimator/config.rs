@@ -175,6 +175,12 @@ pub struct TrainConfig {
     /// map).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local: Option<LocalConfig>,
+    /// The weight, in (0, 1], of the plateau baseline ([`super::plateau`], its line fitted on
+    /// the same set) in each step's estimate beside this estimator's (`None`: this estimator
+    /// alone). The baseline reads only the steady levels, so it errs on other pumps than the
+    /// windows' map does; the blend is what holds on both virtual rigs (`docs/assessment.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateau_weight: Option<f64>,
     /// Seed of the fold assignment.
     pub seed: u64,
 }
@@ -191,6 +197,7 @@ impl Default for TrainConfig {
             noise: None,
             interval_level: 0.9,
             local: None,
+            plateau_weight: None,
             seed: 1,
         }
     }

@@ -88,6 +88,7 @@ pub(super) fn train_experts(
     let (lo, hi) = target_range;
     let inner = TrainConfig {
         local: None,
+        plateau_weight: None,
         max_pcs: local.max_pcs,
         ..config.clone()
     };

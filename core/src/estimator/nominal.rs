@@ -97,6 +97,7 @@ impl NominalBranch {
         let config = TrainConfig {
             noise: Some(noise),
             local: None,
+            plateau_weight: None,
             ..main.clone()
         };
         let estimator = super::train(ds, &config, progress, cancel)?;

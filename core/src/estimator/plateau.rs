@@ -66,6 +66,52 @@ fn identity() -> (f64, f64) {
     (0.0, 1.0)
 }
 
+/// The baseline blended into another estimator's step estimates (`weight` of it, the rest the
+/// other's): a step's windows mislead a map trained on simulated shapes through other pump
+/// deviations (the valve's constants, the lags) than they mislead the steady levels (the margin
+/// after the step), so the mean errs less than either where the pumps are unlike the training
+/// set's (`docs/assessment.md`, "Which estimator for a real pump").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateauBlend {
+    /// Share of the baseline in each estimate, in (0, 1].
+    pub weight: f64,
+    /// The baseline, fitted on the other estimator's training set.
+    pub baseline: PlateauEstimator,
+}
+
+impl PlateauBlend {
+    /// `other` (a step's estimate by the other estimator) with the baseline's estimate of the
+    /// same window blended in. The interval keeps the other's width around the blended value
+    /// (its cross-validated width); the widths a fleet reads ([`crate::estimator::spread`]) or
+    /// labelled logs give are measured on the blend itself.
+    pub fn blend(
+        &self,
+        other: Prediction,
+        sample: &GridSample,
+    ) -> Result<Prediction, PredictError> {
+        let baseline = self.baseline.predict(sample)?;
+        let value = (1.0 - self.weight) * other.value + self.weight * baseline.value;
+        Ok(Prediction {
+            value,
+            lower: value - (other.value - other.lower),
+            upper: value + (other.upper - other.value),
+            ..other
+        })
+    }
+
+    /// The checks on loading: a weight in (0, 1] and a usable baseline on the estimator's grid.
+    pub fn check(&self, grid: Grid) -> Result<(), String> {
+        if !(self.weight > 0.0 && self.weight <= 1.0) {
+            return Err(format!("`weight` must be in (0, 1] (got {})", self.weight));
+        }
+        if self.baseline.grid != grid {
+            return Err("the baseline reads another window than the estimator".into());
+        }
+        self.baseline.check()
+    }
+}
+
 /// The steady levels a step's window shows.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Plateaus {
@@ -315,5 +361,63 @@ mod tests {
             ..est
         };
         assert!(broken.check().unwrap_err().contains("interval_level"));
+    }
+
+    #[test]
+    fn a_blended_estimator_reads_the_weighted_mean_and_keeps_it_through_json() {
+        use crate::estimator::{Estimator, EstimatorError, TrainConfig, train};
+        let (ds, alone) = crate::estimator::small_for_tests();
+        let no = std::sync::atomic::AtomicBool::new(false);
+        let config = TrainConfig {
+            plateau_weight: Some(0.25),
+            ..alone.training.clone()
+        };
+        let blended = train(&ds, &config, &|_| {}, &no).unwrap();
+        let baseline = PlateauEstimator::calibrated(&ds.config.params, &ds, 0.9).unwrap();
+        for i in [3, 17, 41] {
+            let sample = GridSample::from_dataset(&ds, i);
+            let (a, b) = (
+                alone.predict(&sample).unwrap(),
+                baseline.predict(&sample).unwrap(),
+            );
+            let p = blended.predict(&sample).unwrap();
+            assert!(
+                (p.value - (0.75 * a.value + 0.25 * b.value)).abs() < 1e-12,
+                "{p:?}"
+            );
+            // The windows' estimator's interval, around the blended value.
+            assert!(((p.upper - p.lower) - (a.upper - a.lower)).abs() < 1e-12);
+        }
+        let back = Estimator::from_json(&blended.to_json()).unwrap();
+        assert_eq!(back.plateau, blended.plateau);
+        assert_ne!(back.content_hash, alone.content_hash);
+        // A weight out of range, or a set of signals the baseline cannot read, is refused by
+        // its field.
+        for bad in [
+            TrainConfig {
+                plateau_weight: Some(1.5),
+                ..config.clone()
+            },
+            TrainConfig {
+                plateau_weight: Some(0.5),
+                signals: vec![Signal::Ps, Signal::Pcp],
+                ..config.clone()
+            },
+        ] {
+            match train(&ds, &bad, &|_| {}, &no) {
+                Err(EstimatorError::InvalidConfig { field, .. }) => {
+                    assert_eq!(field, "plateau_weight")
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // A stored blend whose weight was edited out of range does not load.
+        let mut damaged = blended.clone();
+        damaged.plateau.as_mut().unwrap().weight = 0.0;
+        damaged.content_hash = damaged.compute_hash();
+        let err = Estimator::from_json(&damaged.to_json())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`plateau`") && err.contains("weight"), "{err}");
     }
 }

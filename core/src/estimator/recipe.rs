@@ -22,12 +22,23 @@ pub struct Recipe {
     /// Samples of the nominal pump beside the nuisance draws, for the nominal branch
     /// ([`super::NominalBranch`]; 0: none).
     pub nominal_samples: usize,
+    /// The plateau baseline's share in each step's estimate ([`super::TrainConfig::plateau_weight`];
+    /// `None`: the windows' estimator alone).
+    pub plateau_weight: Option<f64>,
 }
 
 impl Recipe {
     /// Samples of the training set's nuisance draws that the recommendation was measured with
     /// (the thesis's set size, MODEL.md).
     pub const SAMPLES: usize = 3000;
+
+    /// The plateau baseline's share in the three-signal recipe's step estimates. Chosen by the
+    /// worst case over both virtual rigs (`typical` and `harsh`, the own rig's choice logs from
+    /// seed 10000 and the second rig's study logs from seed 70000, 50 each; `cargo run --release
+    /// -p pumpwatch-core --example cross_rig`): the worst RMSE of the four was 0.099 for the
+    /// windows' estimator alone, 0.084 at 0.25, 0.071 at 0.5 and 0.75, 0.078 for the baseline
+    /// alone; at 0.5 the own rig's figures move least (0.028 → 0.030, 0.061 → 0.065).
+    pub const PLATEAU_WEIGHT: f64 = 0.5;
 
     /// The recipe for an estimator reading `signals`.
     ///
@@ -52,6 +63,7 @@ impl Recipe {
                 noise: NoiseConfig::wide_offsets(),
                 local: LocalConfig::default(),
                 nominal_samples: 3000,
+                plateau_weight: Some(Self::PLATEAU_WEIGHT),
             }
         } else {
             Self {
@@ -59,6 +71,7 @@ impl Recipe {
                 noise: NoiseConfig::default(),
                 local: LocalConfig::default(),
                 nominal_samples: 0,
+                plateau_weight: None,
             }
         }
     }
@@ -84,6 +97,7 @@ impl Recipe {
         super::TrainConfig {
             noise: Some(self.noise),
             local: Some(self.local),
+            plateau_weight: self.plateau_weight,
             ..super::TrainConfig::default()
         }
     }

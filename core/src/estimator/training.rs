@@ -2,10 +2,12 @@
 //! the refit on all samples, the split-conformal half-width, and scoring on held-out data.
 
 use super::artifact::{Estimator, FORMAT_VERSION};
-use super::config::{NoiseConfig, Ranking, TrainConfig};
+use super::config::{Domain, NoiseConfig, Ranking, TrainConfig};
 use super::design::design_matrix;
+use super::plateau::{PlateauBlend, PlateauEstimator};
 use super::{EstimatorError, NominalBranch, local};
 use crate::dataset::{Dataset, Progress};
+use crate::grid::Signal;
 use crate::pca::{Pca, Standardiser, pearson};
 use faer::Mat;
 use rand::SeedableRng;
@@ -188,8 +190,10 @@ pub fn train(
     progress: &(dyn Fn(Progress) + Sync),
     cancel: &AtomicBool,
 ) -> Result<Estimator, EstimatorError> {
+    check_plateau_weight(config)?;
     if ds.config.nominal_samples == 0 {
-        return train_one(ds, config, progress, cancel);
+        let est = train_one(ds, config, progress, cancel)?;
+        return with_plateau(est, ds, config);
     }
     // The nuisance draws train this estimator, the nominal pump's samples its nominal branch.
     ds.validate()?;
@@ -201,6 +205,42 @@ pub fn train(
         &|_| {},
         cancel,
     )?));
+    with_plateau(est, &drawn, config)
+}
+
+fn check_plateau_weight(config: &TrainConfig) -> Result<(), EstimatorError> {
+    let Some(w) = config.plateau_weight else {
+        return Ok(());
+    };
+    let reason = if !(w > 0.0 && w <= 1.0) {
+        format!("must be in (0, 1] (got {w})")
+    } else if !(config.signals.contains(&Signal::Ps) && config.signals.contains(&Signal::Phi)) {
+        "needs the signals `ps` and `phi`, which the plateau baseline reads".to_owned()
+    } else if config.domain != Domain::Time {
+        "needs the time domain: the plateau baseline reads the steady levels".to_owned()
+    } else {
+        return Ok(());
+    };
+    Err(EstimatorError::InvalidConfig {
+        field: "plateau_weight",
+        reason,
+    })
+}
+
+/// `est` with the plateau baseline fitted on `ds` blended in at the config's weight, re-hashed.
+fn with_plateau(
+    mut est: Estimator,
+    ds: &Dataset,
+    config: &TrainConfig,
+) -> Result<Estimator, EstimatorError> {
+    if let Some(weight) = config.plateau_weight {
+        let baseline = PlateauEstimator::calibrated(&ds.config.params, ds, config.interval_level)
+            .map_err(|e| EstimatorError::InvalidConfig {
+            field: "plateau_weight",
+            reason: format!("the plateau baseline cannot be fitted on this set: {e}"),
+        })?;
+        est.plateau = Some(Box::new(PlateauBlend { weight, baseline }));
+    }
     est.content_hash = est.compute_hash();
     Ok(est)
 }
@@ -394,6 +434,7 @@ fn train_one(
         spread_calibration: None,
         experts: Vec::new(),
         nominal: None,
+        plateau: None,
         content_hash: String::new(),
         folded: Default::default(),
     };

@@ -120,6 +120,7 @@ fn pca(
     signals: &[Signal],
     local: Option<LocalConfig>,
     noise: NoiseConfig,
+    plateau_weight: Option<f64>,
 ) -> anyhow::Result<Entry> {
     let started = Instant::now();
     let est = train(
@@ -128,6 +129,7 @@ fn pca(
             signals: signals.to_vec(),
             noise: Some(noise),
             local,
+            plateau_weight,
             ..TrainConfig::default()
         },
         &|_| {},
@@ -242,8 +244,11 @@ pub fn tables() -> anyhow::Result<String> {
     for signals in [&three, &pressures] {
         let noise = NoiseConfig::default();
         let recommended = Recipe::recommended(signals);
-        let mark = |nuisance: Mismatch, nominal: bool| {
-            if recommended.nuisance == nuisance && (recommended.nominal_samples > 0) == nominal {
+        let mark = |nuisance: Mismatch, nominal: bool, blended: bool| {
+            if recommended.nuisance == nuisance
+                && (recommended.nominal_samples > 0) == nominal
+                && recommended.plateau_weight.is_some() == blended
+            {
                 " (default)"
             } else {
                 ""
@@ -255,6 +260,7 @@ pub fn tables() -> anyhow::Result<String> {
             signals,
             None,
             noise,
+            None,
         )?);
         entries.push(pca(
             "PCA, nuisance training set".into(),
@@ -262,37 +268,55 @@ pub fn tables() -> anyhow::Result<String> {
             signals,
             None,
             noise,
+            None,
         )?);
         entries.push(pca(
             format!(
                 "PCA + local experts, nuisance training set{}",
-                mark(Mismatch::Typical, false)
+                mark(Mismatch::Typical, false, false)
             ),
             &nuisance,
             signals,
             local,
             noise,
+            None,
         )?);
         entries.push(pca(
             format!(
                 "PCA + local experts, harsh nuisance set, wide offsets{}",
-                mark(Mismatch::Harsh, false)
+                mark(Mismatch::Harsh, false, false)
             ),
             &harsh,
             signals,
             local,
             NoiseConfig::wide_offsets(),
+            None,
         )?);
         if recommended.nominal_samples > 0 {
             entries.push(pca(
                 format!(
                     "the same with a nominal branch ({SAMPLES} nominal samples){}",
-                    mark(Mismatch::Harsh, true)
+                    mark(Mismatch::Harsh, true, false)
                 ),
                 &harsh_nominal,
                 signals,
                 local,
                 NoiseConfig::wide_offsets(),
+                None,
+            )?);
+        }
+        if let Some(weight) = recommended.plateau_weight {
+            entries.push(pca(
+                format!(
+                    "the same with the plateau baseline blended in ({:.0} % of each step's estimate){}",
+                    100.0 * weight,
+                    mark(Mismatch::Harsh, recommended.nominal_samples > 0, true)
+                ),
+                &harsh_nominal,
+                signals,
+                local,
+                NoiseConfig::wide_offsets(),
+                Some(weight),
             )?);
         }
     }

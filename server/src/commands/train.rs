@@ -44,6 +44,10 @@ pub struct TrainArgs {
     /// blended by the global estimate (`docs/estimator.md`; 8 is the default estimator's).
     #[arg(long, value_name = "N")]
     pub local: Option<usize>,
+    /// Blend the plateau baseline (fitted on the same set) into each step's estimate with this
+    /// share, in (0, 1] (the default estimator's: 0.5; reads ps and phi).
+    #[arg(long, value_name = "W")]
+    pub plateau_weight: Option<f64>,
     /// Which estimator: `pca` (thesis Ch. 4), `model-fit` (the PCA estimator, then
     /// Levenberg–Marquardt on the pump model started from it, its test interval from 100
     /// simulated steps) or `plateau` (the steady-state flow balance; reads ps and phi).
@@ -63,6 +67,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("folds", "--folds"),
     ("max_pcs", "--max-pcs"),
     ("local.experts", "--local"),
+    ("plateau_weight", "--plateau-weight"),
 ];
 
 pub fn run(args: TrainArgs) -> anyhow::Result<()> {
@@ -99,6 +104,7 @@ pub fn run(args: TrainArgs) -> anyhow::Result<()> {
                 experts,
                 ..Default::default()
             }),
+        plateau_weight: args.plateau_weight,
         ..TrainConfig::default()
     };
     let started = std::time::Instant::now();

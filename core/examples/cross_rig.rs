@@ -1,0 +1,138 @@
+//! Choosing by the worst case over both rigs (issue 27): the default recipe's estimator with the
+//! training set's margin-after-the-step range as given, the plateau baseline fitted on the same
+//! set, and blends of the two, scored on the own rig's choice logs (seed 10000) and the second
+//! rig's study logs (seed 70000) at `typical` and `harsh` — none of them the table's held-out
+//! logs. `cargo run --release -p pumpwatch-core --example cross_rig`
+//!
+//! Environment: `LOGS` (50 per level and rig), `MARGIN` (`lo,hi`, default the recipe's),
+//! `PLATEAU_MARGIN` (`lo,hi`: fit the plateau's line on a set with this margin range instead),
+//! `RECIPE` (1: also the recipe's own estimator, the blend trained in, as a check).
+use pumpwatch_core::dataset::{Dataset, generate};
+use pumpwatch_core::estimator::plateau::PlateauEstimator;
+use pumpwatch_core::estimator::{Recipe, StepEstimator, train};
+use pumpwatch_core::grid::Signal;
+use pumpwatch_core::params::PumpParams;
+use pumpwatch_core::rig::Mismatch;
+use pumpwatch_core::second_rig::{BenchLevel, Nuisances};
+use pumpwatch_core::trial::{self, SecondRigTrial, TrialConfig, TrialReport};
+use std::sync::atomic::AtomicBool;
+
+mod common;
+use common::env;
+
+fn pair(name: &str) -> Option<(f64, f64)> {
+    std::env::var(name).ok().map(|m| {
+        let v: Vec<f64> = m.split(',').map(|x| x.parse().expect("a number")).collect();
+        (v[0], v[1])
+    })
+}
+
+fn dataset(margin: Option<(f64, f64)>) -> Dataset {
+    let no = AtomicBool::new(false);
+    let recipe = Recipe::recommended(&Signal::ALL);
+    let mut setup = recipe.dataset(
+        Recipe::SAMPLES,
+        pumpwatch_core::dataset::DatasetConfig::default().seed,
+    );
+    if let (Some(n), Some(m)) = (setup.nuisance.as_mut(), margin) {
+        n.margin_shift = m;
+    }
+    generate(&setup, &|_| {}, &no).expect("the training set")
+}
+
+fn main() {
+    let no = AtomicBool::new(false);
+    let logs: usize = env("LOGS", 50);
+    let margin = pair("MARGIN");
+    let ds = dataset(margin);
+    let recipe = Recipe::recommended(&Signal::ALL);
+    // The windows' estimator alone: the blends below are made here, the recipe's own one
+    // (`RECIPE=1`) is scored beside them as a check that it is the same.
+    let windows_only = pumpwatch_core::estimator::TrainConfig {
+        plateau_weight: None,
+        ..recipe.train_config()
+    };
+    let est = train(&ds, &windows_only, &|_| {}, &no).expect("the estimator");
+    let plateau_set = match pair("PLATEAU_MARGIN") {
+        Some(m) => dataset(Some(m)),
+        None => ds,
+    };
+    let plateau =
+        PlateauEstimator::calibrated(&PumpParams::default(), &plateau_set.split_nominal().0, 0.9)
+            .expect("a plateau baseline");
+    let params = PumpParams::default();
+    let score = |e: &(dyn StepEstimator + Sync), rig: usize| -> TrialReport {
+        match rig {
+            0 | 1 => {
+                let mut config = TrialConfig {
+                    logs,
+                    seed: 10_000,
+                    ..TrialConfig::default()
+                };
+                config.rig.mismatch = [Mismatch::Typical, Mismatch::Harsh][rig];
+                trial::run(e, &params, &config, &|_, _| {}, &no)
+            }
+            _ => {
+                let config = SecondRigTrial {
+                    logs,
+                    seed: 70_000,
+                    level: [BenchLevel::Typical, BenchLevel::Harsh][rig - 2],
+                    nuisances: Nuisances::ALL,
+                    ..SecondRigTrial::default()
+                };
+                trial::run_second_rig(e, &params, &config, &|_| None, &|_, _| {}, &no)
+            }
+        }
+    };
+    let names = ["own typical", "own harsh", "second typical", "second harsh"];
+    println!(
+        "margin {:?}, plateau margin {:?}, {logs} logs per column\n",
+        margin,
+        pair("PLATEAU_MARGIN")
+    );
+    println!("| weight of the PCA | {} | worst |", names.join(" | "));
+    println!("|---|---|---|---|---|---|");
+    let reports: Vec<(TrialReport, TrialReport)> = (0..4)
+        .map(|rig| (score(&est, rig), score(&plateau, rig)))
+        .collect();
+    for w in [1.0, 0.75, 0.5, 0.25, 0.0] {
+        let mut cells = Vec::new();
+        let mut worst: f64 = 0.0;
+        for (pca, plat) in &reports {
+            let errors: Vec<f64> = pca
+                .logs
+                .iter()
+                .zip(&plat.logs)
+                .filter_map(|(a, b)| match (a.estimate, b.estimate) {
+                    (Some(x), Some(y)) => Some(w * x + (1.0 - w) * y - a.truth),
+                    _ => None,
+                })
+                .collect();
+            let n = errors.len() as f64;
+            let rmse = (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+            let bias = errors.iter().sum::<f64>() / n;
+            worst = worst.max(rmse);
+            cells.push(format!("{rmse:.3} ({bias:+.3})"));
+        }
+        println!("| {w:.2} | {} | {worst:.3} |", cells.join(" | "));
+    }
+    if std::env::var("RECIPE").is_ok_and(|v| v == "1") {
+        let blended = train(&ds_again(margin), &recipe.train_config(), &|_| {}, &no)
+            .expect("the recipe's estimator");
+        let cells: Vec<String> = (0..4)
+            .map(|rig| {
+                let r = score(&blended, rig);
+                format!("{:.3} ({:+.3})", r.rmse, r.bias)
+            })
+            .collect();
+        println!(
+            "| the recipe as trained (plateau weight {:?}) | {} | |",
+            recipe.plateau_weight,
+            cells.join(" | ")
+        );
+    }
+}
+
+fn ds_again(margin: Option<(f64, f64)>) -> Dataset {
+    dataset(margin)
+}
