@@ -62,6 +62,16 @@ pub fn events_path(site: Option<&str>, pump_id: Option<i64>, limit: usize) -> St
     path
 }
 
+/// `/api/tests/{id}/file`: the original log, as uploaded (a download link).
+pub fn test_file_path(test_id: i64) -> String {
+    format!("/api/tests/{test_id}/file")
+}
+
+/// `/api/pumps/{id}/history.csv`: a pump's history as CSV (a download link).
+pub fn history_csv_path(pump_id: i64) -> String {
+    format!("/api/pumps/{pump_id}/history.csv")
+}
+
 /// Where sign-in sends the user afterwards: a path of this app, never another site.
 pub fn safe_next(next: Option<&str>) -> String {
     match next {
@@ -82,6 +92,11 @@ mod client {
     use wasm_bindgen::{JsCast, closure::Closure};
 
     use super::*;
+    use crate::fleet_view::FleetView;
+    use pumpwatch_wire::{
+        profiles::{BenchProfile, ProfileBody},
+        simulate::{SimulateRequest, SimulateResponse},
+    };
 
     fn transport(e: impl std::fmt::Display) -> Problem {
         Problem::transport(e.to_string())
@@ -161,28 +176,24 @@ mod client {
         answer(response, url).await
     }
 
-    /// GET `url` (owned, so a resource's future may build it in place).
-    pub async fn get<T: DeserializeOwned>(url: impl Into<String>) -> Result<T, Problem> {
+    /// GET `url`.
+    async fn get<T: DeserializeOwned>(url: impl Into<String>) -> Result<T, Problem> {
         let url = url.into();
         send(Request::get(&url), &url).await
     }
 
-    pub async fn post<B: Serialize, T: DeserializeOwned>(
-        url: &str,
-        body: &B,
-    ) -> Result<T, Problem> {
+    /// POST `body` as JSON to `url`.
+    async fn post<B: Serialize, T: DeserializeOwned>(url: &str, body: &B) -> Result<T, Problem> {
         send_json(Request::post(url), url, body).await
     }
 
-    pub async fn patch<B: Serialize, T: DeserializeOwned>(
-        url: &str,
-        body: &B,
-    ) -> Result<T, Problem> {
+    /// PATCH `url` with `body` as JSON.
+    async fn patch<B: Serialize, T: DeserializeOwned>(url: &str, body: &B) -> Result<T, Problem> {
         send_json(Request::patch(url), url, body).await
     }
 
     /// A POST with a multipart form (no progress: for small bodies and the preview).
-    pub async fn post_form<T: DeserializeOwned>(
+    async fn post_form<T: DeserializeOwned>(
         url: &str,
         form: web_sys::FormData,
     ) -> Result<T, Problem> {
@@ -191,14 +202,17 @@ mod client {
         answer(response, url).await
     }
 
+    /// `GET /api/auth/me`: who is signed in.
     pub async fn me() -> Result<SessionInfo, Problem> {
         get("/api/auth/me").await
     }
 
+    /// `POST /api/auth/login`: sign in.
     pub async fn login(username: String, password: String) -> Result<SessionInfo, Problem> {
         post("/api/auth/login", &LoginRequest { username, password }).await
     }
 
+    /// `POST /api/auth/logout`: sign out (a session already gone is no problem).
     pub async fn logout() -> Result<(), Problem> {
         let response = Request::post("/api/auth/logout")
             .send()
@@ -211,7 +225,147 @@ mod client {
         }
     }
 
-    /// Events, those not acknowledged first (see [`events_path`]).
+    /// `GET /api/users`: every account.
+    pub async fn users() -> Result<Vec<User>, Problem> {
+        get("/api/users").await
+    }
+
+    /// `POST /api/users`: create an account.
+    pub async fn create_user(body: &NewUser) -> Result<User, Problem> {
+        post("/api/users", body).await
+    }
+
+    /// `PATCH /api/users/{id}`: change an account's role or disable it.
+    pub async fn patch_user(id: i64, change: &UserChange) -> Result<User, Problem> {
+        patch(&format!("/api/users/{id}"), change).await
+    }
+
+    /// `GET /api/fleet/summary`: the fleet's counts, groups and histogram.
+    pub async fn fleet_summary() -> Result<FleetSummary, Problem> {
+        get("/api/fleet/summary").await
+    }
+
+    /// `GET /api/fleet`: the fleet's pumps, unfiltered.
+    pub async fn fleet() -> Result<Fleet, Problem> {
+        get("/api/fleet").await
+    }
+
+    /// `GET /api/fleet?…`: the page of pumps a fleet view shows (see [`FleetView::api_path`]).
+    pub async fn fleet_page(view: &FleetView) -> Result<Fleet, Problem> {
+        get(view.api_path()).await
+    }
+
+    /// `GET /api/pumps/{id}`: one pump.
+    pub async fn pump(id: i64) -> Result<Pump, Problem> {
+        get(format!("/api/pumps/{id}")).await
+    }
+
+    /// `POST /api/pumps`: register a pump.
+    pub async fn create_pump(body: &PumpBody) -> Result<Pump, Problem> {
+        post("/api/pumps", body).await
+    }
+
+    /// `PATCH /api/pumps/{id}`: change a pump's data.
+    pub async fn patch_pump(id: i64, change: &PumpChange) -> Result<Pump, Problem> {
+        patch(&format!("/api/pumps/{id}"), change).await
+    }
+
+    /// `GET /api/pumps/{id}/history`: a pump's leakage history, trend and events.
+    pub async fn pump_history(id: i64) -> Result<History, Problem> {
+        get(format!("/api/pumps/{id}/history")).await
+    }
+
+    /// `GET /api/pump-types`: every pump type.
+    pub async fn pump_types() -> Result<Vec<PumpType>, Problem> {
+        get("/api/pump-types").await
+    }
+
+    /// `POST /api/pump-types/{id}/activate`: make an estimator the type's active one.
+    pub async fn activate_estimator(
+        type_id: i64,
+        body: &ActivateRequest,
+    ) -> Result<Activated, Problem> {
+        post(&format!("/api/pump-types/{type_id}/activate"), body).await
+    }
+
+    /// `GET /api/estimators`: every estimator.
+    pub async fn estimators() -> Result<Vec<EstimatorSummary>, Problem> {
+        get("/api/estimators").await
+    }
+
+    /// `GET /api/estimators/{id}`: one estimator with its cross-validation.
+    pub async fn estimator(id: i64) -> Result<EstimatorDetail, Problem> {
+        get(format!("/api/estimators/{id}")).await
+    }
+
+    /// `GET /api/datasets`: every training set.
+    pub async fn datasets() -> Result<Vec<Dataset>, Problem> {
+        get("/api/datasets").await
+    }
+
+    /// `GET /api/tests?pump_id=…`: a pump's tests (see [`tests_of_pump_path`]).
+    pub async fn tests_of_pump(pump_id: i64) -> Result<Vec<StepTest>, Problem> {
+        get(tests_of_pump_path(pump_id)).await
+    }
+
+    /// `GET /api/tests/{id}`: one step test with its assessment.
+    pub async fn step_test(id: i64) -> Result<StepTest, Problem> {
+        get(format!("/api/tests/{id}")).await
+    }
+
+    /// `GET /api/tests/{id}/channels`: filtered and raw channels (see [`signals_path`]).
+    pub async fn test_signals(
+        test_id: i64,
+        span_s: Option<(f64, f64)>,
+        points: usize,
+    ) -> Result<Channels, Problem> {
+        get(signals_path(test_id, span_s, points)).await
+    }
+
+    /// `GET /api/tests/{id}/steps`: a test's steps and why any was rejected.
+    pub async fn test_steps(test_id: i64) -> Result<Steps, Problem> {
+        get(format!("/api/tests/{test_id}/steps")).await
+    }
+
+    /// `GET /api/tests/{id}/simulated`: one step beside the model (see [`simulated_path`]).
+    pub async fn test_simulated(test_id: i64, step: Option<usize>) -> Result<Simulated, Problem> {
+        get(simulated_path(test_id, step)).await
+    }
+
+    /// `GET /api/tests/{id}/spectra`: amplitude spectra of the raw and filtered signals.
+    pub async fn test_spectra(test_id: i64) -> Result<Spectra, Problem> {
+        get(format!("/api/tests/{test_id}/spectra")).await
+    }
+
+    /// `POST /api/logs/inspect`: read a log as the form says, without storing it.
+    pub async fn inspect_log(form: web_sys::FormData) -> Result<Inspection, Problem> {
+        post_form("/api/logs/inspect", form).await
+    }
+
+    /// `POST /api/tests`: upload a log, with upload progress (0–1) to `on_progress`.
+    pub async fn upload_test(
+        form: web_sys::FormData,
+        on_progress: impl Fn(f64) + 'static,
+    ) -> Result<Uploaded, Problem> {
+        upload_with_progress("/api/tests", form, on_progress).await
+    }
+
+    /// `GET /api/bench-profiles`: the saved bench profiles.
+    pub async fn bench_profiles() -> Result<Vec<BenchProfile>, Problem> {
+        get("/api/bench-profiles").await
+    }
+
+    /// `POST /api/bench-profiles`: save a bench profile.
+    pub async fn create_bench_profile(body: &ProfileBody) -> Result<BenchProfile, Problem> {
+        post("/api/bench-profiles", body).await
+    }
+
+    /// `POST /api/simulate`: the step-test transient for a pump's factors.
+    pub async fn simulate(request: &SimulateRequest) -> Result<SimulateResponse, Problem> {
+        post("/api/simulate", request).await
+    }
+
+    /// `GET /api/events?…`: events, those not acknowledged first (see [`events_path`]).
     pub async fn events(
         site: Option<String>,
         pump_id: Option<i64>,
@@ -219,7 +373,7 @@ mod client {
         get(events_path(site.as_deref(), pump_id, 500)).await
     }
 
-    /// Acknowledge event `id` with `note`.
+    /// `POST /api/events/{id}/acknowledge`: acknowledge event `id` with `note`.
     pub async fn acknowledge_event(
         id: i64,
         note: String,
@@ -228,18 +382,19 @@ mod client {
         post(&format!("/api/events/{id}/acknowledge"), &body).await
     }
 
-    /// Every alert subscription.
+    /// `GET /api/subscriptions`: every alert subscription.
     pub async fn subscriptions() -> Result<Vec<pumpwatch_wire::alerts::Subscription>, Problem> {
         get("/api/subscriptions").await
     }
 
+    /// `POST /api/subscriptions`: subscribe to alerts.
     pub async fn create_subscription(
         body: &pumpwatch_wire::alerts::NewSubscription,
     ) -> Result<pumpwatch_wire::alerts::Subscription, Problem> {
         post("/api/subscriptions", body).await
     }
 
-    /// "Send a test" to subscription `id`.
+    /// `POST /api/subscriptions/{id}/test`: "send a test" to subscription `id`.
     pub async fn test_subscription(id: i64) -> Result<pumpwatch_wire::alerts::TestSent, Problem> {
         post(
             &format!("/api/subscriptions/{id}/test"),
@@ -248,6 +403,7 @@ mod client {
         .await
     }
 
+    /// `POST /api/subscriptions/{id}/pause`: pause or resume subscription `id`.
     pub async fn pause_subscription(
         id: i64,
         paused: bool,
@@ -256,19 +412,34 @@ mod client {
         post(&format!("/api/subscriptions/{id}/pause"), &body).await
     }
 
-    /// Subscription `id`'s delivery log, newest first.
+    /// `GET /api/subscriptions/{id}/deliveries`: subscription `id`'s delivery log, newest first.
     pub async fn deliveries(id: i64) -> Result<Vec<pumpwatch_wire::alerts::Delivery>, Problem> {
         get(format!("/api/subscriptions/{id}/deliveries")).await
     }
 
-    /// Start a job.
+    /// `GET /api/jobs?limit=…`: the newest `limit` jobs.
+    pub async fn jobs(limit: usize) -> Result<Vec<Job>, Problem> {
+        get(format!("/api/jobs?limit={limit}")).await
+    }
+
+    /// `GET /api/jobs/{id}`: one job.
+    pub async fn job(id: i64) -> Result<Job, Problem> {
+        get(format!("/api/jobs/{id}")).await
+    }
+
+    /// `POST /api/jobs`: start a job.
     pub async fn start_job(request: &JobRequest) -> Result<Job, Problem> {
         post("/api/jobs", request).await
     }
 
+    /// `POST /api/jobs/{id}/cancel`: cancel a queued or running job.
+    pub async fn cancel_job(id: i64) -> Result<Job, Problem> {
+        post(&format!("/api/jobs/{id}/cancel"), &serde_json::json!({})).await
+    }
+
     /// POST a multipart form with upload progress (0–1) reported to `on_progress`; resolves
     /// with the parsed answer (201 or 200) or the problem.
-    pub async fn upload_with_progress<T: DeserializeOwned + 'static>(
+    async fn upload_with_progress<T: DeserializeOwned + 'static>(
         url: &str,
         form: web_sys::FormData,
         on_progress: impl Fn(f64) + 'static,
@@ -317,8 +488,8 @@ mod client {
         }
     }
 
-    /// Follow a job's events: `on_progress` for each `progress`, `on_end` once with the finished
-    /// job. Dropping the returned handle closes the stream.
+    /// `GET /api/jobs/{id}/events` (an event stream): `on_progress` for each `progress`, `on_end`
+    /// once with the finished job. Dropping the returned handle closes the stream.
     pub fn follow_job(
         id: i64,
         on_progress: impl Fn(JobProgress) + 'static,
@@ -398,6 +569,13 @@ mod tests {
         );
         assert_eq!(simulated_path(3, Some(2)), "/api/tests/3/simulated?step=2");
         assert_eq!(simulated_path(3, None), "/api/tests/3/simulated");
+    }
+
+    #[test]
+    fn download_paths_name_the_test_and_the_pump() {
+        assert_eq!(test_file_path(12), "/api/tests/12/file");
+        assert_eq!(history_csv_path(4), "/api/pumps/4/history.csv");
+        assert_eq!(tests_of_pump_path(4), "/api/tests?pump_id=4");
     }
 
     #[test]

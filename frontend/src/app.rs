@@ -81,15 +81,16 @@ fn Guard(children: ChildrenFn) -> impl IntoView {
 fn Header() -> impl IntoView {
     let session = use_session();
     let location = use_location();
-    let sign_out = move |_| {
-        leptos::task::spawn_local(async move {
-            let _ = api::logout().await;
+    // Signed out on the server or not (its problem is not shown), the session ends here.
+    let sign_out = Action::new_local(|_: &()| api::logout());
+    Effect::new(move || {
+        if sign_out.value().with(Option::is_some) {
             session.info.set(None);
             if let Some(w) = web_sys::window() {
                 let _ = w.location().assign("/login");
             }
-        });
-    };
+        }
+    });
     let nav = move || {
         session.info.with(Option::is_some).then(|| {
             let current = location.pathname.get();
@@ -126,7 +127,7 @@ fn Header() -> impl IntoView {
                         <strong>{info.user.username.clone()}</strong>
                         " (" {info.user.role.as_str()} ")"
                     </span>
-                    <button id="sign-out" class="link" on:click=sign_out>"Sign out"</button>
+                    <button id="sign-out" class="link" on:click=move |_| { sign_out.dispatch_local(()); }>"Sign out"</button>
                 })}
             </div>
         </header>

@@ -6,10 +6,7 @@ use pumpwatch_core::{
     estimator::{Method, NoiseConfig, Recipe, TrainConfig},
     grid::Signal,
 };
-use pumpwatch_wire::{
-    estimators::Dataset,
-    jobs::{JobRequest, TrainJob},
-};
+use pumpwatch_wire::jobs::{JobRequest, TrainJob};
 
 use crate::{
     api,
@@ -118,7 +115,7 @@ impl TrainFields {
 
 #[component]
 pub fn TrainForm(on_start: Callback<JobRequest>) -> impl IntoView {
-    let datasets = LocalResource::new(|| api::get::<Vec<Dataset>>("/api/datasets"));
+    let datasets = LocalResource::new(api::datasets);
     let fields = TrainFields::recommended();
     let error = RwSignal::new(None::<String>);
     let submit = move |ev: SubmitEvent| {

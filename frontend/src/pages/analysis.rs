@@ -11,18 +11,16 @@ use crate::{api, components::problem::ProblemView};
 #[component]
 pub fn AnalysisPage() -> impl IntoView {
     let navigate = use_navigate();
-    let problem = RwSignal::new(None::<api::Problem>);
     let all = RwSignal::new(false);
-    let start = move |request: JobRequest| {
-        let navigate = navigate.clone();
-        leptos::task::spawn_local(async move {
-            match api::start_job(&request).await {
-                Ok(job) => navigate(&format!("/jobs/{}", job.id), Default::default()),
-                Err(p) => problem.set(Some(p)),
-            }
-        });
-    };
-    let start2 = start.clone();
+    let start = Action::new_local(|request: &JobRequest| {
+        let request = request.clone();
+        async move { api::start_job(&request).await }
+    });
+    Effect::new(move || {
+        if let Some(Ok(job)) = start.value().get() {
+            navigate(&format!("/jobs/{}", job.id), Default::default());
+        }
+    });
     view! {
         <section class="analysis-page">
             <h2>"Model analysis"</h2>
@@ -31,18 +29,21 @@ pub fn AnalysisPage() -> impl IntoView {
                     <h4>"Sensitivities of the step response"</h4>
                     <p class="hint">"Relative sensitivities (∂F/∂p)·(p/F) of the Ps overshoot and rise time to the model's parameters, as in Tables 2.2 and 2.3."</p>
                     <label><input type="checkbox" id="all-parameters" bind:checked=all/>" all 19 parameters (Table 2.3)"</label>
-                    <button id="start-sensitivity" data-action="start-sensitivity" on:click=move |_| start(JobRequest::Sensitivity(SensitivityJob {
+                    <button id="start-sensitivity" data-action="start-sensitivity" on:click=move |_| { start.dispatch_local(JobRequest::Sensitivity(SensitivityJob {
                         features: Vec::new(),
                         all_parameters: all.get_untracked(),
-                    }))>"Compute"</button>
+                    })); }>"Compute"</button>
                 </div>
                 <div class="card stack">
                     <h4>"Pole movement"</h4>
                     <p class="hint">"Poles of the linearised model as the leakage factor and β_ps vary, at Table 3.1's operating points; the point where leakage moves the dominant pole most per unit of bulk-modulus movement is the test pressure to use."</p>
-                    <button id="start-poles" data-action="start-poles" on:click=move |_| start2(JobRequest::Poles(PolesJob { points: None }))>"Compute"</button>
+                    <button id="start-poles" data-action="start-poles" on:click=move |_| { start.dispatch_local(JobRequest::Poles(PolesJob { points: None })); }>"Compute"</button>
                 </div>
             </div>
-            {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+            {move || match start.value().get() {
+                Some(Err(p)) => Some(view! { <ProblemView problem=p/> }),
+                _ => None,
+            }}
             <p class="hint">"Results open on the job's page; earlier ones are in " <a href="/jobs">"Jobs"</a> "."</p>
         </section>
     }

@@ -4,11 +4,7 @@
 
 use leptos::prelude::*;
 use pumpwatch_core::estimator::Method;
-use pumpwatch_wire::{
-    auth::Permission,
-    estimators::{EstimatorDetail, EstimatorSummary},
-    pumps::{ActivateRequest, Activated, PumpType},
-};
+use pumpwatch_wire::{auth::Permission, estimators::EstimatorSummary, pumps::ActivateRequest};
 
 use crate::{
     api, chart,
@@ -25,29 +21,24 @@ use crate::{
 #[component]
 pub fn EstimatorsPage() -> impl IntoView {
     let session = use_session();
-    let estimators = LocalResource::new(|| api::get::<Vec<EstimatorSummary>>("/api/estimators"));
-    let types = LocalResource::new(|| api::get::<Vec<PumpType>>("/api/pump-types"));
+    let estimators = LocalResource::new(api::estimators);
+    let types = LocalResource::new(api::pump_types);
     let selected = RwSignal::new(None::<i64>);
     let compare = RwSignal::new(None::<i64>);
-    let problem = RwSignal::new(None::<api::Problem>);
-    let activate = move |type_id: i64, estimator_id: i64| {
-        leptos::task::spawn_local(async move {
-            let body = ActivateRequest {
-                estimator_id,
-                reassess: true,
-            };
-            match api::post::<_, Activated>(&format!("/api/pump-types/{type_id}/activate"), &body)
-                .await
-            {
-                Ok(_) => {
-                    problem.set(None);
-                    estimators.refetch();
-                    types.refetch();
-                }
-                Err(p) => problem.set(Some(p)),
-            }
-        });
-    };
+    let activate = Action::new_local(|(type_id, estimator_id): &(i64, i64)| {
+        let type_id = *type_id;
+        let body = ActivateRequest {
+            estimator_id: *estimator_id,
+            reassess: true,
+        };
+        async move { api::activate_estimator(type_id, &body).await }
+    });
+    Effect::new(move || {
+        if let Some(Ok(_)) = activate.value().get() {
+            estimators.refetch();
+            types.refetch();
+        }
+    });
     let table = move || match estimators.get() {
         None => view! { <p class="hint loading">"Loading estimators…"</p> }.into_any(),
         Some(Err(p)) => view! { <ProblemView problem=p/> }.into_any(),
@@ -83,7 +74,7 @@ pub fn EstimatorsPage() -> impl IntoView {
                                 let tid = t.id;
                                 view! {
                                     <button class="secondary small" data-action="activate"
-                                        on:click=move |_| activate(tid, id)>{format!("Activate for {}", t.name)}</button>
+                                        on:click=move |_| { activate.dispatch_local((tid, id)); }>{format!("Activate for {}", t.name)}</button>
                                 }
                             })
                             .collect_view()
@@ -128,7 +119,10 @@ pub fn EstimatorsPage() -> impl IntoView {
         <section class="estimators-page">
             <h2>"Estimators"</h2>
             {table}
-            {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+            {move || match activate.value().get() {
+                Some(Err(p)) => Some(view! { <ProblemView problem=p/> }),
+                _ => None,
+            }}
             <div class="toolbar">
                 <label>"Compare with "
                     <select id="compare" on:change=move |e| compare.set(event_target_value(&e).parse().ok())>
@@ -145,13 +139,10 @@ pub fn EstimatorsPage() -> impl IntoView {
 
 #[component]
 fn EstimatorView(id: i64, compare: Option<i64>) -> impl IntoView {
-    let detail =
-        LocalResource::new(move || api::get::<EstimatorDetail>(format!("/api/estimators/{id}")));
+    let detail = LocalResource::new(move || api::estimator(id));
     let other = LocalResource::new(move || async move {
         match compare {
-            Some(c) if c != id => api::get::<EstimatorDetail>(format!("/api/estimators/{c}"))
-                .await
-                .map(Some),
+            Some(c) if c != id => api::estimator(c).await.map(Some),
             _ => Ok(None),
         }
     });

@@ -39,11 +39,11 @@ pub fn FleetPage() -> impl IntoView {
     let query = use_query_map();
     let navigate = use_navigate();
     let view = Memo::new(move |_| query.with(|q| FleetView::from_query(|k| q.get(k))));
-    let summary = LocalResource::new(|| api::get::<FleetSummary>("/api/fleet/summary"));
+    let summary = LocalResource::new(api::fleet_summary);
     // The page of pumps, with the address of the view it answers.
     let page = LocalResource::new(move || {
         let v = view.get();
-        async move { (v.href(), api::get::<Fleet>(v.api_path()).await) }
+        async move { (v.href(), api::fleet_page(&v).await) }
     });
     // A new view: a new history entry, except while typing a search.
     let navigate = StoredValue::new_local(navigate);

@@ -5,7 +5,7 @@
 use leptos::prelude::*;
 use leptos_router::{components::A, hooks::use_params_map};
 use pumpwatch_core::analysis::{PoleStudy, SensitivityTable};
-use pumpwatch_wire::{estimators::EstimatorDetail, jobs::Job};
+use pumpwatch_wire::jobs::Job;
 
 use crate::{
     api,
@@ -24,7 +24,7 @@ pub fn JobPage() -> impl IntoView {
     let id = move || params.with(|p| p.get("id").and_then(|v| v.parse::<i64>().ok()));
     let job = LocalResource::new(move || async move {
         match id() {
-            Some(id) => api::get::<Job>(format!("/api/jobs/{id}")).await,
+            Some(id) => api::job(id).await,
             None => Err(api::Problem {
                 title: "No such job".into(),
                 ..api::Problem::default()
@@ -102,8 +102,7 @@ fn JobView(job: Job, on_end: Callback<Job>) -> impl IntoView {
 
 #[component]
 fn MadeEstimator(id: i64) -> impl IntoView {
-    let detail =
-        LocalResource::new(move || api::get::<EstimatorDetail>(format!("/api/estimators/{id}")));
+    let detail = LocalResource::new(move || api::estimator(id));
     move || match detail.get() {
         None => view! { <p class="hint loading">"Loading the estimator…"</p> }.into_any(),
         Some(Err(p)) => view! { <ProblemView problem=p/> }.into_any(),

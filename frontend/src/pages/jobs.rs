@@ -2,7 +2,7 @@
 
 use leptos::prelude::*;
 use leptos_router::components::A;
-use pumpwatch_wire::{auth::Permission, jobs::Job};
+use pumpwatch_wire::auth::Permission;
 
 use crate::{
     api, chart,
@@ -13,18 +13,15 @@ use crate::{
 #[component]
 pub fn JobsPage() -> impl IntoView {
     let session = use_session();
-    let jobs = LocalResource::new(|| api::get::<Vec<Job>>("/api/jobs?limit=200"));
+    let jobs = LocalResource::new(|| api::jobs(200));
+    let cancel = Action::new_local(|id: &i64| api::cancel_job(*id));
+    // A failed cancel's problem stays shown (the next failure replaces it).
     let problem = RwSignal::new(None::<api::Problem>);
-    let cancel = move |id: i64| {
-        leptos::task::spawn_local(async move {
-            match api::post::<_, Job>(&format!("/api/jobs/{id}/cancel"), &serde_json::json!({}))
-                .await
-            {
-                Ok(_) => jobs.refetch(),
-                Err(p) => problem.set(Some(p)),
-            }
-        });
-    };
+    Effect::new(move || match cancel.value().get() {
+        Some(Ok(_)) => jobs.refetch(),
+        Some(Err(p)) => problem.set(Some(p)),
+        None => {}
+    });
     let rows = move || match jobs.get() {
         None => view! { <tr><td colspan="8" class="hint">"Loading jobs…"</td></tr> }.into_any(),
         Some(Err(p)) => view! { <tr><td colspan="8"><ProblemView problem=p/></td></tr> }.into_any(),
@@ -47,7 +44,7 @@ pub fn JobsPage() -> impl IntoView {
                             <td class="num">{duration(&j)}</td>
                             <td>{j.error.clone().unwrap_or_else(|| j.message.clone())}</td>
                             <td>{(may && open).then(|| view! {
-                                <button class="secondary small" data-action="cancel-job" on:click=move |_| cancel(id)>"Cancel"</button>
+                                <button class="secondary small" data-action="cancel-job" on:click=move |_| { cancel.dispatch_local(id); }>"Cancel"</button>
                             })}</td>
                         </tr>
                     }

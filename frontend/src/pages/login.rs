@@ -11,28 +11,25 @@ pub fn LoginPage() -> impl IntoView {
     let query = use_query_map();
     let username = RwSignal::new(String::new());
     let password = RwSignal::new(String::new());
-    let pending = RwSignal::new(false);
-    let problem = RwSignal::new(None::<api::Problem>);
+    let sign_in = Action::new_local(|(username, password): &(String, String)| {
+        api::login(username.clone(), password.clone())
+    });
+    Effect::new(move || {
+        if let Some(Ok(info)) = sign_in.value().get() {
+            session.info.set(Some(info));
+            session.checked.set(true);
+            // A full load: every page starts from a known session.
+            let next = api::safe_next(query.get_untracked().get("next").as_deref());
+            if let Some(w) = web_sys::window() {
+                let _ = w.location().assign(&next);
+            }
+        }
+    });
+    // Until the next page has loaded after a sign-in, or the problem is in.
+    let pending = move || sign_in.pending().get() || matches!(sign_in.value().get(), Some(Ok(_)));
     let submit = move |ev: SubmitEvent| {
         ev.prevent_default();
-        pending.set(true);
-        let next = api::safe_next(query.get_untracked().get("next").as_deref());
-        leptos::task::spawn_local(async move {
-            match api::login(username.get_untracked(), password.get_untracked()).await {
-                Ok(info) => {
-                    session.info.set(Some(info));
-                    session.checked.set(true);
-                    // A full load: every page starts from a known session.
-                    if let Some(w) = web_sys::window() {
-                        let _ = w.location().assign(&next);
-                    }
-                }
-                Err(p) => {
-                    problem.set(Some(p));
-                    pending.set(false);
-                }
-            }
-        });
+        sign_in.dispatch_local((username.get_untracked(), password.get_untracked()));
     };
     view! {
         <section class="login card">
@@ -43,11 +40,14 @@ pub fn LoginPage() -> impl IntoView {
                 <label for="password">"Password"</label>
                 <input id="password" name="password" type="password" autocomplete="current-password"
                     required bind:value=password/>
-                <button id="sign-in" type="submit" disabled=move || pending.get()>
-                    {move || if pending.get() { "Signing in…" } else { "Sign in" }}
+                <button id="sign-in" type="submit" disabled=pending>
+                    {move || if pending() { "Signing in…" } else { "Sign in" }}
                 </button>
             </form>
-            {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+            {move || match sign_in.value().get() {
+                Some(Err(p)) => Some(view! { <ProblemView problem=p/> }),
+                _ => None,
+            }}
         </section>
     }
 }

@@ -7,7 +7,7 @@ use pumpwatch_core::oil::CELSIUS_ZERO_K;
 use pumpwatch_wire::{
     alerts::{Event, EventKind},
     auth::Permission,
-    pumps::{History, Pump, PumpChange},
+    pumps::{History, PumpChange},
     step_tests::StepTest,
 };
 
@@ -28,7 +28,7 @@ pub fn PumpPage() -> impl IntoView {
     let id = move || params.with(|p| p.get("id").and_then(|v| v.parse::<i64>().ok()));
     let history = LocalResource::new(move || async move {
         match id() {
-            Some(id) => api::get::<History>(format!("/api/pumps/{id}/history")).await,
+            Some(id) => api::pump_history(id).await,
             None => Err(api::Problem {
                 title: "No such pump".into(),
                 ..api::Problem::default()
@@ -37,7 +37,7 @@ pub fn PumpPage() -> impl IntoView {
     });
     let tests = LocalResource::new(move || async move {
         match id() {
-            Some(id) => api::get::<Vec<StepTest>>(&api::tests_of_pump_path(id)).await,
+            Some(id) => api::tests_of_pump(id).await,
             None => Ok(Vec::new()),
         }
     });
@@ -151,7 +151,7 @@ fn PumpView(
             <div class="actions no-print">
                 <button class="secondary" id="print-report" on:click=print>"Print report"</button>
                 {session.may(Permission::Export).then(|| view! {
-                    <a class="button secondary" data-action="export-history" href=format!("/api/pumps/{id}/history.csv")
+                    <a class="button secondary" data-action="export-history" href=api::history_csv_path(id)
                         download=format!("{}-history.csv", p.serial)>"History CSV"</a>
                 })}
                 {session.may(Permission::Upload).then(|| view! {
@@ -312,7 +312,7 @@ fn EditPump(
     on_saved: Callback<()>,
 ) -> impl IntoView {
     let _ = notes;
-    let pump = LocalResource::new(move || api::get::<Pump>(format!("/api/pumps/{id}")));
+    let pump = LocalResource::new(move || api::pump(id));
     let site = RwSignal::new(site);
     let location = RwSignal::new(location);
     let notes = RwSignal::new(String::new());
@@ -321,25 +321,25 @@ fn EditPump(
             notes.set(p.notes.clone());
         }
     });
-    let problem = RwSignal::new(None::<api::Problem>);
+    let save = Action::new_local(move |change: &PumpChange| {
+        let change = change.clone();
+        async move { api::patch_pump(id, &change).await }
+    });
+    // "Saved." once a save succeeded, also after a later one failed.
     let saved = RwSignal::new(false);
+    Effect::new(move || {
+        if let Some(Ok(_)) = save.value().get() {
+            saved.set(true);
+            on_saved.run(());
+        }
+    });
     let submit = move |ev: SubmitEvent| {
         ev.prevent_default();
-        let change = PumpChange {
+        save.dispatch_local(PumpChange {
             site: Some(site.get_untracked()),
             location: Some(location.get_untracked()),
             notes: Some(notes.get_untracked()),
             ..PumpChange::default()
-        };
-        leptos::task::spawn_local(async move {
-            match api::patch::<_, Pump>(&format!("/api/pumps/{id}"), &change).await {
-                Ok(_) => {
-                    problem.set(None);
-                    saved.set(true);
-                    on_saved.run(());
-                }
-                Err(p) => problem.set(Some(p)),
-            }
         });
     };
     view! {
@@ -355,7 +355,10 @@ fn EditPump(
                 <button type="submit">"Save"</button>
                 {move || saved.get().then(|| view! { <span class="hint">" Saved."</span> })}
             </form>
-            {move || problem.get().map(|p| view! { <ProblemView problem=p/> })}
+            {move || match save.value().get() {
+                Some(Err(p)) => Some(view! { <ProblemView problem=p/> }),
+                _ => None,
+            }}
         </details>
     }
 }

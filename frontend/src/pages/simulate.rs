@@ -2,7 +2,7 @@
 
 use leptos::prelude::*;
 use pumpwatch_core::params::Factors;
-use pumpwatch_wire::simulate::{SimulateRequest, SimulateResponse};
+use pumpwatch_wire::simulate::SimulateRequest;
 
 use crate::{
     api,
@@ -15,7 +15,7 @@ use crate::{
 pub fn SimulatePage() -> impl IntoView {
     let run = Action::new_local(|request: &SimulateRequest| {
         let request = request.clone();
-        async move { api::post::<_, SimulateResponse>("/api/simulate", &request).await }
+        async move { api::simulate(&request).await }
     });
     let result = run.value();
     let on_submit = Callback::new(move |factors: Factors| {

@@ -10,7 +10,7 @@ use leptos_router::{
     hooks::{use_params_map, use_query_map},
 };
 use pumpwatch_core::{assessment::Assessment, log::Channel, oil::CELSIUS_ZERO_K};
-use pumpwatch_wire::step_tests::{Channels, Simulated, Spectra, StepTest, Steps};
+use pumpwatch_wire::step_tests::{Spectra, StepTest};
 
 use crate::{
     api, chart,
@@ -43,7 +43,7 @@ pub fn TestPage() -> impl IntoView {
     let job = move || query.with(|q| q.get("job").and_then(|v| v.parse::<i64>().ok()));
     let test = LocalResource::new(move || async move {
         match id() {
-            Some(id) => api::get::<StepTest>(format!("/api/tests/{id}")).await,
+            Some(id) => api::step_test(id).await,
             None => Err(api::Problem {
                 title: "No such test".into(),
                 ..api::Problem::default()
@@ -102,7 +102,7 @@ fn TestHeader(test: StepTest) -> impl IntoView {
             <h2>{format!("Test of {} on {}", test.serial, chart::date_of(&test.tested_at))}</h2>
             <div class="actions">
                 <A href=format!("/pumps/{}", test.pump_id) attr:class="button secondary">"Pump history"</A>
-                <a class="button secondary" href=format!("/api/tests/{}/file", test.id) download=test.file_name.clone()>"Download the original"</a>
+                <a class="button secondary" href=api::test_file_path(test.id) download=test.file_name.clone()>"Download the original"</a>
             </div>
         </div>
         <p class="hint">
@@ -223,7 +223,7 @@ fn Signals(test_id: i64) -> impl IntoView {
         let s = span.get();
         async move {
             // One request: the filtered channels with the raw ones beside them.
-            let mut filtered = api::get::<Channels>(&api::signals_path(test_id, s, POINTS)).await?;
+            let mut filtered = api::test_signals(test_id, s, POINTS).await?;
             let raw = filtered
                 .raw
                 .take()
@@ -231,8 +231,7 @@ fn Signals(test_id: i64) -> impl IntoView {
             Ok::<_, api::Problem>((raw, filtered))
         }
     });
-    let steps =
-        LocalResource::new(move || api::get::<Steps>(format!("/api/tests/{test_id}/steps")));
+    let steps = LocalResource::new(move || api::test_steps(test_id));
     let shift = move |by: f64| {
         if let Some(Ok((_, raw))) = data.get_untracked() {
             let (a, b) = (raw.from_s, raw.to_s);
@@ -354,7 +353,7 @@ fn StepOverlay(test_id: i64, steps: Vec<usize>) -> impl IntoView {
     let step = RwSignal::new(steps.first().copied());
     let sim = LocalResource::new(move || {
         let s = step.get();
-        async move { api::get::<Simulated>(&api::simulated_path(test_id, s)).await }
+        async move { api::test_simulated(test_id, s).await }
     });
     let chart = move || {
         let s = match sim.get() {
@@ -443,8 +442,7 @@ fn source_words(s: &Spectra) -> &'static str {
 /// Amplitude spectra of the raw and filtered signals (the thesis's Figs. 5.2–5.7).
 #[component]
 fn SpectraView(test_id: i64) -> impl IntoView {
-    let spectra =
-        LocalResource::new(move || api::get::<Spectra>(format!("/api/tests/{test_id}/spectra")));
+    let spectra = LocalResource::new(move || api::test_spectra(test_id));
     let charts = move || {
         let s = match spectra.get() {
             None => {

@@ -1,26 +1,28 @@
 //! Accounts, for admins: who may sign in with which role; create, change the role, disable.
 
 use leptos::{ev::SubmitEvent, prelude::*};
-use pumpwatch_wire::auth::{NewUser, Role, User, UserChange};
+use pumpwatch_wire::auth::{NewUser, Role, UserChange};
 
 use crate::{api, chart, components::problem::ProblemView, session::use_session};
 
 #[component]
 pub fn UsersPage() -> impl IntoView {
     let session = use_session();
-    let users = LocalResource::new(|| api::get::<Vec<User>>("/api/users"));
+    let users = LocalResource::new(api::users);
+    // The last change's or creation's problem, cleared by the next that succeeds.
     let problem = RwSignal::new(None::<api::Problem>);
-    let change = move |id: i64, body: UserChange| {
-        leptos::task::spawn_local(async move {
-            match api::patch::<_, User>(&format!("/api/users/{id}"), &body).await {
-                Ok(_) => {
-                    problem.set(None);
-                    users.refetch();
-                }
-                Err(p) => problem.set(Some(p)),
-            }
-        });
-    };
+    let change = Action::new_local(|(id, body): &(i64, UserChange)| {
+        let (id, body) = (*id, body.clone());
+        async move { api::patch_user(id, &body).await }
+    });
+    Effect::new(move || match change.value().get() {
+        Some(Ok(_)) => {
+            problem.set(None);
+            users.refetch();
+        }
+        Some(Err(p)) => problem.set(Some(p)),
+        None => {}
+    });
     let me = move || session.info.with(|i| i.as_ref().map(|i| i.user.id));
     let rows = move || {
         match users.get() {
@@ -34,7 +36,7 @@ pub fn UsersPage() -> impl IntoView {
                 let is_me = me() == Some(id);
                 let on_role = move |ev: leptos::ev::Event| {
                     if let Ok(role) = event_target_value(&ev).parse::<Role>() {
-                        change(id, UserChange { role: Some(role), ..UserChange::default() });
+                        change.dispatch_local((id, UserChange { role: Some(role), ..UserChange::default() }));
                     }
                 };
                 view! {
@@ -51,7 +53,7 @@ pub fn UsersPage() -> impl IntoView {
                         <td>{u.disabled_at.as_deref().map(chart::date_of).map(|d| format!("disabled {d}")).unwrap_or_else(|| "active".into())}</td>
                         <td>{(!is_me).then(|| view! {
                             <button class="secondary small" data-action="toggle-user"
-                                on:click=move |_| change(id, UserChange { disabled: Some(!disabled), ..UserChange::default() })>
+                                on:click=move |_| { change.dispatch_local((id, UserChange { disabled: Some(!disabled), ..UserChange::default() })); }>
                                 {if disabled { "Enable" } else { "Disable" }}
                             </button>
                         })}</td>
@@ -66,23 +68,26 @@ pub fn UsersPage() -> impl IntoView {
     let username = RwSignal::new(String::new());
     let password = RwSignal::new(String::new());
     let role = RwSignal::new(Role::Technician);
-    let create = move |ev: SubmitEvent| {
+    let create = Action::new_local(|body: &NewUser| {
+        let body = body.clone();
+        async move { api::create_user(&body).await }
+    });
+    Effect::new(move || match create.value().get() {
+        Some(Ok(_)) => {
+            problem.set(None);
+            username.set(String::new());
+            password.set(String::new());
+            users.refetch();
+        }
+        Some(Err(p)) => problem.set(Some(p)),
+        None => {}
+    });
+    let submit = move |ev: SubmitEvent| {
         ev.prevent_default();
-        let body = NewUser {
+        create.dispatch_local(NewUser {
             username: username.get_untracked(),
             role: role.get_untracked(),
             password: password.get_untracked(),
-        };
-        leptos::task::spawn_local(async move {
-            match api::post::<_, User>("/api/users", &body).await {
-                Ok(_) => {
-                    problem.set(None);
-                    username.set(String::new());
-                    password.set(String::new());
-                    users.refetch();
-                }
-                Err(p) => problem.set(Some(p)),
-            }
         });
     };
     view! {
@@ -95,7 +100,7 @@ pub fn UsersPage() -> impl IntoView {
                     <tbody>{rows}</tbody>
                 </table>
             </div>
-            <form class="card inline-form" id="new-user" on:submit=create>
+            <form class="card inline-form" id="new-user" on:submit=submit>
                 <h3>"New account"</h3>
                 <label for="new-username">"User name"</label>
                 <input id="new-username" required bind:value=username/>

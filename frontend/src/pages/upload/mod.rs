@@ -16,13 +16,7 @@ mod read_mapping;
 use leptos::{ev::SubmitEvent, prelude::*};
 use leptos_router::hooks::{use_navigate, use_query_map};
 use pumpwatch_core::log::LogBlock;
-use pumpwatch_wire::{
-    auth::Permission,
-    fleet::Fleet,
-    profiles::BenchProfile,
-    pumps::Pump,
-    step_tests::{Inspection, Uploaded},
-};
+use pumpwatch_wire::{auth::Permission, fleet::Fleet, pumps::Pump, step_tests::Inspection};
 
 use crate::{
     api,
@@ -68,7 +62,7 @@ struct UploadState {
 impl UploadState {
     fn new(pump_id: String) -> Self {
         Self {
-            fleet: LocalResource::new(|| api::get::<Fleet>("/api/fleet")),
+            fleet: LocalResource::new(api::fleet),
             pump_id: RwSignal::new(pump_id),
             file: RwSignal::new_local(None),
             inspection: RwSignal::new(None),
@@ -132,7 +126,7 @@ impl UploadState {
                     self.block.get_untracked(),
                 );
                 let _ = form.append_with_str("points", "1200");
-                api::post_form::<Inspection>("/api/logs/inspect", form).await
+                api::inspect_log(form).await
             }
             .await;
             if self.inspection_seq.get_value() != seq {
@@ -252,10 +246,7 @@ impl UploadState {
                     continue;
                 };
                 set(k, RunState::Sending(0.0));
-                let answer = api::upload_with_progress::<Uploaded>("/api/tests", form, move |p| {
-                    set(k, RunState::Sending(p))
-                })
-                .await;
+                let answer = api::upload_test(form, move |p| set(k, RunState::Sending(p))).await;
                 set(
                     k,
                     match answer {
@@ -287,11 +278,7 @@ impl UploadState {
         self.problem.set(None);
         let progress = self.progress;
         leptos::task::spawn_local(async move {
-            match api::upload_with_progress::<Uploaded>("/api/tests", form, move |p| {
-                progress.set(Some(p))
-            })
-            .await
-            {
+            match api::upload_test(form, move |p| progress.set(Some(p))).await {
                 Ok(up) => open(match up.job_id {
                     Some(job) => format!("/tests/{}?job={job}", up.test.id),
                     None => format!("/tests/{}", up.test.id),
@@ -323,7 +310,7 @@ pub fn UploadPage() -> impl IntoView {
     let query = use_query_map();
     let navigate = use_navigate();
     let state = UploadState::new(query.get_untracked().get("pump").unwrap_or_default());
-    let profiles = LocalResource::new(|| api::get::<Vec<BenchProfile>>("/api/bench-profiles"));
+    let profiles = LocalResource::new(api::bench_profiles);
     let reinspect = Callback::new(move |()| state.inspect());
     let pick_block = Callback::new(move |k: usize| {
         state.block.set(Some(k));

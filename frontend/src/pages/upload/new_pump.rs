@@ -2,19 +2,19 @@
 //! not hold yet.
 
 use leptos::prelude::*;
-use pumpwatch_wire::pumps::{Pump, PumpBody, PumpType};
+use pumpwatch_wire::pumps::{Pump, PumpBody};
 
 use crate::{api, components::problem::ProblemView};
 
 #[component]
 pub fn NewPump(on_created: Callback<Pump>) -> impl IntoView {
-    let types = LocalResource::new(|| api::get::<Vec<PumpType>>("/api/pump-types"));
+    let types = LocalResource::new(api::pump_types);
     let serial = RwSignal::new(String::new());
     let site = RwSignal::new(String::new());
     let type_id = RwSignal::new(String::new());
     let create = Action::new_local(|body: &PumpBody| {
         let body = body.clone();
-        async move { api::post::<_, Pump>("/api/pumps", &body).await }
+        async move { api::create_pump(&body).await }
     });
     Effect::new(move || {
         if let Some(Ok(p)) = create.value().get() {

@@ -50,7 +50,7 @@ pub fn SaveProfile(
     let name = RwSignal::new(String::new());
     let save = Action::new_local(|body: &ProfileBody| {
         let body = body.clone();
-        async move { api::post::<_, BenchProfile>("/api/bench-profiles", &body).await }
+        async move { api::create_bench_profile(&body).await }
     });
     Effect::new(move || {
         if let Some(Ok(p)) = save.value().get() {
