@@ -4,6 +4,9 @@
 //! flow and the service-limit class ([`assess`]).
 
 use crate::estimator::{FleetInterval, PredictError, Prediction, StepEstimator};
+/// The estimator's types a test's analysis and verdict are made of (defined with the
+/// estimator, which reads the windows and states the basis).
+pub use crate::estimator::{IntervalBasis, StepWindow};
 use crate::grid::{Alignment, Grid, Signal};
 use crate::log::{Channel, Log};
 use crate::oil::{MAX_TEMPERATURE_K, MIN_TEMPERATURE_K, Oil, viscosity_ratio};
@@ -107,15 +110,6 @@ pub struct Markers {
     pub piston_hz: f64,
     /// Filter cutoff, Hz (None: unfiltered).
     pub cutoff_hz: Option<f64>,
-}
-
-/// One usable step's signals on the estimator's grid (filtered, SI).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StepWindow {
-    /// The step's number in [`LogAnalysis::steps`].
-    pub step: usize,
-    /// The signals present in the log, on the grid.
-    pub sample: crate::estimator::GridSample,
 }
 
 /// A log, analysed.
@@ -549,21 +543,6 @@ pub struct StepEstimate {
     pub onset_s: f64,
     /// The leakage factor Y_rslope with its interval.
     pub prediction: Prediction,
-}
-
-/// What a test's interval rests on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum IntervalBasis {
-    /// The estimator's cross-validation on simulated samples: covers what its training set
-    /// draws (for the thesis's set, the noise but no model mismatch, so too narrow for real
-    /// logs; for the default, pumps as far from the model as the rig's `harsh` ones).
-    SimulatedOnly,
-    /// Calibrated on labelled logs ([`crate::estimator::LogCalibration`]).
-    CalibratedOnLogs,
-    /// Read at how far the pump type's fleet is from the model
-    /// ([`crate::estimator::SpreadCalibration`]): simulated tests, no labelled log.
-    FleetSpread,
 }
 
 /// Something about a result its reader must know: the number is there, but not to be taken as

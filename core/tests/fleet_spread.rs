@@ -87,7 +87,7 @@ fn the_fleet_interval_follows_how_far_the_fleet_is_from_the_model() {
     .to_csv(DaqDialect::Comma, PressureUnit::Psi);
     let read = read_log("one.csv", log.as_bytes(), &ReadOptions::default()).unwrap();
     let analysis = analyse(&read, &params, &loaded.grid(), &AnalysisConfig::default()).unwrap();
-    let distance = loaded.test_distance(&analysis).expect("a distance");
+    let distance = loaded.test_distance(&analysis.windows).expect("a distance");
     assert!(distance.is_finite() && distance >= 0.0);
     let limit = ServiceLimit::default();
     let own = assess(&loaded, &analysis, &params, &limit).unwrap();

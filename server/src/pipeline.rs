@@ -231,7 +231,7 @@ impl TestInputs {
         fleet: &[FleetDistanceRow],
     ) -> Result<Assessment, PipelineError> {
         let analysis = self.analysis_for(estimator)?;
-        let distance = estimator.test_distance(&analysis);
+        let distance = estimator.test_distance(&analysis.windows);
         self.assess_analysed(estimator, &analysis, fleet, distance)
     }
 
@@ -241,7 +241,7 @@ impl TestInputs {
         if estimator.spread_calibration().is_none() {
             return Ok(None);
         }
-        Ok(estimator.test_distance(&self.analysis_for(estimator)?))
+        Ok(estimator.test_distance(&self.analysis_for(estimator)?.windows))
     }
 
     /// [`Self::assess`] with the test's distance measured before ([`Self::distance`]), so that

@@ -99,8 +99,6 @@ const KNOWN_CYCLES: &[(&str, &[&str])] = &[
             "alerts", "auth", "config", "fleet", "jobs", "pipeline", "services", "state",
         ],
     ),
-    // `assessment` reads an estimator's interval basis; the estimator reads assessments.
-    ("core/src", &["assessment", "estimator"]),
     ("core/src", &["grid", "steps"]),
     ("core/src", &["scenario", "solve"]),
 ];

@@ -74,8 +74,6 @@ pub use stored::Artifact;
 #[cfg(feature = "solver")]
 mod stored {
     use super::*;
-    use crate::assessment::IntervalBasis;
-    use crate::assessment::LogAnalysis;
     use crate::dataset::DatasetConfig;
     use crate::estimator::artifact::{Estimator, LogCalibration};
     use crate::estimator::model_fit::{ModelFitConfig, ModelFitEstimator};
@@ -83,6 +81,7 @@ mod stored {
     use crate::estimator::{ArtifactError, StepEstimator};
     use crate::estimator::{FORMAT_VERSION, GridSample, PredictError, Prediction};
     use crate::estimator::{FleetInterval, FleetSpread, SpreadCalibration};
+    use crate::estimator::{IntervalBasis, StepWindow};
     use crate::grid::{Grid, Signal};
     use serde_json::{Map, Value};
     use sha2::{Digest, Sha256};
@@ -297,13 +296,14 @@ mod stored {
             }
         }
 
-        /// A test's prior distance from its type's model (two model fits, about 0.1–0.3 s),
-        /// when the artifact has a spread calibration and a step could be fitted.
-        pub fn test_distance(&self, analysis: &LogAnalysis) -> Option<f64> {
+        /// A test's prior distance from its type's model, from its steps' `windows` (two model
+        /// fits, about 0.1–0.3 s), when the artifact has a spread calibration and a step could
+        /// be fitted.
+        pub fn test_distance(&self, windows: &[StepWindow]) -> Option<f64> {
             let Artifact::Pca(e) = self else { return None };
             let c = e.spread_calibration.as_ref()?;
             let fit = c.fit_for(e).ok()?;
-            c.test_distance(&fit, &analysis.windows)
+            c.test_distance(&fit, windows)
         }
 
         /// The interval of a test of `fleet`'s type: `None` without a spread calibration, for
@@ -519,7 +519,7 @@ mod tests {
 
     #[test]
     fn a_calibration_on_logs_is_the_test_interval_of_every_kind() {
-        use crate::assessment::IntervalBasis;
+        use crate::estimator::IntervalBasis;
         let (ds, est) = small();
         let plateau = PlateauEstimator::calibrated(&ds.config.params, &ds, 0.9).unwrap();
         let calibration = LogCalibration {

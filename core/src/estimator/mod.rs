@@ -152,6 +152,31 @@ impl Prediction {
     }
 }
 
+/// What a test's interval rests on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntervalBasis {
+    /// The estimator's cross-validation on simulated samples: covers what its training set
+    /// draws (for the thesis's set, the noise but no model mismatch, so too narrow for real
+    /// logs; for the default, pumps as far from the model as the rig's `harsh` ones).
+    SimulatedOnly,
+    /// Calibrated on labelled logs ([`LogCalibration`]).
+    CalibratedOnLogs,
+    /// Read at how far the pump type's fleet is from the model ([`SpreadCalibration`]):
+    /// simulated tests, no labelled log.
+    FleetSpread,
+}
+
+/// One usable step's signals on the estimator's grid (filtered, SI), as the analysis of a log
+/// hands them to an estimator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepWindow {
+    /// The step's number in the analysis's steps (`assessment::LogAnalysis::steps`).
+    pub step: usize,
+    /// The signals present in the log, on the grid.
+    pub sample: GridSample,
+}
+
 /// What a step estimator is to its callers: the assessment, the trials and the service read a
 /// test's windows through this, whichever method stands behind it.
 pub trait StepEstimator {
@@ -163,11 +188,7 @@ pub trait StepEstimator {
     fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError>;
     /// Half-width and level of a whole test's interval around its estimate `value` (from the
     /// step estimates `steps`), and what the width rests on.
-    fn test_interval(
-        &self,
-        steps: &[Prediction],
-        value: f64,
-    ) -> (f64, f64, crate::assessment::IntervalBasis);
+    fn test_interval(&self, steps: &[Prediction], value: f64) -> (f64, f64, IntervalBasis);
     /// The targets it was trained on, smallest and largest, when it was trained.
     fn target_range(&self) -> Option<(f64, f64)>;
 }
@@ -201,12 +222,7 @@ impl StepEstimator for Estimator {
     fn predict(&self, sample: &GridSample) -> Result<Prediction, PredictError> {
         Estimator::predict(self, sample)
     }
-    fn test_interval(
-        &self,
-        steps: &[Prediction],
-        value: f64,
-    ) -> (f64, f64, crate::assessment::IntervalBasis) {
-        use crate::assessment::IntervalBasis;
+    fn test_interval(&self, steps: &[Prediction], value: f64) -> (f64, f64, IntervalBasis) {
         let nominal_steps = steps.iter().filter(|s| s.nominal_model).count();
         match (&self.log_calibration, &self.nominal) {
             (Some(c), _) => (c.half_width, c.level, IntervalBasis::CalibratedOnLogs),

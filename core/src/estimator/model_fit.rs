@@ -686,9 +686,9 @@ impl StepEstimator for ModelFitEstimator {
         &self,
         steps: &[Prediction],
         value: f64,
-    ) -> (f64, f64, crate::assessment::IntervalBasis) {
+    ) -> (f64, f64, crate::estimator::IntervalBasis) {
         match self.test_half_width {
-            Some((h, level)) => (h, level, crate::assessment::IntervalBasis::SimulatedOnly),
+            Some((h, level)) => (h, level, crate::estimator::IntervalBasis::SimulatedOnly),
             None => self.inner.test_interval(steps, value),
         }
     }

@@ -305,11 +305,11 @@ impl crate::estimator::StepEstimator for PlateauEstimator {
         &self,
         _steps: &[Prediction],
         _value: f64,
-    ) -> (f64, f64, crate::assessment::IntervalBasis) {
+    ) -> (f64, f64, crate::estimator::IntervalBasis) {
         (
             self.interval_half_width,
             self.interval_level,
-            crate::assessment::IntervalBasis::SimulatedOnly,
+            crate::estimator::IntervalBasis::SimulatedOnly,
         )
     }
     fn target_range(&self) -> Option<(f64, f64)> {

@@ -242,8 +242,8 @@ impl FleetSpread {
 #[cfg(feature = "solver")]
 mod fitting {
     use super::SpreadCalibration;
-    use crate::assessment::StepWindow;
     use crate::estimator::Estimator;
+    use crate::estimator::StepWindow;
     use crate::estimator::model_fit::{FitError, ModelFitEstimator};
 
     impl SpreadCalibration {

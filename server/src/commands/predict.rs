@@ -117,7 +117,7 @@ pub fn run(args: PredictArgs) -> anyhow::Result<()> {
                 .log_args
                 .read(path, required.clone())
                 .and_then(|log| Ok(analyse(&log, &params, &est.grid(), &analysis_config)?))?;
-            let distance = est.test_distance(&analysis);
+            let distance = est.test_distance(&analysis.windows);
             Ok((analysis, distance))
         })
         .collect();
