@@ -6,7 +6,8 @@
 //!
 //! Environment: `LOGS` (50 per level and rig), `MARGIN` (`lo,hi`, default the recipe's),
 //! `PLATEAU_MARGIN` (`lo,hi`: fit the plateau's line on a set with this margin range instead),
-//! `RECIPE` (1: also the recipe's own estimator, the blend trained in, as a check).
+//! `WEIGHTS` (e.g. `0,0.25,0.5`: also the recipe's estimator with the blend trained in at each
+//! weight, its interval read at the fleet after a spread calibration, about a minute each).
 use pumpwatch_core::dataset::{Dataset, generate};
 use pumpwatch_core::estimator::plateau::PlateauEstimator;
 use pumpwatch_core::estimator::{Recipe, StepEstimator, train};
@@ -116,18 +117,69 @@ fn main() {
         }
         println!("| {w:.2} | {} | {worst:.3} |", cells.join(" | "));
     }
-    if std::env::var("RECIPE").is_ok_and(|v| v == "1") {
-        let blended = train(&ds_again(margin), &recipe.train_config(), &|_| {}, &no)
-            .expect("the recipe's estimator");
+    // The estimator trained with the blend inside, per weight, its interval read at the fleet
+    // (a spread calibration as `reproduce robustness` makes one, about a minute each).
+    let weights: Vec<f64> = std::env::var("WEIGHTS")
+        .map(|v| v.split(',').map(|x| x.parse().expect("a weight")).collect())
+        .unwrap_or_default();
+    for weight in weights {
+        let config = pumpwatch_core::estimator::TrainConfig {
+            plateau_weight: (weight > 0.0).then_some(weight),
+            ..recipe.train_config()
+        };
+        let blended = train(&ds_again(margin), &config, &|_| {}, &no).expect("the estimator");
+        let calibration = trial::calibrate_spread(
+            &blended,
+            &params,
+            &pumpwatch_core::dataset::DatasetConfig::default(),
+            &trial::SpreadConfig::default(),
+            &|_, _| {},
+            &no,
+        )
+        .expect("a spread calibration");
+        let fit = calibration.fit_for(&blended).expect("the distance's fit");
+        let measure = |a: &pumpwatch_core::assessment::LogAnalysis| {
+            calibration.test_distance(&fit, &a.windows)
+        };
         let cells: Vec<String> = (0..4)
             .map(|rig| {
-                let r = score(&blended, rig);
-                format!("{:.3} ({:+.3})", r.rmse, r.bias)
+                let r = match rig {
+                    0 | 1 => {
+                        let mut config = TrialConfig {
+                            logs,
+                            seed: 10_000,
+                            ..TrialConfig::default()
+                        };
+                        config.rig.mismatch = [Mismatch::Typical, Mismatch::Harsh][rig];
+                        trial::run_measuring(&blended, &params, &config, &measure, &|_, _| {}, &no)
+                    }
+                    _ => trial::run_second_rig(
+                        &blended,
+                        &params,
+                        &SecondRigTrial {
+                            logs,
+                            seed: 70_000,
+                            level: [BenchLevel::Typical, BenchLevel::Harsh][rig - 2],
+                            nuisances: Nuisances::ALL,
+                            ..SecondRigTrial::default()
+                        },
+                        &measure,
+                        &|_, _| {},
+                        &no,
+                    ),
+                };
+                let (interval, coverage) = r.fleet_coverage(&calibration).expect("a fleet");
+                format!(
+                    "{:.3} ({:+.3}), {:.0} % at ±{:.3}",
+                    r.rmse,
+                    r.bias,
+                    100.0 * coverage,
+                    interval.half_width
+                )
             })
             .collect();
         println!(
-            "| the recipe as trained (plateau weight {:?}) | {} | |",
-            recipe.plateau_weight,
+            "| plateau weight {weight} trained in, fleet-read 90 % interval | {} | |",
             cells.join(" | ")
         );
     }

@@ -74,6 +74,12 @@ pub fn EstimatorDetailView(
                     b.samples, b.k, fixed(b.cv_rmse, 4), b.interval_half_width
                 )
             });
+            let blend = training.plateau_weight.map(|w| {
+                format!(
+                    " Plateau baseline blended in: {:.0} % of each step's estimate (the rest this estimator's), its line fitted on the same set.",
+                    100.0 * w
+                )
+            });
             let starts_from = (s.method != Method::Pca).then(|| {
                 view! {
                     <h4>{format!(
@@ -101,7 +107,7 @@ pub fn EstimatorDetailView(
             };
             Some(view! {
                 {starts_from}
-                <p class="hint">{format!("Rule: {}.", cv.rule)}{experts}{branch}</p>
+                <p class="hint">{format!("Rule: {}.", cv.rule)}{experts}{branch}{blend}</p>
                 <CvCharts label cv=cv.clone() interval_level=training.interval_level other=other_cv/>
             })
         }

@@ -30,6 +30,8 @@ struct TrainFields {
     signals: [RwSignal<bool>; 3],
     noise: RwSignal<&'static str>,
     local: RwSignal<bool>,
+    /// Blend the plateau baseline in at the recipe's weight.
+    blend: RwSignal<bool>,
     name: RwSignal<String>,
 }
 
@@ -56,6 +58,7 @@ impl TrainFields {
             }),
             noise: RwSignal::new(noise_choice(config.noise)),
             local: RwSignal::new(config.local.is_some()),
+            blend: RwSignal::new(config.plateau_weight.is_some()),
             name: RwSignal::new(String::new()),
         }
     }
@@ -93,6 +96,7 @@ impl TrainFields {
                     _ => None,
                 },
                 local: self.local.get_untracked().then(Default::default),
+                plateau_weight: self.blend.get_untracked().then_some(Recipe::PLATEAU_WEIGHT),
                 ..TrainConfig::default()
             }
         };
@@ -148,6 +152,7 @@ pub fn TrainForm(on_start: Callback<JobRequest>) -> impl IntoView {
         signals,
         noise,
         local,
+        blend,
         name,
         ..
     } = fields;
@@ -189,6 +194,7 @@ pub fn TrainForm(on_start: Callback<JobRequest>) -> impl IntoView {
                 <option value="wide" selected=move || noise.get() == "wide">{format!("wide offsets: {} (recommended with the harsh spread)", describe_noise(&NoiseConfig::wide_offsets()))}</option>
             </select>
             <label><input type="checkbox" id="local" bind:checked=local disabled=plateau/>" 8 local experts (recommended with nuisance draws)"</label>
+            <label><input type="checkbox" id="plateau-blend" bind:checked=blend disabled=plateau/>{format!(" Blend in the plateau baseline ({:.0} % of each step's estimate; recommended: it holds on pumps unlike the training set's, needs Ps and Phi)", 100.0 * Recipe::PLATEAU_WEIGHT)}</label>
             <label for="train-name">"Name"</label>
             <input id="train-name" placeholder=move || default_name(method.get()) bind:value=name/>
             <button id="start-job" type="submit">"Train"</button>

@@ -231,6 +231,40 @@ fn signals_name(signals: &[Signal]) -> String {
 
 pub fn tables() -> anyhow::Result<String> {
     let started = Instant::now();
+    let entries = entries()?;
+    let mut md = String::new();
+    write_header(&mut md)?;
+    for e in &entries {
+        let ms = assess_ms(e.estimator.as_ref())?;
+        for cell in CELLS {
+            let r = cell.run(e.estimator.as_ref(), &|_| None);
+            writeln!(
+                md,
+                "| {} | {} | {} | {} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
+                e.name,
+                signals_name(&e.signals),
+                cell.rig(),
+                cell.level(),
+                r.rmse,
+                r.bias,
+                100.0 * r.coverage,
+                mean_half_width(&r),
+                r.failures,
+                e.train_s
+            )?;
+        }
+    }
+    fleet_rows(&mut md, &entries)?;
+    writeln!(
+        md,
+        "\nComputed in {:.0} s on this machine.\n",
+        started.elapsed().as_secs_f64()
+    )?;
+    Ok(md)
+}
+
+/// Every estimator of the table, trained on its set.
+fn entries() -> anyhow::Result<Vec<Entry>> {
     let thesis = dataset(None, 0)?;
     let nuisance = dataset(Some(NuisanceRanges::of(Mismatch::Typical)), 0)?;
     // The harsh set with the nominal pump's samples after it; its first part is the harsh set
@@ -331,8 +365,11 @@ pub fn tables() -> anyhow::Result<String> {
         pca: None,
         train_s: plateau_started.elapsed().as_secs_f64(),
     });
+    Ok(entries)
+}
 
-    let mut md = String::new();
+/// The table's introduction and head.
+fn write_header(md: &mut String) -> anyhow::Result<()> {
     writeln!(
         md,
         "## Robustness to model mismatch (`pumpwatch reproduce robustness`)\n\n\
@@ -363,33 +400,7 @@ pub fn tables() -> anyhow::Result<String> {
         SEED + LOGS as u64 - 1,
         SECOND_SEED + LOGS as u64 - 1
     )?;
-    for e in &entries {
-        let ms = assess_ms(e.estimator.as_ref())?;
-        for cell in CELLS {
-            let r = cell.run(e.estimator.as_ref(), &|_| None);
-            writeln!(
-                md,
-                "| {} | {} | {} | {} | {:.3} | {:+.3} | {:.0} % | {:.3} | {} | {ms:.0} | {:.1} |",
-                e.name,
-                signals_name(&e.signals),
-                cell.rig(),
-                cell.level(),
-                r.rmse,
-                r.bias,
-                100.0 * r.coverage,
-                mean_half_width(&r),
-                r.failures,
-                e.train_s
-            )?;
-        }
-    }
-    fleet_rows(&mut md, &entries)?;
-    writeln!(
-        md,
-        "\nComputed in {:.0} s on this machine.\n",
-        started.elapsed().as_secs_f64()
-    )?;
-    Ok(md)
+    Ok(())
 }
 
 /// The three-signal default once more, its test intervals read at the fleet
