@@ -95,7 +95,7 @@ pub(super) fn train_experts(
     let done = AtomicUsize::new(0);
     // Each expert's training is independent of the others' (its band, its own folds), so they
     // run side by side; the result is the same in any order.
-    super::training::in_parallel(local.experts, |i| {
+    super::pca::in_parallel(local.experts, |i| {
         let centre = lo + (hi - lo) * (i as f64 + 0.5) / local.experts as f64;
         let band = (centre - local.half_width, centre + local.half_width);
         let part = ds.select(|f| (band.0..=band.1).contains(&config.target.of(f)));

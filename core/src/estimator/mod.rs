@@ -20,38 +20,46 @@
 //! [`recipe`] says which of them to train, and how, for real pumps; [`Artifact`] is any of
 //! them as stored, saying which it holds ([`Method`]).
 //!
-//! The code lies in files named for what they hold, all re-exported here: `config` (signals,
-//! domain, target, ranking, noise, the training config), `design` (a sample on the grid, its
-//! feature row, the design matrix), `training` (cross-validation, the fit, the conformal
-//! half-width, scoring), `artifact` (the trained [`Estimator`], its test-level calibration,
-//! JSON, checks, prediction), `kind` (which method an artifact holds, and [`Artifact`], any of
-//! them as stored). This file holds the errors, [`Prediction`] and [`StepEstimator`].
+//! The folder is laid out by method, as linfa lays out its algorithms; everything a caller
+//! needs is re-exported here:
+//! - this file: the errors, [`Prediction`], [`IntervalBasis`], [`StepWindow`] and the
+//!   [`StepEstimator`] trait every method answers through;
+//! - [`pca`]: the thesis's estimator — `config` (signals, domain, target, ranking, noise, the
+//!   training config), `design` (a sample on the grid, its feature row, the design matrix),
+//!   `training` (cross-validation, the fit, the conformal half-width, scoring), `model` (the
+//!   trained [`Estimator`]: JSON, checks, prediction);
+//! - [`local`], [`nominal`], [`plateau`]: the local experts, the nominal branch and the plateau
+//!   baseline (with its blend);
+//! - [`model_fit`]: the model-based fit, its `config` built without the solver too;
+//! - [`calibration`]: the test intervals beyond cross-validation — on labelled logs (`logs`) and
+//!   at the fleet (`spread`);
+//! - [`artifact`]: which method a stored artifact holds ([`Method`]) and [`Artifact`], any of
+//!   them as stored;
+//! - [`recipe`]: what to train for real pumps.
 
-mod artifact;
-mod config;
-mod design;
-mod fit_config;
-mod kind;
+pub mod artifact;
+pub mod calibration;
 pub mod local;
-#[cfg(feature = "solver")]
 pub mod model_fit;
 pub mod nominal;
+pub mod pca;
 pub mod plateau;
 pub mod recipe;
-pub mod spread;
-mod training;
 
-pub use artifact::{CalibrationError, Estimator, FORMAT_VERSION, LogCalibration};
-pub use config::{Domain, NoiseConfig, PerSignal, Ranking, Target, TrainConfig};
-pub use design::{GridSample, design_matrix, features};
 #[cfg(feature = "solver")]
-pub use kind::Artifact;
-pub use kind::Method;
+pub use artifact::Artifact;
+pub use artifact::Method;
+pub use calibration::{
+    CalibrationError, FleetInterval, FleetSpread, LogCalibration, SpreadCalibration, SpreadError,
+    SpreadPoint,
+};
 pub use local::{LocalConfig, LocalExpert};
 pub use nominal::NominalBranch;
+pub use pca::{
+    CvPoint, CvReport, Domain, Estimator, FORMAT_VERSION, GridSample, NoiseConfig, PerSignal,
+    Ranking, Target, TrainConfig, conformal_half_width, design_matrix, evaluate, features, train,
+};
 pub use recipe::Recipe;
-pub use spread::{FleetInterval, FleetSpread, SpreadCalibration, SpreadError, SpreadPoint};
-pub use training::{CvPoint, CvReport, conformal_half_width, evaluate, train};
 
 use crate::grid::{Grid, Signal};
 use crate::params::R_SLOPE_MEDIAN_M3_S_PA;

@@ -24,8 +24,7 @@
 //! step is the nominal pump's when its residual is within [`THRESHOLD_OVER_FLOOR`] times its
 //! floor plus the allowance.
 
-use super::config::{Domain, NoiseConfig, TrainConfig};
-use super::design::design_matrix;
+use super::pca::{Domain, NoiseConfig, TrainConfig, design_matrix};
 use super::{ArtifactError, Estimator, EstimatorError};
 use crate::dataset::{Dataset, Progress};
 use crate::pca::Pca;

@@ -83,7 +83,7 @@ pub struct PlateauBlend {
 impl PlateauBlend {
     /// `other` (a step's estimate by the other estimator) with the baseline's estimate of the
     /// same window blended in. The interval keeps the other's width around the blended value
-    /// (its cross-validated width); the widths a fleet reads ([`crate::estimator::spread`]) or
+    /// (its cross-validated width); the widths a fleet reads ([`crate::estimator::calibration::spread`]) or
     /// labelled logs give are measured on the blend itself.
     pub fn blend(
         &self,

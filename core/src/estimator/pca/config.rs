@@ -1,7 +1,7 @@
 //! What to train: the signals and their feature domain, the target factor, the component
 //! ranking, the noise augmentation and the whole training config.
 
-use super::local::LocalConfig;
+use crate::estimator::local::LocalConfig;
 use crate::grid::Signal;
 use crate::params::Factors;
 use rand::Rng;
@@ -175,7 +175,7 @@ pub struct TrainConfig {
     /// map).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub local: Option<LocalConfig>,
-    /// The weight, in (0, 1], of the plateau baseline ([`super::plateau`], its line fitted on
+    /// The weight, in (0, 1], of the plateau baseline ([`crate::estimator::plateau`], its line fitted on
     /// the same set) in each step's estimate beside this estimator's (`None`: this estimator
     /// alone). The baseline reads only the steady levels, so it errs on other pumps than the
     /// windows' map does; the blend is what holds on both virtual rigs (`docs/assessment.md`).

@@ -18,8 +18,8 @@
 //! type; a calibration on labelled logs ([`super::LogCalibration`]) is the type's own and goes
 //! first. Building one simulates tests ([`crate::trial::calibrate_spread`], feature `solver`).
 
-use super::fit_config::ModelFitConfig;
 use crate::dataset::DatasetConfig;
+use crate::estimator::model_fit::ModelFitConfig;
 use crate::rig::{Mismatch, SpreadFamily};
 use serde::{Deserialize, Serialize};
 

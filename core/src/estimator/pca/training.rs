@@ -1,12 +1,12 @@
 //! Training: K-fold cross-validation over k (one PCA per fold gives every k), the choice of k,
 //! the refit on all samples, the split-conformal half-width, and scoring on held-out data.
 
-use super::artifact::{Estimator, FORMAT_VERSION};
 use super::config::{Domain, NoiseConfig, Ranking, TrainConfig};
 use super::design::design_matrix;
-use super::plateau::{PlateauBlend, PlateauEstimator};
-use super::{EstimatorError, NominalBranch, local};
+use super::model::{Estimator, FORMAT_VERSION};
 use crate::dataset::{Dataset, Progress};
+use crate::estimator::plateau::{PlateauBlend, PlateauEstimator};
+use crate::estimator::{EstimatorError, NominalBranch, local};
 use crate::grid::Signal;
 use crate::pca::{Pca, Standardiser, pearson};
 use faer::Mat;
@@ -95,7 +95,10 @@ struct Fit {
 
 /// `f(0)`, …, `f(n − 1)` in order; on the rayon pool when the core is built with its solvers
 /// (natively), one after the other in the browser build.
-pub(super) fn in_parallel<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+pub(in crate::estimator) fn in_parallel<T: Send>(
+    n: usize,
+    f: impl Fn(usize) -> T + Sync + Send,
+) -> Vec<T> {
     #[cfg(feature = "solver")]
     {
         use rayon::prelude::*;
