@@ -125,6 +125,46 @@ impl Default for NoiseConfig {
 }
 
 impl NoiseConfig {
+    /// MODEL.md's noise augmentation with the transducer offsets widened to ±0.5 MPa and ±0.35°,
+    /// 1.5 × the `harsh` rig's ±1 % of full scale (5000 psi, 25°): MODEL.md's ±0.2 MPa is
+    /// narrower than a sloppy rig's offsets, and what an estimator never saw in training it
+    /// reads as leakage. Chosen on the rig logs from seed 10000 (50 per level), where it took
+    /// the harsh-set estimator's `harsh` RMSE from 0.070 to 0.060 and its `typical` one from
+    /// 0.031 to 0.029.
+    pub fn wide_offsets() -> Self {
+        let mut noise = Self::default();
+        noise.bias_half_width.ps = 0.5e6;
+        noise.bias_half_width.pcp = 0.5e6;
+        noise.bias_half_width.phi = 0.35f64.to_radians();
+        noise
+    }
+
+    /// The measurement errors of the virtual rig's instruments at `level`, as a noise
+    /// augmentation: its transducer gain σ and offsets (of the default transducers' full scale,
+    /// [`SensorSpec`]), and white noise of the size the filtered ripple leaves (0.04 MPa,
+    /// 0.02°). For scoring on simulated steps as a rig would record them (the model fit's
+    /// simulated test interval), not for training.
+    pub fn rig_instruments(level: crate::rig::Mismatch) -> Self {
+        let (spec, sensors) = (level.spec(), crate::rig::SensorSpec::default());
+        let offset = |t: crate::rig::Transducer| spec.offset_half_width_fs * (t.max - t.min);
+        Self {
+            gain_sigma: PerSignal::all(spec.gain_sigma),
+            bias_half_width: PerSignal {
+                ps: offset(sensors.ps),
+                pcp: offset(sensors.pcp),
+                phi: offset(sensors.phi),
+            },
+            noise_sigma: PerSignal {
+                ps: 0.04e6,
+                pcp: 0.04e6,
+                phi: 0.02f64.to_radians(),
+            },
+            seed: 99,
+        }
+    }
+}
+
+impl NoiseConfig {
     /// Add this noise to one sample's signal (in place), drawing from `rng`.
     pub fn apply(&self, signal: Signal, values: &mut [f64], rng: &mut ChaCha8Rng) {
         let gain = 1.0 + self.gain_sigma.get(signal) * standard_normal(rng);
