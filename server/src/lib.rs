@@ -1,7 +1,8 @@
-//! PumpWatch's service: the HTTP API, the SQLite store, the job queue and the command line
-//! around `pumpwatch-core`.
+//! PumpWatch's service: the HTTP API, the SQLite and PostgreSQL stores and the job queue around
+//! `pumpwatch-core`, and the `pumpwatch` binary.
 //!
-//! `pumpwatch serve` goes through [`startup::serve`]; the model subcommands live in [`commands`].
+//! `pumpwatch serve` goes through [`startup::serve`]; the model subcommands live in the
+//! `pumpwatch-cli` crate, which the binary takes as they are.
 //!
 //! | module | room |
 //! |---|---|
@@ -17,7 +18,6 @@
 
 pub mod alerts;
 pub mod auth;
-pub mod commands;
 pub mod config;
 pub mod db;
 pub mod demo;

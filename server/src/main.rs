@@ -1,8 +1,8 @@
 //! `pumpwatch`: the service (`serve`) and the model's command line.
 
 use clap::{Parser, Subcommand};
+use pumpwatch_cli as commands;
 use pumpwatch_server::{
-    commands,
     config::{MigrateStoreArgs, ServeArgs, WorkerArgs},
     startup, telemetry,
 };

@@ -136,11 +136,13 @@ const CLIPPY_WASM: [&str; 8] = [
 const FMT_CHECK: [&str; 4] = ["fmt", "--all", "--", "--check"];
 /// The API docs of the native crates; with `RUSTDOCFLAGS=-D warnings` a broken or private
 /// intra-doc link fails (clippy does not see those).
-const DOC_CHECK: [&str; 6] = [
+const DOC_CHECK: [&str; 8] = [
     "doc",
     "--no-deps",
     "-p",
     "pumpwatch-core",
+    "-p",
+    "pumpwatch-cli",
     "-p",
     "pumpwatch-server",
 ];

@@ -36,7 +36,7 @@ const RULES: &[Rule] = &[
         crate_dir: "server/src",
         rooms: &["*"],
         except: &["startup"],
-        forbidden: &["startup", "commands"],
+        forbidden: &["startup"],
         why: "the binary's entry points use the rooms, never the other way round",
     },
     Rule {
@@ -456,7 +456,7 @@ fn long_functions(text: &str, max: usize) -> Vec<(usize, String, usize)> {
 #[test]
 fn no_function_of_the_service_or_the_dashboard_is_over_150_lines() {
     let mut problems = Vec::new();
-    for dir in ["server/src", "frontend/src"] {
+    for dir in ["server/src", "cli/src", "frontend/src"] {
         let mut files = Vec::new();
         rust_files(&root().join(dir), &mut files);
         for file in files {
@@ -486,4 +486,38 @@ fn a_long_function_is_found_and_a_declaration_is_not_one() {
     );
     assert_eq!(long_functions(&text, 5), vec![(5, "long".to_owned(), 10)]);
     assert!(long_functions(&text, 10).is_empty());
+}
+
+/// The model's command line builds without the service: its crate takes no database, HTTP or
+/// async runtime, nor the server crate (ARCHITECTURE.md, "Crates").
+#[test]
+fn the_command_line_builds_without_the_service() {
+    let manifest = std::fs::read_to_string(root().join("cli/Cargo.toml")).expect("cli/Cargo.toml");
+    let dependencies = manifest
+        .split("[dependencies]")
+        .nth(1)
+        .expect("a [dependencies] table")
+        .split("\n[")
+        .next()
+        .unwrap_or_default();
+    let names: Vec<&str> = dependencies
+        .lines()
+        .filter_map(|l| l.split(['=', '.']).next())
+        .map(str::trim)
+        .filter(|n| !n.is_empty() && !n.starts_with('#'))
+        .collect();
+    assert!(names.contains(&"pumpwatch-core"), "{names:?}");
+    for forbidden in [
+        "pumpwatch-server",
+        "sqlx",
+        "axum",
+        "tokio",
+        "tower-http",
+        "reqwest",
+    ] {
+        assert!(
+            !names.contains(&forbidden),
+            "cli/Cargo.toml depends on `{forbidden}`: the command line must build without the service"
+        );
+    }
 }

@@ -1,4 +1,5 @@
-//! The model's command line: `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
+//! The model's command line (the `pumpwatch-cli` crate, built without the service or the
+//! database; the `pumpwatch` binary of `pumpwatch-server` takes it whole): `simulate`, `steady`, `dataset`, `train`, `sensitivity`, `poles`,
 //! `rig`, `inspect`, `predict`, `calibrate`, `leakage-fit`, `reproduce`, `bench`.
 //!
 //! Each subcommand is a thin shell over `pumpwatch-core`: parse arguments (numbers checked by

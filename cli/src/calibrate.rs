@@ -42,21 +42,13 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         args.logs,
         args.level * 100.0
     );
-    let last_seed = args
-        .seed
+    // The logs' seeds must fit: the calibration names its last one.
+    args.seed
         .checked_add(args.logs as u64 - 1)
         .with_context(|| format!("--seed {} + --logs {} overflows", args.seed, args.logs))?;
     let est = read_estimator(&args.model)?;
-    let defaults = TrialConfig::default();
-    let config = TrialConfig {
-        logs: args.logs,
-        seed: args.seed,
-        rig: pumpwatch_core::rig::RigConfig {
-            mismatch: args.mismatch,
-            ..defaults.rig
-        },
-        ..defaults
-    };
+    let config =
+        TrialConfig::for_calibration(args.logs, args.seed, args.mismatch, PumpParams::default());
     let report = trial::run(
         &est,
         &PumpParams::default(),
@@ -76,16 +68,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
             .filter_map(|l| l.error.as_deref())
             .collect::<Vec<_>>()
     );
-    let description = format!(
-        "{} rig logs, mismatch {:?}, seeds {}–{}, Y_rslope {}–{}",
-        args.logs,
-        args.mismatch,
-        args.seed,
-        last_seed,
-        config.r_slope_range.0,
-        config.r_slope_range.1
-    );
-    let cal = report.calibration(args.level, description)?;
+    let cal = report.calibration(args.level, config.calibration_description())?;
     let stated = match est.stated_half_widths() {
         (narrowest, widest) if narrowest < widest => format!("± {narrowest:.4} … {widest:.4}"),
         (_, widest) => format!("± {widest:.4}"),
