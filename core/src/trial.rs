@@ -68,6 +68,45 @@ impl Default for TrialConfig {
     }
 }
 
+impl TrialConfig {
+    /// The labelled rig logs a test-level calibration is made on (`pumpwatch calibrate` and
+    /// the calibrate job alike): `logs` of them from `seed`, the rig's pumps drawn at `mismatch`
+    /// around `nominal`, the rest as the trials' defaults.
+    pub fn for_calibration(
+        logs: usize,
+        seed: u64,
+        mismatch: Mismatch,
+        nominal: PumpParams,
+    ) -> Self {
+        let defaults = Self::default();
+        Self {
+            logs,
+            seed,
+            rig: RigConfig {
+                mismatch,
+                nominal,
+                ..defaults.rig
+            },
+            ..defaults
+        }
+    }
+
+    /// What a calibration on these logs says it was made on: their count, mismatch, seeds and
+    /// leakage range.
+    pub fn calibration_description(&self) -> String {
+        format!(
+            "{} rig logs, mismatch {:?}, seeds {}–{}, Y_rslope {}–{}",
+            self.logs,
+            self.rig.mismatch,
+            self.seed,
+            self.seed
+                .saturating_add((self.logs as u64).saturating_sub(1)),
+            self.r_slope_range.0,
+            self.r_slope_range.1
+        )
+    }
+}
+
 /// One scored log.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrialLog {
@@ -638,6 +677,21 @@ pub enum SpreadCalibrationError {
 #[cfg(all(test, feature = "solver"))]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_calibration_trial_draws_the_asked_pumps_and_says_so() {
+        let mut nominal = PumpParams::default();
+        nominal.p_margin_pa *= 1.1;
+        let config = TrialConfig::for_calibration(9, 20_000, Mismatch::Harsh, nominal.clone());
+        assert_eq!((config.logs, config.seed), (9, 20_000));
+        assert_eq!(config.rig.mismatch, Mismatch::Harsh);
+        assert_eq!(config.rig.nominal, nominal);
+        assert_eq!(config.rig.steps, TrialConfig::default().rig.steps);
+        assert_eq!(
+            config.calibration_description(),
+            "9 rig logs, mismatch Harsh, seeds 20000–20008, Y_rslope 0.01–1.99"
+        );
+    }
 
     #[test]
     fn spreads_the_tests_cannot_tell_apart_are_pooled() {

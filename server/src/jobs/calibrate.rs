@@ -4,7 +4,6 @@
 use crate::db::Db;
 use pumpwatch_core::{
     estimator::Artifact,
-    rig::RigConfig,
     trial::{self, TrialConfig},
 };
 use serde_json::json;
@@ -31,18 +30,9 @@ impl Job for CalibrateJob {
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
         let (est, row, params) = calibrating(&ctx, self.estimator_id, self.pump_type_id).await?;
-        let defaults = TrialConfig::default();
-        let config = TrialConfig {
-            logs: self.logs,
-            seed: self.seed,
-            rig: RigConfig {
-                mismatch: self.mismatch,
-                nominal: params.clone(),
-                ..defaults.rig
-            },
-            ..defaults
-        };
-        let (logs, seed, level, mismatch) = (self.logs, self.seed, self.level, self.mismatch);
+        let config =
+            TrialConfig::for_calibration(self.logs, self.seed, self.mismatch, params.clone());
+        let (logs, level) = (self.logs, self.level);
         let calibrated = ctx
             .cpu(move |signals| {
                 let started = std::time::Instant::now();
@@ -72,14 +62,8 @@ impl Job for CalibrateJob {
                         first.unwrap_or_default()
                     )));
                 }
-                let description = format!(
-                    "{logs} rig logs, mismatch {mismatch:?}, seeds {seed}–{}, Y_rslope {}–{}",
-                    seed + logs as u64 - 1,
-                    config.r_slope_range.0,
-                    config.r_slope_range.1
-                );
                 let cal = report
-                    .calibration(level, description)
+                    .calibration(level, config.calibration_description())
                     .map_err(|e| JobError::Failed(e.to_string()))?;
                 let seconds = started.elapsed().as_secs_f64();
                 Ok(((*est).clone().with_log_calibration(cal), seconds))
