@@ -141,7 +141,7 @@ impl NoiseConfig {
 
     /// The measurement errors of the virtual rig's instruments at `level`, as a noise
     /// augmentation: its transducer gain σ and offsets (of the default transducers' full scale,
-    /// [`SensorSpec`]), and white noise of the size the filtered ripple leaves (0.04 MPa,
+    /// [`SensorSpec`](crate::rig::SensorSpec)), and white noise of the size the filtered ripple leaves (0.04 MPa,
     /// 0.02°). For scoring on simulated steps as a rig would record them (the model fit's
     /// simulated test interval), not for training.
     pub fn rig_instruments(level: crate::rig::Mismatch) -> Self {
