@@ -160,9 +160,56 @@ pub fn channel_chart_id(prefix: &str, channel: pumpwatch_core::log::Channel) -> 
     }
 }
 
+/// A signal's min/max buckets as a band in display units: `(t s, low, high)` per bucket.
+pub fn bucket_band(
+    b: &pumpwatch_core::signal::MinMaxBuckets,
+    q: crate::units::Quantity,
+    u: crate::units::Units,
+) -> Vec<(f64, f64, f64)> {
+    b.t_s
+        .iter()
+        .zip(b.min.iter().zip(&b.max))
+        .map(|(&t, (&lo, &hi))| (t, q.display(u, lo), q.display(u, hi)))
+        .collect()
+}
+
+/// The line through the buckets' middles in display units: `(t s, (low + high) / 2)`. The band
+/// alone reads faintly at a glance; the middles carry the shape, the band the extremes a bucket
+/// hides.
+pub fn bucket_middles(
+    b: &pumpwatch_core::signal::MinMaxBuckets,
+    q: crate::units::Quantity,
+    u: crate::units::Units,
+) -> Vec<(f64, f64)> {
+    b.t_s
+        .iter()
+        .zip(b.min.iter().zip(&b.max))
+        .map(|(&t, (&lo, &hi))| (t, q.display(u, 0.5 * (lo + hi))))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn buckets_become_a_band_and_its_middles_in_display_units() {
+        let b = pumpwatch_core::signal::MinMaxBuckets {
+            t_s: vec![0.0, 0.5],
+            min: vec![1e6, 2e6],
+            max: vec![3e6, 2e6],
+        };
+        let bar = crate::units::Units {
+            pressure: crate::units::PressureUnit::Bar,
+            ..Default::default()
+        };
+        let q = crate::units::Quantity::Pressure;
+        assert_eq!(
+            bucket_band(&b, q, bar),
+            vec![(0.0, 10.0, 30.0), (0.5, 20.0, 20.0)]
+        );
+        assert_eq!(bucket_middles(&b, q, bar), vec![(0.0, 20.0), (0.5, 20.0)]);
+    }
 
     #[test]
     fn per_channel_chart_names() {

@@ -292,13 +292,7 @@ fn Signals(test_id: i64) -> impl IntoView {
         raw.iter()
             .filter_map(|c| {
                 let (q, symbol, title) = quantity_of(c.channel)?;
-                let b = &c.buckets;
-                let band = b
-                    .t_s
-                    .iter()
-                    .zip(b.min.iter().zip(&b.max))
-                    .map(|(&t, (&lo, &hi))| (t, q.display(u, lo), q.display(u, hi)))
-                    .collect();
+                let band = chart::bucket_band(&c.buckets, q, u);
                 let mut layers = windows.clone();
                 layers.push(Layer::Band {
                     label: "raw (min–max)".into(),
@@ -306,16 +300,10 @@ fn Signals(test_id: i64) -> impl IntoView {
                     points: band,
                 });
                 if let Some(f) = filtered.channels.iter().find(|f| f.channel == c.channel) {
-                    let fb = &f.buckets;
                     layers.push(Layer::Line {
                         label: format!("filtered, {cutoff}"),
                         colour: colour::BLUE,
-                        points: fb
-                            .t_s
-                            .iter()
-                            .zip(fb.min.iter().zip(&fb.max))
-                            .map(|(&t, (&lo, &hi))| (t, q.display(u, (lo + hi) / 2.0)))
-                            .collect(),
+                        points: chart::bucket_middles(&f.buckets, q, u),
                         dashed: false,
                     });
                 }

@@ -4,7 +4,7 @@
 use crate::{
     auth::{Authorized, Upload, View},
     db,
-    domain::{Serial, time},
+    domain::Serial,
     error::{ApiError, Problem},
     routes::{extract::Path, file_response, upload::UploadForm},
     services::leakage_tests::{self, view},
@@ -49,21 +49,8 @@ pub async fn upload(
     let pump = db::pumps::find_by_serial(&state.db, serial.as_str())
         .await?
         .ok_or_else(|| ApiError::validation("serial", format!("no pump {}", serial.as_str())))?;
-    if pump.archived_at.is_some() {
-        return Err(ApiError::validation(
-            "serial",
-            format!(
-                "pump {} is archived: restore it before adding tests",
-                pump.serial
-            ),
-        ));
-    }
-    let tested_at = match form.text("tested_at") {
-        Some(t) => {
-            time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?)
-        }
-        None => time::now_text(),
-    };
+    crate::routes::upload::open_for_tests(&pump)?;
+    let tested_at = form.tested_at()?;
     let oil = form.number("oil_temperature_c", "°C", (-40.0, 150.0))?;
     if form.text("read_options").is_some() {
         return Err(ApiError::validation(

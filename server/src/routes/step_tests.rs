@@ -23,7 +23,7 @@ use std::sync::Arc;
 use crate::{
     auth::{Authorized, Upload, View},
     db::{self, step_tests::StepTestRow},
-    domain::{Serial, time},
+    domain::Serial,
     error::{ApiError, Problem},
     pipeline::{self, Analysed, TestInputs},
     routes::{
@@ -132,21 +132,8 @@ pub async fn upload(
             ));
         }
     };
-    if pump.archived_at.is_some() {
-        return Err(ApiError::validation(
-            "serial",
-            format!(
-                "pump {} is archived: restore it before adding tests",
-                pump.serial
-            ),
-        ));
-    }
-    let tested_at = match form.text("tested_at") {
-        Some(t) => {
-            time::to_text(time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?)
-        }
-        None => time::now_text(),
-    };
+    crate::routes::upload::open_for_tests(&pump)?;
+    let tested_at = form.tested_at()?;
     let operator = form.text("operator").unwrap_or_default().to_owned();
     if operator.chars().count() > 100 {
         return Err(ApiError::validation(
@@ -393,6 +380,33 @@ fn not_modified(headers: &header::HeaderMap, etag: &str) -> Option<Response> {
     })
 }
 
+/// A test's analysed log for the view `what` (its route and query), or the 304 the browser's
+/// `If-None-Match` earns: the preamble of every cached view.
+enum CachedView {
+    /// The ETag the answer carries, and the analysis to make it from.
+    Fresh(String, Arc<Analysed>),
+    /// The browser's copy is still the answer.
+    NotModified(Response),
+}
+
+async fn cached_view(
+    state: &AppState,
+    id: i64,
+    headers: &header::HeaderMap,
+    what: &str,
+) -> Result<CachedView, ApiError> {
+    let (inputs, grid) = inputs_and_grid(state, id).await?;
+    let key = analysis_key(&inputs, &grid);
+    let tag = etag(&key, what);
+    if let Some(r) = not_modified(headers, &tag) {
+        return Ok(CachedView::NotModified(r));
+    }
+    Ok(CachedView::Fresh(
+        tag,
+        analysed(state, &key, inputs, grid).await?,
+    ))
+}
+
 /// `body` as JSON with its ETag.
 fn with_etag<T: serde::Serialize>(etag: String, body: T) -> Response {
     (
@@ -433,13 +447,10 @@ pub async fn channels(
             return Err(ApiError::validation(name, "must be a finite time in s"));
         }
     }
-    let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let key = analysis_key(&inputs, &grid);
-    let tag = etag(&key, &format!("channels {q:?}"));
-    if let Some(r) = not_modified(&headers, &tag) {
-        return Ok(r);
-    }
-    let a = analysed(&state, &key, inputs, grid).await?;
+    let (tag, a) = match cached_view(&state, id, &headers, &format!("channels {q:?}")).await? {
+        CachedView::Fresh(tag, a) => (tag, a),
+        CachedView::NotModified(r) => return Ok(r),
+    };
     let out = state
         .on_cpu(move || -> Result<Channels, ApiError> {
             let log = &a.log;
@@ -507,13 +518,11 @@ pub async fn spectra(
     Path(id): Path<i64>,
     headers: header::HeaderMap,
 ) -> Result<Response, ApiError> {
-    let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let key = analysis_key(&inputs, &grid);
-    let tag = etag(&key, "spectra");
-    if let Some(r) = not_modified(&headers, &tag) {
-        return Ok(r);
-    }
-    let a = &analysed(&state, &key, inputs, grid).await?.analysis;
+    let (tag, analysed) = match cached_view(&state, id, &headers, "spectra").await? {
+        CachedView::Fresh(tag, a) => (tag, a),
+        CachedView::NotModified(r) => return Ok(r),
+    };
+    let a = &analysed.analysis;
     Ok(with_etag(
         tag,
         Spectra {
@@ -536,13 +545,11 @@ pub async fn steps(
     Path(id): Path<i64>,
     headers: header::HeaderMap,
 ) -> Result<Response, ApiError> {
-    let (inputs, grid) = inputs_and_grid(&state, id).await?;
-    let key = analysis_key(&inputs, &grid);
-    let tag = etag(&key, "steps");
-    if let Some(r) = not_modified(&headers, &tag) {
-        return Ok(r);
-    }
-    let a = &analysed(&state, &key, inputs, grid).await?.analysis;
+    let (tag, analysed) = match cached_view(&state, id, &headers, "steps").await? {
+        CachedView::Fresh(tag, a) => (tag, a),
+        CachedView::NotModified(r) => return Ok(r),
+    };
+    let a = &analysed.analysis;
     Ok(with_etag(
         tag,
         Steps {

@@ -132,6 +132,17 @@ impl UploadForm {
             .filter(|s| !s.is_empty())
     }
 
+    /// When the test was run: the `tested_at` field (RFC 3339), as stored; now when absent.
+    pub fn tested_at(&self) -> Result<String, ApiError> {
+        use crate::domain::time;
+        Ok(match self.text("tested_at") {
+            Some(t) => time::to_text(
+                time::parse_instant(t).map_err(|m| ApiError::validation("tested_at", m))?,
+            ),
+            None => time::now_text(),
+        })
+    }
+
     /// A number field, finite and positive.
     pub fn positive(&self, name: &str, unit: &str) -> Result<Option<f64>, ApiError> {
         self.text(name)
@@ -264,6 +275,20 @@ pub fn parse_read_options(text: &str) -> Result<ReadOptions, ApiError> {
     } else {
         let mut de = serde_json::Deserializer::from_str(text);
         serde_path_to_error::deserialize(&mut de).map_err(located)
+    }
+}
+
+/// A pump that takes new tests: not archived (refused on the form's `serial`).
+pub fn open_for_tests(pump: &crate::db::pumps::PumpRow) -> Result<(), ApiError> {
+    match pump.archived_at {
+        Some(_) => Err(ApiError::validation(
+            "serial",
+            format!(
+                "pump {} is archived: restore it before adding tests",
+                pump.serial
+            ),
+        )),
+        None => Ok(()),
     }
 }
 

@@ -96,21 +96,8 @@ pub fn Preview(inspection: Inspection) -> impl IntoView {
                 Channel::Phi => Quantity::Angle,
                 _ => continue,
             };
-            let b = &c.buckets;
-            let band = b
-                .t_s
-                .iter()
-                .zip(b.min.iter().zip(&b.max))
-                .map(|(&t, (&lo, &hi))| (t, q.display(u, lo), q.display(u, hi)))
-                .collect();
-            // The band alone reads faintly at a glance; the line through the buckets' middles
-            // carries the shape, the band the extremes a bucket hides.
-            let middle = b
-                .t_s
-                .iter()
-                .zip(b.min.iter().zip(&b.max))
-                .map(|(&t, (&lo, &hi))| (t, q.display(u, 0.5 * (lo + hi))))
-                .collect();
+            let band = chart::bucket_band(&c.buckets, q, u);
+            let middle = chart::bucket_middles(&c.buckets, q, u);
             let mut l = layers.clone();
             l.push(Layer::Band {
                 label: "min–max per bucket".into(),
