@@ -288,22 +288,12 @@ fn entries() -> anyhow::Result<Vec<Entry>> {
                 ""
             }
         };
-        entries.push(pca(
-            "PCA, thesis training set".into(),
-            &thesis,
-            signals,
-            None,
-            noise,
-            None,
-        )?);
-        entries.push(pca(
-            "PCA, nuisance training set".into(),
-            &nuisance,
-            signals,
-            None,
-            noise,
-            None,
-        )?);
+        for (name, set) in [
+            ("PCA, thesis training set", &thesis),
+            ("PCA, nuisance training set", &nuisance),
+        ] {
+            entries.push(pca(name.into(), set, signals, None, noise, None)?);
+        }
         entries.push(pca(
             format!(
                 "PCA + local experts, nuisance training set{}",

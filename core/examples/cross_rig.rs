@@ -62,29 +62,7 @@ fn main() {
         PlateauEstimator::calibrated(&PumpParams::default(), &plateau_set.split_nominal().0, 0.9)
             .expect("a plateau baseline");
     let params = PumpParams::default();
-    let score = |e: &(dyn StepEstimator + Sync), rig: usize| -> TrialReport {
-        match rig {
-            0 | 1 => {
-                let mut config = TrialConfig {
-                    logs,
-                    seed: 10_000,
-                    ..TrialConfig::default()
-                };
-                config.rig.mismatch = [Mismatch::Typical, Mismatch::Harsh][rig];
-                trial::run(e, &params, &config, &|_, _| {}, &no)
-            }
-            _ => {
-                let config = SecondRigTrial {
-                    logs,
-                    seed: 70_000,
-                    level: [BenchLevel::Typical, BenchLevel::Harsh][rig - 2],
-                    nuisances: Nuisances::ALL,
-                    ..SecondRigTrial::default()
-                };
-                trial::run_second_rig(e, &params, &config, &|_| None, &|_, _| {}, &no)
-            }
-        }
-    };
+    let score = |e: &(dyn StepEstimator + Sync), rig: usize| cell(e, rig, logs, &|_| None);
     let names = ["own typical", "own harsh", "second typical", "second harsh"];
     println!(
         "margin {:?}, plateau margin {:?}, {logs} logs per column\n",
@@ -143,31 +121,7 @@ fn main() {
         };
         let cells: Vec<String> = (0..4)
             .map(|rig| {
-                let r = match rig {
-                    0 | 1 => {
-                        let mut config = TrialConfig {
-                            logs,
-                            seed: 10_000,
-                            ..TrialConfig::default()
-                        };
-                        config.rig.mismatch = [Mismatch::Typical, Mismatch::Harsh][rig];
-                        trial::run_measuring(&blended, &params, &config, &measure, &|_, _| {}, &no)
-                    }
-                    _ => trial::run_second_rig(
-                        &blended,
-                        &params,
-                        &SecondRigTrial {
-                            logs,
-                            seed: 70_000,
-                            level: [BenchLevel::Typical, BenchLevel::Harsh][rig - 2],
-                            nuisances: Nuisances::ALL,
-                            ..SecondRigTrial::default()
-                        },
-                        &measure,
-                        &|_, _| {},
-                        &no,
-                    ),
-                };
+                let r = cell(&blended, rig, logs, &measure);
                 let (interval, coverage) = r.fleet_coverage(&calibration).expect("a fleet");
                 format!(
                     "{:.3} ({:+.3}), {:.0} % at ±{:.3}",
@@ -182,6 +136,35 @@ fn main() {
             "| plateau weight {weight} trained in, fleet-read 90 % interval | {} | |",
             cells.join(" | ")
         );
+    }
+}
+
+/// Column `rig` of the table (own `typical`, own `harsh`, second `typical`, second `harsh`):
+/// `estimator` scored on its `logs` choice logs, `measure` kept as each log's distance.
+fn cell(
+    estimator: &(dyn StepEstimator + Sync),
+    rig: usize,
+    logs: usize,
+    measure: &(dyn Fn(&pumpwatch_core::assessment::LogAnalysis) -> Option<f64> + Sync),
+) -> TrialReport {
+    let (params, no) = (PumpParams::default(), AtomicBool::new(false));
+    if rig < 2 {
+        let mut config = TrialConfig {
+            logs,
+            seed: 10_000,
+            ..TrialConfig::default()
+        };
+        config.rig.mismatch = [Mismatch::Typical, Mismatch::Harsh][rig];
+        trial::run_measuring(estimator, &params, &config, measure, &|_, _| {}, &no)
+    } else {
+        let config = SecondRigTrial {
+            logs,
+            seed: 70_000,
+            level: [BenchLevel::Typical, BenchLevel::Harsh][rig - 2],
+            nuisances: Nuisances::ALL,
+            ..SecondRigTrial::default()
+        };
+        trial::run_second_rig(estimator, &params, &config, measure, &|_, _| {}, &no)
     }
 }
 

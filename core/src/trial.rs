@@ -76,7 +76,7 @@ impl TrialConfig {
         logs: usize,
         seed: u64,
         mismatch: Mismatch,
-        nominal: PumpParams,
+        nominal: crate::params::PumpParams,
     ) -> Self {
         let defaults = Self::default();
         Self {

@@ -322,7 +322,7 @@ browserTest("training", "an engineer starts a training job on /estimators; it ru
   assert.equal(job.kind, "train");
   assert.equal(job.request.dataset_id, dataset.id, "the job trains on the chosen set");
   assert.equal(job.request.config?.folds, 3, "the job takes the form's folds");
-  assert.equal(job.request.config?.plateau_weight, 0.5, "the form starts at the recipe: the plateau baseline blended in");
+  assert.equal(job.request.config?.plateau_weight, 0.25, "the form starts at the recipe: the plateau baseline blended in");
 
   await page.locator("progress[data-job-progress]").first().waitFor({ state: "attached" });
   await jobSucceeds(page, 180_000);

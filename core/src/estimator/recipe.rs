@@ -37,8 +37,12 @@ impl Recipe {
     /// seed 10000 and the second rig's study logs from seed 70000, 50 each; `cargo run --release
     /// -p pumpwatch-core --example cross_rig`): the worst RMSE of the four was 0.099 for the
     /// windows' estimator alone, 0.084 at 0.25, 0.071 at 0.5 and 0.75, 0.078 for the baseline
-    /// alone; at 0.5 the own rig's figures move least (0.028 → 0.030, 0.061 → 0.065).
-    pub const PLATEAU_WEIGHT: f64 = 0.5;
+    /// alone. Not 0.5: there a `typical` pump tested in cold oil reads far enough off that its
+    /// temperature-normalised estimates spread over more than a test's interval (30–70 °C,
+    /// `core/tests/oil_temperature.rs`: 0.106 against ±0.104; 0.062 at 0.25), and the own rig's
+    /// held-out figures move by more than a tenth; at 0.25 they hold (0.028 → 0.028, 0.061 →
+    /// 0.062 on the choice logs).
+    pub const PLATEAU_WEIGHT: f64 = 0.25;
 
     /// The recipe for an estimator reading `signals`.
     ///

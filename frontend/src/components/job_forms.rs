@@ -3,7 +3,7 @@
 
 use leptos::prelude::*;
 use leptos_router::hooks::use_navigate;
-use pumpwatch_wire::jobs::JobRequest;
+use pumpwatch_wire::jobs::{Job, JobRequest};
 
 use crate::{
     api,
@@ -13,8 +13,9 @@ use crate::{
     },
 };
 
-#[component]
-pub fn JobForms(estimators: EstimatorList) -> impl IntoView {
+/// Starting a job as the dashboard's forms do: the request posted, and the job's page opened once
+/// it is queued (its value holds the problem when it is refused).
+pub fn use_start_job() -> Action<JobRequest, Result<Job, api::Problem>> {
     let navigate = use_navigate();
     let start = Action::new_local(|request: &JobRequest| {
         let request = request.clone();
@@ -25,6 +26,12 @@ pub fn JobForms(estimators: EstimatorList) -> impl IntoView {
             navigate(&format!("/jobs/{}", job.id), Default::default());
         }
     });
+    start
+}
+
+#[component]
+pub fn JobForms(estimators: EstimatorList) -> impl IntoView {
+    let start = use_start_job();
     let on_start = Callback::new(move |request: JobRequest| {
         start.dispatch_local(request);
     });

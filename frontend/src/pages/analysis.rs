@@ -3,24 +3,14 @@
 //! (Figs. 3.x), with the test pressure that shows leakage best. Both run as jobs.
 
 use leptos::prelude::*;
-use leptos_router::hooks::use_navigate;
 use pumpwatch_wire::jobs::{JobRequest, PolesJob, SensitivityJob};
 
-use crate::{api, components::problem::ProblemView};
+use crate::components::{job_forms::use_start_job, problem::ProblemView};
 
 #[component]
 pub fn AnalysisPage() -> impl IntoView {
-    let navigate = use_navigate();
     let all = RwSignal::new(false);
-    let start = Action::new_local(|request: &JobRequest| {
-        let request = request.clone();
-        async move { api::start_job(&request).await }
-    });
-    Effect::new(move || {
-        if let Some(Ok(job)) = start.value().get() {
-            navigate(&format!("/jobs/{}", job.id), Default::default());
-        }
-    });
+    let start = use_start_job();
     view! {
         <section class="analysis-page">
             <h2>"Model analysis"</h2>
