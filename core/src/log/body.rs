@@ -1,6 +1,9 @@
-//! The data rows: one pass with the `csv` crate over a reused [`csv::ByteRecord`], parsing only
-//! the planned columns straight from bytes into SI, and the time column into seconds (numbers,
-//! or date-time stamps through a [`Clock`]), checked to increase as it is read.
+//! The data rows: one pass, parsing only the planned columns straight from bytes into SI, and
+//! the time column into seconds (numbers, or date-time stamps through a [`Clock`]), checked to
+//! increase as it is read. Plain rows (nearly all of them) are read the short way
+//! ([`ShortWay`]): straight from their lines, by the shape of the row before
+//! ([`super::shape`]) or else byte by byte, into batches of values; every other row by the `csv`
+//! crate (over a reused [`csv::ByteRecord`]) and the full path, which say what is wrong.
 
 use super::columns::{Plan, TimeKind};
 use super::dialect::{Sniffed, decode, line_at};
@@ -8,7 +11,9 @@ use super::error::{LogError, StampProblem};
 use super::number::{
     DecimalMark, NumberError, accept_mark, fast_field, looks_numeric, parse_number, trim,
 };
+use super::shape::{BATCH, BATCH_SLOTS, RowShape, Target};
 use super::stamp::{self, Clock, StampError, looks_like_stamp};
+use super::times::{NO_DIGITS, Times};
 use super::units::Unit;
 use super::{BlockStart, Limits, LogBlock, LogErrorKind};
 
@@ -17,7 +22,7 @@ use super::{BlockStart, Limits, LogBlock, LogErrorKind};
 pub(crate) struct Body {
     /// Seconds, strictly increasing, when there is a time column (since the first stamp, for
     /// date-time stamps).
-    pub time: Option<Vec<f64>>,
+    pub time: Option<Times>,
     /// SI values, in the plan's channel order.
     pub values: Vec<Vec<f64>>,
     /// Data rows read (of the block read).
@@ -180,7 +185,7 @@ impl Clocked {
 }
 
 thread_local! {
-    /// Whether plain rows are read the short way ([`plain_line`]); off only to check that the
+    /// Whether plain rows are read the short way ([`ShortWay`]); off only to check that the
     /// short way reads what the csv crate and the full path read ([`super::read_log_csv_only`]).
     pub(crate) static SHORT_WAY: std::cell::Cell<bool> = const { std::cell::Cell::new(true) };
 }
@@ -399,7 +404,6 @@ pub(crate) fn read(
         .min(limits.max_rows.saturating_add(1))
         .min(data.len() / 2 + 16);
     let mut cols: Vec<Vec<f64>> = sel.iter().map(|_| Vec::with_capacity(estimate)).collect();
-    let mut times: Vec<f64> = Vec::with_capacity(if timer.is_some() { estimate } else { 0 });
     let mut first_stamp = None;
 
     let ncols = plan.ncols;
@@ -419,16 +423,86 @@ pub(crate) fn read(
     };
     let mut mark = sniffed.mark;
     let delimiter = sniffed.dialect.delimiter;
-    // The short way (`plain_line`) reads a row's line itself: which of its columns it parses.
+    // The short way ([`ShortWay`]) reads a row's line itself: which of its columns it parses.
     let time_column = timer.as_ref().map(|(c, _, _)| *c);
     let mut need = vec![false; ncols];
+    let short_time = match &timer {
+        Some((column, _, Clocked::Numbers { gain })) => Some((*column, *gain)),
+        _ => None,
+    };
     let short_way = sel
         .iter()
         .map(|s| s.column)
         .chain(time_column)
         .all(|c| need.get_mut(c).map(|n| *n = true).is_some())
+        && !matches!(timer, Some((_, _, Clocked::Stamps { .. })))
+        && sel.len() + usize::from(short_time.is_some()) <= BATCH_SLOTS
         && SHORT_WAY.get();
-    let mut vals = vec![0.0; ncols];
+    // Where each parsed column's value goes in a batch row: the channels', then the time's.
+    let mut targets: Vec<Option<Target>> = vec![None; ncols];
+    let mut single = true;
+    let time_target = short_time.map(|(column, gain)| {
+        (
+            column,
+            Target {
+                slot: sel.len(),
+                gain,
+                offset: -0.0,
+                time: true,
+            },
+        )
+    });
+    for (column, target) in sel
+        .iter()
+        .enumerate()
+        .map(|(slot, s)| {
+            (
+                s.column,
+                Target {
+                    slot,
+                    gain: s.gain,
+                    offset: s.offset,
+                    time: false,
+                },
+            )
+        })
+        .chain(time_target)
+    {
+        match targets.get_mut(column) {
+            Some(t @ None) => *t = Some(target),
+            // A column read twice (as two channels, or as a channel and the time) is read
+            // without shapes.
+            _ => single = false,
+        }
+    }
+    let way = ShortWay {
+        data,
+        delim: sniffed.dialect.delimiter,
+        label_guard,
+        need: &need,
+        time: short_time,
+        sel: &sel,
+        targets: &targets,
+        shapes: single,
+    };
+    let mut scratch = Scratch {
+        raw: vec![0.0; ncols],
+        shape: RowShape::default(),
+        retry: 0,
+        batch: Batch {
+            values: [0.0; BATCH * BATCH_SLOTS],
+            time_digits: [0; BATCH],
+            time_decimals: [NO_DIGITS; BATCH],
+            rows: 0,
+            channels: sel.len(),
+        },
+    };
+    // The time column, with a bracket for its median step from a sample of the file's rows.
+    let bracket = match short_time {
+        Some((column, gain)) if short_way => way.step_bracket(&mut scratch.raw, mark, column, gain),
+        _ => None,
+    };
+    let mut times = Times::new(short_time.map_or(1.0, |(_, gain)| gain), bracket, estimate);
     // The csv crate reads every row the short way does not take. `pos` is where in `data` the
     // next record begins; the csv reader began at `rdr_base` and is `synced` when its next
     // record is at `pos` (after rows read the short way it is started again there).
@@ -478,44 +552,41 @@ pub(crate) fn read(
     let mut dup_time = String::new();
     loop {
         // Nearly every row is a plain one inside the block being read: as wide as the header,
-        // no word first, its time after the last, no quotes. It is read here straight from its
-        // line, without the csv crate and without the bookkeeping of blocks, gaps and
-        // restarts; any row that is not goes to the csv crate and the full path below, which
-        // parse it again and say what is wrong.
+        // no word first, its time after the last, no quotes. Such rows are read here straight
+        // from their lines, as many as come one after another, without the csv crate and
+        // without the bookkeeping of blocks, gaps and restarts; the first row that is not goes
+        // to the csv crate and the full path below, which parse it again and say what is wrong.
         if in_plain_block
             && short_way
             && let Some(block) = current.as_mut()
-            && let Some((t, line_start, next)) = plain_line(
-                data,
-                pos,
-                delimiter,
-                label_guard,
-                &need,
-                &mut vals,
-                &timer,
-                &sel,
+        {
+            // The row over the limit is read, then refused.
+            let limit = limits.max_rows.saturating_sub(rows).saturating_add(1);
+            let run = way.rows(
+                &mut pos,
+                &mut scratch,
                 &mut cols,
+                &mut times,
                 &mut mark,
                 prev_t,
-            )
-        {
-            pos = next;
-            synced = false;
-            records += 1;
-            rows += 1;
-            let offset = start + line_start;
-            if rows > limits.max_rows {
-                return Err(too_many_rows(offset));
+                limit,
+            );
+            if run.rows > 0 {
+                synced = false;
+                records += run.rows;
+                rows += run.rows;
+                let offset = start + run.last_line;
+                if rows > limits.max_rows {
+                    return Err(too_many_rows(offset));
+                }
+                block.rows += run.rows;
+                block.last_offset = offset;
+                if timer.is_some() {
+                    prev_step = run.last_t - run.before_t;
+                    block.last_t = run.last_t;
+                    prev_t = run.last_t;
+                }
             }
-            block.rows += 1;
-            block.last_offset = offset;
-            if timer.is_some() {
-                prev_step = t - prev_t;
-                block.last_t = t;
-                prev_t = t;
-                times.push(t);
-            }
-            continue;
         }
         if !synced {
             // The csv crate drops a UTF-8 BOM at the start of what it reads. One at the start
@@ -1002,96 +1073,297 @@ fn field_len(b: &[u8], delim: u8) -> Option<usize> {
     Some(b.len())
 }
 
-/// A plain row read straight from the line at `pos` of `data` (after any empty lines before
-/// it), as the csv crate would split it: no quote in it, exactly `need.len()` fields, every
-/// needed field a number (in the file's decimal mark), the time a number after `prev_t`, every
-/// channel finite. Returns the time (NaN without a time column), where the line begins and
-/// where the next record may begin, with each planned channel's value pushed to its column;
-/// `None`, with the columns and the mark as they were, when the row is not plain (the csv
-/// crate and the full path then read it). `vals` is scratch, one slot per column.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn plain_line(
-    data: &[u8],
-    pos: usize,
+/// Values of rows read the short way, column by column, before they join the columns: a copy
+/// of 64 rows per column costs less than a push to each column per row.
+struct Batch {
+    /// Column `j`'s values at `j * BATCH..`: the channels', then the time's.
+    values: [f64; BATCH * BATCH_SLOTS],
+    /// The digits and decimals of each row's time, where a shape read it ([`NO_DIGITS`]).
+    time_digits: [i64; BATCH],
+    time_decimals: [u8; BATCH],
+    rows: usize,
+    channels: usize,
+}
+
+impl Batch {
+    #[inline(always)]
+    fn set(&mut self, column: usize, value: f64) {
+        if let Some(v) = self.values.get_mut(column * BATCH + self.rows) {
+            *v = value;
+        }
+    }
+
+    fn flush(&mut self, cols: &mut [Vec<f64>], times: &mut Times, timed: bool) {
+        let rows = self.rows;
+        let column = |j: usize| self.values.get(j * BATCH..j * BATCH + rows).unwrap_or(&[]);
+        for (j, col) in cols.iter_mut().enumerate().take(self.channels) {
+            col.extend_from_slice(column(j));
+        }
+        if timed {
+            times.extend(
+                column(self.channels),
+                self.time_digits.get(..rows).unwrap_or(&[]),
+                self.time_decimals.get(..rows).unwrap_or(&[]),
+            );
+        }
+        self.rows = 0;
+    }
+}
+
+/// The short way's scratch: the parsed fields of a row by column, the shape of the rows, the
+/// rows to go before the shape of a row that did not have it is taken, and the batch.
+struct Scratch {
+    raw: Vec<f64>,
+    shape: RowShape,
+    retry: usize,
+    batch: Batch,
+}
+
+/// Rows read the short way one after another.
+struct Run {
+    rows: usize,
+    /// Where the last one's line begins in the data.
+    last_line: usize,
+    /// Its time and the time before it (as the run began, for a run of one row).
+    last_t: f64,
+    before_t: f64,
+}
+
+/// How the short way reads plain rows: straight from their lines, as the csv crate would split
+/// them. A plain row has no quote, exactly `need.len()` fields, every needed field a number (in
+/// the file's decimal mark), the time a number after the last, every channel finite.
+struct ShortWay<'a> {
+    data: &'a [u8],
     delim: u8,
     label_guard: bool,
-    need: &[bool],
-    vals: &mut [f64],
-    timer: &Option<(usize, &str, Clocked)>,
-    sel: &[Sel],
-    cols: &mut [Vec<f64>],
-    mark: &mut DecimalMark,
-    prev_t: f64,
-) -> Option<(f64, usize, usize)> {
-    let mut p = pos;
-    while let Some(b'\n' | b'\r') = data.get(p) {
-        p += 1;
-    }
-    if p >= data.len() {
-        return None;
-    }
-    let line_start = p;
-    let last = need.len().checked_sub(1)?;
-    let mut m = *mark;
-    for (c, &needed) in need.iter().enumerate() {
-        let rest = data.get(p..)?;
-        let len = if needed {
-            let (v, len) = match fast_field(rest, delim) {
-                Some((v, seen, len)) => {
-                    if let Some(seen) = seen {
-                        accept_mark(seen, &mut m).ok()?;
-                    }
-                    (v, len)
-                }
-                None => {
-                    let len = field_len(rest, delim)?;
-                    (parse_number(rest.get(..len)?, &mut m).ok()?, len)
-                }
-            };
-            *vals.get_mut(c)? = v;
-            len
-        } else {
-            let len = field_len(rest, delim)?;
-            if c == 0 && label_guard && starts_with_letter(rest.get(..len)?) {
-                return None;
-            }
-            len
+    need: &'a [bool],
+    /// The time column and its gain to seconds, when there is one (of numbers).
+    time: Option<(usize, f64)>,
+    sel: &'a [Sel],
+    /// Per column, where its value goes in a batch row (parsed columns).
+    targets: &'a [Option<Target>],
+    /// Whether rows are read by their shape too.
+    shapes: bool,
+}
+
+impl ShortWay<'_> {
+    /// The plain rows from `*pos` on (each after any empty lines before it), as many as come
+    /// one after another, at most `limit`: their channels' values pushed to `cols`, their times
+    /// to `times`, `*pos` moved past them and `mark` settled by them. Stops at the first row
+    /// that is not plain, leaving it and the mark as they were.
+    #[allow(clippy::too_many_arguments)]
+    fn rows(
+        &self,
+        pos: &mut usize,
+        scratch: &mut Scratch,
+        cols: &mut [Vec<f64>],
+        times: &mut Times,
+        mark: &mut DecimalMark,
+        prev_t: f64,
+        limit: usize,
+    ) -> Run {
+        let mut run = Run {
+            rows: 0,
+            last_line: 0,
+            last_t: prev_t,
+            before_t: prev_t,
         };
-        p += len;
-        match data.get(p) {
-            Some(&b) if b == delim && c < last => p += 1,
-            None if c == last => {}
-            Some(b'\n' | b'\r') if c == last => p += 1,
-            _ => return None,
+        let Scratch {
+            raw,
+            shape,
+            retry,
+            batch,
+        } = scratch;
+        let timed = self.time.is_some();
+        let time_slot = timed.then_some(batch.channels);
+        let (mut prev_t, mut before_t) = (prev_t, prev_t);
+        while run.rows < limit {
+            // Rows of the last row's shape.
+            if shape.is_set() {
+                let read = shape.read_rows(
+                    self.data,
+                    pos,
+                    &mut batch.values,
+                    &mut batch.time_digits,
+                    &mut batch.time_decimals,
+                    &mut batch.rows,
+                    time_slot,
+                    &mut prev_t,
+                    &mut before_t,
+                    limit - run.rows,
+                );
+                if read > 0 {
+                    shape.hits += read;
+                    run.rows += read;
+                    run.last_line = *pos - shape.len() + shape.lead();
+                    if batch.rows == BATCH {
+                        batch.flush(cols, times, timed);
+                    }
+                    continue;
+                }
+            }
+            // A row byte by byte.
+            let mut m = *mark;
+            let Some((line, next)) = self.fields(*pos, raw, &mut m) else {
+                break;
+            };
+            let t = match self.time {
+                Some((column, gain)) => {
+                    let Some(&raw_t) = raw.get(column) else { break };
+                    let t = raw_t * gain;
+                    // Also false for NaN; an infinite time is refused on the full path.
+                    if !(t > prev_t && t.is_finite()) {
+                        break;
+                    }
+                    t
+                }
+                None => f64::NAN,
+            };
+            let mut finite = true;
+            for (j, s) in self.sel.iter().enumerate() {
+                let v = raw
+                    .get(s.column)
+                    .map_or(f64::NAN, |raw| raw * s.gain + s.offset);
+                finite &= v.is_finite();
+                batch.set(j, v);
+            }
+            if !finite {
+                break;
+            }
+            if timed {
+                batch.set(batch.channels, t);
+                if let Some(d) = batch.time_decimals.get_mut(batch.rows) {
+                    *d = NO_DIGITS;
+                }
+            }
+            batch.rows += 1;
+            if batch.rows == BATCH {
+                batch.flush(cols, times, timed);
+            }
+            *mark = m;
+            if self.shapes && (shape.hits >= 2 || *retry == 0) {
+                // Rows of ever other shapes try a shape again only now and then.
+                shape.take(self.data, *pos, next, self.need, self.targets, self.delim);
+                *retry = 16;
+            } else {
+                *retry = retry.saturating_sub(1);
+            }
+            run.rows += 1;
+            run.last_line = line;
+            before_t = prev_t;
+            prev_t = t;
+            *pos = next;
         }
+        batch.flush(cols, times, timed);
+        run.last_t = prev_t;
+        run.before_t = before_t;
+        run
     }
-    let t = match timer {
-        Some((column, _, Clocked::Numbers { gain })) => {
-            let t = *vals.get(*column)? * gain;
-            // Also false for NaN; an infinite time is refused on the full path.
-            if !(t > prev_t && t.is_finite()) {
-                return None;
-            }
-            t
-        }
-        Some((_, _, Clocked::Stamps { .. })) => return None,
-        None => f64::NAN,
-    };
-    for (k, (s, col)) in sel.iter().zip(cols.iter_mut()).enumerate() {
-        let v = vals
-            .get(s.column)
-            .map_or(f64::NAN, |raw| raw * s.gain + s.offset);
-        if !v.is_finite() {
-            for c in cols.iter_mut().take(k) {
-                c.pop();
-            }
+
+    /// A bracket for the median step of the time column (`column`, `gain`): two steps, as
+    /// bits, around the middle of the steps of pairs of rows read from lines spread over the
+    /// data. `None` for data too short to be worth it or too few steps read.
+    fn step_bracket(
+        &self,
+        raw: &mut [f64],
+        mark: DecimalMark,
+        column: usize,
+        gain: f64,
+    ) -> Option<(u64, u64)> {
+        const SAMPLE: usize = 1024;
+        const WINDOW: usize = 64;
+        let len = self.data.len();
+        if len < 1 << 16 {
             return None;
         }
-        col.push(v);
+        let mut sample = Vec::with_capacity(SAMPLE);
+        let mut time_at = |pos: usize, m: &mut DecimalMark| {
+            let (_, next) = self.fields(pos, raw, m)?;
+            Some((*raw.get(column)? * gain, next))
+        };
+        for k in 0..SAMPLE {
+            let at = k * (len / SAMPLE);
+            let Some(line) = self
+                .data
+                .get(at..)
+                .and_then(|d| d.iter().position(|&b| b == b'\n'))
+            else {
+                continue;
+            };
+            let mut m = mark;
+            let Some((t1, next)) = time_at(at + line + 1, &mut m) else {
+                continue;
+            };
+            let Some((t2, _)) = time_at(next, &mut m) else {
+                continue;
+            };
+            let step = t2 - t1;
+            if step > 0.0 && step.is_finite() {
+                sample.push(step.to_bits());
+            }
+        }
+        if sample.len() < SAMPLE / 2 {
+            return None;
+        }
+        sample.sort_unstable();
+        let (mid, window) = (sample.len() / 2, sample.len() * WINDOW / SAMPLE);
+        Some((*sample.get(mid - window)?, *sample.get(mid + window)?))
     }
-    *mark = m;
-    Some((t, line_start, p))
+
+    /// The fields of the plain row whose reading begins at `pos`, byte by byte: each needed
+    /// field's number into `raw` at its column, the mark settled in `mark`. Returns where the
+    /// line begins and where the next record may begin; `None` when the row is not plain.
+    #[inline]
+    fn fields(
+        &self,
+        pos: usize,
+        raw: &mut [f64],
+        mark: &mut DecimalMark,
+    ) -> Option<(usize, usize)> {
+        let (data, delim) = (self.data, self.delim);
+        let mut p = pos;
+        while let Some(b'\n' | b'\r') = data.get(p) {
+            p += 1;
+        }
+        if p >= data.len() {
+            return None;
+        }
+        let line_start = p;
+        let last = self.need.len().checked_sub(1)?;
+        for (c, &needed) in self.need.iter().enumerate() {
+            let rest = data.get(p..)?;
+            let len = if needed {
+                let (v, len) = match fast_field(rest, delim) {
+                    Some((v, seen, len)) => {
+                        if let Some(seen) = seen {
+                            accept_mark(seen, mark).ok()?;
+                        }
+                        (v, len)
+                    }
+                    None => {
+                        let len = field_len(rest, delim)?;
+                        (parse_number(rest.get(..len)?, mark).ok()?, len)
+                    }
+                };
+                *raw.get_mut(c)? = v;
+                len
+            } else {
+                let len = field_len(rest, delim)?;
+                if c == 0 && self.label_guard && starts_with_letter(rest.get(..len)?) {
+                    return None;
+                }
+                len
+            };
+            p += len;
+            match data.get(p) {
+                Some(&b) if b == delim && c < last => p += 1,
+                None if c == last => {}
+                Some(b'\n' | b'\r') if c == last => p += 1,
+                _ => return None,
+            }
+        }
+        Some((line_start, p))
+    }
 }
 
 /// A plain row's time (NaN without a time column) when it is a number after `prev_t` and every

@@ -129,7 +129,10 @@ pub(crate) fn check_text(text: &[u8]) -> Result<(), LogErrorKind> {
         });
     }
     let window = text.get(..SNIFF_BYTES).unwrap_or(text);
-    if let Some(at) = window.iter().position(|&b| b == 0) {
+    // `contains` looks a word at a time; the place only for the message.
+    if window.contains(&0)
+        && let Some(at) = window.iter().position(|&b| b == 0)
+    {
         return Err(LogErrorKind::NotText {
             reason: format!("a NUL byte at byte {at}"),
         });
@@ -222,6 +225,23 @@ pub(crate) fn offset_of_line(text: &[u8], line: usize) -> usize {
 /// The fields of one line (quotes removed, `""` inside quotes is one quote), at most `cap`;
 /// and how many fields the line has in all.
 pub(crate) fn split_fields(line: &[u8], delim: u8, cap: usize) -> (Vec<Vec<u8>>, usize) {
+    if line.contains(&b'"') {
+        return split_quoted(line, delim, cap);
+    }
+    // No quotes: the pieces between delimiters, as [`split_quoted`] copies them.
+    let mut fields = Vec::new();
+    let mut count = 0usize;
+    for piece in line.split(|&b| b == delim) {
+        count += 1;
+        if fields.len() < cap {
+            fields.push(piece.to_vec());
+        }
+    }
+    (fields, count)
+}
+
+/// [`split_fields`] a byte at a time, quotes and all.
+fn split_quoted(line: &[u8], delim: u8, cap: usize) -> (Vec<Vec<u8>>, usize) {
     let mut fields = Vec::new();
     let mut count = 0usize;
     let mut field = Vec::new();
@@ -268,10 +288,15 @@ pub(crate) fn split_fields(line: &[u8], delim: u8, cap: usize) -> (Vec<Vec<u8>>,
 
 /// Header text: UTF-8, or Latin-1 (Windows DAQ software writes `°` as the byte 0xB0).
 pub(crate) fn decode(field: &[u8]) -> String {
+    decoded(field).into_owned()
+}
+
+/// [`decode`], borrowed when the field is UTF-8.
+fn decoded(field: &[u8]) -> std::borrow::Cow<'_, str> {
     let t = trim(field);
     match std::str::from_utf8(t) {
-        Ok(s) => s.to_owned(),
-        Err(_) => t.iter().map(|&b| char::from(b)).collect(),
+        Ok(s) => std::borrow::Cow::Borrowed(s),
+        Err(_) => std::borrow::Cow::Owned(t.iter().map(|&b| char::from(b)).collect()),
     }
 }
 
@@ -365,7 +390,7 @@ impl Shape {
 /// towards a units row only beside at least one known unit, so a second line of names is not
 /// taken for one; an unknown unit is an error only for a column that is read (columns.rs).
 fn is_unit_shaped(t: &[u8]) -> bool {
-    let s = decode(t);
+    let s = decoded(t);
     let s = s
         .trim()
         .trim_start_matches(['[', '('])
@@ -390,8 +415,51 @@ fn is_unit_shaped(t: &[u8]) -> bool {
 }
 
 fn is_unit_cell(t: &[u8]) -> bool {
-    let s = decode(t);
+    let s = decoded(t);
     s == "-" || Unit::parse(&s).is_some()
+}
+
+/// The shapes of the lines under one delimiter, each found when first asked for.
+struct Shapes<'a> {
+    text: &'a [u8],
+    lines: &'a [Line],
+    delim: u8,
+    cap: usize,
+    known: Vec<Option<Shape>>,
+}
+
+impl<'a> Shapes<'a> {
+    fn new(text: &'a [u8], lines: &'a [Line], delim: u8, cap: usize) -> Self {
+        Self {
+            text,
+            lines,
+            delim,
+            cap,
+            known: vec![None; lines.len()],
+        }
+    }
+
+    /// The shape of line `i` (of the lines); a blank shape past them.
+    fn get(&mut self, i: usize) -> Shape {
+        let (text, delim, cap) = (self.text, self.delim, self.cap);
+        let Some(l) = self.lines.get(i) else {
+            return Shape::default();
+        };
+        match self.known.get_mut(i) {
+            Some(Some(s)) => *s,
+            Some(slot) => *slot.insert(Shape::of(
+                text.get(l.start..l.end).unwrap_or(&[]),
+                delim,
+                cap,
+            )),
+            None => Shape::default(),
+        }
+    }
+
+    /// The first line from `from` on that is not blank.
+    fn next_nonblank(&mut self, from: usize) -> Option<usize> {
+        (from..self.lines.len()).find(|&j| !self.get(j).is_blank())
+    }
 }
 
 /// A header candidate under one delimiter.
@@ -412,22 +480,21 @@ struct Found {
 /// fewer that end the file or end in a line that is not another header (a short key/value table
 /// in a preamble ends in the real header).
 fn find_header(text: &[u8], lines: &[Line], delim: u8, cap: usize) -> Option<Found> {
-    let shapes: Vec<Shape> = lines
-        .iter()
-        .map(|l| Shape::of(text.get(l.start..l.end).unwrap_or(&[]), delim, cap))
-        .collect();
-    let next_nonblank = |from: usize| (from..shapes.len()).find(|&j| !shapes[j].is_blank());
-    for (i, h) in shapes.iter().enumerate() {
+    // The lines' shapes as they are looked at (a header near the top leaves the rest alone).
+    let mut shapes = Shapes::new(text, lines, delim, cap);
+    for i in 0..lines.len() {
+        let h = shapes.get(i);
         if !h.is_header() {
             continue;
         }
-        let Some(mut j) = next_nonblank(i + 1) else {
+        let h = &h;
+        let Some(mut j) = shapes.next_nonblank(i + 1) else {
             continue;
         };
         let mut units = None;
-        if shapes[j].is_units_for(h) {
+        if shapes.get(j).is_units_for(h) {
             units = Some(j);
-            match next_nonblank(j + 1) {
+            match shapes.next_nonblank(j + 1) {
                 Some(k) => j = k,
                 None => continue,
             }
@@ -435,13 +502,13 @@ fn find_header(text: &[u8], lines: &[Line], delim: u8, cap: usize) -> Option<Fou
         let mut confirmed = 0;
         let mut k = Some(j);
         while let Some(r) = k {
-            if confirmed == CONFIRM_ROWS || !shapes[r].is_data_for(h) {
+            if confirmed == CONFIRM_ROWS || !shapes.get(r).is_data_for(h) {
                 break;
             }
             confirmed += 1;
-            k = next_nonblank(r + 1);
+            k = shapes.next_nonblank(r + 1);
         }
-        let enough = confirmed == CONFIRM_ROWS || k.is_none_or(|r| !shapes[r].is_header());
+        let enough = confirmed == CONFIRM_ROWS || k.is_none_or(|r| !shapes.get(r).is_header());
         if confirmed >= 1 && enough {
             return Some(Found {
                 delimiter: delim,
@@ -946,6 +1013,28 @@ mod tests {
         assert_eq!(line_at(t, ls[3].start), 4);
         assert_eq!(line_at(t, 0), 1);
         assert_eq!(lines(b"a\nb", false, 100).len(), 1, "cut-off line dropped");
+    }
+
+    #[test]
+    fn lines_without_quotes_split_as_with_them() {
+        for line in [
+            &b""[..],
+            b",",
+            b"a,b,,c,",
+            b" x ; y\t;z ",
+            b"0.000100,470.61,286.58,9.8547",
+            b"1,2,3,4,5,6,7,8,9,10",
+        ] {
+            for delim in [b',', b';', b'\t'] {
+                for cap in [0, 1, 3, 64] {
+                    assert_eq!(
+                        split_fields(line, delim, cap),
+                        split_quoted(line, delim, cap),
+                        "{line:?} {delim} {cap}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -31,7 +31,9 @@ mod error;
 mod lvm;
 mod names;
 mod number;
+mod shape;
 mod stamp;
+mod times;
 mod timing;
 mod units;
 
@@ -759,7 +761,7 @@ fn located(source: &str, (kind, line): dialect::SniffError) -> LogError {
     }
 }
 
-/// Why [`read_sniffed`] did not give a log: an error, or a block to read under its own header.
+/// Why [`read_block`] did not give a log: an error, or a block to read under its own header.
 enum ReadFailure {
     Error(LogError),
     Reread {

@@ -122,29 +122,41 @@ pub(crate) fn time_base(
             needed: options.min_samples.max(2),
         }));
     }
-    let (first, last) = (time[0], time[n - 1]);
-    let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
-    let mid = steps.len() / 2;
-    let (_, median, _) = steps.select_nth_unstable_by(mid, f64::total_cmp);
-    let dt = *median;
-    drop(steps);
+    let (first, last) = (time.first(), time.last());
+    // The times written out only where they are needed: when the counts of the steps did not
+    // give their median, for a gap's place, and for irregular sampling.
+    let mut written: Option<Vec<f64>> = None;
+    let steps = match time.steps() {
+        Some(steps) => steps,
+        None => Steps::of(written.insert(time.values())),
+    };
+    let dt = steps.median;
 
-    let mut jitter: f64 = 0.0;
-    for (i, w) in time.windows(2).enumerate() {
-        let step = w[1] - w[0];
-        if step > GAP * dt * (1.0 + 1e-9) {
-            let e = err(LogErrorKind::TimeGap {
-                gap_s: step,
-                interval_s: dt,
-            })
-            .at_column(time_col, time_header);
-            return Err(match line_of_row(text, sniffed, record_of_row(i + 1)) {
-                Some(line) => e.at_line(line),
-                None => e,
-            });
-        }
-        jitter = jitter.max((step - dt).abs() / dt);
+    // The first gap, if any step is one.
+    let gap = GAP * dt * (1.0 + 1e-9);
+    if steps.max > gap
+        && let Some((i, step)) = written
+            .get_or_insert_with(|| time.values())
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .enumerate()
+            .find(|&(_, step)| step > gap)
+    {
+        let e = err(LogErrorKind::TimeGap {
+            gap_s: step,
+            interval_s: dt,
+        })
+        .at_column(time_col, time_header);
+        return Err(match line_of_row(text, sniffed, record_of_row(i + 1)) {
+            Some(line) => e.at_line(line),
+            None => e,
+        });
     }
+    // |step − dt| / dt falls with the step below dt and rises above it (rounding is
+    // monotonic): the largest is at the shortest or the longest step.
+    let jitter = [steps.min, steps.max]
+        .into_iter()
+        .fold(0.0_f64, |j, step| j.max((step - dt).abs() / dt));
     let mean_dt = (last - first) / (n - 1) as f64;
     let rate_hz = 1.0 / mean_dt;
     // A rate so small that the samples span no finite time (stamps near f64::MAX) is no rate.
@@ -177,6 +189,7 @@ pub(crate) fn time_base(
             values: body.values,
         });
     }
+    let time = written.unwrap_or_else(|| time.values());
     let off_grid = time
         .iter()
         .enumerate()
@@ -224,6 +237,127 @@ pub(crate) fn time_base(
     })
 }
 
+/// The steps of a time column: the median (the step at `len / 2` of the steps in total order,
+/// as `select_nth_unstable_by(len / 2, f64::total_cmp)` finds it), the shortest and the
+/// longest.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Steps {
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+/// The steps sampled to find a window around their median, and the rank of the window's ends
+/// in the sorted sample on either side of its middle.
+const SAMPLE: usize = 1024;
+const WINDOW: usize = 64;
+
+/// A key that orders f64 as `f64::total_cmp` does.
+fn total_key(x: f64) -> i64 {
+    let b = x.to_bits() as i64;
+    b ^ (((b >> 63) as u64) >> 1) as i64
+}
+
+/// The f64 of a [`total_key`] (the map is its own inverse).
+fn from_total_key(k: i64) -> f64 {
+    f64::from_bits((k ^ (((k >> 63) as u64) >> 1) as i64) as u64)
+}
+
+impl Steps {
+    /// The steps of `time` (at least two values). Without a copy of the steps: a sample of
+    /// them brackets the median between two of its values, one pass counts the steps below,
+    /// at and above those and keeps the few between them, in which the median is then found.
+    /// Where the bracket misses, the steps are copied and the median selected.
+    pub(crate) fn of(time: &[f64]) -> Steps {
+        if time.len() > 8 * SAMPLE
+            && let Some(steps) = Self::bracketed(time)
+        {
+            return steps;
+        }
+        Self::selected(time)
+    }
+
+    /// Copy and select.
+    fn selected(time: &[f64]) -> Steps {
+        let mut steps: Vec<f64> = time.windows(2).map(|w| w[1] - w[0]).collect();
+        let (mut min, mut max) = (f64::NAN, f64::NAN);
+        if let Some(&s) = steps.first() {
+            let (lo, hi) = steps
+                .iter()
+                .fold((total_key(s), total_key(s)), |(lo, hi), &s| {
+                    (lo.min(total_key(s)), hi.max(total_key(s)))
+                });
+            (min, max) = (from_total_key(lo), from_total_key(hi));
+        }
+        let mid = steps.len() / 2;
+        let median = match steps.get_mut(..) {
+            Some(all) if !all.is_empty() => *all.select_nth_unstable_by(mid, f64::total_cmp).1,
+            _ => f64::NAN,
+        };
+        Steps { median, min, max }
+    }
+
+    /// The sample's bracket, or `None` where the median is not inside it (or too many steps
+    /// are, or a step is not above 0: the times of a block increase, so none is). Positive
+    /// f64 (up to +inf) order as their bits do, which are then the keys.
+    fn bracketed(time: &[f64]) -> Option<Steps> {
+        let n = time.len().checked_sub(1)?;
+        let step = |i: usize| match (time.get(i), time.get(i + 1)) {
+            (Some(a), Some(b)) => b - a,
+            _ => f64::NAN,
+        };
+        let mut sample: Vec<u64> = (0..SAMPLE)
+            .map(|k| step(k * n / SAMPLE).to_bits())
+            .collect();
+        sample.sort_unstable();
+        let lo = *sample.get(SAMPLE / 2 - WINDOW)?;
+        let hi = *sample.get(SAMPLE / 2 + WINDOW)?;
+        // Steps strictly between the ends: at most a quarter of them.
+        let cap = n / 4;
+        let mut inside: Vec<u64> = Vec::new();
+        let (mut below, mut at_lo, mut above) = (0usize, 0usize, 0usize);
+        let (mut min, mut max) = (u64::MAX, 0u64);
+        for (a, b) in time.iter().zip(time.iter().skip(1)) {
+            let k = (b - a).to_bits();
+            min = min.min(k);
+            max = max.max(k);
+            below += usize::from(k < lo);
+            at_lo += usize::from(k == lo);
+            above += usize::from(k > hi);
+            if lo < k && k < hi {
+                if inside.len() == cap {
+                    return None;
+                }
+                inside.push(k);
+            }
+        }
+        // Every step above 0 and no NaN (sign bit clear, at most +inf).
+        if min == 0 || max > f64::INFINITY.to_bits() {
+            return None;
+        }
+        let kept = inside.len();
+        // The rest are at `hi` (none when the ends are one value).
+        let at_hi = n - below - at_lo - kept - above;
+        let mid = n / 2;
+        let median = if mid < below {
+            return None;
+        } else if mid < below + at_lo {
+            lo
+        } else if mid < below + at_lo + kept {
+            *inside.select_nth_unstable(mid - below - at_lo).1
+        } else if mid < below + at_lo + kept + at_hi {
+            hi
+        } else {
+            return None;
+        };
+        Some(Steps {
+            median: f64::from_bits(median),
+            min: f64::from_bits(min),
+            max: f64::from_bits(max),
+        })
+    }
+}
+
 /// `y(t)` at `t0 + k·dt`, k < `len`, by linear interpolation (held at the ends).
 fn resample(t: &[f64], y: &[f64], t0: f64, dt: f64, len: usize) -> Vec<f64> {
     let n = t.len().min(y.len());
@@ -251,6 +385,66 @@ fn resample(t: &[f64], y: &[f64], t0: f64, dt: f64, len: usize) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_steps_are_those_of_a_copy_selected() {
+        let mut rng_state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            rng_state ^= rng_state << 13;
+            rng_state ^= rng_state >> 7;
+            rng_state ^= rng_state << 17;
+            rng_state
+        };
+        for case in 0..12 {
+            let n = [20_000, 50_001, 9_000][case % 3];
+            let mut t = Vec::with_capacity(n);
+            let mut x = -3.0;
+            for i in 0..n {
+                x += match case / 3 {
+                    // Printed 0.1 ms steps, read back: a few distinct steps.
+                    0 => {
+                        let v: f64 = format!("{:.4}", i as f64 * 1e-4).parse().unwrap();
+                        v - x
+                    }
+                    // Jitter over a continuum.
+                    1 => 1e-3 * (1.0 + (next() % 1000) as f64 * 1e-5),
+                    // Two steps, half and half, and a gap.
+                    2 => {
+                        if i == n / 3 {
+                            1.0
+                        } else if next() % 2 == 0 {
+                            1e-3
+                        } else {
+                            2e-3
+                        }
+                    }
+                    // Steps that grow: the sample's bracket is narrow.
+                    _ => 1e-6 * (1.0 + i as f64),
+                };
+                t.push(x);
+            }
+            t.dedup();
+            assert!(
+                Steps::bracketed(&t).is_some(),
+                "case {case}: the bracket missed"
+            );
+            let got = Steps::of(&t);
+            let want = Steps::selected(&t);
+            assert_eq!(
+                (got.median.to_bits(), got.min.to_bits(), got.max.to_bits()),
+                (
+                    want.median.to_bits(),
+                    want.min.to_bits(),
+                    want.max.to_bits()
+                ),
+                "case {case}"
+            );
+            let steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+            let min = steps.iter().copied().fold(f64::INFINITY, f64::min);
+            let max = steps.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!((got.min, got.max), (min, max), "case {case}");
+        }
+    }
 
     #[test]
     fn resamples_a_line_exactly() {

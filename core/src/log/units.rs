@@ -178,6 +178,14 @@ impl Unit {
             .trim_start_matches(['[', '(', '{'])
             .trim_end_matches([']', ')', '}'])
             .trim();
+        if !may_be_unit(t) {
+            return None;
+        }
+        Self::from_key(t)
+    }
+
+    /// [`Unit::parse`] of the trimmed text.
+    fn from_key(t: &str) -> Option<Unit> {
         // `mV` and `MV`, `mA`: case matters only for the milli prefix against mega; nobody logs
         // megavolts, so lowercase throughout.
         let mut key = String::with_capacity(t.len());
@@ -338,9 +346,65 @@ impl<'de> Deserialize<'de> for Unit {
     }
 }
 
+/// Whether the trimmed `t` may be a unit: no unit's key has a digit but 1, 2 or 3, nor more
+/// than 12 characters (each character of the text but a space, `_` or `^` gives the key at
+/// least one). Turns numbers and long fields away before a key is built (the sniffer asks of
+/// every field of its lines).
+fn may_be_unit(t: &str) -> bool {
+    let mut chars = 0usize;
+    for c in t.chars() {
+        match c {
+            ' ' | '_' | '^' => {}
+            '0' | '4'..='9' => return false,
+            _ => {
+                chars += 1;
+                if chars > 12 {
+                    return false;
+                }
+            }
+        }
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn what_may_not_be_a_unit_is_none() {
+        let mut texts: Vec<String> = Vec::new();
+        for u in Unit::ALL {
+            let s = u.symbol();
+            texts.push(s.to_owned());
+            for d in ['0', '4', '9', '1', '3'] {
+                texts.push(format!("{s}{d}"));
+                texts.push(format!("{d}{s}"));
+            }
+            texts.push(format!("{s}{s}{s}{s}{s}"));
+        }
+        for t in [
+            "milliseconds",
+            "microseconds",
+            "milli seconds",
+            "millisecondss",
+            "0.000100,470.61,286.58",
+            "12.5",
+            "liters/min",
+            "litres / min",
+            "m³s-1",
+            "μs",
+            "℃",
+        ] {
+            texts.push(t.to_owned());
+        }
+        for t in &texts {
+            if !may_be_unit(t) {
+                assert_eq!(Unit::from_key(t), None, "{t:?}");
+            }
+        }
+        assert!(may_be_unit("milliseconds") && may_be_unit("m3/s") && may_be_unit("1/min"));
+    }
 
     #[test]
     fn every_symbol_parses_back() {
