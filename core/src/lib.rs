@@ -44,7 +44,7 @@ pub mod fleet;
 pub mod grid;
 pub mod leakage;
 pub mod linear;
-pub mod log;
+pub use pumpwatch_log as log;
 pub mod model;
 pub mod oil;
 pub mod operating_point;

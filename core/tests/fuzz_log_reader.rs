@@ -67,7 +67,7 @@ fn corpus_options(name: &str) -> ReadOptions {
             ..ReadOptions::default()
         }
     } else if name.contains("real_catman") || name.contains("real_punch") {
-        // Real exports (core/tests/fixtures/real/), read by name as a user maps them: the
+        // Real exports (log/tests/fixtures/real/), read by name as a user maps them: the
         // catman file's pressure, the testing machine's force as a stress.
         let mapping = if name.contains("catman") {
             ColumnMapping {

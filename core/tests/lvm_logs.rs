@@ -1,6 +1,6 @@
 //! LabVIEW measurement files (`.lvm`) of a virtual-rig step test, written the way LabVIEW's
 //! "Write To Measurement File" does (the structure of the real exports in
-//! `tests/fixtures/real/`): read without a mapping, they give the same channels as the rig's CSV,
+//! `log/tests/fixtures/real/`): read without a mapping, they give the same channels as the rig's CSV,
 //! and the same leakage estimate path works on them.
 
 use pumpwatch_core::log::{BlockStart, Channel, LogErrorKind, LogFormat, ReadOptions, read_log};

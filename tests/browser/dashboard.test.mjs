@@ -461,9 +461,9 @@ browserTest("blocks", "a file of two sessions: the page lists 2 blocks, previews
   assert.deepEqual([...linked].sort((a, b) => a - b), added.map((t) => t.id).sort((a, b) => a - b), "the page links to the new tests");
 });
 
-// Two real HBM catman exports of one bench (core/tests/fixtures/real/SOURCES.md: franaudo/compas_testing,
+// Two real HBM catman exports of one bench (log/tests/fixtures/real/SOURCES.md: franaudo/compas_testing,
 // MIT): the spider rig's cycles 1 and 0.
-const REAL = new URL("../../core/tests/fixtures/real/", import.meta.url).pathname;
+const REAL = new URL("../../log/tests/fixtures/real/", import.meta.url).pathname;
 const CATMAN = join(REAL, "cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt");
 const CATMAN_BEFORE = join(REAL, "cycle00_2019_12_18_16_15_36_Job1_001_002_001_001.txt");
 

@@ -136,9 +136,11 @@ const CLIPPY_WASM: [&str; 8] = [
 const FMT_CHECK: [&str; 4] = ["fmt", "--all", "--", "--check"];
 /// The API docs of the native crates; with `RUSTDOCFLAGS=-D warnings` a broken or private
 /// intra-doc link fails (clippy does not see those).
-const DOC_CHECK: [&str; 8] = [
+const DOC_CHECK: [&str; 10] = [
     "doc",
     "--no-deps",
+    "-p",
+    "pumpwatch-log",
     "-p",
     "pumpwatch-core",
     "-p",
@@ -339,8 +341,13 @@ fn build_frontend(warnings: Warnings) -> Result {
     build.args(["--profile", WASM_PROFILE]);
     let stderr = run_teeing_stderr(&mut build)?;
     // Cargo repeats a crate's cached warnings on a no-op build, so this holds on warm builds too.
-    let ours =
-        [FRONTEND_CRATE, "pumpwatch-core", "pumpwatch-wire"].map(|c| format!("warning: `{c}`"));
+    let ours = [
+        FRONTEND_CRATE,
+        "pumpwatch-log",
+        "pumpwatch-core",
+        "pumpwatch-wire",
+    ]
+    .map(|c| format!("warning: `{c}`"));
     if warnings == Warnings::Deny
         && stderr
             .lines()

@@ -57,13 +57,6 @@ const RULES: &[Rule] = &[
     },
     Rule {
         crate_dir: "core/src",
-        rooms: &["log"],
-        except: &[],
-        forbidden: &["*"],
-        why: "the log reader imports nothing else of the core (it becomes its own crate)",
-    },
-    Rule {
-        crate_dir: "core/src",
         rooms: &["params", "model", "steady", "signal"],
         except: &[],
         forbidden: &[
@@ -75,7 +68,6 @@ const RULES: &[Rule] = &[
             "trial",
             "analysis",
             "fleet",
-            "log",
         ],
         why: "the model and the signal maths know nothing of the estimators built on them",
     },
@@ -492,21 +484,8 @@ fn a_long_function_is_found_and_a_declaration_is_not_one() {
 /// async runtime, nor the server crate (ARCHITECTURE.md, "Crates").
 #[test]
 fn the_command_line_builds_without_the_service() {
-    let manifest = std::fs::read_to_string(root().join("cli/Cargo.toml")).expect("cli/Cargo.toml");
-    let dependencies = manifest
-        .split("[dependencies]")
-        .nth(1)
-        .expect("a [dependencies] table")
-        .split("\n[")
-        .next()
-        .unwrap_or_default();
-    let names: Vec<&str> = dependencies
-        .lines()
-        .filter_map(|l| l.split(['=', '.']).next())
-        .map(str::trim)
-        .filter(|n| !n.is_empty() && !n.starts_with('#'))
-        .collect();
-    assert!(names.contains(&"pumpwatch-core"), "{names:?}");
+    let names = dependencies("cli/Cargo.toml");
+    assert!(names.iter().any(|n| n == "pumpwatch-core"), "{names:?}");
     for forbidden in [
         "pumpwatch-server",
         "sqlx",
@@ -516,8 +495,37 @@ fn the_command_line_builds_without_the_service() {
         "reqwest",
     ] {
         assert!(
-            !names.contains(&forbidden),
+            !names.iter().any(|n| n == forbidden),
             "cli/Cargo.toml depends on `{forbidden}`: the command line must build without the service"
+        );
+    }
+}
+
+/// The names in a manifest's `[dependencies]` table.
+fn dependencies(manifest: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(root().join(manifest)).expect("a manifest");
+    text.split("[dependencies]")
+        .nth(1)
+        .unwrap_or_else(|| panic!("{manifest}: a [dependencies] table"))
+        .split("\n[")
+        .next()
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| l.split(['=', '.']).next())
+        .map(str::trim)
+        .filter(|n| !n.is_empty() && !n.starts_with('#'))
+        .map(str::to_owned)
+        .collect()
+}
+
+#[test]
+fn the_log_reader_depends_on_nothing_of_pumpwatch() {
+    let names = dependencies("log/Cargo.toml");
+    assert!(names.iter().any(|n| n == "csv"), "{names:?}");
+    if let Some(ours) = names.iter().find(|n| n.starts_with("pumpwatch")) {
+        panic!(
+            "log/Cargo.toml depends on `{ours}`: the log reader is read by the core, the service \
+             and the dashboard, and uses none of them"
         );
     }
 }

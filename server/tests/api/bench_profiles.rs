@@ -8,9 +8,9 @@ use serde_json::{Value, json};
 
 use crate::helpers::{problem, spawn_app};
 
-/// A real HBM catman export (core/tests/fixtures/real/SOURCES.md).
+/// A real HBM catman export (log/tests/fixtures/real/SOURCES.md).
 const CATMAN: &[u8] = include_bytes!(
-    "../../../core/tests/fixtures/real/cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt"
+    "../../../log/tests/fixtures/real/cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt"
 );
 const CATMAN_NAME: &str = "cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt";
 

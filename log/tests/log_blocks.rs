@@ -3,7 +3,7 @@
 //! columns, a block under a header of other columns: found, listed when no block is chosen, and
 //! read one at a time with their own lines in messages.
 
-use pumpwatch_core::log::{BlockStart, Channel, Log, LogErrorKind, ReadOptions, read_log};
+use pumpwatch_log::{BlockStart, Channel, Log, LogErrorKind, ReadOptions, read_log};
 
 const HEADER: &str = "t [s];Ps [bar];Pcp [bar];Swash [deg]\n";
 
@@ -312,7 +312,7 @@ fn a_block_under_a_header_of_other_columns_is_read_by_its_own_header() {
     assert_eq!(two.dialect.header_line, 23);
     let ps = two.channel(Channel::Ps).unwrap();
     assert_eq!(ps.header, "Ps [psi]");
-    assert!((ps.values[0] - 1000.0 * pumpwatch_core::log::PSI_PA).abs() < 1e-6);
+    assert!((ps.values[0] - 1000.0 * pumpwatch_log::PSI_PA).abs() < 1e-6);
     assert_eq!(two.blocks.len(), 2);
     // Its errors name the file's lines.
     let broken = text.replacen("1005", "x", 1);

@@ -436,14 +436,13 @@ mod tests {
         read_log,
     };
 
-    /// Real LabVIEW exports from other people's setups (core/tests/fixtures/real/SOURCES.md).
-    const SHORT: &[u8] = include_bytes!("../../tests/fixtures/real/lvm_read_short.lvm");
-    const MULTI: &[u8] =
-        include_bytes!("../../tests/fixtures/real/lvm_read_no_decimal_separator.lvm");
-    const COMMENTS: &[u8] = include_bytes!("../../tests/fixtures/real/lvm_read_with_comments.lvm");
+    /// Real LabVIEW exports from other people's setups (log/tests/fixtures/real/SOURCES.md).
+    const SHORT: &[u8] = include_bytes!("../tests/fixtures/real/lvm_read_short.lvm");
+    const MULTI: &[u8] = include_bytes!("../tests/fixtures/real/lvm_read_no_decimal_separator.lvm");
+    const COMMENTS: &[u8] = include_bytes!("../tests/fixtures/real/lvm_read_with_comments.lvm");
     const EMPTY_FIELDS: &[u8] =
-        include_bytes!("../../tests/fixtures/real/lvm_read_with_empty_fields.lvm");
-    const MESSUNG: &[u8] = include_bytes!("../../tests/fixtures/real/LVMReader_Messung_1.lvm");
+        include_bytes!("../tests/fixtures/real/lvm_read_with_empty_fields.lvm");
+    const MESSUNG: &[u8] = include_bytes!("../tests/fixtures/real/LVMReader_Messung_1.lvm");
 
     fn map(column: &str, channel: Channel, unit: Option<Unit>) -> ColumnMapping {
         ColumnMapping {

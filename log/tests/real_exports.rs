@@ -5,7 +5,7 @@
 //! stamps and CRLF, reads to the same samples.
 
 use proptest::prelude::*;
-use pumpwatch_core::log::{Channel, Log, LogErrorKind, LogFormat, ReadOptions, Unit, read_log};
+use pumpwatch_log::{Channel, Log, LogErrorKind, LogFormat, ReadOptions, Unit, read_log};
 
 const CATMAN: &[u8] =
     include_bytes!("fixtures/real/cycle01_2019_12_18_16_15_36_Job1_001_002_001_001_001.txt");
@@ -83,7 +83,7 @@ fn the_catman_export_reads_by_name() {
 
     // Without its time column the interval is dt's.
     let mut o = options(CATMAN_OPTIONS);
-    o.time_column = pumpwatch_core::log::TimeColumn::Ignore;
+    o.time_column = pumpwatch_log::TimeColumn::Ignore;
     let by_dt = read_log("cycle01.txt", CATMAN, &o).unwrap();
     close(by_dt.sample_rate_hz, 2.0, 1e-12, "rate from dt");
     assert_eq!(by_dt.get(Channel::Ps), log.get(Channel::Ps));
@@ -425,7 +425,7 @@ fn lines(bytes: &[u8], first: usize, last: usize) -> Vec<u8> {
 /// and the csv crate agree on every part of it.
 #[test]
 fn a_real_bench_log_with_dropped_samples_is_refused_at_the_gap_and_read_between() {
-    use pumpwatch_core::log::read_log_csv_only;
+    use pumpwatch_log::read_log_csv_only;
     let o = by_index(5);
     let whole = read_log("PK_5bar.csv", ZILLEN_PK, &o).unwrap_err();
     assert_eq!((whole.line, whole.column), (Some(2), Some(1)), "{whole}");

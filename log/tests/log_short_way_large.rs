@@ -2,7 +2,7 @@
 //! compact time column and its counted median step, the sampled bracket) reads what the csv
 //! crate and the full path read, to the bit, or fails with the same error at the same place.
 
-use pumpwatch_core::log::{ReadOptions, read_log, read_log_csv_only};
+use pumpwatch_log::{ReadOptions, read_log, read_log_csv_only};
 
 const ROWS: usize = 20_000;
 

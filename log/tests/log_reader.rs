@@ -2,7 +2,7 @@
 //! conversions, the mapping, the header-name table, and every rejection with the place and the
 //! expectation in its message.
 
-use pumpwatch_core::log::{
+use pumpwatch_log::{
     Channel, ColumnMapping, ColumnRef, DateOrder, HeaderlessHint, Limits, LinearScale, Log,
     LogErrorKind, MappingProblem, PSI_PA, ReadOptions, StampProblem, TimeColumn, Unit, read_log,
 };
@@ -1890,7 +1890,7 @@ fn a_missing_channel_names_the_line_taken_as_the_header_and_why_not_the_lines_be
 /// and on every kind that is not, between plain rows.
 #[test]
 fn the_short_way_reads_as_the_csv_crate() {
-    use pumpwatch_core::log::read_log_csv_only;
+    use pumpwatch_log::read_log_csv_only;
     let plain = |i: usize, delim: char, comma: bool| {
         let t = format!("{:.4}", i as f64 * 0.001);
         let ps = format!("{:.2}", 3000.0 + (i % 7) as f64 * 12.5);
