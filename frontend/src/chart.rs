@@ -100,7 +100,8 @@ pub fn unix_s(text: &str) -> Option<f64> {
     if let Ok(t) = chrono::DateTime::parse_from_rfc3339(text) {
         return Some(t.timestamp() as f64 + f64::from(t.timestamp_subsec_millis()) / 1e3);
     }
-    let date = chrono::NaiveDate::parse_from_str(text, "%Y-%m-%d").ok()?;
+    // `FromStr` reads exactly `%Y-%m-%d` without chrono's format-string parser (smaller wasm).
+    let date: chrono::NaiveDate = text.parse().ok()?;
     Some(date.and_hms_opt(0, 0, 0)?.and_utc().timestamp() as f64)
 }
 
@@ -110,7 +111,7 @@ pub fn date(unix_s: f64) -> String {
         return String::new();
     }
     chrono::DateTime::from_timestamp(unix_s.floor() as i64, 0)
-        .map(|t| t.format("%Y-%m-%d").to_string())
+        .map(|t| t.date_naive().to_string())
         .unwrap_or_default()
 }
 
