@@ -33,45 +33,24 @@ pub struct NewAssessment<'a> {
 }
 
 pub async fn insert(db: impl Into<Conn<'_>>, a: &NewAssessment<'_>) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
-                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id,
-                   spread_distance)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) RETURNING id AS "id!""#,
-            a.test_id,
-            a.estimator_id,
-            a.leakage_factor,
-            a.leakage_lower,
-            a.leakage_upper,
-            a.r_slope_m3_s_pa,
-            a.case_drain_ref_m3_s,
-            a.result_json,
-            a.job_id,
-            a.spread_distance
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
-                   leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id,
-                   spread_distance)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING id AS "id!""#,
-            a.test_id,
-            a.estimator_id,
-            a.leakage_factor,
-            a.leakage_lower,
-            a.leakage_upper,
-            a.r_slope_m3_s_pa,
-            a.case_drain_ref_m3_s,
-            a.result_json,
-            a.job_id,
-            a.spread_distance
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO assessments (test_id, estimator_id, leakage_factor, leakage_lower,
+               leakage_upper, r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id,
+               spread_distance)
+           VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING id AS "id!""#,
+        a.test_id,
+        a.estimator_id,
+        a.leakage_factor,
+        a.leakage_lower,
+        a.leakage_upper,
+        a.r_slope_m3_s_pa,
+        a.case_drain_ref_m3_s,
+        a.result_json,
+        a.job_id,
+        a.spread_distance
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// The prior distances of a type's pumps by one estimator: one row for each
@@ -88,64 +67,33 @@ pub async fn fleet_distances(
     pump_type_id: i64,
     estimator_id: i64,
 ) -> Result<Vec<FleetDistanceRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_as!(
-            FleetDistanceRow,
-            r#"SELECT s.id AS "test_id!", s.pump_id AS "pump_id!", a.spread_distance AS "spread_distance!"
-               FROM step_tests s
-               JOIN pumps p ON p.id = s.pump_id
-               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
-               WHERE p.pump_type_id = ?1 AND p.archived_at IS NULL AND a.estimator_id = ?2
-                 AND a.spread_distance IS NOT NULL"#,
-            pump_type_id,
-            estimator_id
-        )
-        .fetch_all(c)
-        .await
-        },
-        |c| {
-            pg_query_as!(
-            FleetDistanceRow,
-            r#"SELECT s.id AS "test_id!", s.pump_id AS "pump_id!", a.spread_distance AS "spread_distance!"
-               FROM step_tests s
-               JOIN pumps p ON p.id = s.pump_id
-               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
-               WHERE p.pump_type_id = $1 AND p.archived_at IS NULL AND a.estimator_id = $2
-                 AND a.spread_distance IS NOT NULL"#,
-            pump_type_id,
-            estimator_id
-        )
-        .fetch_all(c)
-        .await
-        },
+    both!(db, |c| query_as!(
+        FleetDistanceRow,
+        r#"SELECT s.id AS "test_id!", s.pump_id AS "pump_id!",
+                  a.spread_distance AS "spread_distance!"
+           FROM step_tests s
+           JOIN pumps p ON p.id = s.pump_id
+           JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+           WHERE p.pump_type_id = $1 AND p.archived_at IS NULL AND a.estimator_id = $2
+             AND a.spread_distance IS NOT NULL"#,
+        pump_type_id,
+        estimator_id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// Every assessment of a test, newest first.
 pub async fn list_for_test(db: &Db, test_id: i64) -> Result<Vec<AssessmentRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            AssessmentRow,
-            "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
-                    r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
-             FROM assessments WHERE test_id = ?1 ORDER BY id DESC",
-            test_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            AssessmentRow,
-            "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
-                    r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
-             FROM assessments WHERE test_id = $1 ORDER BY id DESC",
-            test_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        AssessmentRow,
+        "SELECT id, test_id, estimator_id, leakage_factor, leakage_lower, leakage_upper,
+                r_slope_m3_s_pa, case_drain_ref_m3_s, result_json, job_id, created_at
+         FROM assessments WHERE test_id = $1 ORDER BY id DESC",
+        test_id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// A pump's estimate history: per test its newest assessment (tests without one are left out),
@@ -168,33 +116,17 @@ pub async fn history(
     db: impl Into<Conn<'_>>,
     pump_id: i64,
 ) -> Result<Vec<HistoryRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            HistoryRow,
-            r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c,
-                      a.id AS "assessment_id!", a.estimator_id, a.leakage_factor, a.leakage_lower,
-                      a.leakage_upper, a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
-               FROM step_tests s
-               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
-               WHERE s.pump_id = ?1
-               ORDER BY s.tested_at, s.id"#,
-            pump_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            HistoryRow,
-            r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c,
-                      a.id AS "assessment_id!", a.estimator_id, a.leakage_factor, a.leakage_lower,
-                      a.leakage_upper, a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
-               FROM step_tests s
-               JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
-               WHERE s.pump_id = $1
-               ORDER BY s.tested_at, s.id"#,
-            pump_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        HistoryRow,
+        r#"SELECT s.id AS "test_id!", s.tested_at, s.oil_temperature_c,
+                  a.id AS "assessment_id!", a.estimator_id, a.leakage_factor, a.leakage_lower,
+                  a.leakage_upper, a.r_slope_m3_s_pa, a.case_drain_ref_m3_s
+           FROM step_tests s
+           JOIN assessments a ON a.id = (SELECT max(id) FROM assessments WHERE test_id = s.id)
+           WHERE s.pump_id = $1
+           ORDER BY s.tested_at, s.id"#,
+        pump_id
     )
+    .fetch_all(c)
+    .await)
 }

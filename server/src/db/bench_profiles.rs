@@ -36,27 +36,15 @@ pub struct Filing<'a> {
 
 /// A new profile at version 1; `Ok(None)` when the name is taken.
 pub async fn insert(db: impl Into<Conn<'_>>, f: &Filing<'_>) -> Result<Option<i64>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO bench_profiles (name, site, pump_type_id) VALUES (?1, ?2, ?3)
-               ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
-            f.name,
-            f.site,
-            f.pump_type_id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO bench_profiles (name, site, pump_type_id) VALUES ($1, $2, $3)
-               ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
-            f.name,
-            f.site,
-            f.pump_type_id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO bench_profiles (name, site, pump_type_id) VALUES ($1, $2, $3)
+           ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
+        f.name,
+        f.site,
+        f.pump_type_id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// The next version of a profile: its filing changed and its version counted up. Returns the
@@ -66,31 +54,17 @@ pub async fn bump(
     id: i64,
     f: &Filing<'_>,
 ) -> Result<Option<i64>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"UPDATE bench_profiles SET name = ?2, site = ?3, pump_type_id = ?4,
-                   version = version + 1
-               WHERE id = ?1 RETURNING version AS "version!""#,
-            id,
-            f.name,
-            f.site,
-            f.pump_type_id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"UPDATE bench_profiles SET name = $2, site = $3, pump_type_id = $4,
-                   version = version + 1
-               WHERE id = $1 RETURNING version AS "version!""#,
-            id,
-            f.name,
-            f.site,
-            f.pump_type_id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"UPDATE bench_profiles SET name = $2, site = $3, pump_type_id = $4,
+               version = version + 1
+           WHERE id = $1 RETURNING version AS "version!""#,
+        id,
+        f.name,
+        f.site,
+        f.pump_type_id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// Save a version's content.
@@ -101,144 +75,73 @@ pub async fn insert_version(
     profile_json: &str,
     created_by: Option<i64>,
 ) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "INSERT INTO bench_profile_versions (profile_id, version, profile_json, created_by)
-             VALUES (?1, ?2, ?3, ?4)",
-            profile_id,
-            version,
-            profile_json,
-            created_by
-        )
-        .execute(c)
-        .await
-        .map(|_| ()),
-        |c| pg_query!(
-            "INSERT INTO bench_profile_versions (profile_id, version, profile_json, created_by)
-             VALUES ($1, $2, $3, $4)",
-            profile_id,
-            version,
-            profile_json,
-            created_by
-        )
-        .execute(c)
-        .await
-        .map(|_| ()),
+    both!(db, |c| query!(
+        "INSERT INTO bench_profile_versions (profile_id, version, profile_json, created_by)
+         VALUES ($1, $2, $3, $4)",
+        profile_id,
+        version,
+        profile_json,
+        created_by
     )
+    .execute(c)
+    .await
+    .map(|_| ()))
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<ProfileRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_as!(
-            ProfileRow,
-            r#"SELECT p.id AS "id!", p.version AS "version!", p.archived_at, p.created_at AS "created_at!",
-                      v.profile_json AS "profile_json!", v.created_at AS "updated_at!", v.created_by AS updated_by
-               FROM bench_profiles p
-               JOIN bench_profile_versions v ON v.profile_id = p.id AND v.version = p.version
-               WHERE p.id = ?1"#,
-            id
-        )
-        .fetch_optional(c)
-        .await
-        },
-        |c| {
-            pg_query_as!(
-            ProfileRow,
-            r#"SELECT p.id AS "id!", p.version AS "version!", p.archived_at, p.created_at AS "created_at!",
-                      v.profile_json AS "profile_json!", v.created_at AS "updated_at!", v.created_by AS "updated_by?"
-               FROM bench_profiles p
-               JOIN bench_profile_versions v ON v.profile_id = p.id AND v.version = p.version
-               WHERE p.id = $1"#,
-            id
-        )
-        .fetch_optional(c)
-        .await
-        },
+    both!(db, |c| query_as!(
+        ProfileRow,
+        r#"SELECT p.id AS "id!", p.version AS "version!", p.archived_at,
+                  p.created_at AS "created_at!", v.profile_json AS "profile_json!",
+                  v.created_at AS "updated_at!", v.created_by AS "updated_by?"
+           FROM bench_profiles p
+           JOIN bench_profile_versions v ON v.profile_id = p.id AND v.version = p.version
+           WHERE p.id = $1"#,
+        id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// Every profile by name; the archived ones only when asked.
 pub async fn list(db: &Db, archived_too: bool) -> Result<Vec<ProfileRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_as!(
-            ProfileRow,
-            r#"SELECT p.id AS "id!", p.version AS "version!", p.archived_at, p.created_at AS "created_at!",
-                      v.profile_json AS "profile_json!", v.created_at AS "updated_at!", v.created_by AS updated_by
-               FROM bench_profiles p
-               JOIN bench_profile_versions v ON v.profile_id = p.id AND v.version = p.version
-               WHERE ?1 OR p.archived_at IS NULL
-               ORDER BY p.name"#,
-            archived_too
-        )
-        .fetch_all(c)
-        .await
-        },
-        |c| {
-            pg_query_as!(
-            ProfileRow,
-            r#"SELECT p.id AS "id!", p.version AS "version!", p.archived_at, p.created_at AS "created_at!",
-                      v.profile_json AS "profile_json!", v.created_at AS "updated_at!", v.created_by AS "updated_by?"
-               FROM bench_profiles p
-               JOIN bench_profile_versions v ON v.profile_id = p.id AND v.version = p.version
-               WHERE $1 OR p.archived_at IS NULL
-               ORDER BY p.name"#,
-            archived_too
-        )
-        .fetch_all(c)
-        .await
-        },
+    both!(db, |c| query_as!(
+        ProfileRow,
+        r#"SELECT p.id AS "id!", p.version AS "version!", p.archived_at,
+                  p.created_at AS "created_at!", v.profile_json AS "profile_json!",
+                  v.created_at AS "updated_at!", v.created_by AS "updated_by?"
+           FROM bench_profiles p
+           JOIN bench_profile_versions v ON v.profile_id = p.id AND v.version = p.version
+           WHERE $1 OR p.archived_at IS NULL
+           ORDER BY p.name"#,
+        archived_too
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// A profile's versions, oldest first.
 pub async fn versions(db: &Db, id: i64) -> Result<Vec<VersionRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            VersionRow,
-            "SELECT version, profile_json, created_by, created_at
-             FROM bench_profile_versions WHERE profile_id = ?1 ORDER BY version",
-            id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            VersionRow,
-            "SELECT version, profile_json, created_by, created_at
-             FROM bench_profile_versions WHERE profile_id = $1 ORDER BY version",
-            id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        VersionRow,
+        "SELECT version, profile_json, created_by, created_at
+         FROM bench_profile_versions WHERE profile_id = $1 ORDER BY version",
+        id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// Archive (`Some(now)`) or restore (`None`) a profile; false when there is none.
 pub async fn set_archived(db: &Db, id: i64, at: Option<&str>) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE bench_profiles SET archived_at = ?2 WHERE id = ?1",
-            id,
-            at
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE bench_profiles SET archived_at = $2 WHERE id = $1",
-            id,
-            at
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE bench_profiles SET archived_at = $2 WHERE id = $1",
+        id,
+        at
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }
 
@@ -249,27 +152,15 @@ pub async fn record_on_test(
     profile_id: i64,
     version: i64,
 ) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "UPDATE step_tests SET profile_id = ?2, profile_version = ?3 WHERE id = ?1",
-            test_id,
-            profile_id,
-            version
-        )
-        .execute(c)
-        .await
-        .map(|_| ()),
-        |c| pg_query!(
-            "UPDATE step_tests SET profile_id = $2, profile_version = $3 WHERE id = $1",
-            test_id,
-            profile_id,
-            version
-        )
-        .execute(c)
-        .await
-        .map(|_| ()),
+    both!(db, |c| query!(
+        "UPDATE step_tests SET profile_id = $2, profile_version = $3 WHERE id = $1",
+        test_id,
+        profile_id,
+        version
     )
+    .execute(c)
+    .await
+    .map(|_| ()))
 }
 
 /// The profile a test was read with: its id, the version, and the name (the profile's now).
@@ -281,25 +172,13 @@ pub struct UsedRow {
 }
 
 pub async fn used_by_test(db: &Db, test_id: i64) -> Result<Option<UsedRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            UsedRow,
-            r#"SELECT p.id AS "id!", s.profile_version AS "version!", p.name AS "name!"
-               FROM step_tests s JOIN bench_profiles p ON p.id = s.profile_id
-               WHERE s.id = ?1 AND s.profile_version IS NOT NULL"#,
-            test_id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            UsedRow,
-            r#"SELECT p.id AS "id!", s.profile_version AS "version!", p.name AS "name!"
-               FROM step_tests s JOIN bench_profiles p ON p.id = s.profile_id
-               WHERE s.id = $1 AND s.profile_version IS NOT NULL"#,
-            test_id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        UsedRow,
+        r#"SELECT p.id AS "id!", s.profile_version AS "version!", p.name AS "name!"
+           FROM step_tests s JOIN bench_profiles p ON p.id = s.profile_id
+           WHERE s.id = $1 AND s.profile_version IS NOT NULL"#,
+        test_id
     )
+    .fetch_optional(c)
+    .await)
 }

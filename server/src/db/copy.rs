@@ -3,14 +3,14 @@
 //! stores read back and compared table by table, by row count and by a SHA-256 of the rows.
 //!
 //! The tables are listed here ([`TABLES`]) with their columns' kinds, so the copy reads and
-//! writes them with queries built at run time (the same SQL for both backends but for the
-//! placeholders); a column the list lacks, or a kind it has wrong, shows as a failed read or a
+//! writes them with queries built at run time (the same SQL for both backends, `$N` parameters
+//! included); a column the list lacks, or a kind it has wrong, shows as a failed read or a
 //! differing hash, never as a silent loss.
 
 use sha2::{Digest as _, Sha256};
 use sqlx::{Row as _, postgres::PgRow, sqlite::SqliteRow};
 
-use super::{Backend, Db, Tx};
+use super::{Db, Tx};
 
 /// What a column holds (its SQLite storage class; BIGINT, DOUBLE PRECISION, TEXT and BYTEA on
 /// PostgreSQL).
@@ -457,12 +457,8 @@ async fn read_batch(
 ) -> Result<Vec<Vec<Value>>, sqlx::Error> {
     let columns = column_list(table);
     let (name, key) = (table.name, table.key);
-    let placeholder = match db.backend() {
-        Backend::Sqlite => "?1",
-        Backend::Postgres => "$1",
-    };
     let filter = if after.is_some() {
-        format!("WHERE {key} > {placeholder}")
+        format!("WHERE {key} > $1")
     } else {
         String::new()
     };
@@ -498,25 +494,16 @@ async fn read_batch(
 async fn insert_rows(tx: &mut Tx, table: &Table, rows: &[Vec<Value>]) -> Result<(), sqlx::Error> {
     let columns = column_list(table);
     let n = table.columns.len();
-    let placeholders = |dollar: bool| {
-        (1..=n)
-            .map(|i| {
-                if dollar {
-                    format!("${i}")
-                } else {
-                    format!("?{i}")
-                }
-            })
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    let placeholders = (1..=n)
+        .map(|i| format!("${i}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let sql = format!(
+        "INSERT INTO {} ({columns}) VALUES ({placeholders})",
+        table.name
+    );
     match tx {
         Tx::Sqlite(tx) => {
-            let sql = format!(
-                "INSERT INTO {} ({columns}) VALUES ({})",
-                table.name,
-                placeholders(false)
-            );
             for row in rows {
                 bind_values!(sqlx::query(sqlx::AssertSqlSafe(sql.clone())), row.iter())
                     .execute(&mut **tx)
@@ -524,11 +511,6 @@ async fn insert_rows(tx: &mut Tx, table: &Table, rows: &[Vec<Value>]) -> Result<
             }
         }
         Tx::Postgres(tx) => {
-            let sql = format!(
-                "INSERT INTO {} ({columns}) VALUES ({})",
-                table.name,
-                placeholders(true)
-            );
             for row in rows {
                 bind_values!(sqlx::query(sqlx::AssertSqlSafe(sql.clone())), row.iter())
                     .execute(&mut **tx)

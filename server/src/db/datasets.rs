@@ -15,33 +15,18 @@ pub struct NewDataset<'a> {
 }
 
 pub async fn insert(db: impl Into<Conn<'_>>, d: &NewDataset<'_>) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6) RETURNING id AS "id!""#,
-            d.name,
-            d.blob_sha256,
-            d.samples,
-            d.failures,
-            d.config_json,
-            d.created_by
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
-               VALUES ($1, $2, $3, $4, $5, $6) RETURNING id AS "id!""#,
-            d.name,
-            d.blob_sha256,
-            d.samples,
-            d.failures,
-            d.config_json,
-            d.created_by
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO datasets (name, blob_sha256, samples, failures, config_json, created_by)
+           VALUES ($1, $2, $3, $4, $5, $6) RETURNING id AS "id!""#,
+        d.name,
+        d.blob_sha256,
+        d.samples,
+        d.failures,
+        d.config_json,
+        d.created_by
     )
+    .fetch_one(c)
+    .await)
 }
 
 #[derive(Debug)]
@@ -72,47 +57,24 @@ impl From<Row> for DatasetRow {
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<DatasetRow>, sqlx::Error> {
-    let row = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
-             FROM datasets WHERE id = ?1",
-            id
-        )
-        .fetch_optional(c)
-        .await?,
-        |c| pg_query_as!(
-            Row,
-            "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
-             FROM datasets WHERE id = $1",
-            id
-        )
-        .fetch_optional(c)
-        .await?,
-    );
+    let row = both!(db, |c| query_as!(
+        Row,
+        "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+         FROM datasets WHERE id = $1",
+        id
+    )
+    .fetch_optional(c)
+    .await?);
     Ok(row.map(Into::into))
 }
 
 pub async fn list(db: &Db) -> Result<Vec<DatasetRow>, sqlx::Error> {
-    let rows = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
-             FROM datasets ORDER BY id DESC"
-        )
-        .fetch_all(c)
-        .await?,
-        |c| {
-            pg_query_as!(
-            Row,
-            "/* PostgreSQL */ SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
-             FROM datasets ORDER BY id DESC"
-        )
-        .fetch_all(c)
-        .await?
-        },
-    );
+    let rows = both!(db, |c| query_as!(
+        Row,
+        "SELECT id, name, blob_sha256, samples, failures, config_json, created_by, created_at
+         FROM datasets ORDER BY id DESC"
+    )
+    .fetch_all(c)
+    .await?);
     Ok(rows.into_iter().map(Into::into).collect())
 }

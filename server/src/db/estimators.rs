@@ -46,107 +46,52 @@ pub struct NewEstimator<'a> {
 
 pub async fn insert(db: impl Into<Conn<'_>>, e: &NewEstimator<'_>) -> Result<i64, sqlx::Error> {
     let calibrated = i64::from(e.calibrated);
-    on!(
-        db,
-        |c| {
-            lite_query_scalar!(
-            r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
-                   calibrated_from_id, signals, k, cv_rmse, interval_half_width,
-                   interval_half_width_narrowest, calibrated, created_by, method, spread_min_pumps)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14) RETURNING id AS "id!""#,
-            e.name,
-            e.blob_sha256,
-            e.content_hash,
-            e.dataset_id,
-            e.calibrated_from_id,
-            e.signals,
-            e.k,
-            e.cv_rmse,
-            e.interval_half_width,
-            e.interval_half_width_narrowest,
-            calibrated,
-            e.created_by,
-            e.method,
-            e.spread_min_pumps
-        )
-        .fetch_one(c)
-        .await
-        },
-        |c| {
-            pg_query_scalar!(
-            r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
-                   calibrated_from_id, signals, k, cv_rmse, interval_half_width,
-                   interval_half_width_narrowest, calibrated, created_by, method, spread_min_pumps)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14) RETURNING id AS "id!""#,
-            e.name,
-            e.blob_sha256,
-            e.content_hash,
-            e.dataset_id,
-            e.calibrated_from_id,
-            e.signals,
-            e.k,
-            e.cv_rmse,
-            e.interval_half_width,
-            e.interval_half_width_narrowest,
-            calibrated,
-            e.created_by,
-            e.method,
-            e.spread_min_pumps
-        )
-        .fetch_one(c)
-        .await
-        },
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO estimators (name, blob_sha256, content_hash, dataset_id,
+               calibrated_from_id, signals, k, cv_rmse, interval_half_width,
+               interval_half_width_narrowest, calibrated, created_by, method, spread_min_pumps)
+           VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)
+           RETURNING id AS "id!""#,
+        e.name,
+        e.blob_sha256,
+        e.content_hash,
+        e.dataset_id,
+        e.calibrated_from_id,
+        e.signals,
+        e.k,
+        e.cv_rmse,
+        e.interval_half_width,
+        e.interval_half_width_narrowest,
+        calibrated,
+        e.created_by,
+        e.method,
+        e.spread_min_pumps
     )
+    .fetch_one(c)
+    .await)
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EstimatorRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            EstimatorRow,
-            "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method, spread_min_pumps
-             FROM estimators WHERE id = ?1",
-            id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            EstimatorRow,
-            "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method, spread_min_pumps
-             FROM estimators WHERE id = $1",
-            id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        EstimatorRow,
+        "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
+                k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
+                created_by, created_at, method, spread_min_pumps
+         FROM estimators WHERE id = $1",
+        id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 pub async fn list(db: &Db) -> Result<Vec<EstimatorRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            EstimatorRow,
-            "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method, spread_min_pumps
-             FROM estimators ORDER BY id DESC"
-        )
-        .fetch_all(c)
-        .await,
-        |c| {
-            pg_query_as!(
-            EstimatorRow,
-            "/* PostgreSQL */ SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
-                    k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
-                    created_by, created_at, method, spread_min_pumps
-             FROM estimators ORDER BY id DESC"
-        )
-        .fetch_all(c)
-        .await
-        },
+    both!(db, |c| query_as!(
+        EstimatorRow,
+        "SELECT id, name, blob_sha256, content_hash, dataset_id, calibrated_from_id, signals,
+                k, cv_rmse, interval_half_width, interval_half_width_narrowest, calibrated,
+                created_by, created_at, method, spread_min_pumps
+         FROM estimators ORDER BY id DESC"
     )
+    .fetch_all(c)
+    .await)
 }

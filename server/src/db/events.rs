@@ -60,63 +60,33 @@ pub async fn insert(
     e: &NewEvent,
     now: &str,
 ) -> Result<Option<i64>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO events (pump_id, kind, old_state, new_state, test_id, assessment_id,
-                   estimator_id, tested_at, leakage_factor, case_drain_ref_m3_s,
-                   reference_pressure_pa, warning_m3_s, limit_m3_s, projected_limit_at, detail,
-                   dedup_key, created_at)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17)
-               ON CONFLICT (dedup_key) DO NOTHING RETURNING id AS "id!""#,
-            e.pump_id,
-            e.kind,
-            e.old_state,
-            e.new_state,
-            e.test_id,
-            e.assessment_id,
-            e.estimator_id,
-            e.tested_at,
-            e.leakage_factor,
-            e.case_drain_ref_m3_s,
-            e.reference_pressure_pa,
-            e.warning_m3_s,
-            e.limit_m3_s,
-            e.projected_limit_at,
-            e.detail,
-            e.dedup_key,
-            now
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO events (pump_id, kind, old_state, new_state, test_id, assessment_id,
-                   estimator_id, tested_at, leakage_factor, case_drain_ref_m3_s,
-                   reference_pressure_pa, warning_m3_s, limit_m3_s, projected_limit_at, detail,
-                   dedup_key, created_at)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)
-               ON CONFLICT (dedup_key) DO NOTHING RETURNING id AS "id!""#,
-            e.pump_id,
-            e.kind,
-            e.old_state,
-            e.new_state,
-            e.test_id,
-            e.assessment_id,
-            e.estimator_id,
-            e.tested_at,
-            e.leakage_factor,
-            e.case_drain_ref_m3_s,
-            e.reference_pressure_pa,
-            e.warning_m3_s,
-            e.limit_m3_s,
-            e.projected_limit_at,
-            e.detail,
-            e.dedup_key,
-            now
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO events (pump_id, kind, old_state, new_state, test_id, assessment_id,
+               estimator_id, tested_at, leakage_factor, case_drain_ref_m3_s,
+               reference_pressure_pa, warning_m3_s, limit_m3_s, projected_limit_at, detail,
+               dedup_key, created_at)
+           VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17)
+           ON CONFLICT (dedup_key) DO NOTHING RETURNING id AS "id!""#,
+        e.pump_id,
+        e.kind,
+        e.old_state,
+        e.new_state,
+        e.test_id,
+        e.assessment_id,
+        e.estimator_id,
+        e.tested_at,
+        e.leakage_factor,
+        e.case_drain_ref_m3_s,
+        e.reference_pressure_pa,
+        e.warning_m3_s,
+        e.limit_m3_s,
+        e.projected_limit_at,
+        e.detail,
+        e.dedup_key,
+        now
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// Which events to list.
@@ -138,102 +108,54 @@ pub async fn list(
     db: impl Into<Conn<'_>>,
     f: &EventFilter<'_>,
 ) -> Result<Vec<EventRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            EventRow,
-            r#"SELECT e.id AS "id!", e.pump_id, p.serial, p.site, p.pump_type_id,
-                      t.name AS pump_type, e.kind, e.old_state, e.new_state, e.test_id,
-                      e.assessment_id, e.estimator_id, e.tested_at, e.leakage_factor,
-                      e.case_drain_ref_m3_s, e.reference_pressure_pa, e.warning_m3_s,
-                      e.limit_m3_s, e.projected_limit_at, e.detail, e.created_at,
-                      e.acknowledged_at, u.username AS "acknowledged_by?", e.ack_note
-               FROM events e
-               JOIN pumps p ON p.id = e.pump_id
-               JOIN pump_types t ON t.id = p.pump_type_id
-               LEFT JOIN users u ON u.id = e.acknowledged_by
-               WHERE (?1 IS NULL OR p.site = ?1) AND (?2 IS NULL OR e.pump_id = ?2)
-                 AND (NOT ?3 OR e.acknowledged_at IS NULL)
-                 AND (?4 IS NULL OR e.created_at > ?4) AND (?5 IS NULL OR e.created_at <= ?5)
-               ORDER BY e.acknowledged_at IS NOT NULL, e.id DESC
-               LIMIT ?6"#,
-            f.site,
-            f.pump_id,
-            f.open,
-            f.after,
-            f.until,
-            f.limit
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            EventRow,
-            r#"SELECT e.id AS "id!", e.pump_id, p.serial, p.site, p.pump_type_id,
-                      t.name AS pump_type, e.kind, e.old_state, e.new_state, e.test_id,
-                      e.assessment_id, e.estimator_id, e.tested_at, e.leakage_factor,
-                      e.case_drain_ref_m3_s, e.reference_pressure_pa, e.warning_m3_s,
-                      e.limit_m3_s, e.projected_limit_at, e.detail, e.created_at,
-                      e.acknowledged_at, u.username AS "acknowledged_by?", e.ack_note
-               FROM events e
-               JOIN pumps p ON p.id = e.pump_id
-               JOIN pump_types t ON t.id = p.pump_type_id
-               LEFT JOIN users u ON u.id = e.acknowledged_by
-               WHERE ($1::text IS NULL OR p.site = $1) AND ($2::bigint IS NULL OR e.pump_id = $2)
-                 AND (NOT $3::boolean OR e.acknowledged_at IS NULL)
-                 AND ($4::text IS NULL OR e.created_at > $4)
-                 AND ($5::text IS NULL OR e.created_at <= $5)
-               ORDER BY e.acknowledged_at IS NOT NULL, e.id DESC
-               LIMIT $6"#,
-            f.site,
-            f.pump_id,
-            f.open,
-            f.after,
-            f.until,
-            f.limit
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        EventRow,
+        r#"SELECT e.id AS "id!", e.pump_id, p.serial, p.site, p.pump_type_id,
+                  t.name AS pump_type, e.kind, e.old_state, e.new_state, e.test_id,
+                  e.assessment_id, e.estimator_id, e.tested_at, e.leakage_factor,
+                  e.case_drain_ref_m3_s, e.reference_pressure_pa, e.warning_m3_s,
+                  e.limit_m3_s, e.projected_limit_at, e.detail, e.created_at,
+                  e.acknowledged_at, u.username AS "acknowledged_by?", e.ack_note
+           FROM events e
+           JOIN pumps p ON p.id = e.pump_id
+           JOIN pump_types t ON t.id = p.pump_type_id
+           LEFT JOIN users u ON u.id = e.acknowledged_by
+           WHERE (CAST($1 AS TEXT) IS NULL OR p.site = $1)
+             AND (CAST($2 AS BIGINT) IS NULL OR e.pump_id = $2)
+             AND (NOT CAST($3 AS BOOLEAN) OR e.acknowledged_at IS NULL)
+             AND (CAST($4 AS TEXT) IS NULL OR e.created_at > $4)
+             AND (CAST($5 AS TEXT) IS NULL OR e.created_at <= $5)
+           ORDER BY e.acknowledged_at IS NOT NULL, e.id DESC
+           LIMIT $6"#,
+        f.site,
+        f.pump_id,
+        f.open,
+        f.after,
+        f.until,
+        f.limit
     )
+    .fetch_all(c)
+    .await)
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<EventRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            EventRow,
-            r#"SELECT e.id AS "id!", e.pump_id, p.serial, p.site, p.pump_type_id,
-                      t.name AS pump_type, e.kind, e.old_state, e.new_state, e.test_id,
-                      e.assessment_id, e.estimator_id, e.tested_at, e.leakage_factor,
-                      e.case_drain_ref_m3_s, e.reference_pressure_pa, e.warning_m3_s,
-                      e.limit_m3_s, e.projected_limit_at, e.detail, e.created_at,
-                      e.acknowledged_at, u.username AS "acknowledged_by?", e.ack_note
-               FROM events e
-               JOIN pumps p ON p.id = e.pump_id
-               JOIN pump_types t ON t.id = p.pump_type_id
-               LEFT JOIN users u ON u.id = e.acknowledged_by
-               WHERE e.id = ?1"#,
-            id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            EventRow,
-            r#"SELECT e.id AS "id!", e.pump_id, p.serial, p.site, p.pump_type_id,
-                      t.name AS pump_type, e.kind, e.old_state, e.new_state, e.test_id,
-                      e.assessment_id, e.estimator_id, e.tested_at, e.leakage_factor,
-                      e.case_drain_ref_m3_s, e.reference_pressure_pa, e.warning_m3_s,
-                      e.limit_m3_s, e.projected_limit_at, e.detail, e.created_at,
-                      e.acknowledged_at, u.username AS "acknowledged_by?", e.ack_note
-               FROM events e
-               JOIN pumps p ON p.id = e.pump_id
-               JOIN pump_types t ON t.id = p.pump_type_id
-               LEFT JOIN users u ON u.id = e.acknowledged_by
-               WHERE e.id = $1"#,
-            id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        EventRow,
+        r#"SELECT e.id AS "id!", e.pump_id, p.serial, p.site, p.pump_type_id,
+                  t.name AS pump_type, e.kind, e.old_state, e.new_state, e.test_id,
+                  e.assessment_id, e.estimator_id, e.tested_at, e.leakage_factor,
+                  e.case_drain_ref_m3_s, e.reference_pressure_pa, e.warning_m3_s,
+                  e.limit_m3_s, e.projected_limit_at, e.detail, e.created_at,
+                  e.acknowledged_at, u.username AS "acknowledged_by?", e.ack_note
+           FROM events e
+           JOIN pumps p ON p.id = e.pump_id
+           JOIN pump_types t ON t.id = p.pump_type_id
+           LEFT JOIN users u ON u.id = e.acknowledged_by
+           WHERE e.id = $1"#,
+        id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// Acknowledge event `id`: `Ok(false)` when it was acknowledged before (or is not there).
@@ -244,30 +166,16 @@ pub async fn acknowledge(
     note: &str,
     now: &str,
 ) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE events SET acknowledged_at = ?2, acknowledged_by = ?3, ack_note = ?4
-             WHERE id = ?1 AND acknowledged_at IS NULL",
-            id,
-            now,
-            user_id,
-            note
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE events SET acknowledged_at = $2, acknowledged_by = $3, ack_note = $4
-             WHERE id = $1 AND acknowledged_at IS NULL",
-            id,
-            now,
-            user_id,
-            note
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE events SET acknowledged_at = $2, acknowledged_by = $3, ack_note = $4
+         WHERE id = $1 AND acknowledged_at IS NULL",
+        id,
+        now,
+        user_id,
+        note
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }

@@ -64,53 +64,29 @@ pub async fn insert(
     max_attempts: i64,
     created_by: Option<i64>,
 ) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by)
-               VALUES (?1, ?2, ?3, ?4) RETURNING id AS "id!""#,
-            kind,
-            payload_json,
-            max_attempts,
-            created_by
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by)
-               VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
-            kind,
-            payload_json,
-            max_attempts,
-            created_by
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by)
+           VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
+        kind,
+        payload_json,
+        max_attempts,
+        created_by
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// Jobs of a user that are not finished (for the per-user queue bound); the parts a job queued
 /// itself count as that one job.
 pub async fn open_for_user(db: impl Into<Conn<'_>>, user_id: i64) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"SELECT count(*) AS "n!: i64" FROM jobs
-               WHERE created_by = ?1 AND state IN ('queued', 'running')
-                 AND parent_id IS NULL"#,
-            user_id
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"SELECT count(*) AS "n!: i64" FROM jobs
-               WHERE created_by = $1 AND state IN ('queued', 'running')
-                 AND parent_id IS NULL"#,
-            user_id
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"SELECT count(*) AS "n!: i64" FROM jobs
+           WHERE created_by = $1 AND state IN ('queued', 'running')
+             AND parent_id IS NULL"#,
+        user_id
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// Claim the oldest job that is queued and due, or running with an expired lease (taking it
@@ -124,23 +100,28 @@ pub async fn claim(
     now: &str,
 ) -> Result<Option<Claimed>, sqlx::Error> {
     let lease_expires_ms = now_ms + lease_ms;
+    // Dialect: SQLite has no `FOR UPDATE SKIP LOCKED` (nor needs it: one writer at a time); on
+    // PostgreSQL it keeps two workers claiming at once from taking the same job.
     on!(
         db,
         |c| lite_query_as!(
             Claimed,
-            r#"UPDATE jobs SET state = 'running', lease_owner = ?1,
-                   attempts = attempts + (state = 'queued'),
-                   interruptions = interruptions + (state = 'running' AND waiting = 0),
-                   lease_expires_ms = ?2, heartbeat_at = ?3, started_at = coalesce(started_at, ?3),
+            r#"UPDATE jobs SET state = 'running', lease_owner = $1,
+                   attempts = attempts + CASE WHEN state = 'queued' THEN 1 ELSE 0 END,
+                   interruptions = interruptions
+                       + CASE WHEN state = 'running' AND waiting = 0 THEN 1 ELSE 0 END,
+                   lease_expires_ms = $2, heartbeat_at = $3, started_at = coalesce(started_at, $3),
                    message = CASE WHEN state = 'running' AND waiting = 0
                                   THEN 'resumed after an interrupted run' ELSE message END,
                    waiting = 0
                WHERE id = (SELECT id FROM jobs
-                           WHERE (state = 'queued' AND run_after_ms <= ?4)
-                              OR (state = 'running' AND lease_expires_ms < ?4)
+                           WHERE (state = 'queued' AND run_after_ms <= $4)
+                              OR (state = 'running' AND lease_expires_ms < $4)
                            ORDER BY id LIMIT 1)
-               RETURNING id AS "id!", kind, payload_json, attempts, max_attempts, interruptions,
-                         cancel_requested AS "cancel_requested: bool", created_by"#,
+               RETURNING id AS "id!", kind AS "kind!", payload_json AS "payload_json!",
+                         attempts AS "attempts!", max_attempts AS "max_attempts!",
+                         interruptions AS "interruptions!",
+                         (cancel_requested <> 0) AS "cancel_requested!: bool", created_by"#,
             owner,
             lease_expires_ms,
             now,
@@ -166,7 +147,7 @@ pub async fn claim(
                RETURNING id AS "id!", kind AS "kind!", payload_json AS "payload_json!",
                          attempts AS "attempts!", max_attempts AS "max_attempts!",
                          interruptions AS "interruptions!",
-                         (cancel_requested <> 0) AS "cancel_requested!", created_by"#,
+                         (cancel_requested <> 0) AS "cancel_requested!: bool", created_by"#,
             owner,
             lease_expires_ms,
             now,
@@ -188,37 +169,20 @@ pub async fn heartbeat(
     lease_expires_ms: i64,
     now: &str,
 ) -> Result<Option<bool>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"UPDATE jobs SET progress = ?3, message = ?4, lease_expires_ms = ?5,
-                   heartbeat_at = ?6
-               WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'
-               RETURNING cancel_requested AS "cancel_requested: bool""#,
-            id,
-            owner,
-            progress,
-            message,
-            lease_expires_ms,
-            now
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"UPDATE jobs SET progress = $3, message = $4, lease_expires_ms = $5,
-                   heartbeat_at = $6
-               WHERE id = $1 AND lease_owner = $2 AND state = 'running'
-               RETURNING (cancel_requested <> 0) AS "cancel_requested!""#,
-            id,
-            owner,
-            progress,
-            message,
-            lease_expires_ms,
-            now
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"UPDATE jobs SET progress = $3, message = $4, lease_expires_ms = $5,
+               heartbeat_at = $6
+           WHERE id = $1 AND lease_owner = $2 AND state = 'running'
+           RETURNING (cancel_requested <> 0) AS "cancel_requested!: bool""#,
+        id,
+        owner,
+        progress,
+        message,
+        lease_expires_ms,
+        now
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// How a job ended, for [`finish`].
@@ -247,43 +211,23 @@ pub async fn finish(
         error,
         result_json,
     } = ending;
-    let affected = on!(
-        &mut *tx,
-        |c| lite_query!(
-            "UPDATE jobs SET state = ?3, message = ?4, error = ?5, result_json = ?6,
-                 finished_at = ?7,
-                 progress = CASE WHEN ?3 = 'succeeded' THEN 1.0 ELSE progress END,
-                 lease_owner = NULL, lease_expires_ms = NULL
-             WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
-            id,
-            owner,
-            state,
-            message,
-            error,
-            result_json,
-            now
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE jobs SET state = $3, message = $4, error = $5, result_json = $6,
-                 finished_at = $7,
-                 progress = CASE WHEN $3 = 'succeeded' THEN 1.0 ELSE progress END,
-                 lease_owner = NULL, lease_expires_ms = NULL
-             WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
-            id,
-            owner,
-            state,
-            message,
-            error,
-            result_json,
-            now
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(&mut *tx, |c| query!(
+        "UPDATE jobs SET state = $3, message = $4, error = $5, result_json = $6,
+             finished_at = $7,
+             progress = CASE WHEN $3 = 'succeeded' THEN 1.0 ELSE progress END,
+             lease_owner = NULL, lease_expires_ms = NULL
+         WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
+        id,
+        owner,
+        state,
+        message,
+        error,
+        result_json,
+        now
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     if affected == 1 {
         part_ended(tx, id, state != "succeeded", now).await?;
     }
@@ -304,31 +248,18 @@ pub async fn parts_tally(
     db: impl Into<Conn<'_>>,
     parent_id: i64,
 ) -> Result<PartsTally, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            PartsTally,
-            r#"SELECT count(*) AS "total!: i64",
-                      coalesce(sum(state IN ('succeeded', 'failed', 'cancelled')), 0)
-                          AS "ended!: i64",
-                      coalesce(sum(state IN ('failed', 'cancelled')), 0) AS "unsuccessful!: i64"
-               FROM jobs WHERE parent_id = ?1"#,
-            parent_id
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_as!(
-            PartsTally,
-            r#"SELECT count(*) AS "total!",
-                      count(*) FILTER (WHERE state IN ('succeeded', 'failed', 'cancelled'))
-                          AS "ended!",
-                      count(*) FILTER (WHERE state IN ('failed', 'cancelled')) AS "unsuccessful!"
-               FROM jobs WHERE parent_id = $1"#,
-            parent_id
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_as!(
+        PartsTally,
+        r#"SELECT count(*) AS "total!: i64",
+                  count(*) FILTER (WHERE state IN ('succeeded', 'failed', 'cancelled'))
+                      AS "ended!: i64",
+                  count(*) FILTER (WHERE state IN ('failed', 'cancelled'))
+                      AS "unsuccessful!: i64"
+           FROM jobs WHERE parent_id = $1"#,
+        parent_id
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// A part of a job has ended (in the transaction that ended it): the parent, if it is waiting,
@@ -340,15 +271,12 @@ async fn part_ended(
     unsuccessful: bool,
     now: &str,
 ) -> Result<(), sqlx::Error> {
-    let parent = on!(
-        &mut *tx,
-        |c| lite_query_scalar!("SELECT parent_id FROM jobs WHERE id = ?1", id)
-            .fetch_one(c)
-            .await?,
-        |c| pg_query_scalar!("SELECT parent_id FROM jobs WHERE id = $1", id)
-            .fetch_one(c)
-            .await?,
-    );
+    let parent = both!(&mut *tx, |c| query_scalar!(
+        "SELECT parent_id FROM jobs WHERE id = $1",
+        id
+    )
+    .fetch_one(c)
+    .await?);
     let Some(parent) = parent else {
         return Ok(());
     };
@@ -356,35 +284,19 @@ async fn part_ended(
     let wake = unsuccessful || tally.ended >= tally.total;
     let progress = parts_progress(tally);
     let message = format!("{} of {} parts done", tally.ended, tally.total);
-    on!(
-        &mut *tx,
-        |c| lite_query!(
-            "UPDATE jobs SET progress = ?2, message = ?3, heartbeat_at = ?4,
-                 lease_expires_ms = CASE WHEN ?5 THEN 0 ELSE lease_expires_ms END
-             WHERE id = ?1 AND state = 'running' AND waiting = 1",
-            parent,
-            progress,
-            message,
-            now,
-            wake
-        )
-        .execute(c)
-        .await
-        .map(drop),
-        |c| pg_query!(
-            "UPDATE jobs SET progress = $2, message = $3, heartbeat_at = $4,
-                 lease_expires_ms = CASE WHEN $5 THEN 0 ELSE lease_expires_ms END
-             WHERE id = $1 AND state = 'running' AND waiting = 1",
-            parent,
-            progress,
-            message,
-            now,
-            wake
-        )
-        .execute(c)
-        .await
-        .map(drop),
+    both!(&mut *tx, |c| query!(
+        "UPDATE jobs SET progress = $2, message = $3, heartbeat_at = $4,
+             lease_expires_ms = CASE WHEN $5 THEN 0 ELSE lease_expires_ms END
+         WHERE id = $1 AND state = 'running' AND waiting = 1",
+        parent,
+        progress,
+        message,
+        now,
+        wake
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// A waiting job's progress from its parts: 2 % for queuing them, 96 % for the parts, the rest
@@ -402,31 +314,17 @@ pub async fn insert_part(
     max_attempts: i64,
     created_by: Option<i64>,
 ) -> Result<i64, sqlx::Error> {
-    on!(
-        tx,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by, parent_id)
-               VALUES (?1, ?2, ?3, ?4, ?5) RETURNING id AS "id!""#,
-            kind,
-            payload_json,
-            max_attempts,
-            created_by,
-            parent_id
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by, parent_id)
-               VALUES ($1, $2, $3, $4, $5) RETURNING id AS "id!""#,
-            kind,
-            payload_json,
-            max_attempts,
-            created_by,
-            parent_id
-        )
-        .fetch_one(c)
-        .await,
+    both!(tx, |c| query_scalar!(
+        r#"INSERT INTO jobs (kind, payload_json, max_attempts, created_by, parent_id)
+           VALUES ($1, $2, $3, $4, $5) RETURNING id AS "id!""#,
+        kind,
+        payload_json,
+        max_attempts,
+        created_by,
+        parent_id
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// Queue a job that only the server queues (no user's, no parent), due at `run_after_ms`.
@@ -437,29 +335,16 @@ pub async fn insert_due(
     max_attempts: i64,
     run_after_ms: i64,
 ) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO jobs (kind, payload_json, max_attempts, run_after_ms)
-               VALUES (?1, ?2, ?3, ?4) RETURNING id AS "id!""#,
-            kind,
-            payload_json,
-            max_attempts,
-            run_after_ms
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO jobs (kind, payload_json, max_attempts, run_after_ms)
-               VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
-            kind,
-            payload_json,
-            max_attempts,
-            run_after_ms
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO jobs (kind, payload_json, max_attempts, run_after_ms)
+           VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
+        kind,
+        payload_json,
+        max_attempts,
+        run_after_ms
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// A part as its parent reads it.
@@ -473,25 +358,14 @@ pub struct Part {
 
 /// The parts of job `parent_id`, in the order they were queued.
 pub async fn parts_of(db: impl Into<Conn<'_>>, parent_id: i64) -> Result<Vec<Part>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            Part,
-            r#"SELECT id AS "id!", state, error, result_json FROM jobs
-               WHERE parent_id = ?1 ORDER BY id"#,
-            parent_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            Part,
-            r#"SELECT id AS "id!", state, error, result_json FROM jobs
-               WHERE parent_id = $1 ORDER BY id"#,
-            parent_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        Part,
+        r#"SELECT id AS "id!", state, error, result_json FROM jobs
+           WHERE parent_id = $1 ORDER BY id"#,
+        parent_id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// Hand the work of a held job to its parts (in the transaction that queued them, or after a
@@ -508,51 +382,27 @@ pub async fn wait_for_parts(
     recheck_ms: i64,
     now: &str,
 ) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        tx,
-        |c| lite_query!(
-            "UPDATE jobs SET waiting = 1, lease_owner = NULL, progress = ?3, message = ?4,
-                 heartbeat_at = ?5,
-                 lease_expires_ms = CASE
-                     WHEN cancel_requested = 1
-                       OR NOT EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = ?1
-                                      AND c.state IN ('queued', 'running'))
-                       OR EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = ?1
-                                  AND c.state IN ('failed', 'cancelled'))
-                     THEN 0 ELSE ?6 END
-             WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
-            id,
-            owner,
-            progress,
-            message,
-            now,
-            recheck_ms
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE jobs SET waiting = 1, lease_owner = NULL, progress = $3, message = $4,
-                 heartbeat_at = $5,
-                 lease_expires_ms = CASE
-                     WHEN cancel_requested = 1
-                       OR NOT EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = $1
-                                      AND c.state IN ('queued', 'running'))
-                       OR EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = $1
-                                  AND c.state IN ('failed', 'cancelled'))
-                     THEN 0 ELSE $6::bigint END
-             WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
-            id,
-            owner,
-            progress,
-            message,
-            now,
-            recheck_ms
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(tx, |c| query!(
+        "UPDATE jobs SET waiting = 1, lease_owner = NULL, progress = $3, message = $4,
+             heartbeat_at = $5,
+             lease_expires_ms = CASE
+                 WHEN cancel_requested = 1
+                   OR NOT EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = $1
+                                  AND c.state IN ('queued', 'running'))
+                   OR EXISTS (SELECT 1 FROM jobs c WHERE c.parent_id = $1
+                              AND c.state IN ('failed', 'cancelled'))
+                 THEN 0 ELSE CAST($6 AS BIGINT) END
+         WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
+        id,
+        owner,
+        progress,
+        message,
+        now,
+        recheck_ms
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }
 
@@ -563,37 +413,20 @@ pub async fn cancel_parts(
     parent_id: i64,
     now: &str,
 ) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "UPDATE jobs SET
-                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
-                 finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END,
-                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
-                                ELSE message END,
-                 cancel_requested = 1
-             WHERE parent_id = ?1 AND state IN ('queued', 'running')",
-            parent_id,
-            now
-        )
-        .execute(c)
-        .await
-        .map(drop),
-        |c| pg_query!(
-            "UPDATE jobs SET
-                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
-                 finished_at = CASE WHEN state = 'queued' THEN $2 ELSE finished_at END,
-                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
-                                ELSE message END,
-                 cancel_requested = 1
-             WHERE parent_id = $1 AND state IN ('queued', 'running')",
-            parent_id,
-            now
-        )
-        .execute(c)
-        .await
-        .map(drop),
+    both!(db, |c| query!(
+        "UPDATE jobs SET
+             state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+             finished_at = CASE WHEN state = 'queued' THEN $2 ELSE finished_at END,
+             message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
+                            ELSE message END,
+             cancel_requested = 1
+         WHERE parent_id = $1 AND state IN ('queued', 'running')",
+        parent_id,
+        now
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// Put a held job back in the queue, due at `run_after_ms`: after a failed attempt (`attempts`
@@ -608,37 +441,20 @@ pub async fn requeue(
     refund_attempt: bool,
 ) -> Result<bool, sqlx::Error> {
     let refund = i64::from(refund_attempt);
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE jobs SET state = 'queued', message = ?3, error = ?4, run_after_ms = ?5,
-                 attempts = attempts - ?6, lease_owner = NULL, lease_expires_ms = NULL
-             WHERE id = ?1 AND lease_owner = ?2 AND state = 'running'",
-            id,
-            owner,
-            message,
-            error,
-            run_after_ms,
-            refund
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE jobs SET state = 'queued', message = $3, error = $4, run_after_ms = $5,
-                 attempts = attempts - $6, lease_owner = NULL, lease_expires_ms = NULL
-             WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
-            id,
-            owner,
-            message,
-            error,
-            run_after_ms,
-            refund
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE jobs SET state = 'queued', message = $3, error = $4, run_after_ms = $5,
+             attempts = attempts - $6, lease_owner = NULL, lease_expires_ms = NULL
+         WHERE id = $1 AND lease_owner = $2 AND state = 'running'",
+        id,
+        owner,
+        message,
+        error,
+        run_after_ms,
+        refund
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }
 
@@ -646,94 +462,48 @@ pub async fn requeue(
 /// at the next heartbeat; one waiting for its parts is due at once). Its parts are stopped too,
 /// and the parent of a part is woken to see it ended. `Ok(None)` when there is no such job.
 pub async fn request_cancel(db: &Db, id: i64, now: &str) -> Result<Option<JobRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "UPDATE jobs SET
-                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
-                 finished_at = CASE WHEN state = 'queued' THEN ?2 ELSE finished_at END,
-                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
-                                ELSE message END,
-                 cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
-                                         ELSE cancel_requested END,
-                 lease_expires_ms = CASE WHEN state = 'running' AND waiting = 1 THEN 0
-                                         ELSE lease_expires_ms END
-             WHERE id = ?1",
-            id,
-            now
-        )
-        .execute(c)
-        .await
-        .map(drop)?,
-        |c| pg_query!(
-            "UPDATE jobs SET
-                 state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
-                 finished_at = CASE WHEN state = 'queued' THEN $2 ELSE finished_at END,
-                 message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
-                                ELSE message END,
-                 cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
-                                         ELSE cancel_requested END,
-                 lease_expires_ms = CASE WHEN state = 'running' AND waiting = 1 THEN 0
-                                         ELSE lease_expires_ms END
-             WHERE id = $1",
-            id,
-            now
-        )
-        .execute(c)
-        .await
-        .map(drop)?,
-    );
+    both!(db, |c| query!(
+        "UPDATE jobs SET
+             state = CASE WHEN state = 'queued' THEN 'cancelled' ELSE state END,
+             finished_at = CASE WHEN state = 'queued' THEN $2 ELSE finished_at END,
+             message = CASE WHEN state = 'queued' THEN 'cancelled before it started'
+                            ELSE message END,
+             cancel_requested = CASE WHEN state IN ('queued', 'running') THEN 1
+                                     ELSE cancel_requested END,
+             lease_expires_ms = CASE WHEN state = 'running' AND waiting = 1 THEN 0
+                                     ELSE lease_expires_ms END
+         WHERE id = $1",
+        id,
+        now
+    )
+    .execute(c)
+    .await
+    .map(drop)?);
     cancel_parts(db, id, now).await?;
-    on!(
-        db,
-        |c| lite_query!(
-            "UPDATE jobs SET lease_expires_ms = 0
-             WHERE id = (SELECT parent_id FROM jobs WHERE id = ?1)
-               AND state = 'running' AND waiting = 1",
-            id
-        )
-        .execute(c)
-        .await
-        .map(drop)?,
-        |c| pg_query!(
-            "UPDATE jobs SET lease_expires_ms = 0
-             WHERE id = (SELECT parent_id FROM jobs WHERE id = $1)
-               AND state = 'running' AND waiting = 1",
-            id
-        )
-        .execute(c)
-        .await
-        .map(drop)?,
-    );
+    both!(db, |c| query!(
+        "UPDATE jobs SET lease_expires_ms = 0
+         WHERE id = (SELECT parent_id FROM jobs WHERE id = $1)
+           AND state = 'running' AND waiting = 1",
+        id
+    )
+    .execute(c)
+    .await
+    .map(drop)?);
     find(db, id).await
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<JobRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            JobRow,
-            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
-                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
-                      cancel_requested AS "cancel_requested: bool", error, result_json,
-                      created_by, created_at, started_at, finished_at
-               FROM jobs WHERE id = ?1"#,
-            id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            JobRow,
-            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
-                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
-                      (cancel_requested <> 0) AS "cancel_requested!", error, result_json,
-                      created_by, created_at, started_at, finished_at
-               FROM jobs WHERE id = $1"#,
-            id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        JobRow,
+        r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
+                  run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
+                  (cancel_requested <> 0) AS "cancel_requested!: bool", error, result_json,
+                  created_by, created_at, started_at, finished_at
+           FROM jobs WHERE id = $1"#,
+        id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// Newest first, filtered by state and kind when given.
@@ -744,60 +514,32 @@ pub async fn list(
     limit: i64,
     before_id: Option<i64>,
 ) -> Result<Vec<JobRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            JobRow,
-            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
-                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
-                      cancel_requested AS "cancel_requested: bool", error, result_json,
-                      created_by, created_at, started_at, finished_at
-               FROM jobs
-               WHERE (?1 IS NULL OR state = ?1) AND (?2 IS NULL OR kind = ?2)
-                 AND (?4 IS NULL OR id < ?4)
-               ORDER BY id DESC LIMIT ?3"#,
-            state,
-            kind,
-            limit,
-            before_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            JobRow,
-            r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
-                      run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
-                      (cancel_requested <> 0) AS "cancel_requested!", error, result_json,
-                      created_by, created_at, started_at, finished_at
-               FROM jobs
-               WHERE ($1::text IS NULL OR state = $1) AND ($2::text IS NULL OR kind = $2)
-                 AND ($4::bigint IS NULL OR id < $4)
-               ORDER BY id DESC LIMIT $3"#,
-            state,
-            kind,
-            limit,
-            before_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        JobRow,
+        r#"SELECT id, kind, payload_json, state, progress, message, attempts, max_attempts,
+                  run_after_ms, lease_owner, lease_expires_ms, heartbeat_at,
+                  (cancel_requested <> 0) AS "cancel_requested!: bool", error, result_json,
+                  created_by, created_at, started_at, finished_at
+           FROM jobs
+           WHERE (CAST($1 AS TEXT) IS NULL OR state = $1)
+             AND (CAST($2 AS TEXT) IS NULL OR kind = $2)
+             AND (CAST($4 AS BIGINT) IS NULL OR id < $4)
+           ORDER BY id DESC LIMIT $3"#,
+        state,
+        kind,
+        limit,
+        before_id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// Counts by state (for the health check and tests).
 pub async fn count_in_state(db: &Db, state: &str) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = ?1"#,
-            state
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = $1"#,
-            state
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"SELECT count(*) AS "n!: i64" FROM jobs WHERE state = $1"#,
+        state
     )
+    .fetch_one(c)
+    .await)
 }

@@ -52,35 +52,19 @@ pub async fn get(
     address: &str,
     since_ms: i64,
 ) -> Result<Counts, sqlx::Error> {
-    let rows = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            r#"SELECT scope, failures, last_failure_ms FROM login_throttle
-               WHERE last_failure_ms > ?3
-                 AND ((scope = 'pair' AND account = ?1 AND address = ?2)
-                   OR (scope = 'address' AND account = '' AND address = ?2)
-                   OR (scope = 'account' AND account = ?1 AND address = ''))"#,
-            account,
-            address,
-            since_ms
-        )
-        .fetch_all(c)
-        .await?,
-        |c| pg_query_as!(
-            Row,
-            r#"SELECT scope, failures, last_failure_ms FROM login_throttle
-               WHERE last_failure_ms > $3
-                 AND ((scope = 'pair' AND account = $1 AND address = $2)
-                   OR (scope = 'address' AND account = '' AND address = $2)
-                   OR (scope = 'account' AND account = $1 AND address = ''))"#,
-            account,
-            address,
-            since_ms
-        )
-        .fetch_all(c)
-        .await?,
-    );
+    let rows = both!(db, |c| query_as!(
+        Row,
+        r#"SELECT scope, failures, last_failure_ms FROM login_throttle
+           WHERE last_failure_ms > $3
+             AND ((scope = 'pair' AND account = $1 AND address = $2)
+               OR (scope = 'address' AND account = '' AND address = $2)
+               OR (scope = 'account' AND account = $1 AND address = ''))"#,
+        account,
+        address,
+        since_ms
+    )
+    .fetch_all(c)
+    .await?);
     Ok(counts(rows))
 }
 
@@ -93,87 +77,46 @@ pub async fn record_failure(
     now_ms: i64,
     since_ms: i64,
 ) -> Result<Counts, sqlx::Error> {
-    let rows = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            r#"INSERT INTO login_throttle (scope, account, address, failures, last_failure_ms)
-               VALUES ('pair', ?1, ?2, 1, ?3), ('address', '', ?2, 1, ?3),
-                      ('account', ?1, '', 1, ?3)
-               ON CONFLICT (scope, account, address) DO UPDATE SET
-                   failures = CASE WHEN login_throttle.last_failure_ms <= ?4 THEN 1
-                                   ELSE login_throttle.failures + 1 END,
-                   last_failure_ms = excluded.last_failure_ms
-               RETURNING scope, failures, last_failure_ms"#,
-            account,
-            address,
-            now_ms,
-            since_ms
-        )
-        .fetch_all(c)
-        .await?,
-        |c| pg_query_as!(
-            Row,
-            r#"INSERT INTO login_throttle (scope, account, address, failures, last_failure_ms)
-               VALUES ('pair', $1, $2, 1, $3), ('address', '', $2, 1, $3),
-                      ('account', $1, '', 1, $3)
-               ON CONFLICT (scope, account, address) DO UPDATE SET
-                   failures = CASE WHEN login_throttle.last_failure_ms <= $4 THEN 1
-                                   ELSE login_throttle.failures + 1 END,
-                   last_failure_ms = excluded.last_failure_ms
-               RETURNING scope, failures, last_failure_ms"#,
-            account,
-            address,
-            now_ms,
-            since_ms
-        )
-        .fetch_all(c)
-        .await?,
-    );
+    let rows = both!(db, |c| query_as!(
+        Row,
+        r#"INSERT INTO login_throttle (scope, account, address, failures, last_failure_ms)
+           VALUES ('pair', $1, $2, 1, $3), ('address', '', $2, 1, $3),
+                  ('account', $1, '', 1, $3)
+           ON CONFLICT (scope, account, address) DO UPDATE SET
+               failures = CASE WHEN login_throttle.last_failure_ms <= $4 THEN 1
+                               ELSE login_throttle.failures + 1 END,
+               last_failure_ms = excluded.last_failure_ms
+           RETURNING scope, failures, last_failure_ms"#,
+        account,
+        address,
+        now_ms,
+        since_ms
+    )
+    .fetch_all(c)
+    .await?);
     Ok(counts(rows))
 }
 
 /// A successful sign-in clears its pair's count (not the address's, nor the account's: those
 /// may be someone else's failures).
 pub async fn clear_pair(db: &Db, account: &str, address: &str) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "DELETE FROM login_throttle WHERE scope = 'pair' AND account = ?1 AND address = ?2",
-            account,
-            address
-        )
-        .execute(c)
-        .await
-        .map(drop),
-        |c| pg_query!(
-            "DELETE FROM login_throttle WHERE scope = 'pair' AND account = $1 AND address = $2",
-            account,
-            address
-        )
-        .execute(c)
-        .await
-        .map(drop),
+    both!(db, |c| query!(
+        "DELETE FROM login_throttle WHERE scope = 'pair' AND account = $1 AND address = $2",
+        account,
+        address
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// Forget the keys whose newest failure is at or before `since_ms`.
 pub async fn forget_stale(db: &Db, since_ms: i64) -> Result<u64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "DELETE FROM login_throttle WHERE last_failure_ms <= ?1",
-            since_ms
-        )
-        .execute(c)
-        .await
-        .map(|d| d.rows_affected()),
-        |c| pg_query!(
-            "DELETE FROM login_throttle WHERE last_failure_ms <= $1",
-            since_ms
-        )
-        .execute(c)
-        .await
-        .map(|d| d.rows_affected()),
+    both!(db, |c| query!(
+        "DELETE FROM login_throttle WHERE last_failure_ms <= $1",
+        since_ms
     )
+    .execute(c)
+    .await
+    .map(|d| d.rows_affected()))
 }

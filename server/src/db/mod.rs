@@ -2,11 +2,13 @@
 //! processes), one module of named queries per table.
 //!
 //! [`Db`] is the pool the service holds, [`Tx`] a write transaction, [`Conn`] either of them
-//! borrowed for one query. Each query function holds the query once per backend, both checked at
-//! compile time by sqlx (`.sqlx/` has the offline data of both; `cargo xtask sqlx-prepare`
-//! regenerates it), and `on!` picks the one of the backend at hand. The tables, columns and
-//! values are the same on both (`migrations/` and `migrations/postgres/`), so that a store moves
-//! from one to the other row for row (`pumpwatch migrate-store`).
+//! borrowed for one query. Each query function writes its query once, with `both!`: one text
+//! with `$N` parameters, which sqlx checks at compile time against each backend's schema
+//! (`.sqlx/` has the offline data of both; `cargo xtask sqlx-prepare` regenerates it) and runs on
+//! the backend at hand. The few queries whose SQL must differ are written twice with `on!`, each
+//! pair under a `// Dialect:` comment saying why. The tables, columns and values are the same on
+//! both (`migrations/` and `migrations/postgres/`, numbered apart: see [`MIGRATOR_POSTGRES`]), so
+//! that a store moves from one to the other row for row (`pumpwatch migrate-store`).
 //!
 //! SQLite settings, and why: WAL, so readers never wait for the writer and a crash loses nothing
 //! that was committed; `synchronous = FULL`, because in WAL mode NORMAL may lose the last commits
@@ -106,7 +108,8 @@ impl<'c, 'd> From<&'c mut Conn<'d>> for Conn<'c> {
 
 /// `on!(db, |c| SQLITE, |c| POSTGRES)`: the expression of `db`'s backend, with `c` its executor
 /// (`db` is anything that is `Into<Conn>`); written like two closures so that rustfmt lays it
-/// out.
+/// out. For the queries whose SQL differs between the backends (`// Dialect: …`); the others are
+/// written once, with `both!`.
 macro_rules! on {
     ($db:expr, |$c:ident| $lite:expr, |$c2:ident| $pg:expr $(,)?) => {
         match ::core::convert::Into::<$crate::db::Conn<'_>>::into($db) {
@@ -122,8 +125,8 @@ macro_rules! on {
 // of that backend). `cargo xtask sqlx-prepare` describes the queries of one backend at a time
 // against a live database (sqlx reads one database URL per crate), so in each of its two builds
 // the other backend's queries are stand-ins ([`prepare::Unchecked`]) that only type-check; those
-// builds are never run. The offline data is keyed by the query's text: a PostgreSQL query that
-// would read as its SQLite twin (one without parameters) starts with `/* PostgreSQL */`.
+// builds are never run. The offline data is keyed by the query's text, so the two texts of a
+// query must differ: `both!` starts the PostgreSQL one with `/* PostgreSQL */`.
 #[cfg(not(feature = "sqlx-prepare-pg"))]
 macro_rules! lite_query {
     ($($t:tt)*) => { sqlx::query!($($t)*) };
@@ -150,27 +153,72 @@ macro_rules! pg_query_scalar {
 }
 #[cfg(feature = "sqlx-prepare-pg")]
 macro_rules! lite_query {
-    ($sql:literal $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Sqlite, ()>::new() }};
+    ($sql:literal $(+ $more:literal)* $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Sqlite, ()>::new() }};
 }
 #[cfg(feature = "sqlx-prepare-pg")]
 macro_rules! lite_query_as {
-    ($out:ty, $sql:literal $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Sqlite, $out>::new() }};
+    ($out:path, $sql:literal $(+ $more:literal)* $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Sqlite, $out>::new() }};
 }
 #[cfg(feature = "sqlx-prepare-pg")]
 macro_rules! lite_query_scalar {
-    ($sql:literal $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Sqlite, _>::new() }};
+    ($sql:literal $(+ $more:literal)* $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Sqlite, _>::new() }};
 }
 #[cfg(feature = "sqlx-prepare-sqlite")]
 macro_rules! pg_query {
-    ($sql:literal $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Postgres, ()>::new() }};
+    ($sql:literal $(+ $more:literal)* $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Postgres, ()>::new() }};
 }
 #[cfg(feature = "sqlx-prepare-sqlite")]
 macro_rules! pg_query_as {
-    ($out:ty, $sql:literal $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Postgres, $out>::new() }};
+    ($out:path, $sql:literal $(+ $more:literal)* $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Postgres, $out>::new() }};
 }
 #[cfg(feature = "sqlx-prepare-sqlite")]
 macro_rules! pg_query_scalar {
-    ($sql:literal $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Postgres, _>::new() }};
+    ($sql:literal $(+ $more:literal)* $(, $arg:expr)* $(,)?) => {{ $(let _ = &$arg;)* $crate::db::prepare::Unchecked::<sqlx::Postgres, _>::new() }};
+}
+
+/// `both!(db, |c| query!("… $1 …", a).fetch_one(c).await)`: one query for both backends, written
+/// once (`query!`, `query_as!` or `query_scalar!`, as sqlx's, then the calls on it), with `c` the
+/// executor (`db` is anything that is `Into<Conn>`). SQLite takes `$N` parameters by number as
+/// PostgreSQL does, so one text serves both; each backend's query is checked against its own
+/// schema, the PostgreSQL one under the text prefixed with `/* PostgreSQL */` (its offline data
+/// is keyed apart). A column's type override (`AS "x!: bool"`) applies on both, so it names what
+/// both agree on. A query whose SQL must differ is written twice with `on!`, under a comment
+/// `// Dialect: …` that says why.
+macro_rules! both {
+    // The calls after the query, gathered one token at a time up to an optional trailing comma.
+    (@chain $db:expr, $c:ident, [$($lite:tt)*], [$($pg:tt)*], [$($chain:tt)*] $(,)?) => {
+        on!($db, |$c| $($lite)* $($chain)*, |$c| $($pg)* $($chain)*)
+    };
+    (@chain $db:expr, $c:ident, $lite:tt, $pg:tt, [$($chain:tt)*] $next:tt $($rest:tt)*) => {
+        both!(@chain $db, $c, $lite, $pg, [$($chain)* $next] $($rest)*)
+    };
+    ($db:expr, |$c:ident| { $($body:tt)* } $(,)?) => {
+        both!($db, |$c| $($body)*)
+    };
+    ($db:expr, |$c:ident| query!($sql:literal $($args:tt)*) $($rest:tt)*) => {
+        both!(
+            @chain $db, $c,
+            [lite_query!($sql $($args)*)],
+            [pg_query!("/* PostgreSQL */ " + $sql $($args)*)],
+            [] $($rest)*
+        )
+    };
+    ($db:expr, |$c:ident| query_as!($out:path, $sql:literal $($args:tt)*) $($rest:tt)*) => {
+        both!(
+            @chain $db, $c,
+            [lite_query_as!($out, $sql $($args)*)],
+            [pg_query_as!($out, "/* PostgreSQL */ " + $sql $($args)*)],
+            [] $($rest)*
+        )
+    };
+    ($db:expr, |$c:ident| query_scalar!($sql:literal $($args:tt)*) $($rest:tt)*) => {
+        both!(
+            @chain $db, $c,
+            [lite_query_scalar!($sql $($args)*)],
+            [pg_query_scalar!("/* PostgreSQL */ " + $sql $($args)*)],
+            [] $($rest)*
+        )
+    };
 }
 
 /// The stand-in for the other backend's queries in the builds of `cargo xtask sqlx-prepare`.

@@ -27,75 +27,39 @@ pub async fn upsert(
     h: &HealthValues,
     now: &str,
 ) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "INSERT INTO pump_health (pump_id, observations, latest_test_id, latest_tested_at,
-                 leakage_factor, leakage_lower, leakage_upper, case_drain_ref_m3_s, status,
-                 trend_json, trend_direction, projected_limit_at, projected_warning_at, updated_at)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14)
-             ON CONFLICT (pump_id) DO UPDATE SET observations = excluded.observations,
-                 latest_test_id = excluded.latest_test_id,
-                 latest_tested_at = excluded.latest_tested_at,
-                 leakage_factor = excluded.leakage_factor, leakage_lower = excluded.leakage_lower,
-                 leakage_upper = excluded.leakage_upper,
-                 case_drain_ref_m3_s = excluded.case_drain_ref_m3_s, status = excluded.status,
-                 trend_json = excluded.trend_json, trend_direction = excluded.trend_direction,
-                 projected_limit_at = excluded.projected_limit_at,
-                 projected_warning_at = excluded.projected_warning_at,
-                 updated_at = excluded.updated_at",
-            pump_id,
-            h.observations,
-            h.latest_test_id,
-            h.latest_tested_at,
-            h.leakage_factor,
-            h.leakage_lower,
-            h.leakage_upper,
-            h.case_drain_ref_m3_s,
-            h.status,
-            h.trend_json,
-            h.trend_direction,
-            h.projected_limit_at,
-            h.projected_warning_at,
-            now
-        )
-        .execute(c)
-        .await
-        .map(drop),
-        |c| pg_query!(
-            "INSERT INTO pump_health (pump_id, observations, latest_test_id, latest_tested_at,
-                 leakage_factor, leakage_lower, leakage_upper, case_drain_ref_m3_s, status,
-                 trend_json, trend_direction, projected_limit_at, projected_warning_at, updated_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)
-             ON CONFLICT (pump_id) DO UPDATE SET observations = excluded.observations,
-                 latest_test_id = excluded.latest_test_id,
-                 latest_tested_at = excluded.latest_tested_at,
-                 leakage_factor = excluded.leakage_factor, leakage_lower = excluded.leakage_lower,
-                 leakage_upper = excluded.leakage_upper,
-                 case_drain_ref_m3_s = excluded.case_drain_ref_m3_s, status = excluded.status,
-                 trend_json = excluded.trend_json, trend_direction = excluded.trend_direction,
-                 projected_limit_at = excluded.projected_limit_at,
-                 projected_warning_at = excluded.projected_warning_at,
-                 updated_at = excluded.updated_at",
-            pump_id,
-            h.observations,
-            h.latest_test_id,
-            h.latest_tested_at,
-            h.leakage_factor,
-            h.leakage_lower,
-            h.leakage_upper,
-            h.case_drain_ref_m3_s,
-            h.status,
-            h.trend_json,
-            h.trend_direction,
-            h.projected_limit_at,
-            h.projected_warning_at,
-            now
-        )
-        .execute(c)
-        .await
-        .map(drop),
+    both!(db, |c| query!(
+        "INSERT INTO pump_health (pump_id, observations, latest_test_id, latest_tested_at,
+             leakage_factor, leakage_lower, leakage_upper, case_drain_ref_m3_s, status,
+             trend_json, trend_direction, projected_limit_at, projected_warning_at, updated_at)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14)
+         ON CONFLICT (pump_id) DO UPDATE SET observations = excluded.observations,
+             latest_test_id = excluded.latest_test_id,
+             latest_tested_at = excluded.latest_tested_at,
+             leakage_factor = excluded.leakage_factor, leakage_lower = excluded.leakage_lower,
+             leakage_upper = excluded.leakage_upper,
+             case_drain_ref_m3_s = excluded.case_drain_ref_m3_s, status = excluded.status,
+             trend_json = excluded.trend_json, trend_direction = excluded.trend_direction,
+             projected_limit_at = excluded.projected_limit_at,
+             projected_warning_at = excluded.projected_warning_at,
+             updated_at = excluded.updated_at",
+        pump_id,
+        h.observations,
+        h.latest_test_id,
+        h.latest_tested_at,
+        h.leakage_factor,
+        h.leakage_lower,
+        h.leakage_upper,
+        h.case_drain_ref_m3_s,
+        h.status,
+        h.trend_json,
+        h.trend_direction,
+        h.projected_limit_at,
+        h.projected_warning_at,
+        now
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// What a pump's health said before it is recomputed (the events compare with it).
@@ -110,23 +74,13 @@ pub async fn stored(
     db: impl Into<Conn<'_>>,
     pump_id: i64,
 ) -> Result<Option<StoredHealth>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            StoredHealth,
-            "SELECT status, projected_limit_at FROM pump_health WHERE pump_id = ?1",
-            pump_id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            StoredHealth,
-            "SELECT status, projected_limit_at FROM pump_health WHERE pump_id = $1",
-            pump_id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        StoredHealth,
+        "SELECT status, projected_limit_at FROM pump_health WHERE pump_id = $1",
+        pump_id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// One pump of the fleet: its data, its type, its effective limits and its health.
@@ -160,14 +114,12 @@ pub struct FleetRow {
 
 /// Every pump (archived ones too when asked), by serial.
 pub async fn fleet(db: &Db, include_archived: bool) -> Result<Vec<FleetRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_as!(
-            FleetRow,
-            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
+    both!(db, |c| query_as!(
+        FleetRow,
+        r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
                   p.location, p.installed_on, p.archived_at,
-                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
+                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa)
+                      AS "reference_pressure_pa!: f64",
                   coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
                   coalesce(p.limit_m3_s, t.limit_m3_s) AS "limit_m3_s!: f64",
                   (p.limit_m3_s IS NOT NULL) AS "limit_overridden!: bool",
@@ -178,37 +130,12 @@ pub async fn fleet(db: &Db, include_archived: bool) -> Result<Vec<FleetRow>, sql
            FROM pumps p
            JOIN pump_types t ON t.id = p.pump_type_id
            LEFT JOIN pump_health h ON h.pump_id = p.id
-           WHERE ?1 OR p.archived_at IS NULL
+           WHERE CAST($1 AS BOOLEAN) OR p.archived_at IS NULL
            ORDER BY p.serial"#,
-            include_archived
-        )
-        .fetch_all(c)
-        .await
-        },
-        |c| {
-            pg_query_as!(
-            FleetRow,
-            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
-                  p.location, p.installed_on, p.archived_at,
-                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
-                  coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
-                  coalesce(p.limit_m3_s, t.limit_m3_s) AS "limit_m3_s!: f64",
-                  (p.limit_m3_s IS NOT NULL) AS "limit_overridden!: bool",
-                  h.observations AS "observations?", h.latest_test_id, h.latest_tested_at,
-                  h.leakage_factor, h.leakage_lower, h.leakage_upper, h.case_drain_ref_m3_s,
-                  h.status, h.trend_json, h.trend_direction, h.projected_limit_at,
-                  h.projected_warning_at
-           FROM pumps p
-           JOIN pump_types t ON t.id = p.pump_type_id
-           LEFT JOIN pump_health h ON h.pump_id = p.id
-           WHERE $1::boolean OR p.archived_at IS NULL
-           ORDER BY p.serial"#,
-            include_archived
-        )
-        .fetch_all(c)
-        .await
-        },
+        include_archived
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// Every pump, archived ones too, by serial — what [`fleet`] gives with `include_archived`, read
@@ -323,36 +250,12 @@ impl RawFleetRow {
 
 /// One pump's fleet row.
 pub async fn fleet_row(db: &Db, pump_id: i64) -> Result<Option<FleetRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_as!(
-            FleetRow,
-            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
+    both!(db, |c| query_as!(
+        FleetRow,
+        r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
                   p.location, p.installed_on, p.archived_at,
-                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
-                  coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
-                  coalesce(p.limit_m3_s, t.limit_m3_s) AS "limit_m3_s!: f64",
-                  (p.limit_m3_s IS NOT NULL) AS "limit_overridden!: bool",
-                  h.observations AS "observations?", h.latest_test_id, h.latest_tested_at,
-                  h.leakage_factor, h.leakage_lower, h.leakage_upper, h.case_drain_ref_m3_s,
-                  h.status, h.trend_json, h.trend_direction, h.projected_limit_at,
-                  h.projected_warning_at
-           FROM pumps p
-           JOIN pump_types t ON t.id = p.pump_type_id
-           LEFT JOIN pump_health h ON h.pump_id = p.id
-           WHERE p.id = ?1"#,
-            pump_id
-        )
-        .fetch_optional(c)
-        .await
-        },
-        |c| {
-            pg_query_as!(
-            FleetRow,
-            r#"SELECT p.id AS "pump_id!", p.serial, p.pump_type_id, t.name AS pump_type, p.site,
-                  p.location, p.installed_on, p.archived_at,
-                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa) AS "reference_pressure_pa!: f64",
+                  coalesce(p.limit_reference_pressure_pa, t.reference_pressure_pa)
+                      AS "reference_pressure_pa!: f64",
                   coalesce(p.limit_warning_m3_s, t.warning_m3_s) AS "warning_m3_s!: f64",
                   coalesce(p.limit_m3_s, t.limit_m3_s) AS "limit_m3_s!: f64",
                   (p.limit_m3_s IS NOT NULL) AS "limit_overridden!: bool",
@@ -364,12 +267,10 @@ pub async fn fleet_row(db: &Db, pump_id: i64) -> Result<Option<FleetRow>, sqlx::
            JOIN pump_types t ON t.id = p.pump_type_id
            LEFT JOIN pump_health h ON h.pump_id = p.id
            WHERE p.id = $1"#,
-            pump_id
-        )
-        .fetch_optional(c)
-        .await
-        },
+        pump_id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// PostgreSQL's fleet version: a counter that moves on with every committed change to the pumps,

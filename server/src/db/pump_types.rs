@@ -32,39 +32,19 @@ pub async fn insert(
     db: impl Into<Conn<'_>>,
     v: &PumpTypeValues<'_>,
 ) -> Result<Option<i64>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_scalar!(
-            r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
-                   limit_m3_s, oil_json)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
-            v.name,
-            v.params_json,
-            v.reference_pressure_pa,
-            v.warning_m3_s,
-            v.limit_m3_s,
-            v.oil_json
-        )
-        .fetch_optional(c)
-        .await
-        },
-        |c| {
-            pg_query_scalar!(
-            r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
-                   limit_m3_s, oil_json)
-               VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
-            v.name,
-            v.params_json,
-            v.reference_pressure_pa,
-            v.warning_m3_s,
-            v.limit_m3_s,
-            v.oil_json
-        )
-        .fetch_optional(c)
-        .await
-        },
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO pump_types (name, params_json, reference_pressure_pa, warning_m3_s,
+               limit_m3_s, oil_json)
+           VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (name) DO NOTHING RETURNING id AS "id!""#,
+        v.name,
+        v.params_json,
+        v.reference_pressure_pa,
+        v.warning_m3_s,
+        v.limit_m3_s,
+        v.oil_json
     )
+    .fetch_optional(c)
+    .await)
 }
 
 pub async fn update(
@@ -72,110 +52,56 @@ pub async fn update(
     id: i64,
     v: &PumpTypeValues<'_>,
 ) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE pump_types SET name = ?2, params_json = ?3, reference_pressure_pa = ?4,
-                 warning_m3_s = ?5, limit_m3_s = ?6, oil_json = ?7 WHERE id = ?1",
-            id,
-            v.name,
-            v.params_json,
-            v.reference_pressure_pa,
-            v.warning_m3_s,
-            v.limit_m3_s,
-            v.oil_json
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE pump_types SET name = $2, params_json = $3, reference_pressure_pa = $4,
-                 warning_m3_s = $5, limit_m3_s = $6, oil_json = $7 WHERE id = $1",
-            id,
-            v.name,
-            v.params_json,
-            v.reference_pressure_pa,
-            v.warning_m3_s,
-            v.limit_m3_s,
-            v.oil_json
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE pump_types SET name = $2, params_json = $3, reference_pressure_pa = $4,
+             warning_m3_s = $5, limit_m3_s = $6, oil_json = $7 WHERE id = $1",
+        id,
+        v.name,
+        v.params_json,
+        v.reference_pressure_pa,
+        v.warning_m3_s,
+        v.limit_m3_s,
+        v.oil_json
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<PumpTypeRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            PumpTypeRow,
-            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at, oil_json
-             FROM pump_types WHERE id = ?1",
-            id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            PumpTypeRow,
-            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at, oil_json
-             FROM pump_types WHERE id = $1",
-            id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        PumpTypeRow,
+        "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                active_estimator_id, created_at, oil_json
+         FROM pump_types WHERE id = $1",
+        id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 pub async fn find_by_name(db: &Db, name: &str) -> Result<Option<PumpTypeRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            PumpTypeRow,
-            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at, oil_json
-             FROM pump_types WHERE name = ?1",
-            name
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            PumpTypeRow,
-            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at, oil_json
-             FROM pump_types WHERE name = $1",
-            name
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        PumpTypeRow,
+        "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                active_estimator_id, created_at, oil_json
+         FROM pump_types WHERE name = $1",
+        name
     )
+    .fetch_optional(c)
+    .await)
 }
 
 pub async fn list(db: &Db) -> Result<Vec<PumpTypeRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            PumpTypeRow,
-            "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at, oil_json
-             FROM pump_types ORDER BY name"
-        )
-        .fetch_all(c)
-        .await,
-        |c| {
-            pg_query_as!(
-            PumpTypeRow,
-            "/* PostgreSQL */ SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
-                    active_estimator_id, created_at, oil_json
-             FROM pump_types ORDER BY name"
-        )
-        .fetch_all(c)
-        .await
-        },
+    both!(db, |c| query_as!(
+        PumpTypeRow,
+        "SELECT id, name, params_json, reference_pressure_pa, warning_m3_s, limit_m3_s,
+                active_estimator_id, created_at, oil_json
+         FROM pump_types ORDER BY name"
     )
+    .fetch_all(c)
+    .await)
 }
 
 pub async fn set_active_estimator(
@@ -183,24 +109,13 @@ pub async fn set_active_estimator(
     id: i64,
     estimator_id: i64,
 ) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE pump_types SET active_estimator_id = ?2 WHERE id = ?1",
-            id,
-            estimator_id
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE pump_types SET active_estimator_id = $2 WHERE id = $1",
-            id,
-            estimator_id
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE pump_types SET active_estimator_id = $2 WHERE id = $1",
+        id,
+        estimator_id
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }

@@ -21,29 +21,16 @@ pub async fn insert(
     user_id: i64,
     expires_at: &str,
 ) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO sessions (token_hash, csrf_token, user_id, expires_at)
-               VALUES (?1, ?2, ?3, ?4) RETURNING id AS "id!""#,
-            token_hash,
-            csrf_token,
-            user_id,
-            expires_at
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO sessions (token_hash, csrf_token, user_id, expires_at)
-               VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
-            token_hash,
-            csrf_token,
-            user_id,
-            expires_at
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO sessions (token_hash, csrf_token, user_id, expires_at)
+           VALUES ($1, $2, $3, $4) RETURNING id AS "id!""#,
+        token_hash,
+        csrf_token,
+        user_id,
+        expires_at
     )
+    .fetch_one(c)
+    .await)
 }
 
 #[derive(Debug)]
@@ -63,31 +50,17 @@ pub async fn find_live(
     token_hash: &str,
     now: &str,
 ) -> Result<Option<SessionUser>, sqlx::Error> {
-    let row = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            r#"SELECT s.id AS "session_id!", s.csrf_token, u.id AS "user_id!", u.username, u.role,
-                      u.created_at, u.disabled_at
-               FROM sessions s JOIN users u ON u.id = s.user_id
-               WHERE s.token_hash = ?1 AND s.expires_at > ?2 AND u.disabled_at IS NULL"#,
-            token_hash,
-            now
-        )
-        .fetch_optional(c)
-        .await?,
-        |c| pg_query_as!(
-            Row,
-            r#"SELECT s.id AS "session_id!", s.csrf_token, u.id AS "user_id!", u.username, u.role,
-                      u.created_at, u.disabled_at
-               FROM sessions s JOIN users u ON u.id = s.user_id
-               WHERE s.token_hash = $1 AND s.expires_at > $2 AND u.disabled_at IS NULL"#,
-            token_hash,
-            now
-        )
-        .fetch_optional(c)
-        .await?,
-    );
+    let row = both!(db, |c| query_as!(
+        Row,
+        r#"SELECT s.id AS "session_id!", s.csrf_token, u.id AS "user_id!", u.username, u.role,
+                  u.created_at, u.disabled_at
+           FROM sessions s JOIN users u ON u.id = s.user_id
+           WHERE s.token_hash = $1 AND s.expires_at > $2 AND u.disabled_at IS NULL"#,
+        token_hash,
+        now
+    )
+    .fetch_optional(c)
+    .await?);
     row.map(|r| {
         Ok(SessionUser {
             session_id: r.session_id,
@@ -105,45 +78,33 @@ pub async fn find_live(
 }
 
 pub async fn delete(db: &Db, session_id: i64) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!("DELETE FROM sessions WHERE id = ?1", session_id)
-            .execute(c)
-            .await
-            .map(drop),
-        |c| pg_query!("DELETE FROM sessions WHERE id = $1", session_id)
-            .execute(c)
-            .await
-            .map(drop),
+    both!(db, |c| query!(
+        "DELETE FROM sessions WHERE id = $1",
+        session_id
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// Sign a user out everywhere (after a password change or when disabled).
 pub async fn delete_for_user(db: &Db, user_id: i64) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!("DELETE FROM sessions WHERE user_id = ?1", user_id)
-            .execute(c)
-            .await
-            .map(drop),
-        |c| pg_query!("DELETE FROM sessions WHERE user_id = $1", user_id)
-            .execute(c)
-            .await
-            .map(drop),
+    both!(db, |c| query!(
+        "DELETE FROM sessions WHERE user_id = $1",
+        user_id
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// Forget expired sessions.
 pub async fn delete_expired(db: &Db, now: &str) -> Result<u64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!("DELETE FROM sessions WHERE expires_at <= ?1", now)
-            .execute(c)
-            .await
-            .map(|d| d.rows_affected()),
-        |c| pg_query!("DELETE FROM sessions WHERE expires_at <= $1", now)
-            .execute(c)
-            .await
-            .map(|d| d.rows_affected()),
+    both!(db, |c| query!(
+        "DELETE FROM sessions WHERE expires_at <= $1",
+        now
     )
+    .execute(c)
+    .await
+    .map(|d| d.rows_affected()))
 }

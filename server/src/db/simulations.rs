@@ -12,23 +12,12 @@ pub struct NewSimulation<'a> {
 
 /// Insert one run and return its id.
 pub async fn insert(db: &Db, run: &NewSimulation<'_>) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO simulations (request_json, stats_json) VALUES (?1, ?2)
-               RETURNING id AS "id!""#,
-            run.request_json,
-            run.stats_json,
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO simulations (request_json, stats_json) VALUES ($1, $2)
-               RETURNING id AS "id!""#,
-            run.request_json,
-            run.stats_json,
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO simulations (request_json, stats_json) VALUES ($1, $2)
+           RETURNING id AS "id!""#,
+        run.request_json,
+        run.stats_json,
     )
+    .fetch_one(c)
+    .await)
 }

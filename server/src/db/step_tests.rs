@@ -39,71 +39,37 @@ pub async fn insert(
     db: impl Into<Conn<'_>>,
     t: &NewStepTest<'_>,
 ) -> Result<Option<i64>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO step_tests (pump_id, blob_sha256, block, file_name, tested_at, operator,
-                   oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)
-               ON CONFLICT (pump_id, blob_sha256, block) DO NOTHING RETURNING id AS "id!""#,
-            t.pump_id,
-            t.blob_sha256,
-            t.block,
-            t.file_name,
-            t.tested_at,
-            t.operator,
-            t.oil_temperature_c,
-            t.speed_rpm,
-            t.read_options_json,
-            t.summary_json,
-            t.uploaded_by
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO step_tests (pump_id, blob_sha256, block, file_name, tested_at, operator,
-                   oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)
-               ON CONFLICT (pump_id, blob_sha256, block) DO NOTHING RETURNING id AS "id!""#,
-            t.pump_id,
-            t.blob_sha256,
-            t.block,
-            t.file_name,
-            t.tested_at,
-            t.operator,
-            t.oil_temperature_c,
-            t.speed_rpm,
-            t.read_options_json,
-            t.summary_json,
-            t.uploaded_by
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO step_tests (pump_id, blob_sha256, block, file_name, tested_at, operator,
+               oil_temperature_c, speed_rpm, read_options_json, summary_json, uploaded_by)
+           VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)
+           ON CONFLICT (pump_id, blob_sha256, block) DO NOTHING RETURNING id AS "id!""#,
+        t.pump_id,
+        t.blob_sha256,
+        t.block,
+        t.file_name,
+        t.tested_at,
+        t.operator,
+        t.oil_temperature_c,
+        t.speed_rpm,
+        t.read_options_json,
+        t.summary_json,
+        t.uploaded_by
     )
+    .fetch_optional(c)
+    .await)
 }
 
 pub async fn find(db: impl Into<Conn<'_>>, id: i64) -> Result<Option<StepTestRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            StepTestRow,
-            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-             FROM step_tests WHERE id = ?1",
-            id
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            StepTestRow,
-            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-             FROM step_tests WHERE id = $1",
-            id
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        StepTestRow,
+        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+         FROM step_tests WHERE id = $1",
+        id
     )
+    .fetch_optional(c)
+    .await)
 }
 
 pub async fn find_by_blob(
@@ -112,56 +78,30 @@ pub async fn find_by_blob(
     sha256: &str,
     block: i64,
 ) -> Result<Option<StepTestRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            StepTestRow,
-            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-             FROM step_tests WHERE pump_id = ?1 AND blob_sha256 = ?2 AND block = ?3",
-            pump_id,
-            sha256,
-            block
-        )
-        .fetch_optional(c)
-        .await,
-        |c| pg_query_as!(
-            StepTestRow,
-            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-             FROM step_tests WHERE pump_id = $1 AND blob_sha256 = $2 AND block = $3",
-            pump_id,
-            sha256,
-            block
-        )
-        .fetch_optional(c)
-        .await,
+    both!(db, |c| query_as!(
+        StepTestRow,
+        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+         FROM step_tests WHERE pump_id = $1 AND blob_sha256 = $2 AND block = $3",
+        pump_id,
+        sha256,
+        block
     )
+    .fetch_optional(c)
+    .await)
 }
 
 /// A pump's tests, oldest first.
 pub async fn list_for_pump(db: &Db, pump_id: i64) -> Result<Vec<StepTestRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            StepTestRow,
-            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-             FROM step_tests WHERE pump_id = ?1 ORDER BY tested_at, id",
-            pump_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            StepTestRow,
-            "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
-                    speed_rpm, read_options_json, summary_json, uploaded_by, created_at
-             FROM step_tests WHERE pump_id = $1 ORDER BY tested_at, id",
-            pump_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        StepTestRow,
+        "SELECT id, pump_id, blob_sha256, file_name, tested_at, operator, oil_temperature_c,
+                speed_rpm, read_options_json, summary_json, uploaded_by, created_at
+         FROM step_tests WHERE pump_id = $1 ORDER BY tested_at, id",
+        pump_id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// A test and its pump.
@@ -173,23 +113,12 @@ pub struct TestOfPump {
 
 /// Every test of a pump type's pumps, a pump's tests together (by pump, then by id).
 pub async fn of_type_by_pump(db: &Db, pump_type_id: i64) -> Result<Vec<TestOfPump>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            TestOfPump,
-            "SELECT s.id, s.pump_id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
-             WHERE p.pump_type_id = ?1 ORDER BY s.pump_id, s.id",
-            pump_type_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            TestOfPump,
-            "SELECT s.id, s.pump_id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
-             WHERE p.pump_type_id = $1 ORDER BY s.pump_id, s.id",
-            pump_type_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        TestOfPump,
+        "SELECT s.id, s.pump_id FROM step_tests s JOIN pumps p ON p.id = s.pump_id
+         WHERE p.pump_type_id = $1 ORDER BY s.pump_id, s.id",
+        pump_type_id
     )
+    .fetch_all(c)
+    .await)
 }

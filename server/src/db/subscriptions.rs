@@ -40,44 +40,24 @@ pub struct SubscriptionRow {
 }
 
 pub async fn insert(db: &Db, s: &NewSubscriptionRow<'_>, now: &str) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(
-            r#"INSERT INTO subscriptions (name, channel, target, secret, site, pump_type_id,
-                   kinds_json, digest, created_by, created_at)
-               VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10) RETURNING id AS "id!""#,
-            s.name,
-            s.channel,
-            s.target,
-            s.secret,
-            s.site,
-            s.pump_type_id,
-            s.kinds_json,
-            s.digest,
-            s.created_by,
-            now
-        )
-        .fetch_one(c)
-        .await,
-        |c| pg_query_scalar!(
-            r#"INSERT INTO subscriptions (name, channel, target, secret, site, pump_type_id,
-                   kinds_json, digest, created_by, created_at)
-               VALUES ($1, $2, $3, $4, $5, $6, $7, CASE WHEN $8 THEN 1 ELSE 0 END, $9, $10)
-               RETURNING id AS "id!""#,
-            s.name,
-            s.channel,
-            s.target,
-            s.secret,
-            s.site,
-            s.pump_type_id,
-            s.kinds_json,
-            s.digest,
-            s.created_by,
-            now
-        )
-        .fetch_one(c)
-        .await,
+    both!(db, |c| query_scalar!(
+        r#"INSERT INTO subscriptions (name, channel, target, secret, site, pump_type_id,
+               kinds_json, digest, created_by, created_at)
+           VALUES ($1, $2, $3, $4, $5, $6, $7, CASE WHEN $8 THEN 1 ELSE 0 END, $9, $10)
+           RETURNING id AS "id!""#,
+        s.name,
+        s.channel,
+        s.target,
+        s.secret,
+        s.site,
+        s.pump_type_id,
+        s.kinds_json,
+        s.digest,
+        s.created_by,
+        now
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// Every subscription, or one (`id`), oldest first.
@@ -85,43 +65,24 @@ pub async fn list(
     db: impl Into<Conn<'_>>,
     id: Option<i64>,
 ) -> Result<Vec<SubscriptionRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| {
-            lite_query_as!(
-            SubscriptionRow,
-            r#"SELECT s.id AS "id!", s.name, s.channel, s.target, s.secret, s.site,
-                      s.pump_type_id, s.kinds_json, s.digest AS "digest: bool",
-                      s.paused AS "paused: bool", s.created_by, s.created_at, s.digest_sent_at,
-                      (SELECT count(*) FROM deliveries d
-                       WHERE d.subscription_id = s.id AND d.state = 'pending') AS "pending!: i64",
-                      (SELECT count(*) FROM deliveries d
-                       WHERE d.subscription_id = s.id AND d.state = 'delivered') AS "delivered!: i64",
-                      (SELECT count(*) FROM deliveries d
-                       WHERE d.subscription_id = s.id AND d.state = 'failed') AS "failed!: i64"
-               FROM subscriptions s WHERE ?1 IS NULL OR s.id = ?1 ORDER BY s.id"#,
-            id
-        )
-        .fetch_all(c)
-        .await
-        },
-        |c| pg_query_as!(
-            SubscriptionRow,
-            r#"SELECT s.id AS "id!", s.name, s.channel, s.target, s.secret, s.site,
-                      s.pump_type_id, s.kinds_json, (s.digest <> 0) AS "digest!",
-                      (s.paused <> 0) AS "paused!", s.created_by, s.created_at, s.digest_sent_at,
-                      (SELECT count(*) FROM deliveries d
-                       WHERE d.subscription_id = s.id AND d.state = 'pending') AS "pending!",
-                      (SELECT count(*) FROM deliveries d
-                       WHERE d.subscription_id = s.id AND d.state = 'delivered') AS "delivered!",
-                      (SELECT count(*) FROM deliveries d
-                       WHERE d.subscription_id = s.id AND d.state = 'failed') AS "failed!"
-               FROM subscriptions s WHERE $1::bigint IS NULL OR s.id = $1 ORDER BY s.id"#,
-            id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        SubscriptionRow,
+        r#"SELECT s.id AS "id!", s.name, s.channel, s.target, s.secret, s.site,
+                  s.pump_type_id, s.kinds_json, (s.digest <> 0) AS "digest!: bool",
+                  (s.paused <> 0) AS "paused!: bool", s.created_by, s.created_at,
+                  s.digest_sent_at,
+                  (SELECT count(*) FROM deliveries d
+                   WHERE d.subscription_id = s.id AND d.state = 'pending') AS "pending!: i64",
+                  (SELECT count(*) FROM deliveries d
+                   WHERE d.subscription_id = s.id AND d.state = 'delivered')
+                      AS "delivered!: i64",
+                  (SELECT count(*) FROM deliveries d
+                   WHERE d.subscription_id = s.id AND d.state = 'failed') AS "failed!: i64"
+           FROM subscriptions s WHERE CAST($1 AS BIGINT) IS NULL OR s.id = $1 ORDER BY s.id"#,
+        id
     )
+    .fetch_all(c)
+    .await)
 }
 
 pub async fn find(
@@ -137,60 +98,33 @@ pub async fn active_for_pump(
     db: impl Into<Conn<'_>>,
     pump_id: i64,
 ) -> Result<Vec<SubscriptionRow>, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_as!(
-            SubscriptionRow,
-            r#"SELECT s.id AS "id!", s.name, s.channel, s.target, s.secret, s.site,
-                      s.pump_type_id, s.kinds_json, s.digest AS "digest: bool",
-                      s.paused AS "paused: bool", s.created_by, s.created_at, s.digest_sent_at,
-                      0 AS "pending!: i64", 0 AS "delivered!: i64", 0 AS "failed!: i64"
-               FROM subscriptions s JOIN pumps p ON p.id = ?1
-               WHERE s.paused = 0 AND (s.site IS NULL OR s.site = p.site)
-                 AND (s.pump_type_id IS NULL OR s.pump_type_id = p.pump_type_id)
-               ORDER BY s.id"#,
-            pump_id
-        )
-        .fetch_all(c)
-        .await,
-        |c| pg_query_as!(
-            SubscriptionRow,
-            r#"SELECT s.id AS "id!", s.name, s.channel, s.target, s.secret, s.site,
-                      s.pump_type_id, s.kinds_json, (s.digest <> 0) AS "digest!",
-                      (s.paused <> 0) AS "paused!", s.created_by, s.created_at, s.digest_sent_at,
-                      0::bigint AS "pending!", 0::bigint AS "delivered!", 0::bigint AS "failed!"
-               FROM subscriptions s JOIN pumps p ON p.id = $1
-               WHERE s.paused = 0 AND (s.site IS NULL OR s.site = p.site)
-                 AND (s.pump_type_id IS NULL OR s.pump_type_id = p.pump_type_id)
-               ORDER BY s.id"#,
-            pump_id
-        )
-        .fetch_all(c)
-        .await,
+    both!(db, |c| query_as!(
+        SubscriptionRow,
+        r#"SELECT s.id AS "id!", s.name, s.channel, s.target, s.secret, s.site,
+                  s.pump_type_id, s.kinds_json, (s.digest <> 0) AS "digest!: bool",
+                  (s.paused <> 0) AS "paused!: bool", s.created_by, s.created_at,
+                  s.digest_sent_at, CAST(0 AS BIGINT) AS "pending!: i64",
+                  CAST(0 AS BIGINT) AS "delivered!: i64", CAST(0 AS BIGINT) AS "failed!: i64"
+           FROM subscriptions s JOIN pumps p ON p.id = $1
+           WHERE s.paused = 0 AND (s.site IS NULL OR s.site = p.site)
+             AND (s.pump_type_id IS NULL OR s.pump_type_id = p.pump_type_id)
+           ORDER BY s.id"#,
+        pump_id
     )
+    .fetch_all(c)
+    .await)
 }
 
 /// Pause or resume; `Ok(false)` when there is no such subscription.
 pub async fn set_paused(db: &Db, id: i64, paused: bool) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE subscriptions SET paused = ?2 WHERE id = ?1",
-            id,
-            paused
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE subscriptions SET paused = CASE WHEN $2 THEN 1 ELSE 0 END WHERE id = $1",
-            id,
-            paused
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE subscriptions SET paused = CASE WHEN $2 THEN 1 ELSE 0 END WHERE id = $1",
+        id,
+        paused
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }
 
@@ -200,39 +134,24 @@ pub async fn set_digest_sent(
     id: i64,
     at: &str,
 ) -> Result<(), sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query!(
-            "UPDATE subscriptions SET digest_sent_at = ?2 WHERE id = ?1",
-            id,
-            at
-        )
-        .execute(c)
-        .await
-        .map(drop),
-        |c| pg_query!(
-            "UPDATE subscriptions SET digest_sent_at = $2 WHERE id = $1",
-            id,
-            at
-        )
-        .execute(c)
-        .await
-        .map(drop),
+    both!(db, |c| query!(
+        "UPDATE subscriptions SET digest_sent_at = $2 WHERE id = $1",
+        id,
+        at
     )
+    .execute(c)
+    .await
+    .map(drop))
 }
 
 /// Delete a subscription and its delivery log; `Ok(false)` when there is none.
 pub async fn delete(db: &Db, id: i64) -> Result<bool, sqlx::Error> {
-    let affected = on!(
-        db,
-        |c| lite_query!("DELETE FROM subscriptions WHERE id = ?1", id)
-            .execute(c)
-            .await?
-            .rows_affected(),
-        |c| pg_query!("DELETE FROM subscriptions WHERE id = $1", id)
-            .execute(c)
-            .await?
-            .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "DELETE FROM subscriptions WHERE id = $1",
+        id
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }

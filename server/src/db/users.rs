@@ -40,15 +40,11 @@ pub fn parse_role(text: &str) -> Result<Role, sqlx::Error> {
 }
 
 pub async fn count(db: &Db) -> Result<i64, sqlx::Error> {
-    on!(
-        db,
-        |c| lite_query_scalar!(r#"SELECT count(*) AS "n!: i64" FROM users"#)
-            .fetch_one(c)
-            .await,
-        |c| pg_query_scalar!(r#"/* PostgreSQL */ SELECT count(*) AS "n!: i64" FROM users"#)
-            .fetch_one(c)
-            .await,
+    both!(db, |c| query_scalar!(
+        r#"SELECT count(*) AS "n!: i64" FROM users"#
     )
+    .fetch_one(c)
+    .await)
 }
 
 /// Insert an account; `Ok(None)` when the username is taken (whatever its case).
@@ -59,10 +55,12 @@ pub async fn insert(
     password_hash: &str,
 ) -> Result<Option<i64>, sqlx::Error> {
     let role = role.as_str();
+    // Dialect: a username is unique whatever its case through SQLite's `COLLATE NOCASE` column
+    // but PostgreSQL's index on `lower(username)`, and the conflict target names either.
     on!(
         db,
         |c| lite_query_scalar!(
-            r#"INSERT INTO users (username, role, password_hash) VALUES (?1, ?2, ?3)
+            r#"INSERT INTO users (username, role, password_hash) VALUES ($1, $2, $3)
                ON CONFLICT (username) DO NOTHING RETURNING id AS "id!""#,
             username,
             role,
@@ -83,23 +81,13 @@ pub async fn insert(
 }
 
 pub async fn find(db: &Db, id: i64) -> Result<Option<User>, sqlx::Error> {
-    let row = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            "SELECT id, username, role, created_at, disabled_at FROM users WHERE id = ?1",
-            id
-        )
-        .fetch_optional(c)
-        .await?,
-        |c| pg_query_as!(
-            Row,
-            "SELECT id, username, role, created_at, disabled_at FROM users WHERE id = $1",
-            id
-        )
-        .fetch_optional(c)
-        .await?,
-    );
+    let row = both!(db, |c| query_as!(
+        Row,
+        "SELECT id, username, role, created_at, disabled_at FROM users WHERE id = $1",
+        id
+    )
+    .fetch_optional(c)
+    .await?);
     row.map(Row::into_user).transpose()
 }
 
@@ -115,12 +103,14 @@ struct CredentialsRow {
 
 /// The account named `username` (whatever its case) and its hash.
 pub async fn credentials(db: &Db, username: &str) -> Result<Option<Credentials>, sqlx::Error> {
+    // Dialect: SQLite's `username` compares without case (`COLLATE NOCASE`, its unique index);
+    // PostgreSQL's index is on `lower(username)`.
     let row = on!(
         db,
         |c| lite_query_as!(
             CredentialsRow,
             "SELECT id, username, role, created_at, disabled_at, password_hash
-             FROM users WHERE username = ?1",
+             FROM users WHERE username = $1",
             username
         )
         .fetch_optional(c)
@@ -151,23 +141,12 @@ pub async fn credentials(db: &Db, username: &str) -> Result<Option<Credentials>,
 }
 
 pub async fn list(db: &Db) -> Result<Vec<User>, sqlx::Error> {
-    let rows = on!(
-        db,
-        |c| lite_query_as!(
-            Row,
-            "SELECT id, username, role, created_at, disabled_at FROM users ORDER BY id"
-        )
-        .fetch_all(c)
-        .await?,
-        |c| {
-            pg_query_as!(
-            Row,
-            "/* PostgreSQL */ SELECT id, username, role, created_at, disabled_at FROM users ORDER BY id"
-        )
-        .fetch_all(c)
-        .await?
-        },
-    );
+    let rows = both!(db, |c| query_as!(
+        Row,
+        "SELECT id, username, role, created_at, disabled_at FROM users ORDER BY id"
+    )
+    .fetch_all(c)
+    .await?);
     rows.into_iter().map(Row::into_user).collect()
 }
 
@@ -181,40 +160,21 @@ pub async fn update(
 ) -> Result<bool, sqlx::Error> {
     let role = role.map(Role::as_str);
     let now = crate::domain::time::now_text();
-    let affected = on!(
-        db,
-        |c| lite_query!(
-            "UPDATE users SET
-                role = coalesce(?2, role),
-                password_hash = coalesce(?3, password_hash),
-                disabled_at = CASE WHEN ?4 IS NULL THEN disabled_at
-                                   WHEN ?4 THEN coalesce(disabled_at, ?5) ELSE NULL END
-             WHERE id = ?1",
-            id,
-            role,
-            password_hash,
-            disabled,
-            now
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-        |c| pg_query!(
-            "UPDATE users SET
-                role = coalesce($2, role),
-                password_hash = coalesce($3, password_hash),
-                disabled_at = CASE WHEN $4::boolean IS NULL THEN disabled_at
-                                   WHEN $4 THEN coalesce(disabled_at, $5) ELSE NULL END
-             WHERE id = $1",
-            id,
-            role,
-            password_hash,
-            disabled,
-            now
-        )
-        .execute(c)
-        .await?
-        .rows_affected(),
-    );
+    let affected = both!(db, |c| query!(
+        "UPDATE users SET
+            role = coalesce($2, role),
+            password_hash = coalesce($3, password_hash),
+            disabled_at = CASE WHEN CAST($4 AS BOOLEAN) IS NULL THEN disabled_at
+                               WHEN $4 THEN coalesce(disabled_at, $5) ELSE NULL END
+         WHERE id = $1",
+        id,
+        role,
+        password_hash,
+        disabled,
+        now
+    )
+    .execute(c)
+    .await?
+    .rows_affected());
     Ok(affected == 1)
 }
