@@ -10,9 +10,10 @@
 //! | [`auth`] | passwords, sessions, tokens, the role extractors, the login limit |
 //! | [`db`] | one module of named queries per table |
 //! | [`jobs`] | one module per job kind behind one trait, and the workers |
-//! | [`services`] | what routes, jobs and the demo share: storing tests, estimators, leakage tests |
+//! | [`services`] | what routes and the demo share: storing tests and leakage tests |
 //! | [`pipeline`] | stored rows to the core's inputs: parameters, limits, estimators, logs |
 //! | [`fleet`] | keeping each pump's health current |
+//! | [`queue`] | the jobs only the server queues (parts, deliveries) and their insert |
 //! | [`demo`] | the demo fleet of `serve --demo` |
 //! | [`domain`] | values parsed at the edge: roles, serials, instants |
 
@@ -26,6 +27,7 @@ pub mod error;
 pub mod fleet;
 pub mod jobs;
 pub mod pipeline;
+pub mod queue;
 pub mod routes;
 pub mod services;
 pub mod startup;

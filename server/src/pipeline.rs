@@ -1,9 +1,11 @@
 //! From stored rows to `core/`'s inputs and back: a pump type's parameters and limits, an
-//! estimator artifact (parsed once per process: artifacts never change), a stored log read as
+//! estimator artifact (parsed once per process: artifacts never change; stored for the import
+//! route and the training and calibration jobs alike), a stored log read as
 //! it was uploaded, and one test's assessment; the last analyses of stored tests, kept for the
 //! test views ([`AnalysisCache`], in the state).
 
 use std::{
+    collections::HashMap,
     fmt,
     sync::{Arc, Mutex, OnceLock},
 };
@@ -25,11 +27,11 @@ use pumpwatch_core::{
 use pumpwatch_wire::pumps::OilSpec;
 
 use crate::{
+    auth::secret,
     db::{
-        self, assessments::FleetDistanceRow, pump_types::PumpTypeRow, pumps::PumpRow,
+        self, Tx, assessments::FleetDistanceRow, pump_types::PumpTypeRow, pumps::PumpRow,
         step_tests::StepTestRow,
     },
-    state::AppState,
 };
 
 /// Why a stored thing could not be used.
@@ -94,15 +96,23 @@ pub fn service_limit(limits: &pumpwatch_core::fleet::HealthLimits) -> ServiceLim
     }
 }
 
-/// Estimator `id`, parsed and validated once and kept.
-pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Artifact>, PipelineError> {
-    if let Some(e) = state.estimators.lock().expect("estimator cache").get(&id) {
+/// The estimator artifacts parsed so far, by id (they never change once stored): the state's
+/// `estimators`.
+pub type EstimatorCache = Mutex<HashMap<i64, Arc<Artifact>>>;
+
+/// Estimator `id`, parsed and validated once and kept in `cache`.
+pub async fn estimator(
+    db: &Db,
+    cache: &EstimatorCache,
+    id: i64,
+) -> Result<Arc<Artifact>, PipelineError> {
+    if let Some(e) = cache.lock().expect("estimator cache").get(&id) {
         return Ok(e.clone());
     }
-    let row = db::estimators::find(&state.db, id)
+    let row = db::estimators::find(db, id)
         .await?
         .ok_or_else(|| PipelineError::Missing(format!("estimator {id}")))?;
-    let bytes = db::blobs::get(&state.db, &row.blob_sha256)
+    let bytes = db::blobs::get(db, &row.blob_sha256)
         .await?
         .ok_or_else(|| PipelineError::Missing(format!("the artifact of estimator {id}")))?;
     let parsed = tokio::task::spawn_blocking(move || {
@@ -113,12 +123,54 @@ pub async fn estimator(state: &AppState, id: i64) -> Result<Arc<Artifact>, Pipel
     .map_err(|e| PipelineError::Unusable(format!("reading estimator {id} panicked: {e}")))?
     .map_err(|e| PipelineError::Unusable(format!("estimator {id}: {e}")))?;
     let parsed = Arc::new(parsed);
-    state
-        .estimators
+    cache
         .lock()
         .expect("estimator cache")
         .insert(id, parsed.clone());
     Ok(parsed)
+}
+
+/// Store an estimator's artifact (its blob) and its row inside the caller's transaction: for
+/// the import route and the training and calibration jobs alike.
+pub async fn store_estimator(
+    tx: &mut Tx,
+    est: &Artifact,
+    name: &str,
+    dataset_id: Option<i64>,
+    calibrated_from_id: Option<i64>,
+    created_by: Option<i64>,
+) -> Result<i64, sqlx::Error> {
+    let json = est.to_json();
+    let sha = secret::sha256_hex(json.as_bytes());
+    db::blobs::put(&mut *tx, &sha, json.as_bytes()).await?;
+    let signals: Vec<&str> = est.signals().iter().map(|s| s.name()).collect();
+    let content_hash = est.content_hash();
+    let (narrowest, widest) = est.stated_half_widths();
+    let (k, cv_rmse) = match (est.pca(), est) {
+        (Some(pca), _) => (pca.k, pca.cv.at(pca.k).map_or(f64::NAN, |p| p.rmse)),
+        (None, Artifact::Plateau(p, _)) => (0, p.training_rmse.unwrap_or(f64::NAN)),
+        (None, _) => (0, f64::NAN),
+    };
+    db::estimators::insert(
+        &mut *tx,
+        &db::estimators::NewEstimator {
+            name,
+            blob_sha256: &sha,
+            content_hash: &content_hash,
+            dataset_id,
+            calibrated_from_id,
+            signals: &signals.join(","),
+            k: k as i64,
+            cv_rmse,
+            interval_half_width: widest,
+            interval_half_width_narrowest: (narrowest < widest).then_some(narrowest),
+            calibrated: est.log_calibration().is_some(),
+            created_by,
+            method: est.method().name(),
+            spread_min_pumps: est.spread_calibration().map(|c| c.min_pumps as i64),
+        },
+    )
+    .await
 }
 
 /// The channels a log must have for `estimator`: P_s always (steps are found on it), and every

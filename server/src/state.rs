@@ -10,7 +10,6 @@ use std::{
 };
 
 use axum::extract::FromRef;
-use pumpwatch_core::estimator::Artifact;
 use tokio::sync::{Notify, Semaphore};
 
 use crate::{
@@ -89,7 +88,7 @@ pub struct App {
     /// This process's name on the leases it takes (`pid…-random`).
     pub worker_id: String,
     /// Estimator artifacts parsed so far, by id (they never change once stored).
-    pub estimators: Mutex<HashMap<i64, Arc<Artifact>>>,
+    pub estimators: crate::pipeline::EstimatorCache,
     /// API token id → the minute (`YYYY-MM-DDTHH:MM`) whose last use this process has written
     /// or is writing, so requests arriving together at a minute boundary write it once.
     pub token_minutes: Mutex<HashMap<i64, String>>,
@@ -138,6 +137,20 @@ impl Deref for AppState {
 
     fn deref(&self) -> &App {
         &self.0
+    }
+}
+
+impl crate::auth::AuthState for AppState {
+    fn db(&self) -> &Db {
+        &self.db
+    }
+
+    fn token_minutes(&self) -> &Mutex<HashMap<i64, String>> {
+        &self.token_minutes
+    }
+
+    fn trusted_proxies(&self) -> &[ipnet::IpNet] {
+        &self.settings.trusted_proxies
     }
 }
 

@@ -45,6 +45,7 @@ const RULES: &[Rule] = &[
         except: &[],
         forbidden: &[
             "routes", "jobs", "alerts", "fleet", "pipeline", "demo", "state", "auth", "config",
+            "queue",
         ],
         why: "a table's queries and the domain's types know nothing of the service above them",
     },
@@ -78,19 +79,6 @@ const KNOWN_BREAKS: &[(&str, &str, &str)] = &[];
 
 /// Cycles between rooms that exist today, each a set of rooms that all reach each other.
 const KNOWN_CYCLES: &[(&str, &[&str])] = &[
-    // The service's rooms reach each other through the application state: `state` holds the
-    // settings of `config`, `auth` and `alerts`, and `auth`'s extractors, `pipeline`, `jobs`
-    // and `services` take the state. On top of that: services → jobs (an upload queues its
-    // assessment) and jobs → services (training stores its estimator), alerts → jobs
-    // (queueing deliveries) and jobs → alerts (delivering), config → alerts and auth (their
-    // settings' types). Breaking it: settings types in `config` that `state` holds, and the
-    // job queue's insert below `services`.
-    (
-        "server/src",
-        &[
-            "alerts", "auth", "config", "fleet", "jobs", "pipeline", "services", "state",
-        ],
-    ),
     ("core/src", &["grid", "steps"]),
     ("core/src", &["scenario", "solve"]),
 ];

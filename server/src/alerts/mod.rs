@@ -22,6 +22,7 @@ use pumpwatch_wire::alerts::EventKind;
 use crate::{
     db::{self, Tx, events::NewEvent, subscriptions::SubscriptionRow},
     domain::time,
+    queue::{self, DeliverJob, PartRequest},
 };
 
 /// How alerts are found and sent (from the `--alert-…`, `--delivery-…` and `--smtp-…` flags).
@@ -222,11 +223,10 @@ pub async fn queue(
     let Some(id) = db::deliveries::insert(&mut *tx, d, &time::now_text()).await? else {
         return Ok(None);
     };
-    let job = crate::jobs::deliver::DeliverJob { delivery_id: id };
-    let job_id =
-        crate::jobs::insert_internal(tx, &crate::jobs::PartRequest::Deliver(job), run_after_ms)
-            .await
-            .map_err(|e| anyhow::anyhow!("queuing delivery {id}: {e}"))?;
+    let job = PartRequest::Deliver(DeliverJob { delivery_id: id });
+    let job_id = queue::insert_internal(tx, &job, run_after_ms)
+        .await
+        .map_err(|e| anyhow::anyhow!("queuing delivery {id}: {e}"))?;
     db::deliveries::set_job(&mut *tx, id, job_id).await?;
     Ok(Some(id))
 }

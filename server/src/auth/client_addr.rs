@@ -14,7 +14,7 @@ use axum::{
 };
 use ipnet::IpNet;
 
-use crate::state::AppState;
+use super::AuthState;
 
 /// A trusted proxy's address or network: `10.0.0.0/8`, `2001:db8::/32`, or one address
 /// (`192.0.2.7`, a /32 or /128).
@@ -93,13 +93,10 @@ fn node(text: &str) -> Option<IpAddr> {
 #[derive(Debug, Clone, Copy)]
 pub struct ClientAddr(pub IpAddr);
 
-impl FromRequestParts<AppState> for ClientAddr {
+impl<S: AuthState> FromRequestParts<S> for ClientAddr {
     type Rejection = std::convert::Infallible;
 
-    async fn from_request_parts(
-        parts: &mut Parts,
-        state: &AppState,
-    ) -> Result<Self, Self::Rejection> {
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, Self::Rejection> {
         // Without connection info (a router called in-process) the peer is unknown: unspecified.
         let peer = parts
             .extensions
@@ -108,7 +105,7 @@ impl FromRequestParts<AppState> for ClientAddr {
         Ok(Self(client_address(
             peer,
             &parts.headers,
-            &state.settings.trusted_proxies,
+            state.trusted_proxies(),
         )))
     }
 }

@@ -13,12 +13,11 @@ use axum::{
     http::{HeaderMap, Method, header, request::Parts},
 };
 
-use super::{Access, secret};
+use super::{Access, AuthState, secret};
 use crate::{
     db::{api_tokens, sessions, users::User},
     domain::time,
     error::ApiError,
-    state::AppState,
 };
 
 /// The session cookie's name.
@@ -46,10 +45,10 @@ impl CurrentUser {
     }
 }
 
-impl FromRequestParts<AppState> for CurrentUser {
+impl<S: AuthState> FromRequestParts<S> for CurrentUser {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
         if let Some(current) = parts.extensions.get::<CurrentUser>() {
             return Ok(current.clone());
         }
@@ -78,12 +77,13 @@ fn claim_minute(
     true
 }
 
-async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, ApiError> {
+async fn authenticate(parts: &Parts, state: &impl AuthState) -> Result<CurrentUser, ApiError> {
     if let Some(value) = parts.headers.get(header::AUTHORIZATION) {
         let token = value.to_str().ok().and_then(bearer_token).ok_or_else(|| {
             ApiError::Unauthenticated("the Authorization header must be `Bearer <token>`".into())
         })?;
-        let found = api_tokens::find_live(&state.db, &secret::sha256_hex(token.as_bytes())).await?;
+        let found =
+            api_tokens::find_live(state.db(), &secret::sha256_hex(token.as_bytes())).await?;
         let Some(found) = found else {
             return Err(ApiError::Unauthenticated(
                 "the API token is unknown or revoked".into(),
@@ -99,12 +99,12 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, Ap
             .last_used_at
             .as_deref()
             .is_none_or(|last| last.get(..16) != Some(minute))
-            && claim_minute(&state.token_minutes, found.token_id, minute)
-            && let Err(e) = api_tokens::touch(&state.db, found.token_id, &now).await
+            && claim_minute(state.token_minutes(), found.token_id, minute)
+            && let Err(e) = api_tokens::touch(state.db(), found.token_id, &now).await
         {
             // Unclaimed, so the next request tries again.
             state
-                .token_minutes
+                .token_minutes()
                 .lock()
                 .expect("token minutes")
                 .remove(&found.token_id);
@@ -123,7 +123,7 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<CurrentUser, Ap
         ));
     };
     let found = sessions::find_live(
-        &state.db,
+        state.db(),
         &secret::sha256_hex(token.as_bytes()),
         &time::now_text(),
     )
@@ -202,10 +202,10 @@ impl<A: Access> Authorized<A> {
     }
 }
 
-impl<A: Access> FromRequestParts<AppState> for Authorized<A> {
+impl<A: Access, S: AuthState> FromRequestParts<S> for Authorized<A> {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, ApiError> {
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
         let current = CurrentUser::from_request_parts(parts, state).await?;
         if !A::ROLES.contains(&current.user.role) {
             return Err(ApiError::Forbidden(format!(

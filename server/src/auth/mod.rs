@@ -16,3 +16,19 @@ pub use access::{
     Access, Admin, Alerts, CreatePumps, EditPumps, Engineering, Export, Upload, View,
 };
 pub use extract::{Authorized, CurrentUser, SESSION_COOKIE};
+
+use std::{collections::HashMap, sync::Mutex};
+
+use crate::db::Db;
+
+/// What the extractors ([`CurrentUser`], [`Authorized`], [`client_addr::ClientAddr`]) read of
+/// the application state. The state implements it, so that `auth` sits below the state that
+/// holds its throttle and settings.
+pub trait AuthState: Send + Sync {
+    /// The store.
+    fn db(&self) -> &Db;
+    /// API token id → the minute whose last use this process has written or is writing.
+    fn token_minutes(&self) -> &Mutex<HashMap<i64, String>>;
+    /// Peers whose forwarding headers name the client (`--trusted-proxy`).
+    fn trusted_proxies(&self) -> &[ipnet::IpNet];
+}

@@ -60,7 +60,7 @@ impl Job for AssessJob {
         let estimator_id = resolve_estimator(&ctx.state.db, self.test_id, self.estimator_id)
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
-        let estimator = pipeline::estimator(&ctx.state, estimator_id)
+        let estimator = pipeline::estimator(&ctx.state.db, &ctx.state.estimators, estimator_id)
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
         let inputs = pipeline::test_inputs(&ctx.state.db, self.test_id)

@@ -9,7 +9,7 @@ use pumpwatch_core::{
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError, JobRequestError};
-use crate::{db, pipeline, services::estimators};
+use crate::{db, pipeline};
 
 pub use pumpwatch_wire::jobs::CalibrateJob;
 
@@ -103,7 +103,7 @@ pub(super) async fn calibrating(
     ),
     JobError,
 > {
-    let est = pipeline::estimator(&ctx.state, estimator_id)
+    let est = pipeline::estimator(&ctx.state.db, &ctx.state.estimators, estimator_id)
         .await
         .map_err(|e| JobError::Failed(e.to_string()))?;
     let row = db::estimators::find(&ctx.state.db, estimator_id)
@@ -125,7 +125,7 @@ pub(super) async fn store_calibrated(
     mut extra: serde_json::Value,
 ) -> Result<Done, JobError> {
     let mut tx = ctx.begin().await?;
-    let id = estimators::store(
+    let id = pipeline::store_estimator(
         &mut tx,
         calibrated,
         name,

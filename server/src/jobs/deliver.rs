@@ -4,7 +4,6 @@
 //! on any worker of any process; retried with backoff (`AlertSettings::backoff_ms`) until
 //! `give_up_after` (a day) has passed since it was queued, then marked failed.
 
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError, JobRequestError};
@@ -21,12 +20,8 @@ use crate::{
 };
 use pumpwatch_wire::alerts::{EventKind, WebhookBody};
 
-/// Send delivery `delivery_id` (a job only the server queues).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DeliverJob {
-    pub delivery_id: i64,
-}
+/// Send delivery `delivery_id` (a job only the server queues; the request is the queue's).
+pub use crate::queue::DeliverJob;
 
 /// How an attempt ended, channel aside.
 enum Sent {
@@ -36,10 +31,9 @@ enum Sent {
 }
 
 impl Job for DeliverJob {
-    const KIND: &'static str = "deliver";
-    /// Bounded by time instead (`give_up_after`): a day of backoff is some 30 attempts by
-    /// default, far more with the short backoff of tests.
-    const MAX_ATTEMPTS: i64 = 100_000;
+    const KIND: &'static str = DeliverJob::KIND;
+    /// Bounded by time instead (`give_up_after`): see [`DeliverJob::MAX_ATTEMPTS`].
+    const MAX_ATTEMPTS: i64 = DeliverJob::MAX_ATTEMPTS;
 
     fn backoff_ms(attempts: i64, settings: &Settings) -> i64 {
         settings.alerts.backoff_ms(attempts)

@@ -212,17 +212,7 @@ impl Dispatch for JobRequest {
     }
 }
 
-/// The kinds of job that only the server queues: a job's parts ([`insert_part`]) and alert
-/// deliveries ([`insert_internal`]); a client cannot ask for them (they are not
-/// [`JobRequest`]s), but sees them in the job list.
-#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum PartRequest {
-    /// Some tests of a re-assessment.
-    ReassessPart(reassess_part::ReassessPartJob),
-    /// One message to an alert subscription.
-    Deliver(deliver::DeliverJob),
-}
+pub use crate::queue::PartRequest;
 
 macro_rules! each_part {
     ($request:expr, $job:ident => $body:expr) => {
@@ -309,20 +299,6 @@ pub async fn insert_part(
         created_by,
     )
     .await?)
-}
-
-/// Queue a job only the server queues (no user's, no parent) inside the caller's transaction,
-/// due at `run_after_ms` (0: at once); the caller wakes the workers after commit.
-pub async fn insert_internal(
-    tx: &mut crate::db::Tx,
-    job: &PartRequest,
-    run_after_ms: i64,
-) -> Result<i64, JobRequestError> {
-    let payload = serde_json::to_string(job).map_err(|source| JobRequestError::Serialise {
-        what: "a job",
-        source,
-    })?;
-    Ok(db::jobs::insert_due(tx, job.kind(), &payload, job.max_attempts(), run_after_ms).await?)
 }
 
 /// Check `request`, bound the user's queue, and queue it; wakes an idle worker.

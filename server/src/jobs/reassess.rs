@@ -99,7 +99,7 @@ async fn queue_parts(job: &ReassessJob, ctx: &JobContext) -> Result<Done, JobErr
         .map_err(|e| JobError::Failed(e.to_string()))?;
     // Read (and keep) the estimator now, so that one that cannot be read fails this job
     // rather than each of its parts.
-    pipeline::estimator(&ctx.state, estimator_id)
+    pipeline::estimator(&ctx.state.db, &ctx.state.estimators, estimator_id)
         .await
         .map_err(|e| JobError::Failed(e.to_string()))?;
     let tests = db::step_tests::of_type_by_pump(&ctx.state.db, job.pump_type_id).await?;

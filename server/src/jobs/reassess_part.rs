@@ -7,24 +7,17 @@ use std::collections::{BTreeSet, HashMap, HashSet};
 use std::sync::Arc;
 
 use crate::db::Db;
-use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError, JobRequestError, assess};
 use crate::{alerts, db::assessments::FleetDistanceRow, fleet, pipeline};
 
-/// What a part holds: its re-assessment, the estimator, and its tests.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReassessPartJob {
-    /// The `reassess` job this is a part of.
-    pub parent_id: i64,
-    pub estimator_id: i64,
-    pub test_ids: Vec<i64>,
-}
+/// What a part holds: its re-assessment, the estimator, and its tests (the queue's type).
+pub use crate::queue::ReassessPartJob;
 
 impl Job for ReassessPartJob {
-    const KIND: &'static str = "reassess_part";
+    const KIND: &'static str = ReassessPartJob::KIND;
+    const MAX_ATTEMPTS: i64 = ReassessPartJob::MAX_ATTEMPTS;
 
     async fn validate(&self, _db: &Db) -> Result<(), JobRequestError> {
         // Queued by its re-assessment only (`jobs::insert_part`), which has checked the estimator.
@@ -33,7 +26,7 @@ impl Job for ReassessPartJob {
 
     async fn run(self, ctx: JobContext) -> Result<Done, JobError> {
         let estimator_id = self.estimator_id;
-        let estimator = pipeline::estimator(&ctx.state, estimator_id)
+        let estimator = pipeline::estimator(&ctx.state.db, &ctx.state.estimators, estimator_id)
             .await
             .map_err(|e| JobError::Failed(e.to_string()))?;
         let total = self.test_ids.len();

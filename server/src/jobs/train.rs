@@ -13,7 +13,7 @@ use pumpwatch_core::{
 use serde_json::json;
 
 use super::{Done, Job, JobContext, JobError, JobRequestError};
-use crate::{db, services::estimators};
+use crate::{db, pipeline};
 
 pub use pumpwatch_wire::jobs::TrainJob;
 
@@ -107,7 +107,7 @@ impl Job for TrainJob {
             _ => format!("plateau baseline on training set {}", self.dataset_id),
         });
         let mut tx = ctx.begin().await?;
-        let id = estimators::store(
+        let id = pipeline::store_estimator(
             &mut tx,
             &est,
             &name,

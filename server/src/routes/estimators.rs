@@ -19,7 +19,6 @@ use crate::{
         extract::{Path, Query},
         file_response,
     },
-    services::estimators,
     state::AppState,
 };
 
@@ -82,7 +81,7 @@ pub async fn get(
     let row = db::estimators::find(&state.db, id)
         .await?
         .ok_or_else(|| ApiError::missing(format!("estimator {id}")))?;
-    let est = pipeline::estimator(&state, id).await?;
+    let est = pipeline::estimator(&state.db, &state.estimators, id).await?;
     let pca = est.pca();
     Ok(Json(EstimatorDetail {
         summary: summary(&state, row).await?,
@@ -191,7 +190,8 @@ pub async fn import(
         _ => format!("imported {}", est.method().describe()),
     });
     let mut tx = state.db.begin().await?;
-    let id = estimators::store(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
+    let id =
+        pipeline::store_estimator(&mut tx, &est, &name, None, None, Some(who.user_id())).await?;
     tx.commit().await?;
     let row = db::estimators::find(&state.db, id)
         .await?

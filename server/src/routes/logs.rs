@@ -74,7 +74,9 @@ pub async fn inspect(
                 .await?
                 .ok_or_else(|| ApiError::missing("pump type"))?;
             let grid = match t.active_estimator_id {
-                Some(e) => pipeline::estimator(&state, e).await?.grid(),
+                Some(e) => pipeline::estimator(&state.db, &state.estimators, e)
+                    .await?
+                    .grid(),
                 None => Grid::default(),
             };
             (pipeline::type_params(&t)?, grid)

@@ -256,7 +256,9 @@ async fn inputs_and_grid(state: &AppState, id: i64) -> Result<(TestInputs, Grid)
     find_test(state, id).await?;
     let inputs = pipeline::test_inputs(&state.db, id).await?;
     let grid = match inputs.pump_type.active_estimator_id {
-        Some(e) => pipeline::estimator(state, e).await?.grid(),
+        Some(e) => pipeline::estimator(&state.db, &state.estimators, e)
+            .await?
+            .grid(),
         None => Grid::default(),
     };
     Ok((inputs, grid))
@@ -586,7 +588,7 @@ pub async fn simulated(
         .ok_or_else(|| ApiError::missing(format!("an assessment of test {id}")))?;
     let assessment: Assessment =
         serde_json::from_str(&latest.result_json).map_err(|e| ApiError::Internal(e.into()))?;
-    let estimator = pipeline::estimator(&state, latest.estimator_id).await?;
+    let estimator = pipeline::estimator(&state.db, &state.estimators, latest.estimator_id).await?;
     let inputs = pipeline::test_inputs(&state.db, id).await?;
     let step = match q.step {
         Some(n) => assessment

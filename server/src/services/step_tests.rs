@@ -55,7 +55,7 @@ pub async fn store(
         .await?
         .ok_or_else(|| ApiError::missing("pump type"))?;
     let estimator = match pump_type.active_estimator_id {
-        Some(id) => Some(pipeline::estimator(state, id).await?),
+        Some(id) => Some(pipeline::estimator(&state.db, &state.estimators, id).await?),
         None => None,
     };
     options.required = pipeline::required_channels(estimator.as_deref());
