@@ -67,6 +67,10 @@ pub fn parse_signal_set(text: &str) -> Result<Vec<Signal>, String> {
     Ok(set)
 }
 
+/// The onset threshold as a fraction of the step height (10 %): where the grid's window starts
+/// on a step, and where [`crate::steps`] puts a detected step's onset.
+pub const DEFAULT_ONSET_FRACTION: f64 = 0.1;
+
 /// How a window is placed on a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "rule", rename_all = "snake_case", deny_unknown_fields)]
@@ -85,7 +89,7 @@ pub enum Alignment {
 impl Alignment {
     /// The onset rule at its default fraction (10 %).
     pub const ONSET: Alignment = Alignment::Onset {
-        fraction: crate::steps::DEFAULT_ONSET_FRACTION,
+        fraction: DEFAULT_ONSET_FRACTION,
     };
 
     fn step_time() -> Self {

@@ -488,3 +488,79 @@ impl Transient {
         }
     }
 }
+
+#[cfg(all(test, feature = "solver"))]
+/// The solvers on the step scenario (here rather than in `solve`, which knows nothing of the
+/// scenario it integrates).
+mod solver_tests {
+    use super::{StepTest, simulate};
+    use crate::params::PumpParams;
+    use crate::solve::{Method, StiffSolver};
+
+    /// RODAS4's step limit holds for the whole transient, and reaching it is an error that names
+    /// the method and the time, not a truncated transient.
+    #[test]
+    fn rodas4s_step_limit_is_for_the_whole_transient() {
+        let defaults = StepTest::default();
+        let steps = simulate(&PumpParams::default(), &defaults)
+            .unwrap()
+            .stats
+            .steps;
+        let mut test = defaults;
+        test.solver.max_steps = steps / 2;
+        let err = simulate(&PumpParams::default(), &test).unwrap_err();
+        let message = err.to_string();
+        assert!(message.starts_with("rodas4 failed near t = "), "{message}");
+        assert!(message.contains("maximum number of steps"), "{message}");
+    }
+
+    /// RODAS4 steps as its error control allows and interpolates the outputs: the same steps
+    /// for 300 and 4001 output points, and on the fine grid as close to a tight BDF run as the
+    /// default bar (1e-4 of the step height, 1e-4 rad) asks.
+    #[test]
+    fn rodas4s_outputs_do_not_set_its_steps_and_are_accurate_between_them() {
+        let coarse = simulate(&PumpParams::default(), &StepTest::default()).unwrap();
+        let fine_test = StepTest {
+            points: 4001,
+            ..StepTest::default()
+        };
+        let fine = simulate(&PumpParams::default(), &fine_test).unwrap();
+        assert_eq!(coarse.stats, fine.stats);
+        let reference = simulate(
+            &PumpParams::default(),
+            &StepTest {
+                solver: fine_test.solver.tightened(1e-4).with_method(Method::Bdf),
+                ..fine_test
+            },
+        )
+        .unwrap();
+        let d = fine.deviation_from(&reference);
+        assert!(
+            d.ps_of_step < 1e-4 && d.pcp_of_step < 1e-4 && d.phi_rad < 1e-4,
+            "{d:?}"
+        );
+    }
+
+    /// Repeated output times get the same state, and the output has one state per time.
+    #[test]
+    fn rodas4_outputs_one_state_per_time_repeats_included() {
+        let test = StepTest::default();
+        let model = crate::model::PumpModel::new(&PumpParams::default(), test.k_load_before_m2);
+        let x0 = crate::steady::steady_state(&model).unwrap().state;
+        let after = model.with_k_load(test.k_load_after_m2);
+        let mut out = Vec::new();
+        let times = [0.05, 0.06, 0.06, 0.1];
+        let stats = test
+            .solver
+            .integrate(&after, &x0, 0.05, &times, &mut out)
+            .unwrap();
+        assert_eq!(out.len(), times.len());
+        assert_eq!(out[0], x0);
+        assert_eq!(out[1], out[2]);
+        assert!(out[3][crate::model::P_S] > x0[crate::model::P_S] * 2.0);
+        assert!(
+            stats.steps > 10 && stats.lu_factorisations >= stats.steps,
+            "{stats:?}"
+        );
+    }
+}

@@ -16,11 +16,9 @@
 //! pressure over the window's first 45 ms and last 50 ms. The instant the valve moved is never
 //! needed, so simulated and measured windows line up to a fraction of a sample.
 
+pub use crate::grid::DEFAULT_ONSET_FRACTION;
 use crate::grid::Grid;
 use serde::{Deserialize, Serialize};
-
-/// The onset threshold as a fraction of the step height (10 %).
-pub const DEFAULT_ONSET_FRACTION: f64 = 0.1;
 
 /// Level of the pressure before and after a step, Pa. NaN where a level could not be measured
 /// (too few samples around the crossing in a slow log); JSON writes that as `null`, which reads

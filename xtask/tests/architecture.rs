@@ -78,10 +78,7 @@ const RULES: &[Rule] = &[
 const KNOWN_BREAKS: &[(&str, &str, &str)] = &[];
 
 /// Cycles between rooms that exist today, each a set of rooms that all reach each other.
-const KNOWN_CYCLES: &[(&str, &[&str])] = &[
-    ("core/src", &["grid", "steps"]),
-    ("core/src", &["scenario", "solve"]),
-];
+const KNOWN_CYCLES: &[(&str, &[&str])] = &[];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
